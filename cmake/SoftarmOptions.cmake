@@ -1,0 +1,46 @@
+# Project-wide compile settings, applied through softarm_target_settings().
+
+if(SOFTARM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Applies warnings and tuning to one of our own targets (never to generated code
+# from third parties, whose warnings we do not own).
+function(softarm_target_settings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic
+                         -Wno-missing-field-initializers)
+  if(SOFTARM_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(SOFTARM_NATIVE)
+    target_compile_options(${target} PRIVATE -march=native)
+  endif()
+endfunction()
+
+# softarm_library(NAME arm SOURCES a.cc ... DEPS ...) defines softarm_<name> and the
+# alias softarm::<name>, with include paths rooted at the repository.
+function(softarm_library)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(softarm_${ARG_NAME} ${ARG_SOURCES})
+  add_library(softarm::${ARG_NAME} ALIAS softarm_${ARG_NAME})
+  target_include_directories(softarm_${ARG_NAME} PUBLIC ${PROJECT_SOURCE_DIR}
+                                                        ${PROJECT_BINARY_DIR})
+  target_link_libraries(softarm_${ARG_NAME} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  softarm_target_settings(softarm_${ARG_NAME})
+endfunction()
+
+# softarm_test(NAME arm_test SOURCES ... DEPS ...) builds a GoogleTest binary and
+# registers each test case with CTest.
+function(softarm_test)
+  cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  softarm_target_settings(${ARG_NAME})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+endfunction()

@@ -1,0 +1,3 @@
+# Floors of the system, lowest first (see docs/architecture.md).
+add_subdirectory(arm)
+add_subdirectory(env)

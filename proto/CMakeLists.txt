@@ -1,0 +1,12 @@
+# Protobuf schemas shared by the libraries and services. Generated headers are
+# included as "proto/<name>.pb.h".
+set(SOFTARM_PROTOS
+)
+if(SOFTARM_PROTOS)
+  add_library(softarm_proto ${SOFTARM_PROTOS})
+  add_library(softarm::proto ALIAS softarm_proto)
+  target_link_libraries(softarm_proto PUBLIC protobuf::libprotobuf)
+  target_include_directories(softarm_proto PUBLIC ${PROJECT_BINARY_DIR})
+  protobuf_generate(TARGET softarm_proto IMPORT_DIRS ${PROJECT_SOURCE_DIR}
+                    PROTOC_OUT_DIR ${PROJECT_BINARY_DIR})
+endif()

@@ -1,0 +1,3 @@
+# Tests mirror libs/: tests/<lib>/ holds the tests of libs/<lib>/.
+add_subdirectory(arm)
+add_subdirectory(env)
