@@ -1,3 +1,4 @@
 # Floors of the system, lowest first (see docs/architecture.md).
+add_subdirectory(util)
 add_subdirectory(arm)
 add_subdirectory(env)

@@ -1,6 +1,7 @@
 # Protobuf schemas shared by the libraries and services. Generated headers are
 # included as "proto/<name>.pb.h".
 set(SOFTARM_PROTOS
+  network.proto
 )
 if(SOFTARM_PROTOS)
   add_library(softarm_proto ${SOFTARM_PROTOS})

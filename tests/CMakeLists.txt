@@ -1,3 +1,4 @@
 # Tests mirror libs/: tests/<lib>/ holds the tests of libs/<lib>/.
+add_subdirectory(util)
 add_subdirectory(arm)
 add_subdirectory(env)

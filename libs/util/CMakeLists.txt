@@ -1,0 +1,1 @@
+softarm_library(NAME util SOURCES flags.cc atomic_file.cc)
