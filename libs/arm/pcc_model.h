@@ -1,0 +1,61 @@
+// Forward kinematics and Jacobian of the two-segment PCC soft arm.
+//
+// Contract: PccModel is immutable after construction and safe to share across threads.
+// The constructor throws std::invalid_argument (message naming the config key) when the
+// parameters fail ArmParams::Validate(). Lengths outside the bounds are evaluated as given
+// (the model is defined there too); callers that need the bounds use Clamp().
+#ifndef SOFTARM_LIBS_ARM_PCC_MODEL_H_
+#define SOFTARM_LIBS_ARM_PCC_MODEL_H_
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "libs/arm/arm_params.h"
+
+namespace softarm::arm {
+
+inline constexpr int kNumChambers = 6;
+
+using Lengths = Eigen::Matrix<double, kNumChambers, 1>;
+using Jacobian = Eigen::Matrix<double, 3, kNumChambers>;
+
+// Frames along the arm, all expressed in the base frame (z up the straight arm).
+struct ArmFrames {
+  Eigen::Isometry3d segment1_tip;   // end of segment 1
+  Eigen::Isometry3d segment2_base;  // after the connector
+  Eigen::Isometry3d tip;            // end of segment 2
+};
+
+class PccModel {
+ public:
+  explicit PccModel(const ArmParams& params = ArmParams());
+
+  const ArmParams& params() const { return params_; }
+
+  // Every chamber at the initial length (the straight start pose).
+  Lengths InitialLengths() const;
+
+  // Tip position (mm) for six chamber lengths (mm).
+  Eigen::Vector3d Tip(const Lengths& lengths) const;
+
+  ArmFrames Frames(const Lengths& lengths) const;
+
+  // d tip / d lengths, exact to rounding (forward-mode automatic differentiation of the
+  // same kernel as Tip(), so the two can never disagree).
+  Jacobian TipJacobian(const Lengths& lengths) const;
+
+  // Points along both backbones from the base to the tip, `points_per_segment` per arc
+  // (>= 2), for plotting the arm's shape.
+  std::vector<Eigen::Vector3d> Backbone(const Lengths& lengths, int points_per_segment) const;
+
+  Lengths Clamp(const Lengths& lengths) const;
+  bool WithinBounds(const Lengths& lengths) const;
+
+ private:
+  ArmParams params_;
+};
+
+}  // namespace softarm::arm
+
+#endif  // SOFTARM_LIBS_ARM_PCC_MODEL_H_
