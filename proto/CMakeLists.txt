@@ -1,7 +1,13 @@
 # Protobuf schemas shared by the libraries and services. Generated headers are
-# included as "proto/<name>.pb.h".
+# included as "proto/<name>.pb.h" (generated into <build>/proto/); imports between files in
+# proto/ name the file only (import "network.proto";) so the generated includes resolve.
 set(SOFTARM_PROTOS
   network.proto
+  transitions.proto
+  weights.proto
+  metrics.proto
+  evaluation.proto
+  policy.proto
 )
 if(SOFTARM_PROTOS)
   add_library(softarm_proto ${SOFTARM_PROTOS})
@@ -9,5 +15,5 @@ if(SOFTARM_PROTOS)
   target_link_libraries(softarm_proto PUBLIC protobuf::libprotobuf)
   target_include_directories(softarm_proto PUBLIC ${PROJECT_BINARY_DIR})
   protobuf_generate(TARGET softarm_proto IMPORT_DIRS ${PROJECT_SOURCE_DIR}
-                    PROTOC_OUT_DIR ${PROJECT_BINARY_DIR})
+                    PROTOC_OUT_DIR ${PROJECT_BINARY_DIR}/proto)
 endif()
