@@ -1,0 +1,123 @@
+// The paper's reach MDP for many environments at once (structure of arrays).
+//
+// State: (target - tip) * error_scale on x, y, z, then the previous action (9 floats).
+// Action: six increments in [-1, 1] (times max_increment_mm), lengths clamped to the
+// chamber bounds. Reward eq. (1). An episode terminates on reaching the target (when
+// terminate_on_success) and is truncated after max_steps; the two are reported apart
+// because a learner must bootstrap through truncation but not through termination.
+//
+// Contract: single-threaded; no allocation after construction; deterministic: each env
+// owns an RNG stream derived from (seed, env index), so an env's trajectory depends
+// neither on the batch size nor on other envs. Non-finite actions are applied as 0 and
+// counted (nonfinite_actions()), never propagated into the state. The constructor throws
+// std::invalid_argument when the settings fail Validate().
+#ifndef SOFTARM_LIBS_ENV_REACH_ENV_H_
+#define SOFTARM_LIBS_ENV_REACH_ENV_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "libs/arm/pcc_model.h"
+#include "libs/env/env_settings.h"
+
+namespace softarm::env {
+
+// splitmix64: a tiny counter-based generator whose whole state is one integer, so it
+// checkpoints trivially and gives independent per-env streams.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(uint64_t seed = 0) : state_(seed) {}
+  uint64_t Next() {
+    uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  // Uniform in [0, 1).
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
+  uint64_t state() const { return state_; }
+  void set_state(uint64_t state) { state_ = state; }
+
+ private:
+  uint64_t state_;
+};
+
+// Draws a training target from the task region (reachable by construction).
+Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& region,
+                             SplitMix64& rng);
+
+class BatchedReachEnv {
+ public:
+  BatchedReachEnv(const EnvSettings& settings, int num_envs, uint64_t seed);
+
+  int num_envs() const { return num_envs_; }
+  const EnvSettings& settings() const { return settings_; }
+  const arm::PccModel& model() const { return model_; }
+
+  // Every env back to the start pose with a freshly drawn training target.
+  void ResetAll();
+  // One env back to the start pose; `target` given, or drawn from the task region.
+  void Reset(int env);
+  void Reset(int env, const Eigen::Vector3d& target);
+  // Moves the target without resetting (tracking tasks); refreshes that observation.
+  void SetTarget(int env, const Eigen::Vector3d& target);
+
+  // Applies one action per env: `actions` holds num_envs x kActionDim floats, row-major.
+  // Afterwards next_observations(), rewards(), terminated(), truncated() describe the
+  // step, and observations() equals next_observations() until ResetFinished().
+  void Step(std::span<const float> actions);
+
+  // Resets (with new training targets) every env whose episode ended in the last Step();
+  // returns how many. Their rows of observations() then show the new episode.
+  int ResetFinished();
+
+  // num_envs x kObsDim, row-major: the state each env is in now.
+  std::span<const float> observations() const { return obs_; }
+  // The state reached by the last Step(), before any reset (for the transition's s').
+  std::span<const float> next_observations() const { return next_obs_; }
+  std::span<const float> rewards() const { return reward_; }
+  std::span<const uint8_t> terminated() const { return terminated_; }
+  std::span<const uint8_t> truncated() const { return truncated_; }
+  // Tip-to-target distance after the last step, mm.
+  std::span<const double> distances() const { return distance_; }
+
+  arm::Lengths lengths(int env) const;
+  Eigen::Vector3d tip(int env) const;
+  Eigen::Vector3d target(int env) const;
+  int step_count(int env) const { return steps_[env]; }
+  // Episodes this env has started since construction (an episode id within the env).
+  uint64_t episode_index(int env) const { return episodes_[env]; }
+  uint64_t nonfinite_actions() const { return nonfinite_actions_; }
+
+  // RNG stream of one env (to checkpoint or restore it).
+  uint64_t rng_state(int env) const { return rng_[env].state(); }
+  void set_rng_state(int env, uint64_t state) { rng_[env].set_state(state); }
+
+ private:
+  void RefreshObservation(int env);
+
+  EnvSettings settings_;
+  arm::PccModel model_;
+  int num_envs_;
+  // Structure of arrays: lengths_[k * num_envs_ + i] is chamber k of env i, and so on.
+  std::vector<double> lengths_;
+  std::vector<double> tip_;
+  std::vector<double> target_;
+  std::vector<float> prev_action_;
+  std::vector<int> steps_;
+  std::vector<uint64_t> episodes_;
+  std::vector<SplitMix64> rng_;
+  std::vector<float> obs_;
+  std::vector<float> next_obs_;
+  std::vector<float> reward_;
+  std::vector<uint8_t> terminated_;
+  std::vector<uint8_t> truncated_;
+  std::vector<double> distance_;
+  uint64_t nonfinite_actions_ = 0;
+};
+
+}  // namespace softarm::env
+
+#endif  // SOFTARM_LIBS_ENV_REACH_ENV_H_

@@ -1,0 +1,34 @@
+// The paper's reward eq. (1) as a pure function, shared by the environment and by
+// hindsight relabelling in the learner (which recomputes rewards for new goals).
+//
+// Contract: pure, inline, allocation-free; `error` is target - tip (mm), `action_mm` the
+// applied increments (mm). Success means |error| <= success_threshold_mm.
+#ifndef SOFTARM_LIBS_ENV_REWARD_H_
+#define SOFTARM_LIBS_ENV_REWARD_H_
+
+#include <cmath>
+
+#include "libs/env/env_settings.h"
+
+namespace softarm::env {
+
+struct RewardResult {
+  double reward;
+  bool success;
+};
+
+template <typename ActionT>
+inline RewardResult ComputeReward(const RewardSettings& s, double ex, double ey, double ez,
+                                  const ActionT* action_mm) {
+  double action_l1 = 0.0;
+  for (int k = 0; k < kActionDim; ++k) action_l1 += std::abs(static_cast<double>(action_mm[k]));
+  const double dist = std::sqrt(ex * ex + ey * ey + ez * ez);
+  const bool success = dist <= s.success_threshold_mm;
+  const double miss = -s.distance_coeff * dist -
+                      s.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
+  return {(success ? s.success_reward : miss) - s.action_coeff * action_l1, success};
+}
+
+}  // namespace softarm::env
+
+#endif  // SOFTARM_LIBS_ENV_REWARD_H_

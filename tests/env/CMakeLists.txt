@@ -1,0 +1,1 @@
+softarm_test(NAME env_test SOURCES reach_env_test.cc tasks_test.cc DEPS softarm::env)
