@@ -3,6 +3,7 @@
 # proto/ name the file only (import "network.proto";) so the generated includes resolve.
 set(SOFTARM_PROTOS
   network.proto
+  checkpoint.proto
   transitions.proto
   weights.proto
   metrics.proto
