@@ -1,4 +1,5 @@
 # Floors of the system, lowest first (see docs/architecture.md).
 add_subdirectory(util)
+add_subdirectory(nn)
 add_subdirectory(arm)
 add_subdirectory(env)

@@ -1,0 +1,86 @@
+#include "libs/nn/adam.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+
+namespace softarm::nn {
+
+Adam::Adam(std::size_t num_params, const AdamSettings& settings)
+    : settings_(settings),
+      m_(num_params, 0.0f),
+      v_(num_params, 0.0f),
+      staged_m_(num_params, 0.0f),
+      staged_v_(num_params, 0.0f) {}
+
+bool Adam::Stage(std::span<const float> params, std::span<const float> grads,
+                 float grad_scale, std::span<float> new_params) {
+  const std::size_t n = m_.size();
+  if (params.size() != n || grads.size() != n || new_params.size() != n) return false;
+  const double t = static_cast<double>(step_ + 1);
+  const double bc1 = 1.0 - std::pow(static_cast<double>(settings_.beta1), t);
+  const double bc2 = 1.0 - std::pow(static_cast<double>(settings_.beta2), t);
+  const float step_size = static_cast<float>(settings_.learning_rate / bc1);
+  const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bc2));
+  const float b1 = settings_.beta1, b2 = settings_.beta2, eps = settings_.epsilon;
+  const float wd = settings_.weight_decay;
+  const float* p = params.data();
+  const float* g = grads.data();
+  const float* m = m_.data();
+  const float* v = v_.data();
+  float* pm = staged_m_.data();
+  float* pv = staged_v_.data();
+  float* out = new_params.data();
+  // Any non-finite value turns x*0 into NaN; summing those products keeps the loop
+  // branch-free and vectorised, and one test at the end catches inf and NaN alike.
+  float poison = 0.0f;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float gi = grad_scale * g[i] + wd * p[i];
+    const float mi = b1 * m[i] + (1.0f - b1) * gi;
+    const float vi = b2 * v[i] + (1.0f - b2) * gi * gi;
+    const float pi = p[i] - step_size * mi / (std::sqrt(vi) * inv_sqrt_bc2 + eps);
+    pm[i] = mi;
+    pv[i] = vi;
+    out[i] = pi;
+    poison += pi * 0.0f + vi * 0.0f;
+  }
+  return poison == 0.0f;
+}
+
+void Adam::Commit() {
+  m_.swap(staged_m_);
+  v_.swap(staged_v_);
+  ++step_;
+}
+
+void Adam::Revert() {
+  m_.swap(staged_m_);
+  v_.swap(staged_v_);
+  --step_;
+}
+
+bool Adam::SetState(std::int64_t step, std::span<const float> m, std::span<const float> v,
+                    std::string* error) {
+  if (m.size() != m_.size() || v.size() != v_.size()) {
+    *error = "adam state has " + std::to_string(m.size()) + "/" + std::to_string(v.size()) +
+             " moments, expected " + std::to_string(m_.size());
+    return false;
+  }
+  if (step < 0) {
+    *error = "adam step count is negative";
+    return false;
+  }
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    if (!std::isfinite(m[i]) || !std::isfinite(v[i]) || v[i] < 0.0f) {
+      *error = "adam moments are not finite (index " + std::to_string(i) + ")";
+      return false;
+    }
+  }
+  std::copy(m.begin(), m.end(), m_.begin());
+  std::copy(v.begin(), v.end(), v_.begin());
+  step_ = step;
+  return true;
+}
+
+}  // namespace softarm::nn
