@@ -1,0 +1,105 @@
+#include "libs/rl/learner_settings.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace softarm::rl {
+namespace {
+
+std::string Join(const std::vector<int>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i > 0) out += ',';
+    out += std::to_string(v[i]);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::optional<LearnerSettings> Preset(std::string_view name) {
+  LearnerSettings s;
+  if (name == "paper") {
+    s.actor_hidden = {400, 400, 400, 400};
+    s.critic_hidden = {400, 400};
+    s.actor_optimizer.learning_rate = 1e-4f;
+    s.critic_optimizer.learning_rate = 1e-3f;
+    s.gamma = 0.99f;
+    s.batch_size = 256;
+    s.tau = 1e-3f;
+    s.replay.capacity = 100'000'000;
+    s.fit_replay_to_memory = true;
+    s.n_step = 1;
+    s.twin_critics = false;
+    s.target_noise_std = 0.0f;
+    s.actor_delay = 1;
+    return s;
+  }
+  if (name == "default") {
+    s.actor_hidden = {256, 256};
+    s.critic_hidden = {256, 256};
+    s.actor_optimizer.learning_rate = 3e-4f;
+    s.critic_optimizer.learning_rate = 1e-3f;
+    s.gamma = 0.99f;
+    s.batch_size = 256;
+    s.tau = 0.005f;
+    s.replay.capacity = 1'000'000;
+    s.n_step = 3;
+    s.twin_critics = true;
+    s.target_noise_std = 0.2f;
+    s.target_noise_clip = 0.5f;
+    s.actor_delay = 2;
+    return s;
+  }
+  return std::nullopt;
+}
+
+std::vector<std::string> PresetNames() { return {"default", "paper"}; }
+
+std::string Validate(const LearnerSettings& s) {
+  if (s.obs_dim <= 0 || s.action_dim <= 0) return "obs_dim and action_dim must be > 0";
+  for (int w : s.actor_hidden) {
+    if (w <= 0) return "actor hidden widths must be > 0";
+  }
+  for (int w : s.critic_hidden) {
+    if (w <= 0) return "critic hidden widths must be > 0";
+  }
+  if (!(s.action_scale > 0.0f) || !std::isfinite(s.action_bias)) {
+    return "action_scale must be > 0 and action_bias finite";
+  }
+  if (!(s.gamma >= 0.0f && s.gamma <= 1.0f)) return "gamma must be in [0, 1]";
+  if (!(s.tau > 0.0f && s.tau <= 1.0f)) return "tau must be in (0, 1]";
+  if (s.batch_size <= 0) return "batch_size must be > 0";
+  if (s.n_step < 1 || s.n_step > 255) return "n_step must be in [1, 255]";
+  if (s.actor_delay < 1) return "actor_delay must be >= 1";
+  if (!(s.target_noise_std >= 0.0f) || !(s.target_noise_clip >= 0.0f)) {
+    return "target noise std and clip must be >= 0";
+  }
+  if (!(s.max_grad_norm >= 0.0f)) return "max_grad_norm must be >= 0";
+  if (!(s.actor_optimizer.learning_rate > 0.0f) || !(s.critic_optimizer.learning_rate > 0.0f)) {
+    return "learning rates must be > 0";
+  }
+  if (s.replay.capacity <= 0) return "replay capacity must be > 0";
+  return {};
+}
+
+std::string ToText(const LearnerSettings& s) {
+  std::ostringstream out;
+  out << "obs_dim=" << s.obs_dim << "\naction_dim=" << s.action_dim
+      << "\nactor_hidden=" << Join(s.actor_hidden) << "\ncritic_hidden=" << Join(s.critic_hidden)
+      << "\naction_scale=" << s.action_scale << "\naction_bias=" << s.action_bias
+      << "\nfinal_layer_init=" << s.final_layer_init
+      << "\nactor_lr=" << s.actor_optimizer.learning_rate
+      << "\nactor_weight_decay=" << s.actor_optimizer.weight_decay
+      << "\ncritic_lr=" << s.critic_optimizer.learning_rate
+      << "\ncritic_weight_decay=" << s.critic_optimizer.weight_decay << "\ngamma=" << s.gamma
+      << "\ntau=" << s.tau << "\nbatch_size=" << s.batch_size << "\nn_step=" << s.n_step
+      << "\ntwin_critics=" << s.twin_critics << "\ntarget_noise_std=" << s.target_noise_std
+      << "\ntarget_noise_clip=" << s.target_noise_clip << "\nactor_delay=" << s.actor_delay
+      << "\nmax_grad_norm=" << s.max_grad_norm << "\nreplay_capacity=" << s.replay.capacity
+      << "\nreplay_prioritized=" << s.replay.prioritized << "\nreplay_alpha=" << s.replay.alpha
+      << "\nreplay_beta0=" << s.replay.beta0 << "\nseed=" << s.seed << "\n";
+  return out.str();
+}
+
+}  // namespace softarm::rl

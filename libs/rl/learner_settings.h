@@ -1,0 +1,76 @@
+// Every knob of the DDPG/TD3 learner, and the named presets.
+//
+// Contract: plain data. Preset() returns the named settings or nullopt for an unknown
+// name; Validate() returns an empty string for usable settings, else the first problem.
+// ToText() renders key=value lines (stored in checkpoints, printed by benchmarks).
+#ifndef SOFTARM_LIBS_RL_LEARNER_SETTINGS_H_
+#define SOFTARM_LIBS_RL_LEARNER_SETTINGS_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "libs/nn/adam.h"
+#include "libs/rl/replay_buffer.h"
+
+namespace softarm::rl {
+
+struct LearnerSettings {
+  // Observation length: the paper's tip error (3) plus the previous action (6).
+  int obs_dim = 9;
+  // Action length: six chamber-length increments.
+  int action_dim = 6;
+  // Actor hidden widths (ReLU); the output is tanh then the action scaling.
+  std::vector<int> actor_hidden = {256, 256};
+  // Critic hidden widths (ReLU) over concat(obs, action); identity output.
+  std::vector<int> critic_hidden = {256, 256};
+  // Actions are action_bias + action_scale * tanh(.): the paper's [-1, 1] mm range.
+  float action_scale = 1.0f;
+  float action_bias = 0.0f;
+  // Output layers start in U(-r, r) so early actions and Q values sit near zero.
+  float final_layer_init = 3e-3f;
+  // Optimisers (learning rate, betas, epsilon, L2 weight decay) of each network.
+  nn::AdamSettings actor_optimizer = {1e-3f, 0.9f, 0.999f, 1e-8f, 0.0f};
+  nn::AdamSettings critic_optimizer = {1e-3f, 0.9f, 0.999f, 1e-8f, 0.0f};
+  // Discount per environment step; an n-step transition bootstraps with gamma^n.
+  float gamma = 0.99f;
+  // Soft target update rate: target = (1 - tau) target + tau online.
+  float tau = 0.005f;
+  // Minibatch size of each update (the paper: 256).
+  int batch_size = 256;
+  // Horizon of the n-step adder that feeds the replay (1 = plain one-step DDPG). The
+  // learner itself reads n from each transition; this is for the code building adders.
+  int n_step = 1;
+  // TD3 (Fujimoto et al. 2018): two critics, the target takes their minimum.
+  bool twin_critics = false;
+  // TD3 target policy smoothing: N(0, std) noise clipped to +-clip added to the target
+  // action (in action units); std 0 disables it.
+  float target_noise_std = 0.0f;
+  float target_noise_clip = 0.5f;
+  // Update the actor and the targets every actor_delay critic updates (TD3: 2).
+  int actor_delay = 1;
+  // Rescale each network's gradient to this global L2 norm when above it; 0: off.
+  float max_grad_norm = 0.0f;
+  // Replay ring; its obs/action dims are overwritten from the fields above.
+  ReplaySettings replay;
+  // Shrink replay.capacity to what fits in replay.max_memory_fraction of MemAvailable
+  // instead of refusing ("as large as the machine allows").
+  bool fit_replay_to_memory = false;
+  // Seed of every random stream (initialisation, sampling, target noise).
+  std::uint64_t seed = 1;
+};
+
+// "paper": exactly the paper's DDPG (actor 4x400, critic 2x400, lr 1e-4 / 1e-3, gamma
+// 0.99, batch 256, tau 1e-3, replay 1e8 shrunk to fit the machine). "default": smaller
+// networks, faster targets and TD3's fixes, meant to learn quickly on two cores.
+std::optional<LearnerSettings> Preset(std::string_view name);
+std::vector<std::string> PresetNames();
+
+std::string Validate(const LearnerSettings& settings);
+std::string ToText(const LearnerSettings& settings);
+
+}  // namespace softarm::rl
+
+#endif  // SOFTARM_LIBS_RL_LEARNER_SETTINGS_H_

@@ -1,0 +1,138 @@
+#include "libs/rl/update_benchmark.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <vector>
+
+#include "libs/nn/gemm.h"
+#include "libs/rl/learner.h"
+
+namespace softarm::rl {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+std::string Join(const std::vector<int>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i > 0) out += ',';
+    out += std::to_string(v[i]);
+  }
+  return out;
+}
+
+// GFLOPS of repeated C = op(A) op(B) at one shape on this thread.
+double TimeSgemm(nn::Trans ta, nn::Trans tb, int m, int n, int k, double seconds) {
+  std::vector<float> a(static_cast<std::size_t>(m) * k, 0.5f), b(static_cast<std::size_t>(k) * n, 0.25f),
+      c(static_cast<std::size_t>(m) * n, 0.0f);
+  const int lda = ta == nn::Trans::kNo ? m : k;
+  const int ldb = tb == nn::Trans::kNo ? k : n;
+  for (int i = 0; i < 3; ++i) nn::Gemm(ta, tb, m, n, k, 1.0f, a.data(), lda, b.data(), ldb, 0.0f, c.data(), m);
+  std::int64_t calls = 0;
+  const Clock::time_point start = Clock::now();
+  double elapsed = 0.0;
+  do {
+    for (int i = 0; i < 10; ++i) {
+      nn::Gemm(ta, tb, m, n, k, 1.0f, a.data(), lda, b.data(), ldb, 0.0f, c.data(), m);
+    }
+    calls += 10;
+    elapsed = Seconds(start);
+  } while (elapsed < seconds);
+  return 2.0 * m * n * k * static_cast<double>(calls) / elapsed * 1e-9;
+}
+
+}  // namespace
+
+int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out) {
+  std::optional<LearnerSettings> preset = Preset(options.preset);
+  if (!preset) {
+    out << "error: unknown preset '" << options.preset << "' (paper, default)\n";
+    return 2;
+  }
+  if (options.seconds <= 0.0 || options.batch < 0) {
+    out << "error: --seconds must be > 0 and --batch >= 0\n";
+    return 2;
+  }
+  nn::SetBlasThreads(1);
+  LearnerSettings settings = *preset;
+  if (options.batch > 0) settings.batch_size = options.batch;
+  settings.seed = options.seed;
+  settings.fit_replay_to_memory = false;
+  settings.replay.capacity = 1 << 16;
+  Learner learner(settings);
+
+  Rng rng(options.seed);
+  std::vector<float> obs(static_cast<std::size_t>(settings.obs_dim)), next_obs(obs.size()),
+      action(static_cast<std::size_t>(settings.action_dim));
+  for (std::int64_t i = 0; i < settings.replay.capacity; ++i) {
+    for (float& x : obs) x = static_cast<float>(rng.Normal());
+    for (float& x : next_obs) x = static_cast<float>(rng.Normal());
+    for (float& x : action) x = static_cast<float>(2.0 * rng.Uniform01() - 1.0);
+    TransitionView t{obs, action, static_cast<float>(rng.Normal()), next_obs, false,
+                     settings.n_step};
+    learner.replay().Add(t);
+  }
+  Batch batch = learner.MakeBatch();
+  // The actor step runs every actor_delay updates, so count over a whole cycle.
+  const std::uint64_t flops_before = nn::GemmFlopsThisThread();
+  for (int i = 0; i < settings.actor_delay; ++i) learner.Step(&batch);
+  const double flops_per_update =
+      static_cast<double>(nn::GemmFlopsThisThread() - flops_before) / settings.actor_delay;
+  for (int i = 0; i < 10; ++i) learner.Step(&batch);
+
+  std::int64_t updates = 0;
+  const Clock::time_point start = Clock::now();
+  double elapsed = 0.0;
+  do {
+    for (int i = 0; i < settings.actor_delay; ++i) learner.Step(&batch);
+    updates += settings.actor_delay;
+    elapsed = Seconds(start);
+  } while (elapsed < options.seconds);
+  const double updates_per_s = static_cast<double>(updates) / elapsed;
+  const double gflops = updates_per_s * flops_per_update * 1e-9;
+
+  const int b = settings.batch_size;
+  const int w = std::max(settings.actor_hidden.empty() ? 1 : settings.actor_hidden.front(),
+                         settings.critic_hidden.empty() ? 1 : settings.critic_hidden.front());
+  struct Shape {
+    const char* name;
+    nn::Trans ta, tb;
+    int m, n, k;
+  };
+  // The update's three big products: forward (W x), input gradient (W^T delta) and
+  // weight gradient (delta x^T).
+  const Shape shapes[] = {{"nn", nn::Trans::kNo, nn::Trans::kNo, w, b, w},
+                          {"tn", nn::Trans::kYes, nn::Trans::kNo, w, b, w},
+                          {"nt", nn::Trans::kNo, nn::Trans::kYes, w, w, b}};
+  double best = 0.0;
+  out << "preset=" << options.preset << "\n"
+      << "blas=" << nn::BlasBackendName() << "\n"
+      << "openblas_core=" << nn::BlasCoreName() << "\n"
+      << "threads=1\n"
+      << "batch=" << b << "\n"
+      << "actor=" << Join(settings.actor_hidden) << "\n"
+      << "critic=" << Join(settings.critic_hidden) << "\n"
+      << "twin_critics=" << (settings.twin_critics ? 1 : 0) << "\n"
+      << "actor_delay=" << settings.actor_delay << "\n"
+      << "flops_per_update=" << static_cast<std::uint64_t>(flops_per_update) << "\n"
+      << "updates=" << updates << "\n"
+      << "seconds=" << elapsed << "\n"
+      << "updates_per_s=" << updates_per_s << "\n"
+      << "gflops=" << gflops << "\n"
+      << "skipped_updates=" << learner.stats().skipped_updates << "\n";
+  for (const Shape& s : shapes) {
+    const double g = TimeSgemm(s.ta, s.tb, s.m, s.n, s.k, options.roofline_seconds);
+    best = std::max(best, g);
+    out << "sgemm_" << s.name << "_" << s.m << "x" << s.n << "x" << s.k << "_gflops=" << g << "\n";
+  }
+  out << "sgemm_gflops=" << best << "\n"
+      << "roofline_fraction=" << (best > 0.0 ? gflops / best : 0.0) << "\n";
+  return 0;
+}
+
+}  // namespace softarm::rl

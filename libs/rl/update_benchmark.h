@@ -1,0 +1,36 @@
+// `softarm bench update`: DDPG update throughput on one thread, against this machine's
+// single-thread sgemm roofline measured in the same run.
+//
+// Contract: RunUpdateBenchmark() pins BLAS to one thread, builds a learner from the
+// preset (replay shrunk to a small ring of random transitions: only the update is
+// timed), warms up, then runs Step() (sample + update) for `seconds` and prints
+// key=value lines to `out`: preset, blas, openblas_core, batch, flops_per_update (counted
+// from the GEMMs actually issued), updates_per_s, gflops, sgemm_<shape>_gflops for the
+// update's typical shapes, sgemm_gflops (the best of them) and roofline_fraction. Blocks
+// for about seconds + 3 s. Returns 0, or 2 with a message on `out` for an unknown preset
+// or bad option.
+#ifndef SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
+#define SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
+
+#include <ostream>
+#include <string>
+
+namespace softarm::rl {
+
+struct UpdateBenchmarkOptions {
+  // Learner preset: "paper" or "default".
+  std::string preset = "paper";
+  // Seconds of timed updates (after warm-up).
+  double seconds = 10.0;
+  // Minibatch size; 0 keeps the preset's.
+  int batch = 256;
+  // Seconds spent timing each sgemm shape of the roofline.
+  double roofline_seconds = 0.7;
+  std::uint64_t seed = 1;
+};
+
+int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out);
+
+}  // namespace softarm::rl
+
+#endif  // SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
