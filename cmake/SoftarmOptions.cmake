@@ -10,11 +10,19 @@ endif()
 # from third parties, whose warnings we do not own).
 function(softarm_target_settings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic
-                         -Wno-missing-field-initializers)
+                         -Wno-missing-field-initializers
+                         # We never read errno after math calls; without this sqrt()
+                         # counts as a memory write and blocks vectorisation.
+                         -fno-math-errno
+                         # Nor FP exception flags: lets branches over FP math if-convert.
+                         # Neither option changes any computed value.
+                         -fno-trapping-math)
   if(SOFTARM_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
   if(SOFTARM_NATIVE)
+    # Keep GCC's default vector width for the CPU: on this EPYC (znver1) forcing
+    # 256-bit vectors made the env step 25% slower.
     target_compile_options(${target} PRIVATE -march=native)
   endif()
 endfunction()

@@ -2,3 +2,4 @@
 add_subdirectory(util)
 add_subdirectory(arm)
 add_subdirectory(env)
+add_subdirectory(cli)

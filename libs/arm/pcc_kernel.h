@@ -39,6 +39,8 @@ template <typename T>
 inline void ArcFunctions(const T& u, T* f, T* g) {
   T fa = T(kFCoeff[kSeriesTerms - 1]);
   T ga = T(kGCoeff[kSeriesTerms - 1]);
+  // Unrolled so that batch loops over envs stay free of inner loops and vectorise.
+#pragma GCC unroll 32
   for (int k = kSeriesTerms - 2; k >= 0; --k) {
     fa = fa * u + kFCoeff[k];
     ga = ga * u + kGCoeff[k];

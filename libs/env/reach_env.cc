@@ -5,7 +5,6 @@
 #include <stdexcept>
 
 #include "libs/arm/pcc_kernel.h"
-#include "libs/env/reward.h"
 
 namespace softarm::env {
 
@@ -26,6 +25,59 @@ Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& regio
 }
 
 namespace {
+
+struct KernelConstants {
+  double chamber_radius;
+  double connector;
+  RewardSettings reward;
+  double max_increment_mm;
+  int max_steps;
+  bool terminate_on_success;
+};
+
+// The arithmetic of one step for every env, over contiguous structure-of-arrays rows.
+// A separate function because GCC honours __restrict on parameters, which is what lets
+// it vectorise this loop (four envs per AVX2 instruction).
+void StepKernel(size_t n, const double* __restrict len, const float* __restrict act,
+                const double* __restrict target, double* __restrict tip,
+                double* __restrict dist_out, float* __restrict reward_out,
+                uint8_t* __restrict term_out, uint8_t* __restrict trunc_out,
+                int* __restrict steps, const KernelConstants k) {
+  const RewardSettings& rs = k.reward;
+  const double eps2 = rs.success_threshold_mm * rs.success_threshold_mm;
+  const double action_coeff_mm = rs.action_coeff * k.max_increment_mm;
+  const uint8_t stop_on_success = k.terminate_on_success;
+  for (size_t i = 0; i < n; ++i) {
+    const double l[arm::kNumChambers] = {len[i],         len[n + i],     len[2 * n + i],
+                                         len[3 * n + i], len[4 * n + i], len[5 * n + i]};
+    double p[3];
+    arm::kernel::Tip(l, k.chamber_radius, k.connector, p);
+    const double ex = target[i] - p[0];
+    const double ey = target[n + i] - p[1];
+    const double ez = target[2 * n + i] - p[2];
+    tip[i] = p[0];
+    tip[n + i] = p[1];
+    tip[2 * n + i] = p[2];
+    const double action_l1 = std::abs(act[i]) + std::abs(act[n + i]) + std::abs(act[2 * n + i]) +
+                             std::abs(act[3 * n + i]) + std::abs(act[4 * n + i]) +
+                             std::abs(act[5 * n + i]);
+    const double d2 = ex * ex + ey * ey + ez * ez;
+    const double dist = std::sqrt(d2);
+    // Eq. (1), as ComputeReward() in reward.h (a test keeps the two equal).
+    const bool success = d2 <= eps2;
+    const double miss = -rs.distance_coeff * dist -
+                        rs.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
+    dist_out[i] = dist;
+    reward_out[i] =
+        static_cast<float>((success ? rs.success_reward : miss) - action_coeff_mm * action_l1);
+    const int count = steps[i] + 1;
+    steps[i] = count;
+    // Bitwise, not short-circuit, operators keep the loop free of branches.
+    const uint8_t term = stop_on_success & static_cast<uint8_t>(success);
+    term_out[i] = term;
+    trunc_out[i] = static_cast<uint8_t>(term ^ 1u) & static_cast<uint8_t>(count >= k.max_steps);
+  }
+}
 
 const EnvSettings& Checked(const EnvSettings& settings) {
   if (auto error = settings.Validate()) throw std::invalid_argument(*error);
@@ -109,50 +161,44 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
   const double lo = settings_.arm.min_length_mm;
   const double hi = settings_.arm.max_length_mm;
   const double inc = settings_.max_increment_mm;
-  const double d = settings_.arm.chamber_radius_mm;
-  const double c = settings_.arm.connector_mm;
   const double scale = settings_.observation.error_scale;
-  const RewardSettings& rs = settings_.reward;
-  const int max_steps = settings_.max_steps;
-  const bool stop_on_success = settings_.terminate_on_success;
+
+  // Three passes so that the middle one, all the arithmetic, is a branch-free loop over
+  // contiguous arrays that the compiler vectorises; the outer two only transpose between
+  // the row-major actions/observations and the structure of arrays.
+  const float* __restrict in = actions.data();
+  float* __restrict act = prev_action_.data();
+  double* __restrict len = lengths_.data();
   uint64_t nonfinite = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const float* a = &actions[i * kActionDim];
-    float act[kActionDim];
-    double act_mm[kActionDim];
-    double l[arm::kNumChambers];
-    for (int k = 0; k < kActionDim; ++k) {
-      const bool finite = std::isfinite(a[k]);
+  for (int k = 0; k < kActionDim; ++k) {
+    for (size_t i = 0; i < n; ++i) {
+      const float a = in[i * kActionDim + k];
+      const bool finite = (a - a) == 0.0f;  // false for NaN and +-inf, without branches
       nonfinite += !finite;
-      act[k] = finite ? std::clamp(a[k], -1.0f, 1.0f) : 0.0f;
-      act_mm[k] = static_cast<double>(act[k]) * inc;
-      l[k] = std::clamp(lengths_[k * n + i] + act_mm[k], lo, hi);
-      lengths_[k * n + i] = l[k];
-      prev_action_[k * n + i] = act[k];
+      const float clipped = std::min(1.0f, std::max(-1.0f, finite ? a : 0.0f));
+      act[k * n + i] = clipped;
+      len[k * n + i] = std::min(hi, std::max(lo, len[k * n + i] + clipped * inc));
     }
-    double tip[3];
-    arm::kernel::Tip(l, d, c, tip);
-    const double ex = target_[i] - tip[0];
-    const double ey = target_[n + i] - tip[1];
-    const double ez = target_[2 * n + i] - tip[2];
-    tip_[i] = tip[0];
-    tip_[n + i] = tip[1];
-    tip_[2 * n + i] = tip[2];
-    const RewardResult r = ComputeReward(rs, ex, ey, ez, act_mm);
-    distance_[i] = std::sqrt(ex * ex + ey * ey + ez * ez);
-    reward_[i] = static_cast<float>(r.reward);
-    const int steps = ++steps_[i];
-    const bool term = stop_on_success && r.success;
-    terminated_[i] = term;
-    truncated_[i] = !term && steps >= max_steps;
-    float* next = &next_obs_[i * kObsDim];
-    float* now = &obs_[i * kObsDim];
-    next[0] = now[0] = static_cast<float>(ex * scale);
-    next[1] = now[1] = static_cast<float>(ey * scale);
-    next[2] = now[2] = static_cast<float>(ez * scale);
-    for (int k = 0; k < kActionDim; ++k) next[3 + k] = now[3 + k] = act[k];
   }
   nonfinite_actions_ += nonfinite;
+
+  StepKernel(n, lengths_.data(), prev_action_.data(), target_.data(), tip_.data(),
+             distance_.data(), reward_.data(), terminated_.data(), truncated_.data(),
+             steps_.data(), KernelConstants{settings_.arm.chamber_radius_mm,
+                                            settings_.arm.connector_mm, settings_.reward,
+                                            settings_.max_increment_mm, settings_.max_steps,
+                                            settings_.terminate_on_success});
+
+  const double* target = target_.data();
+  const double* tip = tip_.data();
+  float* __restrict next = next_obs_.data();
+  float* __restrict now = obs_.data();
+  for (size_t i = 0; i < n; ++i) {
+    float row[kObsDim];
+    for (int k = 0; k < 3; ++k) row[k] = static_cast<float>((target[k * n + i] - tip[k * n + i]) * scale);
+    for (int k = 0; k < kActionDim; ++k) row[3 + k] = act[k * n + i];
+    for (int k = 0; k < kObsDim; ++k) next[i * kObsDim + k] = now[i * kObsDim + k] = row[k];
+  }
 }
 
 int BatchedReachEnv::ResetFinished() {

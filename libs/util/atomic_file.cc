@@ -24,7 +24,10 @@ bool WriteFileAtomically(const std::string& path, std::string_view contents,
   std::filesystem::path target(path);
   std::filesystem::path dir = target.parent_path();
   if (dir.empty()) dir = ".";
-  std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
+  // Built by appends: GCC 12 raises a false -Wrestrict on "." + std::string&&.
+  std::string name = ".";
+  name.append(target.filename().string()).append(".tmp.XXXXXX");
+  std::string tmpl = (dir / name).string();
   int fd = ::mkstemp(tmpl.data());
   if (fd < 0) return Fail(error, "create temporary file in " + dir.string());
   const char* data = contents.data();

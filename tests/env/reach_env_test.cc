@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -30,6 +31,34 @@ TEST(RewardTest, SuccessBranchMatchesHandComputedValue) {
   const RewardResult just_out = ComputeReward(s, 3.0, 4.0001, 0.0, action);
   EXPECT_FALSE(just_out.success);
   EXPECT_LT(just_out.reward, 0.0);
+}
+
+TEST(ReachEnvTest, BatchedRewardEqualsTheRewardFunction) {
+  EnvSettings settings;
+  settings.max_increment_mm = 0.7;  // so that the mm scaling of the action term shows
+  BatchedReachEnv env(settings, 32, 3);
+  SplitMix64 rng(5);
+  std::vector<float> actions(32 * 6);
+  int successes = 0;
+  for (int step = 0; step < 300; ++step) {
+    for (float& a : actions) a = static_cast<float>(rng.Uniform() * 2.4 - 1.2);
+    if (step % 7 == 0) {
+      for (int e = 0; e < 32; e += 3) env.Reset(e, env.tip(e) + Eigen::Vector3d(0.5, 0, 0));
+    }
+    env.Step(actions);
+    for (int e = 0; e < 32; ++e) {
+      const Eigen::Vector3d err = env.target(e) - env.tip(e);
+      double act_mm[6];
+      for (int k = 0; k < 6; ++k) act_mm[k] = std::clamp(actions[e * 6 + k], -1.0f, 1.0f) * 0.7;
+      const RewardResult r = ComputeReward(settings.reward, err.x(), err.y(), err.z(), act_mm);
+      EXPECT_NEAR(env.rewards()[e], r.reward, 1e-4 * std::max(1.0, std::abs(r.reward)));
+      EXPECT_EQ(env.terminated()[e] != 0, r.success);
+      EXPECT_NEAR(env.distances()[e], err.norm(), 1e-9);
+      successes += r.success;
+    }
+    env.ResetFinished();
+  }
+  EXPECT_GT(successes, 0);  // both branches were exercised
 }
 
 TEST(ReachEnvTest, ObservationIsScaledErrorAndPreviousAction) {

@@ -1,0 +1,10 @@
+# Floor 5: the `softarm` CLI (launch, supervise, watch, pull, play, bench). Holds no
+# training logic of its own: every command is a thin layer over the libraries.
+add_executable(softarm
+  main.cc
+  cli_app.cc
+  arm_commands.cc
+  bench_env_command.cc
+)
+target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util)
+softarm_target_settings(softarm)

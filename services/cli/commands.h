@@ -1,0 +1,22 @@
+// The subcommands of the `softarm` CLI. Each takes the arguments after its own name and
+// returns the process exit code: 0 success, 1 the command ran but failed (for example an
+// unreachable target), 2 usage or configuration error. Each prints its own --help.
+#ifndef SOFTARM_SERVICES_CLI_COMMANDS_H_
+#define SOFTARM_SERVICES_CLI_COMMANDS_H_
+
+#include <span>
+#include <string>
+
+namespace softarm::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+
+int RunFkCommand(std::span<const std::string> args);
+int RunIkCommand(std::span<const std::string> args);
+int RunBenchEnvCommand(std::span<const std::string> args);
+
+}  // namespace softarm::cli
+
+#endif  // SOFTARM_SERVICES_CLI_COMMANDS_H_

@@ -1,0 +1,4 @@
+# Black-box tests of the `softarm` binary.
+softarm_test(NAME cli_test SOURCES cli_test.cc)
+target_compile_definitions(cli_test PRIVATE SOFTARM_BIN="$<TARGET_FILE:softarm>")
+add_dependencies(cli_test softarm)

@@ -1,0 +1,1 @@
+softarm_test(NAME util_test SOURCES util_test.cc DEPS softarm::util)
