@@ -2,4 +2,6 @@
 add_subdirectory(util)
 add_subdirectory(arm)
 add_subdirectory(env)
+add_subdirectory(eval)
+add_subdirectory(transport)
 add_subdirectory(cli)

@@ -1,0 +1,219 @@
+#include "libs/eval/evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "libs/arm/ik.h"
+
+namespace softarm::eval {
+namespace {
+
+// The evaluation runs with the training settings except that reaching does not end
+// the episode and no time limit intervenes.
+env::EnvSettings EvalEnvSettings(const env::EnvSettings& base, int steps) {
+  env::EnvSettings s = base;
+  s.terminate_on_success = false;
+  s.max_steps = std::max(steps + 1, 1);
+  return s;
+}
+
+struct Run {
+  std::vector<std::vector<double>> errors;  // [task][step]
+  std::vector<std::vector<StepTrace>> traces;
+};
+
+// Steps `num_tasks` envs together; target_at(task, step) gives each step's target.
+Run RunBatch(const env::EnvSettings& settings, int num_tasks, int steps,
+             const std::function<Eigen::Vector3d(int, int)>& target_at,
+             const Controller& controller, bool keep_traces) {
+  env::BatchedReachEnv batch(EvalEnvSettings(settings, steps), num_tasks, 1);
+  for (int t = 0; t < num_tasks; ++t) batch.Reset(t, target_at(t, 0));
+  Run run;
+  run.errors.assign(num_tasks, std::vector<double>(steps));
+  run.traces.resize(num_tasks);
+  std::vector<float> actions(static_cast<size_t>(num_tasks) * env::kActionDim);
+  for (int step = 0; step < steps; ++step) {
+    controller(batch, actions);
+    batch.Step(actions);
+    for (int t = 0; t < num_tasks; ++t) {
+      run.errors[t][step] = batch.distances()[t];
+      if (keep_traces) {
+        run.traces[t].push_back(
+            {batch.lengths(t), batch.tip(t), batch.target(t), batch.distances()[t]});
+      }
+      if (step + 1 < steps) batch.SetTarget(t, target_at(t, step + 1));
+    }
+  }
+  return run;
+}
+
+TaskResult PositionResult(const std::string& name, const std::vector<double>& err,
+                          int window, double threshold) {
+  TaskResult r;
+  r.name = name;
+  const int steps = static_cast<int>(err.size());
+  for (int s = 0; s < steps; ++s) {
+    if (err[s] <= threshold) {
+      r.steps_to_reach = s + 1;
+      break;
+    }
+  }
+  r.final_error_mm = err.back();
+  const int w = std::clamp(window, 1, steps);
+  double sum = 0;
+  for (int s = steps - w; s < steps; ++s) sum += err[s];
+  r.steady_state_error_mm = sum / w;
+  // Success needs reaching before the window and staying within the threshold on
+  // average through it: a policy that only passes through the target does not count.
+  r.success = r.steps_to_reach > 0 && r.steps_to_reach <= steps - w &&
+              r.steady_state_error_mm <= threshold;
+  return r;
+}
+
+TaskResult TrackingResult(const env::Trajectory& trajectory, const std::vector<double>& err) {
+  TaskResult r;
+  r.name = trajectory.name();
+  r.tracking = true;
+  r.final_error_mm = err.back();
+  double sum = 0, worst = 0;
+  int count = 0;
+  for (size_t s = trajectory.settle_steps(); s < err.size(); ++s) {
+    sum += err[s];
+    worst = std::max(worst, err[s]);
+    ++count;
+  }
+  r.mean_error_mm = count ? sum / count : 0;
+  r.max_error_mm = worst;
+  r.success = true;
+  return r;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (v[hi] - v[lo]) * (pos - lo);
+}
+
+}  // namespace
+
+EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& settings,
+                    const Controller& controller) {
+  const arm::PccModel model(env_settings.arm);
+  std::vector<env::PositionTask> positions = env::PaperPositionTasks();
+  for (auto& t : env::HeldOutPositionTasks(model, env_settings.task_region,
+                                           settings.heldout_count, settings.heldout_seed)) {
+    positions.push_back(std::move(t));
+  }
+  const double threshold = env_settings.reward.success_threshold_mm;
+  EvalReport report;
+  {
+    Run run = RunBatch(
+        env_settings, static_cast<int>(positions.size()), settings.position_steps,
+        [&](int t, int) { return positions[t].target; }, controller, settings.keep_traces);
+    for (size_t t = 0; t < positions.size(); ++t) {
+      TaskResult r = PositionResult(positions[t].name, run.errors[t],
+                                    settings.steady_state_window, threshold);
+      r.trace = std::move(run.traces[t]);
+      report.tasks.push_back(std::move(r));
+    }
+  }
+  std::vector<env::Trajectory> trajectories =
+      settings.include_curves
+          ? env::StandardTrajectories(settings.tracking_speed_mm_per_step, settings.settle_steps)
+          : env::PaperTrajectories(settings.tracking_speed_mm_per_step, settings.settle_steps);
+  int longest = 0;
+  for (const auto& t : trajectories) longest = std::max(longest, t.num_steps());
+  {
+    Run run = RunBatch(
+        env_settings, static_cast<int>(trajectories.size()), longest,
+        [&](int t, int step) { return trajectories[t].TargetAt(step); }, controller,
+        settings.keep_traces);
+    for (size_t t = 0; t < trajectories.size(); ++t) {
+      // Each trajectory is scored over its own length only.
+      run.errors[t].resize(trajectories[t].num_steps());
+      if (settings.keep_traces) run.traces[t].resize(trajectories[t].num_steps());
+      TaskResult r = TrackingResult(trajectories[t], run.errors[t]);
+      r.trace = std::move(run.traces[t]);
+      report.tasks.push_back(std::move(r));
+    }
+  }
+
+  std::vector<double> steady;
+  int successes = 0, positions_count = 0, reached = 0;
+  double reach_steps = 0, tracking_sum = 0, tracking_max = 0;
+  int tracking_count = 0;
+  bool bars = true;
+  for (const TaskResult& r : report.tasks) {
+    if (r.tracking) {
+      tracking_sum += r.mean_error_mm;
+      tracking_max = std::max(tracking_max, r.max_error_mm);
+      ++tracking_count;
+      bars = bars && r.max_error_mm <= 5.0;
+    } else {
+      ++positions_count;
+      successes += r.success;
+      steady.push_back(r.steady_state_error_mm);
+      if (r.steps_to_reach > 0) {
+        ++reached;
+        reach_steps += r.steps_to_reach;
+      }
+      bars = bars && r.success && r.steady_state_error_mm <= 3.0;
+    }
+  }
+  report.position_success_rate = positions_count ? double(successes) / positions_count : 0;
+  double ss_sum = 0;
+  for (double v : steady) ss_sum += v;
+  report.steady_state_mean_mm = steady.empty() ? 0 : ss_sum / steady.size();
+  report.steady_state_p95_mm = Percentile(steady, 0.95);
+  report.steady_state_max_mm = steady.empty() ? 0 : *std::max_element(steady.begin(), steady.end());
+  report.tracking_mean_mm = tracking_count ? tracking_sum / tracking_count : 0;
+  report.tracking_max_mm = tracking_max;
+  report.mean_steps_to_reach = reached ? reach_steps / reached : 0;
+  report.score = 100.0 * report.position_success_rate - report.steady_state_mean_mm -
+                 report.tracking_mean_mm;
+  if (!std::isfinite(report.score)) report.score = -std::numeric_limits<double>::infinity();
+  report.meets_paper_bars = bars;
+  return report;
+}
+
+TaskResult RunTrajectory(const env::EnvSettings& env_settings, const env::Trajectory& trajectory,
+                         const Controller& controller) {
+  Run run = RunBatch(
+      env_settings, 1, trajectory.num_steps(),
+      [&](int, int step) { return trajectory.TargetAt(step); }, controller, true);
+  TaskResult r = TrackingResult(trajectory, run.errors[0]);
+  r.trace = std::move(run.traces[0]);
+  return r;
+}
+
+TaskResult RunPosition(const env::EnvSettings& env_settings, const env::PositionTask& task,
+                       int steps, int steady_state_window, const Controller& controller) {
+  Run run = RunBatch(
+      env_settings, 1, steps, [&](int, int) { return task.target; }, controller, true);
+  TaskResult r = PositionResult(task.name, run.errors[0], steady_state_window,
+                                env_settings.reward.success_threshold_mm);
+  r.trace = std::move(run.traces[0]);
+  return r;
+}
+
+Controller IkBaselineController(const arm::PccModel& model, double max_increment_mm) {
+  auto owned = std::make_shared<arm::PccModel>(model);
+  // The controller outputs mm; actions are in units of max_increment_mm.
+  return [owned, max_increment_mm](const env::BatchedReachEnv& env, std::span<float> actions) {
+    const arm::IkController controller(*owned, max_increment_mm);
+    for (int e = 0; e < env.num_envs(); ++e) {
+      const arm::Lengths inc = controller.Act(env.lengths(e), env.target(e));
+      for (int k = 0; k < env::kActionDim; ++k) {
+        actions[static_cast<size_t>(e) * env::kActionDim + k] =
+            static_cast<float>(inc[k] / max_increment_mm);
+      }
+    }
+  };
+}
+
+}  // namespace softarm::eval

@@ -1,0 +1,107 @@
+// The evaluation suite: scores a controller on position tasks (the paper's two targets and
+// a seeded held-out set) and tracking tasks (the paper's two lines, a circle and a helix),
+// without exploration noise, and condenses the results into one documented score.
+//
+// Protocol. Position: the arm starts straight; the controller runs for position_steps
+// steps even after reaching (the episode does not end on success). success = the tip came
+// within success_threshold_mm; steps_to_reach = first such step; steady-state error = mean
+// distance over the last steady_state_window steps, which must all come after reaching
+// (else the task counts as failed). Tracking: the target moves along the trajectory, one
+// point per step; the error of step t is |tip after action t - target(t)|; mean and max
+// are taken after the settle period.
+//
+// Score (higher is better): 100 * position success rate - mean steady-state error (mm)
+// - mean tracking error (mm), where a failed position task contributes its final-window
+// mean error. It ranks success first (one task in 20 is worth 5 points) and then
+// precision of holding and tracking.
+//
+// Contract: deterministic for a deterministic controller; single-threaded; allocates its
+// traces. The controller is called once per step for a whole batch of environments.
+#ifndef SOFTARM_LIBS_EVAL_EVALUATION_H_
+#define SOFTARM_LIBS_EVAL_EVALUATION_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "libs/arm/pcc_model.h"
+#include "libs/env/env_settings.h"
+#include "libs/env/reach_env.h"
+#include "libs/env/tasks.h"
+
+namespace softarm::eval {
+
+// Fills `actions` (num_envs x 6, row-major, in [-1, 1]) for the envs' current state. An RL
+// policy reads env.observations(); the IK baseline reads lengths and targets.
+using Controller = std::function<void(const env::BatchedReachEnv& env, std::span<float> actions)>;
+
+struct EvalSettings {
+  // Steps each position task runs (the policy keeps running after reaching).
+  int position_steps = 200;
+  // Steady-state error is the mean over this many final steps.
+  int steady_state_window = 50;
+  // Size and seed of the held-out position set (never the training stream).
+  int heldout_count = 20;
+  std::uint64_t heldout_seed = 20261212;
+  // Tracking speed (mm per step) and settle period at each trajectory's start.
+  double tracking_speed_mm_per_step = env::kDefaultTrackingSpeed;
+  int settle_steps = env::kDefaultSettleSteps;
+  // Also run the circle and helix, not only the paper's lines.
+  bool include_curves = true;
+  // Keep per-step traces (for plots and `play`); off saves memory in the evaluator.
+  bool keep_traces = true;
+};
+
+struct StepTrace {
+  arm::Lengths lengths;
+  Eigen::Vector3d tip;
+  Eigen::Vector3d target;
+  double error_mm;
+};
+
+struct TaskResult {
+  std::string name;
+  bool tracking = false;
+  bool success = false;           // position: reached and held through the window
+  int steps_to_reach = -1;        // position: first step within the threshold, -1 never
+  double final_error_mm = 0;      // error after the last step
+  double steady_state_error_mm = 0;  // position: mean over the final window
+  double mean_error_mm = 0;       // tracking: after the settle period
+  double max_error_mm = 0;        // tracking: after the settle period
+  std::vector<StepTrace> trace;   // when keep_traces
+};
+
+struct EvalReport {
+  std::vector<TaskResult> tasks;
+  double position_success_rate = 0;
+  double steady_state_mean_mm = 0;
+  double steady_state_p95_mm = 0;
+  double steady_state_max_mm = 0;
+  double tracking_mean_mm = 0;
+  double tracking_max_mm = 0;
+  double mean_steps_to_reach = 0;  // over the tasks that were reached
+  double score = 0;
+  // The paper's bars: every position task within 5 mm with steady-state <= 3 mm, and
+  // every tracking error <= 5 mm.
+  bool meets_paper_bars = false;
+};
+
+EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& settings,
+                    const Controller& controller);
+
+// Runs one tracking trajectory or one position target (for `softarm play`), with traces.
+TaskResult RunTrajectory(const env::EnvSettings& env_settings, const env::Trajectory& trajectory,
+                         const Controller& controller);
+TaskResult RunPosition(const env::EnvSettings& env_settings, const env::PositionTask& task,
+                       int steps, int steady_state_window, const Controller& controller);
+
+// The damped-least-squares IK baseline as a Controller (each step: IK from the current
+// lengths to the current target, increments clipped to one action).
+Controller IkBaselineController(const arm::PccModel& model, double max_increment_mm);
+
+}  // namespace softarm::eval
+
+#endif  // SOFTARM_LIBS_EVAL_EVALUATION_H_

@@ -1,0 +1,1 @@
+softarm_test(NAME eval_test SOURCES evaluation_test.cc DEPS softarm::eval)
