@@ -64,17 +64,17 @@ bool UnframeCheckpoint(std::string_view contents, std::string_view* message,
              " is not known (this build reads " + std::to_string(kCheckpointFormatVersion) + ")";
     return false;
   }
+  const auto stored_crc = Get<std::uint32_t>(contents, 12);
+  const std::uint32_t crc = Crc32(contents.substr(16));
+  if (crc != stored_crc) {
+    *error = "checkpoint is damaged or truncated (CRC32 mismatch)";
+    return false;
+  }
   const auto length = Get<std::uint64_t>(contents, 16);
   if (length > contents.size() - kCheckpointHeaderBytes) {
     *error = "checkpoint is truncated (message length " + std::to_string(length) +
              " exceeds the " + std::to_string(contents.size() - kCheckpointHeaderBytes) +
              " bytes present)";
-    return false;
-  }
-  const auto stored_crc = Get<std::uint32_t>(contents, 12);
-  const std::uint32_t crc = Crc32(contents.substr(16));
-  if (crc != stored_crc) {
-    *error = "checkpoint is damaged or truncated (CRC32 mismatch)";
     return false;
   }
   *message = contents.substr(kCheckpointHeaderBytes, length);

@@ -1,0 +1,85 @@
+#include "libs/nn/network_io.h"
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace softarm::nn {
+namespace {
+
+Mlp MakeActor() {
+  std::mt19937_64 rng(3);
+  Mlp mlp({.input_size = 9, .hidden = {16, 12}, .output_size = 6,
+           .output_activation = Activation::kTanh,
+           .output_scale = std::vector<float>(6, 1.0f), .output_bias = std::vector<float>(6, 0.0f)});
+  mlp.Initialize(rng, 3e-3f);
+  for (float& x : mlp.mutable_params()) x += 1e-7f;  // make the bit patterns irregular
+  return mlp;
+}
+
+TEST(NetworkIoTest, RoundTripIsBitExact) {
+  const Mlp mlp = MakeActor();
+  proto::Network net = MlpToProto(mlp);
+  std::string bytes;
+  ASSERT_TRUE(net.SerializeToString(&bytes));
+  proto::Network parsed;
+  ASSERT_TRUE(parsed.ParseFromString(bytes));
+  Mlp back;
+  std::string error;
+  ASSERT_TRUE(MlpFromProto(parsed, &back, &error)) << error;
+  ASSERT_TRUE(back.SameArchitecture(mlp));
+  ASSERT_EQ(back.num_params(), mlp.num_params());
+  EXPECT_EQ(std::memcmp(back.params().data(), mlp.params().data(), mlp.num_params() * sizeof(float)), 0);
+  EXPECT_EQ(back.output_scale(), mlp.output_scale());
+  EXPECT_EQ(back.output_bias(), mlp.output_bias());
+  EXPECT_EQ(back.layer(2).activation, Activation::kTanh);
+}
+
+void ExpectRefused(const proto::Network& net, const std::string& fragment) {
+  Mlp out;
+  std::string error;
+  EXPECT_FALSE(MlpFromProto(net, &out, &error));
+  EXPECT_NE(error.find(fragment), std::string::npos) << error;
+  EXPECT_EQ(out.num_layers(), 0);
+}
+
+TEST(NetworkIoTest, RefusesUnknownFormatVersion) {
+  proto::Network net = MlpToProto(MakeActor());
+  net.set_format_version(2);
+  ExpectRefused(net, "format_version");
+}
+
+TEST(NetworkIoTest, RefusesInconsistentShapes) {
+  proto::Network net = MlpToProto(MakeActor());
+  net.mutable_layers(1)->set_inputs(15);
+  ExpectRefused(net, "layer 1");
+  net = MlpToProto(MakeActor());
+  net.mutable_layers(0)->mutable_weights()->RemoveLast();
+  ExpectRefused(net, "weights");
+  net = MlpToProto(MakeActor());
+  net.mutable_layers(2)->mutable_biases()->Add(0.0f);
+  ExpectRefused(net, "biases");
+  net = MlpToProto(MakeActor());
+  net.mutable_output_scale()->RemoveLast();
+  ExpectRefused(net, "output scale");
+  net = MlpToProto(MakeActor());
+  net.mutable_layers(0)->set_activation(proto::ACTIVATION_UNSPECIFIED);
+  ExpectRefused(net, "activation");
+  net = MlpToProto(MakeActor());
+  net.set_input_size(0);
+  ExpectRefused(net, "input_size");
+}
+
+TEST(NetworkIoTest, RefusesNonFiniteValues) {
+  proto::Network net = MlpToProto(MakeActor());
+  net.mutable_layers(1)->set_weights(5, std::nanf(""));
+  ExpectRefused(net, "non-finite");
+  net = MlpToProto(MakeActor());
+  net.mutable_layers(0)->set_biases(0, INFINITY);
+  ExpectRefused(net, "non-finite");
+}
+
+}  // namespace
+}  // namespace softarm::nn

@@ -1,0 +1,172 @@
+#include "libs/rl/checkpoint.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "libs/rl/learner.h"
+#include "libs/util/atomic_file.h"
+#include "proto/checkpoint.pb.h"
+#include "tests/rl/learner_test_util.h"
+
+namespace softarm::rl {
+namespace {
+
+using testing::FillReplay;
+using testing::SameLearnerWeights;
+using testing::SmallSettings;
+
+class CheckpointTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("softarm_ckpt_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+    path_ = (dir_ / "learner.ckpt").string();
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  static LearnerSettings Settings() {
+    LearnerSettings s = SmallSettings(21);
+    s.replay.prioritized = true;  // the richest state
+    return s;
+  }
+
+  // A learner with some history and a saved checkpoint of it.
+  void SaveTrained(Learner* learner, OuNoise* noise) {
+    FillReplay(learner, 700, 4);  // wraps the 512-slot ring
+    Batch batch = learner->MakeBatch();
+    for (int i = 0; i < 7; ++i) learner->Step(&batch);
+    for (int i = 0; i < 3; ++i) noise->Sample();
+    std::string error;
+    const OuNoise* exploration[1] = {noise};
+    ASSERT_TRUE(learner->SaveCheckpoint(path_, &error, exploration)) << error;
+  }
+
+  void ExpectRefusedAndUntouched(const std::string& fragment) {
+    Learner fresh(Settings()), reference(Settings());
+    OuNoise noise({}, 2, 6, 5);
+    std::string error;
+    OuNoise* exploration[1] = {&noise};
+    EXPECT_FALSE(fresh.LoadCheckpoint(path_, &error, exploration));
+    EXPECT_NE(error.find(fragment), std::string::npos) << error;
+    EXPECT_TRUE(SameLearnerWeights(fresh, reference));
+    EXPECT_EQ(fresh.replay().size(), 0);
+    EXPECT_EQ(noise.samples(), 0);
+  }
+
+  std::string ReadAll() {
+    std::string error;
+    return *util::ReadFile(path_, &error);
+  }
+  void WriteAll(const std::string& contents) {
+    std::string error;
+    ASSERT_TRUE(util::WriteFileAtomically(path_, contents, &error)) << error;
+  }
+
+  std::filesystem::path dir_;
+  std::string path_;
+};
+
+TEST_F(CheckpointTest, ResumeGivesBitIdenticalSubsequentUpdates) {
+  Learner original(Settings());
+  OuNoise noise({}, 2, 6, 5);
+  SaveTrained(&original, &noise);
+
+  Learner resumed(Settings());
+  OuNoise resumed_noise({}, 2, 6, 999);
+  std::string error;
+  OuNoise* exploration[1] = {&resumed_noise};
+  ASSERT_TRUE(resumed.LoadCheckpoint(path_, &error, exploration)) << error;
+  EXPECT_TRUE(SameLearnerWeights(original, resumed));
+  EXPECT_EQ(resumed.stats().updates, 7);
+  EXPECT_EQ(resumed.replay().size(), 512);
+  EXPECT_EQ(resumed.replay().total_added(), 700);
+
+  Batch a = original.MakeBatch(), b = resumed.MakeBatch();
+  for (int i = 0; i < 9; ++i) {
+    original.Step(&a);
+    resumed.Step(&b);
+    ASSERT_EQ(a.index, b.index) << "update " << i;
+  }
+  EXPECT_TRUE(SameLearnerWeights(original, resumed));
+  EXPECT_EQ(original.actor_optimizer().m(), resumed.actor_optimizer().m());
+  EXPECT_EQ(original.critic_optimizer(1).v(), resumed.critic_optimizer(1).v());
+  for (std::int64_t slot = 0; slot < 512; slot += 31) {
+    EXPECT_EQ(original.replay().priority(slot), resumed.replay().priority(slot));
+  }
+  EXPECT_EQ(noise.Sample(), resumed_noise.Sample());
+}
+
+TEST_F(CheckpointTest, RefusesTruncatedCheckpoint) {
+  Learner learner(Settings());
+  OuNoise noise({}, 2, 6, 5);
+  SaveTrained(&learner, &noise);
+  const std::string full = ReadAll();
+  WriteAll(full.substr(0, full.size() - 100));
+  ExpectRefusedAndUntouched("CRC32");
+  WriteAll(full.substr(0, 10));
+  ExpectRefusedAndUntouched("truncated");
+  WriteAll(full.substr(0, kCheckpointHeaderBytes + 5));
+  ExpectRefusedAndUntouched("truncated");
+}
+
+TEST_F(CheckpointTest, RefusesFlippedByte) {
+  Learner learner(Settings());
+  OuNoise noise({}, 2, 6, 5);
+  SaveTrained(&learner, &noise);
+  const std::string full = ReadAll();
+  for (std::size_t at : {std::size_t{20}, full.size() / 3, full.size() - 1}) {
+    std::string damaged = full;
+    damaged[at] = static_cast<char>(damaged[at] ^ 0x10);
+    WriteAll(damaged);
+    ExpectRefusedAndUntouched("CRC32");
+  }
+}
+
+TEST_F(CheckpointTest, RefusesWrongVersion) {
+  Learner learner(Settings());
+  OuNoise noise({}, 2, 6, 5);
+  SaveTrained(&learner, &noise);
+  std::string full = ReadAll();
+  const std::uint32_t version = kCheckpointFormatVersion + 1;
+  std::memcpy(full.data() + 8, &version, sizeof(version));
+  WriteAll(full);
+  ExpectRefusedAndUntouched("version");
+  // A valid frame around a message of an unknown layout version is refused too.
+  proto::Checkpoint future;
+  future.set_format_version(kCheckpointFormatVersion + 1);
+  WriteAll(FrameCheckpoint(future.SerializeAsString(), 0, [](std::string*) {}));
+  ExpectRefusedAndUntouched("format_version");
+}
+
+TEST_F(CheckpointTest, RefusesIncompatibleLearner) {
+  Learner learner(Settings());
+  OuNoise noise({}, 2, 6, 5);
+  SaveTrained(&learner, &noise);
+  LearnerSettings other = Settings();
+  other.critic_hidden = {16, 16};
+  Learner different(other);
+  std::string error;
+  OuNoise* exploration[1] = {&noise};
+  EXPECT_FALSE(different.LoadCheckpoint(path_, &error, exploration));
+  EXPECT_NE(error.find("architecture"), std::string::npos) << error;
+  EXPECT_FALSE(Learner(Settings()).LoadCheckpoint(path_, &error));  // exploration count
+  EXPECT_NE(error.find("exploration"), std::string::npos) << error;
+}
+
+TEST_F(CheckpointTest, RefusesMissingFile) {
+  Learner learner(Settings());
+  std::string error;
+  EXPECT_FALSE(learner.LoadCheckpoint((dir_ / "absent").string(), &error));
+  EXPECT_FALSE(error.empty());
+}
+
+}  // namespace
+}  // namespace softarm::rl

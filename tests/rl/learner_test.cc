@@ -1,0 +1,190 @@
+#include "libs/rl/learner.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "tests/rl/learner_test_util.h"
+
+namespace softarm::rl {
+namespace {
+
+using testing::FillReplay;
+using testing::SameLearnerWeights;
+using testing::SameParams;
+using testing::SmallSettings;
+
+TEST(LearnerTest, SameSeedGivesBitIdenticalWeights) {
+  for (bool td3 : {false, true}) {
+    LearnerSettings s = SmallSettings(5);
+    s.twin_critics = td3;
+    s.target_noise_std = td3 ? 0.2f : 0.0f;
+    s.actor_delay = td3 ? 2 : 1;
+    s.replay.prioritized = td3;
+    Learner a(s), b(s);
+    FillReplay(&a, 300, 9);
+    FillReplay(&b, 300, 9);
+    Batch ba = a.MakeBatch(), bb = b.MakeBatch();
+    for (int i = 0; i < 25; ++i) {
+      ASSERT_TRUE(a.Step(&ba));
+      ASSERT_TRUE(b.Step(&bb));
+    }
+    EXPECT_TRUE(SameLearnerWeights(a, b)) << "td3=" << td3;
+    EXPECT_EQ(a.stats().updates, 25);
+    EXPECT_EQ(a.stats().skipped_updates, 0);
+    EXPECT_FALSE(SameParams(a.actor(), a.target_actor()));
+
+    s.seed = 6;
+    Learner c(s);
+    FillReplay(&c, 300, 9);
+    Batch bc = c.MakeBatch();
+    for (int i = 0; i < 25; ++i) c.Step(&bc);
+    EXPECT_FALSE(SameParams(a.actor(), c.actor()));
+  }
+}
+
+TEST(LearnerTest, TargetsStartEqualAndTrailByTau) {
+  LearnerSettings s = SmallSettings();
+  s.twin_critics = false;
+  s.actor_delay = 1;
+  s.target_noise_std = 0.0f;
+  s.tau = 0.25f;
+  Learner learner(s);
+  EXPECT_TRUE(SameParams(learner.actor(), learner.target_actor()));
+  EXPECT_TRUE(SameParams(learner.critic(0), learner.target_critic(0)));
+  FillReplay(&learner, 100, 1);
+  const std::vector<float> old_target(learner.target_actor().params().begin(),
+                                      learner.target_actor().params().end());
+  Batch batch = learner.MakeBatch();
+  ASSERT_TRUE(learner.Step(&batch));
+  for (std::size_t i = 0; i < old_target.size(); i += 97) {
+    EXPECT_FLOAT_EQ(learner.target_actor().params()[i],
+                    0.75f * old_target[i] + 0.25f * learner.actor().params()[i]);
+  }
+}
+
+TEST(LearnerTest, DelayedActorUpdatesEveryOtherStep) {
+  LearnerSettings s = SmallSettings();
+  s.actor_delay = 2;
+  Learner learner(s);
+  FillReplay(&learner, 100, 1);
+  Batch batch = learner.MakeBatch();
+  const nn::Mlp initial_target = learner.target_critic(0);
+  const nn::Mlp initial_actor = learner.actor();
+  learner.Step(&batch);
+  EXPECT_FALSE(learner.stats().actor_updated);
+  EXPECT_TRUE(SameParams(initial_target, learner.target_critic(0)));
+  EXPECT_TRUE(SameParams(initial_actor, learner.actor()));
+  EXPECT_FALSE(SameParams(learner.critic(0), learner.target_critic(0)));
+  learner.Step(&batch);
+  EXPECT_TRUE(learner.stats().actor_updated);
+  EXPECT_EQ(learner.stats().actor_updates, 1);
+  EXPECT_EQ(learner.num_critics(), 2);
+}
+
+TEST(LearnerTest, NonFiniteRewardSkipsUpdateAndChangesNothing) {
+  LearnerSettings s = SmallSettings();
+  Learner learner(s), reference(s);
+  FillReplay(&learner, 100, 1);
+  FillReplay(&reference, 100, 1);
+  Batch batch = learner.MakeBatch(), ref_batch = reference.MakeBatch();
+  learner.Step(&batch);
+  reference.Step(&ref_batch);
+  ASSERT_TRUE(learner.Sample(&batch));
+  batch.reward[3] = std::numeric_limits<float>::quiet_NaN();
+  const UpdateStats& stats = learner.Update(batch);
+  EXPECT_TRUE(stats.skipped);
+  EXPECT_EQ(stats.skipped_updates, 1);
+  EXPECT_EQ(stats.updates, 1);
+  EXPECT_TRUE(SameLearnerWeights(learner, reference));
+  EXPECT_EQ(learner.actor_optimizer().step(), reference.actor_optimizer().step());
+  EXPECT_EQ(learner.critic_optimizer(0).m(), reference.critic_optimizer(0).m());
+
+  // A huge finite reward that overflows the squared error also never reaches the weights.
+  ASSERT_TRUE(learner.Sample(&batch));
+  batch.reward.setConstant(3e38f);
+  learner.Update(batch);
+  EXPECT_EQ(learner.stats().skipped_updates, 2);
+  EXPECT_TRUE(SameLearnerWeights(learner, reference));
+  for (float x : learner.ActorProto().layers(0).weights()) ASSERT_TRUE(std::isfinite(x));
+}
+
+TEST(LearnerTest, NonFiniteObservationSkipsUpdate) {
+  Learner learner(SmallSettings());
+  FillReplay(&learner, 100, 1);
+  Batch batch = learner.MakeBatch();
+  ASSERT_TRUE(learner.Sample(&batch));
+  batch.obs(0, 0) = std::numeric_limits<float>::infinity();
+  const std::vector<float> before(learner.critic(0).params().begin(), learner.critic(0).params().end());
+  learner.Update(batch);
+  EXPECT_TRUE(learner.stats().skipped);
+  EXPECT_TRUE(std::equal(before.begin(), before.end(), learner.critic(0).params().begin()));
+}
+
+// A one-step bandit: reward -|a - 0.5|^2 summed over dims, every episode terminal. The
+// actor must move its output to 0.5 in every dimension.
+TEST(LearnerTest, LearnsOneStepBandit) {
+  LearnerSettings s = SmallSettings(3);
+  s.obs_dim = 2;
+  s.action_dim = 2;
+  s.replay.capacity = 2000;
+  s.batch_size = 64;
+  s.actor_optimizer.learning_rate = 3e-3f;
+  Learner learner(s);
+  Rng rng(1);
+  for (int i = 0; i < 2000; ++i) {
+    const float obs[2] = {0.0f, 1.0f};
+    const float a[2] = {static_cast<float>(2 * rng.Uniform01() - 1),
+                        static_cast<float>(2 * rng.Uniform01() - 1)};
+    const float r = -((a[0] - 0.5f) * (a[0] - 0.5f) + (a[1] - 0.5f) * (a[1] - 0.5f));
+    learner.replay().Add({obs, a, r, obs, true, 1});
+  }
+  Batch batch = learner.MakeBatch();
+  for (int i = 0; i < 1500; ++i) learner.Step(&batch);
+  nn::MlpWorkspace ws(learner.actor(), 1);
+  const Eigen::MatrixXf obs = (Eigen::MatrixXf(2, 1) << 0.0f, 1.0f).finished();
+  const nn::ConstMatrixView action = learner.actor().Forward(nn::View(obs), &ws);
+  EXPECT_NEAR(action(0, 0), 0.5f, 0.1f);
+  EXPECT_NEAR(action(1, 0), 0.5f, 0.1f);
+  EXPECT_LT(learner.stats().critic_loss, 0.05f);
+}
+
+TEST(LearnerTest, GradientClippingBoundsTheStep) {
+  LearnerSettings s = SmallSettings();
+  s.max_grad_norm = 1e-3f;
+  Learner learner(s);
+  FillReplay(&learner, 100, 1);
+  Batch batch = learner.MakeBatch();
+  for (int i = 0; i < 4; ++i) learner.Step(&batch);
+  EXPECT_GT(learner.stats().critic_grad_norm, 1e-3f);  // raw norm is reported
+  EXPECT_EQ(learner.stats().skipped_updates, 0);
+}
+
+TEST(LearnerTest, PaperPresetMatchesThePaper) {
+  const LearnerSettings s = *Preset("paper");
+  EXPECT_EQ(s.actor_hidden, (std::vector<int>{400, 400, 400, 400}));
+  EXPECT_EQ(s.critic_hidden, (std::vector<int>{400, 400}));
+  EXPECT_FLOAT_EQ(s.actor_optimizer.learning_rate, 1e-4f);
+  EXPECT_FLOAT_EQ(s.critic_optimizer.learning_rate, 1e-3f);
+  EXPECT_FLOAT_EQ(s.gamma, 0.99f);
+  EXPECT_EQ(s.batch_size, 256);
+  EXPECT_FLOAT_EQ(s.tau, 1e-3f);
+  EXPECT_EQ(s.replay.capacity, 100'000'000);
+  EXPECT_TRUE(s.fit_replay_to_memory);
+  EXPECT_FALSE(s.twin_critics);
+  EXPECT_EQ(s.obs_dim, 9);
+  EXPECT_EQ(s.action_dim, 6);
+  EXPECT_FALSE(Preset("nope").has_value());
+  EXPECT_TRUE(Validate(*Preset("default")).empty());
+}
+
+TEST(LearnerTest, RejectsInvalidSettings) {
+  LearnerSettings s = SmallSettings();
+  s.tau = 0.0f;
+  EXPECT_THROW(Learner{s}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace softarm::rl

@@ -1,0 +1,106 @@
+// Checks that Sample() and Update() make no heap allocation once the learner is built,
+// by interposing malloc and friends (which also catches operator new, Eigen and OpenBLAS).
+// Sanitizer builds replace the allocator themselves, so there the test is skipped.
+#include <dlfcn.h>
+#include <malloc.h>
+
+#include <atomic>
+#include <cstdlib>
+
+#include <gtest/gtest.h>
+
+#include "libs/rl/learner.h"
+#include "tests/rl/learner_test_util.h"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define SOFTARM_COUNT_MALLOC 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SOFTARM_COUNT_MALLOC 0
+#endif
+#endif
+#ifndef SOFTARM_COUNT_MALLOC
+#define SOFTARM_COUNT_MALLOC 1
+#endif
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+void Count() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+#if SOFTARM_COUNT_MALLOC
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void* malloc(size_t n) {
+  Count();
+  return __libc_malloc(n);
+}
+void* calloc(size_t n, size_t size) {
+  Count();
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, size_t n) {
+  Count();
+  return __libc_realloc(p, n);
+}
+void* memalign(size_t alignment, size_t n) {
+  Count();
+  return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(size_t alignment, size_t n) {
+  Count();
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, size_t alignment, size_t n) {
+  Count();
+  *out = __libc_memalign(alignment, n);
+  return *out != nullptr ? 0 : 12;  // ENOMEM
+}
+}
+#endif
+
+namespace softarm::rl {
+namespace {
+
+TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
+  if (!SOFTARM_COUNT_MALLOC) GTEST_SKIP() << "allocator is replaced by a sanitizer";
+  for (bool td3 : {false, true}) {
+    LearnerSettings s = testing::SmallSettings();
+    s.twin_critics = td3;
+    s.replay.prioritized = td3;
+    s.max_grad_norm = 1.0f;
+    Learner learner(s);
+    testing::FillReplay(&learner, 200, 1);
+    Batch batch = learner.MakeBatch();
+    for (int i = 0; i < 3; ++i) learner.Step(&batch);  // warm-up (lazy BLAS buffers)
+    g_allocations = 0;
+    g_counting = true;
+    for (int i = 0; i < 10; ++i) {
+      learner.Step(&batch);
+      batch.reward[0] = std::nanf("");  // the refusal path too
+      learner.Update(batch);
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << "td3=" << td3;
+    EXPECT_EQ(learner.stats().skipped_updates, 10);
+  }
+}
+
+TEST(NoAllocationTest, CounterSeesAllocations) {
+  if (!SOFTARM_COUNT_MALLOC) GTEST_SKIP() << "allocator is replaced by a sanitizer";
+  g_allocations = 0;
+  g_counting = true;
+  auto* p = new std::vector<int>(100);
+  g_counting = false;
+  delete p;
+  EXPECT_GE(g_allocations.load(), 1);
+}
+
+}  // namespace
+}  // namespace softarm::rl
