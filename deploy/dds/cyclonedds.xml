@@ -1,0 +1,45 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Cyclone DDS tuning for softarm (Cyclone DDS 0.10). libs/transport embeds this file at
+  build time and appends a generated fragment for the run's interface, multicast and
+  peer settings (see libs/transport/cyclonedds/cyclone_participant.cc); it also works
+  on its own:  CYCLONEDDS_URI=file://$PWD/deploy/dds/cyclonedds.xml
+  Why each setting (docs/transport.md has the measurements):
+  - MaxMessageSize / FragmentSize: defaults (14720 B / 1344 B) cut a 2 MB weight sample
+    into ~1600 fragments and gave ~25 samples/s at 2 MiB over loopback; 64 KB datagrams
+    with ~62 KB fragments cut it into 34 and gave ~1.7k/s.
+  - Socket buffers: a 2 MB sample arrives as one burst of datagrams; a small receive
+    buffer drops fragments and costs retransmit round trips.
+  - SharedMemory off: iceoryx transport does not interoperate with Fast DDS; all
+    traffic is standard RTPS over UDPv4.
+  - WhcHigh: lets a writer keep several MB unacknowledged before throttling, so bursts
+    of transition batches stream instead of stop-and-wait.
+-->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+    <General>
+      <MaxMessageSize>65500B</MaxMessageSize>
+      <FragmentSize>62000B</FragmentSize>
+    </General>
+    <SharedMemory>
+      <Enable>false</Enable>
+    </SharedMemory>
+    <Internal>
+      <SocketReceiveBufferSize min="default" max="8MB"/>
+      <SocketSendBufferSize min="default" max="8MB"/>
+      <Watermarks>
+        <WhcHigh>8MB</WhcHigh>
+      </Watermarks>
+    </Internal>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <!-- Unicast discovery probes the ports of indices 0..N on every peer; several
+           services and test processes share one host. -->
+      <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
+    </Discovery>
+    <Tracing>
+      <Verbosity>warning</Verbosity>
+      <OutputFile>stderr</OutputFile>
+    </Tracing>
+  </Domain>
+</CycloneDDS>

@@ -1,0 +1,113 @@
+#include "libs/transport/transport.h"
+
+#include <thread>
+
+#include "libs/transport/cyclonedds/cyclone_participant.h"
+#include "libs/transport/fastdds/fastdds_participant.h"
+
+namespace softarm::transport {
+namespace {
+
+bool IsIpv4(std::string_view text) {
+  int parts = 0;
+  std::size_t i = 0;
+  while (i <= text.size()) {
+    std::size_t j = text.find('.', i);
+    if (j == std::string_view::npos) j = text.size();
+    std::string_view part = text.substr(i, j - i);
+    if (part.empty() || part.size() > 3) return false;
+    int value = 0;
+    for (char c : part) {
+      if (c < '0' || c > '9') return false;
+      value = value * 10 + (c - '0');
+    }
+    if (value > 255) return false;
+    ++parts;
+    i = j + 1;
+  }
+  return parts == 4;
+}
+
+template <class CountFn>
+bool PollUntil(std::size_t count, std::chrono::milliseconds timeout, CountFn fn) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (fn() < count) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string_view BackendName(Backend backend) {
+  return backend == Backend::kFastDds ? "fastdds" : "cyclonedds";
+}
+
+std::optional<Backend> ParseBackend(std::string_view name) {
+  if (name == "fastdds") return Backend::kFastDds;
+  if (name == "cyclonedds") return Backend::kCycloneDds;
+  return std::nullopt;
+}
+
+void CheckSettings(const TransportSettings& settings) {
+  // RTPS well-known ports are 7400 + 250 * domain (+ offsets): above 232 they overflow.
+  if (settings.domain_id > 232) {
+    throw TransportError("domain id " + std::to_string(settings.domain_id) +
+                         " out of range 0..232");
+  }
+  if (settings.run_id.empty() || settings.run_id.size() > 64) {
+    throw TransportError("run id must have 1..64 characters");
+  }
+  for (char c : settings.run_id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                    (c >= '0' && c <= '9') || c == '_' || c == '-';
+    if (!ok) {
+      throw TransportError("run id '" + settings.run_id +
+                           "' may hold only letters, digits, '_' and '-'");
+    }
+  }
+  for (const std::string& peer : settings.peers) {
+    if (!IsIpv4(peer)) throw TransportError("peer '" + peer + "' is not an IPv4 address");
+  }
+  // Names go into XML configuration; refuse anything that could break out of it.
+  for (char c : settings.interface_address) {
+    if (c == '<' || c == '>' || c == '"' || c == '&' || c == '\'') {
+      throw TransportError("bad character in interface '" + settings.interface_address + "'");
+    }
+  }
+}
+
+std::string QualifiedTopicName(std::string_view run_id, Topic topic) {
+  std::string name = "softarm_";
+  name += run_id;
+  name += '_';
+  name += TopicBaseName(topic);
+  return name;
+}
+
+bool RawWriter::WaitForMatched(std::size_t count, std::chrono::milliseconds timeout) const {
+  return PollUntil(count, timeout, [this] { return MatchedReaders(); });
+}
+
+bool RawReader::WaitForMatched(std::size_t count, std::chrono::milliseconds timeout) const {
+  return PollUntil(count, timeout, [this] { return MatchedWriters(); });
+}
+
+TopicQos Participant::QosFor(Topic topic) const {
+  TopicQos qos = DefaultQos(topic);
+  const std::size_t ceiling = settings().max_payload_bytes[static_cast<std::size_t>(topic)];
+  if (ceiling != 0) qos.max_payload_bytes = ceiling;
+  return qos;
+}
+
+std::unique_ptr<Participant> CreateParticipant(const TransportSettings& settings) {
+  CheckSettings(settings);
+  switch (settings.backend) {
+    case Backend::kFastDds: return fastdds::CreateFastDdsParticipant(settings);
+    case Backend::kCycloneDds: return cyclonedds::CreateCycloneParticipant(settings);
+  }
+  throw TransportError("unknown backend");
+}
+
+}  // namespace softarm::transport

@@ -1,0 +1,175 @@
+// Vendor-neutral DDS transport: participants, topics and raw envelope readers/writers.
+//
+// Contract
+// - What it does: CreateParticipant() joins a DDS domain with one of two vendor
+//   backends (Fast DDS or Cyclone DDS, chosen at run time) configured for this
+//   project (UDPv4 only, tuned for 2 MB samples, see deploy/dds/). Every topic carries
+//   one wire type, softarm::wire::Envelope {seq, kind, payload}, whose payload holds
+//   protobuf bytes; the two vendors interoperate on it. Topic names are prefixed with
+//   the run id, so two runs on one network never see each other's data.
+// - Typed use: most code wants pubsub.h (Publisher<Msg>/Subscriber<Msg>) and
+//   request_reply.h, which sit on the raw interfaces declared here. RawWriter is public
+//   for tools and tests that must put arbitrary (even invalid) bytes on a topic.
+// - What blocks: RawWriter::Write() on a reliable topic blocks while the readers'
+//   histories are full (back-pressure), at most TopicQos::max_blocking; WaitFor*()
+//   block up to their timeout. Creating entities does not wait for discovery.
+// - What fails: CreateParticipant() and Create*() throw TransportError with the cause
+//   (bad settings, vendor refused the configuration, ...). Write() returns false when
+//   back-pressure outlasted max_blocking (the sample was not sent) and throws
+//   TransportError on other failures.
+// - Threading: every class here is safe to use from several threads, except that one
+//   RawReader must be drained (Take/WaitForData) by one thread at a time. The backend
+//   runs its own network threads; nothing here calls user code on them: RawReader::Take
+//   invokes its callback on the calling thread.
+// - Ownership: readers and writers keep the vendor participant alive, so a Participant
+//   may be destroyed before the readers/writers created from it (the domain is left
+//   when the last one goes). Destroying a reader with samples pending is fine.
+#ifndef SOFTARM_LIBS_TRANSPORT_TRANSPORT_H_
+#define SOFTARM_LIBS_TRANSPORT_TRANSPORT_H_
+
+#include <array>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "libs/transport/qos.h"
+
+namespace softarm::transport {
+
+class TransportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Backend { kFastDds, kCycloneDds };
+
+// "fastdds" / "cyclonedds" (the spelling of the CLI flag --dds).
+std::string_view BackendName(Backend backend);
+std::optional<Backend> ParseBackend(std::string_view name);
+
+// Bounds that validation (validation.h) applies to received samples.
+struct ValidationLimits {
+  // Rewards outside [reward_min, reward_max] are rejected as out of bounds; the default
+  // is generous because the reward scale belongs to libs/env.
+  float reward_min = -1.0e6f;
+  float reward_max = 1.0e6f;
+  // Largest accepted observation / action width and transitions per batch; protects
+  // the learner from absurd allocations driven by a corrupt header.
+  std::uint32_t max_obs_dim = 4096;
+  std::uint32_t max_action_dim = 256;
+  std::uint32_t max_batch_count = 1u << 20;
+  // Largest accepted network: layers and units per layer.
+  std::uint32_t max_layers = 64;
+  std::uint32_t max_layer_width = 1u << 16;
+};
+
+struct TransportSettings {
+  // Vendor implementation; both speak standard RTPS over UDPv4 and interoperate.
+  Backend backend = Backend::kCycloneDds;
+  // DDS domain (0..232): separates unrelated systems at the discovery level.
+  std::uint32_t domain_id = 0;
+  // Run identity, used as topic-name prefix ("softarm_<run_id>_<topic>") so two runs on
+  // one network and domain do not mix. Letters, digits, '_' and '-' only, 1..64 chars.
+  std::string run_id = "default";
+  // Network interface to use, as an IPv4 address (both vendors accept it; Cyclone also
+  // accepts a name such as "eth0"). Empty: the vendor's default choice.
+  std::string interface_address;
+  // All traffic on 127.0.0.1 with unicast discovery only (tests and single-host runs);
+  // overrides interface_address, multicast and peers.
+  bool loopback_only = false;
+  // Use multicast for discovery. Set false on networks without multicast and list the
+  // hosts in `peers`.
+  bool multicast = true;
+  // Unicast discovery peers (IPv4 addresses) for networks without multicast.
+  std::vector<std::string> peers;
+  // Per-topic payload ceilings in bytes (index: static_cast<size_t>(Topic)); a received
+  // payload above it is dropped unparsed (RejectReason::kOversized). 0: the QoS table's
+  // default (DefaultQos(topic).max_payload_bytes).
+  std::array<std::size_t, kTopicCount> max_payload_bytes{};
+  // Bounds checked by validation on every received sample.
+  ValidationLimits limits;
+  // Optional vendor configuration file replacing the embedded tuning
+  // (deploy/dds/cyclonedds.xml or deploy/dds/fastdds.xml); empty: embedded copy.
+  std::string vendor_config_file;
+};
+
+// Throws TransportError when a setting is out of range (run id, domain id, addresses).
+void CheckSettings(const TransportSettings& settings);
+
+// The DDS topic name of `topic` under `run_id`: "softarm_<run_id>_<base name>".
+std::string QualifiedTopicName(std::string_view run_id, Topic topic);
+
+// One received envelope. Views point into vendor-owned memory and are valid only during
+// the RawReader::Take callback (no copy of a 2 MB payload is made before parsing).
+struct RawSample {
+  // Opaque, stable id of the sending DDS writer (hex); sequence numbers and reject
+  // counters are kept per sender.
+  std::string_view sender;
+  std::uint64_t seq = 0;
+  std::string_view kind;
+  std::span<const std::uint8_t> payload;
+};
+
+class RawWriter {
+ public:
+  virtual ~RawWriter() = default;
+  virtual Topic topic() const = 0;
+  // Sends one envelope. Blocks under back-pressure up to TopicQos::max_blocking; returns
+  // false when that ran out. Throws TransportError on any other failure.
+  virtual bool Write(std::uint64_t seq, std::string_view kind,
+                     std::span<const std::uint8_t> payload) = 0;
+  // Readers currently matched (discovered, QoS compatible).
+  virtual std::size_t MatchedReaders() const = 0;
+  // Blocks until every matched reliable reader acknowledged everything written, or the
+  // timeout; returns whether they did.
+  virtual bool WaitForAcknowledgments(std::chrono::milliseconds timeout) = 0;
+  // Polls MatchedReaders() until it reaches `count` or the timeout.
+  bool WaitForMatched(std::size_t count, std::chrono::milliseconds timeout) const;
+};
+
+class RawReader {
+ public:
+  virtual ~RawReader() = default;
+  virtual Topic topic() const = 0;
+  // Removes up to `max` samples from the reader and calls `fn` for each, on the calling
+  // thread; returns how many were taken. Never blocks for data. Exceptions from `fn`
+  // propagate after the vendor's loan is returned.
+  virtual std::size_t Take(std::size_t max,
+                           const std::function<void(const RawSample&)>& fn) = 0;
+  // Blocks until samples may be available, Wake() is called, or the timeout; returns
+  // true when data may be available (spurious true is allowed).
+  virtual bool WaitForData(std::chrono::nanoseconds timeout) = 0;
+  // Makes a concurrent or the next WaitForData() return early (used for shutdown).
+  virtual void Wake() = 0;
+  virtual std::size_t MatchedWriters() const = 0;
+  bool WaitForMatched(std::size_t count, std::chrono::milliseconds timeout) const;
+};
+
+class Participant {
+ public:
+  virtual ~Participant() = default;
+  virtual Backend backend() const = 0;
+  virtual const TransportSettings& settings() const = 0;
+  // QoS of `topic` as this participant applies it (DefaultQos with the settings'
+  // payload ceilings).
+  TopicQos QosFor(Topic topic) const;
+  // Entities on the run-qualified topic with QosFor(topic). Throw TransportError.
+  virtual std::unique_ptr<RawWriter> CreateRawWriter(Topic topic) = 0;
+  virtual std::unique_ptr<RawReader> CreateRawReader(Topic topic) = 0;
+};
+
+// Joins the domain with settings.backend. Throws TransportError (with the vendor's
+// complaint where it gives one) when the settings are invalid or the vendor refuses.
+std::unique_ptr<Participant> CreateParticipant(const TransportSettings& settings);
+
+}  // namespace softarm::transport
+
+#endif  // SOFTARM_LIBS_TRANSPORT_TRANSPORT_H_

@@ -1,0 +1,17 @@
+# Tests of libs/transport. Every DDS test uses loopback-only settings with per-test run
+# ids and domains (test_support.h), so ctest may run them in parallel.
+add_executable(transport_peer transport_peer.cc)
+target_link_libraries(transport_peer PRIVATE softarm::transport softarm::util)
+softarm_target_settings(transport_peer)
+
+softarm_test(NAME transport_validation_test SOURCES validation_test.cc
+             DEPS softarm::transport TIMEOUT 30 LABELS transport)
+softarm_test(NAME transport_test SOURCES transport_test.cc
+             DEPS softarm::transport TIMEOUT 60 LABELS transport)
+softarm_test(NAME transport_interop_test SOURCES interop_test.cc
+             DEPS softarm::transport TIMEOUT 60 LABELS transport)
+target_compile_definitions(transport_interop_test PRIVATE
+                           TRANSPORT_PEER_PATH="$<TARGET_FILE:transport_peer>")
+add_dependencies(transport_interop_test transport_peer)
+softarm_test(NAME transport_benchmark_test SOURCES benchmark_test.cc
+             DEPS softarm::transport TIMEOUT 60 LABELS transport)
