@@ -5,6 +5,7 @@ add_executable(softarm
   cli_app.cc
   arm_commands.cc
   bench_env_command.cc
+  bench_transport_command.cc
 )
-target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util)
+target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::transport)
 softarm_target_settings(softarm)
