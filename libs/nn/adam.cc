@@ -6,6 +6,33 @@
 #include <utility>
 
 namespace softarm::nn {
+namespace {
+
+// The whole step in one pass over memory. A free function with restrict-qualified
+// parameters: GCC vectorises it (vsqrtps/vdivps) where the same loop inside the member
+// function stayed scalar.
+bool FusedStep(std::size_t n, const float* __restrict p, const float* __restrict g,
+               const float* __restrict m, const float* __restrict v, float* __restrict pm,
+               float* __restrict pv, float* __restrict out, float grad_scale, float wd,
+               float b1, float b2, float step_size, float inv_sqrt_bc2, float eps) {
+  // x - x is 0 for finite x and NaN for inf or NaN, and NaN != 0; an integer OR keeps
+  // the loop branch-free and vectorisable (a float sum would not vectorise without
+  // -ffast-math).
+  int non_finite = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float gi = grad_scale * g[i] + wd * p[i];
+    const float mi = b1 * m[i] + (1.0f - b1) * gi;
+    const float vi = b2 * v[i] + (1.0f - b2) * gi * gi;
+    const float pi = p[i] - step_size * mi / (std::sqrt(vi) * inv_sqrt_bc2 + eps);
+    pm[i] = mi;
+    pv[i] = vi;
+    out[i] = pi;
+    non_finite |= static_cast<int>(pi - pi != 0.0f) | static_cast<int>(vi - vi != 0.0f);
+  }
+  return non_finite == 0;
+}
+
+}  // namespace
 
 Adam::Adam(std::size_t num_params, const AdamSettings& settings)
     : settings_(settings),
@@ -23,29 +50,9 @@ bool Adam::Stage(std::span<const float> params, std::span<const float> grads,
   const double bc2 = 1.0 - std::pow(static_cast<double>(settings_.beta2), t);
   const float step_size = static_cast<float>(settings_.learning_rate / bc1);
   const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bc2));
-  const float b1 = settings_.beta1, b2 = settings_.beta2, eps = settings_.epsilon;
-  const float wd = settings_.weight_decay;
-  const float* p = params.data();
-  const float* g = grads.data();
-  const float* m = m_.data();
-  const float* v = v_.data();
-  float* pm = staged_m_.data();
-  float* pv = staged_v_.data();
-  float* out = new_params.data();
-  // Any non-finite value turns x*0 into NaN; summing those products keeps the loop
-  // branch-free and vectorised, and one test at the end catches inf and NaN alike.
-  float poison = 0.0f;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float gi = grad_scale * g[i] + wd * p[i];
-    const float mi = b1 * m[i] + (1.0f - b1) * gi;
-    const float vi = b2 * v[i] + (1.0f - b2) * gi * gi;
-    const float pi = p[i] - step_size * mi / (std::sqrt(vi) * inv_sqrt_bc2 + eps);
-    pm[i] = mi;
-    pv[i] = vi;
-    out[i] = pi;
-    poison += pi * 0.0f + vi * 0.0f;
-  }
-  return poison == 0.0f;
+  return FusedStep(n, params.data(), grads.data(), m_.data(), v_.data(), staged_m_.data(),
+                   staged_v_.data(), new_params.data(), grad_scale, settings_.weight_decay,
+                   settings_.beta1, settings_.beta2, step_size, inv_sqrt_bc2, settings_.epsilon);
 }
 
 void Adam::Commit() {

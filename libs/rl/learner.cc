@@ -21,7 +21,12 @@ constexpr std::uint64_t kInitStream = 0;
 constexpr std::uint64_t kReplayStream = 1;
 constexpr std::uint64_t kTargetNoiseStream = 2;
 
+// Eigen's vectorised float reduction; only when that overflows (a huge but finite
+// gradient, which clipping must still handle) is the slow double loop worth it.
 double SquaredNorm(std::span<const float> v) {
+  const double fast =
+      Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).squaredNorm();
+  if (std::isfinite(fast)) return fast;
   double sum = 0.0;
   for (float x : v) sum += static_cast<double>(x) * x;
   return sum;

@@ -6,3 +6,8 @@ softarm_test(NAME rl_test
 softarm_test(NAME rl_no_allocation_test
   SOURCES no_allocation_test.cc
   DEPS softarm::rl)
+if(SOFTARM_BUILD_BENCHMARKS)
+  add_executable(rl_update_bench update_bench.cc)
+  target_link_libraries(rl_update_bench PRIVATE softarm::rl benchmark::benchmark)
+  softarm_target_settings(rl_update_bench)
+endif()
