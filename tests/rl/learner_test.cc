@@ -65,6 +65,42 @@ TEST(LearnerTest, TargetsStartEqualAndTrailByTau) {
   }
 }
 
+// y = r + gamma^n (1 - terminal) Q'(s', mu'(s')), checked through the TD errors the
+// update reports (Q(s, a) - y, both from the networks as they were before the step).
+TEST(LearnerTest, TargetUsesGammaToTheNAndStopsAtTermination) {
+  LearnerSettings s = SmallSettings();
+  s.twin_critics = false;
+  s.target_noise_std = 0.0f;
+  s.actor_delay = 1;
+  s.gamma = 0.9f;
+  Learner learner(s);
+  FillReplay(&learner, 200, 2);
+  Batch batch = learner.MakeBatch();
+  ASSERT_TRUE(learner.Sample(&batch));
+  batch.terminal[0] = 1.0f;
+  batch.steps[1] = 3.0f;
+  batch.terminal[1] = 0.0f;
+  const int b = batch.size;
+  nn::MlpWorkspace actor_ws(learner.target_actor(), b), critic_ws(learner.critic(0), b),
+      target_ws(learner.critic(0), b);
+  const nn::ConstMatrixView next_a = learner.target_actor().Forward(
+      nn::ConstMatrixView(batch.next_obs.data(), s.obs_dim, b), &actor_ws);
+  Eigen::MatrixXf next_in(s.obs_dim + s.action_dim, b), in(s.obs_dim + s.action_dim, b);
+  next_in << batch.next_obs.leftCols(b), next_a;
+  in << batch.obs.leftCols(b), batch.action.leftCols(b);
+  const Eigen::VectorXf next_q =
+      learner.target_critic(0).Forward(nn::View(next_in), &target_ws).row(0).transpose();
+  const Eigen::VectorXf q = learner.critic(0).Forward(nn::View(in), &critic_ws).row(0).transpose();
+  learner.Update(batch);
+  ASSERT_FALSE(learner.stats().skipped);
+  for (int j = 0; j < b; ++j) {
+    const float y = batch.reward[j] + std::pow(0.9f, batch.steps[j]) * (1.0f - batch.terminal[j]) * next_q[j];
+    EXPECT_NEAR(learner.td_errors()[static_cast<std::size_t>(j)], q[j] - y, 1e-4f) << j;
+  }
+  EXPECT_NEAR(learner.td_errors()[0], q[0] - batch.reward[0], 1e-5f);
+  EXPECT_NEAR(learner.td_errors()[1], q[1] - batch.reward[1] - 0.729f * next_q[1], 1e-4f);
+}
+
 TEST(LearnerTest, DelayedActorUpdatesEveryOtherStep) {
   LearnerSettings s = SmallSettings();
   s.actor_delay = 2;
