@@ -33,7 +33,12 @@ TopicQos DefaultQos(Topic topic) {
       // Keep-all on both sides: a reader that falls behind stops acknowledging, the
       // writer's 32 unacknowledged batches fill up and Write() blocks, so a worker slows
       // down instead of losing data (keep-last would silently overwrite batches).
+      // Transient-local because discovery is asymmetric: a writer may see the learner's
+      // reader before that reader knows the writer, and a volatile Cyclone reader then
+      // starts after whatever the writer already sent (measured: the first 32 batches
+      // lost); transient-local makes the reader fetch the writer's retained batches.
       qos.reliability = Reliability::kReliable;
+      qos.durability = Durability::kTransientLocal;
       qos.history = History::kKeepAll;
       qos.depth = 128;
       qos.writer_depth = 32;

@@ -6,9 +6,10 @@
 //
 // | topic          | reliability | durability      | history        | why                            |
 // |----------------|-------------|-----------------|----------------|--------------------------------|
-// | transitions    | reliable    | volatile        | keep all, 128  | no batch may be lost; a full   |
+// | transitions    | reliable    | transient-local | keep all, 128  | no batch may be lost; a full   |
 // |                |             |                 | (reader), 32   | reader blocks the worker       |
-// |                |             |                 | (writer)       | (back-pressure), never drops   |
+// |                |             |                 | (writer)       | (back-pressure), never drops;  |
+// |                |             |                 |                | TL: no loss at discovery time  |
 // | weights        | reliable    | transient-local | keep last 1    | late joiner gets latest at once|
 // | metrics        | best effort | volatile        | keep last 16   | next snapshot supersedes       |
 // | eval_reports   | reliable    | transient-local | keep last 32   | late watcher sees recent ones  |

@@ -38,6 +38,7 @@ struct Case {
   std::string topic;
   int count;
 };
+void PrintTo(const Case& c, std::ostream* os) { *os << c.topic << " x" << c.count; }
 
 class InteropTest : public ::testing::TestWithParam<std::tuple<Case, Backend>> {};
 

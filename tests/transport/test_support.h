@@ -10,9 +10,17 @@
 #include <unistd.h>
 
 #include <functional>
+#include <ostream>
 #include <string>
 
 #include "libs/transport/transport.h"
+
+namespace softarm::transport {
+
+// Readable test parameters in gtest/ctest output ("fastdds" instead of a byte dump).
+inline void PrintTo(Backend backend, std::ostream* os) { *os << BackendName(backend); }
+
+}  // namespace softarm::transport
 
 namespace softarm::transport::testing {
 

@@ -2,7 +2,7 @@
 // interop_test). Publishes or subscribes one topic with the given backend on loopback
 // and verifies content exactly (libs/transport/sample_messages.h).
 //
-//   transport_peer --dds fastdds|cyclonedds --role pub|sub|server|client
+//   transport_peer --dds fastdds|cyclonedds --role pub|sub|server|client|bench
 //                  --topic transitions|weights|metrics|eval_reports|policy
 //                  --domain N --run-id ID [--count N] [--bytes N] [--timeout-ms N]
 //
@@ -10,6 +10,7 @@
 // until the reader leaves or the timeout. sub: exits 0 once it received and verified the
 // expected messages (weights: the last version only, transient-local keep-last 1).
 // server/client: policy request/reply; the client checks --count replies.
+// bench: runs RunTransportBenchmark (what `softarm bench transport` runs) for --seconds.
 // Exit status: 0 ok, 1 verification failed or timed out, 2 usage error.
 #include <google/protobuf/util/message_differencer.h>
 
@@ -23,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "libs/transport/benchmark.h"
 #include "libs/transport/pubsub.h"
 #include "libs/transport/request_reply.h"
 #include "libs/transport/sample_messages.h"
@@ -87,7 +89,14 @@ int Sub(Participant& p, const Options& o, Make make, bool sequential) {
     if (!got) break;
     if (sequential) {
       if (!MessageDifferencer::Equals(*got, make(next))) {
-        std::cerr << "sub: content mismatch at " << next << "\n";
+        std::uint64_t which = 0;
+        for (std::uint64_t i = 1; i <= o.count && which == 0; ++i) {
+          if (MessageDifferencer::Equals(*got, make(i))) which = i;
+        }
+        const RejectStats st = sub.Stats();
+        std::cerr << "sub: content mismatch at " << next << ": got message " << which
+                  << " (gaps " << st.gaps << ", missing " << st.missing << ", rejected "
+                  << st.rejected_total() << ")\n";
         return 1;
       }
       done = ++next > o.count;
@@ -191,7 +200,9 @@ int main(int argc, char** argv) {
       .Add("run-id", "ID", "run id (topic prefix)")
       .Add("count", "N", "messages", "1")
       .Add("bytes", "N", "approximate weights size", "2097152")
-      .Add("timeout-ms", "N", "overall timeout", "20000");
+      .Add("timeout-ms", "N", "overall timeout", "20000")
+      .Add("seconds", "S", "bench: transition phase length", "5")
+      .Add("samples", "N", "bench: weight messages", "200");
   transport::Options o;
   transport::TransportSettings s;
   try {
@@ -210,6 +221,16 @@ int main(int argc, char** argv) {
   } catch (const util::FlagError& e) {
     std::cerr << "transport_peer: " << e.what() << "\n" << flags.Help();
     return 2;
+  }
+  if (o.role == "bench") {
+    // Before any participant exists: the benchmark forks.
+    transport::TransportBenchmarkOptions b;
+    b.backend = s.backend;
+    b.domain_id = s.domain_id;
+    b.seconds = flags.GetDouble("seconds", 5);
+    b.weights_bytes = o.bytes;
+    b.weights_samples = static_cast<std::uint32_t>(flags.GetInt("samples", 200));
+    return transport::RunTransportBenchmark(b, std::cout);
   }
   std::signal(SIGTERM, transport::OnSigterm);
   try {

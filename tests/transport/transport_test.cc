@@ -106,6 +106,21 @@ TEST_P(TransportTest, LateJoinerGetsLatestWeightsOnly) {
   EXPECT_FALSE(sub.WaitFor(300ms).has_value()) << "keep-last 1 must not replay old weights";
 }
 
+TEST_P(TransportTest, TransitionsSentBeforeTheLearnerJoinedArrive) {
+  auto a = CreateParticipant(Settings());
+  Publisher<proto::TransitionBatch> pub(*a);
+  for (int seq = 1; seq <= 10; ++seq) {
+    ASSERT_TRUE(pub.Publish(SampleTransitionBatch("w", seq, 20)));
+  }
+  auto b = CreateParticipant(Settings());
+  Subscriber<proto::TransitionBatch> sub(*b);
+  for (std::uint64_t seq = 1; seq <= 10; ++seq) {
+    auto got = sub.WaitFor(10s);
+    ASSERT_TRUE(got.has_value()) << "batch " << seq;
+    EXPECT_EQ(got->seq(), seq);
+  }
+}
+
 TEST_P(TransportTest, BurstOfTwentyThousandTransitionsLosesNothing) {
   auto a = CreateParticipant(Settings());
   auto b = CreateParticipant(Settings());

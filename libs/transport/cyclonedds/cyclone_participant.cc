@@ -101,6 +101,13 @@ class Qos {
     } else {
       dds_qset_history(qos_, DDS_HISTORY_KEEP_LAST, depth);
     }
+    if (writer && q.durability == Durability::kTransientLocal) {
+      // What the writer keeps for late joiners (Cyclone's default is keep-last 1):
+      // the newest writer_depth samples, never blocking for lack of a reader.
+      dds_qset_durability_service(qos_, 0, DDS_HISTORY_KEEP_LAST, q.writer_depth,
+                                  DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                                  DDS_LENGTH_UNLIMITED);
+    }
     const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
     dds_qset_data_representation(qos_, 1, &xcdr1);
   }
