@@ -341,6 +341,21 @@ TEST_P(TransportTest, ShutdownWithPendingSamplesInAnyOrder) {
   SUCCEED();
 }
 
+// The explicit-interface / unicast-peer path (what a multi-host run without multicast
+// uses), pointed at loopback so the test stays on this host.
+TEST_P(TransportTest, InterfaceAndPeerSettingsWork) {
+  TransportSettings s = Settings();
+  s.loopback_only = false;
+  s.interface_address = "127.0.0.1";
+  s.multicast = false;
+  s.peers = {"127.0.0.1"};
+  auto a = CreateParticipant(s);
+  auto b = CreateParticipant(s);
+  auto got = RoundTrip(*a, *b, SampleEvaluationReport(2));
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->policy_version(), 2u);
+}
+
 TEST_P(TransportTest, BadSettingsFailClearly) {
   TransportSettings s = Settings();
   s.run_id = "bad run!";
