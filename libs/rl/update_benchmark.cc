@@ -1,5 +1,7 @@
 #include "libs/rl/update_benchmark.h"
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -26,7 +28,16 @@ std::string Join(const std::vector<int>& v) {
   return out;
 }
 
-// GFLOPS of repeated C = op(A) op(B) at one shape on this thread.
+// CPU time of this thread: on a shared machine it shows how much of the wall-clock rate
+// was lost to other processes.
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// GFLOPS of repeated C = op(A) op(B) at one shape on this thread, per second of this
+// thread's CPU time (like the update rate it is compared with).
 double TimeSgemm(nn::Trans ta, nn::Trans tb, int m, int n, int k, double seconds) {
   std::vector<float> a(static_cast<std::size_t>(m) * k, 0.5f), b(static_cast<std::size_t>(k) * n, 0.25f),
       c(static_cast<std::size_t>(m) * n, 0.0f);
@@ -34,14 +45,14 @@ double TimeSgemm(nn::Trans ta, nn::Trans tb, int m, int n, int k, double seconds
   const int ldb = tb == nn::Trans::kNo ? k : n;
   for (int i = 0; i < 3; ++i) nn::Gemm(ta, tb, m, n, k, 1.0f, a.data(), lda, b.data(), ldb, 0.0f, c.data(), m);
   std::int64_t calls = 0;
-  const Clock::time_point start = Clock::now();
+  const double start = ThreadCpuSeconds();
   double elapsed = 0.0;
   do {
     for (int i = 0; i < 10; ++i) {
       nn::Gemm(ta, tb, m, n, k, 1.0f, a.data(), lda, b.data(), ldb, 0.0f, c.data(), m);
     }
     calls += 10;
-    elapsed = Seconds(start);
+    elapsed = ThreadCpuSeconds() - start;
   } while (elapsed < seconds);
   return 2.0 * m * n * k * static_cast<double>(calls) / elapsed * 1e-9;
 }
@@ -86,6 +97,7 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
   for (int i = 0; i < 10; ++i) learner.Step(&batch);
 
   std::int64_t updates = 0;
+  const double cpu_start = ThreadCpuSeconds();
   const Clock::time_point start = Clock::now();
   double elapsed = 0.0;
   do {
@@ -93,8 +105,12 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
     updates += settings.actor_delay;
     elapsed = Seconds(start);
   } while (elapsed < options.seconds);
+  const double cpu_seconds = ThreadCpuSeconds() - cpu_start;
   const double updates_per_s = static_cast<double>(updates) / elapsed;
-  const double gflops = updates_per_s * flops_per_update * 1e-9;
+  const double updates_per_cpu_s = static_cast<double>(updates) / cpu_seconds;
+  // Both GFLOPS figures and the roofline use CPU time: on a shared machine the wall clock
+  // measures the neighbours as much as the code.
+  const double gflops = updates_per_cpu_s * flops_per_update * 1e-9;
 
   const int b = settings.batch_size;
   const int w = std::max(settings.actor_hidden.empty() ? 1 : settings.actor_hidden.front(),
@@ -122,7 +138,9 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
       << "flops_per_update=" << static_cast<std::uint64_t>(flops_per_update) << "\n"
       << "updates=" << updates << "\n"
       << "seconds=" << elapsed << "\n"
+      << "cpu_seconds=" << cpu_seconds << "\n"
       << "updates_per_s=" << updates_per_s << "\n"
+      << "updates_per_cpu_s=" << updates_per_cpu_s << "\n"
       << "gflops=" << gflops << "\n"
       << "skipped_updates=" << learner.stats().skipped_updates << "\n";
   for (const Shape& s : shapes) {

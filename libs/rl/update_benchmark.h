@@ -5,10 +5,12 @@
 // preset (replay shrunk to a small ring of random transitions: only the update is
 // timed), warms up, then runs Step() (sample + update) for `seconds` and prints
 // key=value lines to `out`: preset, blas, openblas_core, batch, flops_per_update (counted
-// from the GEMMs actually issued), updates_per_s, gflops, sgemm_<shape>_gflops for the
-// update's typical shapes, sgemm_gflops (the best of them) and roofline_fraction. Blocks
-// for about seconds + 3 s. Returns 0, or 2 with a message on `out` for an unknown preset
-// or bad option.
+// from the GEMMs actually issued), updates_per_s (wall clock), updates_per_cpu_s (this
+// thread's CPU time, robust to other load on a shared machine), gflops (per CPU second),
+// sgemm_<shape>_gflops at the update's big shapes (per CPU second), sgemm_gflops (the
+// best of them) and roofline_fraction = gflops / sgemm_gflops. Blocks for about
+// seconds + 3 s. Returns 0, or 2 with a message on `out` for an unknown preset or a bad
+// option.
 #ifndef SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 #define SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 
