@@ -25,6 +25,7 @@ std::optional<std::string> EnvSettings::Validate() const {
                 {"reward.distance_coeff", reward.distance_coeff},
                 {"reward.action_coeff", reward.action_coeff},
                 {"reward.axis_coeff", reward.axis_coeff},
+                {"reward.inside_distance_coeff", reward.inside_distance_coeff},
                 {"task_region.min_length_mm", task_region.min_length_mm},
                 {"task_region.max_length_mm", task_region.max_length_mm},
                 {"task_region.min_start_distance_mm", task_region.min_start_distance_mm},

@@ -18,7 +18,9 @@ inline constexpr int kActionDim = 6;  // one increment per chamber
 
 // Reward eq. (1) of the paper; err_d is the Euclidean tip error (mm), a the action in mm.
 //   err_d >  eps: -distance_coeff err_d - action_coeff sum|a| - axis_coeff sum|err_axis|
-//   err_d <= eps: success_reward - action_coeff sum|a|
+//   err_d <= eps: success_reward - action_coeff sum|a| - inside_distance_coeff err_d
+// inside_distance_coeff is ours (0 in the paper): it keeps rewarding precision inside
+// the threshold, which the hold variant needs to settle well below eps.
 struct RewardSettings {
   // Success threshold eps, mm (paper: 5).
   double success_threshold_mm = 5.0;
@@ -30,6 +32,8 @@ struct RewardSettings {
   double action_coeff = 0.05;
   // Weight of the per-axis absolute errors (paper: 0.0003 per mm).
   double axis_coeff = 0.0003;
+  // Weight of the Euclidean error inside the threshold (paper: 0).
+  double inside_distance_coeff = 0.0;
 };
 
 // Where training targets come from: the tip of the arm with every chamber length drawn

@@ -68,8 +68,8 @@ void StepKernel(size_t n, const double* __restrict len, const float* __restrict 
     const double miss = -rs.distance_coeff * dist -
                         rs.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
     dist_out[i] = dist;
-    reward_out[i] =
-        static_cast<float>((success ? rs.success_reward : miss) - action_coeff_mm * action_l1);
+    const double hit = rs.success_reward - rs.inside_distance_coeff * dist;
+    reward_out[i] = static_cast<float>((success ? hit : miss) - action_coeff_mm * action_l1);
     const int count = steps[i] + 1;
     steps[i] = count;
     // Bitwise, not short-circuit, operators keep the loop free of branches.

@@ -26,7 +26,8 @@ inline RewardResult ComputeReward(const RewardSettings& s, double ex, double ey,
   const bool success = dist <= s.success_threshold_mm;
   const double miss = -s.distance_coeff * dist -
                       s.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
-  return {(success ? s.success_reward : miss) - s.action_coeff * action_l1, success};
+  const double hit = s.success_reward - s.inside_distance_coeff * dist;
+  return {(success ? hit : miss) - s.action_coeff * action_l1, success};
 }
 
 }  // namespace softarm::env

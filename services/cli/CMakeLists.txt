@@ -6,6 +6,8 @@ add_executable(softarm
   arm_commands.cc
   bench_env_command.cc
   bench_transport_command.cc
+  bench_update_command.cc
+  train_local_command.cc
 )
-target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::transport)
+target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport)
 softarm_target_settings(softarm)

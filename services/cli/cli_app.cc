@@ -11,6 +11,8 @@ CliApp::CliApp() {
   commands_ = {
       {"fk", "forward kinematics: six chamber lengths -> tip position", RunFkCommand},
       {"ik", "inverse kinematics: tip position -> six chamber lengths", RunIkCommand},
+      {"train-local", "train in one process without DDS (the reference trainer)",
+       RunTrainLocalCommand},
   };
   bench_commands_ = {
       {"env", "batched environment steps per second on one core", RunBenchEnvCommand},

@@ -16,6 +16,7 @@ inline constexpr int kExitUsage = 2;
 int RunFkCommand(std::span<const std::string> args);
 int RunIkCommand(std::span<const std::string> args);
 int RunBenchEnvCommand(std::span<const std::string> args);
+int RunTrainLocalCommand(std::span<const std::string> args);
 
 }  // namespace softarm::cli
 

@@ -1,0 +1,30 @@
+#include "libs/agent/rate_limiter.h"
+
+#include <cmath>
+
+namespace softarm::agent {
+
+std::optional<std::string> RateLimiterSettings::Validate() const {
+  if (!(samples_per_insert > 0) || !std::isfinite(samples_per_insert)) {
+    return "rate_limiter.samples_per_insert must be > 0";
+  }
+  if (min_size_to_sample < 1) return "rate_limiter.min_size_to_sample must be >= 1";
+  if (!(error_buffer >= 1) || !std::isfinite(error_buffer)) {
+    return "rate_limiter.error_buffer must be >= 1";
+  }
+  return std::nullopt;
+}
+
+bool RateLimiter::CanSample(std::int64_t n) const {
+  if (inserts_ < settings_.min_size_to_sample) return false;
+  return Diff() - static_cast<double>(n) >= Offset() - settings_.error_buffer;
+}
+
+bool RateLimiter::CanInsert(std::int64_t n) const {
+  // Before sampling may start, inserting is always allowed (the learner is waiting).
+  if (inserts_ + n <= settings_.min_size_to_sample) return true;
+  return Diff() + static_cast<double>(n) * settings_.samples_per_insert <=
+         Offset() + settings_.error_buffer;
+}
+
+}  // namespace softarm::agent

@@ -1,0 +1,193 @@
+#include "libs/agent/rollout.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "libs/env/reward.h"
+
+namespace softarm::agent {
+
+std::optional<std::string> RolloutSettings::Validate() const {
+  if (num_envs < 1) return "rollout.num_envs must be >= 1";
+  if (random_steps < 0) return "rollout.random_steps must be >= 0";
+  if (n_step < 1 || n_step > 255) return "rollout.n_step must be in [1, 255]";
+  if (!(gamma > 0 && gamma <= 1)) return "rollout.gamma must be in (0, 1]";
+  if (hindsight.relabels_per_step < 0 || hindsight.relabels_per_step > 16) {
+    return "rollout.hindsight.relabels_per_step must be in [0, 16]";
+  }
+  if (!(noise.standard_deviation >= 0)) return "rollout.noise.standard_deviation must be >= 0";
+  if (!(noise.sample_time > 0)) return "rollout.noise.sample_time must be > 0";
+  return std::nullopt;
+}
+
+nn::Mlp MakeActor(int obs_dim, int action_dim, const std::vector<int>& hidden) {
+  nn::MlpSpec spec;
+  spec.input_size = obs_dim;
+  spec.hidden = hidden;
+  spec.output_size = action_dim;
+  spec.output_activation = nn::Activation::kTanh;
+  spec.output_scale.assign(action_dim, 1.0f);
+  spec.output_bias.assign(action_dim, 0.0f);
+  return nn::Mlp(spec);
+}
+
+namespace {
+
+const RolloutSettings& Checked(const RolloutSettings& s) {
+  if (auto error = s.Validate()) throw std::invalid_argument(*error);
+  return s;
+}
+
+}  // namespace
+
+RolloutActor::RolloutActor(const env::EnvSettings& env_settings, const nn::Mlp& initial_policy,
+                           const RolloutSettings& settings)
+    : env_settings_(env_settings),
+      settings_(Checked(settings)),
+      env_(env_settings, settings.num_envs, rl::DeriveSeed(settings.seed, 101)),
+      policy_(initial_policy),
+      workspace_(policy_, settings.num_envs),
+      noise_(settings.noise, settings.num_envs, env::kActionDim, rl::DeriveSeed(settings.seed, 102)),
+      adder_(settings.num_envs, settings.n_step, settings.gamma, env::kObsDim, env::kActionDim),
+      rng_(rl::DeriveSeed(settings.seed, 103)),
+      actions_(static_cast<size_t>(settings.num_envs) * env::kActionDim),
+      obs_before_(static_cast<size_t>(settings.num_envs) * env::kObsDim),
+      returns_(settings.num_envs, 0.0) {
+  if (policy_.input_size() != env::kObsDim || policy_.output_size() != env::kActionDim) {
+    throw std::invalid_argument("policy must map 9 observations to 6 actions");
+  }
+  if (settings_.hindsight.relabels_per_step > 0) {
+    const size_t rows = static_cast<size_t>(settings.num_envs) * env_settings.max_steps;
+    ep_obs_.resize(rows * env::kObsDim);
+    ep_action_.resize(rows * env::kActionDim);
+    ep_tip_before_.resize(rows * 3);
+    ep_tip_after_.resize(rows * 3);
+    relabel_obs_.resize(env::kObsDim);
+    relabel_next_.resize(env::kObsDim);
+  }
+}
+
+void RolloutActor::SetPolicy(const nn::Mlp& policy, std::uint64_t version) {
+  if (!policy.SameArchitecture(policy_)) {
+    throw std::invalid_argument("RolloutActor::SetPolicy: architecture differs from the actor's");
+  }
+  std::copy(policy.params().begin(), policy.params().end(), policy_.mutable_params().begin());
+  policy_version_ = version;
+}
+
+int RolloutActor::Step(rl::TransitionSink* sink) {
+  const int n = env_.num_envs();
+  const bool hindsight = settings_.hindsight.relabels_per_step > 0;
+  // The observations are row-major num_envs x 9, which is 9 x num_envs column-major:
+  // exactly the network's input layout.
+  const std::span<const float> obs = env_.observations();
+  if (steps_taken_ < settings_.random_steps) {
+    for (float& a : actions_) a = static_cast<float>(rng_.Uniform01() * 2.0 - 1.0);
+  } else {
+    const nn::ConstMatrixView mu =
+        policy_.Forward(nn::ConstMatrixView(obs.data(), env::kObsDim, n), &workspace_);
+    const Eigen::MatrixXf& noise = noise_.Sample();
+    for (int e = 0; e < n; ++e) {
+      for (int k = 0; k < env::kActionDim; ++k) {
+        actions_[static_cast<size_t>(e) * env::kActionDim + k] =
+            std::clamp(mu(k, e) + noise(k, e), -1.0f, 1.0f);
+      }
+    }
+  }
+  ++steps_taken_;
+
+  const int max_steps = env_settings_.max_steps;
+  if (hindsight) {
+    for (int e = 0; e < n; ++e) {
+      const size_t row = static_cast<size_t>(e) * max_steps + env_.step_count(e);
+      std::copy_n(&obs[static_cast<size_t>(e) * env::kObsDim], env::kObsDim,
+                  &ep_obs_[row * env::kObsDim]);
+      std::copy_n(&actions_[static_cast<size_t>(e) * env::kActionDim], env::kActionDim,
+                  &ep_action_[row * env::kActionDim]);
+      const Eigen::Vector3d tip = env_.tip(e);
+      std::copy_n(tip.data(), 3, &ep_tip_before_[row * 3]);
+    }
+  }
+  // Step() overwrites the observations; the adder needs s_t afterwards.
+  std::copy(obs.begin(), obs.end(), obs_before_.begin());
+
+  env_.Step(actions_);
+  env_steps_ += n;
+
+  CountingSink counter;
+  counter.inner = sink;
+  const std::span<const float> next = env_.next_observations();
+  for (int e = 0; e < n; ++e) {
+    const bool terminated = env_.terminated()[e];
+    const bool truncated = env_.truncated()[e];
+    returns_[e] += env_.rewards()[e];
+    adder_.Add(e, std::span(&obs_before_[static_cast<size_t>(e) * env::kObsDim], env::kObsDim),
+               std::span(&actions_[static_cast<size_t>(e) * env::kActionDim], env::kActionDim),
+               env_.rewards()[e], next.subspan(static_cast<size_t>(e) * env::kObsDim, env::kObsDim),
+               terminated, truncated, &counter);
+    if (hindsight) {
+      const size_t row = static_cast<size_t>(e) * max_steps + env_.step_count(e) - 1;
+      const Eigen::Vector3d tip = env_.tip(e);
+      std::copy_n(tip.data(), 3, &ep_tip_after_[row * 3]);
+    }
+    if (terminated || truncated) {
+      ++stats_.episodes;
+      stats_.successes += terminated || env_.distances()[e] <= env_settings_.reward.success_threshold_mm;
+      stats_.return_sum += returns_[e];
+      stats_.final_distance_sum += env_.distances()[e];
+      stats_.length_sum += env_.step_count(e);
+      returns_[e] = 0;
+      if (hindsight) Relabel(e, env_.step_count(e), &counter);
+      noise_.Reset(e);
+    }
+  }
+  env_.ResetFinished();
+  return counter.count;
+}
+
+void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
+  const size_t base = static_cast<size_t>(e) * env_settings_.max_steps;
+  const double scale = env_settings_.observation.error_scale;
+  const double inc = env_settings_.max_increment_mm;
+  for (int t = 0; t < length; ++t) {
+    const size_t row = base + t;
+    const float* obs = &ep_obs_[row * env::kObsDim];
+    const float* action = &ep_action_[row * env::kActionDim];
+    double action_mm[env::kActionDim];
+    for (int k = 0; k < env::kActionDim; ++k) action_mm[k] = action[k] * inc;
+    for (int r = 0; r < settings_.hindsight.relabels_per_step; ++r) {
+      // A goal the arm actually reached at step t..length-1 of this episode.
+      const int future = t + static_cast<int>(rng_.UniformInt(static_cast<std::uint64_t>(length - t)));
+      const double* goal = &ep_tip_after_[(base + future) * 3];
+      const double* before = &ep_tip_before_[row * 3];
+      const double* after = &ep_tip_after_[row * 3];
+      double err[3];
+      for (int k = 0; k < 3; ++k) {
+        relabel_obs_[k] = static_cast<float>((goal[k] - before[k]) * scale);
+        err[k] = goal[k] - after[k];
+        relabel_next_[k] = static_cast<float>(err[k] * scale);
+      }
+      // The previous-action part of both observations is unchanged by a new goal.
+      std::copy_n(obs + 3, env::kActionDim, &relabel_obs_[3]);
+      std::copy_n(action, env::kActionDim, &relabel_next_[3]);
+      const env::RewardResult reward =
+          env::ComputeReward(env_settings_.reward, err[0], err[1], err[2], action_mm);
+      rl::TransitionView view;
+      view.obs = relabel_obs_;
+      view.action = std::span(action, env::kActionDim);
+      view.reward = static_cast<float>(reward.reward);
+      view.next_obs = relabel_next_;
+      view.terminal = reward.success && env_settings_.terminate_on_success;
+      view.steps = 1;
+      sink->Add(view);
+    }
+  }
+}
+
+EpisodeStats RolloutActor::TakeStats() {
+  EpisodeStats out = stats_;
+  stats_ = EpisodeStats();
+  return out;
+}
+
+}  // namespace softarm::agent

@@ -1,0 +1,2 @@
+softarm_test(NAME agent_test SOURCES rate_limiter_test.cc rollout_test.cc trainer_test.cc
+             DEPS softarm::agent)

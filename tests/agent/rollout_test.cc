@@ -1,0 +1,118 @@
+#include "libs/agent/rollout.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+#include "libs/env/reward.h"
+
+namespace softarm::agent {
+namespace {
+
+struct Collected {
+  std::vector<float> obs, action, next_obs;
+  float reward;
+  bool terminal;
+  int steps;
+};
+
+class CollectingSink : public rl::TransitionSink {
+ public:
+  void Add(const rl::TransitionView& t) override {
+    all.push_back({{t.obs.begin(), t.obs.end()},
+                   {t.action.begin(), t.action.end()},
+                   {t.next_obs.begin(), t.next_obs.end()},
+                   t.reward,
+                   t.terminal,
+                   t.steps});
+  }
+  std::vector<Collected> all;
+};
+
+nn::Mlp RandomActor(uint64_t seed) {
+  nn::Mlp actor = MakeActor(9, 6, {16});
+  std::mt19937_64 rng(seed);
+  actor.Initialize(rng, 0.5f);
+  return actor;
+}
+
+TEST(RolloutTest, EmitsOneTransitionPerEnvStepWithPlainSettings) {
+  RolloutSettings settings;
+  settings.num_envs = 4;
+  RolloutActor actor(env::EnvSettings(), RandomActor(1), settings);
+  CollectingSink sink;
+  int emitted = 0;
+  for (int i = 0; i < 50; ++i) emitted += actor.Step(&sink);
+  EXPECT_EQ(emitted, 200);
+  EXPECT_EQ(sink.all.size(), 200u);
+  for (const Collected& c : sink.all) {
+    for (float a : c.action) {
+      EXPECT_GE(a, -1.0f);
+      EXPECT_LE(a, 1.0f);
+    }
+    // The next observation's previous-action part is the action taken.
+    for (int k = 0; k < 6; ++k) EXPECT_EQ(c.next_obs[3 + k], c.action[k]);
+    EXPECT_EQ(c.steps, 1);
+  }
+}
+
+TEST(RolloutTest, HindsightCopiesCarryRewardsOfTheEnvironmentsRewardFunction) {
+  env::EnvSettings env_settings;
+  env_settings.max_steps = 20;
+  RolloutSettings settings;
+  settings.num_envs = 3;
+  settings.hindsight.relabels_per_step = 2;
+  RolloutActor actor(env_settings, RandomActor(2), settings);
+  CollectingSink sink;
+  for (int i = 0; i < 20; ++i) actor.Step(&sink);  // every episode truncates at step 20
+  // 3 envs x 20 steps, plus 2 relabelled copies of each.
+  ASSERT_EQ(sink.all.size(), 3u * 20u * 3u);
+  int relabelled_successes = 0;
+  for (const Collected& c : sink.all) {
+    const double scale = env_settings.observation.error_scale;
+    double action_mm[6];
+    for (int k = 0; k < 6; ++k) action_mm[k] = c.action[k];
+    const env::RewardResult r = env::ComputeReward(env_settings.reward, c.next_obs[0] / scale,
+                                                   c.next_obs[1] / scale, c.next_obs[2] / scale,
+                                                   action_mm);
+    EXPECT_NEAR(c.reward, r.reward, 1e-3);
+    EXPECT_EQ(c.terminal, r.success);
+    relabelled_successes += r.success;
+  }
+  // The "future" strategy picks the step's own outcome sometimes: successes must appear.
+  EXPECT_GT(relabelled_successes, 0);
+}
+
+TEST(RolloutTest, SameSeedSameTransitionsBitForBit) {
+  auto run = [](uint64_t seed) {
+    RolloutSettings settings;
+    settings.num_envs = 4;
+    settings.seed = seed;
+    settings.random_steps = 5;
+    settings.hindsight.relabels_per_step = 1;
+    settings.n_step = 3;
+    RolloutActor actor(env::EnvSettings(), RandomActor(3), settings);
+    CollectingSink sink;
+    for (int i = 0; i < 300; ++i) actor.Step(&sink);
+    std::vector<float> flat;
+    for (const Collected& c : sink.all) {
+      flat.insert(flat.end(), c.obs.begin(), c.obs.end());
+      flat.insert(flat.end(), c.action.begin(), c.action.end());
+      flat.push_back(c.reward);
+    }
+    return flat;
+  };
+  EXPECT_EQ(run(9), run(9));
+  EXPECT_NE(run(9), run(10));
+}
+
+TEST(RolloutTest, SetPolicyRejectsAnotherArchitecture) {
+  RolloutActor actor(env::EnvSettings(), RandomActor(1), RolloutSettings());
+  EXPECT_THROW(actor.SetPolicy(MakeActor(9, 6, {8}), 1), std::invalid_argument);
+  actor.SetPolicy(RandomActor(5), 7);
+  EXPECT_EQ(actor.policy_version(), 7u);
+}
+
+}  // namespace
+}  // namespace softarm::agent
