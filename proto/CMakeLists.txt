@@ -9,6 +9,7 @@ set(SOFTARM_PROTOS
   metrics.proto
   evaluation.proto
   policy.proto
+  policy_file.proto
 )
 if(SOFTARM_PROTOS)
   add_library(softarm_proto ${SOFTARM_PROTOS})

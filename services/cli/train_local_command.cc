@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/nn/gemm.h"
 #include "libs/nn/network_io.h"
@@ -41,7 +42,7 @@ int RunTrainLocalCommand(std::span<const std::string> args) {
       .Add("reward-axis", "C", "per-axis error weight (paper 0.0003)")
       .Add("obs-scale", "S", "observation error scale, 1/mm (env default 0.01)")
       .Add("noise-theta", "T", "OU mean attraction constant", "0.15")
-      .Add("out", "FILE", "write the best actor (softarm.proto.Network) here")
+      .Add("out", "FILE", "write the best actor as a policy file (softarm.proto.PolicyFile)")
       .AddBool("hold", "episodes go on after reaching (the hold variant)")
       .AddBool("stop-at-bars", "stop once an evaluation meets the paper's bars")
       .AddBool("help", "show this help");
@@ -135,9 +136,13 @@ int RunTrainLocalCommand(std::span<const std::string> args) {
               << " q=" << p.update->mean_q << std::endl;
   });
   if (auto out = flags.Get("out")) {
-    proto::Network net = nn::MlpToProto(trainer.best_actor());
+    proto::PolicyFile file;
+    file.set_format_version(agent::kPolicyFileFormatVersion);
+    *file.mutable_actor() = nn::MlpToProto(trainer.best_actor());
+    *file.mutable_environment() = agent::ToProto(s.env);
+    file.set_run_id("train-local");
     std::string error;
-    if (!util::WriteFileAtomically(*out, net.SerializeAsString(), &error)) {
+    if (!agent::SavePolicyFile(*out, file, &error)) {
       std::cerr << "softarm train-local: " << error << "\n";
       return kExitFailure;
     }

@@ -1,0 +1,89 @@
+#include "libs/agent/policy_file.h"
+
+#include <algorithm>
+
+#include "libs/nn/network_io.h"
+#include "libs/util/atomic_file.h"
+
+namespace softarm::agent {
+
+proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
+  proto::PolicyEnvironment p;
+  proto::ArmGeometry* arm = p.mutable_arm();
+  arm->set_chamber_radius_mm(env.arm.chamber_radius_mm);
+  arm->set_min_length_mm(env.arm.min_length_mm);
+  arm->set_max_length_mm(env.arm.max_length_mm);
+  arm->set_connector_mm(env.arm.connector_mm);
+  arm->set_initial_length_mm(env.arm.initial_length_mm);
+  p.set_error_scale(env.observation.error_scale);
+  p.set_max_increment_mm(env.max_increment_mm);
+  p.set_success_threshold_mm(env.reward.success_threshold_mm);
+  return p;
+}
+
+env::EnvSettings FromProto(const proto::PolicyEnvironment& p, env::EnvSettings base) {
+  base.arm.chamber_radius_mm = p.arm().chamber_radius_mm();
+  base.arm.min_length_mm = p.arm().min_length_mm();
+  base.arm.max_length_mm = p.arm().max_length_mm();
+  base.arm.connector_mm = p.arm().connector_mm();
+  base.arm.initial_length_mm = p.arm().initial_length_mm();
+  base.observation.error_scale = p.error_scale();
+  base.max_increment_mm = p.max_increment_mm();
+  base.reward.success_threshold_mm = p.success_threshold_mm();
+  // The file's task region may not fit a different arm; clamp it into the bounds.
+  base.task_region.min_length_mm = std::max(base.task_region.min_length_mm, base.arm.min_length_mm);
+  base.task_region.max_length_mm = std::min(base.task_region.max_length_mm, base.arm.max_length_mm);
+  return base;
+}
+
+std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error) {
+  if (file.format_version() != kPolicyFileFormatVersion) {
+    *error = "policy file format_version " + std::to_string(file.format_version()) +
+             " is not supported (expected " + std::to_string(kPolicyFileFormatVersion) + ")";
+    return std::nullopt;
+  }
+  LoadedPolicy out;
+  if (!nn::MlpFromProto(file.actor(), &out.actor, error)) {
+    *error = "policy file actor: " + *error;
+    return std::nullopt;
+  }
+  if (out.actor.input_size() != env::kObsDim || out.actor.output_size() != env::kActionDim) {
+    *error = "policy file actor must map 9 observations to 6 actions";
+    return std::nullopt;
+  }
+  if (!file.has_environment()) {
+    *error = "policy file has no environment settings";
+    return std::nullopt;
+  }
+  out.env = FromProto(file.environment());
+  if (auto e = out.env.Validate()) {
+    *error = "policy file environment: " + *e;
+    return std::nullopt;
+  }
+  out.file = file;
+  return out;
+}
+
+bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std::string* error) {
+  std::string bytes;
+  if (!file.SerializeToString(&bytes)) {
+    *error = "cannot serialize the policy file";
+    return false;
+  }
+  return util::WriteFileAtomically(path, bytes, error);
+}
+
+std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error) {
+  auto bytes = util::ReadFile(path, error);
+  if (!bytes) return std::nullopt;
+  proto::PolicyFile file;
+  if (!file.ParseFromString(*bytes)) {
+    *error = path + ": not a softarm policy file (protobuf parse failed)";
+    return std::nullopt;
+  }
+  auto loaded = CheckPolicyFile(file, error);
+  if (!loaded) *error = path + ": " + *error;
+  return loaded;
+}
+
+}  // namespace softarm::agent
