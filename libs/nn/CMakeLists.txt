@@ -1,7 +1,9 @@
-# Dense networks, backprop and Adam. SOFTARM_BLAS picks the GEMM behind nn::Gemm():
-# OpenBLAS measured 2-3x faster than Eigen's own kernels on one core (see
-# docs/benchmarks_ddpg.md); eigen keeps the build free of a BLAS.
-set(SOFTARM_BLAS "openblas" CACHE STRING "GEMM backend of libs/nn: openblas or eigen")
+# Dense networks, backprop and Adam. SOFTARM_BLAS picks the GEMM behind nn::Gemm().
+# Measured on this 2-core build machine (docs/benchmarks_ddpg.md): Eigen matches
+# OpenBLAS 0.3.21 at the paper's 400-wide layers and is 3x faster at 256-wide ones,
+# where OpenBLAS's Zen kernel drops to ~11 GFLOPS; hence eigen by default. openblas
+# stays selectable for machines where it wins.
+set(SOFTARM_BLAS "eigen" CACHE STRING "GEMM backend of libs/nn: openblas or eigen")
 set_property(CACHE SOFTARM_BLAS PROPERTY STRINGS openblas eigen)
 
 softarm_library(NAME nn

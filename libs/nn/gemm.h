@@ -3,8 +3,9 @@
 // Contract: Gemm() computes C = alpha * op(A) * op(B) + beta * C on column-major float
 // memory, like cblas_sgemm. The backend is chosen at build time (CMake option
 // SOFTARM_BLAS=openblas|eigen); both give results equal up to float rounding, not bit
-// for bit, so determinism holds per build, not across backends. Never allocates on the
-// eigen backend; OpenBLAS uses its own preallocated buffers. Blocks the calling thread
+// for bit, so determinism holds per build, not across backends. The eigen backend packs
+// into a thread-local buffer that grows only when a larger shape first appears; OpenBLAS
+// packs into its own preallocated buffers: neither allocates in a steady update loop. Blocks the calling thread
 // (and, with OpenBLAS threads > 1, its worker pool) until done. Nothing here fails: shape
 // errors are the caller's bug (checked by assert in debug builds).
 #ifndef SOFTARM_LIBS_NN_GEMM_H_
