@@ -295,11 +295,14 @@ class FastReader final : public RawReader, private dds::DataReaderListener {
   }
 
   bool WaitForData(std::chrono::nanoseconds timeout) override {
+    // Asked without holding mu_: Fast DDS calls on_data_available with the reader's
+    // own mutex held and then takes mu_, so taking them in the other order deadlocks
+    // (seen under load in the benchmark).
+    if (reader_->get_unread_count() > 0) return true;
     std::unique_lock lock(mu_);
-    if (!pending_ && !woken_ && reader_->get_unread_count() == 0) {
-      cv_.wait_for(lock, timeout, [this] { return pending_ || woken_; });
-    }
-    const bool data = pending_ || reader_->get_unread_count() > 0;
+    // A sample arriving after the check above sets pending_ under mu_, so it is seen.
+    cv_.wait_for(lock, timeout, [this] { return pending_ || woken_; });
+    const bool data = pending_;
     pending_ = false;
     woken_ = false;
     return data;
