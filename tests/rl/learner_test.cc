@@ -144,7 +144,8 @@ TEST(LearnerTest, NonFiniteRewardSkipsUpdateAndChangesNothing) {
   learner.Update(batch);
   EXPECT_EQ(learner.stats().skipped_updates, 2);
   EXPECT_TRUE(SameLearnerWeights(learner, reference));
-  for (float x : learner.ActorProto().layers(0).weights()) ASSERT_TRUE(std::isfinite(x));
+  const proto::Network published = learner.ActorProto();
+  for (float x : published.layers(0).weights()) ASSERT_TRUE(std::isfinite(x));
 }
 
 TEST(LearnerTest, NonFiniteObservationSkipsUpdate) {
