@@ -8,6 +8,8 @@ add_executable(softarm
   bench_transport_command.cc
   bench_update_command.cc
   train_local_command.cc
+  play_command.cc
+  plot_eval_command.cc
 )
-target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport)
+target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval)
 softarm_target_settings(softarm)

@@ -13,6 +13,10 @@ CliApp::CliApp() {
       {"ik", "inverse kinematics: tip position -> six chamber lengths", RunIkCommand},
       {"train-local", "train in one process without DDS (the reference trainer)",
        RunTrainLocalCommand},
+      {"play", "run a policy on the arm model: chamber-length schedule as CSV",
+       RunPlayCommand},
+      {"plot-eval", "evaluate a policy file: paper figures (SVG) and summary tables",
+       RunPlotEvalCommand},
   };
   bench_commands_ = {
       {"env", "batched environment steps per second on one core", RunBenchEnvCommand},

@@ -17,6 +17,8 @@ int RunFkCommand(std::span<const std::string> args);
 int RunIkCommand(std::span<const std::string> args);
 int RunBenchEnvCommand(std::span<const std::string> args);
 int RunTrainLocalCommand(std::span<const std::string> args);
+int RunPlayCommand(std::span<const std::string> args);
+int RunPlotEvalCommand(std::span<const std::string> args);
 
 }  // namespace softarm::cli
 

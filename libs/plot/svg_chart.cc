@@ -1,0 +1,296 @@
+#include "libs/plot/svg_chart.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "libs/util/atomic_file.h"
+
+namespace softarm::plot {
+namespace {
+
+// The matplotlib "tab10" palette: distinguishable and familiar from the paper's figures.
+constexpr const char* kPalette[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
+                                    "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
+constexpr int kPaletteSize = sizeof(kPalette) / sizeof(kPalette[0]);
+
+// Layout in pixels.
+constexpr double kFigureTitleHeight = 32;
+constexpr double kMarginLeft = 72;    // y tick labels and the rotated y label
+constexpr double kLegendWidth = 170;  // legend column right of the plot area
+constexpr double kMarginTop = 30;     // panel title
+constexpr double kMarginBottom = 46;  // x tick labels and the x label
+constexpr double kLegendRow = 18;
+
+// Any pixel coordinate is clamped into this band so that wild data cannot produce
+// unreadable numbers or overflow; the band lies far outside any sane canvas.
+constexpr double kCoordLimit = 1e6;
+
+// Prints a finite number compactly (two decimals suffice for pixels).
+std::string Num(double v) {
+  if (!std::isfinite(v)) v = 0;
+  v = std::clamp(v, -kCoordLimit, kCoordLimit);
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.2f", v);
+  std::string s(buf);
+  // Trim trailing zeros: "12.50" -> "12.5", "12.00" -> "12".
+  s.erase(s.find_last_not_of('0') + 1);
+  if (!s.empty() && s.back() == '.') s.pop_back();
+  if (s == "-0") s = "0";
+  return s;
+}
+
+struct Range {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -std::numeric_limits<double>::infinity();
+  void Add(double v) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  bool empty() const { return !(lo <= hi); }
+};
+
+struct PanelRanges {
+  Range x, y;
+};
+
+PanelRanges DataRanges(const Panel& panel) {
+  PanelRanges r;
+  for (const Series& s : panel.series) {
+    const size_t n = std::min(s.x.size(), s.y.size());
+    for (size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      r.x.Add(s.x[i]);
+      r.y.Add(s.y[i]);
+    }
+  }
+  if (panel.y_include_zero && !r.y.empty()) r.y.Add(0.0);
+  return r;
+}
+
+Axis AxisFor(const Range& range) {
+  if (range.empty()) return NiceAxis(0, 1);
+  return NiceAxis(range.lo, range.hi);
+}
+
+void RenderPanel(const Panel& panel, double top, double width, double height, int index,
+                 std::string& out) {
+  const PanelRanges ranges = DataRanges(panel);
+  const Axis ax = AxisFor(ranges.x);
+  const Axis ay = AxisFor(ranges.y);
+  const double left = kMarginLeft;
+  const double right = std::max(left + 10, width - kLegendWidth);
+  const double plot_top = top + kMarginTop;
+  const double plot_bottom = std::max(plot_top + 10, top + height - kMarginBottom);
+  auto px = [&](double x) { return left + (x - ax.min) / (ax.max - ax.min) * (right - left); };
+  auto py = [&](double y) {
+    return plot_bottom - (y - ay.min) / (ay.max - ay.min) * (plot_bottom - plot_top);
+  };
+
+  out += "<g class=\"panel\">\n";
+  if (!panel.title.empty()) {
+    out += "<text class=\"panel-title\" x=\"" + Num((left + right) / 2) + "\" y=\"" +
+           Num(top + 20) + "\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
+           EscapeXml(panel.title) + "</text>\n";
+  }
+  // Grid and ticks.
+  for (double t : ax.ticks) {
+    const std::string x = Num(px(t));
+    out += "<line x1=\"" + x + "\" y1=\"" + Num(plot_top) + "\" x2=\"" + x + "\" y2=\"" +
+           Num(plot_bottom) + "\" stroke=\"#e0e0e0\"/>\n";
+    out += "<text x=\"" + x + "\" y=\"" + Num(plot_bottom + 16) +
+           "\" text-anchor=\"middle\" font-size=\"11\">" + FormatTick(t, ax.step) + "</text>\n";
+  }
+  for (double t : ay.ticks) {
+    const std::string y = Num(py(t));
+    out += "<line x1=\"" + Num(left) + "\" y1=\"" + y + "\" x2=\"" + Num(right) + "\" y2=\"" + y +
+           "\" stroke=\"#e0e0e0\"/>\n";
+    out += "<text x=\"" + Num(left - 6) + "\" y=\"" + Num(py(t) + 4) +
+           "\" text-anchor=\"end\" font-size=\"11\">" + FormatTick(t, ay.step) + "</text>\n";
+  }
+  out += "<rect x=\"" + Num(left) + "\" y=\"" + Num(plot_top) + "\" width=\"" +
+         Num(right - left) + "\" height=\"" + Num(plot_bottom - plot_top) +
+         "\" fill=\"none\" stroke=\"#333333\"/>\n";
+  if (!panel.x_label.empty()) {
+    out += "<text class=\"x-label\" x=\"" + Num((left + right) / 2) + "\" y=\"" +
+           Num(plot_bottom + 36) + "\" text-anchor=\"middle\" font-size=\"12\">" +
+           EscapeXml(panel.x_label) + "</text>\n";
+  }
+  if (!panel.y_label.empty()) {
+    const double cx = 18, cy = (plot_top + plot_bottom) / 2;
+    out += "<text class=\"y-label\" x=\"" + Num(cx) + "\" y=\"" + Num(cy) +
+           "\" text-anchor=\"middle\" font-size=\"12\" transform=\"rotate(-90 " + Num(cx) + " " +
+           Num(cy) + ")\">" + EscapeXml(panel.y_label) + "</text>\n";
+  }
+
+  // Series, clipped to the plot area; each run of finite points is one polyline.
+  const std::string clip_id = "plot-area-" + std::to_string(index);
+  out += "<clipPath id=\"" + clip_id + "\"><rect x=\"" + Num(left) + "\" y=\"" + Num(plot_top) +
+         "\" width=\"" + Num(right - left) + "\" height=\"" + Num(plot_bottom - plot_top) +
+         "\"/></clipPath>\n";
+  out += "<g clip-path=\"url(#" + clip_id + ")\">\n";
+  int palette_index = 0;
+  std::vector<std::string> colors;
+  for (const Series& s : panel.series) {
+    const std::string color =
+        EscapeXml(s.color.empty() ? kPalette[palette_index++ % kPaletteSize] : s.color);
+    colors.push_back(color);
+    const std::string style = "fill=\"none\" stroke=\"" + color + "\" stroke-width=\"" +
+                              Num(s.width) + "\"" +
+                              (s.dashed ? " stroke-dasharray=\"6,4\"" : "") +
+                              " stroke-linejoin=\"round\"";
+    const size_t n = std::min(s.x.size(), s.y.size());
+    std::vector<std::pair<double, double>> run;
+    auto flush = [&] {
+      if (run.size() == 1) {
+        out += "<circle class=\"series\" cx=\"" + Num(run[0].first) + "\" cy=\"" +
+               Num(run[0].second) + "\" r=\"" + Num(std::max(1.5, s.width)) + "\" fill=\"" +
+               color + "\"/>\n";
+      } else if (run.size() > 1) {
+        out += "<polyline class=\"series\" " + style + " points=\"";
+        for (size_t i = 0; i < run.size(); ++i) {
+          if (i) out += ' ';
+          out += Num(run[i].first) + "," + Num(run[i].second);
+        }
+        out += "\"/>\n";
+      }
+      run.clear();
+    };
+    for (size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
+        flush();
+        continue;
+      }
+      run.emplace_back(px(s.x[i]), py(s.y[i]));
+    }
+    flush();
+  }
+  out += "</g>\n";
+
+  // Legend, in the column right of the plot area so it never hides data.
+  double row_y = plot_top + 10;
+  for (size_t i = 0; i < panel.series.size(); ++i) {
+    const Series& s = panel.series[i];
+    if (s.name.empty()) continue;
+    const double lx = right + 12;
+    out += "<line x1=\"" + Num(lx) + "\" y1=\"" + Num(row_y) + "\" x2=\"" + Num(lx + 24) +
+           "\" y2=\"" + Num(row_y) + "\" stroke=\"" + colors[i] + "\" stroke-width=\"" +
+           Num(std::max(2.0, s.width)) + "\"" + (s.dashed ? " stroke-dasharray=\"6,4\"" : "") +
+           "/>\n";
+    out += "<text class=\"legend\" x=\"" + Num(lx + 30) + "\" y=\"" + Num(row_y + 4) +
+           "\" font-size=\"11\">" + EscapeXml(s.name) + "</text>\n";
+    row_y += kLegendRow;
+  }
+  out += "</g>\n";
+}
+
+}  // namespace
+
+Axis NiceAxis(double lo, double hi, int target_ticks) {
+  if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) {
+    lo = 0;
+    hi = 1;
+  }
+  if (lo == hi) {
+    // A constant: a range of 10% of the value (or 1 around 0) keeps it mid-panel.
+    const double pad = lo == 0 ? 1.0 : std::abs(lo) * 0.1;
+    lo -= pad;
+    hi += pad;
+  }
+  // Halving before subtracting keeps the span finite even for +-DBL_MAX.
+  const double span = (hi / 2 - lo / 2) * 2;
+  target_ticks = std::max(target_ticks, 1);
+  double raw = span / target_ticks;
+  if (!std::isfinite(raw) || raw <= 0) raw = std::numeric_limits<double>::max() / 16;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+  const double fraction = raw / magnitude;
+  const double nice = fraction <= 1 ? 1 : fraction <= 2 ? 2 : fraction <= 5 ? 5 : 10;
+  Axis axis;
+  axis.step = nice * magnitude;
+  axis.min = std::floor(lo / axis.step) * axis.step;
+  axis.max = std::ceil(hi / axis.step) * axis.step;
+  if (!std::isfinite(axis.min) || !std::isfinite(axis.max) || !(axis.max > axis.min)) {
+    axis.min = lo;
+    axis.max = hi;
+  }
+  // Integer tick indices avoid accumulating rounding; the count is bounded by design
+  // (about target_ticks + 2), the cap only guards against pathological input.
+  const double count = std::round(axis.max / axis.step - axis.min / axis.step);
+  for (int i = 0; i <= count && i <= 1000; ++i) {
+    double t = axis.min + i * axis.step;
+    if (std::abs(t) < axis.step * 1e-9) t = 0;
+    axis.ticks.push_back(t);
+  }
+  return axis;
+}
+
+std::string FormatTick(double value, double step) {
+  if (!std::isfinite(value)) return "";
+  int decimals = 0;
+  if (step > 0 && std::isfinite(step)) {
+    decimals = std::clamp(static_cast<int>(-std::floor(std::log10(step) + 1e-9)), 0, 12);
+  }
+  char buf[64];
+  if (std::abs(value) >= 1e7 || (value != 0 && std::abs(value) < 1e-6 && decimals > 6)) {
+    std::snprintf(buf, sizeof(buf), "%.3g", value);
+  } else {
+    std::snprintf(buf, sizeof(buf), "%.*f", decimals, value);
+  }
+  std::string s(buf);
+  if (s.find_first_not_of("-0.") == std::string::npos && s[0] == '-') s.erase(0, 1);
+  return s;
+}
+
+std::string EscapeXml(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default:
+        // Control characters other than tab and newline are not allowed in XML 1.0.
+        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n') {
+          out += ' ';
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out;
+}
+
+std::string RenderSvg(const Figure& figure) {
+  const double width = std::clamp(figure.width, 200, 20000);
+  const double panel_height = std::clamp(figure.panel_height, 100, 20000);
+  const double title_height = figure.title.empty() ? 0 : kFigureTitleHeight;
+  const size_t panels = figure.panels.size();
+  const double height = title_height + panel_height * static_cast<double>(std::max<size_t>(panels, 1));
+  std::string out;
+  out += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  out += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + Num(width) + "\" height=\"" +
+         Num(height) + "\" viewBox=\"0 0 " + Num(width) + " " + Num(height) +
+         "\" font-family=\"Helvetica, Arial, sans-serif\">\n";
+  out += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  if (!figure.title.empty()) {
+    out += "<text class=\"figure-title\" x=\"" + Num(width / 2) +
+           "\" y=\"22\" text-anchor=\"middle\" font-size=\"16\" font-weight=\"bold\">" +
+           EscapeXml(figure.title) + "</text>\n";
+  }
+  for (size_t p = 0; p < panels; ++p) {
+    RenderPanel(figure.panels[p], title_height + panel_height * static_cast<double>(p), width,
+                panel_height, static_cast<int>(p), out);
+  }
+  out += "</svg>\n";
+  return out;
+}
+
+bool WriteSvg(const std::string& path, const Figure& figure, std::string* error) {
+  return util::WriteFileAtomically(path, RenderSvg(figure), error);
+}
+
+}  // namespace softarm::plot

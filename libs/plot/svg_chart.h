@@ -1,0 +1,82 @@
+// A small, dependency-free SVG line-chart writer for evaluation plots (tip vs target over
+// time, error over time): a Figure is one or more Panels stacked vertically, each with a
+// title, axis labels, automatic "nice" ticks (1, 2 or 5 times a power of ten), any number
+// of named line Series and a legend to the right of the plot area.
+//
+// Contract: pure functions of their arguments; RenderSvg() never throws for any input
+// and always returns a standalone, well-formed SVG document. Non-finite points (NaN,
+// +-inf) are skipped and break the line there; empty series draw nothing but keep their
+// legend entry; a constant series gets a range around its value; all text is XML-escaped.
+// The output never contains "nan" or "inf": every emitted number is finite. WriteSvg()
+// replaces the file atomically (util::WriteFileAtomically).
+#ifndef SOFTARM_LIBS_PLOT_SVG_CHART_H_
+#define SOFTARM_LIBS_PLOT_SVG_CHART_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace softarm::plot {
+
+struct Series {
+  // Legend label; an empty name leaves the series out of the legend.
+  std::string name;
+  // Point coordinates; the shorter of the two vectors sets the number of points.
+  std::vector<double> x;
+  std::vector<double> y;
+  // Any SVG colour ("#1f77b4", "red"); empty picks the next colour of the palette.
+  std::string color;
+  // Dashed stroke, for references such as the target next to the measured tip.
+  bool dashed = false;
+  // Stroke width in pixels.
+  double width = 1.5;
+};
+
+struct Panel {
+  // Shown above the plot area.
+  std::string title;
+  // Axis labels, shown under the x axis and rotated beside the y axis.
+  std::string x_label;
+  std::string y_label;
+  std::vector<Series> series;
+  // Extends the y range to include 0 (error plots read better from zero).
+  bool y_include_zero = false;
+};
+
+struct Figure {
+  // Shown above the first panel; empty for none.
+  std::string title;
+  // Total width in pixels (the plot area is what the margins and the legend leave).
+  int width = 900;
+  // Height of each panel in pixels, including its title and axis labels.
+  int panel_height = 300;
+  std::vector<Panel> panels;
+};
+
+// An axis: its limits (tick-aligned) and the tick positions inside them.
+struct Axis {
+  double min = 0;
+  double max = 1;
+  double step = 0.5;
+  std::vector<double> ticks;
+};
+
+// Nice ticks covering [lo, hi] with about `target_ticks` intervals. A degenerate range
+// (lo == hi) is widened around the value; non-finite or reversed input falls back to
+// [0, 1].
+Axis NiceAxis(double lo, double hi, int target_ticks = 5);
+
+// Formats a tick value with as many decimals as `step` needs, never "-0".
+std::string FormatTick(double value, double step);
+
+// Escapes &, <, >, " and ' for use in SVG text and attributes.
+std::string EscapeXml(std::string_view text);
+
+std::string RenderSvg(const Figure& figure);
+
+// Renders and writes atomically; false with `error` set when the file cannot be written.
+bool WriteSvg(const std::string& path, const Figure& figure, std::string* error);
+
+}  // namespace softarm::plot
+
+#endif  // SOFTARM_LIBS_PLOT_SVG_CHART_H_

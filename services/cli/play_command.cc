@@ -1,0 +1,354 @@
+// `softarm play`: runs a trained policy (or the IK baseline) open loop on the arm model
+// for one target or trajectory and prints the chamber-length schedule a physical arm
+// would be sent, as CSV, with a summary on stderr and optionally a Fig. 2/3-style plot.
+#include <Eigen/Core>
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "libs/agent/policy_file.h"
+#include "libs/agent/trainer.h"
+#include "libs/arm/ik.h"
+#include "libs/arm/pcc_model.h"
+#include "libs/env/env_settings.h"
+#include "libs/env/tasks.h"
+#include "libs/eval/evaluation.h"
+#include "libs/plot/eval_figures.h"
+#include "libs/plot/svg_chart.h"
+#include "libs/util/atomic_file.h"
+#include "libs/util/flags.h"
+#include "services/cli/commands.h"
+
+namespace softarm::cli {
+namespace {
+
+constexpr const char* kCsvHeader =
+    "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error";
+// Steady-state window of a position run (the evaluation suite's), shortened for short runs.
+constexpr int kSteadyStateWindow = 50;
+// Upper bound on any run's length: a typo like --steps 2000000000 should not allocate
+// gigabytes of trace. A million steps is hours of a real arm at the paper's rate.
+constexpr long long kMaxSteps = 1000000;
+
+// Thrown for usage errors found while reading the command line or the trajectory file;
+// the message is printed after "softarm play: " and the exit code is kExitUsage.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+std::string Trim(std::string_view s) {
+  const size_t b = s.find_first_not_of(" \t\r");
+  if (b == std::string_view::npos) return "";
+  const size_t e = s.find_last_not_of(" \t\r");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+// Takes `--target X Y Z` out of `args` (the flag parser knows single-valued flags only, and
+// would read "-91" as a flag); everything else is returned for util::Flags.
+std::vector<std::string> ExtractTarget(std::span<const std::string> args,
+                                       std::optional<Eigen::Vector3d>* target) {
+  std::vector<std::string> rest;
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--") {
+      rest.insert(rest.end(), args.begin() + static_cast<long>(i), args.end());
+      break;
+    }
+    if (args[i].rfind("--target=", 0) == 0) {
+      throw UsageError("--target takes three numbers: --target X Y Z (mm)");
+    }
+    if (args[i] != "--target") {
+      rest.push_back(args[i]);
+      continue;
+    }
+    if (target->has_value()) throw UsageError("--target given twice");
+    Eigen::Vector3d t;
+    for (int k = 0; k < 3; ++k) {
+      const size_t j = i + 1 + static_cast<size_t>(k);
+      std::optional<double> v = j < args.size() ? util::ParseDouble(args[j]) : std::nullopt;
+      if (!v) {
+        throw UsageError("--target takes three numbers: --target X Y Z (mm)" +
+                         (j < args.size() ? ", got '" + args[j] + "'" : std::string()));
+      }
+      t[k] = *v;
+    }
+    *target = t;
+    i += 3;
+  }
+  return rest;
+}
+
+// Reads a user's CSV of timed target points: a header `step,x,y,z`, then one row per
+// point with integer steps strictly increasing from 0 and finite coordinates in mm.
+// Blank lines and lines starting with '#' are ignored. Throws UsageError naming the line.
+env::Trajectory ReadTrajectoryFile(const std::string& path, int settle_steps) {
+  std::string error;
+  const std::optional<std::string> text = util::ReadFile(path, &error);
+  if (!text) throw UsageError("--trajectory-file: " + error);
+  std::vector<std::pair<int, Eigen::Vector3d>> points;
+  bool have_header = false;
+  std::istringstream in(*text);
+  std::string raw;
+  int line_number = 0;
+  auto fail = [&](const std::string& what) {
+    throw UsageError("--trajectory-file " + path + ":" + std::to_string(line_number) + ": " +
+                     what);
+  };
+  while (std::getline(in, raw)) {
+    ++line_number;
+    const std::string line = Trim(raw);
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> fields;
+    std::stringstream ls(line);
+    std::string field;
+    while (std::getline(ls, field, ',')) fields.push_back(Trim(field));
+    if (line.back() == ',') fields.push_back("");
+    if (!have_header) {
+      if (fields != std::vector<std::string>{"step", "x", "y", "z"}) {
+        fail("expected the header 'step,x,y,z', got '" + line + "'");
+      }
+      have_header = true;
+      continue;
+    }
+    if (fields.size() != 4) {
+      fail("expected 4 comma-separated values (step,x,y,z), got " +
+           std::to_string(fields.size()));
+    }
+    const std::optional<long long> step = util::ParseInt(fields[0]);
+    if (!step) fail("step '" + fields[0] + "' is not an integer");
+    if (*step < 0 || *step > kMaxSteps) {
+      fail("step " + fields[0] + " is outside [0, " + std::to_string(kMaxSteps) + "]");
+    }
+    if (points.empty() && *step != 0) fail("the first point must be at step 0, got " + fields[0]);
+    if (!points.empty() && *step <= points.back().first) {
+      fail("steps must increase strictly: " + fields[0] + " after " +
+           std::to_string(points.back().first));
+    }
+    Eigen::Vector3d p;
+    for (int k = 0; k < 3; ++k) {
+      const std::optional<double> v = util::ParseDouble(fields[1 + k]);
+      if (!v) {
+        fail(std::string(1, "xyz"[k]) + " '" + fields[1 + k] + "' is not a finite number");
+      }
+      p[k] = *v;
+    }
+    points.emplace_back(static_cast<int>(*step), p);
+  }
+  if (!have_header) {
+    line_number = std::max(line_number, 1);
+    fail("empty file: expected the header 'step,x,y,z' and at least one point");
+  }
+  if (points.empty()) fail("no points after the header");
+  return env::Trajectory::FromTimedPoints(std::filesystem::path(path).stem().string(), points,
+                                          settle_steps);
+}
+
+std::string CsvRows(const eval::TaskResult& result) {
+  std::string out = std::string(kCsvHeader) + "\n";
+  char buf[64];
+  auto add = [&](double v) {
+    // Four decimals: 0.1 um, far below the arm's actuation resolution, yet exact enough
+    // that re-running fk on a row reproduces its tip.
+    std::snprintf(buf, sizeof(buf), ",%.4f", v);
+    out += buf;
+  };
+  for (size_t s = 0; s < result.trace.size(); ++s) {
+    const eval::StepTrace& t = result.trace[s];
+    out += std::to_string(s + 1);
+    for (int k = 0; k < arm::kNumChambers; ++k) add(t.lengths[k]);
+    for (int k = 0; k < 3; ++k) add(t.tip[k]);
+    for (int k = 0; k < 3; ++k) add(t.target[k]);
+    add(t.error_mm);
+    out += "\n";
+  }
+  return out;
+}
+
+constexpr const char* kHelp =
+    "usage: softarm play (--policy FILE | --baseline) TASK [flags]\n"
+    "  TASK is one of: --target X Y Z | --trajectory NAME | --trajectory-file FILE\n\n"
+    "Runs a policy file open loop on the arm model (the policy's own arm and observation\n"
+    "scaling) and prints the chamber-length schedule a physical arm would be sent, as CSV:\n"
+    "  step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error\n"
+    "one row per step from step 1, lengths and positions in mm after the step's action.\n"
+    "A summary (final, steady-state or tracking error) goes to stderr.\n\n"
+    "--trajectory NAME: paper_line_1, paper_line_2, circle, helix.\n"
+    "--trajectory-file FILE: CSV with header step,x,y,z and integer steps strictly\n"
+    "  increasing from 0; targets are interpolated linearly between the points.\n"
+    "--baseline: run the damped-least-squares IK baseline instead (on the policy's arm\n"
+    "  when --policy is given, else on the default arm), to compare.\n\n"
+    "Exit codes: 0 ok, 1 unreadable/invalid policy file or unwritable output,\n"
+    "2 usage error (including a bad trajectory file).\n\nflags:\n";
+
+}  // namespace
+
+int RunPlayCommand(std::span<const std::string> args) {
+  util::Flags flags;
+  flags.Add("policy", "FILE", "policy file (softarm.proto.PolicyFile) to run")
+      .Add("target", "X Y Z", "hold this target (mm) for --steps steps")
+      .Add("steps", "N", "steps of a --target run", "200")
+      .Add("trajectory", "NAME", "track a standard trajectory")
+      .Add("trajectory-file", "FILE", "track a CSV of timed points (step,x,y,z)")
+      .Add("speed", "MM_PER_STEP", "speed along --trajectory",
+           std::to_string(env::kDefaultTrackingSpeed))
+      .Add("settle", "N", "steps at the trajectory's first point before it moves",
+           std::to_string(env::kDefaultSettleSteps))
+      .AddBool("baseline", "run the IK baseline instead of the policy")
+      .Add("plot", "FILE.svg", "also write tip vs target and error over time as SVG")
+      .Add("out", "FILE.csv", "write the CSV here instead of stdout")
+      .AddBool("help", "show this help");
+
+  std::optional<Eigen::Vector3d> target;
+  std::optional<env::Trajectory> trajectory;
+  long long steps = 200;
+  try {
+    const std::vector<std::string> rest = ExtractTarget(args, &target);
+    flags.Parse(rest);
+    if (flags.GetBool("help")) {
+      std::cout << kHelp << flags.Help();
+      return kExitOk;
+    }
+    if (!flags.positionals().empty()) {
+      throw UsageError("unexpected argument '" + flags.positionals()[0] + "' (see --help)");
+    }
+    const int tasks = target.has_value() + flags.Has("trajectory") + flags.Has("trajectory-file");
+    if (tasks != 1) {
+      throw UsageError("give exactly one of --target X Y Z, --trajectory NAME, "
+                       "--trajectory-file FILE (see --help)");
+    }
+    if (!flags.GetBool("baseline") && !flags.Has("policy")) {
+      throw UsageError("--policy FILE is required (or --baseline for the IK baseline)");
+    }
+    if (target) {
+      if (flags.Has("speed") || flags.Has("settle")) {
+        throw UsageError("--speed and --settle apply to trajectories, not to --target");
+      }
+      steps = flags.GetInt("steps", steps);
+      if (steps < 1 || steps > kMaxSteps) {
+        throw UsageError("--steps must be in [1, " + std::to_string(kMaxSteps) + "]");
+      }
+    } else {
+      if (flags.Has("steps")) {
+        throw UsageError("--steps applies to --target; a trajectory sets its own length");
+      }
+      const double speed = flags.GetDouble("speed", env::kDefaultTrackingSpeed);
+      const long long settle = flags.GetInt("settle", env::kDefaultSettleSteps);
+      if (!(speed > 0)) throw UsageError("--speed must be > 0 mm per step");
+      if (settle < 0 || settle > kMaxSteps) {
+        throw UsageError("--settle must be in [0, " + std::to_string(kMaxSteps) + "]");
+      }
+      if (auto name = flags.Get("trajectory")) {
+        try {
+          trajectory = env::TrajectoryByName(*name, speed, static_cast<int>(settle));
+        } catch (const std::invalid_argument& e) {
+          throw UsageError(std::string("--trajectory: ") + e.what());
+        }
+      } else {
+        if (flags.Has("speed")) {
+          throw UsageError("--speed applies to --trajectory; a trajectory file sets its timing");
+        }
+        trajectory = ReadTrajectoryFile(*flags.Get("trajectory-file"), static_cast<int>(settle));
+      }
+    }
+  } catch (const util::FlagError& e) {
+    std::cerr << "softarm play: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const UsageError& e) {
+    std::cerr << "softarm play: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "softarm play: " << e.what() << "\n";
+    return kExitUsage;
+  }
+
+  // The policy's environment defines its observation scaling and action size; the
+  // baseline without a policy runs on the default arm.
+  env::EnvSettings env_settings;
+  std::optional<agent::LoadedPolicy> loaded;
+  if (auto path = flags.Get("policy")) {
+    std::string error;
+    loaded = agent::LoadPolicyFile(*path, &error);
+    if (!loaded) {
+      std::cerr << "softarm play: --policy: " << error << "\n";
+      return kExitFailure;
+    }
+    env_settings = loaded->env;
+  }
+  const bool baseline = flags.GetBool("baseline");
+  const arm::PccModel model(env_settings.arm);
+  const eval::Controller controller =
+      baseline ? eval::IkBaselineController(model, env_settings.max_increment_mm)
+               : agent::PolicyController(loaded->actor);
+  const std::string controller_name = baseline ? "IK baseline" : "policy";
+
+  eval::TaskResult result;
+  std::string task_title;
+  if (target) {
+    const arm::IkResult ik = arm::SolveIk(model, *target, model.InitialLengths());
+    if (!ik.reached) {
+      std::cerr << "softarm play: warning: target is " << ik.error_mm
+                << " mm from the closest point the arm model can reach\n";
+    }
+    const int window = std::min<int>(kSteadyStateWindow, static_cast<int>(steps));
+    result = eval::RunPosition(env_settings, {"target", *target}, static_cast<int>(steps), window,
+                               controller);
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), "target (%g, %g, %g) mm", target->x(), target->y(),
+                  target->z());
+    task_title = buf;
+  } else {
+    result = eval::RunTrajectory(env_settings, *trajectory, controller);
+    task_title = "trajectory " + trajectory->name();
+  }
+
+  const std::string csv = CsvRows(result);
+  if (auto out = flags.Get("out")) {
+    std::string error;
+    if (!util::WriteFileAtomically(*out, csv, &error)) {
+      std::cerr << "softarm play: --out: " << error << "\n";
+      return kExitFailure;
+    }
+  } else {
+    std::cout << csv << std::flush;
+  }
+  if (auto plot_path = flags.Get("plot")) {
+    plot::TraceFigureSettings fs;
+    fs.title = task_title + " (" + controller_name + ")";
+    fs.threshold_mm = env_settings.reward.success_threshold_mm;
+    fs.settle_steps = trajectory ? trajectory->settle_steps() : 0;
+    std::string error;
+    if (!plot::WriteSvg(*plot_path, plot::TraceFigure({{controller_name, &result}}, fs),
+                        &error)) {
+      std::cerr << "softarm play: --plot: " << error << "\n";
+      return kExitFailure;
+    }
+  }
+
+  char line[256];
+  if (target) {
+    std::snprintf(line, sizeof(line),
+                  "play: %s, %s, %zu steps: final_error_mm=%.4f steady_state_error_mm=%.4f "
+                  "(last %d steps) steps_to_reach=%d success=%s\n",
+                  controller_name.c_str(), task_title.c_str(), result.trace.size(),
+                  result.final_error_mm, result.steady_state_error_mm,
+                  std::min<int>(kSteadyStateWindow, static_cast<int>(steps)),
+                  result.steps_to_reach, result.success ? "yes" : "no");
+  } else {
+    std::snprintf(line, sizeof(line),
+                  "play: %s, %s, %zu steps: mean_tracking_error_mm=%.4f "
+                  "max_tracking_error_mm=%.4f (after %d settle steps) final_error_mm=%.4f\n",
+                  controller_name.c_str(), task_title.c_str(), result.trace.size(),
+                  result.mean_error_mm, result.max_error_mm, trajectory->settle_steps(),
+                  result.final_error_mm);
+  }
+  std::cerr << line;
+  return kExitOk;
+}
+
+}  // namespace softarm::cli

@@ -1,0 +1,223 @@
+// The SVG chart writer: structure of the document, ticks, escaping and robustness to
+// empty, constant and non-finite data.
+#include "libs/plot/svg_chart.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+
+namespace softarm::plot {
+namespace {
+
+size_t Count(const std::string& haystack, const std::string& needle) {
+  size_t n = 0;
+  for (size_t pos = haystack.find(needle); pos != std::string::npos;
+       pos = haystack.find(needle, pos + needle.size())) {
+    ++n;
+  }
+  return n;
+}
+
+Series Ramp(std::string name, int n, double slope, bool dashed = false) {
+  Series s;
+  s.name = std::move(name);
+  s.dashed = dashed;
+  for (int i = 0; i < n; ++i) {
+    s.x.push_back(i);
+    s.y.push_back(slope * i);
+  }
+  return s;
+}
+
+// No "nan"/"inf" anywhere (case-insensitive), which is what a viewer would choke on.
+void ExpectAllFinite(const std::string& svg) {
+  std::string lower = svg;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  EXPECT_EQ(lower.find("nan"), std::string::npos);
+  EXPECT_EQ(lower.find("inf"), std::string::npos);
+}
+
+TEST(SvgChartTest, FigureHasPanelsTitlesSeriesAndLegend) {
+  Figure f;
+  f.title = "Tip vs target";
+  Panel position;
+  position.title = "Position";
+  position.x_label = "step";
+  position.y_label = "mm";
+  position.series.push_back(Ramp("tip x", 50, 1.0));
+  position.series.push_back(Ramp("target x", 50, 1.1, /*dashed=*/true));
+  Panel error;
+  error.title = "Error";
+  error.series.push_back(Ramp("error", 50, -0.5));
+  f.panels = {position, error};
+  const std::string svg = RenderSvg(f);
+
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+  EXPECT_NE(svg.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
+  EXPECT_NE(svg.find("</svg>\n"), std::string::npos);
+  EXPECT_EQ(Count(svg, "<polyline class=\"series\""), 3u);
+  EXPECT_EQ(Count(svg, "stroke-dasharray"), 2u);  // the dashed line and its legend sample
+  EXPECT_EQ(Count(svg, "<g class=\"panel\">"), 2u);
+  EXPECT_NE(svg.find(">Tip vs target</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">Position</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">Error</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">step</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">mm</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">tip x</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">target x</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">error</text>"), std::string::npos);
+  // Palette colours differ between the first two series.
+  EXPECT_NE(svg.find("#1f77b4"), std::string::npos);
+  EXPECT_NE(svg.find("#ff7f0e"), std::string::npos);
+  // Each polyline holds all 50 points.
+  const size_t start = svg.find("points=\"");
+  const size_t end = svg.find('"', start + 8);
+  EXPECT_EQ(Count(svg.substr(start, end - start), ","), 50u);
+  ExpectAllFinite(svg);
+}
+
+TEST(SvgChartTest, EscapesXmlSpecialCharactersInAllText) {
+  EXPECT_EQ(EscapeXml("a<b & c>\"d\" 'e'"), "a&lt;b &amp; c&gt;&quot;d&quot; &apos;e&apos;");
+  Figure f;
+  f.title = "<script>&";
+  Panel p;
+  p.title = "x < y";
+  p.x_label = "t & u";
+  p.y_label = "\"mm\"";
+  Series s = Ramp("tip <1>", 3, 1);
+  s.color = "red\" onload=\"x";
+  p.series.push_back(s);
+  f.panels.push_back(p);
+  const std::string svg = RenderSvg(f);
+  EXPECT_EQ(svg.find("<script>"), std::string::npos);
+  EXPECT_NE(svg.find("&lt;script&gt;&amp;"), std::string::npos);
+  EXPECT_NE(svg.find(">x &lt; y</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">t &amp; u</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">&quot;mm&quot;</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">tip &lt;1&gt;</text>"), std::string::npos);
+  EXPECT_EQ(svg.find("onload=\"x"), std::string::npos);
+}
+
+TEST(SvgChartTest, NonFiniteValuesAreSkippedAndBreakTheLine) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  Series s;
+  s.name = "gappy";
+  s.x = {0, 1, 2, 3, 4, 5, 6, 7};
+  s.y = {1, 2, nan, 3, 4, inf, 5, -inf};
+  Panel p;
+  p.series.push_back(s);
+  Figure f;
+  f.panels.push_back(p);
+  const std::string svg = RenderSvg(f);
+  // Runs: {0,1}, {3,4} as polylines; {6} alone as a dot.
+  EXPECT_EQ(Count(svg, "<polyline class=\"series\""), 2u);
+  EXPECT_EQ(Count(svg, "<circle class=\"series\""), 1u);
+  ExpectAllFinite(svg);
+}
+
+TEST(SvgChartTest, EmptyAndConstantSeriesStillRender) {
+  Figure f;
+  Panel empty;
+  empty.title = "nothing";
+  empty.series.push_back(Series{.name = "none"});
+  Panel constant;
+  Series c;
+  c.name = "flat";
+  c.x = {0, 1, 2};
+  c.y = {7, 7, 7};
+  constant.series.push_back(c);
+  Panel all_nan;
+  Series n;
+  n.x = {0, 1};
+  n.y = {std::nan(""), std::nan("")};
+  all_nan.series.push_back(n);
+  Panel no_series;
+  f.panels = {empty, constant, all_nan, no_series};
+  const std::string svg = RenderSvg(f);
+  EXPECT_EQ(Count(svg, "<g class=\"panel\">"), 4u);
+  EXPECT_EQ(Count(svg, "<polyline class=\"series\""), 1u);  // only the constant one
+  EXPECT_NE(svg.find(">none</text>"), std::string::npos);   // legend kept
+  ExpectAllFinite(svg);
+  // A figure without panels is still a valid document.
+  const std::string bare = RenderSvg(Figure{});
+  EXPECT_NE(bare.find("</svg>"), std::string::npos);
+}
+
+TEST(SvgChartTest, ExtremeValuesStayFinite) {
+  Series s;
+  s.x = {0, 1, 2};
+  s.y = {-std::numeric_limits<double>::max(), 0, std::numeric_limits<double>::max()};
+  Panel p;
+  p.series.push_back(s);
+  Figure f;
+  f.panels.push_back(p);
+  ExpectAllFinite(RenderSvg(f));
+}
+
+TEST(SvgChartTest, NiceAxisUsesRoundStepsCoveringTheData) {
+  const Axis a = NiceAxis(0.3, 9.7);
+  EXPECT_DOUBLE_EQ(a.step, 2);
+  EXPECT_DOUBLE_EQ(a.min, 0);
+  EXPECT_DOUBLE_EQ(a.max, 10);
+  ASSERT_EQ(a.ticks.size(), 6u);
+  EXPECT_DOUBLE_EQ(a.ticks.back(), 10);
+
+  const Axis b = NiceAxis(-91.2, 311.5);
+  EXPECT_DOUBLE_EQ(b.step, 100);
+  EXPECT_LE(b.min, -91.2);
+  EXPECT_GE(b.max, 311.5);
+
+  const Axis constant = NiceAxis(5, 5);
+  EXPECT_LT(constant.min, 5);
+  EXPECT_GT(constant.max, 5);
+
+  const Axis zero = NiceAxis(0, 0);
+  EXPECT_LT(zero.min, 0);
+  EXPECT_GT(zero.max, 0);
+
+  const Axis bad = NiceAxis(std::nan(""), 1);
+  EXPECT_DOUBLE_EQ(bad.min, 0);
+  EXPECT_DOUBLE_EQ(bad.max, 1);
+
+  const Axis tiny = NiceAxis(0.001, 0.0042);
+  EXPECT_NEAR(tiny.step, 0.001, 1e-15);
+  EXPECT_EQ(FormatTick(tiny.ticks[1], tiny.step), "0.002");
+}
+
+TEST(SvgChartTest, FormatTickNeverPrintsNegativeZero) {
+  EXPECT_EQ(FormatTick(-0.0, 1), "0");
+  EXPECT_EQ(FormatTick(-1e-17, 0.5), "0.0");
+  EXPECT_EQ(FormatTick(150, 50), "150");
+  EXPECT_EQ(FormatTick(2.5, 0.5), "2.5");
+}
+
+TEST(SvgChartTest, WriteSvgWritesTheFileAndReportsErrors) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("plot_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  Figure f;
+  Panel p;
+  p.series.push_back(Ramp("a", 10, 1));
+  f.panels.push_back(p);
+  std::string error;
+  const std::string path = (dir / "chart.svg").string();
+  ASSERT_TRUE(WriteSvg(path, f, &error)) << error;
+  std::ifstream in(path);
+  std::stringstream contents;
+  contents << in.rdbuf();
+  EXPECT_EQ(contents.str(), RenderSvg(f));
+  EXPECT_FALSE(WriteSvg((dir / "missing" / "chart.svg").string(), f, &error));
+  EXPECT_FALSE(error.empty());
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace softarm::plot
