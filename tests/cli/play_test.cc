@@ -1,0 +1,266 @@
+// `softarm play` and `softarm plot-eval` run as a user would: a small policy file written
+// by the test, the IK baseline, trajectory files good and bad, --out and --plot.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "libs/agent/policy_file.h"
+#include "libs/agent/rollout.h"
+#include "libs/env/env_settings.h"
+#include "libs/nn/network_io.h"
+
+namespace softarm {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kHeader = "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error";
+
+struct Result {
+  int code;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+std::string ReadAll(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void WriteAll(const fs::path& path, const std::string& contents) {
+  std::ofstream(path, std::ios::binary) << contents;
+}
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream s(text);
+  std::string line;
+  while (std::getline(s, line)) lines.push_back(line);
+  return lines;
+}
+
+std::vector<double> Fields(const std::string& row) {
+  std::vector<double> out;
+  std::stringstream s(row);
+  std::string f;
+  while (std::getline(s, f, ',')) out.push_back(std::stod(f));
+  return out;
+}
+
+class PlayTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("play_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+    policy_ = (dir_ / "policy.pb").string();
+    // A small random actor in a valid policy file: play must run any valid file.
+    nn::Mlp actor = agent::MakeActor(env::kObsDim, env::kActionDim, {16});
+    std::mt19937_64 rng(7);
+    actor.Initialize(rng, 0.003f);
+    proto::PolicyFile file;
+    file.set_format_version(agent::kPolicyFileFormatVersion);
+    *file.mutable_actor() = nn::MlpToProto(actor);
+    *file.mutable_environment() = agent::ToProto(env::EnvSettings{});
+    file.set_run_id("play-test");
+    std::string error;
+    ASSERT_TRUE(agent::SavePolicyFile(policy_, file, &error)) << error;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  Result Run(const std::string& args) {
+    const fs::path err_path = dir_ / "stderr.txt";
+    const std::string cmd = std::string(SOFTARM_BIN) + " " + args + " 2>" + err_path.string();
+    FILE* pipe = popen(cmd.c_str(), "r");
+    std::string out;
+    std::array<char, 4096> buf;
+    size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+    const int status = pclose(pipe);
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, ReadAll(err_path)};
+  }
+
+  fs::path dir_;
+  std::string policy_;
+};
+
+TEST_F(PlayTest, PrintsTheExactHeaderAndOneRowPerStep) {
+  const Result r = Run("play --policy " + policy_ + " --target 162 72 307 --steps 7");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 8u) << r.out;
+  EXPECT_EQ(lines[0], kHeader);
+  for (int s = 1; s <= 7; ++s) {
+    const std::vector<double> f = Fields(lines[s]);
+    ASSERT_EQ(f.size(), 14u) << lines[s];
+    EXPECT_EQ(f[0], s);
+    EXPECT_EQ(f[10], 162);
+    EXPECT_EQ(f[11], 72);
+    EXPECT_EQ(f[12], 307);
+    for (int k = 1; k <= 6; ++k) {
+      EXPECT_GE(f[k], 120);
+      EXPECT_LE(f[k], 200);
+    }
+  }
+  EXPECT_NE(r.err.find("final_error_mm="), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("steady_state_error_mm="), std::string::npos) << r.err;
+}
+
+TEST_F(PlayTest, DefaultsToTwoHundredStepsAndWritesOutFile) {
+  const fs::path csv = dir_ / "schedule.csv";
+  const Result r = Run("play --policy " + policy_ + " --target -91 147 311 --out " + csv.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "");
+  const std::vector<std::string> lines = Lines(ReadAll(csv));
+  ASSERT_EQ(lines.size(), 201u);
+  EXPECT_EQ(lines[0], kHeader);
+  EXPECT_EQ(lines.back().rfind("200,", 0), 0u);
+}
+
+TEST_F(PlayTest, RejectsMissingOrGarbagePolicyFilesWithExitOne) {
+  const std::string missing = (dir_ / "nope.pb").string();
+  const Result a = Run("play --policy " + missing + " --target 162 72 307");
+  EXPECT_EQ(a.code, 1);
+  EXPECT_NE(a.err.find("--policy"), std::string::npos) << a.err;
+  EXPECT_NE(a.err.find(missing), std::string::npos) << a.err;
+  EXPECT_EQ(a.out, "");
+
+  const fs::path garbage = dir_ / "garbage.pb";
+  WriteAll(garbage, "this is not a policy file\n");
+  const Result b = Run("play --policy " + garbage.string() + " --target 162 72 307");
+  EXPECT_EQ(b.code, 1);
+  EXPECT_NE(b.err.find("policy file"), std::string::npos) << b.err;
+  EXPECT_EQ(b.out, "");
+}
+
+TEST_F(PlayTest, RejectsBadTrajectoryFilesNamingTheLine) {
+  struct Case {
+    std::string contents;
+    std::string expect;  // in the message
+  };
+  const std::vector<Case> cases = {
+      {"step,x,y,z\n0,60,60,325\n10,70,60\n", ":3: expected 4 comma-separated values"},
+      {"step,x,y,z\n0,60,60,325\n10,70,60,325\n10,80,60,325\n", ":4: steps must increase"},
+      {"step,x,y,z\n0,60,60,325\n# comment\n\n5,abc,60,325\n", ":5: x 'abc' is not a finite"},
+      {"step,x,y,z\n3,60,60,325\n", ":2: the first point must be at step 0"},
+      {"time,x,y,z\n0,60,60,325\n", ":1: expected the header 'step,x,y,z'"},
+      {"step,x,y,z\n0.5,60,60,325\n", ":2: step '0.5' is not an integer"},
+      {"step,x,y,z\n", ":1: no points after the header"},
+      {"", ":1: empty file"},
+  };
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const fs::path file = dir_ / ("bad" + std::to_string(i) + ".csv");
+    WriteAll(file, cases[i].contents);
+    const Result r = Run("play --policy " + policy_ + " --trajectory-file " + file.string());
+    EXPECT_EQ(r.code, 2) << "case " << i << ": " << r.err;
+    EXPECT_NE(r.err.find(file.string() + cases[i].expect), std::string::npos)
+        << "case " << i << ": " << r.err;
+    EXPECT_EQ(r.out, "") << "case " << i;
+  }
+  const Result missing =
+      Run("play --policy " + policy_ + " --trajectory-file " + (dir_ / "none.csv").string());
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("--trajectory-file"), std::string::npos) << missing.err;
+}
+
+TEST_F(PlayTest, TracksAGoodTrajectoryFileWithTheSettlePeriod) {
+  const fs::path file = dir_ / "points.csv";
+  WriteAll(file, "step,x,y,z\r\n0,60,60,325\r\n10,70,60,325\r\n20, 70, 70, 320\r\n");
+  const Result r =
+      Run("play --baseline --trajectory-file " + file.string() + " --settle 40");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 1u + 40 + 21);
+  EXPECT_EQ(lines[0], kHeader);
+  const std::vector<double> last = Fields(lines.back());
+  EXPECT_EQ(last[10], 70);
+  EXPECT_EQ(last[11], 70);
+  EXPECT_EQ(last[12], 320);
+  EXPECT_NE(r.err.find("mean_tracking_error_mm="), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("max_tracking_error_mm="), std::string::npos) << r.err;
+}
+
+TEST_F(PlayTest, BaselineReachesThePaperTarget) {
+  const Result r = Run("play --baseline --target 162 72 307");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 201u);
+  const std::vector<double> last = Fields(lines.back());
+  ASSERT_EQ(last.size(), 14u);
+  EXPECT_LT(last[13], 0.1);
+  const double dx = last[7] - 162, dy = last[8] - 72, dz = last[9] - 307;
+  EXPECT_LT(std::sqrt(dx * dx + dy * dy + dz * dz), 0.1);
+  EXPECT_NE(r.err.find("IK baseline"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("success=yes"), std::string::npos) << r.err;
+}
+
+TEST_F(PlayTest, NamedTrajectoryAndPlotFile) {
+  const fs::path svg = dir_ / "line.svg";
+  const Result r = Run("play --policy " + policy_ +
+                       " --trajectory paper_line_1 --speed 1 --settle 10 --plot " + svg.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  // The line (30,80,339) -> (100,170,310) is 117.8 mm long: 118 points at 1 mm/step plus
+  // the start and the settle period.
+  const std::vector<std::string> lines = Lines(r.out);
+  EXPECT_GT(lines.size(), 120u);
+  EXPECT_LT(lines.size(), 135u);
+  ASSERT_TRUE(fs::exists(svg));
+  const std::string contents = ReadAll(svg);
+  EXPECT_EQ(contents.rfind("<?xml", 0), 0u);
+  EXPECT_NE(contents.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
+  EXPECT_NE(contents.find("<polyline"), std::string::npos);
+  EXPECT_NE(contents.find("Tip error"), std::string::npos);
+  EXPECT_NE(contents.find("</svg>"), std::string::npos);
+}
+
+TEST_F(PlayTest, UsageErrorsExitTwo) {
+  EXPECT_EQ(Run("play --help").code, 0);
+  EXPECT_EQ(Run("play --policy " + policy_).code, 2);  // no task
+  EXPECT_EQ(Run("play --target 162 72 307").code, 2);  // neither policy nor baseline
+  EXPECT_EQ(Run("play --baseline --target 162 72").code, 2);
+  EXPECT_EQ(Run("play --baseline --target 162 72 307 --trajectory circle").code, 2);
+  const Result unknown = Run("play --baseline --trajectory zigzag");
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.err.find("paper_line_1"), std::string::npos) << unknown.err;
+  EXPECT_EQ(Run("play --baseline --target 162 72 307 --steps 0").code, 2);
+  EXPECT_EQ(Run("play --baseline --trajectory circle --speed 0").code, 2);
+  EXPECT_EQ(Run("play --baseline --target 162 72 307 --frobnicate").code, 2);
+}
+
+TEST_F(PlayTest, PlotEvalWritesFiguresAndSummary) {
+  const fs::path out = dir_ / "eval";
+  const Result r = Run("plot-eval --policy " + policy_ + " --out-dir " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* name : {"position_paper_a.svg", "position_paper_b.svg",
+                           "tracking_paper_line_1.svg", "tracking_paper_line_2.svg",
+                           "tracking_circle.svg", "tracking_helix.svg"}) {
+    ASSERT_TRUE(fs::exists(out / name)) << name;
+    EXPECT_EQ(ReadAll(out / name).rfind("<?xml", 0), 0u) << name;
+  }
+  const std::string summary = ReadAll(out / "summary.md");
+  EXPECT_NE(summary.find("| controller | held-out success |"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("| policy |"), std::string::npos);
+  EXPECT_NE(summary.find("| IK baseline | 100.0% |"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("softarm plot-eval --policy " + policy_), std::string::npos);
+  EXPECT_FALSE(fs::exists(out / "robustness.md"));
+
+  const Result missing = Run("plot-eval --policy " + (dir_ / "nope.pb").string() +
+                             " --out-dir " + out.string());
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_EQ(Run("plot-eval --policy " + policy_).code, 2);
+}
+
+}  // namespace
+}  // namespace softarm
