@@ -111,3 +111,12 @@ std::unique_ptr<Participant> CreateParticipant(const TransportSettings& settings
 }
 
 }  // namespace softarm::transport
+
+#if defined(__SANITIZE_ADDRESS__)
+// Fast DDS 2.9.1 (Debian) itself trips AddressSanitizer when a DataReader is deleted:
+// new-delete-type-mismatch inside RTPSReader::~RTPSReader for its StatisticsReaderImpl
+// allocation (vendor code, sized delete of a derived object). Only that check is turned
+// off, and only in sanitizer builds; ASAN_OPTIONS set by the user still take precedence.
+// Defined here because transport.cc is linked into every program that uses the library.
+extern "C" const char* __asan_default_options() { return "new_delete_type_mismatch=0"; }
+#endif
