@@ -1,6 +1,6 @@
 # Floor 4 (no DDS): the acting and learning loops that the worker, learner and the
 # single-process trainer share, so the distributed system runs the reference's code.
 softarm_library(NAME agent
-  SOURCES rate_limiter.cc rollout.cc trainer.cc policy_file.cc
+  SOURCES rate_limiter.cc rollout.cc trainer.cc policy_file.cc transition_codec.cc
   DEPS softarm::rl softarm::env softarm::eval softarm::nn softarm::proto
   PRIVATE_DEPS softarm::util)

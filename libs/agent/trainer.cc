@@ -24,8 +24,34 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
   if (!learner) return std::nullopt;
   TrainerSettings s;
   s.learner = *learner;
-  s.rollout.n_step = learner->n_step;
-  s.rollout.gamma = learner->gamma;
+  if (name == "paper") {
+    // The paper's MDP as written: reward eq. (1), the episode ends on reaching; MATLAB's
+    // default OU noise; one update (batch 256) per environment step, as in Algorithm 1.
+    s.rollout.num_envs = 16;
+    s.rollout.noise = {0.0f, 0.15f, 0.3f, 0.0f, 0.0f, 1.0f, 0.0f};
+    s.rate_limiter.samples_per_insert = 256.0;
+  } else {
+    // "default", chosen by measurement (docs/reproduction.md, train-local sweeps): the
+    // hold variant (the episode goes on after reaching, so the policy learns to stay),
+    // a dense reward scaled so that Q stays O(10), small networks that update fast on
+    // one core, gentle noise, and a low replay ratio because env steps are nearly free.
+    s.learner.actor_hidden = {128, 128};
+    s.learner.critic_hidden = {128, 128};
+    s.learner.actor_optimizer.learning_rate = 1e-4f;
+    s.learner.critic_optimizer.learning_rate = 1e-3f;
+    s.learner.replay.capacity = 500'000;
+    s.env.terminate_on_success = false;
+    s.env.reward.success_reward = 1.0;
+    s.env.reward.distance_coeff = 0.01;
+    s.env.reward.inside_distance_coeff = 0.2;
+    s.env.reward.action_coeff = 0.01;
+    s.env.reward.axis_coeff = 0.0;
+    s.rollout.num_envs = 64;
+    s.rollout.noise = {0.0f, 0.15f, 0.1f, 0.0f, 0.0f, 1.0f, 0.0f};
+    s.rate_limiter.samples_per_insert = 8.0;
+  }
+  s.rollout.n_step = s.learner.n_step;
+  s.rollout.gamma = s.learner.gamma;
   return s;
 }
 

@@ -51,12 +51,15 @@ struct TaskRegion {
   double min_start_distance_mm = 10.0;
 };
 
-// How the networks see a state. The error is divided by a length scale so that its
-// typical magnitude over the task region is O(1); the previous action is already in
-// [-1, 1]. Kept here, with the environment, so the learner holds no magic numbers.
+// How the networks see a state. The error is multiplied by a scale so that the errors
+// that matter, a few mm around the goal, are not lost next to the O(1) previous action;
+// far errors (up to ~300 mm) then reach ~15, which ReLU networks handle. 0.05 learned
+// faster and held more precisely than 0.01 in the train-local sweeps
+// (docs/reproduction.md). Kept here, with the environment, so the learner holds no
+// magic numbers.
 struct ObservationScaling {
   // Position error (mm) is multiplied by this before it enters the observation.
-  double error_scale = 0.01;
+  double error_scale = 0.05;
 };
 
 struct EnvSettings {

@@ -143,12 +143,26 @@ Verdict ValidateTransitionBatch(const proto::TransitionBatch& batch,
       {"reward", static_cast<std::size_t>(batch.reward_size()), n},
       {"terminal", batch.terminal().size(), n},
       {"truncated", batch.truncated().size(), n},
-      {"goal", static_cast<std::size_t>(batch.goal_size()), 3 * n},
-      {"episode_id", static_cast<std::size_t>(batch.episode_id_size()), n},
-      {"step", static_cast<std::size_t>(batch.step_size()), n},
   };
   for (const Expect& e : sizes) {
     if (e.got != e.want) return Verdict::Reject(RejectReason::kBadShape, SizeDetail(e.field, e.got, e.want));
+  }
+  // Optional per-transition fields: absent, or one entry (goal: three) per transition.
+  const Expect optional_sizes[] = {
+      {"goal", static_cast<std::size_t>(batch.goal_size()), 3 * n},
+      {"episode_id", static_cast<std::size_t>(batch.episode_id_size()), n},
+      {"step", static_cast<std::size_t>(batch.step_size()), n},
+      {"horizon", batch.horizon().size(), n},
+  };
+  for (const Expect& e : optional_sizes) {
+    if (e.got != 0 && e.got != e.want) {
+      return Verdict::Reject(RejectReason::kBadShape, SizeDetail(e.field, e.got, e.want));
+    }
+  }
+  for (char h : batch.horizon()) {
+    if (static_cast<unsigned char>(h) < 1) {
+      return Verdict::Reject(RejectReason::kOutOfBounds, "horizon byte 0 (must be 1..255)");
+    }
   }
   if (!AllFinite(batch.obs()) || !AllFinite(batch.next_obs()) || !AllFinite(batch.action()) ||
       !AllFinite(batch.reward()) || !AllFinite(batch.goal())) {

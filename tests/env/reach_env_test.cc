@@ -66,14 +66,14 @@ TEST(ReachEnvTest, ObservationIsScaledErrorAndPreviousAction) {
   BatchedReachEnv env(settings, 1, 1);
   env.Reset(0, {162, 72, 307});
   auto obs = env.observations();
-  EXPECT_FLOAT_EQ(obs[0], 162 * 0.01);
-  EXPECT_FLOAT_EQ(obs[1], 72 * 0.01);
-  EXPECT_FLOAT_EQ(obs[2], (307 - 340) * 0.01);
+  EXPECT_FLOAT_EQ(obs[0], 162 * 0.05);
+  EXPECT_FLOAT_EQ(obs[1], 72 * 0.05);
+  EXPECT_FLOAT_EQ(obs[2], (307 - 340) * 0.05);
   for (int k = 3; k < 9; ++k) EXPECT_EQ(obs[k], 0.0f);
   const std::vector<float> action = {0.5f, -0.25f, 0, 0, 1, -1};
   env.Step(action);
   const Eigen::Vector3d err = env.target(0) - env.tip(0);
-  for (int k = 0; k < 3; ++k) EXPECT_FLOAT_EQ(env.observations()[k], float(err[k] * 0.01));
+  for (int k = 0; k < 3; ++k) EXPECT_FLOAT_EQ(env.observations()[k], float(err[k] * 0.05));
   for (int k = 0; k < 6; ++k) EXPECT_EQ(env.observations()[3 + k], action[k]);
   EXPECT_EQ(std::memcmp(env.observations().data(), env.next_observations().data(),
                         9 * sizeof(float)), 0);

@@ -1,0 +1,131 @@
+// The configuration every softarm process reads: one flat key = value file shared by
+// the learner, the workers, the evaluator and `softarm train`, so that all of them agree
+// on the environment, the networks and the transport.
+//
+// Format: one `key = value` per line, `#` starts a comment, keys as listed by
+// ConfigKeys() (e.g. `learner.batch_size = 256`). `preset = default|paper` is applied
+// first wherever it appears; every other key then overrides it. On the command line any
+// key may be given as `--key value` or `--key=value`, overriding the file (--config FILE).
+//
+// Contract: LoadRunConfig() never touches the network; any problem (unknown key, bad
+// value, invalid combination) throws ConfigError whose message names the key (and the
+// file and line when it came from a file). Processes print it and exit 2 before they
+// join DDS.
+#ifndef SOFTARM_SERVICES_COMMON_RUN_CONFIG_H_
+#define SOFTARM_SERVICES_COMMON_RUN_CONFIG_H_
+
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "libs/agent/trainer.h"
+#include "libs/transport/transport.h"
+
+namespace softarm::services {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LearnerServiceSettings {
+  // Publish the actor every this many updates.
+  int publish_every_updates = 50;
+  // Checkpoint every this many updates, and at least every checkpoint_every_s seconds.
+  std::int64_t checkpoint_every_updates = 5000;
+  double checkpoint_every_s = 30.0;
+  // Checkpoints kept (newest first); older ones are deleted.
+  int checkpoints_kept = 2;
+  // Stop after this many updates (0: run until stopped).
+  std::int64_t max_updates = 0;
+};
+
+struct WorkerServiceSettings {
+  // Name on the wire and in metrics; `softarm train` sets worker-<index>.
+  std::string id = "worker-0";
+  // Seeds differ per worker: the rollout seed is rollout.seed + 7919 * index.
+  int index = 0;
+  // Wait for the learner's first weights before acting (else act with a random actor).
+  bool wait_for_weights = true;
+  // Transitions per published batch.
+  int batch_transitions = 512;
+  // Stop after this many env steps (0: run until stopped).
+  std::int64_t max_env_steps = 0;
+};
+
+struct EvaluatorServiceSettings {
+  // Evaluate every k-th weights version received (the newest one when it falls due).
+  int every_kth = 1;
+  // Also score the IK baseline once at start.
+  bool baseline = true;
+};
+
+struct TrainServiceSettings {
+  // Rollout workers launched by `softarm train`.
+  int workers = 2;
+  // Stop after this many env steps over all workers (0: no limit).
+  std::int64_t budget_env_steps = 3'000'000;
+  // Stop after this many seconds (0: no limit).
+  double budget_seconds = 600;
+  // Stop as soon as an evaluation report meets the paper's bars.
+  bool stop_at_paper_bars = true;
+  // Restarts of one crashed child before the run gives up.
+  int max_restarts = 5;
+};
+
+struct RunConfig {
+  // Name of the preset the other values started from.
+  std::string preset = "default";
+  // Run id: topic prefix on the wire and folder name under run.root.
+  std::string run_id = "default";
+  // Folder holding every run's files (checkpoints, best policy, metrics, plots).
+  std::string run_root = "runs";
+  // Seconds between metrics snapshots of every process.
+  double metrics_period_s = 1.0;
+  transport::TransportSettings transport;
+  agent::TrainerSettings trainer;  // env, learner, rollout, rate limiter, eval suite
+  LearnerServiceSettings learner_service;
+  WorkerServiceSettings worker;
+  EvaluatorServiceSettings evaluator;
+  TrainServiceSettings train;
+
+  // run_root/run_id
+  std::string RunDir() const;
+};
+
+struct ConfigKey {
+  std::string name;
+  std::string help;
+};
+// Every key, with a one-line description (for --help and docs).
+std::vector<ConfigKey> ConfigKeys();
+
+// Builds a RunConfig: preset, then `config_file` (when non-empty), then `overrides`
+// ((key, value) pairs, e.g. from the command line). Throws ConfigError.
+RunConfig LoadRunConfig(const std::string& config_file,
+                        const std::vector<std::pair<std::string, std::string>>& overrides);
+
+// Parses a process's command line: --help, --config FILE, --key value for any config key,
+// and the extra flags named in `extra_bool` (returned in `bools`). Throws ConfigError
+// for unknown flags. `help` is set when --help was given.
+struct CommandLine {
+  std::string config_file;
+  std::vector<std::pair<std::string, std::string>> overrides;
+  std::vector<std::string> bools;
+  std::vector<std::string> positionals;
+  bool help = false;
+};
+CommandLine ParseCommandLine(std::span<const std::string> args,
+                             const std::vector<std::string>& extra_bool = {});
+
+// Text for --help: every key with its description.
+std::string ConfigHelp();
+
+// The whole configuration as key = value lines (loadable again by LoadRunConfig).
+std::string DumpRunConfig(const RunConfig& config);
+
+}  // namespace softarm::services
+
+#endif  // SOFTARM_SERVICES_COMMON_RUN_CONFIG_H_

@@ -1,0 +1,56 @@
+// What every softarm process shares: the stop signal, metrics snapshots, the standard
+// command-line handling (--help, --config, exit codes) and logging set-up.
+//
+// Contract: InstallStopSignals() makes SIGINT and SIGTERM set a flag that StopRequested()
+// reads and WaitForStop() sleeps on (async-signal-safe: the handler only writes an atomic
+// and a pipe). ServiceMain() parses the command line, loads and validates the
+// configuration before anything joins DDS (exit 2 with the message naming the key),
+// then calls `run`; an exception escaping `run` is logged and gives exit 1.
+#ifndef SOFTARM_SERVICES_COMMON_SERVICE_RUNTIME_H_
+#define SOFTARM_SERVICES_COMMON_SERVICE_RUNTIME_H_
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "proto/metrics.pb.h"
+#include "services/common/run_config.h"
+
+namespace softarm::services {
+
+void InstallStopSignals();
+bool StopRequested();
+void RequestStop();
+// Sleeps up to `timeout`; returns early (true) when a stop was requested.
+bool WaitForStop(std::chrono::milliseconds timeout);
+
+std::int64_t NowNs();
+
+// Accumulates one Metrics snapshot.
+class MetricsBuilder {
+ public:
+  MetricsBuilder(std::string source, std::string role);
+  MetricsBuilder& Counter(const std::string& name, const std::string& unit, std::uint64_t value);
+  MetricsBuilder& Gauge(const std::string& name, const std::string& unit, double value);
+  // The snapshot with time and sequence set; the builder starts the next one empty.
+  proto::Metrics Take();
+
+ private:
+  proto::Metrics current_;
+  std::uint64_t seq_ = 0;
+};
+
+// Builds the transport settings of a process from the run configuration.
+transport::TransportSettings TransportFor(const RunConfig& config);
+
+struct ServiceInfo {
+  const char* name;         // e.g. "softarm-learner"
+  const char* description;  // one paragraph for --help
+};
+int ServiceMain(int argc, char** argv, const ServiceInfo& info,
+                const std::function<int(const RunConfig&)>& run);
+
+}  // namespace softarm::services
+
+#endif  // SOFTARM_SERVICES_COMMON_SERVICE_RUNTIME_H_

@@ -1,0 +1,13 @@
+// softarm-evaluator: scores, keeps and serves the best policy; see evaluator_app.h.
+#include "services/common/service_runtime.h"
+#include "services/evaluator/evaluator_app.h"
+
+int main(int argc, char** argv) {
+  return softarm::services::ServiceMain(
+      argc, argv,
+      {"softarm-evaluator",
+       "Evaluator: scores each new actor on the position and tracking tasks without noise,\n"
+       "publishes a report per version, keeps the best policy (persisted atomically in the\n"
+       "run folder) and answers best-policy requests (softarm pull)."},
+      [](const softarm::services::RunConfig& c) { return softarm::services::EvaluatorApp(c).Run(); });
+}

@@ -1,0 +1,13 @@
+// softarm-learner: the DDPG learner service; see learner_app.h.
+#include "services/common/service_runtime.h"
+#include "services/learner/learner_app.h"
+
+int main(int argc, char** argv) {
+  return softarm::services::ServiceMain(
+      argc, argv,
+      {"softarm-learner",
+       "Learner: inserts the workers' transitions into replay, runs DDPG/TD3 updates under a\n"
+       "samples-per-insert rate limiter, broadcasts actor weights and checkpoints itself;\n"
+       "on start it resumes from the newest valid checkpoint of the run."},
+      [](const softarm::services::RunConfig& c) { return softarm::services::LearnerApp(c).Run(); });
+}

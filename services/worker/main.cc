@@ -1,0 +1,12 @@
+// softarm-worker: a rollout worker; see worker_app.h.
+#include "services/common/service_runtime.h"
+#include "services/worker/worker_app.h"
+
+int main(int argc, char** argv) {
+  return softarm::services::ServiceMain(
+      argc, argv,
+      {"softarm-worker",
+       "Rollout worker: steps a batch of soft-arm environments with the latest actor plus\n"
+       "its own exploration noise and streams the transitions to the learner over DDS."},
+      [](const softarm::services::RunConfig& c) { return softarm::services::WorkerApp(c).Run(); });
+}
