@@ -150,11 +150,12 @@ class CycloneWriter final : public RawWriter {
   bool Write(std::uint64_t seq, std::string_view kind,
              std::span<const std::uint8_t> payload) override {
     // The sample only borrows the caller's bytes (_release = false): Cyclone serializes
-    // straight from them, so a 2 MB payload is copied once, into the wire buffer.
-    kind_.assign(kind);
+    // straight from them, so a 2 MB payload is copied once, into the wire buffer. The
+    // kind needs a NUL-terminated copy; a local keeps Write() safe across threads.
+    std::string kind_z(kind);
     softarm_wire_Envelope sample{};
     sample.seq = seq;
-    sample.kind = kind_.data();
+    sample.kind = kind_z.data();
     sample.payload._maximum = static_cast<std::uint32_t>(payload.size());
     sample.payload._length = static_cast<std::uint32_t>(payload.size());
     sample.payload._buffer = const_cast<std::uint8_t*>(payload.data());
@@ -180,7 +181,6 @@ class CycloneWriter final : public RawWriter {
   Topic topic_;
   dds_entity_t topic_entity_ = 0;
   dds_entity_t writer_ = 0;
-  std::string kind_;  // NUL-terminated copy for the C struct; Write is serialized by callers
 };
 
 class CycloneReader final : public RawReader {
