@@ -36,8 +36,11 @@ inline MatrixView MutableView(Eigen::MatrixXf& m) {
 
 // One affine layer y = activation(W x + b).
 struct LayerDef {
+  // Width of the layer's input (the previous layer's outputs, or the network input).
   int inputs = 0;
+  // Number of units.
   int outputs = 0;
+  // Applied element-wise after W x + b.
   Activation activation = Activation::kIdentity;
 };
 
@@ -56,6 +59,7 @@ struct MlpSpec {
   // Element-wise y = scale * y + bias after the output activation, one value per output
   // (MATLAB's scalingLayer); empty means identity. Lets the actor map tanh to any range.
   std::vector<float> output_scale;
+  // The offset of that scaling, one value per output; empty means zero.
   std::vector<float> output_bias;
 };
 

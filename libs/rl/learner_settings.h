@@ -28,11 +28,13 @@ struct LearnerSettings {
   std::vector<int> critic_hidden = {256, 256};
   // Actions are action_bias + action_scale * tanh(.): the paper's [-1, 1] mm range.
   float action_scale = 1.0f;
+  // Centre of the action range (see action_scale).
   float action_bias = 0.0f;
   // Output layers start in U(-r, r) so early actions and Q values sit near zero.
   float final_layer_init = 3e-3f;
-  // Optimisers (learning rate, betas, epsilon, L2 weight decay) of each network.
+  // Optimiser of the actor (learning rate, betas, epsilon, L2 weight decay).
   nn::AdamSettings actor_optimizer = {1e-3f, 0.9f, 0.999f, 1e-8f, 0.0f};
+  // Optimiser of the critic(s).
   nn::AdamSettings critic_optimizer = {1e-3f, 0.9f, 0.999f, 1e-8f, 0.0f};
   // Discount per environment step; an n-step transition bootstraps with gamma^n.
   float gamma = 0.99f;
@@ -48,6 +50,7 @@ struct LearnerSettings {
   // TD3 target policy smoothing: N(0, std) noise clipped to +-clip added to the target
   // action (in action units); std 0 disables it.
   float target_noise_std = 0.0f;
+  // Bound on that noise before it is added (TD3: 0.5).
   float target_noise_clip = 0.5f;
   // Update the actor and the targets every actor_delay critic updates (TD3: 2).
   int actor_delay = 1;

@@ -1,6 +1,6 @@
 softarm_test(NAME rl_test
   SOURCES replay_buffer_test.cc ou_noise_test.cc nstep_adder_test.cc learner_test.cc
-          checkpoint_test.cc
+          checkpoint_test.cc update_benchmark_test.cc
   DEPS softarm::rl)
 # Its own binary: it interposes malloc for the whole process.
 softarm_test(NAME rl_no_allocation_test
