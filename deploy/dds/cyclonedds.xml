@@ -6,8 +6,9 @@
   on its own:  CYCLONEDDS_URI=file://$PWD/deploy/dds/cyclonedds.xml
   Why each setting (docs/transport.md has the measurements):
   - MaxMessageSize / FragmentSize: defaults (14720 B / 1344 B) cut a 2 MB weight sample
-    into ~1600 fragments and gave ~25 samples/s at 2 MiB over loopback; 64 KB datagrams
-    with ~62 KB fragments cut it into 34 and gave ~1.7k/s.
+    into ~1600 fragments; 64 KB datagrams with ~62 KB fragments cut it into 34. ddsperf
+    at 2 MiB over loopback: ~25/s -> ~1.7k/s on a quiet machine, ~130/s -> ~500/s on
+    the loaded 2-core dev VM.
   - Socket buffers: a 2 MB sample arrives as one burst of datagrams; a small receive
     buffer drops fragments and costs retransmit round trips.
   - SharedMemory off: iceoryx transport does not interoperate with Fast DDS; all
