@@ -157,7 +157,8 @@ class Subscriber {
 
   // Callback mode: `callback` runs on the subscriber's dispatch thread (see contract).
   Subscriber(Participant& participant, Callback callback)
-      : core_(std::make_unique<internal::SubscriberCore>(participant, kTopic)) {
+      : core_(std::make_unique<internal::SubscriberCore>(participant, kTopic)),
+        callback_mode_(true) {
     core_->StartDispatch([limits = core_->limits(), cb = std::move(callback)](
                              std::span<const std::uint8_t> p, const SampleMeta& meta) {
       Msg msg;
@@ -167,8 +168,10 @@ class Subscriber {
     });
   }
 
-  // Valid samples received so far, up to `max`, without blocking. Polling mode only.
+  // Valid samples received so far, up to `max`, without blocking. Polling mode only
+  // (throws TransportError in callback mode: the dispatch thread owns the reader).
   std::vector<Msg> Take(std::size_t max = std::numeric_limits<std::size_t>::max()) {
+    if (callback_mode_) throw TransportError("Subscriber::Take() on a callback subscriber");
     std::vector<Msg> out;
     core_->Drain(max, [this, &out](std::span<const std::uint8_t> p, const SampleMeta&) {
       Msg msg;
@@ -208,6 +211,7 @@ class Subscriber {
   }
 
   std::unique_ptr<internal::SubscriberCore> core_;
+  bool callback_mode_ = false;
 };
 
 }  // namespace softarm::transport

@@ -302,6 +302,7 @@ TEST_P(TransportTest, BadWeightsShapeAndThrowingCallbackAreContained) {
   EXPECT_EQ(stats.rejected_for(RejectReason::kBadShape), 1u);
   EXPECT_EQ(stats.rejected_for(RejectReason::kCallbackError), 1u);
   EXPECT_EQ(calls.load(), 1);
+  EXPECT_THROW(sub.Take(), TransportError);  // the dispatch thread owns the reader
 }
 
 TEST_P(TransportTest, DifferentRunIdsDoNotMix) {
