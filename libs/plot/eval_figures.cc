@@ -44,7 +44,8 @@ Figure TraceFigure(const std::vector<LabeledResult>& runs, const TraceFigureSett
         target.y.push_back(s.target[axis]);
       }
     }
-    panel.series = {std::move(target), std::move(tip)};
+    // The target is drawn last so that its dashes stay visible on a tip that follows it.
+    panel.series = {std::move(tip), std::move(target)};
     figure.panels.push_back(std::move(panel));
   }
   Panel error;
@@ -53,7 +54,7 @@ Figure TraceFigure(const std::vector<LabeledResult>& runs, const TraceFigureSett
   error.y_label = "error (mm)";
   error.y_include_zero = true;
   size_t longest = 0;
-  double worst = 0;
+  double worst = 0, worst_after_settle = 0;
   for (size_t i = 0; i < runs.size(); ++i) {
     if (runs[i].result == nullptr) continue;
     const eval::TaskResult& r = *runs[i].result;
@@ -65,6 +66,9 @@ Figure TraceFigure(const std::vector<LabeledResult>& runs, const TraceFigureSett
     for (const eval::StepTrace& t : r.trace) {
       s.y.push_back(t.error_mm);
       worst = std::max(worst, t.error_mm);
+      if (static_cast<int>(s.y.size()) > settings.settle_steps) {
+        worst_after_settle = std::max(worst_after_settle, t.error_mm);
+      }
     }
     longest = std::max(longest, r.trace.size());
     error.series.push_back(std::move(s));
@@ -89,6 +93,13 @@ Figure TraceFigure(const std::vector<LabeledResult>& runs, const TraceFigureSett
                 static_cast<double>(settings.settle_steps)};
     settle.y = {0.0, std::max(worst, settings.threshold_mm)};
     error.series.push_back(std::move(settle));
+  }
+  if (settings.settle_steps > 0 && worst > 0) {
+    // Tracking: the approach from the straight start pose dwarfs the tracking error, so
+    // the panel shows the range after the settle period (and the threshold).
+    error.y_min = 0;
+    error.y_max = std::max(worst_after_settle * 1.1, settings.threshold_mm * 1.5);
+    if (error.y_max < worst) error.title = "Tip error (approach clipped; tracking range shown)";
   }
   figure.panels.push_back(std::move(error));
   return figure;

@@ -30,7 +30,9 @@ struct TraceFigureSettings {
   std::string title;
   // Draw a dashed reference line at this error (the success threshold), mm; <= 0: none.
   double threshold_mm = 5.0;
-  // Mark the end of the settle period in the error panel (tracking tasks); 0: none.
+  // Tracking tasks: marks the end of the settle period in the error panel and limits
+  // that panel to the error range after it (the approach from the start pose would
+  // flatten the tracking error); 0: a position task, full range.
   int settle_steps = 0;
 };
 

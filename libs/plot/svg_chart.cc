@@ -66,6 +66,14 @@ PanelRanges DataRanges(const Panel& panel) {
     }
   }
   if (panel.y_include_zero && !r.y.empty()) r.y.Add(0.0);
+  // Fixed limits replace the data's; an inverted or non-finite pair is ignored.
+  const bool fixed_lo = std::isfinite(panel.y_min), fixed_hi = std::isfinite(panel.y_max);
+  if (fixed_lo || fixed_hi) {
+    Range y;
+    y.lo = fixed_lo ? panel.y_min : r.y.lo;
+    y.hi = fixed_hi ? panel.y_max : r.y.hi;
+    if (std::isfinite(y.lo) && std::isfinite(y.hi) && y.lo < y.hi) r.y = y;
+  }
   return r;
 }
 

@@ -12,6 +12,7 @@
 #ifndef SOFTARM_LIBS_PLOT_SVG_CHART_H_
 #define SOFTARM_LIBS_PLOT_SVG_CHART_H_
 
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -41,6 +42,10 @@ struct Panel {
   std::vector<Series> series;
   // Extends the y range to include 0 (error plots read better from zero).
   bool y_include_zero = false;
+  // Fixed y limits instead of the data's range (NaN: automatic). Lines beyond them are
+  // clipped at the plot area; lets a tracking error panel ignore the initial approach.
+  double y_min = std::numeric_limits<double>::quiet_NaN();
+  double y_max = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct Figure {

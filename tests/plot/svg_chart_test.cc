@@ -162,6 +162,20 @@ TEST(SvgChartTest, ExtremeValuesStayFinite) {
   ExpectAllFinite(RenderSvg(f));
 }
 
+TEST(SvgChartTest, FixedYLimitsOverrideTheDataRange) {
+  Panel p;
+  p.series.push_back(Ramp("big", 10, 100));  // 0 .. 900
+  p.y_min = 0;
+  p.y_max = 10;
+  Figure f;
+  f.panels.push_back(p);
+  const std::string svg = RenderSvg(f);
+  EXPECT_NE(svg.find(">10</text>"), std::string::npos);
+  EXPECT_EQ(svg.find(">900</text>"), std::string::npos);
+  EXPECT_NE(svg.find("clip-path=\"url(#plot-area-0)\""), std::string::npos);
+  ExpectAllFinite(svg);
+}
+
 TEST(SvgChartTest, NiceAxisUsesRoundStepsCoveringTheData) {
   const Axis a = NiceAxis(0.3, 9.7);
   EXPECT_DOUBLE_EQ(a.step, 2);
