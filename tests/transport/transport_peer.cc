@@ -150,18 +150,23 @@ int Run(Participant& p, const Options& o) {
                : Sub<proto::EvaluationReport>(p, o, make, true);
   }
   if (o.topic == "policy" && o.role == "server") {
-    PolicyServer server(p, [&](const proto::PolicyRequest& r) { return MakeReply(r.request_id(), o.bytes); });
+    // Highest request id answered: a client may resend a request whose reply is slow, so
+    // the number of replies sent overstates the requests served.
+    std::atomic<std::uint64_t> served{0};
+    PolicyServer server(p, [&](const proto::PolicyRequest& r) {
+      std::uint64_t prev = served.load();
+      while (prev < r.request_id() && !served.compare_exchange_weak(prev, r.request_id())) {
+      }
+      return MakeReply(r.request_id(), o.bytes);
+    });
     const auto deadline = Clock::now() + o.timeout;
-    // Serve until a client came and went.
-    bool seen = false;
-    while (!g_stop && Clock::now() < deadline) {
-      const bool active = server.RequestStats().accepted > 0;
-      seen = seen || active;
-      if (seen && server.replies_sent() >= o.count) break;
+    while (!g_stop && served.load() < o.count && Clock::now() < deadline) {
       std::this_thread::sleep_for(20ms);
     }
-    std::this_thread::sleep_for(500ms);  // let the last reply be acknowledged
-    return seen ? 0 : 1;
+    // Stay until told to stop (the test does once the client is done) or the timeout,
+    // so a resent last request is answered too.
+    while (!g_stop && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
+    return served.load() >= o.count ? 0 : 1;
   }
   if (o.topic == "policy" && o.role == "client") {
     PolicyClient client(p, "peer_client");
