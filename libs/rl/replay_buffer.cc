@@ -261,10 +261,6 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
     *error = "replay state: " + std::move(message);
     return false;
   };
-  if (state.capacity() != static_cast<std::uint64_t>(settings_.capacity)) {
-    return fail("capacity " + std::to_string(state.capacity()) + " != configured " +
-                std::to_string(settings_.capacity));
-  }
   if (state.obs_dim() != static_cast<std::uint32_t>(settings_.obs_dim) ||
       state.action_dim() != static_cast<std::uint32_t>(settings_.action_dim)) {
     return fail("obs/action dims differ from the configured ones");
@@ -305,28 +301,62 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
 void ReplayBuffer::ApplyState(const proto::ReplayState& state, std::string_view raw) {
   std::string error;
   rng_.LoadState(state.rng().mt19937_64(), &error);
-  size_ = static_cast<std::int64_t>(state.size());
-  next_ = static_cast<std::int64_t>(state.next_index());
   total_added_ = static_cast<std::int64_t>(state.total_added());
   sample_calls_ = static_cast<std::int64_t>(state.sample_calls());
   max_priority_ = state.max_priority();
-  const auto n = static_cast<std::size_t>(size_);
+  const auto n = static_cast<std::size_t>(state.size());
   const auto od = static_cast<std::size_t>(settings_.obs_dim);
   const auto ad = static_cast<std::size_t>(settings_.action_dim);
-  GetArray(&raw, obs_.get(), n * od);
-  GetArray(&raw, next_obs_.get(), n * od);
-  GetArray(&raw, action_.get(), n * ad);
-  GetArray(&raw, reward_.get(), n);
-  GetArray(&raw, terminal_.get(), n);
-  GetArray(&raw, steps_.get(), n);
-  if (settings_.prioritized) {
-    tree_ = SumTree(static_cast<std::size_t>(settings_.capacity));
-    for (std::size_t i = 0; i < n; ++i) {
+  if (state.capacity() == static_cast<std::uint64_t>(settings_.capacity)) {
+    // Same ring: restore it slot for slot, so that sampling resumes bit for bit.
+    size_ = static_cast<std::int64_t>(state.size());
+    next_ = static_cast<std::int64_t>(state.next_index());
+    GetArray(&raw, obs_.get(), n * od);
+    GetArray(&raw, next_obs_.get(), n * od);
+    GetArray(&raw, action_.get(), n * ad);
+    GetArray(&raw, reward_.get(), n);
+    GetArray(&raw, terminal_.get(), n);
+    GetArray(&raw, steps_.get(), n);
+    if (settings_.prioritized) {
+      tree_ = SumTree(static_cast<std::size_t>(settings_.capacity));
+      for (std::size_t i = 0; i < n; ++i) {
+        double p;
+        GetArray(&raw, &p, 1);
+        tree_.Set(i, p);
+      }
+    }
+    return;
+  }
+  // A ring of another capacity (e.g. the paper preset sized to a different machine's
+  // memory): keep the newest transitions, oldest first from slot 0.
+  const auto saved_capacity = static_cast<std::size_t>(state.capacity());
+  const std::size_t oldest = n < saved_capacity ? 0 : static_cast<std::size_t>(state.next_index());
+  const std::size_t keep = std::min(n, static_cast<std::size_t>(settings_.capacity));
+  const std::size_t skip = n - keep;
+  const char* obs = raw.data();
+  const char* next_obs = obs + n * od * sizeof(float);
+  const char* action = next_obs + n * od * sizeof(float);
+  const char* reward = action + n * ad * sizeof(float);
+  const char* terminal = reward + n * sizeof(float);
+  const char* steps = terminal + n;
+  const char* priority = steps + n;
+  if (settings_.prioritized) tree_ = SumTree(static_cast<std::size_t>(settings_.capacity));
+  for (std::size_t j = 0; j < keep; ++j) {
+    const std::size_t src = (oldest + skip + j) % saved_capacity;
+    std::memcpy(obs_.get() + j * od, obs + src * od * sizeof(float), od * sizeof(float));
+    std::memcpy(next_obs_.get() + j * od, next_obs + src * od * sizeof(float), od * sizeof(float));
+    std::memcpy(action_.get() + j * ad, action + src * ad * sizeof(float), ad * sizeof(float));
+    std::memcpy(reward_.get() + j, reward + src * sizeof(float), sizeof(float));
+    terminal_[j] = static_cast<std::uint8_t>(terminal[src]);
+    steps_[j] = static_cast<std::uint8_t>(steps[src]);
+    if (settings_.prioritized) {
       double p;
-      GetArray(&raw, &p, 1);
-      tree_.Set(i, p);
+      std::memcpy(&p, priority + src * sizeof(double), sizeof(double));
+      tree_.Set(j, p);
     }
   }
+  size_ = static_cast<std::int64_t>(keep);
+  next_ = static_cast<std::int64_t>(keep) % settings_.capacity;
 }
 
 }  // namespace softarm::rl

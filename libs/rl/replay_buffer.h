@@ -142,11 +142,13 @@ class ReplayBuffer : public TransitionSink {
   void SaveState(proto::ReplayState* state) const;
   void AppendRaw(std::string* out) const;
   std::size_t RawBytes() const { return RawBytes(size_); }
-  // Checks that a saved state fits this buffer (dims, capacity, raw length, finite
-  // priorities) without changing anything.
+  // Checks that a saved state fits this buffer (dims, prioritized flag, consistent
+  // ring indices, raw length, finite priorities) without changing anything.
   bool CheckState(const proto::ReplayState& state, std::string_view raw,
                   std::string* error) const;
-  // Applies a state that passed CheckState(); cannot fail.
+  // Applies a state that passed CheckState(); cannot fail. Same capacity: slot for slot
+  // (sampling resumes bit for bit). Another capacity: the newest min(size, capacity)
+  // transitions, oldest first; counters and the RNG are restored either way.
   void ApplyState(const proto::ReplayState& state, std::string_view raw);
 
  private:

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -159,6 +161,44 @@ TEST_F(CheckpointTest, RefusesIncompatibleLearner) {
   EXPECT_NE(error.find("architecture"), std::string::npos) << error;
   EXPECT_FALSE(Learner(Settings()).LoadCheckpoint(path_, &error));  // exploration count
   EXPECT_NE(error.find("exploration"), std::string::npos) << error;
+}
+
+TEST_F(CheckpointTest, ReplayOfAnotherCapacityKeepsTheNewestTransitions) {
+  Learner learner(Settings());  // 512 slots, 700 added: slots hold transitions 188..699
+  OuNoise noise({}, 2, 6, 5);
+  SaveTrained(&learner, &noise);
+  OuNoise* exploration[1] = {&noise};
+  // Transition i of FillReplay is terminal iff i % 7 == 0 and spans 1 + i % 3 steps, so
+  // the (terminal, steps) sequence identifies where a run of transitions starts.
+  auto pattern = [](int first, int count) {
+    std::vector<std::pair<bool, int>> out;
+    for (int i = first; i < first + count; ++i) out.emplace_back(i % 7 == 0, 1 + i % 3);
+    return out;
+  };
+  for (std::int64_t capacity : {1024, 256}) {
+    LearnerSettings s = Settings();
+    s.replay.capacity = capacity;
+    Learner other(s);
+    std::string error;
+    ASSERT_TRUE(other.LoadCheckpoint(path_, &error, exploration)) << error;
+    const int kept = static_cast<int>(std::min<std::int64_t>(capacity, 512));
+    ASSERT_EQ(other.replay().size(), kept);
+    EXPECT_EQ(other.replay().total_added(), 700);
+    EXPECT_TRUE(SameLearnerWeights(learner, other));
+    Batch batch(1, s.obs_dim, s.action_dim);
+    std::vector<std::pair<bool, int>> got;
+    // Read the ring back in slot order through single-sample batches: slot j must hold
+    // transition 700 - kept + j.
+    std::set<std::int64_t> seen;
+    std::map<std::int64_t, std::pair<bool, int>> by_slot;
+    while (static_cast<int>(seen.size()) < kept) {
+      ASSERT_TRUE(other.replay().Sample(1, &batch));
+      seen.insert(batch.index[0]);
+      by_slot[batch.index[0]] = {batch.terminal[0] > 0.5f, static_cast<int>(batch.steps[0])};
+    }
+    for (const auto& [slot, value] : by_slot) got.push_back(value);
+    EXPECT_EQ(got, pattern(700 - kept, kept)) << "capacity " << capacity;
+  }
 }
 
 TEST_F(CheckpointTest, RefusesMissingFile) {
