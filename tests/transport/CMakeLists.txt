@@ -8,6 +8,7 @@ softarm_test(NAME transport_validation_test SOURCES validation_test.cc
              DEPS softarm::transport TIMEOUT 30 LABELS transport)
 softarm_test(NAME transport_test SOURCES transport_test.cc
              DEPS softarm::transport TIMEOUT 60 LABELS transport)
+target_compile_definitions(transport_test PRIVATE SOFTARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 softarm_test(NAME transport_interop_test SOURCES interop_test.cc
              DEPS softarm::transport TIMEOUT 60 LABELS transport)
 target_compile_definitions(transport_interop_test PRIVATE

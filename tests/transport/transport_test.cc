@@ -357,6 +357,17 @@ TEST_P(TransportTest, InterfaceAndPeerSettingsWork) {
   EXPECT_EQ(got->policy_version(), 2u);
 }
 
+// The shipped tuning files load as run-time replacements of the embedded copies.
+TEST_P(TransportTest, ShippedVendorConfigFileLoads) {
+  TransportSettings s = Settings();
+  s.vendor_config_file = std::string(SOFTARM_SOURCE_DIR) + "/deploy/dds/" +
+                         (GetParam() == Backend::kFastDds ? "fastdds.xml" : "cyclonedds.xml");
+  auto a = CreateParticipant(s);
+  auto b = CreateParticipant(s);
+  auto got = RoundTrip(*a, *b, SampleMetrics("cfg", 1));
+  EXPECT_TRUE(got.has_value());
+}
+
 TEST_P(TransportTest, BadSettingsFailClearly) {
   TransportSettings s = Settings();
   s.run_id = "bad run!";
