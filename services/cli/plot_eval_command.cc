@@ -137,14 +137,19 @@ std::string SummaryRow(const std::string& name, const Summary& s) {
          Fixed(s.mean_steps_to_reach, 1) + " |\n";
 }
 
-std::string TaskCell(const eval::TaskResult* r) {
-  if (r == nullptr) return "- | - | -";
-  if (r->tracking) {
-    return std::string("tracking | ") + Fixed(r->mean_error_mm) + " | " + Fixed(r->max_error_mm);
-  }
-  return std::string(r->success ? "yes" : "no") + " (step " +
+// "| success | steps to reach | steady-state | final" cells of a position task.
+std::string PositionCells(const eval::TaskResult* r) {
+  if (r == nullptr) return "- | - | - | -";
+  return std::string(r->success ? "yes" : "no") + " | " +
          (r->steps_to_reach > 0 ? std::to_string(r->steps_to_reach) : std::string("never")) +
-         ") | " + Fixed(r->steady_state_error_mm) + " | " + Fixed(r->final_error_mm);
+         " | " + Fixed(r->steady_state_error_mm) + " | " + Fixed(r->final_error_mm);
+}
+
+// "| mean | max | final" cells of a tracking task.
+std::string TrackingCells(const eval::TaskResult* r) {
+  if (r == nullptr) return "- | - | -";
+  return Fixed(r->mean_error_mm) + " | " + Fixed(r->max_error_mm) + " | " +
+         Fixed(r->final_error_mm);
 }
 
 std::string ArmText(const arm::ArmParams& a) {
@@ -376,15 +381,24 @@ int RunPlotEvalCommand(std::span<const std::string> args) {
         std::to_string(ps.heldout_count) + ", IK baseline " + std::to_string(bs.reached) + "/" +
         std::to_string(bs.heldout_count) + "). Tracking: mean of the per-trajectory mean "
         "errors, and the largest error of any trajectory.\n\n";
-  md += "## Paper tasks\n\nPosition tasks: success (first step within the threshold) | "
-        "steady-state error (mm) | final error (mm). Tracking tasks: mean | max error (mm) "
-        "after the settle period.\n\n"
-        "| task | policy | policy (mm) | policy (mm) | IK baseline | IK baseline (mm) | "
-        "IK baseline (mm) |\n|---|---|---:|---:|---|---:|---:|\n";
+  md += "## The paper's position targets (Fig. 2)\n\n"
+        "| task | target (mm) | policy success | policy steps to reach | policy steady-state "
+        "(mm) | policy final (mm) | IK success | IK steps to reach | IK steady-state (mm) | "
+        "IK final (mm) |\n|---|---|---|---:|---:|---:|---|---:|---:|---:|\n";
+  for (const env::PositionTask& task : env::PaperPositionTasks()) {
+    char target[64];
+    std::snprintf(target, sizeof(target), "(%g, %g, %g)", task.target.x(), task.target.y(),
+                  task.target.z());
+    md += "| " + task.name + " | " + target + " | " + PositionCells(FindTask(policy, task.name)) +
+          " | " + PositionCells(FindTask(baseline, task.name)) + " |\n";
+  }
+  md += "\n## Tracking (Fig. 3)\n\nErrors after the settle period.\n\n"
+        "| trajectory | policy mean (mm) | policy max (mm) | policy final (mm) | IK mean (mm) | "
+        "IK max (mm) | IK final (mm) |\n|---|---:|---:|---:|---:|---:|---:|\n";
   for (const eval::TaskResult& r : policy.tasks) {
-    if (r.name.rfind(kHeldOutPrefix, 0) == 0) continue;
-    md += "| " + r.name + " | " + TaskCell(&r) + " | " + TaskCell(FindTask(baseline, r.name)) +
-          " |\n";
+    if (!r.tracking) continue;
+    md += "| " + r.name + " | " + TrackingCells(&r) + " | " +
+          TrackingCells(FindTask(baseline, r.name)) + " |\n";
   }
   md += "\n## Suite score\n\nThe evaluation suite's score over all its tasks (100 x position "
         "success rate - steady-state mean - tracking mean; the paper's two targets included) "
