@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -225,6 +226,37 @@ TEST_F(PlayTest, NamedTrajectoryAndPlotFile) {
   EXPECT_NE(contents.find("</svg>"), std::string::npos);
 }
 
+TEST_F(PlayTest, RowsAreASchedulePhysicalArmCanReplay) {
+  // The lengths of a row put the model's tip where the row says (fk agrees).
+  const Result r = Run("play --policy " + policy_ + " --target 100 50 320 --steps 30");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 31u);
+  const std::vector<double> last = Fields(lines.back());
+  std::string lengths;
+  for (int k = 1; k <= 6; ++k) {
+    lengths += ' ';  // two appends: GCC 12 warns (-Wrestrict) falsely on " " + x
+    lengths += std::to_string(last[k]);
+  }
+  const Result fk = Run("fk" + lengths);
+  ASSERT_EQ(fk.code, 0) << fk.err;
+  double x = 0, y = 0, z = 0;
+  ASSERT_EQ(std::sscanf(fk.out.c_str(), "tip_mm=%lf %lf %lf", &x, &y, &z), 3) << fk.out;
+  EXPECT_NEAR(x, last[7], 0.01);
+  EXPECT_NEAR(y, last[8], 0.01);
+  EXPECT_NEAR(z, last[9], 0.01);
+  const double dx = last[7] - last[10], dy = last[8] - last[11], dz = last[9] - last[12];
+  EXPECT_NEAR(std::sqrt(dx * dx + dy * dy + dz * dz), last[13], 1e-3);
+}
+
+TEST_F(PlayTest, UnwritableOutputsExitOne) {
+  const std::string nowhere = (dir_ / "missing" / "x").string();
+  EXPECT_EQ(Run("play --baseline --target 162 72 307 --steps 3 --out " + nowhere).code, 1);
+  const Result plot = Run("play --baseline --target 162 72 307 --steps 3 --plot " + nowhere);
+  EXPECT_EQ(plot.code, 1);
+  EXPECT_NE(plot.err.find("--plot"), std::string::npos) << plot.err;
+}
+
 TEST_F(PlayTest, UsageErrorsExitTwo) {
   EXPECT_EQ(Run("play --help").code, 0);
   EXPECT_EQ(Run("play --policy " + policy_).code, 2);  // no task
@@ -255,6 +287,22 @@ TEST_F(PlayTest, PlotEvalWritesFiguresAndSummary) {
   EXPECT_NE(summary.find("| IK baseline | 100.0% |"), std::string::npos) << summary;
   EXPECT_NE(summary.find("softarm plot-eval --policy " + policy_), std::string::npos);
   EXPECT_FALSE(fs::exists(out / "robustness.md"));
+
+  const Result robust =
+      Run("plot-eval --policy " + policy_ + " --out-dir " + out.string() + " --robustness");
+  ASSERT_EQ(robust.code, 0) << robust.err;
+  const std::string table = ReadAll(out / "robustness.md");
+  // The training model plus 4 parameters x 4 factors.
+  size_t rows = 0;
+  for (const std::string& line : Lines(table)) {
+    rows += line.rfind("| chamber_radius_mm |", 0) == 0 || line.rfind("| connector_mm |", 0) == 0 ||
+            line.rfind("| min_length_mm |", 0) == 0 || line.rfind("| max_length_mm |", 0) == 0;
+  }
+  EXPECT_EQ(rows, 16u) << table;
+  EXPECT_NE(table.find("| (training model) | 1.00 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| chamber_radius_mm | 0.90 | 18.00 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| max_length_mm | 1.10 | 220.00 |"), std::string::npos) << table;
+  EXPECT_EQ(table.find("invalid arm"), std::string::npos) << table;
 
   const Result missing = Run("plot-eval --policy " + (dir_ / "nope.pb").string() +
                              " --out-dir " + out.string());
