@@ -170,6 +170,13 @@ std::string CsvRows(const eval::TaskResult& result) {
   return out;
 }
 
+// "0.5", not std::to_string's "0.500000".
+std::string FormatDefault(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
 constexpr const char* kHelp =
     "usage: softarm play (--policy FILE | --baseline) TASK [flags]\n"
     "  TASK is one of: --target X Y Z | --trajectory NAME | --trajectory-file FILE\n\n"
@@ -196,7 +203,7 @@ int RunPlayCommand(std::span<const std::string> args) {
       .Add("trajectory", "NAME", "track a standard trajectory")
       .Add("trajectory-file", "FILE", "track a CSV of timed points (step,x,y,z)")
       .Add("speed", "MM_PER_STEP", "speed along --trajectory",
-           std::to_string(env::kDefaultTrackingSpeed))
+           FormatDefault(env::kDefaultTrackingSpeed))
       .Add("settle", "N", "steps at the trajectory's first point before it moves",
            std::to_string(env::kDefaultSettleSteps))
       .AddBool("baseline", "run the IK baseline instead of the policy")
