@@ -48,7 +48,7 @@ LearnerSettings Prepare(LearnerSettings s) {
     if (std::optional<std::uint64_t> available = MemAvailableBytes()) {
       const std::int64_t fitting = LargestFittingCapacity(s.replay, *available);
       if (fitting < s.replay.capacity) {
-        spdlog::warn("replay: capacity {} does not fit in {:.0f}% of MemAvailable ({:.2f} GiB); "
+        spdlog::warn("replay: capacity {} does not fit in {:.3g}% of MemAvailable ({:.2f} GiB); "
                      "using {}",
                      s.replay.capacity, 100.0 * s.replay.max_memory_fraction,
                      static_cast<double>(*available) / (1 << 30), fitting);

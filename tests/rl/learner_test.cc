@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 
 #include <gtest/gtest.h>
 
@@ -215,6 +216,24 @@ TEST(LearnerTest, PaperPresetMatchesThePaper) {
   EXPECT_EQ(s.action_dim, 6);
   EXPECT_FALSE(Preset("nope").has_value());
   EXPECT_TRUE(Validate(*Preset("default")).empty());
+}
+
+TEST(LearnerTest, PaperPresetShrinksReplayToFitMemory) {
+  LearnerSettings s = *Preset("paper");
+  s.replay.max_memory_fraction = 1e-5;  // ~0.2 MB of a ~20 GB machine
+  const std::optional<std::uint64_t> available = MemAvailableBytes();
+  ASSERT_TRUE(available.has_value());
+  Learner learner(s);
+  EXPECT_LT(learner.settings().replay.capacity, 100'000'000);
+  EXPECT_GT(learner.settings().replay.capacity, 0);
+  EXPECT_LE(static_cast<double>(ReplayBytesNeeded(learner.settings().replay)),
+            1e-5 * static_cast<double>(*available) * 1.05);
+  EXPECT_EQ(learner.replay().capacity(), learner.settings().replay.capacity);
+  EXPECT_EQ(learner.actor().num_layers(), 5);
+  EXPECT_EQ(learner.critic(0).num_layers(), 3);
+  // The same capacity given explicitly, without fitting, is refused with the bytes.
+  s.fit_replay_to_memory = false;
+  EXPECT_THROW(Learner{s}, std::runtime_error);
 }
 
 TEST(LearnerTest, RejectsInvalidSettings) {
