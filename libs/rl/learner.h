@@ -2,8 +2,9 @@
 //
 // Contract: construction builds the actor, critic(s), their targets (copies), Adam
 // states, the replay ring and every workspace; throws std::invalid_argument for invalid
-// settings and std::runtime_error for a replay that does not fit in memory. After that,
-// Sample() and Update() never allocate. Sampling is separate from updating so that
+// settings and std::runtime_error for a replay that does not fit in memory. After the
+// first Update() on a thread (which sizes that thread's GEMM packing buffer), Sample()
+// and Update() never allocate. Sampling is separate from updating so that
 // hindsight relabelling can rewrite a batch in between. An update is all-or-nothing:
 // a non-finite loss, gradient or candidate weight leaves every network, target and
 // optimizer state exactly as before and is counted in UpdateStats::skipped_updates, so
