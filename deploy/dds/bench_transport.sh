@@ -37,8 +37,8 @@ unset CYCLONEDDS_URI
 
 for dds in cyclonedds fastdds; do
   echo "== softarm transport benchmark, $dds"
-  if "$build/services/cli/softarm" bench transport --help > /dev/null 2>&1; then
-    "$build/services/cli/softarm" bench transport --dds "$dds" --seconds "$seconds"
+  if "$build/bin/softarm" bench transport --help > /dev/null 2>&1; then
+    "$build/bin/softarm" bench transport --dds "$dds" --seconds "$seconds"
   else
     "$build/tests/transport/transport_peer" --dds "$dds" --role bench --domain 97 \
       --seconds "$seconds" --samples 200
