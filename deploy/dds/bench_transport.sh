@@ -7,8 +7,8 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build}
 seconds=${2:-5}
-# One 1000-transition TransitionBatch (obs 12, action 3) serializes to 128929 bytes.
-batch_bytes=128929
+# One 1000-transition TransitionBatch (obs 9, action 6) serializes to 116930 bytes.
+batch_bytes=116930
 
 lo=$(mktemp)
 trap 'rm -f "$lo"' EXIT

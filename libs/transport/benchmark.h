@@ -32,10 +32,11 @@ struct TransportBenchmarkOptions {
   Backend backend = Backend::kCycloneDds;
   // Length of the transition phase.
   double seconds = 5.0;
-  // Transitions per TransitionBatch, and their widths.
+  // Transitions per TransitionBatch, and their widths (those of libs/env's MDP:
+  // 9 observations, 6 chamber increments; transport does not depend on env).
   std::uint32_t batch = 1000;
-  std::uint32_t obs_dim = 12;
-  std::uint32_t action_dim = 3;
+  std::uint32_t obs_dim = 9;
+  std::uint32_t action_dim = 6;
   // Serialized size of one ActorWeights and how many to send.
   std::size_t weights_bytes = 2u << 20;
   std::uint32_t weights_samples = 200;
