@@ -61,10 +61,11 @@ void CheckSettings(const TransportSettings& settings) {
   }
   for (char c : settings.run_id) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                    (c >= '0' && c <= '9') || c == '_' || c == '-';
+                    (c >= '0' && c <= '9') || c == '_';
+    // Not '-': Cyclone DDS refuses it in topic names, and the run id is part of them.
     if (!ok) {
       throw TransportError("run id '" + settings.run_id +
-                           "' may hold only letters, digits, '_' and '-'");
+                           "' may hold only letters, digits and '_'");
     }
   }
   for (const std::string& peer : settings.peers) {

@@ -77,7 +77,7 @@ struct TransportSettings {
   // DDS domain (0..232): separates unrelated systems at the discovery level.
   std::uint32_t domain_id = 0;
   // Run identity, used as topic-name prefix ("softarm_<run_id>_<topic>") so two runs on
-  // one network and domain do not mix. Letters, digits, '_' and '-' only, 1..64 chars.
+  // one network and domain do not mix. Letters, digits and '_' only, 1..64 chars.
   std::string run_id = "default";
   // Network interface to use, as an IPv4 address (both vendors accept it; Cyclone also
   // accepts a name such as "eth0"). Empty: the vendor's default choice.

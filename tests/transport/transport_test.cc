@@ -372,6 +372,8 @@ TEST_P(TransportTest, BadSettingsFailClearly) {
   TransportSettings s = Settings();
   s.run_id = "bad run!";
   EXPECT_THROW(CreateParticipant(s), TransportError);
+  s.run_id = "run-1";  // Cyclone refuses '-' in topic names; refused up front for both
+  EXPECT_THROW(CreateParticipant(s), TransportError);
   s = Settings();
   s.domain_id = 300;
   EXPECT_THROW(CreateParticipant(s), TransportError);
