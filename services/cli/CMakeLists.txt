@@ -8,8 +8,14 @@ add_executable(softarm
   bench_transport_command.cc
   bench_update_command.cc
   train_local_command.cc
+  train_command.cc
+  watch_command.cc
+  pull_command.cc
+  run_monitor.cc
+  supervisor.cc
   play_command.cc
   plot_eval_command.cc
 )
-target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval)
+target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval
+                      softarm::service_common)
 softarm_target_settings(softarm)

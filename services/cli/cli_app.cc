@@ -9,6 +9,10 @@ namespace softarm::cli {
 
 CliApp::CliApp() {
   commands_ = {
+      {"train", "run a training on this host: learner, workers, evaluator (the main job)",
+       RunTrainCommand},
+      {"watch", "live table of a run's processes and evaluation reports", RunWatchCommand},
+      {"pull", "fetch the best policy of a run from its evaluator", RunPullCommand},
       {"fk", "forward kinematics: six chamber lengths -> tip position", RunFkCommand},
       {"ik", "inverse kinematics: tip position -> six chamber lengths", RunIkCommand},
       {"train-local", "train in one process without DDS (the reference trainer)",
@@ -20,6 +24,9 @@ CliApp::CliApp() {
   };
   bench_commands_ = {
       {"env", "batched environment steps per second on one core", RunBenchEnvCommand},
+      {"update", "DDPG updates per second (batch 256) on one core", RunBenchUpdateCommand},
+      {"transport", "transitions/s and 2 MB weight latency over loopback DDS",
+       RunBenchTransportCommand},
   };
 }
 

@@ -17,6 +17,11 @@ int RunFkCommand(std::span<const std::string> args);
 int RunIkCommand(std::span<const std::string> args);
 int RunBenchEnvCommand(std::span<const std::string> args);
 int RunTrainLocalCommand(std::span<const std::string> args);
+int RunTrainCommand(std::span<const std::string> args);
+int RunWatchCommand(std::span<const std::string> args);
+int RunPullCommand(std::span<const std::string> args);
+int RunBenchUpdateCommand(std::span<const std::string> args);
+int RunBenchTransportCommand(std::span<const std::string> args);
 int RunPlayCommand(std::span<const std::string> args);
 int RunPlotEvalCommand(std::span<const std::string> args);
 

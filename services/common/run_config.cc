@@ -67,14 +67,21 @@ std::string Str(const T& v) {
   out << v;
   return out.str();
 }
+// Appends rather than operator+: GCC 12 warns falsely (-Wrestrict) on "," + std::string.
 std::string Join(const std::vector<int>& v) {
   std::string s;
-  for (int w : v) s += (s.empty() ? "" : ",") + std::to_string(w);
+  for (int w : v) {
+    if (!s.empty()) s.push_back(',');
+    s.append(std::to_string(w));
+  }
   return s;
 }
 std::string JoinS(const std::vector<std::string>& v) {
   std::string s;
-  for (const auto& w : v) s += (s.empty() ? "" : ",") + w;
+  for (const auto& w : v) {
+    if (!s.empty()) s.push_back(',');
+    s.append(w);
+  }
   return s;
 }
 
@@ -228,6 +235,14 @@ const std::vector<Entry>& Entries() {
       SOFTARM_BOOL("train.stop_at_paper_bars", train.stop_at_paper_bars,
                    "stop once an evaluation meets the paper's bars"),
       SOFTARM_INT("train.max_restarts", train.max_restarts, "restarts of a crashed child"),
+      Entry{"train.worker_dds", "DDS vendor of the workers if not transport.dds (mixed runs)",
+            [](RunConfig& c, const std::string& v) {
+              if (!v.empty() && !transport::ParseBackend(v)) {
+                throw std::invalid_argument("must be fastdds, cyclonedds or empty, got '" + v + "'");
+              }
+              c.train.worker_dds = v;
+            },
+            [](const RunConfig& c) { return c.train.worker_dds; }},
   };
   return entries;
 }

@@ -73,6 +73,9 @@ struct TrainServiceSettings {
   bool stop_at_paper_bars = true;
   // Restarts of one crashed child before the run gives up.
   int max_restarts = 5;
+  // DDS vendor of the workers when it should differ from transport.dds (the two
+  // interoperate); empty: the same.
+  std::string worker_dds;
 };
 
 struct RunConfig {

@@ -103,27 +103,9 @@ int WorkerApp::Run() {
   double return_sum = 0, final_dist_sum = 0;
   std::int64_t window_episodes = 0;
 
-  auto flush = [&]() {
-    if (builder.size() == 0) return;
-    const proto::TransitionBatch& msg = builder.Finish(++seq, rollout.policy_version());
-    // Back-pressure from the learner: retry until it takes the batch or we stop.
-    while (!transitions.Publish(msg)) {
-      ++publish_retries;
-      if (StopRequested()) break;
-    }
-    published += builder.size();
-    builder.Clear();
-  };
-
-  while (!StopRequested()) {
-    if (config_.worker.max_env_steps > 0 && rollout.env_steps() >= config_.worker.max_env_steps) {
-      break;
-    }
-    if (auto w = slot.TakeNewerThan(rollout.policy_version())) apply(*w, &rollout);
-    const std::int64_t before = rollout.env_steps();
-    rollout.Step(&builder);
-    window_steps += rollout.env_steps() - before;
-    if (builder.size() >= config_.worker.batch_transitions) flush();
+  // Also called while a publish waits on back-pressure, so a blocked worker still
+  // shows up as alive on the metrics topic.
+  auto maybe_metrics = [&]() {
     const auto now = Clock::now();
     if (now >= next_metrics) {
       const agent::EpisodeStats s = rollout.TakeStats();
@@ -155,6 +137,31 @@ int WorkerApp::Run() {
       next_metrics = now + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(config_.metrics_period_s));
     }
+  };
+
+  auto flush = [&]() {
+    if (builder.size() == 0) return;
+    const proto::TransitionBatch& msg = builder.Finish(++seq, rollout.policy_version());
+    // Back-pressure from the learner: retry until it takes the batch or we stop.
+    while (!transitions.Publish(msg)) {
+      ++publish_retries;
+      maybe_metrics();
+      if (StopRequested()) break;
+    }
+    published += builder.size();
+    builder.Clear();
+  };
+
+  while (!StopRequested()) {
+    if (config_.worker.max_env_steps > 0 && rollout.env_steps() >= config_.worker.max_env_steps) {
+      break;
+    }
+    if (auto w = slot.TakeNewerThan(rollout.policy_version())) apply(*w, &rollout);
+    const std::int64_t before = rollout.env_steps();
+    rollout.Step(&builder);
+    window_steps += rollout.env_steps() - before;
+    if (builder.size() >= config_.worker.batch_transitions) flush();
+    maybe_metrics();
   }
   flush();
   transitions.WaitForAcknowledgments(std::chrono::milliseconds(2000));

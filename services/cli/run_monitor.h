@@ -1,0 +1,70 @@
+// Follows a run from the outside: subscribes to its metrics and evaluation-report topics
+// and keeps the latest snapshot per process, the report history and the best report.
+// Used by `softarm train` (progress line, stop condition, curves) and `softarm watch`.
+//
+// Contract: callbacks arrive on the transport's subscriber threads; every accessor
+// returns a copy under a mutex, so callers on any thread see a consistent view. When
+// `jsonl_path` is non-empty every metrics message and report is appended to it as one
+// JSON line (flushed per line). Construction joins DDS and throws TransportError when it
+// cannot.
+#ifndef SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
+#define SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "libs/transport/pubsub.h"
+#include "proto/evaluation.pb.h"
+#include "proto/metrics.pb.h"
+
+namespace softarm::cli {
+
+struct ProcessView {
+  proto::Metrics metrics;
+  std::chrono::steady_clock::time_point received;
+  double Gauge(const std::string& name, double fallback = 0) const;
+  double Counter(const std::string& name, double fallback = 0) const;
+};
+
+struct RunView {
+  std::map<std::string, ProcessView> processes;  // by source
+  std::vector<proto::EvaluationReport> reports;  // learned policies, arrival order
+  std::optional<proto::EvaluationReport> best;
+  std::optional<proto::EvaluationReport> baseline;
+  // Sums over the workers.
+  double env_steps() const;
+  double env_steps_per_s() const;
+  int live(const std::string& role, std::chrono::seconds within) const;
+};
+
+class RunMonitor {
+ public:
+  RunMonitor(transport::Participant& participant, const std::string& jsonl_path);
+  ~RunMonitor();
+  RunView View() const;
+
+ private:
+  void OnMetrics(proto::Metrics&& m);
+  void OnReport(proto::EvaluationReport&& r);
+  void Log(const std::string& line);
+
+  mutable std::mutex mu_;
+  RunView view_;
+  std::FILE* jsonl_ = nullptr;
+  std::unique_ptr<transport::Subscriber<proto::Metrics>> metrics_;
+  std::unique_ptr<transport::Subscriber<proto::EvaluationReport>> reports_;
+};
+
+// One-line JSON renderings (for --json and the metrics log).
+std::string ToJson(const proto::Metrics& m);
+std::string ToJson(const proto::EvaluationReport& r);
+
+}  // namespace softarm::cli
+
+#endif  // SOFTARM_SERVICES_CLI_RUN_MONITOR_H_

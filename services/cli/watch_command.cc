@@ -1,0 +1,150 @@
+// `softarm watch`: a live table of a run's processes (metrics topic) and its evaluation
+// reports; `--once` prints one snapshot, `--json` prints JSON for scripts.
+#include <unistd.h>
+
+#include <chrono>
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <iostream>
+#include <thread>
+
+#include "libs/util/flags.h"
+#include "services/cli/commands.h"
+#include "services/cli/run_monitor.h"
+#include "services/common/run_config.h"
+#include "services/common/service_runtime.h"
+
+namespace softarm::cli {
+namespace {
+
+void PrintTable(const RunView& v, std::ostream& out) {
+  char line[256];
+  std::snprintf(line, sizeof(line), "%-12s %-9s %6s  %s\n", "SOURCE", "ROLE", "AGE_S", "KEY FIGURES");
+  out << line;
+  const auto now = std::chrono::steady_clock::now();
+  for (const auto& [source, p] : v.processes) {
+    const double age = std::chrono::duration<double>(now - p.received).count();
+    std::string figures;
+    char buf[256];
+    if (p.metrics.role() == "learner") {
+      std::snprintf(buf, sizeof(buf),
+                    "updates %.0f (%.0f/s) inserts/s %.0f replay %.0f spi %.2f/%.0f q %.2f "
+                    "critic_loss %.3f lag %.1f workers %.0f",
+                    p.Counter("updates"), p.Gauge("updates_per_s"), p.Gauge("inserts_per_s"),
+                    p.Gauge("replay_size"), p.Gauge("samples_per_insert"),
+                    p.Gauge("samples_per_insert_target"), p.Gauge("mean_q"), p.Gauge("critic_loss"),
+                    p.Gauge("policy_lag"), p.Gauge("live_workers"));
+    } else if (p.metrics.role() == "worker") {
+      std::snprintf(buf, sizeof(buf),
+                    "env_steps %.0f (%.0f/s) policy v%.0f success %.2f final_dist %.1f mm "
+                    "retries %.0f",
+                    p.Counter("env_steps"), p.Gauge("env_steps_per_s"), p.Gauge("policy_version"),
+                    p.Gauge("success_rate"), p.Gauge("mean_final_distance_mm"),
+                    p.Counter("publish_retries"));
+    } else if (p.metrics.role() == "evaluator") {
+      std::snprintf(buf, sizeof(buf), "evaluated %.0f best v%.0f score %.2f last_eval %.2f s",
+                    p.Counter("evaluated"), p.Gauge("best_version"), p.Gauge("best_score"),
+                    p.Gauge("last_eval_s"));
+    } else {
+      std::snprintf(buf, sizeof(buf), "%d counters, %d gauges", p.metrics.counters_size(),
+                    p.metrics.gauges_size());
+    }
+    std::snprintf(line, sizeof(line), "%-12s %-9s %6.1f  ", source.c_str(),
+                  p.metrics.role().c_str(), age);
+    out << line << buf << "\n";
+  }
+  auto report = [&](const char* label, const proto::EvaluationReport& r) {
+    std::snprintf(line, sizeof(line),
+                  "%-9s v%-8llu score %7.2f success %.2f steady %.2f/%.2f mm track %.2f/%.2f mm "
+                  "bars %s\n",
+                  label, static_cast<unsigned long long>(r.policy_version()), r.score(),
+                  r.position_success_rate(), r.steady_state_mean_mm(), r.steady_state_max_mm(),
+                  r.tracking_mean_mm(), r.tracking_max_mm(), r.meets_paper_bars() ? "yes" : "no");
+    out << line;
+  };
+  out << "\n";
+  if (!v.reports.empty()) report("latest", v.reports.back());
+  if (v.best) report("best", *v.best);
+  if (v.baseline) report("baseline", *v.baseline);
+  if (v.reports.empty() && !v.best) out << "no evaluation reports yet\n";
+}
+
+}  // namespace
+
+int RunWatchCommand(std::span<const std::string> args) {
+  services::RunConfig config;
+  services::CommandLine cl;
+  double seconds = 3;
+  try {
+    cl = services::ParseCommandLine(args, {"once", "json"});
+    if (cl.help) {
+      std::cout << "usage: softarm watch --run.id ID [--once] [--json] [--config FILE] [--KEY VALUE]\n\n"
+                   "Subscribes to a run's metrics and evaluation reports and shows a table per\n"
+                   "process, refreshed every second (Ctrl-C to quit). --once: collect for a few\n"
+                   "seconds (positional SECONDS, default 3) and print one snapshot; --json:\n"
+                   "print JSON (one object per message live, or one snapshot with --once).\n"
+                   "Use the same transport settings as the run (softarm train uses loopback).\n";
+      return kExitOk;
+    }
+    if (!cl.positionals.empty()) {
+      auto s = util::ParseDouble(cl.positionals[0]);
+      if (!s || *s <= 0) throw services::ConfigError("SECONDS must be a positive number");
+      seconds = *s;
+    }
+    config = services::LoadRunConfig(cl.config_file, cl.overrides);
+  } catch (const services::ConfigError& e) {
+    std::cerr << "softarm watch: configuration error: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  const bool once = std::find(cl.bools.begin(), cl.bools.end(), "once") != cl.bools.end();
+  const bool json = std::find(cl.bools.begin(), cl.bools.end(), "json") != cl.bools.end();
+  services::InstallStopSignals();
+  auto participant = transport::CreateParticipant(services::TransportFor(config));
+  RunMonitor monitor(*participant, "");
+  if (once) {
+    services::WaitForStop(std::chrono::milliseconds(static_cast<int>(seconds * 1000)));
+    const RunView v = monitor.View();
+    if (json) {
+      std::cout << "{\"run_id\":\"" << config.run_id << "\",\"env_steps\":"
+                << static_cast<long long>(v.env_steps()) << ",\"processes\":[";
+      bool first = true;
+      for (const auto& [source, p] : v.processes) {
+        std::cout << (first ? "" : ",") << ToJson(p.metrics);
+        first = false;
+      }
+      std::cout << "],\"best\":" << (v.best ? ToJson(*v.best) : "null")
+                << ",\"baseline\":" << (v.baseline ? ToJson(*v.baseline) : "null") << "}\n";
+    } else {
+      PrintTable(v, std::cout);
+    }
+    return v.processes.empty() ? kExitFailure : kExitOk;
+  }
+  const bool tty = ::isatty(STDOUT_FILENO);
+  size_t printed_reports = 0;
+  std::map<std::string, std::uint64_t> printed_seq;
+  while (!services::StopRequested()) {
+    const RunView v = monitor.View();
+    if (json) {
+      for (const auto& [source, p] : v.processes) {
+        if (printed_seq[source] != p.metrics.seq()) {
+          std::cout << ToJson(p.metrics) << "\n";
+          printed_seq[source] = p.metrics.seq();
+        }
+      }
+      for (; printed_reports < v.reports.size(); ++printed_reports) {
+        std::cout << ToJson(v.reports[printed_reports]) << "\n";
+      }
+      std::cout << std::flush;
+    } else {
+      if (tty) std::cout << "\033[H\033[2J";
+      std::cout << "softarm watch: run " << config.run_id << "\n\n";
+      PrintTable(v, std::cout);
+      std::cout << std::flush;
+    }
+    services::WaitForStop(std::chrono::milliseconds(1000));
+  }
+  return kExitOk;
+}
+
+}  // namespace softarm::cli

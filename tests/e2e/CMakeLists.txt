@@ -1,0 +1,20 @@
+# End-to-end and fault tests of the whole system: real processes over loopback DDS. They
+# run serially (each needs both cores) and are bounded by env steps and a learning
+# target, with generous wall-clock limits only to catch hangs.
+set(E2E_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+set(BIN_DIR ${PROJECT_BINARY_DIR}/bin)
+set(E2E_DEPS softarm softarm-learner softarm-worker softarm-evaluator)
+
+# name, then softarm train flags.
+function(softarm_e2e_train name)
+  add_test(NAME e2e.train_${name}
+           COMMAND ${E2E_DIR}/train_e2e.sh ${BIN_DIR} ${name} 150000 0.5 ${ARGN})
+  set_tests_properties(e2e.train_${name} PROPERTIES RUN_SERIAL TRUE TIMEOUT 1000 LABELS e2e
+                       ENVIRONMENT "E2E_TIMEOUT_S=900")
+endfunction()
+softarm_e2e_train(cyclonedds --transport.dds cyclonedds)
+softarm_e2e_train(fastdds --transport.dds fastdds)
+softarm_e2e_train(mixed --transport.dds fastdds --train.worker_dds cyclonedds)
+
+add_test(NAME e2e.fault_tolerance COMMAND ${E2E_DIR}/fault_e2e.sh ${BIN_DIR})
+set_tests_properties(e2e.fault_tolerance PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 LABELS e2e)
