@@ -1,2 +1,4 @@
 softarm_test(NAME agent_test SOURCES rate_limiter_test.cc rollout_test.cc trainer_test.cc
              DEPS softarm::agent)
+softarm_test(NAME learning_test SOURCES learning_test.cc DEPS softarm::agent TIMEOUT 900
+             LABELS learning)
