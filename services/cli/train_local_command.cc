@@ -14,21 +14,34 @@
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
+namespace {
+
+void OuNoiseFlags(const util::Flags& flags, rl::OuNoiseSettings* n) {
+  n->standard_deviation = static_cast<float>(flags.GetDouble("noise-std", n->standard_deviation));
+  n->standard_deviation_decay_rate =
+      static_cast<float>(flags.GetDouble("noise-decay", n->standard_deviation_decay_rate));
+  n->standard_deviation_min =
+      static_cast<float>(flags.GetDouble("noise-min", n->standard_deviation_min));
+  n->mean_attraction_constant =
+      static_cast<float>(flags.GetDouble("noise-theta", n->mean_attraction_constant));
+}
+
+}  // namespace
 
 int RunTrainLocalCommand(std::span<const std::string> args) {
   util::Flags flags;
   flags.Add("preset", "NAME", "learner preset: default or paper", "default")
       .Add("budget", "STEPS", "environment steps (all envs together)", "200000")
-      .Add("envs", "N", "environments stepped together", "16")
+      .Add("envs", "N", "environments stepped together", "preset")
       .Add("seed", "N", "seed of every random stream", "1")
       .Add("eval-every", "STEPS", "evaluate every this many env steps", "20000")
-      .Add("samples-per-insert", "R", "replay ratio of the rate limiter", "32")
-      .Add("min-replay", "N", "transitions before the first update", "5000")
-      .Add("her", "K", "hindsight relabels per step (0: off)", "0")
-      .Add("noise-std", "S", "OU exploration standard deviation", "0.3")
-      .Add("noise-decay", "R", "OU standard deviation decay rate per step", "0")
-      .Add("noise-min", "S", "OU standard deviation floor", "0")
-      .Add("random-steps", "N", "uniform random steps per env before the actor acts", "0")
+      .Add("samples-per-insert", "R", "replay ratio of the rate limiter", "preset")
+      .Add("min-replay", "N", "transitions before the first update", "preset")
+      .Add("her", "K", "hindsight relabels per step (0: off)", "preset")
+      .Add("noise-std", "S", "OU exploration standard deviation", "preset")
+      .Add("noise-decay", "R", "OU standard deviation decay rate per sample", "preset")
+      .Add("noise-min", "S", "OU standard deviation floor", "preset")
+      .Add("random-steps", "N", "uniform random steps per env before the actor acts", "preset")
       .Add("actor", "W,W,..", "actor hidden widths (overrides the preset)")
       .Add("critic", "W,W,..", "critic hidden widths (overrides the preset)")
       .Add("n-step", "N", "n-step return horizon (overrides the preset)")
@@ -41,9 +54,10 @@ int RunTrainLocalCommand(std::span<const std::string> args) {
       .Add("reward-action", "C", "action L1 weight (paper 0.05)")
       .Add("reward-axis", "C", "per-axis error weight (paper 0.0003)")
       .Add("obs-scale", "S", "observation error scale, 1/mm (env default 0.01)")
-      .Add("noise-theta", "T", "OU mean attraction constant", "0.15")
+      .Add("noise-theta", "T", "OU mean attraction constant", "preset")
       .Add("out", "FILE", "write the best actor as a policy file (softarm.proto.PolicyFile)")
-      .AddBool("hold", "episodes go on after reaching (the hold variant)")
+      .AddBool("hold", "episodes go on after reaching (the hold variant; default preset)")
+      .AddBool("paper-episodes", "episodes end on reaching (the paper; paper preset)")
       .AddBool("stop-at-bars", "stop once an evaluation meets the paper's bars")
       .AddBool("help", "show this help");
   agent::TrainerSettings s;
@@ -62,20 +76,21 @@ int RunTrainLocalCommand(std::span<const std::string> args) {
       return kExitUsage;
     }
     s = *p;
+    // Every flag overrides the preset only when given.
     s.env_step_budget = flags.GetInt("budget", 200000);
-    s.rollout.num_envs = static_cast<int>(flags.GetInt("envs", 16));
+    s.rollout.num_envs = static_cast<int>(flags.GetInt("envs", s.rollout.num_envs));
     s.learner.seed = static_cast<std::uint64_t>(flags.GetInt("seed", 1));
     s.rollout.seed = s.learner.seed + 1000;
     s.eval_every_env_steps = flags.GetInt("eval-every", 20000);
-    s.rate_limiter.samples_per_insert = flags.GetDouble("samples-per-insert", 32);
-    s.rate_limiter.min_size_to_sample = flags.GetInt("min-replay", 5000);
-    s.rollout.hindsight.relabels_per_step = static_cast<int>(flags.GetInt("her", 0));
-    s.rollout.noise.standard_deviation = static_cast<float>(flags.GetDouble("noise-std", 0.3));
-    s.rollout.noise.standard_deviation_decay_rate =
-        static_cast<float>(flags.GetDouble("noise-decay", 0));
-    s.rollout.noise.standard_deviation_min = static_cast<float>(flags.GetDouble("noise-min", 0));
-    s.rollout.random_steps = static_cast<int>(flags.GetInt("random-steps", 0));
-    s.env.terminate_on_success = !flags.GetBool("hold");
+    s.rate_limiter.samples_per_insert =
+        flags.GetDouble("samples-per-insert", s.rate_limiter.samples_per_insert);
+    s.rate_limiter.min_size_to_sample = flags.GetInt("min-replay", s.rate_limiter.min_size_to_sample);
+    s.rollout.hindsight.relabels_per_step =
+        static_cast<int>(flags.GetInt("her", s.rollout.hindsight.relabels_per_step));
+    OuNoiseFlags(flags, &s.rollout.noise);
+    s.rollout.random_steps = static_cast<int>(flags.GetInt("random-steps", s.rollout.random_steps));
+    if (flags.GetBool("hold")) s.env.terminate_on_success = false;
+    if (flags.GetBool("paper-episodes")) s.env.terminate_on_success = true;
     s.stop_at_paper_bars = flags.GetBool("stop-at-bars");
     s.eval.keep_traces = false;
     auto widths = [&](const char* name, std::vector<int>* out) {
@@ -107,8 +122,7 @@ int RunTrainLocalCommand(std::span<const std::string> args) {
     r.action_coeff = flags.GetDouble("reward-action", r.action_coeff);
     r.axis_coeff = flags.GetDouble("reward-axis", r.axis_coeff);
     s.env.observation.error_scale = flags.GetDouble("obs-scale", s.env.observation.error_scale);
-    s.rollout.noise.mean_attraction_constant =
-        static_cast<float>(flags.GetDouble("noise-theta", 0.15));
+
   } catch (const util::FlagError& e) {
     std::cerr << "softarm train-local: " << e.what() << "\n";
     return kExitUsage;
