@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Transport benchmark with the Cyclone ddsperf reference, in one session, all on
-# 127.0.0.1 (docs/benchmarks_transport.md reports its output).
+# 127.0.0.1 (docs/benchmarks.md reports its output).
 #   deploy/dds/bench_transport.sh [BUILD_DIR] [SECONDS]
 # Uses `softarm bench transport` when the CLI has it, else tests/transport/transport_peer.
 set -euo pipefail

@@ -1,5 +1,5 @@
 // A short run of the two-process benchmark on both backends (figures are not checked:
-// 2 shared cores make them meaningless here; docs/benchmarks_transport.md has them).
+// 2 shared cores make them meaningless here; docs/benchmarks.md has them).
 #include "libs/transport/benchmark.h"
 
 #include <gtest/gtest.h>
