@@ -16,6 +16,13 @@ option(SOFTARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(SOFTARM_NATIVE "Tune code for the build machine (-march=native)" ON)
 option(SOFTARM_WERROR "Treat compiler warnings as errors" OFF)
 
+# Rebuilds of an unchanged tree (CI on a machine that built before) come from the cache.
+find_program(SOFTARM_CCACHE ccache)
+if(SOFTARM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${SOFTARM_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${SOFTARM_CCACHE})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SoftarmOptions)
 
