@@ -31,14 +31,17 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.rollout.noise = {0.0f, 0.15f, 0.3f, 0.0f, 0.0f, 1.0f, 0.0f};
     s.rate_limiter.samples_per_insert = 256.0;
   } else {
-    // "default", chosen by measurement (docs/reproduction.md, train-local sweeps): the
+    // "default", chosen by measurement (docs/tuning.md, train-local sweeps): the
     // hold variant (the episode goes on after reaching, so the policy learns to stay),
     // a dense reward scaled so that Q stays O(10), small networks that update fast on
     // one core, gentle noise, and a low replay ratio because env steps are nearly free.
     s.learner.actor_hidden = {128, 128};
     s.learner.critic_hidden = {128, 128};
-    s.learner.actor_optimizer.learning_rate = 1e-4f;
+    // A slow actor and slow targets: the only setting whose every seed (5 of 5) met
+    // the paper's bars within 300k env steps in the sweeps (docs/tuning.md).
+    s.learner.actor_optimizer.learning_rate = 5e-5f;
     s.learner.critic_optimizer.learning_rate = 1e-3f;
+    s.learner.tau = 0.002f;
     s.learner.replay.capacity = 500'000;
     s.env.terminate_on_success = false;
     s.env.reward.success_reward = 1.0;

@@ -55,7 +55,7 @@ struct TaskRegion {
 // that matter, a few mm around the goal, are not lost next to the O(1) previous action;
 // far errors (up to ~300 mm) then reach ~15, which ReLU networks handle. 0.05 learned
 // faster and held more precisely than 0.01 in the train-local sweeps
-// (docs/reproduction.md). Kept here, with the environment, so the learner holds no
+// (docs/tuning.md). Kept here, with the environment, so the learner holds no
 // magic numbers.
 struct ObservationScaling {
   // Position error (mm) is multiplied by this before it enters the observation.
