@@ -1,6 +1,7 @@
 #include "libs/util/atomic_file.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -30,6 +31,9 @@ bool WriteFileAtomically(const std::string& path, std::string_view contents,
   std::string tmpl = (dir / name).string();
   int fd = ::mkstemp(tmpl.data());
   if (fd < 0) return Fail(error, "create temporary file in " + dir.string());
+  // mkstemp creates 0600; the files we write (policies, plots, checkpoints) are meant to
+  // be read by the user's other tools.
+  ::fchmod(fd, 0644);
   const char* data = contents.data();
   size_t left = contents.size();
   while (left > 0) {

@@ -57,6 +57,9 @@ TEST(AtomicFileTest, ReplacesContentsAndLeavesNoTemporaryFiles) {
   ASSERT_TRUE(WriteFileAtomically(path, "first", &error)) << error;
   ASSERT_TRUE(WriteFileAtomically(path, std::string(100000, 'x'), &error)) << error;
   EXPECT_EQ(ReadFile(path, &error).value(), std::string(100000, 'x'));
+  struct stat st {};
+  ASSERT_EQ(::stat(path.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0644u);  // readable by the user's other tools
   int files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     (void)entry;
