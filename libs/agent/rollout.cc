@@ -47,7 +47,8 @@ RolloutActor::RolloutActor(const env::EnvSettings& env_settings, const nn::Mlp& 
       env_(env_settings, settings.num_envs, rl::DeriveSeed(settings.seed, 101)),
       policy_(initial_policy),
       workspace_(policy_, settings.num_envs),
-      noise_(settings.noise, settings.num_envs, env::kActionDim, rl::DeriveSeed(settings.seed, 102)),
+      noise_(settings.noise, settings.num_envs, env::kActionDim,
+             rl::DeriveSeed(settings.seed, 102)),
       adder_(settings.num_envs, settings.n_step, settings.gamma, env::kObsDim, env::kActionDim),
       rng_(rl::DeriveSeed(settings.seed, 103)),
       actions_(static_cast<size_t>(settings.num_envs) * env::kActionDim),
@@ -132,7 +133,8 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
     }
     if (terminated || truncated) {
       ++stats_.episodes;
-      stats_.successes += terminated || env_.distances()[e] <= env_settings_.reward.success_threshold_mm;
+      stats_.successes +=
+          terminated || env_.distances()[e] <= env_settings_.reward.success_threshold_mm;
       stats_.return_sum += returns_[e];
       stats_.final_distance_sum += env_.distances()[e];
       stats_.length_sum += env_.step_count(e);
@@ -157,7 +159,8 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
     for (int k = 0; k < env::kActionDim; ++k) action_mm[k] = action[k] * inc;
     for (int r = 0; r < settings_.hindsight.relabels_per_step; ++r) {
       // A goal the arm actually reached at step t..length-1 of this episode.
-      const int future = t + static_cast<int>(rng_.UniformInt(static_cast<std::uint64_t>(length - t)));
+      const int future =
+          t + static_cast<int>(rng_.UniformInt(static_cast<std::uint64_t>(length - t)));
       const double* goal = &ep_tip_after_[(base + future) * 3];
       const double* before = &ep_tip_before_[row * 3];
       const double* after = &ep_tip_after_[row * 3];

@@ -64,8 +64,8 @@ eval::Controller PolicyController(const nn::Mlp& actor) {
   return [net, ws](const env::BatchedReachEnv& env, std::span<float> actions) {
     const int n = env.num_envs();
     if (ws->max_batch() < n) *ws = nn::MlpWorkspace(*net, n);
-    const nn::ConstMatrixView out = net->Forward(
-        nn::ConstMatrixView(env.observations().data(), env::kObsDim, n), ws.get());
+    const nn::ConstMatrixView out =
+        net->Forward(nn::ConstMatrixView(env.observations().data(), env::kObsDim, n), ws.get());
     for (int e = 0; e < n; ++e) {
       for (int k = 0; k < env::kActionDim; ++k) {
         actions[static_cast<size_t>(e) * env::kActionDim + k] = out(k, e);
@@ -116,7 +116,8 @@ eval::EvalReport Trainer::Train(const std::function<void(const TrainerProgress&)
       limiter_.Sampled(batch);
       updated = true;
       if (++updates_since_sync >= settings_.policy_sync_updates) {
-        rollout_->SetPolicy(learner_->actor(), static_cast<std::uint64_t>(learner_->stats().updates));
+        rollout_->SetPolicy(learner_->actor(),
+                            static_cast<std::uint64_t>(learner_->stats().updates));
         updates_since_sync = 0;
       }
     }

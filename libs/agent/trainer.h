@@ -56,7 +56,7 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name);
 struct TrainerProgress {
   std::int64_t env_steps = 0;
   std::int64_t updates = 0;
-  EpisodeStats episodes;            // since the previous progress report
+  EpisodeStats episodes;  // since the previous progress report
   const rl::UpdateStats* update = nullptr;
   const eval::EvalReport* eval = nullptr;  // set when this report follows an evaluation
   double best_score = 0;
@@ -84,7 +84,8 @@ class Trainer {
   // Inserts into the replay and counts for the limiter.
   class ReplaySink : public rl::TransitionSink {
    public:
-    ReplaySink(rl::ReplayBuffer* replay, RateLimiter* limiter) : replay_(replay), limiter_(limiter) {}
+    ReplaySink(rl::ReplayBuffer* replay, RateLimiter* limiter)
+        : replay_(replay), limiter_(limiter) {}
     void Add(const rl::TransitionView& t) override {
       replay_->Add(t);
       limiter_->Inserted(1);

@@ -25,7 +25,8 @@ void BatchBuilder::Add(const rl::TransitionView& t) {
   batch_.set_count(batch_.count() + 1);
 }
 
-const proto::TransitionBatch& BatchBuilder::Finish(std::uint64_t seq, std::uint64_t policy_version) {
+const proto::TransitionBatch& BatchBuilder::Finish(std::uint64_t seq,
+                                                   std::uint64_t policy_version) {
   batch_.set_schema_version(kTransitionSchemaVersion);
   batch_.set_seq(seq);
   batch_.set_policy_version(policy_version);

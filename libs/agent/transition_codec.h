@@ -30,8 +30,7 @@ class BatchBuilder : public rl::TransitionSink {
   int action_dim_;
 };
 
-bool InsertBatch(const proto::TransitionBatch& batch, rl::TransitionSink* sink,
-                 std::string* error);
+bool InsertBatch(const proto::TransitionBatch& batch, rl::TransitionSink* sink, std::string* error);
 
 }  // namespace softarm::agent
 

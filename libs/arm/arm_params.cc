@@ -30,7 +30,8 @@ std::optional<std::string> ArmParams::Validate() const {
   for (const auto& field : fields) {
     if (!std::isfinite(field.value)) return Describe(field.key, "must be finite", field.value);
   }
-  if (chamber_radius_mm <= 0) return Describe("chamber_radius_mm", "must be > 0", chamber_radius_mm);
+  if (chamber_radius_mm <= 0)
+    return Describe("chamber_radius_mm", "must be > 0", chamber_radius_mm);
   if (min_length_mm <= 0) return Describe("min_length_mm", "must be > 0", min_length_mm);
   if (max_length_mm <= min_length_mm) {
     return Describe("max_length_mm", "must be > arm.min_length_mm", max_length_mm);

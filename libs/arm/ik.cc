@@ -73,9 +73,8 @@ IkResult SolveIk(const PccModel& model, const Eigen::Vector3d& target, const Len
   for (int r = 0; r < settings.restarts && best.error > settings.tolerance_mm; ++r) {
     Lengths seed;
     for (int i = 0; i < kNumChambers; ++i) {
-      const double frac = std::fmod(0.5 + (r + 1) * 0.6180339887498949 * (i + 1) +
-                                        0.31 * i * (r + 1) * (r + 1),
-                                    1.0);
+      const double frac = std::fmod(
+          0.5 + (r + 1) * 0.6180339887498949 * (i + 1) + 0.31 * i * (r + 1) * (r + 1), 1.0);
       seed[i] = lo + (hi - lo) * (0.15 + 0.7 * frac);
     }
     Attempt a = Descend(model, target, seed, settings);

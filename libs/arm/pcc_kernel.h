@@ -59,8 +59,7 @@ struct SegmentTransform {
 // Segment transform from its three chamber lengths (chambers at 90, 210, 330 degrees).
 // R = Rz(phi) Ry(theta) Rz(-phi): bending without twist about the segment axis.
 template <typename T>
-inline SegmentTransform<T> Segment(const T& l1, const T& l2, const T& l3,
-                                   double chamber_radius) {
+inline SegmentTransform<T> Segment(const T& l1, const T& l2, const T& l3, double chamber_radius) {
   constexpr double kInvSqrt3 = 0.57735026918962576451;
   const T s = (l1 + l2 + l3) * (1.0 / 3.0);
   const T tx = (l2 - l3) * (kInvSqrt3 / chamber_radius);

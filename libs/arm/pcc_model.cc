@@ -21,9 +21,7 @@ PccModel::PccModel(const ArmParams& params) : params_(params) {
   if (auto error = params_.Validate()) throw std::invalid_argument(*error);
 }
 
-Lengths PccModel::InitialLengths() const {
-  return Lengths::Constant(params_.initial_length_mm);
-}
+Lengths PccModel::InitialLengths() const { return Lengths::Constant(params_.initial_length_mm); }
 
 Eigen::Vector3d PccModel::Tip(const Lengths& lengths) const {
   Eigen::Vector3d tip;

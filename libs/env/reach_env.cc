@@ -41,8 +41,8 @@ struct KernelConstants {
 void StepKernel(size_t n, const double* __restrict len, const float* __restrict act,
                 const double* __restrict target, double* __restrict tip,
                 double* __restrict dist_out, float* __restrict reward_out,
-                uint8_t* __restrict term_out, uint8_t* __restrict trunc_out,
-                int* __restrict steps, const KernelConstants k) {
+                uint8_t* __restrict term_out, uint8_t* __restrict trunc_out, int* __restrict steps,
+                const KernelConstants k) {
   const RewardSettings& rs = k.reward;
   const double eps2 = rs.success_threshold_mm * rs.success_threshold_mm;
   const double action_coeff_mm = rs.action_coeff * k.max_increment_mm;
@@ -65,8 +65,8 @@ void StepKernel(size_t n, const double* __restrict len, const float* __restrict 
     const double dist = std::sqrt(d2);
     // Eq. (1), as ComputeReward() in reward.h (a test keeps the two equal).
     const bool success = d2 <= eps2;
-    const double miss = -rs.distance_coeff * dist -
-                        rs.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
+    const double miss =
+        -rs.distance_coeff * dist - rs.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
     dist_out[i] = dist;
     const double hit = rs.success_reward - rs.inside_distance_coeff * dist;
     reward_out[i] = static_cast<float>((success ? hit : miss) - action_coeff_mm * action_l1);
@@ -182,12 +182,11 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
   }
   nonfinite_actions_ += nonfinite;
 
-  StepKernel(n, lengths_.data(), prev_action_.data(), target_.data(), tip_.data(),
-             distance_.data(), reward_.data(), terminated_.data(), truncated_.data(),
-             steps_.data(), KernelConstants{settings_.arm.chamber_radius_mm,
-                                            settings_.arm.connector_mm, settings_.reward,
-                                            settings_.max_increment_mm, settings_.max_steps,
-                                            settings_.terminate_on_success});
+  StepKernel(n, lengths_.data(), prev_action_.data(), target_.data(), tip_.data(), distance_.data(),
+             reward_.data(), terminated_.data(), truncated_.data(), steps_.data(),
+             KernelConstants{settings_.arm.chamber_radius_mm, settings_.arm.connector_mm,
+                             settings_.reward, settings_.max_increment_mm, settings_.max_steps,
+                             settings_.terminate_on_success});
 
   const double* target = target_.data();
   const double* tip = tip_.data();
@@ -195,7 +194,8 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
   float* __restrict now = obs_.data();
   for (size_t i = 0; i < n; ++i) {
     float row[kObsDim];
-    for (int k = 0; k < 3; ++k) row[k] = static_cast<float>((target[k * n + i] - tip[k * n + i]) * scale);
+    for (int k = 0; k < 3; ++k)
+      row[k] = static_cast<float>((target[k * n + i] - tip[k * n + i]) * scale);
     for (int k = 0; k < kActionDim; ++k) row[3 + k] = act[k * n + i];
     for (int k = 0; k < kObsDim; ++k) next[i * kObsDim + k] = now[i * kObsDim + k] = row[k];
   }

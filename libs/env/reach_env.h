@@ -45,8 +45,7 @@ class SplitMix64 {
 };
 
 // Draws a training target from the task region (reachable by construction).
-Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& region,
-                             SplitMix64& rng);
+Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& region, SplitMix64& rng);
 
 class BatchedReachEnv {
  public:

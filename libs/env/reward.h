@@ -24,8 +24,8 @@ inline RewardResult ComputeReward(const RewardSettings& s, double ex, double ey,
   for (int k = 0; k < kActionDim; ++k) action_l1 += std::abs(static_cast<double>(action_mm[k]));
   const double dist = std::sqrt(ex * ex + ey * ey + ez * ez);
   const bool success = dist <= s.success_threshold_mm;
-  const double miss = -s.distance_coeff * dist -
-                      s.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
+  const double miss =
+      -s.distance_coeff * dist - s.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
   const double hit = s.success_reward - s.inside_distance_coeff * dist;
   return {(success ? hit : miss) - s.action_coeff * action_l1, success};
 }

@@ -22,9 +22,8 @@ std::vector<PositionTask> PaperPositionTasks() {
   return {{"paper_a", {162, 72, 307}}, {"paper_b", {-91, 147, 311}}};
 }
 
-std::vector<PositionTask> HeldOutPositionTasks(const arm::PccModel& model,
-                                               const TaskRegion& region, int count,
-                                               uint64_t seed) {
+std::vector<PositionTask> HeldOutPositionTasks(const arm::PccModel& model, const TaskRegion& region,
+                                               int count, uint64_t seed) {
   SplitMix64 rng(seed ^ 0x5EEDF00DCAFEULL);
   std::vector<PositionTask> tasks;
   tasks.reserve(count);

@@ -28,9 +28,8 @@ std::vector<PositionTask> PaperPositionTasks();
 
 // `count` held-out targets drawn from the task region with their own seed (never the
 // training stream), named "heldout_<i>".
-std::vector<PositionTask> HeldOutPositionTasks(const arm::PccModel& model,
-                                               const TaskRegion& region, int count,
-                                               uint64_t seed);
+std::vector<PositionTask> HeldOutPositionTasks(const arm::PccModel& model, const TaskRegion& region,
+                                               int count, uint64_t seed);
 
 class Trajectory {
  public:
@@ -44,8 +43,7 @@ class Trajectory {
                            double speed_mm_per_step, int settle_steps);
   // Helix: the circle while z moves by `rise_mm` over `turns` turns.
   static Trajectory Helix(std::string name, const Eigen::Vector3d& center, double radius,
-                          double rise_mm, double turns, double speed_mm_per_step,
-                          int settle_steps);
+                          double rise_mm, double turns, double speed_mm_per_step, int settle_steps);
   // A user's timed points (step, x, y, z), strictly increasing steps starting at 0,
   // linearly interpolated per step. The first point is held for `settle_steps`.
   static Trajectory FromTimedPoints(std::string name,

@@ -49,8 +49,8 @@ Run RunBatch(const env::EnvSettings& settings, int num_tasks, int steps,
   return run;
 }
 
-TaskResult PositionResult(const std::string& name, const std::vector<double>& err,
-                          int window, double threshold) {
+TaskResult PositionResult(const std::string& name, const std::vector<double>& err, int window,
+                          double threshold) {
   TaskResult r;
   r.name = name;
   const int steps = static_cast<int>(err.size());
@@ -67,8 +67,8 @@ TaskResult PositionResult(const std::string& name, const std::vector<double>& er
   r.steady_state_error_mm = sum / w;
   // Success needs reaching before the window and staying within the threshold on
   // average through it: a policy that only passes through the target does not count.
-  r.success = r.steps_to_reach > 0 && r.steps_to_reach <= steps - w &&
-              r.steady_state_error_mm <= threshold;
+  r.success =
+      r.steps_to_reach > 0 && r.steps_to_reach <= steps - w && r.steady_state_error_mm <= threshold;
   return r;
 }
 
@@ -105,8 +105,8 @@ EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& se
                     const Controller& controller) {
   const arm::PccModel model(env_settings.arm);
   std::vector<env::PositionTask> positions = env::PaperPositionTasks();
-  for (auto& t : env::HeldOutPositionTasks(model, env_settings.task_region,
-                                           settings.heldout_count, settings.heldout_seed)) {
+  for (auto& t : env::HeldOutPositionTasks(model, env_settings.task_region, settings.heldout_count,
+                                           settings.heldout_seed)) {
     positions.push_back(std::move(t));
   }
   const double threshold = env_settings.reward.success_threshold_mm;
@@ -116,8 +116,8 @@ EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& se
         env_settings, static_cast<int>(positions.size()), settings.position_steps,
         [&](int t, int) { return positions[t].target; }, controller, settings.keep_traces);
     for (size_t t = 0; t < positions.size(); ++t) {
-      TaskResult r = PositionResult(positions[t].name, run.errors[t],
-                                    settings.steady_state_window, threshold);
+      TaskResult r =
+          PositionResult(positions[t].name, run.errors[t], settings.steady_state_window, threshold);
       r.trace = std::move(run.traces[t]);
       report.tasks.push_back(std::move(r));
     }
@@ -174,8 +174,8 @@ EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& se
   report.tracking_mean_mm = tracking_count ? tracking_sum / tracking_count : 0;
   report.tracking_max_mm = tracking_max;
   report.mean_steps_to_reach = reached ? reach_steps / reached : 0;
-  report.score = 100.0 * report.position_success_rate - report.steady_state_mean_mm -
-                 report.tracking_mean_mm;
+  report.score =
+      100.0 * report.position_success_rate - report.steady_state_mean_mm - report.tracking_mean_mm;
   if (!std::isfinite(report.score)) report.score = -std::numeric_limits<double>::infinity();
   report.meets_paper_bars = bars;
   return report;

@@ -65,13 +65,13 @@ struct StepTrace {
 struct TaskResult {
   std::string name;
   bool tracking = false;
-  bool success = false;           // position: reached and held through the window
-  int steps_to_reach = -1;        // position: first step within the threshold, -1 never
-  double final_error_mm = 0;      // error after the last step
+  bool success = false;              // position: reached and held through the window
+  int steps_to_reach = -1;           // position: first step within the threshold, -1 never
+  double final_error_mm = 0;         // error after the last step
   double steady_state_error_mm = 0;  // position: mean over the final window
-  double mean_error_mm = 0;       // tracking: after the settle period
-  double max_error_mm = 0;        // tracking: after the settle period
-  std::vector<StepTrace> trace;   // when keep_traces
+  double mean_error_mm = 0;          // tracking: after the settle period
+  double max_error_mm = 0;           // tracking: after the settle period
+  std::vector<StepTrace> trace;      // when keep_traces
 };
 
 struct EvalReport {

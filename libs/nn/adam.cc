@@ -13,8 +13,8 @@ namespace {
 // function stayed scalar.
 bool FusedStep(std::size_t n, const float* __restrict p, const float* __restrict g,
                const float* __restrict m, const float* __restrict v, float* __restrict pm,
-               float* __restrict pv, float* __restrict out, float grad_scale, float wd,
-               float b1, float b2, float step_size, float inv_sqrt_bc2, float eps) {
+               float* __restrict pv, float* __restrict out, float grad_scale, float wd, float b1,
+               float b2, float step_size, float inv_sqrt_bc2, float eps) {
   // x - x is 0 for finite x and NaN for inf or NaN, and NaN != 0; an integer OR keeps
   // the loop branch-free and vectorisable (a float sum would not vectorise without
   // -ffast-math).
@@ -41,8 +41,8 @@ Adam::Adam(std::size_t num_params, const AdamSettings& settings)
       staged_m_(num_params, 0.0f),
       staged_v_(num_params, 0.0f) {}
 
-bool Adam::Stage(std::span<const float> params, std::span<const float> grads,
-                 float grad_scale, std::span<float> new_params) {
+bool Adam::Stage(std::span<const float> params, std::span<const float> grads, float grad_scale,
+                 std::span<float> new_params) {
   const std::size_t n = m_.size();
   if (params.size() != n || grads.size() != n || new_params.size() != n) return false;
   const double t = static_cast<double>(step_ + 1);

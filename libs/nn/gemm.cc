@@ -5,10 +5,9 @@
 #if defined(SOFTARM_NN_USE_OPENBLAS)
 #include <cblas.h>
 #else
+#include <Eigen/Core>
 #include <algorithm>
 #include <vector>
-
-#include <Eigen/Core>
 #endif
 
 namespace softarm::nn {
@@ -29,7 +28,7 @@ class ReusedBlocking : public Eigen::internal::level3_blocking<float, float> {
     this->m_nc = n;
     this->m_kc = k;
     Eigen::internal::computeProductBlockingSizes<float, float, 1>(this->m_kc, this->m_mc,
-                                                                 this->m_nc, Eigen::Index{1});
+                                                                  this->m_nc, Eigen::Index{1});
     constexpr std::size_t kAlign = 64 / sizeof(float);
     const auto size_a = static_cast<std::size_t>(this->m_kc * this->m_mc);
     const auto size_b = static_cast<std::size_t>(this->m_kc * this->m_nc);
@@ -44,29 +43,35 @@ class ReusedBlocking : public Eigen::internal::level3_blocking<float, float> {
 };
 
 template <int LhsOrder, int RhsOrder>
-void EigenGemm(int m, int n, int k, float alpha, const float* a, int lda, const float* b,
-               int ldb, float* c, int ldc) {
+void EigenGemm(int m, int n, int k, float alpha, const float* a, int lda, const float* b, int ldb,
+               float* c, int ldc) {
   ReusedBlocking blocking(m, n, k);
   Eigen::internal::general_matrix_matrix_product<Eigen::Index, float, LhsOrder, false, float,
-                                                 RhsOrder, false, Eigen::ColMajor, 1>::
-      run(m, n, k, a, lda, b, ldb, c, 1, ldc, alpha, blocking, nullptr);
+                                                 RhsOrder, false, Eigen::ColMajor, 1>::run(m, n, k,
+                                                                                           a, lda,
+                                                                                           b, ldb,
+                                                                                           c, 1,
+                                                                                           ldc,
+                                                                                           alpha,
+                                                                                           blocking,
+                                                                                           nullptr);
 }
 #endif
 
 }  // namespace
 
-void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a,
-          int lda, const float* b, int ldb, float beta, float* c, int ldc) {
+void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a, int lda,
+          const float* b, int ldb, float beta, float* c, int ldc) {
   assert(m >= 0 && n >= 0 && k >= 0);
   gemm_flops += 2ull * static_cast<std::uint64_t>(m) * static_cast<std::uint64_t>(n) *
                 static_cast<std::uint64_t>(k);
   if (m == 0 || n == 0) return;
 #if defined(SOFTARM_NN_USE_OPENBLAS)
   cblas_sgemm(CblasColMajor, trans_a == Trans::kYes ? CblasTrans : CblasNoTrans,
-              trans_b == Trans::kYes ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b,
-              ldb, beta, c, ldc);
+              trans_b == Trans::kYes ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
+              beta, c, ldc);
 #else
-  Eigen::Map<Eigen::MatrixXf, 0, Eigen::OuterStride<>> cm(c, m, n, Eigen::OuterStride<>(ldc));
+  Eigen::Map<Eigen::MatrixXf, 0, Eigen::OuterStride<> > cm(c, m, n, Eigen::OuterStride<>(ldc));
   if (beta == 0.0f) {
     cm.setZero();
   } else if (beta != 1.0f) {

@@ -5,9 +5,9 @@
 // SOFTARM_BLAS=openblas|eigen); both give results equal up to float rounding, not bit
 // for bit, so determinism holds per build, not across backends. The eigen backend packs
 // into a thread-local buffer that grows only when a larger shape first appears; OpenBLAS
-// packs into its own preallocated buffers: neither allocates in a steady update loop. Blocks the calling thread
-// (and, with OpenBLAS threads > 1, its worker pool) until done. Nothing here fails: shape
-// errors are the caller's bug (checked by assert in debug builds).
+// packs into its own preallocated buffers: neither allocates in a steady update loop. Blocks the
+// calling thread (and, with OpenBLAS threads > 1, its worker pool) until done. Nothing here fails:
+// shape errors are the caller's bug (checked by assert in debug builds).
 #ifndef SOFTARM_LIBS_NN_GEMM_H_
 #define SOFTARM_LIBS_NN_GEMM_H_
 
@@ -20,8 +20,8 @@ enum class Trans { kNo, kYes };
 
 // m x n result, k the inner dimension; lda/ldb/ldc are the column strides of the stored
 // (untransposed) matrices.
-void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a,
-          int lda, const float* b, int ldb, float beta, float* c, int ldc);
+void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a, int lda,
+          const float* b, int ldb, float beta, float* c, int ldc);
 
 // "openblas" or "eigen".
 const char* BlasBackendName();

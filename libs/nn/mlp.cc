@@ -64,8 +64,7 @@ MlpWorkspace::MlpWorkspace(const Mlp& mlp, int max_batch) : max_batch_(max_batch
   if (mlp.has_output_scaling()) {
     scaled_output_.assign(static_cast<std::size_t>(mlp.output_size()) * cols, 0.0f);
   }
-  const std::size_t width =
-      static_cast<std::size_t>(std::max(mlp.max_width(), mlp.input_size()));
+  const std::size_t width = static_cast<std::size_t>(std::max(mlp.max_width(), mlp.input_size()));
   delta_a_.assign(width * cols, 0.0f);
   delta_b_.assign(width * cols, 0.0f);
 }
@@ -94,9 +93,9 @@ Mlp::Mlp(int input_size, std::vector<LayerDef> layers, std::vector<float> output
     const LayerDef& def = layers[i];
     if (def.inputs != width || def.outputs <= 0) {
       throw std::invalid_argument("Mlp: layer " + std::to_string(i) + " has shape " +
-                                  std::to_string(def.outputs) + "x" +
-                                  std::to_string(def.inputs) + ", expected inputs " +
-                                  std::to_string(width) + " and outputs > 0");
+                                  std::to_string(def.outputs) + "x" + std::to_string(def.inputs) +
+                                  ", expected inputs " + std::to_string(width) +
+                                  " and outputs > 0");
     }
     LayerLayout layout;
     layout.inputs = def.inputs;
@@ -136,8 +135,8 @@ void Mlp::Initialize(std::mt19937_64& rng, float final_layer_range) {
     for (std::size_t i = 0; i < n; ++i) {
       params_[layer.weight_offset + i] = UniformSymmetric(rng, limit);
     }
-    std::fill_n(params_.begin() + static_cast<std::ptrdiff_t>(layer.bias_offset),
-                layer.outputs, 0.0f);
+    std::fill_n(params_.begin() + static_cast<std::ptrdiff_t>(layer.bias_offset), layer.outputs,
+                0.0f);
   }
 }
 
@@ -154,8 +153,7 @@ ConstMatrixView Mlp::Forward(ConstMatrixView input, MlpWorkspace* ws) const {
     Gemm(Trans::kNo, Trans::kNo, layer.outputs, batch, layer.inputs, 1.0f,
          params_.data() + layer.weight_offset, layer.outputs, x, layer.inputs, 0.0f, z,
          layer.outputs);
-    BiasAndActivate(z, params_.data() + layer.bias_offset, layer.outputs, batch,
-                    layer.activation);
+    BiasAndActivate(z, params_.data() + layer.bias_offset, layer.outputs, batch, layer.activation);
     x = z;
   }
   const int out = output_size();
@@ -195,9 +193,8 @@ void Mlp::Backward(ConstMatrixView output_grad, MlpWorkspace* ws, float* param_g
     const LayerLayout& layer = layers_[static_cast<std::size_t>(l)];
     const float* x = l == 0 ? ws->input_ : ws->activations_[static_cast<std::size_t>(l - 1)].data();
     if (param_grads != nullptr) {
-      Gemm(Trans::kNo, Trans::kYes, layer.outputs, layer.inputs, batch, 1.0f, delta,
-           layer.outputs, x, layer.inputs, 0.0f, param_grads + layer.weight_offset,
-           layer.outputs);
+      Gemm(Trans::kNo, Trans::kYes, layer.outputs, layer.inputs, batch, 1.0f, delta, layer.outputs,
+           x, layer.inputs, 0.0f, param_grads + layer.weight_offset, layer.outputs);
       float* db = param_grads + layer.bias_offset;
       std::fill_n(db, layer.outputs, 0.0f);
       for (int j = 0; j < batch; ++j) {
@@ -207,8 +204,8 @@ void Mlp::Backward(ConstMatrixView output_grad, MlpWorkspace* ws, float* param_g
     }
     const float* w = params_.data() + layer.weight_offset;
     if (l > 0) {
-      Gemm(Trans::kYes, Trans::kNo, layer.inputs, batch, layer.outputs, 1.0f, w,
-           layer.outputs, delta, layer.outputs, 0.0f, spare, layer.inputs);
+      Gemm(Trans::kYes, Trans::kNo, layer.inputs, batch, layer.outputs, 1.0f, w, layer.outputs,
+           delta, layer.outputs, 0.0f, spare, layer.inputs);
       MultiplyByDerivative(spare, x,
                            static_cast<std::size_t>(layer.inputs) * static_cast<std::size_t>(batch),
                            layers_[static_cast<std::size_t>(l - 1)].activation);
@@ -218,8 +215,8 @@ void Mlp::Backward(ConstMatrixView output_grad, MlpWorkspace* ws, float* param_g
       // Columns row_begin.. of W (outputs x inputs, column-major) are contiguous, so the
       // wanted rows of W^T delta are one smaller GEMM.
       Gemm(Trans::kYes, Trans::kNo, rows, batch, layer.outputs, 1.0f,
-           w + static_cast<std::ptrdiff_t>(input_grad.row_begin) * layer.outputs,
-           layer.outputs, delta, layer.outputs, 0.0f, input_grad.out, rows);
+           w + static_cast<std::ptrdiff_t>(input_grad.row_begin) * layer.outputs, layer.outputs,
+           delta, layer.outputs, 0.0f, input_grad.out, rows);
     }
   }
 }

@@ -12,13 +12,12 @@
 #ifndef SOFTARM_LIBS_NN_MLP_H_
 #define SOFTARM_LIBS_NN_MLP_H_
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <random>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace softarm::nn {
 

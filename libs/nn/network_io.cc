@@ -54,7 +54,8 @@ proto::Network MlpToProto(const Mlp& mlp) {
     layer->set_outputs(static_cast<unsigned>(layout.outputs));
     layer->set_activation(ToProto(layout.activation));
     const float* w = mlp.weights(i);
-    layer->mutable_weights()->Add(w, w + static_cast<std::ptrdiff_t>(layout.inputs) * layout.outputs);
+    layer->mutable_weights()->Add(w,
+                                  w + static_cast<std::ptrdiff_t>(layout.inputs) * layout.outputs);
     const float* b = mlp.biases(i);
     layer->mutable_biases()->Add(b, b + layout.outputs);
   }
@@ -104,8 +105,8 @@ bool MlpFromProto(const proto::Network& network, Mlp* out, std::string* error) {
     if (!AllFinite(layer.weights()) || !AllFinite(layer.biases())) {
       return fail(name + "non-finite weight or bias");
     }
-    defs.push_back({static_cast<int>(layer.inputs()), static_cast<int>(layer.outputs()),
-                    activation});
+    defs.push_back(
+        {static_cast<int>(layer.inputs()), static_cast<int>(layer.outputs()), activation});
     width = layer.outputs();
   }
   const bool scaled = network.output_scale_size() > 0 || network.output_bias_size() > 0;

@@ -117,9 +117,8 @@ void RenderPanel(const Panel& panel, double top, double width, double height, in
     out += "<text x=\"" + Num(left - 6) + "\" y=\"" + Num(py(t) + 4) +
            "\" text-anchor=\"end\" font-size=\"11\">" + FormatTick(t, ay.step) + "</text>\n";
   }
-  out += "<rect x=\"" + Num(left) + "\" y=\"" + Num(plot_top) + "\" width=\"" +
-         Num(right - left) + "\" height=\"" + Num(plot_bottom - plot_top) +
-         "\" fill=\"none\" stroke=\"#333333\"/>\n";
+  out += "<rect x=\"" + Num(left) + "\" y=\"" + Num(plot_top) + "\" width=\"" + Num(right - left) +
+         "\" height=\"" + Num(plot_bottom - plot_top) + "\" fill=\"none\" stroke=\"#333333\"/>\n";
   if (!panel.x_label.empty()) {
     out += "<text class=\"x-label\" x=\"" + Num((left + right) / 2) + "\" y=\"" +
            Num(plot_bottom + 36) + "\" text-anchor=\"middle\" font-size=\"12\">" +
@@ -145,16 +144,15 @@ void RenderPanel(const Panel& panel, double top, double width, double height, in
         EscapeXml(s.color.empty() ? kPalette[palette_index++ % kPaletteSize] : s.color);
     colors.push_back(color);
     const std::string style = "fill=\"none\" stroke=\"" + color + "\" stroke-width=\"" +
-                              Num(s.width) + "\"" +
-                              (s.dashed ? " stroke-dasharray=\"6,4\"" : "") +
+                              Num(s.width) + "\"" + (s.dashed ? " stroke-dasharray=\"6,4\"" : "") +
                               " stroke-linejoin=\"round\"";
     const size_t n = std::min(s.x.size(), s.y.size());
     std::vector<std::pair<double, double>> run;
     auto flush = [&] {
       if (run.size() == 1) {
         out += "<circle class=\"series\" cx=\"" + Num(run[0].first) + "\" cy=\"" +
-               Num(run[0].second) + "\" r=\"" + Num(std::max(1.5, s.width)) + "\" fill=\"" +
-               color + "\"/>\n";
+               Num(run[0].second) + "\" r=\"" + Num(std::max(1.5, s.width)) + "\" fill=\"" + color +
+               "\"/>\n";
       } else if (run.size() > 1) {
         out += "<polyline class=\"series\" " + style + " points=\"";
         for (size_t i = 0; i < run.size(); ++i) {
@@ -255,11 +253,21 @@ std::string EscapeXml(std::string_view text) {
   out.reserve(text.size());
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
       default:
         // Control characters other than tab and newline are not allowed in XML 1.0.
         if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n') {
@@ -277,7 +285,8 @@ std::string RenderSvg(const Figure& figure) {
   const double panel_height = std::clamp(figure.panel_height, 100, 20000);
   const double title_height = figure.title.empty() ? 0 : kFigureTitleHeight;
   const size_t panels = figure.panels.size();
-  const double height = title_height + panel_height * static_cast<double>(std::max<size_t>(panels, 1));
+  const double height =
+      title_height + panel_height * static_cast<double>(std::max<size_t>(panels, 1));
   std::string out;
   out += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
   out += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + Num(width) + "\" height=\"" +

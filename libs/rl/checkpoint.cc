@@ -1,9 +1,9 @@
 #include "libs/rl/checkpoint.h"
 
+#include <zlib.h>
+
 #include <bit>
 #include <cstring>
-
-#include <zlib.h>
 
 namespace softarm::rl {
 namespace {
@@ -47,8 +47,8 @@ std::string FrameCheckpoint(std::string_view message, std::size_t raw_bytes,
   return out;
 }
 
-bool UnframeCheckpoint(std::string_view contents, std::string_view* message,
-                       std::string_view* raw, std::string* error) {
+bool UnframeCheckpoint(std::string_view contents, std::string_view* message, std::string_view* raw,
+                       std::string* error) {
   if (contents.size() < kCheckpointHeaderBytes) {
     *error = "checkpoint is truncated (" + std::to_string(contents.size()) +
              " bytes, shorter than its header)";
@@ -72,9 +72,8 @@ bool UnframeCheckpoint(std::string_view contents, std::string_view* message,
   }
   const auto length = Get<std::uint64_t>(contents, 16);
   if (length > contents.size() - kCheckpointHeaderBytes) {
-    *error = "checkpoint is truncated (message length " + std::to_string(length) +
-             " exceeds the " + std::to_string(contents.size() - kCheckpointHeaderBytes) +
-             " bytes present)";
+    *error = "checkpoint is truncated (message length " + std::to_string(length) + " exceeds the " +
+             std::to_string(contents.size() - kCheckpointHeaderBytes) + " bytes present)";
     return false;
   }
   *message = contents.substr(kCheckpointHeaderBytes, length);

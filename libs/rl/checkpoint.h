@@ -31,8 +31,8 @@ std::uint32_t Crc32(std::string_view data);
 std::string FrameCheckpoint(std::string_view message, std::size_t raw_bytes,
                             const std::function<void(std::string*)>& append_raw,
                             std::uint32_t version = kCheckpointFormatVersion);
-bool UnframeCheckpoint(std::string_view contents, std::string_view* message,
-                       std::string_view* raw, std::string* error);
+bool UnframeCheckpoint(std::string_view contents, std::string_view* message, std::string_view* raw,
+                       std::string* error);
 
 }  // namespace softarm::rl
 

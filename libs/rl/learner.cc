@@ -1,11 +1,11 @@
 #include "libs/rl/learner.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
-
-#include <spdlog/spdlog.h>
 
 #include "libs/nn/losses.h"
 #include "libs/nn/network_io.h"
@@ -25,7 +25,8 @@ constexpr std::uint64_t kTargetNoiseStream = 2;
 // gradient, which clipping must still handle) is the slow double loop worth it.
 double SquaredNorm(std::span<const float> v) {
   const double fast =
-      Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).squaredNorm();
+      Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size()))
+          .squaredNorm();
   if (std::isfinite(fast)) return fast;
   double sum = 0.0;
   for (float x : v) sum += static_cast<double>(x) * x;
@@ -48,10 +49,11 @@ LearnerSettings Prepare(LearnerSettings s) {
     if (std::optional<std::uint64_t> available = MemAvailableBytes()) {
       const std::int64_t fitting = LargestFittingCapacity(s.replay, *available);
       if (fitting < s.replay.capacity) {
-        spdlog::warn("replay: capacity {} does not fit in {:.3g}% of MemAvailable ({:.2f} GiB); "
-                     "using {}",
-                     s.replay.capacity, 100.0 * s.replay.max_memory_fraction,
-                     static_cast<double>(*available) / (1 << 30), fitting);
+        spdlog::warn(
+            "replay: capacity {} does not fit in {:.3g}% of MemAvailable ({:.2f} GiB); "
+            "using {}",
+            s.replay.capacity, 100.0 * s.replay.max_memory_fraction,
+            static_cast<double>(*available) / (1 << 30), fitting);
         s.replay.capacity = std::max<std::int64_t>(fitting, 1);
       }
     }
@@ -146,9 +148,9 @@ bool Learner::Step(Batch* batch) {
   if (!Sample(batch)) return false;
   Update(*batch);
   if (!stats_.skipped) {
-    replay_->UpdatePriorities(std::span<const std::int64_t>(batch->index.data(),
-                                                            static_cast<std::size_t>(batch->size)),
-                              td_errors());
+    replay_->UpdatePriorities(
+        std::span<const std::int64_t>(batch->index.data(), static_cast<std::size_t>(batch->size)),
+        td_errors());
   }
   return true;
 }
@@ -183,8 +185,9 @@ bool Learner::StageCritics(const Batch& batch, int b) {
     for (int j = 0; j < b; ++j) {
       float* a = target_in_.data() + static_cast<std::ptrdiff_t>(j) * (od + ad) + od;
       for (int i = 0; i < ad; ++i) {
-        const float eps = std::clamp(
-            static_cast<float>(settings_.target_noise_std * target_noise_rng_.Normal()), -clip, clip);
+        const float eps =
+            std::clamp(static_cast<float>(settings_.target_noise_std * target_noise_rng_.Normal()),
+                       -clip, clip);
         a[i] = std::clamp(a[i] + eps, lo, hi);
       }
     }
@@ -192,13 +195,16 @@ bool Learner::StageCritics(const Batch& batch, int b) {
   const nn::ConstMatrixView target_in(target_in_.data(), od + ad, b);
   for (std::size_t k = 0; k < critics_.size(); ++k) {
     const nn::ConstMatrixView q = target_critics_[k].Forward(target_in, &target_critic_ws_[k]);
-    for (int j = 0; j < b; ++j) min_q_[static_cast<std::size_t>(j)] = k == 0 ? q(0, j) : std::min(min_q_[static_cast<std::size_t>(j)], q(0, j));
+    for (int j = 0; j < b; ++j)
+      min_q_[static_cast<std::size_t>(j)] =
+          k == 0 ? q(0, j) : std::min(min_q_[static_cast<std::size_t>(j)], q(0, j));
   }
   double target_sum = 0.0;
   for (int j = 0; j < b; ++j) {
     const auto n = static_cast<std::size_t>(std::clamp(batch.steps[j], 1.0f, 255.0f));
     const float bootstrap = (1.0f - batch.terminal[j]) * gamma_pow_[n];
-    y_[static_cast<std::size_t>(j)] = batch.reward[j] + bootstrap * min_q_[static_cast<std::size_t>(j)];
+    y_[static_cast<std::size_t>(j)] =
+        batch.reward[j] + bootstrap * min_q_[static_cast<std::size_t>(j)];
     target_sum += y_[static_cast<std::size_t>(j)];
   }
   stats_.mean_target = static_cast<float>(target_sum / b);
@@ -218,7 +224,8 @@ bool Learner::StageCritics(const Batch& batch, int b) {
       }
       stats_.mean_q = static_cast<float>(q_sum / b);
     }
-    critics_[k].Backward(nn::ConstMatrixView(dq_.data(), 1, b), &critic_ws_[k], critic_grad_[k].data());
+    critics_[k].Backward(nn::ConstMatrixView(dq_.data(), 1, b), &critic_ws_[k],
+                         critic_grad_[k].data());
     const double norm = std::sqrt(SquaredNorm(critic_grad_[k]));
     if (!std::isfinite(loss) || !std::isfinite(norm)) return false;
     loss_sum += loss;
@@ -239,8 +246,8 @@ bool Learner::ActorStep(const Batch& batch, int b) {
   const nn::ConstMatrixView obs(batch.obs.data(), od, b);
   const nn::ConstMatrixView action = actor_.Forward(obs, &actor_ws_);
   Concat(batch.obs.data(), action.data(), b, actor_critic_in_.data());
-  const nn::ConstMatrixView q = critics_[0].Forward(
-      nn::ConstMatrixView(actor_critic_in_.data(), od + ad, b), &critic_ws_[0]);
+  const nn::ConstMatrixView q =
+      critics_[0].Forward(nn::ConstMatrixView(actor_critic_in_.data(), od + ad, b), &critic_ws_[0]);
   const float loss = nn::NegativeMeanLoss(q.data(), b, dq_.data());
   critics_[0].Backward(nn::ConstMatrixView(dq_.data(), 1, b), &critic_ws_[0], nullptr,
                        nn::InputGradient{od, od + ad, da_.data()});
@@ -381,8 +388,9 @@ bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
   };
   auto load_adam = [&](const proto::AdamState& s, const nn::Adam& like, nn::Adam* out) {
     *out = nn::Adam(like.size(), like.settings());
-    return out->SetState(s.step(), std::span<const float>(s.m().data(), static_cast<std::size_t>(s.m_size())),
-                         std::span<const float>(s.v().data(), static_cast<std::size_t>(s.v_size())), error);
+    return out->SetState(
+        s.step(), std::span<const float>(s.m().data(), static_cast<std::size_t>(s.m_size())),
+        std::span<const float>(s.v().data(), static_cast<std::size_t>(s.v_size())), error);
   };
   nn::Mlp actor, target_actor;
   nn::Adam actor_adam;

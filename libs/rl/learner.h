@@ -87,7 +87,9 @@ class Learner {
   const nn::Mlp& critic(int i) const { return critics_[static_cast<std::size_t>(i)]; }
   const nn::Mlp& target_critic(int i) const { return target_critics_[static_cast<std::size_t>(i)]; }
   const nn::Adam& actor_optimizer() const { return actor_adam_; }
-  const nn::Adam& critic_optimizer(int i) const { return critic_adam_[static_cast<std::size_t>(i)]; }
+  const nn::Adam& critic_optimizer(int i) const {
+    return critic_adam_[static_cast<std::size_t>(i)];
+  }
   // The actor as workers and the evaluator receive it.
   proto::Network ActorProto() const;
 

@@ -20,8 +20,8 @@ NStepAdder::NStepAdder(int num_envs, int n, float gamma, int obs_dim, int action
 }
 
 void NStepAdder::Add(int env, std::span<const float> obs, std::span<const float> action,
-                     float reward, std::span<const float> next_obs, bool terminal,
-                     bool truncated, TransitionSink* sink) {
+                     float reward, std::span<const float> next_obs, bool terminal, bool truncated,
+                     TransitionSink* sink) {
   Stream& s = streams_.at(static_cast<std::size_t>(env));
   if (obs.size() != static_cast<std::size_t>(obs_dim_) ||
       next_obs.size() != static_cast<std::size_t>(obs_dim_) ||

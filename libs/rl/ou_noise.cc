@@ -8,8 +8,7 @@
 
 namespace softarm::rl {
 
-OuNoise::OuNoise(const OuNoiseSettings& settings, int num_envs, int action_dim,
-                 std::uint64_t seed)
+OuNoise::OuNoise(const OuNoiseSettings& settings, int num_envs, int action_dim, std::uint64_t seed)
     : settings_(settings), rng_(seed), standard_deviation_(settings.standard_deviation) {
   if (num_envs <= 0 || action_dim <= 0 || !(settings.sample_time > 0.0f)) {
     throw std::invalid_argument("OuNoise: need num_envs, action_dim and sample_time > 0");

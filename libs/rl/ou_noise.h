@@ -14,10 +14,9 @@
 #ifndef SOFTARM_LIBS_RL_OU_NOISE_H_
 #define SOFTARM_LIBS_RL_OU_NOISE_H_
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "libs/rl/rng.h"
 

@@ -18,8 +18,7 @@ static_assert(std::endian::native == std::endian::little,
 
 std::string FormatBytes(std::uint64_t bytes) {
   char text[64];
-  std::snprintf(text, sizeof(text), "%llu bytes (%.2f GiB)",
-                static_cast<unsigned long long>(bytes),
+  std::snprintf(text, sizeof(text), "%llu bytes (%.2f GiB)", static_cast<unsigned long long>(bytes),
                 static_cast<double>(bytes) / (1024.0 * 1024.0 * 1024.0));
   return text;
 }
@@ -96,11 +95,10 @@ std::string CheckReplayFits(const ReplaySettings& settings) {
   if (!available) return {};  // cannot tell; let the allocation decide
   const double budget = settings.max_memory_fraction * static_cast<double>(*available);
   if (static_cast<double>(needed) <= budget) return {};
-  return "replay capacity " + std::to_string(settings.capacity) + " needs " +
-         FormatBytes(needed) + " (" + std::to_string(ReplayBytesPerTransition(settings)) +
-         " bytes per transition) but only " +
-         FormatBytes(static_cast<std::uint64_t>(budget)) + " may be used (" +
-         std::to_string(settings.max_memory_fraction) + " of MemAvailable " +
+  return "replay capacity " + std::to_string(settings.capacity) + " needs " + FormatBytes(needed) +
+         " (" + std::to_string(ReplayBytesPerTransition(settings)) +
+         " bytes per transition) but only " + FormatBytes(static_cast<std::uint64_t>(budget)) +
+         " may be used (" + std::to_string(settings.max_memory_fraction) + " of MemAvailable " +
          FormatBytes(*available) + "); the largest capacity that fits is " +
          std::to_string(LargestFittingCapacity(settings, *available));
 }
@@ -132,8 +130,8 @@ ReplayBuffer::ReplayBuffer(const ReplaySettings& settings, std::uint64_t seed)
 void ReplayBuffer::Add(const TransitionView& t) {
   const auto od = static_cast<std::size_t>(settings_.obs_dim);
   const auto ad = static_cast<std::size_t>(settings_.action_dim);
-  if (t.obs.size() != od || t.next_obs.size() != od || t.action.size() != ad ||
-      t.steps < 1 || t.steps > 255) {
+  if (t.obs.size() != od || t.next_obs.size() != od || t.action.size() != ad || t.steps < 1 ||
+      t.steps > 255) {
     throw std::invalid_argument("replay: transition has the wrong shape or steps");
   }
   const auto slot = static_cast<std::size_t>(next_);
@@ -203,8 +201,8 @@ void ReplayBuffer::UpdatePriorities(std::span<const std::int64_t> index,
   const std::size_t n = std::min(index.size(), td_error.size());
   for (std::size_t i = 0; i < n; ++i) {
     if (!std::isfinite(td_error[i]) || index[i] < 0 || index[i] >= size_) continue;
-    const double p = std::pow(std::abs(static_cast<double>(td_error[i])) + settings_.priority_epsilon,
-                              settings_.alpha);
+    const double p = std::pow(
+        std::abs(static_cast<double>(td_error[i])) + settings_.priority_epsilon, settings_.alpha);
     if (!std::isfinite(p)) continue;
     tree_.Set(static_cast<std::size_t>(index[i]), p);
     max_priority_ = std::max(max_priority_, p);
@@ -216,8 +214,10 @@ void ReplayBuffer::UpdatePriorities(std::span<const std::int64_t> index,
 // for prioritized replay the leaf priorities (size doubles).
 std::size_t ReplayBuffer::RawBytes(std::int64_t size) const {
   const auto n = static_cast<std::size_t>(size);
-  std::size_t bytes = n * (static_cast<std::size_t>(2 * settings_.obs_dim + settings_.action_dim + 1) *
-                               sizeof(float) + 2);
+  std::size_t bytes =
+      n *
+      (static_cast<std::size_t>(2 * settings_.obs_dim + settings_.action_dim + 1) * sizeof(float) +
+       2);
   if (settings_.prioritized) bytes += n * sizeof(double);
   return bytes;
 }

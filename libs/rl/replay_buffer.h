@@ -11,6 +11,7 @@
 #ifndef SOFTARM_LIBS_RL_REPLAY_BUFFER_H_
 #define SOFTARM_LIBS_RL_REPLAY_BUFFER_H_
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -18,8 +19,6 @@
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "libs/rl/rng.h"
 #include "libs/rl/sum_tree.h"
@@ -144,8 +143,7 @@ class ReplayBuffer : public TransitionSink {
   std::size_t RawBytes() const { return RawBytes(size_); }
   // Checks that a saved state fits this buffer (dims, prioritized flag, consistent
   // ring indices, raw length, finite priorities) without changing anything.
-  bool CheckState(const proto::ReplayState& state, std::string_view raw,
-                  std::string* error) const;
+  bool CheckState(const proto::ReplayState& state, std::string_view raw, std::string* error) const;
   // Applies a state that passed CheckState(); cannot fail. Same capacity: slot for slot
   // (sampling resumes bit for bit). Another capacity: the newest min(size, capacity)
   // transitions, oldest first; counters and the RNG are restored either way.

@@ -39,11 +39,12 @@ double ThreadCpuSeconds() {
 // GFLOPS of repeated C = op(A) op(B) at one shape on this thread, per second of this
 // thread's CPU time (like the update rate it is compared with).
 double TimeSgemm(nn::Trans ta, nn::Trans tb, int m, int n, int k, double seconds) {
-  std::vector<float> a(static_cast<std::size_t>(m) * k, 0.5f), b(static_cast<std::size_t>(k) * n, 0.25f),
-      c(static_cast<std::size_t>(m) * n, 0.0f);
+  std::vector<float> a(static_cast<std::size_t>(m) * k, 0.5f),
+      b(static_cast<std::size_t>(k) * n, 0.25f), c(static_cast<std::size_t>(m) * n, 0.0f);
   const int lda = ta == nn::Trans::kNo ? m : k;
   const int ldb = tb == nn::Trans::kNo ? k : n;
-  for (int i = 0; i < 3; ++i) nn::Gemm(ta, tb, m, n, k, 1.0f, a.data(), lda, b.data(), ldb, 0.0f, c.data(), m);
+  for (int i = 0; i < 3; ++i)
+    nn::Gemm(ta, tb, m, n, k, 1.0f, a.data(), lda, b.data(), ldb, 0.0f, c.data(), m);
   std::int64_t calls = 0;
   const double start = ThreadCpuSeconds();
   double elapsed = 0.0;
@@ -84,8 +85,8 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
     for (float& x : obs) x = static_cast<float>(rng.Normal());
     for (float& x : next_obs) x = static_cast<float>(rng.Normal());
     for (float& x : action) x = static_cast<float>(2.0 * rng.Uniform01() - 1.0);
-    TransitionView t{obs, action, static_cast<float>(rng.Normal()), next_obs, false,
-                     settings.n_step};
+    TransitionView t{obs,      action, static_cast<float>(rng.Normal()),
+                     next_obs, false,  settings.n_step};
     learner.replay().Add(t);
   }
   Batch batch = learner.MakeBatch();

@@ -171,7 +171,8 @@ int RunSender(const TransportBenchmarkOptions& o, const std::string& run_id, std
     bool acked = false;
     const auto deadline = t0 + std::chrono::seconds(2);
     while (!acked && Clock::now() < deadline) {
-      auto m = acks.WaitFor(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()));
+      auto m = acks.WaitFor(
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()));
       if (m && m->seq() == v) acked = true;
     }
     if (acked) {

@@ -202,8 +202,8 @@ class Subscriber {
   RejectStats Stats() const { return core_->Stats(); }
 
  private:
-  static Verdict Decode(std::span<const std::uint8_t> payload,
-                        const ValidationLimits& limits, Msg* msg) {
+  static Verdict Decode(std::span<const std::uint8_t> payload, const ValidationLimits& limits,
+                        Msg* msg) {
     if (!msg->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
       return Verdict::Reject(RejectReason::kUnparsable, "protobuf parse failed");
     }

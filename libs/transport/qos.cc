@@ -9,12 +9,18 @@ constexpr std::size_t kMiB = 1u << 20;
 
 std::string_view TopicBaseName(Topic topic) {
   switch (topic) {
-    case Topic::kTransitions: return "transitions";
-    case Topic::kWeights: return "weights";
-    case Topic::kMetrics: return "metrics";
-    case Topic::kEvalReports: return "eval_reports";
-    case Topic::kPolicyRequest: return "policy_request";
-    case Topic::kPolicyReply: return "policy_reply";
+    case Topic::kTransitions:
+      return "transitions";
+    case Topic::kWeights:
+      return "weights";
+    case Topic::kMetrics:
+      return "metrics";
+    case Topic::kEvalReports:
+      return "eval_reports";
+    case Topic::kPolicyRequest:
+      return "policy_request";
+    case Topic::kPolicyReply:
+      return "policy_reply";
   }
   return "unknown";
 }

@@ -4,17 +4,18 @@
 // their own QoS objects, so this table is the single source of truth for topic QoS
 // (docs/transport.md repeats it with the reasons).
 //
-// | topic          | reliability | durability      | history        | why                            |
+// | topic          | reliability | durability      | history        | why |
 // |----------------|-------------|-----------------|----------------|--------------------------------|
-// | transitions    | reliable    | transient-local | keep all, 128  | no batch may be lost; a full   |
-// |                |             |                 | (reader), 32   | reader blocks the worker       |
-// |                |             |                 | (writer)       | (back-pressure), never drops;  |
-// |                |             |                 |                | TL: no loss at discovery time  |
-// | weights        | reliable    | transient-local | keep last 1    | late joiner gets latest at once|
-// | metrics        | best effort | volatile        | keep last 16   | next snapshot supersedes       |
-// | eval_reports   | reliable    | transient-local | keep last 32   | late watcher sees recent ones  |
-// | policy_request | reliable    | volatile        | keep last 64   | correlated by request_id       |
-// | policy_reply   | reliable    | volatile        | keep last 16   | correlated by request_id       |
+// | transitions    | reliable    | transient-local | keep all, 128  | no batch may be lost; a full
+// | |                |             |                 | (reader), 32   | reader blocks the worker |
+// |                |             |                 | (writer)       | (back-pressure), never drops;
+// | |                |             |                 |                | TL: no loss at discovery
+// time  | | weights        | reliable    | transient-local | keep last 1    | late joiner gets
+// latest at once| | metrics        | best effort | volatile        | keep last 16   | next snapshot
+// supersedes       | | eval_reports   | reliable    | transient-local | keep last 32   | late
+// watcher sees recent ones  | | policy_request | reliable    | volatile        | keep last 64   |
+// correlated by request_id       | | policy_reply   | reliable    | volatile        | keep last 16
+// | correlated by request_id       |
 #ifndef SOFTARM_LIBS_TRANSPORT_QOS_H_
 #define SOFTARM_LIBS_TRANSPORT_QOS_H_
 

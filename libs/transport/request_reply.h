@@ -42,7 +42,8 @@ class RequestClient {
       : client_id_(std::move(client_id)),
         resend_interval_(resend_interval),
         requests_(participant),
-        replies_(participant, [this](Rep&& reply, const SampleMeta&) { OnReply(std::move(reply)); }) {}
+        replies_(participant,
+                 [this](Rep&& reply, const SampleMeta&) { OnReply(std::move(reply)); }) {}
   RequestClient(const RequestClient&) = delete;
   RequestClient& operator=(const RequestClient&) = delete;
 
@@ -72,7 +73,8 @@ class RequestClient {
       lock.unlock();
       requests_.Publish(request);
       lock.lock();
-      const auto resend_at = std::min(deadline, std::chrono::steady_clock::now() + resend_interval_);
+      const auto resend_at =
+          std::min(deadline, std::chrono::steady_clock::now() + resend_interval_);
       cv_.wait_until(lock, resend_at, [&] { return pending_[id].has_value(); });
       if (pending_[id].has_value() || std::chrono::steady_clock::now() >= deadline) break;
     }

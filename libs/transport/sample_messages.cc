@@ -82,7 +82,8 @@ proto::ActorWeights SampleActorWeights(std::uint64_t version, std::size_t approx
       layer->set_weights(static_cast<int>(i), 0.01f * Wave(version + l, i));
     }
     layer->mutable_biases()->Resize(static_cast<int>(widths[l + 1]), 0.0f);
-    for (std::uint32_t i = 0; i < widths[l + 1]; ++i) layer->set_biases(static_cast<int>(i), 0.001f * i);
+    for (std::uint32_t i = 0; i < widths[l + 1]; ++i)
+      layer->set_biases(static_cast<int>(i), 0.001f * i);
   }
   return w;
 }

@@ -60,8 +60,8 @@ void CheckSettings(const TransportSettings& settings) {
     throw TransportError("run id must have 1..64 characters");
   }
   for (char c : settings.run_id) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                    (c >= '0' && c <= '9') || c == '_';
+    const bool ok =
+        (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
     // Not '-': Cyclone DDS refuses it in topic names, and the run id is part of them.
     if (!ok) {
       throw TransportError("run id '" + settings.run_id +
@@ -105,8 +105,10 @@ TopicQos Participant::QosFor(Topic topic) const {
 std::unique_ptr<Participant> CreateParticipant(const TransportSettings& settings) {
   CheckSettings(settings);
   switch (settings.backend) {
-    case Backend::kFastDds: return fastdds::CreateFastDdsParticipant(settings);
-    case Backend::kCycloneDds: return cyclonedds::CreateCycloneParticipant(settings);
+    case Backend::kFastDds:
+      return fastdds::CreateFastDdsParticipant(settings);
+    case Backend::kCycloneDds:
+      return cyclonedds::CreateCycloneParticipant(settings);
   }
   throw TransportError("unknown backend");
 }

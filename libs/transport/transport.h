@@ -142,8 +142,7 @@ class RawReader {
   // Removes up to `max` samples from the reader and calls `fn` for each, on the calling
   // thread; returns how many were taken. Never blocks for data. Exceptions from `fn`
   // propagate after the vendor's loan is returned.
-  virtual std::size_t Take(std::size_t max,
-                           const std::function<void(const RawSample&)>& fn) = 0;
+  virtual std::size_t Take(std::size_t max, const std::function<void(const RawSample&)>& fn) = 0;
   // Blocks until samples may be available, Wake() is called, or the timeout; returns
   // true when data may be available (spurious true is allowed).
   virtual bool WaitForData(std::chrono::nanoseconds timeout) = 0;

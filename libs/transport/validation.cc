@@ -36,27 +36,42 @@ Verdict CheckSchema(std::uint32_t version) {
 
 std::string_view RejectReasonName(RejectReason reason) {
   switch (reason) {
-    case RejectReason::kOversized: return "oversized";
-    case RejectReason::kUnparsable: return "unparsable";
-    case RejectReason::kBadSchemaVersion: return "bad_schema_version";
-    case RejectReason::kBadShape: return "bad_shape";
-    case RejectReason::kNonFinite: return "non_finite";
-    case RejectReason::kOutOfBounds: return "out_of_bounds";
-    case RejectReason::kDuplicate: return "duplicate";
-    case RejectReason::kWrongKind: return "wrong_kind";
-    case RejectReason::kCallbackError: return "callback_error";
+    case RejectReason::kOversized:
+      return "oversized";
+    case RejectReason::kUnparsable:
+      return "unparsable";
+    case RejectReason::kBadSchemaVersion:
+      return "bad_schema_version";
+    case RejectReason::kBadShape:
+      return "bad_shape";
+    case RejectReason::kNonFinite:
+      return "non_finite";
+    case RejectReason::kOutOfBounds:
+      return "out_of_bounds";
+    case RejectReason::kDuplicate:
+      return "duplicate";
+    case RejectReason::kWrongKind:
+      return "wrong_kind";
+    case RejectReason::kCallbackError:
+      return "callback_error";
   }
   return "unknown";
 }
 
 std::string_view KindOf(Topic topic) {
   switch (topic) {
-    case Topic::kTransitions: return "softarm.proto.TransitionBatch";
-    case Topic::kWeights: return "softarm.proto.ActorWeights";
-    case Topic::kMetrics: return "softarm.proto.Metrics";
-    case Topic::kEvalReports: return "softarm.proto.EvaluationReport";
-    case Topic::kPolicyRequest: return "softarm.proto.PolicyRequest";
-    case Topic::kPolicyReply: return "softarm.proto.PolicyReply";
+    case Topic::kTransitions:
+      return "softarm.proto.TransitionBatch";
+    case Topic::kWeights:
+      return "softarm.proto.ActorWeights";
+    case Topic::kMetrics:
+      return "softarm.proto.Metrics";
+    case Topic::kEvalReports:
+      return "softarm.proto.EvaluationReport";
+    case Topic::kPolicyRequest:
+      return "softarm.proto.PolicyRequest";
+    case Topic::kPolicyReply:
+      return "softarm.proto.PolicyReply";
   }
   return "";
 }
@@ -64,8 +79,7 @@ std::string_view KindOf(Topic topic) {
 Verdict ValidateNetwork(const proto::Network& network, const ValidationLimits& limits) {
   if (network.format_version() != kNetworkFormatVersion) {
     return Verdict::Reject(RejectReason::kBadSchemaVersion,
-                           "network format_version " +
-                               std::to_string(network.format_version()));
+                           "network format_version " + std::to_string(network.format_version()));
   }
   if (network.layers_size() == 0 ||
       static_cast<std::uint32_t>(network.layers_size()) > limits.max_layers) {
@@ -83,8 +97,7 @@ Verdict ValidateNetwork(const proto::Network& network, const ValidationLimits& l
     if (layer.inputs() != width) {
       return Verdict::Reject(RejectReason::kBadShape,
                              where + " takes " + std::to_string(layer.inputs()) +
-                                 " inputs but the previous stage gives " +
-                                 std::to_string(width));
+                                 " inputs but the previous stage gives " + std::to_string(width));
     }
     const std::size_t want = std::size_t{layer.inputs()} * layer.outputs();
     if (static_cast<std::size_t>(layer.weights_size()) != want) {
@@ -145,7 +158,8 @@ Verdict ValidateTransitionBatch(const proto::TransitionBatch& batch,
       {"truncated", batch.truncated().size(), n},
   };
   for (const Expect& e : sizes) {
-    if (e.got != e.want) return Verdict::Reject(RejectReason::kBadShape, SizeDetail(e.field, e.got, e.want));
+    if (e.got != e.want)
+      return Verdict::Reject(RejectReason::kBadShape, SizeDetail(e.field, e.got, e.want));
   }
   // Optional per-transition fields: absent, or one entry (goal: three) per transition.
   const Expect optional_sizes[] = {
@@ -225,7 +239,8 @@ Verdict ValidateEvaluationReport(const proto::EvaluationReport& report, const Va
     for (double v : {task.steady_state_error_mm(), task.mean_tracking_error_mm(),
                      task.max_tracking_error_mm(), task.episode_return()}) {
       if (!std::isfinite(v)) {
-        return Verdict::Reject(RejectReason::kNonFinite, "task " + task.task_name() + " non-finite");
+        return Verdict::Reject(RejectReason::kNonFinite,
+                               "task " + task.task_name() + " non-finite");
       }
     }
   }
@@ -335,8 +350,7 @@ void AppendRejectCounters(const RejectStats& stats, std::string_view prefix,
   }
 }
 
-void LogReject(Topic topic, std::string_view sender, RejectReason reason,
-               std::string_view detail) {
+void LogReject(Topic topic, std::string_view sender, RejectReason reason, std::string_view detail) {
   // One slot per (topic, reason): a flood of one kind of bad sample costs one line per
   // second, and does not hide a different problem on another topic.
   static std::array<std::atomic<std::int64_t>, kTopicCount * kRejectReasonCount> last_ns{};

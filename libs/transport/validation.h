@@ -71,13 +71,11 @@ struct Verdict {
 Verdict ValidateNetwork(const proto::Network& network, const ValidationLimits& limits);
 Verdict ValidateTransitionBatch(const proto::TransitionBatch& batch,
                                 const ValidationLimits& limits);
-Verdict ValidateActorWeights(const proto::ActorWeights& weights,
-                             const ValidationLimits& limits);
+Verdict ValidateActorWeights(const proto::ActorWeights& weights, const ValidationLimits& limits);
 Verdict ValidateMetrics(const proto::Metrics& metrics, const ValidationLimits& limits);
 Verdict ValidateEvaluationReport(const proto::EvaluationReport& report,
                                  const ValidationLimits& limits);
-Verdict ValidatePolicyRequest(const proto::PolicyRequest& request,
-                              const ValidationLimits& limits);
+Verdict ValidatePolicyRequest(const proto::PolicyRequest& request, const ValidationLimits& limits);
 Verdict ValidatePolicyReply(const proto::PolicyReply& reply, const ValidationLimits& limits);
 
 // Maps each message type to its topic and validator; the typed Publisher/Subscriber use
@@ -193,8 +191,7 @@ void AppendRejectCounters(const RejectStats& stats, std::string_view prefix,
 
 // Logs one rejected sample through spdlog, at most one line per second per topic and
 // reason (the line says how many were suppressed meanwhile). Thread-safe.
-void LogReject(Topic topic, std::string_view sender, RejectReason reason,
-               std::string_view detail);
+void LogReject(Topic topic, std::string_view sender, RejectReason reason, std::string_view detail);
 
 }  // namespace softarm::transport
 

@@ -20,8 +20,7 @@ bool Fail(std::string* error, const std::string& what) {
 
 }  // namespace
 
-bool WriteFileAtomically(const std::string& path, std::string_view contents,
-                         std::string* error) {
+bool WriteFileAtomically(const std::string& path, std::string_view contents, std::string* error) {
   std::filesystem::path target(path);
   std::filesystem::path dir = target.parent_path();
   if (dir.empty()) dir = ".";

@@ -14,8 +14,7 @@
 
 namespace softarm::util {
 
-bool WriteFileAtomically(const std::string& path, std::string_view contents,
-                         std::string* error);
+bool WriteFileAtomically(const std::string& path, std::string_view contents, std::string* error);
 
 // Reads a whole file; nullopt (and `error`) when it cannot be opened or read.
 std::optional<std::string> ReadFile(const std::string& path, std::string* error);

@@ -8,8 +8,8 @@ namespace softarm::util {
 
 Flags& Flags::Add(std::string name, std::string value_name, std::string help,
                   std::string default_text) {
-  specs_.push_back({std::move(name), std::move(value_name), std::move(help),
-                    std::move(default_text)});
+  specs_.push_back(
+      {std::move(name), std::move(value_name), std::move(help), std::move(default_text)});
   return *this;
 }
 

@@ -23,10 +23,10 @@ class FlagError : public std::runtime_error {
 };
 
 struct FlagSpec {
-  std::string name;         // without the leading "--"
-  std::string value_name;   // shown in help, e.g. "FILE"; empty for boolean flags
-  std::string help;         // one line
-  std::string default_text; // shown in help; empty for none
+  std::string name;          // without the leading "--"
+  std::string value_name;    // shown in help, e.g. "FILE"; empty for boolean flags
+  std::string help;          // one line
+  std::string default_text;  // shown in help; empty for none
 };
 
 class Flags {

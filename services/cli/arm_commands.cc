@@ -137,8 +137,8 @@ int RunIkCommand(std::span<const std::string> args) {
   const arm::IkResult r = arm::SolveIk(*model, target, model->InitialLengths(), settings);
   std::cout << std::fixed << std::setprecision(3);
   if (!r.reached) {
-    std::cout << "unreachable closest_distance_mm=" << r.error_mm << " closest_tip_mm="
-              << r.tip.x() << " " << r.tip.y() << " " << r.tip.z() << "\n";
+    std::cout << "unreachable closest_distance_mm=" << r.error_mm << " closest_tip_mm=" << r.tip.x()
+              << " " << r.tip.y() << " " << r.tip.z() << "\n";
     return kExitFailure;
   }
   // Six decimals: a segment-1 chamber moves the tip ~9 mm per mm, so three would not

@@ -71,7 +71,8 @@ int RunBenchEnvCommand(std::span<const std::string> args) {
   }
   const double elapsed = std::chrono::duration<double>(now - start).count();
   std::cout << "bench=env\nnum_envs=" << envs << "\nseconds=" << elapsed << "\nenv_steps=" << steps
-            << "\nresets=" << resets << "\nenv_steps_per_s=" << static_cast<long long>(steps / elapsed)
+            << "\nresets=" << resets
+            << "\nenv_steps_per_s=" << static_cast<long long>(steps / elapsed)
             << "\nns_per_step=" << elapsed * 1e9 / steps << "\n";
   return kExitOk;
 }

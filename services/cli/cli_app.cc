@@ -17,8 +17,7 @@ CliApp::CliApp() {
       {"ik", "inverse kinematics: tip position -> six chamber lengths", RunIkCommand},
       {"train-local", "train in one process without DDS (the reference trainer)",
        RunTrainLocalCommand},
-      {"play", "run a policy on the arm model: chamber-length schedule as CSV",
-       RunPlayCommand},
+      {"play", "run a policy on the arm model: chamber-length schedule as CSV", RunPlayCommand},
       {"plot-eval", "evaluate a policy file: paper figures (SVG) and summary tables",
        RunPlotEvalCommand},
   };
@@ -36,8 +35,9 @@ int CliApp::Dispatch(const std::vector<Command>& table, const std::string& prefi
     out << "usage: " << prefix << " <command> [args]   (" << prefix
         << " <command> --help for details)\n\ncommands:\n";
     for (const Command& c : table) {
-      out << "  " << c.name << std::string(12 - std::min<size_t>(11, std::string(c.name).size()), ' ')
-          << c.summary << "\n";
+      out << "  " << c.name
+          << std::string(12 - std::min<size_t>(11, std::string(c.name).size()), ' ') << c.summary
+          << "\n";
     }
   };
   if (args.empty()) {

@@ -28,8 +28,7 @@
 namespace softarm::cli {
 namespace {
 
-constexpr const char* kCsvHeader =
-    "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error";
+constexpr const char* kCsvHeader = "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error";
 // Steady-state window of a position run (the evaluation suite's), shortened for short runs.
 constexpr int kSteadyStateWindow = 50;
 // Upper bound on any run's length: a typo like --steps 2000000000 should not allocate
@@ -97,8 +96,7 @@ env::Trajectory ReadTrajectoryFile(const std::string& path, int settle_steps) {
   std::string raw;
   int line_number = 0;
   auto fail = [&](const std::string& what) {
-    throw UsageError("--trajectory-file " + path + ":" + std::to_string(line_number) + ": " +
-                     what);
+    throw UsageError("--trajectory-file " + path + ":" + std::to_string(line_number) + ": " + what);
   };
   while (std::getline(in, raw)) {
     ++line_number;
@@ -117,8 +115,7 @@ env::Trajectory ReadTrajectoryFile(const std::string& path, int settle_steps) {
       continue;
     }
     if (fields.size() != 4) {
-      fail("expected 4 comma-separated values (step,x,y,z), got " +
-           std::to_string(fields.size()));
+      fail("expected 4 comma-separated values (step,x,y,z), got " + std::to_string(fields.size()));
     }
     const std::optional<long long> step = util::ParseInt(fields[0]);
     if (!step) fail("step '" + fields[0] + "' is not an integer");
@@ -226,8 +223,9 @@ int RunPlayCommand(std::span<const std::string> args) {
     }
     const int tasks = target.has_value() + flags.Has("trajectory") + flags.Has("trajectory-file");
     if (tasks != 1) {
-      throw UsageError("give exactly one of --target X Y Z, --trajectory NAME, "
-                       "--trajectory-file FILE (see --help)");
+      throw UsageError(
+          "give exactly one of --target X Y Z, --trajectory NAME, "
+          "--trajectory-file FILE (see --help)");
     }
     if (!flags.GetBool("baseline") && !flags.Has("policy")) {
       throw UsageError("--policy FILE is required (or --baseline for the IK baseline)");
@@ -330,8 +328,7 @@ int RunPlayCommand(std::span<const std::string> args) {
     fs.threshold_mm = env_settings.reward.success_threshold_mm;
     fs.settle_steps = trajectory ? trajectory->settle_steps() : 0;
     std::string error;
-    if (!plot::WriteSvg(*plot_path, plot::TraceFigure({{controller_name, &result}}, fs),
-                        &error)) {
+    if (!plot::WriteSvg(*plot_path, plot::TraceFigure({{controller_name, &result}}, fs), &error)) {
       std::cerr << "softarm play: --plot: " << error << "\n";
       return kExitFailure;
     }
@@ -344,8 +341,8 @@ int RunPlayCommand(std::span<const std::string> args) {
                   "(last %d steps) steps_to_reach=%d success=%s\n",
                   controller_name.c_str(), task_title.c_str(), result.trace.size(),
                   result.final_error_mm, result.steady_state_error_mm,
-                  std::min<int>(kSteadyStateWindow, static_cast<int>(steps)),
-                  result.steps_to_reach, result.success ? "yes" : "no");
+                  std::min<int>(kSteadyStateWindow, static_cast<int>(steps)), result.steps_to_reach,
+                  result.success ? "yes" : "no");
   } else {
     std::snprintf(line, sizeof(line),
                   "play: %s, %s, %zu steps: mean_tracking_error_mm=%.4f "

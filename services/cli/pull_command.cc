@@ -36,7 +36,8 @@ int RunPullCommand(std::span<const std::string> args) {
     }
     services::CommandLine cl = services::ParseCommandLine(rest);
     if (cl.help) {
-      std::cout << "usage: softarm pull --out FILE --run.id ID [--timeout S] [--config FILE] [--KEY VALUE]\n\n"
+      std::cout << "usage: softarm pull --out FILE --run.id ID [--timeout S] [--config FILE] "
+                   "[--KEY VALUE]\n\n"
                    "Requests the best policy from the run's evaluator and writes it (a\n"
                    "softarm.proto.PolicyFile: actor, environment settings, evaluation report)\n"
                    "atomically to FILE. Exit 1 when no evaluator answers within the timeout\n"
@@ -44,7 +45,8 @@ int RunPullCommand(std::span<const std::string> args) {
       return kExitOk;
     }
     if (out.empty()) throw services::ConfigError("--out FILE is required");
-    if (!cl.positionals.empty()) throw services::ConfigError("unexpected argument '" + cl.positionals[0] + "'");
+    if (!cl.positionals.empty())
+      throw services::ConfigError("unexpected argument '" + cl.positionals[0] + "'");
     config = services::LoadRunConfig(cl.config_file, cl.overrides);
   } catch (const services::ConfigError& e) {
     std::cerr << "softarm pull: configuration error: " << e.what() << "\n";

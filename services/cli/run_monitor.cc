@@ -10,9 +10,15 @@ std::string Quote(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -81,10 +87,12 @@ int RunView::live(const std::string& role, std::chrono::seconds within) const {
 RunMonitor::RunMonitor(transport::Participant& participant, const std::string& jsonl_path) {
   if (!jsonl_path.empty()) jsonl_ = std::fopen(jsonl_path.c_str(), "a");
   metrics_ = std::make_unique<transport::Subscriber<proto::Metrics>>(
-      participant, [this](proto::Metrics&& m, const transport::SampleMeta&) { OnMetrics(std::move(m)); });
-  reports_ = std::make_unique<transport::Subscriber<proto::EvaluationReport>>(
       participant,
-      [this](proto::EvaluationReport&& r, const transport::SampleMeta&) { OnReport(std::move(r)); });
+      [this](proto::Metrics&& m, const transport::SampleMeta&) { OnMetrics(std::move(m)); });
+  reports_ = std::make_unique<transport::Subscriber<proto::EvaluationReport>>(
+      participant, [this](proto::EvaluationReport&& r, const transport::SampleMeta&) {
+        OnReport(std::move(r));
+      });
 }
 
 RunMonitor::~RunMonitor() {
@@ -151,9 +159,10 @@ std::string ToJson(const proto::EvaluationReport& r) {
   out << "{\"type\":\"eval_report\",\"policy_version\":" << r.policy_version()
       << ",\"baseline\":" << (r.baseline() ? "true" : "false") << ",\"time_ns\":" << r.time_ns()
       << ",\"updates\":" << r.updates() << ",\"env_steps\":" << r.env_steps()
-      << ",\"score\":" << Num(r.score()) << ",\"position_success_rate\":"
-      << Num(r.position_success_rate()) << ",\"steady_state_mean_mm\":"
-      << Num(r.steady_state_mean_mm()) << ",\"steady_state_p95_mm\":" << Num(r.steady_state_p95_mm())
+      << ",\"score\":" << Num(r.score())
+      << ",\"position_success_rate\":" << Num(r.position_success_rate())
+      << ",\"steady_state_mean_mm\":" << Num(r.steady_state_mean_mm())
+      << ",\"steady_state_p95_mm\":" << Num(r.steady_state_p95_mm())
       << ",\"steady_state_max_mm\":" << Num(r.steady_state_max_mm())
       << ",\"tracking_mean_mm\":" << Num(r.tracking_mean_mm())
       << ",\"tracking_max_mm\":" << Num(r.tracking_max_mm())

@@ -53,14 +53,16 @@ std::vector<std::string> Supervisor::Poll() {
       if (r != c.pid) continue;
       c.pid = -1;
       if (stopping_) continue;
-      std::string how = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
-                                            : "exited with status " + std::to_string(WEXITSTATUS(status));
+      std::string how = WIFSIGNALED(status)
+                            ? "killed by signal " + std::to_string(WTERMSIG(status))
+                            : "exited with status " + std::to_string(WEXITSTATUS(status));
       if (c.restarts >= max_restarts_) {
         c.failed = true;
         events.push_back(c.spec.name + " " + how + "; restart limit reached, giving up");
         continue;
       }
-      const auto backoff = std::chrono::milliseconds(std::min(8000, 500 << std::min(c.restarts, 4)));
+      const auto backoff =
+          std::chrono::milliseconds(std::min(8000, 500 << std::min(c.restarts, 4)));
       c.restart_at = now + backoff;
       ++c.restarts;
       events.push_back(c.spec.name + " " + how + "; restarting in " +

@@ -18,7 +18,7 @@
 namespace softarm::cli {
 
 struct ChildSpec {
-  std::string name;              // e.g. "worker-1"
+  std::string name;               // e.g. "worker-1"
   std::vector<std::string> argv;  // argv[0] is the executable path
   std::string log_path;
 };

@@ -104,8 +104,11 @@ void WriteTrainingCurves(const RunView& v, std::int64_t start_ns, const std::str
   plot::Panel p1{"Score vs wall time", "seconds since start", "score", {score_t}};
   plot::Panel p2{"Errors vs wall time", "seconds since start", "mm", {ss_t, tr_t}, true};
   p2.y_max = 30;
-  plot::Panel p3{"Errors vs transitions inserted", "transitions inserted by the learner", "mm",
-                 {ss_s, tr_s}, true};
+  plot::Panel p3{"Errors vs transitions inserted",
+                 "transitions inserted by the learner",
+                 "mm",
+                 {ss_s, tr_s},
+                 true};
   p3.y_max = 30;
   fig.panels = {p1, p2, p3};
   std::string error;
@@ -130,8 +133,8 @@ void WritePolicyFigures(const std::string& policy_path, const std::string& dir) 
     plot::TraceFigureSettings s;
     s.title = "Tracking " + traj.name() + " (best policy)";
     s.settle_steps = traj.settle_steps();
-    plot::WriteSvg(dir + "/tracking_" + traj.name() + ".svg", plot::TraceFigure({{"policy", &r}}, s),
-                   &error);
+    plot::WriteSvg(dir + "/tracking_" + traj.name() + ".svg",
+                   plot::TraceFigure({{"policy", &r}}, s), &error);
   }
 }
 
@@ -203,7 +206,9 @@ int RunTrainCommand(std::span<const std::string> args) {
   Supervisor supervisor(config.train.max_restarts);
   auto spec = [&](const std::string& name, const std::string& binary,
                   std::vector<std::string> extra) {
-    ChildSpec s{name, {SiblingBinary(binary), "--config", config_path}, (run_dir / "logs" / (name + ".log")).string()};
+    ChildSpec s{name,
+                {SiblingBinary(binary), "--config", config_path},
+                (run_dir / "logs" / (name + ".log")).string()};
     s.argv.insert(s.argv.end(), extra.begin(), extra.end());
     supervisor.Add(std::move(s));
   };

@@ -84,7 +84,8 @@ int RunTrainLocalCommand(std::span<const std::string> args) {
     s.eval_every_env_steps = flags.GetInt("eval-every", 20000);
     s.rate_limiter.samples_per_insert =
         flags.GetDouble("samples-per-insert", s.rate_limiter.samples_per_insert);
-    s.rate_limiter.min_size_to_sample = flags.GetInt("min-replay", s.rate_limiter.min_size_to_sample);
+    s.rate_limiter.min_size_to_sample =
+        flags.GetInt("min-replay", s.rate_limiter.min_size_to_sample);
     s.rollout.hindsight.relabels_per_step =
         static_cast<int>(flags.GetInt("her", s.rollout.hindsight.relabels_per_step));
     OuNoiseFlags(flags, &s.rollout.noise);

@@ -2,11 +2,11 @@
 // reports; `--once` prints one snapshot, `--json` prints JSON for scripts.
 #include <unistd.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
-#include <map>
 #include <iostream>
+#include <map>
 #include <thread>
 
 #include "libs/util/flags.h"
@@ -20,7 +20,8 @@ namespace {
 
 void PrintTable(const RunView& v, std::ostream& out) {
   char line[256];
-  std::snprintf(line, sizeof(line), "%-12s %-9s %6s  %s\n", "SOURCE", "ROLE", "AGE_S", "KEY FIGURES");
+  std::snprintf(line, sizeof(line), "%-12s %-9s %6s  %s\n", "SOURCE", "ROLE", "AGE_S",
+                "KEY FIGURES");
   out << line;
   const auto now = std::chrono::steady_clock::now();
   for (const auto& [source, p] : v.processes) {
@@ -79,12 +80,13 @@ int RunWatchCommand(std::span<const std::string> args) {
   try {
     cl = services::ParseCommandLine(args, {"once", "json"});
     if (cl.help) {
-      std::cout << "usage: softarm watch --run.id ID [--once] [--json] [--config FILE] [--KEY VALUE]\n\n"
-                   "Subscribes to a run's metrics and evaluation reports and shows a table per\n"
-                   "process, refreshed every second (Ctrl-C to quit). --once: collect for a few\n"
-                   "seconds (positional SECONDS, default 3) and print one snapshot; --json:\n"
-                   "print JSON (one object per message live, or one snapshot with --once).\n"
-                   "Use the same transport settings as the run (softarm train uses loopback).\n";
+      std::cout
+          << "usage: softarm watch --run.id ID [--once] [--json] [--config FILE] [--KEY VALUE]\n\n"
+             "Subscribes to a run's metrics and evaluation reports and shows a table per\n"
+             "process, refreshed every second (Ctrl-C to quit). --once: collect for a few\n"
+             "seconds (positional SECONDS, default 3) and print one snapshot; --json:\n"
+             "print JSON (one object per message live, or one snapshot with --once).\n"
+             "Use the same transport settings as the run (softarm train uses loopback).\n";
       return kExitOk;
     }
     if (!cl.positionals.empty()) {
@@ -106,8 +108,9 @@ int RunWatchCommand(std::span<const std::string> args) {
     services::WaitForStop(std::chrono::milliseconds(static_cast<int>(seconds * 1000)));
     const RunView v = monitor.View();
     if (json) {
-      std::cout << "{\"run_id\":\"" << config.run_id << "\",\"env_steps\":"
-                << static_cast<long long>(v.env_steps()) << ",\"processes\":[";
+      std::cout << "{\"run_id\":\"" << config.run_id
+                << "\",\"env_steps\":" << static_cast<long long>(v.env_steps())
+                << ",\"processes\":[";
       bool first = true;
       for (const auto& [source, p] : v.processes) {
         std::cout << (first ? "" : ",") << ToJson(p.metrics);

@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <fstream>
-#include <optional>
-#include <tuple>
 #include <functional>
+#include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "libs/util/flags.h"
 
@@ -85,25 +85,35 @@ std::string JoinS(const std::vector<std::string>& v) {
   return s;
 }
 
-#define SOFTARM_DOUBLE(key, field, help_text)                                        \
-  Entry{key, help_text, [](RunConfig& c, const std::string& v) { c.field = ToDouble(v); }, \
-        [](const RunConfig& c) { return Str(c.field); }}
-#define SOFTARM_FLOAT(key, field, help_text)                                                  \
-  Entry{key, help_text,                                                                      \
+#define SOFTARM_DOUBLE(key, field, help_text)                                          \
+  Entry {                                                                              \
+    key, help_text, [](RunConfig& c, const std::string& v) { c.field = ToDouble(v); }, \
+        [](const RunConfig& c) { return Str(c.field); }                                \
+  }
+#define SOFTARM_FLOAT(key, field, help_text)                                                   \
+  Entry {                                                                                      \
+    key, help_text,                                                                            \
         [](RunConfig& c, const std::string& v) { c.field = static_cast<float>(ToDouble(v)); }, \
-        [](const RunConfig& c) { return Str(c.field); }}
-#define SOFTARM_INT(key, field, help_text)                                                    \
-  Entry{key, help_text,                                                                      \
-        [](RunConfig& c, const std::string& v) {                                             \
-          c.field = static_cast<std::decay_t<decltype(c.field)>>(ToInt(v));                  \
-        },                                                                                   \
-        [](const RunConfig& c) { return Str(c.field); }}
-#define SOFTARM_BOOL(key, field, help_text)                                                 \
-  Entry{key, help_text, [](RunConfig& c, const std::string& v) { c.field = ToBool(v); },   \
-        [](const RunConfig& c) { return std::string(c.field ? "true" : "false"); }}
-#define SOFTARM_STRING(key, field, help_text)                                           \
-  Entry{key, help_text, [](RunConfig& c, const std::string& v) { c.field = v; },       \
-        [](const RunConfig& c) { return c.field; }}
+        [](const RunConfig& c) { return Str(c.field); }                                        \
+  }
+#define SOFTARM_INT(key, field, help_text)                                  \
+  Entry {                                                                   \
+    key, help_text,                                                         \
+        [](RunConfig& c, const std::string& v) {                            \
+          c.field = static_cast<std::decay_t<decltype(c.field)>>(ToInt(v)); \
+        },                                                                  \
+        [](const RunConfig& c) { return Str(c.field); }                     \
+  }
+#define SOFTARM_BOOL(key, field, help_text)                                          \
+  Entry {                                                                            \
+    key, help_text, [](RunConfig& c, const std::string& v) { c.field = ToBool(v); }, \
+        [](const RunConfig& c) { return std::string(c.field ? "true" : "false"); }   \
+  }
+#define SOFTARM_STRING(key, field, help_text)                                \
+  Entry {                                                                    \
+    key, help_text, [](RunConfig& c, const std::string& v) { c.field = v; }, \
+        [](const RunConfig& c) { return c.field; }                           \
+  }
 
 const std::vector<Entry>& Entries() {
   static const std::vector<Entry> entries = {
@@ -119,7 +129,9 @@ const std::vector<Entry>& Entries() {
               if (!b) throw std::invalid_argument("must be fastdds or cyclonedds, got '" + v + "'");
               c.transport.backend = *b;
             },
-            [](const RunConfig& c) { return std::string(transport::BackendName(c.transport.backend)); }},
+            [](const RunConfig& c) {
+              return std::string(transport::BackendName(c.transport.backend));
+            }},
       SOFTARM_INT("transport.domain_id", transport.domain_id, "DDS domain id (0..232)"),
       SOFTARM_BOOL("transport.loopback_only", transport.loopback_only,
                    "all traffic on 127.0.0.1 (single host, tests)"),
@@ -143,7 +155,9 @@ const std::vector<Entry>& Entries() {
       SOFTARM_DOUBLE("env.error_scale", trainer.env.observation.error_scale,
                      "observation scale of the tip error (1/mm)"),
       Entry{"env.hold", "episodes go on after reaching (the hold variant; paper: false)",
-            [](RunConfig& c, const std::string& v) { c.trainer.env.terminate_on_success = !ToBool(v); },
+            [](RunConfig& c, const std::string& v) {
+              c.trainer.env.terminate_on_success = !ToBool(v);
+            },
             [](const RunConfig& c) {
               return std::string(c.trainer.env.terminate_on_success ? "false" : "true");
             }},
@@ -163,12 +177,14 @@ const std::vector<Entry>& Entries() {
                      "training targets: lower end of the chamber-length box"),
       SOFTARM_DOUBLE("env.task.max_length_mm", trainer.env.task_region.max_length_mm,
                      "training targets: upper end of the chamber-length box"),
-      Entry{"learner.actor_hidden", "actor hidden widths, e.g. 400,400,400,400",
-            [](RunConfig& c, const std::string& v) { c.trainer.learner.actor_hidden = ToWidths(v); },
-            [](const RunConfig& c) { return Join(c.trainer.learner.actor_hidden); }},
-      Entry{"learner.critic_hidden", "critic hidden widths, e.g. 400,400",
-            [](RunConfig& c, const std::string& v) { c.trainer.learner.critic_hidden = ToWidths(v); },
-            [](const RunConfig& c) { return Join(c.trainer.learner.critic_hidden); }},
+      Entry{
+          "learner.actor_hidden", "actor hidden widths, e.g. 400,400,400,400",
+          [](RunConfig& c, const std::string& v) { c.trainer.learner.actor_hidden = ToWidths(v); },
+          [](const RunConfig& c) { return Join(c.trainer.learner.actor_hidden); }},
+      Entry{
+          "learner.critic_hidden", "critic hidden widths, e.g. 400,400",
+          [](RunConfig& c, const std::string& v) { c.trainer.learner.critic_hidden = ToWidths(v); },
+          [](const RunConfig& c) { return Join(c.trainer.learner.critic_hidden); }},
       SOFTARM_FLOAT("learner.lr_actor", trainer.learner.actor_optimizer.learning_rate,
                     "actor learning rate"),
       SOFTARM_FLOAT("learner.lr_critic", trainer.learner.critic_optimizer.learning_rate,
@@ -194,7 +210,8 @@ const std::vector<Entry>& Entries() {
                      "checkpoint at least every T seconds"),
       SOFTARM_INT("learner.checkpoints_kept", learner_service.checkpoints_kept,
                   "checkpoints kept on disk"),
-      SOFTARM_INT("learner.max_updates", learner_service.max_updates, "stop after N updates (0: never)"),
+      SOFTARM_INT("learner.max_updates", learner_service.max_updates,
+                  "stop after N updates (0: never)"),
       SOFTARM_DOUBLE("rate.samples_per_insert", trainer.rate_limiter.samples_per_insert,
                      "replay ratio: samples per inserted transition"),
       SOFTARM_INT("rate.min_replay", trainer.rate_limiter.min_size_to_sample,
@@ -221,24 +238,29 @@ const std::vector<Entry>& Entries() {
                    "wait for the learner's first weights before acting"),
       SOFTARM_INT("worker.batch_transitions", worker.batch_transitions,
                   "transitions per published batch"),
-      SOFTARM_INT("worker.max_env_steps", worker.max_env_steps, "stop after N env steps (0: never)"),
-      SOFTARM_INT("evaluator.every_kth", evaluator.every_kth, "evaluate every k-th weights version"),
+      SOFTARM_INT("worker.max_env_steps", worker.max_env_steps,
+                  "stop after N env steps (0: never)"),
+      SOFTARM_INT("evaluator.every_kth", evaluator.every_kth,
+                  "evaluate every k-th weights version"),
       SOFTARM_BOOL("evaluator.baseline", evaluator.baseline, "score the IK baseline once"),
-      SOFTARM_INT("evaluator.heldout_count", trainer.eval.heldout_count, "held-out position targets"),
+      SOFTARM_INT("evaluator.heldout_count", trainer.eval.heldout_count,
+                  "held-out position targets"),
       SOFTARM_INT("evaluator.heldout_seed", trainer.eval.heldout_seed, "seed of the held-out set"),
       SOFTARM_DOUBLE("evaluator.tracking_speed", trainer.eval.tracking_speed_mm_per_step,
                      "tracking speed, mm per step"),
       SOFTARM_INT("train.workers", train.workers, "rollout workers launched by softarm train"),
       SOFTARM_INT("train.budget_env_steps", train.budget_env_steps,
                   "stop after N env steps over all workers (0: no limit)"),
-      SOFTARM_DOUBLE("train.budget_seconds", train.budget_seconds, "stop after T seconds (0: no limit)"),
+      SOFTARM_DOUBLE("train.budget_seconds", train.budget_seconds,
+                     "stop after T seconds (0: no limit)"),
       SOFTARM_BOOL("train.stop_at_paper_bars", train.stop_at_paper_bars,
                    "stop once an evaluation meets the paper's bars"),
       SOFTARM_INT("train.max_restarts", train.max_restarts, "restarts of a crashed child"),
       Entry{"train.worker_dds", "DDS vendor of the workers if not transport.dds (mixed runs)",
             [](RunConfig& c, const std::string& v) {
               if (!v.empty() && !transport::ParseBackend(v)) {
-                throw std::invalid_argument("must be fastdds, cyclonedds or empty, got '" + v + "'");
+                throw std::invalid_argument("must be fastdds, cyclonedds or empty, got '" + v +
+                                            "'");
               }
               c.train.worker_dds = v;
             },
@@ -330,13 +352,16 @@ RunConfig LoadRunConfig(const std::string& config_file,
   if (c.learner_service.checkpoint_every_updates < 1) {
     throw ConfigError("learner.checkpoint_every_updates must be >= 1");
   }
-  if (c.learner_service.checkpoints_kept < 1) throw ConfigError("learner.checkpoints_kept must be >= 1");
+  if (c.learner_service.checkpoints_kept < 1)
+    throw ConfigError("learner.checkpoints_kept must be >= 1");
   if (c.worker.batch_transitions < 1 || c.worker.batch_transitions > 65536) {
     throw ConfigError("worker.batch_transitions must be in [1, 65536]");
   }
   if (c.evaluator.every_kth < 1) throw ConfigError("evaluator.every_kth must be >= 1");
-  if (c.train.workers < 1 || c.train.workers > 64) throw ConfigError("train.workers must be in [1, 64]");
-  if (c.trainer.learner.n_step != c.trainer.rollout.n_step) c.trainer.rollout.n_step = c.trainer.learner.n_step;
+  if (c.train.workers < 1 || c.train.workers > 64)
+    throw ConfigError("train.workers must be in [1, 64]");
+  if (c.trainer.learner.n_step != c.trainer.rollout.n_step)
+    c.trainer.rollout.n_step = c.trainer.learner.n_step;
   c.trainer.rollout.gamma = c.trainer.learner.gamma;
   return c;
 }

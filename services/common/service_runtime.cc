@@ -112,7 +112,8 @@ int ServiceMain(int argc, char** argv, const ServiceInfo& info,
                 << ConfigHelp();
       return 0;
     }
-    if (!cl.positionals.empty()) throw ConfigError("unexpected argument '" + cl.positionals[0] + "'");
+    if (!cl.positionals.empty())
+      throw ConfigError("unexpected argument '" + cl.positionals[0] + "'");
     config = LoadRunConfig(cl.config_file, cl.overrides);
   } catch (const ConfigError& e) {
     std::cerr << info.name << ": configuration error: " << e.what() << "\n";

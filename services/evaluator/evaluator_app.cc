@@ -55,7 +55,8 @@ class Inbox {
 int EvaluatorApp::Run() {
   nn::SetBlasThreads(1);
   const agent::TrainerSettings& t = config_.trainer;
-  const std::filesystem::path best_path = std::filesystem::path(config_.RunDir()) / "best_policy.pb";
+  const std::filesystem::path best_path =
+      std::filesystem::path(config_.RunDir()) / "best_policy.pb";
   std::filesystem::create_directories(config_.RunDir());
   const auto started = Clock::now();
 
@@ -66,8 +67,8 @@ int EvaluatorApp::Run() {
     if (std::filesystem::exists(best_path)) {
       if (auto loaded = agent::LoadPolicyFile(best_path.string(), &error)) {
         best = loaded->file;
-        spdlog::info("evaluator: kept best policy v{} (score {:.2f}) from {}", best->policy_version(),
-                     best->report().score(), best_path.string());
+        spdlog::info("evaluator: kept best policy v{} (score {:.2f}) from {}",
+                     best->policy_version(), best->report().score(), best_path.string());
       } else {
         spdlog::warn("evaluator: ignoring {}: {}", best_path.string(), error);
       }
@@ -111,15 +112,17 @@ int EvaluatorApp::Run() {
 
   if (config_.evaluator.baseline) {
     const auto start = Clock::now();
-    const eval::EvalReport b =
-        eval::Evaluate(t.env, t.eval, eval::IkBaselineController(arm::PccModel(t.env.arm), t.env.max_increment_mm));
+    const eval::EvalReport b = eval::Evaluate(
+        t.env, t.eval,
+        eval::IkBaselineController(arm::PccModel(t.env.arm), t.env.max_increment_mm));
     proto::EvaluationReport r = eval::ToProto(b);
     r.set_baseline(true);
     publish_report(r);
-    spdlog::info("evaluator: IK baseline score {:.2f}, success {:.2f}, steady-state {:.3f} mm, "
-                 "tracking {:.3f} mm ({:.1f} s)",
-                 b.score, b.position_success_rate, b.steady_state_mean_mm, b.tracking_mean_mm,
-                 std::chrono::duration<double>(Clock::now() - start).count());
+    spdlog::info(
+        "evaluator: IK baseline score {:.2f}, success {:.2f}, steady-state {:.3f} mm, "
+        "tracking {:.3f} mm ({:.1f} s)",
+        b.score, b.position_success_rate, b.steady_state_mean_mm, b.tracking_mean_mm,
+        std::chrono::duration<double>(Clock::now() - start).count());
   }
   // Re-announce a kept best so watchers and `softarm train` see it after a restart.
   {
@@ -178,10 +181,11 @@ int EvaluatorApp::Run() {
           }
         }
         publish_report(r);
-        spdlog::info("evaluator: v{} score {:.2f} success {:.2f} steady-state {:.2f} mm tracking "
-                     "{:.2f}/{:.2f} mm{}",
-                     w->version(), e.score, e.position_success_rate, e.steady_state_mean_mm,
-                     e.tracking_mean_mm, e.tracking_max_mm, is_best ? " (best)" : "");
+        spdlog::info(
+            "evaluator: v{} score {:.2f} success {:.2f} steady-state {:.2f} mm tracking "
+            "{:.2f}/{:.2f} mm{}",
+            w->version(), e.score, e.position_success_rate, e.steady_state_mean_mm,
+            e.tracking_mean_mm, e.tracking_max_mm, is_best ? " (best)" : "");
       }
     }
     const auto now = Clock::now();

@@ -9,5 +9,7 @@ int main(int argc, char** argv) {
        "Evaluator: scores each new actor on the position and tracking tasks without noise,\n"
        "publishes a report per version, keeps the best policy (persisted atomically in the\n"
        "run folder) and answers best-policy requests (softarm pull)."},
-      [](const softarm::services::RunConfig& c) { return softarm::services::EvaluatorApp(c).Run(); });
+      [](const softarm::services::RunConfig& c) {
+        return softarm::services::EvaluatorApp(c).Run();
+      });
 }

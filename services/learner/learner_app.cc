@@ -221,8 +221,7 @@ int LearnerApp::Run() {
     }
     if (learner.stats().updates - last_ckpt_updates >= ls.checkpoint_every_updates ||
         (learner.stats().updates > last_ckpt_updates &&
-         Clock::now() - last_ckpt_time >=
-             std::chrono::duration<double>(ls.checkpoint_every_s))) {
+         Clock::now() - last_ckpt_time >= std::chrono::duration<double>(ls.checkpoint_every_s))) {
       checkpoint();
     }
     const auto now = Clock::now();
@@ -234,7 +233,8 @@ int LearnerApp::Run() {
       const transport::RejectStats rejects = transitions.Stats();
       mb.Counter("updates", "updates", static_cast<std::uint64_t>(us.updates))
           .Counter("skipped_updates", "updates", static_cast<std::uint64_t>(us.skipped_updates))
-          .Counter("inserted", "transitions", static_cast<std::uint64_t>(learner.replay().total_added()))
+          .Counter("inserted", "transitions",
+                   static_cast<std::uint64_t>(learner.replay().total_added()))
           .Counter("weights_published", "messages", broadcaster.published())
           .Counter("bad_batches", "batches", bad_batches)
           .Gauge("updates_per_s", "updates/s", dt > 0 ? window_updates / dt : 0)
@@ -267,7 +267,8 @@ int LearnerApp::Run() {
     if (!worked) {
       // Nothing to insert and nothing to sample: wait for data (or a signal) briefly.
       if (pending.empty()) {
-        if (auto b = transitions.WaitFor(std::chrono::milliseconds(5))) pending.push_back(std::move(*b));
+        if (auto b = transitions.WaitFor(std::chrono::milliseconds(5)))
+          pending.push_back(std::move(*b));
       } else {
         WaitForStop(std::chrono::milliseconds(1));
       }

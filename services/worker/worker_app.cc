@@ -47,9 +47,8 @@ int WorkerApp::Run() {
   transport::Publisher<proto::Metrics> metrics_pub(*participant);
   WeightsSlot slot;
   transport::Subscriber<proto::ActorWeights> weights(
-      *participant, [&slot](proto::ActorWeights&& w, const transport::SampleMeta&) {
-        slot.Put(std::move(w));
-      });
+      *participant,
+      [&slot](proto::ActorWeights&& w, const transport::SampleMeta&) { slot.Put(std::move(w)); });
 
   const agent::TrainerSettings& t = config_.trainer;
   nn::Mlp actor = agent::MakeActor(env::kObsDim, env::kActionDim, t.learner.actor_hidden);
@@ -165,8 +164,8 @@ int WorkerApp::Run() {
   }
   flush();
   transitions.WaitForAcknowledgments(std::chrono::milliseconds(2000));
-  spdlog::info("{}: stopped after {} env steps, {} transitions published", id,
-               rollout.env_steps(), published);
+  spdlog::info("{}: stopped after {} env steps, {} transitions published", id, rollout.env_steps(),
+               published);
   return 0;
 }
 

@@ -73,9 +73,9 @@ TEST(RolloutTest, HindsightCopiesCarryRewardsOfTheEnvironmentsRewardFunction) {
     const double scale = env_settings.observation.error_scale;
     double action_mm[6];
     for (int k = 0; k < 6; ++k) action_mm[k] = c.action[k];
-    const env::RewardResult r = env::ComputeReward(env_settings.reward, c.next_obs[0] / scale,
-                                                   c.next_obs[1] / scale, c.next_obs[2] / scale,
-                                                   action_mm);
+    const env::RewardResult r =
+        env::ComputeReward(env_settings.reward, c.next_obs[0] / scale, c.next_obs[1] / scale,
+                           c.next_obs[2] / scale, action_mm);
     EXPECT_NEAR(c.reward, r.reward, 1e-3);
     EXPECT_EQ(c.terminal, r.success);
     relabelled_successes += r.success;

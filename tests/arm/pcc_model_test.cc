@@ -30,8 +30,9 @@ TEST(PccModelTest, SingleSegmentBendMatchesClosedFormArc) {
   const PccModel model;
   const double d = 20.0;
   const double c = 20.0;
-  for (const Eigen::Vector3d& seg : {Eigen::Vector3d(150, 190, 160), Eigen::Vector3d(125, 200, 200),
-                                     Eigen::Vector3d(180, 140, 165), Eigen::Vector3d(160, 160.5, 160)}) {
+  for (const Eigen::Vector3d& seg :
+       {Eigen::Vector3d(150, 190, 160), Eigen::Vector3d(125, 200, 200),
+        Eigen::Vector3d(180, 140, 165), Eigen::Vector3d(160, 160.5, 160)}) {
     const double l1 = seg[0], l2 = seg[1], l3 = seg[2];
     const double s2 = 170.0;
     const Eigen::Vector3d tip = model.Tip(L(l1, l2, l3, s2, s2, s2));
@@ -116,10 +117,11 @@ TEST(PccModelTest, FramesAgreeWithTipAndBackboneEndsAtTip) {
   const Lengths l = L(150, 190, 160, 185, 170, 150);
   const ArmFrames frames = model.Frames(l);
   EXPECT_NEAR((frames.tip.translation() - model.Tip(l)).norm(), 0.0, 1e-9);
-  EXPECT_NEAR((frames.segment2_base.translation() - frames.segment1_tip.translation()).norm(),
-              20.0, 1e-9);
-  EXPECT_NEAR((frames.tip.linear() * frames.tip.linear().transpose() -
-               Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((frames.segment2_base.translation() - frames.segment1_tip.translation()).norm(), 20.0,
+              1e-9);
+  EXPECT_NEAR(
+      (frames.tip.linear() * frames.tip.linear().transpose() - Eigen::Matrix3d::Identity()).norm(),
+      0.0, 1e-12);
   const auto backbone = model.Backbone(l, 10);
   ASSERT_EQ(backbone.size(), 20u);
   EXPECT_NEAR(backbone.front().norm(), 0.0, 1e-12);

@@ -179,8 +179,7 @@ TEST_F(PlayTest, RejectsBadTrajectoryFilesNamingTheLine) {
 TEST_F(PlayTest, TracksAGoodTrajectoryFileWithTheSettlePeriod) {
   const fs::path file = dir_ / "points.csv";
   WriteAll(file, "step,x,y,z\r\n0,60,60,325\r\n10,70,60,325\r\n20, 70, 70, 320\r\n");
-  const Result r =
-      Run("play --baseline --trajectory-file " + file.string() + " --settle 40");
+  const Result r = Run("play --baseline --trajectory-file " + file.string() + " --settle 40");
   ASSERT_EQ(r.code, 0) << r.err;
   const std::vector<std::string> lines = Lines(r.out);
   ASSERT_EQ(lines.size(), 1u + 40 + 21);
@@ -275,9 +274,9 @@ TEST_F(PlayTest, PlotEvalWritesFiguresAndSummary) {
   const fs::path out = dir_ / "eval";
   const Result r = Run("plot-eval --policy " + policy_ + " --out-dir " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* name : {"position_paper_a.svg", "position_paper_b.svg",
-                           "tracking_paper_line_1.svg", "tracking_paper_line_2.svg",
-                           "tracking_circle.svg", "tracking_helix.svg"}) {
+  for (const char* name :
+       {"position_paper_a.svg", "position_paper_b.svg", "tracking_paper_line_1.svg",
+        "tracking_paper_line_2.svg", "tracking_circle.svg", "tracking_helix.svg"}) {
     ASSERT_TRUE(fs::exists(out / name)) << name;
     EXPECT_EQ(ReadAll(out / name).rfind("<?xml", 0), 0u) << name;
   }
@@ -304,8 +303,8 @@ TEST_F(PlayTest, PlotEvalWritesFiguresAndSummary) {
   EXPECT_NE(table.find("| max_length_mm | 1.10 | 220.00 |"), std::string::npos) << table;
   EXPECT_EQ(table.find("invalid arm"), std::string::npos) << table;
 
-  const Result missing = Run("plot-eval --policy " + (dir_ / "nope.pb").string() +
-                             " --out-dir " + out.string());
+  const Result missing =
+      Run("plot-eval --policy " + (dir_ / "nope.pb").string() + " --out-dir " + out.string());
   EXPECT_EQ(missing.code, 1);
   EXPECT_EQ(Run("plot-eval --policy " + policy_).code, 2);
 }

@@ -75,8 +75,8 @@ TEST(ReachEnvTest, ObservationIsScaledErrorAndPreviousAction) {
   const Eigen::Vector3d err = env.target(0) - env.tip(0);
   for (int k = 0; k < 3; ++k) EXPECT_FLOAT_EQ(env.observations()[k], float(err[k] * 0.05));
   for (int k = 0; k < 6; ++k) EXPECT_EQ(env.observations()[3 + k], action[k]);
-  EXPECT_EQ(std::memcmp(env.observations().data(), env.next_observations().data(),
-                        9 * sizeof(float)), 0);
+  EXPECT_EQ(
+      std::memcmp(env.observations().data(), env.next_observations().data(), 9 * sizeof(float)), 0);
 }
 
 TEST(ReachEnvTest, ClampsActionsAndLengths) {
@@ -110,7 +110,7 @@ TEST(ReachEnvTest, NonFiniteActionsAreAppliedAsZeroAndCounted) {
 TEST(ReachEnvTest, ReachingTerminatesAndIsNotTruncation) {
   BatchedReachEnv env(EnvSettings(), 1, 1);
   env.Reset(0, {0, 0, 342});  // 2 mm above the start: one step of chamber growth reaches it
-  const std::vector<float> up(6, 0.5f);     // +0.5 mm each: tip rises 1 mm
+  const std::vector<float> up(6, 0.5f);  // +0.5 mm each: tip rises 1 mm
   env.Step(up);
   EXPECT_TRUE(env.terminated()[0]);
   EXPECT_FALSE(env.truncated()[0]);

@@ -50,12 +50,10 @@ TEST(TasksTest, HeldOutSetIsSeededReachableAndDistinctFromTraining) {
 
 TEST(TasksTest, RegionCoversThePapersPoints) {
   // The notes' chamber lengths for every paper target and line end lie in the region's box.
-  const double lengths[6][6] = {{165.0, 185.3, 162.3, 172.7, 168.8, 173.2},
-                                {159.3, 170.9, 183.7, 174.3, 172.1, 169.6},
-                                {159.6, 170.7, 166.7, 165.9, 165.6, 165.7},
-                                {164.1, 191.9, 177.8, 182.5, 175.6, 179.1},
-                                {165.2, 174.7, 162.7, 167.8, 167.1, 168.0},
-                                {165.7, 190.2, 165.9, 176.8, 171.2, 176.8}};
+  const double lengths[6][6] = {
+      {165.0, 185.3, 162.3, 172.7, 168.8, 173.2}, {159.3, 170.9, 183.7, 174.3, 172.1, 169.6},
+      {159.6, 170.7, 166.7, 165.9, 165.6, 165.7}, {164.1, 191.9, 177.8, 182.5, 175.6, 179.1},
+      {165.2, 174.7, 162.7, 167.8, 167.1, 168.0}, {165.7, 190.2, 165.9, 176.8, 171.2, 176.8}};
   const TaskRegion region;
   for (const auto& row : lengths) {
     for (double l : row) {

@@ -1,16 +1,19 @@
 #include "libs/nn/adam.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace softarm::nn {
 namespace {
 
 TEST(AdamTest, StepsMatchBiasCorrectedReference) {
-  AdamSettings s{.learning_rate = 0.01f, .beta1 = 0.9f, .beta2 = 0.999f, .epsilon = 1e-8f,
+  AdamSettings s{.learning_rate = 0.01f,
+                 .beta1 = 0.9f,
+                 .beta2 = 0.999f,
+                 .epsilon = 1e-8f,
                  .weight_decay = 0.1f};
   Adam adam(2, s);
   std::vector<float> p = {1.0f, -2.0f}, next(2);

@@ -1,9 +1,9 @@
 #include "libs/nn/gemm.h"
 
+#include <gtest/gtest.h>
+
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace softarm::nn {
 namespace {

@@ -3,11 +3,11 @@
 // the actor-through-critic chain the DDPG actor step uses.
 #include "libs/nn/mlp.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "libs/nn/losses.h"
 
@@ -30,9 +30,14 @@ std::vector<double> ReferenceForward(const Mlp& mlp, const std::vector<double>& 
                  x[static_cast<std::size_t>(j) * width + i];
         }
         switch (layer.activation) {
-          case Activation::kIdentity: break;
-          case Activation::kRelu: sum = std::max(sum, 0.0); break;
-          case Activation::kTanh: sum = std::tanh(sum); break;
+          case Activation::kIdentity:
+            break;
+          case Activation::kRelu:
+            sum = std::max(sum, 0.0);
+            break;
+          case Activation::kTanh:
+            sum = std::tanh(sum);
+            break;
         }
         z[static_cast<std::size_t>(j) * layer.outputs + o] = sum;
       }
@@ -111,7 +116,8 @@ void CheckGradients(const MlpSpec& spec, int batch, std::uint64_t seed) {
     plus[p] += eps;
     minus[p] -= eps;
     const double numeric = (probe.Eval(ReferenceForward(mlp, plus, in, batch)) -
-                            probe.Eval(ReferenceForward(mlp, minus, in, batch))) / (2 * eps);
+                            probe.Eval(ReferenceForward(mlp, minus, in, batch))) /
+                           (2 * eps);
     ExpectNear(grads[p], numeric, "param " + std::to_string(p));
   }
   for (int j = 0; j < batch; ++j) {
@@ -121,7 +127,8 @@ void CheckGradients(const MlpSpec& spec, int batch, std::uint64_t seed) {
       plus[at] += eps;
       minus[at] -= eps;
       const double numeric = (probe.Eval(ReferenceForward(mlp, params, plus, batch)) -
-                              probe.Eval(ReferenceForward(mlp, params, minus, batch))) / (2 * eps);
+                              probe.Eval(ReferenceForward(mlp, params, minus, batch))) /
+                             (2 * eps);
       ExpectNear(input_grad[static_cast<std::size_t>(j) * rows + r], numeric,
                  "input row " + std::to_string(row_begin + r) + " col " + std::to_string(j));
     }
@@ -152,7 +159,9 @@ TEST(MlpTest, TanhHiddenGradientMatchesFiniteDifferences) {
 }
 
 TEST(MlpTest, IdentityHiddenAndLinearModelGradientsMatchFiniteDifferences) {
-  CheckGradients({.input_size = 4, .hidden = {5}, .output_size = 2,
+  CheckGradients({.input_size = 4,
+                  .hidden = {5},
+                  .output_size = 2,
                   .hidden_activation = Activation::kIdentity},
                  3, 4);
   CheckGradients({.input_size = 4, .hidden = {}, .output_size = 2}, 3, 5);
@@ -193,9 +202,12 @@ TEST(MlpTest, NegativeMeanLossGradientMatchesFiniteDifferences) {
 TEST(MlpTest, ActorThroughCriticGradientMatchesFiniteDifferences) {
   const int obs = 3, act = 2, batch = 4;
   std::mt19937_64 rng(7);
-  Mlp actor({.input_size = obs, .hidden = {6, 5}, .output_size = act,
+  Mlp actor({.input_size = obs,
+             .hidden = {6, 5},
+             .output_size = act,
              .output_activation = Activation::kTanh,
-             .output_scale = {1.0f, 1.0f}, .output_bias = {0.0f, 0.0f}});
+             .output_scale = {1.0f, 1.0f},
+             .output_bias = {0.0f, 0.0f}});
   Mlp critic({.input_size = obs + act, .hidden = {7, 6}, .output_size = 1});
   actor.Initialize(rng, 0.0f);
   critic.Initialize(rng, 0.0f);
@@ -206,7 +218,8 @@ TEST(MlpTest, ActorThroughCriticGradientMatchesFiniteDifferences) {
   sa.topRows(obs) = s;
   sa.bottomRows(act) = a;
   const ConstMatrixView q = critic.Forward(View(sa), &critic_ws);
-  std::vector<float> dq(batch), da(static_cast<std::size_t>(act) * batch), grads(actor.num_params());
+  std::vector<float> dq(batch), da(static_cast<std::size_t>(act) * batch),
+      grads(actor.num_params());
   NegativeMeanLoss(q.data(), batch, dq.data());
   critic.Backward(ConstMatrixView(dq.data(), 1, batch), &critic_ws, nullptr,
                   InputGradient{obs, obs + act, da.data()});
@@ -218,8 +231,12 @@ TEST(MlpTest, ActorThroughCriticGradientMatchesFiniteDifferences) {
     const std::vector<double> ad = ReferenceForward(actor, ap, sd, batch);
     std::vector<double> in(static_cast<std::size_t>(obs + act) * batch);
     for (int j = 0; j < batch; ++j) {
-      for (int i = 0; i < obs; ++i) in[static_cast<std::size_t>(j) * (obs + act) + i] = sd[static_cast<std::size_t>(j) * obs + i];
-      for (int i = 0; i < act; ++i) in[static_cast<std::size_t>(j) * (obs + act) + obs + i] = ad[static_cast<std::size_t>(j) * act + i];
+      for (int i = 0; i < obs; ++i)
+        in[static_cast<std::size_t>(j) * (obs + act) + i] =
+            sd[static_cast<std::size_t>(j) * obs + i];
+      for (int i = 0; i < act; ++i)
+        in[static_cast<std::size_t>(j) * (obs + act) + obs + i] =
+            ad[static_cast<std::size_t>(j) * act + i];
     }
     const std::vector<double> qd = ReferenceForward(critic, cp, in, batch);
     double sum = 0.0;

@@ -1,19 +1,22 @@
 #include "libs/nn/network_io.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace softarm::nn {
 namespace {
 
 Mlp MakeActor() {
   std::mt19937_64 rng(3);
-  Mlp mlp({.input_size = 9, .hidden = {16, 12}, .output_size = 6,
+  Mlp mlp({.input_size = 9,
+           .hidden = {16, 12},
+           .output_size = 6,
            .output_activation = Activation::kTanh,
-           .output_scale = std::vector<float>(6, 1.0f), .output_bias = std::vector<float>(6, 0.0f)});
+           .output_scale = std::vector<float>(6, 1.0f),
+           .output_bias = std::vector<float>(6, 0.0f)});
   mlp.Initialize(rng, 3e-3f);
   for (float& x : mlp.mutable_params()) x += 1e-7f;  // make the bit patterns irregular
   return mlp;
@@ -31,7 +34,8 @@ TEST(NetworkIoTest, RoundTripIsBitExact) {
   ASSERT_TRUE(MlpFromProto(parsed, &back, &error)) << error;
   ASSERT_TRUE(back.SameArchitecture(mlp));
   ASSERT_EQ(back.num_params(), mlp.num_params());
-  EXPECT_EQ(std::memcmp(back.params().data(), mlp.params().data(), mlp.num_params() * sizeof(float)), 0);
+  EXPECT_EQ(
+      std::memcmp(back.params().data(), mlp.params().data(), mlp.num_params() * sizeof(float)), 0);
   EXPECT_EQ(back.output_scale(), mlp.output_scale());
   EXPECT_EQ(back.output_bias(), mlp.output_bias());
   EXPECT_EQ(back.layer(2).activation, Activation::kTanh);

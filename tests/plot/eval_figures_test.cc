@@ -35,7 +35,7 @@ TEST(EvalFiguresTest, PositionFigureHasAxisPanelsAndAnErrorPanelForEveryRun) {
     ASSERT_EQ(f.panels[axis].series.size(), 2u);
     EXPECT_EQ(f.panels[axis].series[0].x.size(), 30u);
     EXPECT_EQ(f.panels[axis].series[0].x.front(), 1);  // steps count from 1
-    EXPECT_TRUE(f.panels[axis].series[1].dashed);     // the target
+    EXPECT_TRUE(f.panels[axis].series[1].dashed);      // the target
   }
   EXPECT_EQ(f.panels[0].series[1].y[5], 105);
   const Panel& error = f.panels[3];

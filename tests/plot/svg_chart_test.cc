@@ -3,6 +3,7 @@
 #include "libs/plot/svg_chart.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -11,7 +12,6 @@
 #include <limits>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 
 namespace softarm::plot {
 namespace {

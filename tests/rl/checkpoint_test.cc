@@ -1,5 +1,6 @@
 #include "libs/rl/checkpoint.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -8,8 +9,6 @@
 #include <fstream>
 #include <map>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "libs/rl/learner.h"
 #include "libs/util/atomic_file.h"

@@ -1,11 +1,11 @@
 #include "libs/rl/learner.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <optional>
-
-#include <gtest/gtest.h>
 
 #include "tests/rl/learner_test_util.h"
 
@@ -95,7 +95,8 @@ TEST(LearnerTest, TargetUsesGammaToTheNAndStopsAtTermination) {
   learner.Update(batch);
   ASSERT_FALSE(learner.stats().skipped);
   for (int j = 0; j < b; ++j) {
-    const float y = batch.reward[j] + std::pow(0.9f, batch.steps[j]) * (1.0f - batch.terminal[j]) * next_q[j];
+    const float y =
+        batch.reward[j] + std::pow(0.9f, batch.steps[j]) * (1.0f - batch.terminal[j]) * next_q[j];
     EXPECT_NEAR(learner.td_errors()[static_cast<std::size_t>(j)], q[j] - y, 1e-4f) << j;
   }
   EXPECT_NEAR(learner.td_errors()[0], q[0] - batch.reward[0], 1e-5f);
@@ -155,7 +156,8 @@ TEST(LearnerTest, NonFiniteObservationSkipsUpdate) {
   Batch batch = learner.MakeBatch();
   ASSERT_TRUE(learner.Sample(&batch));
   batch.obs(0, 0) = std::numeric_limits<float>::infinity();
-  const std::vector<float> before(learner.critic(0).params().begin(), learner.critic(0).params().end());
+  const std::vector<float> before(learner.critic(0).params().begin(),
+                                  learner.critic(0).params().end());
   learner.Update(batch);
   EXPECT_TRUE(learner.stats().skipped);
   EXPECT_TRUE(std::equal(before.begin(), before.end(), learner.critic(0).params().begin()));

@@ -28,8 +28,8 @@ inline void FillReplay(Learner* learner, int count, std::uint64_t seed) {
     for (float& x : obs) x = static_cast<float>(rng.Normal());
     for (float& x : next) x = static_cast<float>(rng.Normal());
     for (float& x : action) x = static_cast<float>(2 * rng.Uniform01() - 1);
-    learner->replay().Add({obs, action, static_cast<float>(rng.Normal()), next, i % 7 == 0,
-                           1 + i % 3});
+    learner->replay().Add(
+        {obs, action, static_cast<float>(rng.Normal()), next, i % 7 == 0, 1 + i % 3});
   }
 }
 
@@ -45,7 +45,8 @@ inline bool SameLearnerWeights(const Learner& a, const Learner& b) {
     return false;
   }
   for (int k = 0; k < a.num_critics(); ++k) {
-    if (!SameParams(a.critic(k), b.critic(k)) || !SameParams(a.target_critic(k), b.target_critic(k))) {
+    if (!SameParams(a.critic(k), b.critic(k)) ||
+        !SameParams(a.target_critic(k), b.target_critic(k))) {
       return false;
     }
   }

@@ -2,12 +2,11 @@
 // by interposing malloc and friends (which also catches operator new, Eigen and OpenBLAS).
 // Sanitizer builds replace the allocator themselves, so there the test is skipped.
 #include <dlfcn.h>
+#include <gtest/gtest.h>
 #include <malloc.h>
 
 #include <atomic>
 #include <cstdlib>
-
-#include <gtest/gtest.h>
 
 #include "libs/rl/learner.h"
 #include "tests/rl/learner_test_util.h"
@@ -27,7 +26,8 @@ namespace {
 std::atomic<long> g_allocations{0};
 std::atomic<bool> g_counting{false};
 [[maybe_unused]] void Count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (g_counting.load(std::memory_order_relaxed))
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
 

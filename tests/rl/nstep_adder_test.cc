@@ -1,8 +1,8 @@
 #include "libs/rl/nstep_adder.h"
 
-#include <vector>
-
 #include <gtest/gtest.h>
+
+#include <vector>
 
 namespace softarm::rl {
 namespace {

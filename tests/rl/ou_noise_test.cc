@@ -1,8 +1,8 @@
 #include "libs/rl/ou_noise.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "proto/checkpoint.pb.h"
 
@@ -10,9 +10,13 @@ namespace softarm::rl {
 namespace {
 
 TEST(OuNoiseTest, FollowsMatlabUpdateAndDecay) {
-  OuNoiseSettings s{.mean = 0.2f, .mean_attraction_constant = 0.15f, .standard_deviation = 0.3f,
-                    .standard_deviation_decay_rate = 0.1f, .standard_deviation_min = 0.25f,
-                    .sample_time = 0.04f, .initial_value = 0.0f};
+  OuNoiseSettings s{.mean = 0.2f,
+                    .mean_attraction_constant = 0.15f,
+                    .standard_deviation = 0.3f,
+                    .standard_deviation_decay_rate = 0.1f,
+                    .standard_deviation_min = 0.25f,
+                    .sample_time = 0.04f,
+                    .initial_value = 0.0f};
   OuNoise noise(s, 3, 2, 42);
   Rng rng(42);  // the same stream, drawn in the documented order
   double x[2][3] = {};

@@ -1,10 +1,10 @@
 #include "libs/rl/replay_buffer.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <map>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "libs/rl/sum_tree.h"
 

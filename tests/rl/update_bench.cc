@@ -25,9 +25,11 @@ void BM_Update(benchmark::State& state, const char* preset) {
     learner.Step(&batch);
     ++updates;
   }
-  state.counters["GFLOPS"] = benchmark::Counter(
-      static_cast<double>(nn::GemmFlopsThisThread() - flops_before) * 1e-9, benchmark::Counter::kIsRate);
-  state.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+  state.counters["GFLOPS"] =
+      benchmark::Counter(static_cast<double>(nn::GemmFlopsThisThread() - flops_before) * 1e-9,
+                         benchmark::Counter::kIsRate);
+  state.counters["updates_per_s"] =
+      benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
 }
 BENCHMARK_CAPTURE(BM_Update, paper, "paper")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Update, default, "default")->Unit(benchmark::kMillisecond);
@@ -37,15 +39,16 @@ void BM_Sgemm(benchmark::State& state) {
   const auto ta = state.range(0) ? nn::Trans::kYes : nn::Trans::kNo;
   const auto tb = state.range(1) ? nn::Trans::kYes : nn::Trans::kNo;
   const int m = 400, n = tb == nn::Trans::kYes ? 400 : 256, k = tb == nn::Trans::kYes ? 256 : 400;
-  std::vector<float> a(static_cast<std::size_t>(m) * k, 0.5f), b(static_cast<std::size_t>(k) * n, 0.5f),
-      c(static_cast<std::size_t>(m) * n);
+  std::vector<float> a(static_cast<std::size_t>(m) * k, 0.5f),
+      b(static_cast<std::size_t>(k) * n, 0.5f), c(static_cast<std::size_t>(m) * n);
   for (auto _ : state) {
     nn::Gemm(ta, tb, m, n, k, 1.0f, a.data(), ta == nn::Trans::kNo ? m : k, b.data(),
              tb == nn::Trans::kNo ? k : n, 0.0f, c.data(), m);
     benchmark::DoNotOptimize(c.data());
   }
-  state.counters["GFLOPS"] = benchmark::Counter(2.0 * m * n * k * static_cast<double>(state.iterations()) * 1e-9,
-                                                benchmark::Counter::kIsRate);
+  state.counters["GFLOPS"] =
+      benchmark::Counter(2.0 * m * n * k * static_cast<double>(state.iterations()) * 1e-9,
+                         benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Sgemm)->Args({0, 0})->Args({1, 0})->Args({0, 1});
 

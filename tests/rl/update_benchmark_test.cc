@@ -1,9 +1,9 @@
 #include "libs/rl/update_benchmark.h"
 
+#include <gtest/gtest.h>
+
 #include <map>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 namespace softarm::rl {
 namespace {

@@ -49,11 +49,23 @@ TEST_P(InteropTest, OtherVendorReceivesEverything) {
   const TransportSettings s = testing::LoopbackSettings(writer_backend);
   const bool policy = c.topic == "policy";
   auto args = [&](Backend b, const std::string& role) {
-    return std::vector<std::string>{TRANSPORT_PEER_PATH, "--dds", std::string(BackendName(b)),
-                                    "--role", role, "--topic", c.topic,
-                                    "--domain", std::to_string(s.domain_id),
-                                    "--run-id", s.run_id, "--count", std::to_string(c.count),
-                                    "--bytes", std::to_string(2u << 20), "--timeout-ms", "25000"};
+    return std::vector<std::string>{TRANSPORT_PEER_PATH,
+                                    "--dds",
+                                    std::string(BackendName(b)),
+                                    "--role",
+                                    role,
+                                    "--topic",
+                                    c.topic,
+                                    "--domain",
+                                    std::to_string(s.domain_id),
+                                    "--run-id",
+                                    s.run_id,
+                                    "--count",
+                                    std::to_string(c.count),
+                                    "--bytes",
+                                    std::to_string(2u << 20),
+                                    "--timeout-ms",
+                                    "25000"};
   };
   const pid_t reader = Spawn(args(reader_backend, policy ? "client" : "sub"));
   ASSERT_GT(reader, 0);

@@ -14,10 +14,9 @@
 // Exit status: 0 ok, 1 verification failed or timed out, 2 usage error.
 #include <google/protobuf/util/message_differencer.h>
 
-#include <csignal>
-
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <iostream>
 #include <span>
 #include <string>
@@ -58,7 +57,8 @@ int Pub(Participant& p, const Options& o, Make make) {
     return 1;
   }
   const auto deadline = Clock::now() + o.timeout;
-  const bool best_effort = DefaultQos(Publisher<Msg>::kTopic).reliability == Reliability::kBestEffort;
+  const bool best_effort =
+      DefaultQos(Publisher<Msg>::kTopic).reliability == Reliability::kBestEffort;
   // Best-effort metrics are re-sent until the reader leaves: any one copy may be lost.
   do {
     for (std::uint64_t i = 1; i <= o.count; ++i) {
@@ -85,7 +85,8 @@ int Sub(Participant& p, const Options& o, Make make, bool sequential) {
   std::uint64_t next = 1;
   bool done = false;
   while (!done && Clock::now() < deadline) {
-    auto got = sub.WaitFor(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()));
+    auto got =
+        sub.WaitFor(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()));
     if (!got) break;
     if (sequential) {
       if (!MessageDifferencer::Equals(*got, make(next))) {
@@ -94,9 +95,9 @@ int Sub(Participant& p, const Options& o, Make make, bool sequential) {
           if (MessageDifferencer::Equals(*got, make(i))) which = i;
         }
         const RejectStats st = sub.Stats();
-        std::cerr << "sub: content mismatch at " << next << ": got message " << which
-                  << " (gaps " << st.gaps << ", missing " << st.missing << ", rejected "
-                  << st.rejected_total() << ")\n";
+        std::cerr << "sub: content mismatch at " << next << ": got message " << which << " (gaps "
+                  << st.gaps << ", missing " << st.missing << ", rejected " << st.rejected_total()
+                  << ")\n";
         return 1;
       }
       done = ++next > o.count;
@@ -133,7 +134,8 @@ int Run(Participant& p, const Options& o) {
   const bool pub = o.role == "pub";
   if (o.topic == "transitions") {
     auto make = [](std::uint64_t i) { return SampleTransitionBatch("peer", i, 1000); };
-    return pub ? Pub<proto::TransitionBatch>(p, o, make) : Sub<proto::TransitionBatch>(p, o, make, true);
+    return pub ? Pub<proto::TransitionBatch>(p, o, make)
+               : Sub<proto::TransitionBatch>(p, o, make, true);
   }
   if (o.topic == "weights") {
     auto make = [&](std::uint64_t i) { return SampleActorWeights(i, o.bytes); };

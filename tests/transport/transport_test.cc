@@ -129,13 +129,15 @@ TEST_P(TransportTest, BurstOfTwentyThousandTransitionsLosesNothing) {
   std::atomic<std::uint64_t> received{0};
   std::atomic<std::uint64_t> next_seq{1};
   std::atomic<int> out_of_order{0};
-  Subscriber<proto::TransitionBatch> sub(*b, [&](proto::TransitionBatch&& batch, const SampleMeta&) {
-    if (batch.seq() != next_seq.load()) ++out_of_order;
-    next_seq = batch.seq() + 1;
-    // A slow learner for the first batches, so the writer must feel back-pressure.
-    if (batch.seq() < 40) std::this_thread::sleep_for(2ms);
-    received += batch.count();
-  });
+  Subscriber<proto::TransitionBatch> sub(*b,
+                                         [&](proto::TransitionBatch&& batch, const SampleMeta&) {
+                                           if (batch.seq() != next_seq.load()) ++out_of_order;
+                                           next_seq = batch.seq() + 1;
+                                           // A slow learner for the first batches, so the writer
+                                           // must feel back-pressure.
+                                           if (batch.seq() < 40) std::this_thread::sleep_for(2ms);
+                                           received += batch.count();
+                                         });
   Publisher<proto::TransitionBatch> pub(*a);
   ASSERT_TRUE(pub.WaitForMatched(1, 10s));
   ASSERT_TRUE(sub.WaitForMatched(1, 10s));
@@ -219,7 +221,8 @@ TEST_P(TransportTest, EveryRejectReasonIsCountedAndDropped) {
   ASSERT_TRUE(sub.WaitForMatched(1, 10s));
   const std::string kind(KindOf(Topic::kTransitions));
   auto send = [&](std::uint64_t seq, const std::string& bytes, const std::string& k) {
-    ASSERT_TRUE(raw->Write(seq, k, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}));
+    ASSERT_TRUE(
+        raw->Write(seq, k, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}));
   };
   auto good = SampleTransitionBatch("w", 1, 10);
   auto mutated = [&](auto change) {
@@ -228,15 +231,15 @@ TEST_P(TransportTest, EveryRejectReasonIsCountedAndDropped) {
     return b2.SerializeAsString();
   };
   send(1, good.SerializeAsString(), kind);
-  send(2, std::string(100 * 1024, 'x'), kind);                                     // oversized
-  send(3, std::string("\xff\xff\xff\xff", 4), kind);                               // unparsable
-  send(4, mutated([](auto& m) { m.set_schema_version(2); }), kind);                // schema
-  send(5, mutated([](auto& m) { m.mutable_obs()->RemoveLast(); }), kind);          // shape
-  send(6, mutated([](auto& m) { m.set_reward(0, std::nanf("")); }), kind);         // non-finite
-  send(7, mutated([](auto& m) { m.set_action(0, 1.5f); }), kind);                  // bounds
-  send(7, good.SerializeAsString(), kind);                                         // duplicate
-  send(8, good.SerializeAsString(), std::string(KindOf(Topic::kMetrics)));         // wrong kind
-  send(10, good.SerializeAsString(), kind);                                        // gap of 1
+  send(2, std::string(100 * 1024, 'x'), kind);                              // oversized
+  send(3, std::string("\xff\xff\xff\xff", 4), kind);                        // unparsable
+  send(4, mutated([](auto& m) { m.set_schema_version(2); }), kind);         // schema
+  send(5, mutated([](auto& m) { m.mutable_obs()->RemoveLast(); }), kind);   // shape
+  send(6, mutated([](auto& m) { m.set_reward(0, std::nanf("")); }), kind);  // non-finite
+  send(7, mutated([](auto& m) { m.set_action(0, 1.5f); }), kind);           // bounds
+  send(7, good.SerializeAsString(), kind);                                  // duplicate
+  send(8, good.SerializeAsString(), std::string(KindOf(Topic::kMetrics)));  // wrong kind
+  send(10, good.SerializeAsString(), kind);                                 // gap of 1
   std::vector<proto::TransitionBatch> accepted;
   const auto deadline = std::chrono::steady_clock::now() + 10s;
   RejectStats stats;
@@ -248,10 +251,10 @@ TEST_P(TransportTest, EveryRejectReasonIsCountedAndDropped) {
   }
   EXPECT_EQ(accepted.size(), 2u);
   EXPECT_EQ(stats.accepted, 2u);
-  for (RejectReason r : {RejectReason::kOversized, RejectReason::kUnparsable,
-                         RejectReason::kBadSchemaVersion, RejectReason::kBadShape,
-                         RejectReason::kNonFinite, RejectReason::kOutOfBounds,
-                         RejectReason::kDuplicate, RejectReason::kWrongKind}) {
+  for (RejectReason r :
+       {RejectReason::kOversized, RejectReason::kUnparsable, RejectReason::kBadSchemaVersion,
+        RejectReason::kBadShape, RejectReason::kNonFinite, RejectReason::kOutOfBounds,
+        RejectReason::kDuplicate, RejectReason::kWrongKind}) {
     EXPECT_EQ(stats.rejected_for(r), 1u) << RejectReasonName(r);
   }
   EXPECT_EQ(stats.gaps, 1u);
@@ -286,7 +289,8 @@ TEST_P(TransportTest, BadWeightsShapeAndThrowingCallbackAreContained) {
   w.mutable_actor()->mutable_layers(1)->set_inputs(7);  // breaks layer chaining
   std::string bytes = w.SerializeAsString();
   const std::string kind(KindOf(Topic::kWeights));
-  ASSERT_TRUE(raw->Write(1, kind, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}));
+  ASSERT_TRUE(
+      raw->Write(1, kind, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}));
   // Keep-last 1: the next sample would replace this one if it were not taken yet.
   auto wait_rejected = [&](std::uint64_t n) {
     const auto deadline = std::chrono::steady_clock::now() + 10s;
@@ -296,7 +300,8 @@ TEST_P(TransportTest, BadWeightsShapeAndThrowingCallbackAreContained) {
   };
   wait_rejected(1);
   bytes = SampleActorWeights(2, 10000).SerializeAsString();
-  ASSERT_TRUE(raw->Write(2, kind, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}));
+  ASSERT_TRUE(
+      raw->Write(2, kind, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}));
   wait_rejected(2);
   const RejectStats stats = sub.Stats();
   EXPECT_EQ(stats.rejected_for(RejectReason::kBadShape), 1u);

@@ -139,7 +139,8 @@ TEST(RejectCountersTest, PerSenderSnapshot) {
 }
 
 TEST(LogRejectTest, FloodDoesNotThrow) {
-  for (int i = 0; i < 10000; ++i) LogReject(Topic::kTransitions, "x", RejectReason::kBadShape, "flood");
+  for (int i = 0; i < 10000; ++i)
+    LogReject(Topic::kTransitions, "x", RejectReason::kBadShape, "flood");
 }
 
 }  // namespace

@@ -50,7 +50,8 @@ TEST(FlagsTest, RejectsUnknownFlagsMissingValuesAndBadNumbers) {
 }
 
 TEST(AtomicFileTest, ReplacesContentsAndLeavesNoTemporaryFiles) {
-  const auto dir = std::filesystem::temp_directory_path() / ("softarm_atomic_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("softarm_atomic_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "state.pb").string();
   std::string error;

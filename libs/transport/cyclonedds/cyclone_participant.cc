@@ -45,7 +45,8 @@ class DomainRegistry {
       return;
     }
     const dds_entity_t domain = dds_create_domain(id, config.c_str());
-    if (domain < 0) Fail("cannot create domain " + std::to_string(id) + " (bad configuration?)", domain);
+    if (domain < 0)
+      Fail("cannot create domain " + std::to_string(id) + " (bad configuration?)", domain);
     domains_.emplace(id, Entry{domain, config, 1});
   }
 
@@ -105,8 +106,7 @@ class Qos {
       // What the writer keeps for late joiners (Cyclone's default is keep-last 1):
       // the newest writer_depth samples, never blocking for lack of a reader.
       dds_qset_durability_service(qos_, 0, DDS_HISTORY_KEEP_LAST, q.writer_depth,
-                                  DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
-                                  DDS_LENGTH_UNLIMITED);
+                                  DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
     }
     const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
     dds_qset_data_representation(qos_, 1, &xcdr1);
@@ -122,8 +122,8 @@ class Qos {
 
 dds_entity_t MakeTopic(const Context& ctx, Topic topic) {
   const std::string name = QualifiedTopicName(ctx.settings.run_id, topic);
-  const dds_entity_t t =
-      dds_create_topic(ctx.participant, &softarm_wire_Envelope_desc, name.c_str(), nullptr, nullptr);
+  const dds_entity_t t = dds_create_topic(ctx.participant, &softarm_wire_Envelope_desc,
+                                          name.c_str(), nullptr, nullptr);
   if (t < 0) Fail("cannot create topic " + name, t);
   return t;
 }
@@ -218,7 +218,8 @@ class CycloneReader final : public RawReader {
       void* samples[kChunk] = {};  // null pointers: Cyclone lends its own samples
       dds_sample_info_t infos[kChunk];
       const std::size_t want = std::min(kChunk, max - taken);
-      const dds_return_t n = dds_take(reader_, samples, infos, want, static_cast<std::uint32_t>(want));
+      const dds_return_t n =
+          dds_take(reader_, samples, infos, want, static_cast<std::uint32_t>(want));
       if (n < 0) Fail("take failed", n);
       if (n == 0) break;
       // Returns the loan even when fn throws.
@@ -318,8 +319,8 @@ std::string CycloneConfig(const TransportSettings& settings) {
   const std::string address = settings.loopback_only ? "127.0.0.1" : settings.interface_address;
   if (!address.empty()) {
     const bool numeric = address.find_first_not_of("0123456789.") == std::string::npos;
-    net << "<Interfaces><NetworkInterface " << (numeric ? "address" : "name") << "=\""
-        << address << "\"/></Interfaces>";
+    net << "<Interfaces><NetworkInterface " << (numeric ? "address" : "name") << "=\"" << address
+        << "\"/></Interfaces>";
   }
   const bool multicast = settings.multicast && !settings.loopback_only;
   net << "<AllowMulticast>" << (multicast ? "default" : "false") << "</AllowMulticast>";

@@ -14,11 +14,11 @@ using eprosima::fastrtps::rtps::SerializedPayload_t;
 // XCDR1 size of an Envelope: 4-byte encapsulation header, then (aligned relative to the
 // end of the header) seq (8), kind (4 + chars + NUL, padded to 4), payload (4 + bytes).
 std::size_t SerializedSize(const Envelope& e) {
-  std::size_t size = 8;                     // seq at offset 0
-  size += 4 + e.kind.size() + 1;            // string
-  size = (size + 3) & ~std::size_t{3};      // align the sequence length
-  size += 4 + e.out.size();                 // sequence<octet>
-  return 4 + size;                          // encapsulation header
+  std::size_t size = 8;                 // seq at offset 0
+  size += 4 + e.kind.size() + 1;        // string
+  size = (size + 3) & ~std::size_t{3};  // align the sequence length
+  size += 4 + e.out.size();             // sequence<octet>
+  return 4 + size;                      // encapsulation header
 }
 
 }  // namespace
@@ -48,9 +48,8 @@ bool EnvelopeType::serialize(void* data, SerializedPayload_t* payload) {
     eprosima::fastcdr::FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->max_size);
     eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
                                eprosima::fastcdr::Cdr::DDS_CDR);
-    payload->encapsulation = cdr.endianness() == eprosima::fastcdr::Cdr::BIG_ENDIANNESS
-                                 ? CDR_BE
-                                 : CDR_LE;
+    payload->encapsulation =
+        cdr.endianness() == eprosima::fastcdr::Cdr::BIG_ENDIANNESS ? CDR_BE : CDR_LE;
     cdr.serialize_encapsulation();
     cdr.serialize(e->seq);
     cdr.serialize(e->kind);
@@ -70,9 +69,8 @@ bool EnvelopeType::deserialize(SerializedPayload_t* payload, void* data) {
     eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
                                eprosima::fastcdr::Cdr::DDS_CDR);
     cdr.read_encapsulation();
-    payload->encapsulation = cdr.endianness() == eprosima::fastcdr::Cdr::BIG_ENDIANNESS
-                                 ? CDR_BE
-                                 : CDR_LE;
+    payload->encapsulation =
+        cdr.endianness() == eprosima::fastcdr::Cdr::BIG_ENDIANNESS ? CDR_BE : CDR_LE;
     cdr.deserialize(e->seq);
     cdr.deserialize(e->kind);
     std::uint32_t length = 0;

@@ -12,10 +12,9 @@
 #ifndef SOFTARM_LIBS_TRANSPORT_FASTDDS_ENVELOPE_TYPE_H_
 #define SOFTARM_LIBS_TRANSPORT_FASTDDS_ENVELOPE_TYPE_H_
 
-#include <fastdds/dds/topic/TopicDataType.hpp>
-
 #include <cstddef>
 #include <cstdint>
+#include <fastdds/dds/topic/TopicDataType.hpp>
 #include <memory>
 #include <span>
 #include <string>

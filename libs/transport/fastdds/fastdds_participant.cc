@@ -1,5 +1,10 @@
 #include "libs/transport/fastdds/fastdds_participant.h"
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <condition_variable>
+#include <cstdio>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -10,11 +15,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
-
-#include <condition_variable>
-#include <cstdio>
 #include <map>
 #include <mutex>
 #include <set>
@@ -48,14 +48,14 @@ void LoadProfiles(const std::string& file) {
   std::lock_guard lock(mu);
   if (loaded.count(file)) return;
   auto* factory = dds::DomainParticipantFactory::get_instance();
-  const ReturnCode rc =
-      file.empty()
-          ? factory->load_XML_profiles_string(kEmbeddedFastDdsConfig.data(),
-                                              kEmbeddedFastDdsConfig.size())
-          : factory->load_XML_profiles_file(file);
+  const ReturnCode rc = file.empty()
+                            ? factory->load_XML_profiles_string(kEmbeddedFastDdsConfig.data(),
+                                                                kEmbeddedFastDdsConfig.size())
+                            : factory->load_XML_profiles_file(file);
   if (rc != ReturnCode::RETCODE_OK) {
-    throw TransportError("fastdds: cannot load XML profiles from " +
-                         (file.empty() ? std::string("the embedded deploy/dds/fastdds.xml") : file));
+    throw TransportError(
+        "fastdds: cannot load XML profiles from " +
+        (file.empty() ? std::string("the embedded deploy/dds/fastdds.xml") : file));
   }
   loaded.insert(file);
 }
@@ -74,12 +74,14 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
   dds::DomainParticipantQos qos;
   if (dds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(
           kParticipantProfile, qos) != ReturnCode::RETCODE_OK) {
-    throw TransportError(std::string("fastdds: no participant profile '") + kParticipantProfile + "'");
+    throw TransportError(std::string("fastdds: no participant profile '") + kParticipantProfile +
+                         "'");
   }
   const std::string address = settings.loopback_only ? "127.0.0.1" : settings.interface_address;
   bool have_udp = false;
   for (auto& transport : qos.transport().user_transports) {
-    auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(transport);
+    auto udp =
+        std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(transport);
     if (!udp) continue;
     // A copy: the profile's descriptor is shared by every participant of the process.
     auto copy = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(*udp);
@@ -88,15 +90,17 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
     have_udp = true;
   }
   if (!have_udp || qos.transport().use_builtin_transports) {
-    throw TransportError("fastdds: the profile must use only a UDPv4 transport "
-                         "(useBuiltinTransports false), or shared memory breaks interop");
+    throw TransportError(
+        "fastdds: the profile must use only a UDPv4 transport "
+        "(useBuiltinTransports false), or shared memory breaks interop");
   }
   auto& builtin = qos.wire_protocol().builtin;
   if (settings.loopback_only) {
     builtin.initialPeersList.clear();
     builtin.initialPeersList.push_back(Udpv4Locator("127.0.0.1"));
   } else {
-    for (const std::string& peer : settings.peers) builtin.initialPeersList.push_back(Udpv4Locator(peer));
+    for (const std::string& peer : settings.peers)
+      builtin.initialPeersList.push_back(Udpv4Locator(peer));
   }
   if (!settings.multicast || settings.loopback_only) {
     // Unicast-only discovery: announce on a unicast metatraffic locator and listen on
@@ -176,8 +180,8 @@ void ApplyCommon(const TopicQos& q, std::int32_t depth, dds::ReliabilityQosPolic
   durability.kind = q.durability == Durability::kTransientLocal
                         ? dds::TRANSIENT_LOCAL_DURABILITY_QOS
                         : dds::VOLATILE_DURABILITY_QOS;
-  history.kind = q.history == History::kKeepAll ? dds::KEEP_ALL_HISTORY_QOS
-                                                : dds::KEEP_LAST_HISTORY_QOS;
+  history.kind =
+      q.history == History::kKeepAll ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   history.depth = depth;
   // Keyless topic: one instance. With keep-all these limits are what makes a full
   // reader push back on the writer.
@@ -186,8 +190,7 @@ void ApplyCommon(const TopicQos& q, std::int32_t depth, dds::ReliabilityQosPolic
   limits.max_samples_per_instance = depth;
   limits.allocated_samples = std::min<std::int32_t>(depth, 16);
   // Payloads range from 100 B to several MB: start small and grow per sample.
-  endpoint.history_memory_policy =
-      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  endpoint.history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
   data_sharing.off();
 }
 
@@ -224,8 +227,7 @@ class FastWriter final : public RawWriter {
     // back-pressure; a refused write adds nothing to the history, so no gap appears.
     const auto deadline = std::chrono::steady_clock::now() + max_blocking_;
     while (true) {
-      const ReturnCode rc =
-          writer_->write(&e, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+      const ReturnCode rc = writer_->write(&e, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
       if (rc == ReturnCode::RETCODE_OK) return true;
       if (rc != ReturnCode::RETCODE_TIMEOUT && rc != ReturnCode::RETCODE_OUT_OF_RESOURCES) {
         throw TransportError("fastdds: write failed (code " + std::to_string(rc()) + ")");
@@ -281,9 +283,9 @@ class FastReader final : public RawReader, private dds::DataReaderListener {
       // The GUID prefix + entity id of the remote writer, as an opaque id.
       const auto& v = info.publication_handle.value;
       std::snprintf(sender, sizeof sender,
-                    "f%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x", v[0],
-                    v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12],
-                    v[13], v[14], v[15]);
+                    "f%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x%02x", v[0], v[1],
+                    v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12], v[13],
+                    v[14], v[15]);
       RawSample s;
       s.sender = sender;
       s.seq = sample_.seq;
