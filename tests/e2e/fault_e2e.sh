@@ -27,7 +27,7 @@ fail() {
   for f in "$logs"/*.log; do echo "--- $f"; tail -n 15 "$f"; done
   exit 1
 }
-snapshot() { "$bin/softarm" watch --once --json 2 "${common[@]}" 2>/dev/null || true; }
+snapshot() { "$bin/softarm" watch --once --json 3 "${common[@]}" 2>/dev/null || true; }
 counter() {  # counter SNAPSHOT SOURCE NAME
   sed -n "s/.*\"source\":\"$2\"[^}]*\"counters\":{[^}]*\"$3\":\([0-9]*\).*/\1/p" <<<"$1"
 }
@@ -69,9 +69,12 @@ wait_for 60 "both workers acting with learned weights" worker_back
 echo "ok: worker killed, restarted, acting with current weights"
 
 # 2. SIGKILL the learner: it resumes from its newest checkpoint.
-snap=$(snapshot)
-before=$(counter "$snap" learner updates)
-[[ -n "$before" ]] || fail "no learner metrics"
+learner_seen() {
+  snap=$(snapshot)
+  before=$(counter "$snap" learner updates)
+  [[ -n "$before" ]]
+}
+wait_for 30 "learner metrics" learner_seen  # best effort at 1 Hz: a snapshot may miss it
 steps_before=$(sed -n 's/.*"env_steps":\([0-9]*\),"processes".*/\1/p' <<<"$snap")
 kill -KILL "$(pid_of softarm-learner)"
 wait_for 60 "the learner restart" grep -q 'learner restarted' "$work/train.out"

@@ -34,11 +34,12 @@ fail() {
 train_pid=$!
 
 deadline=$((SECONDS + ${E2E_TIMEOUT_S:-900}))
-best_success=0 steps=0
+best_success=0 steps=0 seen=""
 while :; do
   kill -0 "$train_pid" 2>/dev/null || fail "softarm train exited early"
   ((SECONDS < deadline)) || fail "no learning within the safety limit (steps $steps, best success $best_success)"
-  snap=$("$bin/softarm" watch --once --json 2 "${common[@]}" 2>/dev/null || true)
+  snap=$("$bin/softarm" watch --once --json 3 "${common[@]}" 2>/dev/null || true)
+  seen+=$snap  # metrics are best effort at 1 Hz: one snapshot may miss a process
   steps=$(sed -n 's/.*"env_steps":\([0-9]*\),"processes".*/\1/p' <<<"$snap")
   best=$(sed -n 's/.*"best":\({[^}]*}\).*/\1/p' <<<"$snap")
   best_success=$(sed -n 's/.*"position_success_rate":\([0-9.e+-]*\).*/\1/p' <<<"$best")
@@ -50,9 +51,9 @@ while :; do
   sleep 3
 done
 
-# watch shows every process of the run.
+# watch showed every process of the run (over the snapshots taken).
 for who in learner evaluator worker-0 worker-1; do
-  grep -q "\"source\":\"$who\"" <<<"$snap" || fail "watch does not show $who"
+  grep -q "\"source\":\"$who\"" <<<"$seen" || fail "watch never showed $who"
 done
 
 # pull the best policy from the live evaluator.
