@@ -27,6 +27,13 @@ bool WaitForStop(std::chrono::milliseconds timeout);
 
 std::int64_t NowNs();
 
+// `now` plus a period given in seconds (the metrics.period_s of every service loop).
+inline std::chrono::steady_clock::time_point After(std::chrono::steady_clock::time_point now,
+                                                   double seconds) {
+  return now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                   std::chrono::duration<double>(seconds));
+}
+
 // Accumulates one Metrics snapshot.
 class MetricsBuilder {
  public:

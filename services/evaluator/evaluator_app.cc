@@ -208,8 +208,7 @@ int EvaluatorApp::Run() {
           .Gauge("uptime_s", "s", std::chrono::duration<double>(now - started).count())
           .Gauge("healthy", "bool", 1.0);
       metrics_pub.Publish(mb.Take());
-      next_metrics = now + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(config_.metrics_period_s));
+      next_metrics = After(now, config_.metrics_period_s);
     }
   }
   reports.WaitForAcknowledgments(std::chrono::milliseconds(1000));

@@ -128,7 +128,6 @@ int LearnerApp::Run() {
   transport::Publisher<proto::Metrics> metrics_pub(*participant);
   WeightsBroadcaster broadcaster(*participant);
 
-  std::uint64_t env_steps_seen = 0;  // transitions received (env steps incl. relabels)
   auto offer = [&] {
     proto::ActorWeights w;
     w.set_schema_version(transport::kSchemaVersion);
@@ -198,7 +197,6 @@ int LearnerApp::Run() {
         const std::int64_t n = learner.replay().total_added() - before;
         limiter.Inserted(n);
         window_inserts += n;
-        env_steps_seen += static_cast<std::uint64_t>(n);
         const double current = static_cast<double>(learner.stats().updates) + 1;
         lag_sum += std::max(0.0, current - static_cast<double>(b.policy_version()));
         ++lag_count;
@@ -261,8 +259,7 @@ int LearnerApp::Run() {
       window_updates = window_inserts = 0;
       lag_sum = 0;
       lag_count = 0;
-      next_metrics = now + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(config_.metrics_period_s));
+      next_metrics = After(now, config_.metrics_period_s);
     }
     if (!worked) {
       // Nothing to insert and nothing to sample: wait for data (or a signal) briefly.

@@ -133,8 +133,7 @@ int WorkerApp::Run() {
       window_steps = 0;
       window_episodes = 0;
       return_sum = final_dist_sum = 0;
-      next_metrics = now + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(config_.metrics_period_s));
+      next_metrics = After(now, config_.metrics_period_s);
     }
   };
 
