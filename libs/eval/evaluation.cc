@@ -24,26 +24,67 @@ struct Run {
   std::vector<std::vector<StepTrace>> traces;
 };
 
-// Steps `num_tasks` envs together; target_at(task, step) gives each step's target.
-Run RunBatch(const env::EnvSettings& settings, int num_tasks, int steps,
+// Steps `num_tasks` envs together; target_at(task, step) gives each step's target. With a
+// plant arm a second batch receives the same actions and is the one measured.
+Run RunBatch(const env::EnvSettings& settings, const EvalSettings& eval, int num_tasks, int steps,
              const std::function<Eigen::Vector3d(int, int)>& target_at,
-             const Controller& controller, bool keep_traces) {
-  env::BatchedReachEnv batch(EvalEnvSettings(settings, steps), num_tasks, 1);
-  for (int t = 0; t < num_tasks; ++t) batch.Reset(t, target_at(t, 0));
+             const Controller& controller) {
+  const env::EnvSettings model_settings = EvalEnvSettings(settings, steps);
+  env::BatchedReachEnv model(model_settings, num_tasks, 1);
+  std::unique_ptr<env::BatchedReachEnv> plant;
+  if (eval.plant_arm) {
+    env::EnvSettings plant_settings = model_settings;
+    plant_settings.arm = *eval.plant_arm;
+    // The plant's own random resets are never used; keep its settings valid.
+    auto& region = plant_settings.task_region;
+    region.min_length_mm = std::clamp(region.min_length_mm, plant_settings.arm.min_length_mm,
+                                      plant_settings.arm.max_length_mm);
+    region.max_length_mm =
+        std::clamp(region.max_length_mm, region.min_length_mm, plant_settings.arm.max_length_mm);
+    plant = std::make_unique<env::BatchedReachEnv>(plant_settings, num_tasks, 1);
+  }
+  const env::BatchedReachEnv& measured = plant ? *plant : model;
+  const env::BatchedReachEnv& observed = plant && eval.plant_feedback ? *plant : model;
+  for (int t = 0; t < num_tasks; ++t) {
+    model.Reset(t, target_at(t, 0));
+    if (plant) plant->Reset(t, target_at(t, 0));
+  }
   Run run;
   run.errors.assign(num_tasks, std::vector<double>(steps));
   run.traces.resize(num_tasks);
   std::vector<float> actions(static_cast<size_t>(num_tasks) * env::kActionDim);
+  std::vector<float> plant_actions(actions.size());
   for (int step = 0; step < steps; ++step) {
-    controller(batch, actions);
-    batch.Step(actions);
-    for (int t = 0; t < num_tasks; ++t) {
-      run.errors[t][step] = batch.distances()[t];
-      if (keep_traces) {
-        run.traces[t].push_back(
-            {batch.lengths(t), batch.tip(t), batch.target(t), batch.distances()[t]});
+    controller(observed, actions);
+    model.Step(actions);
+    if (plant && eval.plant_feedback) {
+      plant->Step(actions);
+    } else if (plant) {
+      // Open loop the schedule is the model's chamber lengths, commanded as lengths: the
+      // plant reaches each one unless its own bounds stop it. Clamping is 1-Lipschitz, so
+      // the increment that gets there is never larger than the model's own.
+      const arm::ArmParams& p = *eval.plant_arm;
+      for (int t = 0; t < num_tasks; ++t) {
+        const arm::Lengths want =
+            model.lengths(t).cwiseMax(p.min_length_mm).cwiseMin(p.max_length_mm);
+        const arm::Lengths delta = (want - plant->lengths(t)) / settings.max_increment_mm;
+        for (int k = 0; k < env::kActionDim; ++k) {
+          plant_actions[static_cast<size_t>(t) * env::kActionDim + k] =
+              static_cast<float>(delta[k]);
+        }
       }
-      if (step + 1 < steps) batch.SetTarget(t, target_at(t, step + 1));
+      plant->Step(plant_actions);
+    }
+    for (int t = 0; t < num_tasks; ++t) {
+      run.errors[t][step] = measured.distances()[t];
+      if (eval.keep_traces) {
+        run.traces[t].push_back(
+            {measured.lengths(t), measured.tip(t), measured.target(t), measured.distances()[t]});
+      }
+      if (step + 1 < steps) {
+        model.SetTarget(t, target_at(t, step + 1));
+        if (plant) plant->SetTarget(t, target_at(t, step + 1));
+      }
     }
   }
   return run;
@@ -113,8 +154,8 @@ EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& se
   EvalReport report;
   {
     Run run = RunBatch(
-        env_settings, static_cast<int>(positions.size()), settings.position_steps,
-        [&](int t, int) { return positions[t].target; }, controller, settings.keep_traces);
+        env_settings, settings, static_cast<int>(positions.size()), settings.position_steps,
+        [&](int t, int) { return positions[t].target; }, controller);
     for (size_t t = 0; t < positions.size(); ++t) {
       TaskResult r =
           PositionResult(positions[t].name, run.errors[t], settings.steady_state_window, threshold);
@@ -130,9 +171,8 @@ EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& se
   for (const auto& t : trajectories) longest = std::max(longest, t.num_steps());
   {
     Run run = RunBatch(
-        env_settings, static_cast<int>(trajectories.size()), longest,
-        [&](int t, int step) { return trajectories[t].TargetAt(step); }, controller,
-        settings.keep_traces);
+        env_settings, settings, static_cast<int>(trajectories.size()), longest,
+        [&](int t, int step) { return trajectories[t].TargetAt(step); }, controller);
     for (size_t t = 0; t < trajectories.size(); ++t) {
       // Each trajectory is scored over its own length only.
       run.errors[t].resize(trajectories[t].num_steps());
@@ -184,8 +224,8 @@ EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& se
 TaskResult RunTrajectory(const env::EnvSettings& env_settings, const env::Trajectory& trajectory,
                          const Controller& controller) {
   Run run = RunBatch(
-      env_settings, 1, trajectory.num_steps(),
-      [&](int, int step) { return trajectory.TargetAt(step); }, controller, true);
+      env_settings, EvalSettings(), 1, trajectory.num_steps(),
+      [&](int, int step) { return trajectory.TargetAt(step); }, controller);
   TaskResult r = TrackingResult(trajectory, run.errors[0]);
   r.trace = std::move(run.traces[0]);
   return r;
@@ -194,11 +234,27 @@ TaskResult RunTrajectory(const env::EnvSettings& env_settings, const env::Trajec
 TaskResult RunPosition(const env::EnvSettings& env_settings, const env::PositionTask& task,
                        int steps, int steady_state_window, const Controller& controller) {
   Run run = RunBatch(
-      env_settings, 1, steps, [&](int, int) { return task.target; }, controller, true);
+      env_settings, EvalSettings(), 1, steps, [&](int, int) { return task.target; }, controller);
   TaskResult r = PositionResult(task.name, run.errors[0], steady_state_window,
                                 env_settings.reward.success_threshold_mm);
   r.trace = std::move(run.traces[0]);
   return r;
+}
+
+double PeakChamberRate(const arm::PccModel& model, const env::Trajectory& trajectory,
+                       const arm::Lengths& start) {
+  arm::Lengths previous = start;
+  double peak = 0;
+  for (int step = 0; step < trajectory.num_steps(); ++step) {
+    const arm::IkResult ik = arm::SolveIk(model, trajectory.TargetAt(step), previous);
+    if (!ik.reached) return std::numeric_limits<double>::infinity();
+    // The settle period is where the arm gets to the start point; its moves do not count.
+    if (step > 0 && step >= trajectory.settle_steps()) {
+      peak = std::max(peak, (ik.lengths - previous).cwiseAbs().maxCoeff());
+    }
+    previous = ik.lengths;
+  }
+  return peak;
 }
 
 Controller IkBaselineController(const arm::PccModel& model, double max_increment_mm) {

@@ -15,6 +15,14 @@
 // mean error. It ranks success first (one task in 20 is worth 5 points) and then
 // precision of holding and tracking.
 //
+// Model mismatch. With EvalSettings::plant_arm the tasks are still drawn on, and the
+// controller still built for, the training arm, but a second arm with the plant's
+// parameters is driven too, and errors, success and traces are measured on that arm.
+// Open loop (plant_feedback = false), the controller steps on the training model, as a
+// schedule computed offline would, and the plant is commanded that schedule's chamber
+// lengths (clamped to its own bounds); closed loop, the controller observes the plant
+// (tip feedback from a sensor) and its increments drive it.
+//
 // Contract: deterministic for a deterministic controller; single-threaded; allocates its
 // traces. The controller is called once per step for a whole batch of environments.
 #ifndef SOFTARM_LIBS_EVAL_EVALUATION_H_
@@ -23,6 +31,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -53,6 +62,10 @@ struct EvalSettings {
   bool include_curves = true;
   // Keep per-step traces (for plots and `play`); off saves memory in the evaluator.
   bool keep_traces = true;
+  // The arm the actions act on, when it differs from the training arm (see above).
+  std::optional<arm::ArmParams> plant_arm;
+  // With plant_arm: the controller observes the plant (true) or the training model (false).
+  bool plant_feedback = false;
 };
 
 struct StepTrace {
@@ -89,6 +102,16 @@ struct EvalReport {
   bool meets_paper_bars = false;
 };
 
+// The goal past the paper's bars: every position task held, each with steady-state error
+// <= kPrecisionSteadyStateMm, and every tracking error <= kPrecisionTrackingMm.
+inline constexpr double kPrecisionSteadyStateMm = 1.0;
+inline constexpr double kPrecisionTrackingMm = 2.0;
+inline bool MeetsPrecisionGoal(double position_success_rate, double steady_state_max_mm,
+                               double tracking_max_mm) {
+  return position_success_rate >= 1.0 && steady_state_max_mm <= kPrecisionSteadyStateMm &&
+         tracking_max_mm <= kPrecisionTrackingMm;
+}
+
 EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& settings,
                     const Controller& controller);
 
@@ -97,6 +120,14 @@ TaskResult RunTrajectory(const env::EnvSettings& env_settings, const env::Trajec
                          const Controller& controller);
 TaskResult RunPosition(const env::EnvSettings& env_settings, const env::PositionTask& task,
                        int steps, int steady_state_window, const Controller& controller);
+
+// The fastest any chamber must move along `trajectory` (after its settle period) for the
+// tip to follow it exactly: IK is solved at every point, warm-started from the previous
+// solution (from `start` at the first point), and the largest per-step length change is
+// returned, mm per step. Compare with EnvSettings::max_increment_mm, the arm's limit.
+// Returns +infinity when a point is unreachable.
+double PeakChamberRate(const arm::PccModel& model, const env::Trajectory& trajectory,
+                       const arm::Lengths& start);
 
 // The damped-least-squares IK baseline as a Controller (each step: IK from the current
 // lengths to the current target, increments clipped to one action).

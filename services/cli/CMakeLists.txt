@@ -15,6 +15,8 @@ add_executable(softarm
   supervisor.cc
   play_command.cc
   plot_eval_command.cc
+  eval_tables.cc
+  report_command.cc
 )
 target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval
                       softarm::service_common)

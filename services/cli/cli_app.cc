@@ -20,6 +20,8 @@ CliApp::CliApp() {
       {"play", "run a policy on the arm model: chamber-length schedule as CSV", RunPlayCommand},
       {"plot-eval", "evaluate a policy file: paper figures (SVG) and summary tables",
        RunPlotEvalCommand},
+      {"report", "compare finished runs: the reproduction tables and figures (docs/)",
+       RunReportCommand},
   };
   bench_commands_ = {
       {"env", "batched environment steps per second on one core", RunBenchEnvCommand},

@@ -24,6 +24,7 @@ int RunBenchUpdateCommand(std::span<const std::string> args);
 int RunBenchTransportCommand(std::span<const std::string> args);
 int RunPlayCommand(std::span<const std::string> args);
 int RunPlotEvalCommand(std::span<const std::string> args);
+int RunReportCommand(std::span<const std::string> args);
 
 }  // namespace softarm::cli
 

@@ -23,119 +23,10 @@
 #include "libs/util/atomic_file.h"
 #include "libs/util/flags.h"
 #include "services/cli/commands.h"
+#include "services/cli/eval_tables.h"
 
 namespace softarm::cli {
 namespace {
-
-constexpr const char* kHeldOutPrefix = "heldout_";
-
-// Aggregates over the held-out position tasks only (the paper's two targets are shown
-// per task) and over all tracking tasks.
-struct Summary {
-  int heldout_count = 0;
-  double success_rate = 0;
-  double steady_mean_mm = 0;
-  double steady_p95_mm = 0;
-  double steady_max_mm = 0;
-  double tracking_mean_mm = 0;
-  double tracking_max_mm = 0;
-  double mean_steps_to_reach = 0;  // over the reached tasks; NaN when none was reached
-  int reached = 0;
-};
-
-// Linear interpolation between order statistics, as the evaluation suite computes it.
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (v[hi] - v[lo]) * (pos - static_cast<double>(lo));
-}
-
-Summary Summarize(const eval::EvalReport& report) {
-  Summary s;
-  std::vector<double> steady;
-  int successes = 0, tracking = 0;
-  double reach_sum = 0, tracking_sum = 0;
-  for (const eval::TaskResult& r : report.tasks) {
-    if (r.tracking) {
-      ++tracking;
-      tracking_sum += r.mean_error_mm;
-      s.tracking_max_mm = std::max(s.tracking_max_mm, r.max_error_mm);
-    } else if (r.name.rfind(kHeldOutPrefix, 0) == 0) {
-      ++s.heldout_count;
-      successes += r.success;
-      steady.push_back(r.steady_state_error_mm);
-      if (r.steps_to_reach > 0) {
-        ++s.reached;
-        reach_sum += r.steps_to_reach;
-      }
-    }
-  }
-  if (s.heldout_count > 0) {
-    s.success_rate = static_cast<double>(successes) / s.heldout_count;
-    double sum = 0;
-    for (double v : steady) sum += v;
-    s.steady_mean_mm = sum / s.heldout_count;
-    s.steady_p95_mm = Percentile(steady, 0.95);
-    s.steady_max_mm = *std::max_element(steady.begin(), steady.end());
-  }
-  s.tracking_mean_mm = tracking > 0 ? tracking_sum / tracking : 0;
-  s.mean_steps_to_reach = s.reached > 0 ? reach_sum / s.reached : std::nan("");
-  return s;
-}
-
-std::string Fixed(double v, int decimals = 2) {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
-}
-
-std::string Percent(double rate) { return Fixed(100.0 * rate, 1) + "%"; }
-
-const eval::TaskResult* FindTask(const eval::EvalReport& report, const std::string& name) {
-  for (const eval::TaskResult& r : report.tasks) {
-    if (r.name == name) return &r;
-  }
-  return nullptr;
-}
-
-// Quotes an argument for a POSIX shell only when it needs it, so the common command
-// reads as typed.
-std::string ShellQuote(const std::string& arg) {
-  const bool safe = !arg.empty() && arg.find_first_not_of(
-                                        "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                        "0123456789_./=:,+-@%") == std::string::npos;
-  if (safe) return arg;
-  std::string out = "'";
-  for (char c : arg) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string CommandLine(std::span<const std::string> args) {
-  std::string out = "softarm plot-eval";
-  for (const std::string& a : args) {
-    // Two appends, not " " + x: GCC 12 reports a false -Wrestrict on the latter.
-    out += ' ';
-    out += ShellQuote(a);
-  }
-  return out;
-}
-
-std::string SummaryHeader() {
-  return "| controller | held-out success | steady-state mean (mm) | steady-state p95 (mm) | "
-         "steady-state max (mm) | tracking mean (mm) | tracking max (mm) | steps to reach "
-         "(mean) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
-}
-
-std::string SummaryRow(const std::string& name, const Summary& s) {
-  return "| " + name + " | " + Percent(s.success_rate) + " | " + Fixed(s.steady_mean_mm) + " | " +
-         Fixed(s.steady_p95_mm) + " | " + Fixed(s.steady_max_mm) + " | " +
-         Fixed(s.tracking_mean_mm) + " | " + Fixed(s.tracking_max_mm) + " | " +
-         Fixed(s.mean_steps_to_reach, 1) + " |\n";
-}
 
 // "| success | steps to reach | steady-state | final" cells of a position task.
 std::string PositionCells(const eval::TaskResult* r) {
@@ -152,137 +43,6 @@ std::string TrackingCells(const eval::TaskResult* r) {
          Fixed(r->final_error_mm);
 }
 
-std::string ArmText(const arm::ArmParams& a) {
-  return "chamber radius " + Fixed(a.chamber_radius_mm) + " mm, lengths [" +
-         Fixed(a.min_length_mm) + ", " + Fixed(a.max_length_mm) + "] mm, connector " +
-         Fixed(a.connector_mm) + " mm, start length " + Fixed(a.initial_length_mm) + " mm";
-}
-
-std::string ProtocolText(const eval::EvalSettings& es, const env::EnvSettings& env) {
-  return "Protocol (libs/eval/evaluation.h): the arm starts straight; each position task runs " +
-         std::to_string(es.position_steps) +
-         " steps without exploration noise and succeeds when the tip came within " +
-         Fixed(env.reward.success_threshold_mm, 1) +
-         " mm and stayed there on average over the "
-         "final " +
-         std::to_string(es.steady_state_window) +
-         " steps (the steady-state error is that mean). Tracking targets move at " +
-         Fixed(es.tracking_speed_mm_per_step) + " mm/step after " +
-         std::to_string(es.settle_steps) +
-         " settle steps; tracking errors are taken after the settle period. Held-out targets: " +
-         std::to_string(es.heldout_count) + " reachable targets drawn with seed " +
-         std::to_string(es.heldout_seed) + ", never the training stream.\n";
-}
-
-bool WriteTraceFigure(const std::filesystem::path& path, const std::string& title,
-                      const eval::TaskResult* policy, const eval::TaskResult* baseline,
-                      double threshold_mm, int settle_steps, std::vector<std::string>* written) {
-  if (policy == nullptr) return true;
-  std::vector<plot::LabeledResult> runs = {{"policy", policy}};
-  if (baseline != nullptr) runs.push_back({"IK baseline", baseline});
-  plot::TraceFigureSettings fs;
-  fs.title = title;
-  fs.threshold_mm = threshold_mm;
-  fs.settle_steps = settle_steps;
-  std::string error;
-  if (!plot::WriteSvg(path.string(), plot::TraceFigure(runs, fs), &error)) {
-    std::cerr << "softarm plot-eval: " << error << "\n";
-    return false;
-  }
-  written->push_back(path.filename().string());
-  return true;
-}
-
-// One arm that differs from the training model in one parameter.
-struct Variant {
-  std::string parameter;  // ArmParams field name
-  double factor;
-  std::function<double&(arm::ArmParams&)> field;
-};
-
-std::vector<Variant> RobustnessVariants() {
-  std::vector<Variant> out;
-  const std::vector<std::pair<std::string, std::function<double&(arm::ArmParams&)>>> fields = {
-      {"chamber_radius_mm", [](arm::ArmParams& a) -> double& { return a.chamber_radius_mm; }},
-      {"connector_mm", [](arm::ArmParams& a) -> double& { return a.connector_mm; }},
-      {"min_length_mm", [](arm::ArmParams& a) -> double& { return a.min_length_mm; }},
-      {"max_length_mm", [](arm::ArmParams& a) -> double& { return a.max_length_mm; }},
-  };
-  for (const auto& [name, field] : fields) {
-    for (double factor : {0.90, 0.95, 1.05, 1.10}) out.push_back({name, factor, field});
-  }
-  return out;
-}
-
-// Writes DIR/robustness.md: the policy (observations still scaled as in training) and the
-// IK baseline on arms that differ from the model both were built for.
-bool WriteRobustness(const std::filesystem::path& dir, const agent::LoadedPolicy& loaded,
-                     const eval::EvalSettings& es, const std::string& command) {
-  eval::EvalSettings quiet = es;
-  quiet.keep_traces = false;
-  const arm::PccModel training_model(loaded.env.arm);
-  std::string md = "# Robustness to model mismatch\n\nGenerated by `" + command + "`.\n\n";
-  md +=
-      "Each row evaluates the policy on an arm whose parameter differs from the training "
-      "model (" +
-      ArmText(loaded.env.arm) +
-      ") by the given factor, one parameter at a "
-      "time. The policy still sees observations computed with the training scaling "
-      "(error scale " +
-      Fixed(loaded.env.observation.error_scale, 4) +
-      " /mm) and moves "
-      "chambers by the training increment (" +
-      Fixed(loaded.env.max_increment_mm) +
-      " mm per unit); it reads the tip error, so it closes the loop on the true arm. "
-      "The IK baseline (training model) plans with the model it was given, as any "
-      "model-based controller would; the IK baseline (true model) is told the changed "
-      "arm and shows what is achievable. Held-out targets are drawn on each changed arm, "
-      "so every one is reachable; the paper's fixed trajectories may leave a shrunken "
-      "workspace (visible in the oracle's tracking error). The task region is clipped "
-      "to changed length bounds.\n\n";
-  md +=
-      "| parameter | factor | value | policy success | policy steady-state mean (mm) | "
-      "policy tracking mean (mm) | policy tracking max (mm) | IK (training model) success | "
-      "IK (training model) tracking mean (mm) | IK (true model) success | IK (true model) "
-      "tracking mean (mm) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  std::vector<Variant> variants = RobustnessVariants();
-  variants.insert(variants.begin(), Variant{"(training model)", 1.0, {}});
-  for (const Variant& v : variants) {
-    env::EnvSettings e = loaded.env;
-    std::string value = "-";
-    if (v.field) {
-      v.field(e.arm) *= v.factor;
-      value = Fixed(v.field(e.arm));
-      e.task_region.min_length_mm = std::max(e.task_region.min_length_mm, e.arm.min_length_mm);
-      e.task_region.max_length_mm = std::min(e.task_region.max_length_mm, e.arm.max_length_mm);
-    }
-    const std::string prefix = "| " + v.parameter + " | " + Fixed(v.factor) + " | " + value + " | ";
-    if (auto invalid = e.Validate()) {
-      md += prefix + "invalid arm: " + *invalid + " | | | | | | | |\n";
-      continue;
-    }
-    std::cerr << "softarm plot-eval: robustness " << v.parameter << " x" << Fixed(v.factor) << "\n";
-    const Summary policy =
-        Summarize(eval::Evaluate(e, quiet, agent::PolicyController(loaded.actor)));
-    const Summary ik_training = Summarize(
-        eval::Evaluate(e, quiet, eval::IkBaselineController(training_model, e.max_increment_mm)));
-    const Summary ik_true = Summarize(eval::Evaluate(
-        e, quiet, eval::IkBaselineController(arm::PccModel(e.arm), e.max_increment_mm)));
-    md += prefix + Percent(policy.success_rate) + " | " + Fixed(policy.steady_mean_mm) + " | " +
-          Fixed(policy.tracking_mean_mm) + " | " + Fixed(policy.tracking_max_mm) + " | " +
-          Percent(ik_training.success_rate) + " | " + Fixed(ik_training.tracking_mean_mm) + " | " +
-          Percent(ik_true.success_rate) + " | " + Fixed(ik_true.tracking_mean_mm) + " |\n";
-  }
-  md += "\nSuccess is over the " + std::to_string(es.heldout_count) +
-        " held-out targets; tracking over the paper's two lines, the circle and the helix.\n";
-  std::string error;
-  if (!util::WriteFileAtomically((dir / "robustness.md").string(), md, &error)) {
-    std::cerr << "softarm plot-eval: " << error << "\n";
-    return false;
-  }
-  return true;
-}
-
 constexpr const char* kHelp =
     "usage: softarm plot-eval --policy FILE --out-dir DIR [--robustness]\n\n"
     "Evaluates a policy file with the evaluation suite (the paper's two targets, the\n"
@@ -292,7 +52,8 @@ constexpr const char* kHelp =
     "  tracking_<name>.svg   the same plus error over time for each trajectory (Fig. 3)\n"
     "  summary.md            held-out and tracking table for the policy and the baseline\n"
     "  robustness.md         with --robustness: the same policy on arms whose chamber\n"
-    "                        radius, connector or length bounds differ by +-5% and +-10%\n\n"
+    "                        radius, connector or length bounds differ by +-5% and +-10%,\n"
+    "                        open loop and closed loop, next to the IK baseline\n\n"
     "Exit codes: 0 ok, 1 unreadable policy file or unwritable output, 2 usage error.\n\n"
     "flags:\n";
 
@@ -340,7 +101,7 @@ int RunPlotEvalCommand(std::span<const std::string> args) {
               << (ec ? ec.message() : "not a folder") << "\n";
     return kExitFailure;
   }
-  const std::string command = CommandLine(args);
+  const std::string command = CommandLine("plot-eval", args);
 
   const env::EnvSettings& env_settings = loaded->env;
   const eval::EvalSettings es;
@@ -357,21 +118,23 @@ int RunPlotEvalCommand(std::span<const std::string> args) {
     std::snprintf(title, sizeof(title), "Position task %s: target (%g, %g, %g) mm",
                   task.name.c_str(), task.target.x(), task.target.y(), task.target.z());
     if (!WriteTraceFigure(dir / ("position_" + task.name + ".svg"), title,
-                          FindTask(policy, task.name), FindTask(baseline, task.name), threshold, 0,
-                          &figures)) {
+                          {{"policy", FindTask(policy, task.name)},
+                           {"IK baseline", FindTask(baseline, task.name)}},
+                          threshold, 0, &figures)) {
       return kExitFailure;
     }
   }
   for (const eval::TaskResult& r : policy.tasks) {
     if (!r.tracking) continue;
-    if (!WriteTraceFigure(dir / ("tracking_" + r.name + ".svg"), "Tracking " + r.name, &r,
-                          FindTask(baseline, r.name), threshold, es.settle_steps, &figures)) {
+    if (!WriteTraceFigure(dir / ("tracking_" + r.name + ".svg"), "Tracking " + r.name,
+                          {{"policy", &r}, {"IK baseline", FindTask(baseline, r.name)}}, threshold,
+                          es.settle_steps, &figures)) {
       return kExitFailure;
     }
   }
 
-  const Summary ps = Summarize(policy);
-  const Summary bs = Summarize(baseline);
+  const HeldOutSummary ps = Summarize(policy);
+  const HeldOutSummary bs = Summarize(baseline);
   std::string md = "# Evaluation of " + policy_path->substr(policy_path->rfind('/') + 1) + "\n\n";
   md += "Generated by `" + command + "`.\n\n";
   const proto::PolicyFile& file = loaded->file;
@@ -424,12 +187,13 @@ int RunPlotEvalCommand(std::span<const std::string> args) {
         (baseline.meets_paper_bars ? "yes" : "no") + " |\n\n## Figures\n\n";
   for (const std::string& f : figures) md += "- [" + f + "](" + f + ")\n";
   if (flags.GetBool("robustness")) md += "- [robustness.md](robustness.md)\n";
-  if (!util::WriteFileAtomically((dir / "summary.md").string(), md, &error)) {
-    std::cerr << "softarm plot-eval: " << error << "\n";
-    return kExitFailure;
-  }
-  if (flags.GetBool("robustness") && !WriteRobustness(dir, *loaded, es, command)) {
-    return kExitFailure;
+  if (!WriteText(dir / "summary.md", md, "plot-eval")) return kExitFailure;
+  if (flags.GetBool("robustness")) {
+    const std::string robustness =
+        "# Robustness of " + policy_path->substr(policy_path->rfind('/') + 1) +
+        "\n\nGenerated by `" + command + "`.\n\n" +
+        RobustnessSection(env_settings, agent::PolicyController(loaded->actor), es, nullptr);
+    if (!WriteText(dir / "robustness.md", robustness, "plot-eval")) return kExitFailure;
   }
   std::cout << "wrote " << figures.size() << " figures and summary.md"
             << (flags.GetBool("robustness") ? " and robustness.md" : "") << " to " << dir.string()

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "libs/eval/report_proto.h"
+
 namespace softarm::cli {
 namespace {
 
@@ -135,7 +137,7 @@ void RunMonitor::OnReport(proto::EvaluationReport&& r) {
   for (const auto& seen : view_.reports) {
     if (seen.policy_version() == r.policy_version() && seen.time_ns() == r.time_ns()) return;
   }
-  if (!view_.best || r.score() > view_.best->score()) view_.best = r;
+  if (!view_.best || eval::Outranks(r, *view_.best)) view_.best = r;
   view_.reports.push_back(std::move(r));
 }
 

@@ -171,7 +171,9 @@ int RunTrainCommand(std::span<const std::string> args) {
              "Runs a training on this host: the learner, train.workers workers and the\n"
              "evaluator as child processes over loopback DDS. Shows a progress line, restarts\n"
              "crashed children, stops when the evaluator reports the paper's bars\n"
-             "(train.stop_at_paper_bars) or at train.budget_env_steps / train.budget_seconds,\n"
+             "(train.stop_at_paper_bars), the precision goal (train.stop_at_precision_goal:\n"
+             "every position task held within 1 mm, tracking within 2 mm) or at\n"
+             "train.budget_env_steps / train.budget_seconds,\n"
              "then prints where the best policy, checkpoints, metrics and plots are.\n"
              "Without --run.id a new run id is made; give an existing one to resume it.\n\n"
              "Exit codes: 0 goal or budget reached, 1 the run failed, 2 bad configuration.\n\n"
@@ -239,7 +241,7 @@ int RunTrainCommand(std::span<const std::string> args) {
   auto last_line = Clock::now() - std::chrono::hours(1);
   std::string outcome = "stopped by the user";
   bool goal = false;
-  double solved_at = -1;
+  double solved_at = -1, precise_at = -1;
   while (!services::StopRequested()) {
     for (const std::string& e : supervisor.Poll()) {
       std::cout << (tty ? "\r\033[K" : "") << "softarm train: " << e << std::endl;
@@ -261,9 +263,19 @@ int RunTrainCommand(std::span<const std::string> args) {
     }
     if (view.best && view.best->meets_paper_bars()) {
       if (solved_at < 0) solved_at = elapsed;
-      if (config.train.stop_at_paper_bars) {
+      if (config.train.stop_at_paper_bars && !config.train.stop_at_precision_goal) {
         goal = true;
         outcome = "goal reached: the best policy meets the paper's bars";
+        break;
+      }
+    }
+    if (view.best &&
+        eval::MeetsPrecisionGoal(view.best->position_success_rate(),
+                                 view.best->steady_state_max_mm(), view.best->tracking_max_mm())) {
+      if (precise_at < 0) precise_at = elapsed;
+      if (config.train.stop_at_precision_goal) {
+        goal = true;
+        outcome = "goal reached: the best policy meets the precision goal";
         break;
       }
     }
@@ -293,6 +305,7 @@ int RunTrainCommand(std::span<const std::string> args) {
   std::cout << "result=" << (goal ? "goal" : "budget") << "\n";
   std::cout << "elapsed_s=" << elapsed << "\n";
   if (solved_at >= 0) std::cout << "time_to_paper_bars_s=" << solved_at << "\n";
+  if (precise_at >= 0) std::cout << "time_to_precision_goal_s=" << precise_at << "\n";
   std::cout << "env_steps=" << static_cast<long long>(view.env_steps()) << "\n";
   if (view.best) {
     std::cout << "best_version=" << view.best->policy_version() << "\n"

@@ -255,6 +255,9 @@ const std::vector<Entry>& Entries() {
                      "stop after T seconds (0: no limit)"),
       SOFTARM_BOOL("train.stop_at_paper_bars", train.stop_at_paper_bars,
                    "stop once an evaluation meets the paper's bars"),
+      SOFTARM_BOOL("train.stop_at_precision_goal", train.stop_at_precision_goal,
+                   "go on past the paper's bars until the best policy holds every position task "
+                   "within 1 mm and tracks within 2 mm"),
       SOFTARM_INT("train.max_restarts", train.max_restarts, "restarts of a crashed child"),
       Entry{"train.worker_dds", "DDS vendor of the workers if not transport.dds (mixed runs)",
             [](RunConfig& c, const std::string& v) {

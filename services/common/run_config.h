@@ -71,6 +71,8 @@ struct TrainServiceSettings {
   double budget_seconds = 600;
   // Stop as soon as an evaluation report meets the paper's bars.
   bool stop_at_paper_bars = true;
+  // Stop at the precision goal (eval::MeetsPrecisionGoal) instead; overrides the above.
+  bool stop_at_precision_goal = false;
   // Restarts of one crashed child before the run gives up.
   int max_restarts = 5;
   // DDS vendor of the workers when it should differ from transport.dds (the two

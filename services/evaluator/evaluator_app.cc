@@ -159,7 +159,7 @@ int EvaluatorApp::Run() {
         bool is_best = false;
         {
           std::lock_guard lock(best_mu);
-          is_best = !best || e.score > best->report().score();
+          is_best = !best || eval::Outranks(r, best->report());
         }
         if (is_best) {
           r.set_is_best(true);

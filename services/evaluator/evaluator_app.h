@@ -2,7 +2,8 @@
 // serves it.
 //
 // Data flow: weights topic -> (newest version, every evaluator.every_kth) -> evaluation
-// suite without noise (libs/eval) -> eval_reports topic; best by score -> <run>/best_policy.pb
+// suite without noise (libs/eval) -> eval_reports topic; best (eval::Outranks: goal met,
+// then score) -> <run>/best_policy.pb
 // (a PolicyFile, written atomically) -> policy request/reply.
 //
 // Contract: Run() loads a previous best policy of the run if there is one (so a restart

@@ -298,7 +298,8 @@ TEST_F(PlayTest, PlotEvalWritesFiguresAndSummary) {
             line.rfind("| min_length_mm |", 0) == 0 || line.rfind("| max_length_mm |", 0) == 0;
   }
   EXPECT_EQ(rows, 16u) << table;
-  EXPECT_NE(table.find("| (training model) | 1.00 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| (training arm) | 1.00 | - |"), std::string::npos) << table;
+  EXPECT_NE(table.find("open loop"), std::string::npos) << table;
   EXPECT_NE(table.find("| chamber_radius_mm | 0.90 | 18.00 |"), std::string::npos) << table;
   EXPECT_NE(table.find("| max_length_mm | 1.10 | 220.00 |"), std::string::npos) << table;
   EXPECT_EQ(table.find("invalid arm"), std::string::npos) << table;
@@ -307,6 +308,100 @@ TEST_F(PlayTest, PlotEvalWritesFiguresAndSummary) {
       Run("plot-eval --policy " + (dir_ / "nope.pb").string() + " --out-dir " + out.string());
   EXPECT_EQ(missing.code, 1);
   EXPECT_EQ(Run("plot-eval --policy " + policy_).code, 2);
+}
+
+// A finished run as `softarm train` leaves it: best policy, metrics log, configuration.
+void WriteRunDir(const fs::path& run, const std::string& policy) {
+  fs::create_directories(run);
+  fs::copy_file(policy, run / "best_policy.pb", fs::copy_options::overwrite_existing);
+  const long long t0 = 1'700'000'000'000'000'000LL;
+  std::string log;
+  auto at = [&](double s) { return std::to_string(t0 + static_cast<long long>(s * 1e9)); };
+  for (const char* w : {"worker-0", "worker-1"}) {
+    log += std::string("{\"type\":\"metrics\",\"source\":\"") + w +
+           "\",\"role\":\"worker\",\"time_ns\":" + at(0) +
+           ",\"seq\":1,\"counters\":{\"env_steps\":1000},\"gauges\":{}}\n";
+    log += std::string("{\"type\":\"metrics\",\"source\":\"") + w +
+           "\",\"role\":\"worker\",\"time_ns\":" + at(9) +
+           ",\"seq\":2,\"counters\":{\"env_steps\":1234},\"gauges\":{}}\n";
+  }
+  log += "{\"type\":\"metrics\",\"source\":\"learner\",\"role\":\"learner\",\"time_ns\":" + at(10) +
+         ",\"seq\":3,\"counters\":{\"updates\":777},\"gauges\":{}}\n";
+  auto report = [&](double s, double success, double ss_max, double track_max, bool bars) {
+    return "{\"type\":\"eval_report\",\"policy_version\":5,\"baseline\":false,\"time_ns\":" +
+           at(s) + ",\"updates\":100,\"env_steps\":2000,\"score\":1,\"position_success_rate\":" +
+           std::to_string(success) +
+           ",\"steady_state_mean_mm\":0.5,\"steady_state_p95_mm\":0.5,\"steady_state_max_mm\":" +
+           std::to_string(ss_max) +
+           ",\"tracking_mean_mm\":1,\"tracking_max_mm\":" + std::to_string(track_max) +
+           ",\"mean_steps_to_reach\":20,\"meets_paper_bars\":" + (bars ? "true" : "false") +
+           ",\"is_best\":true}\n";
+  };
+  log +=
+      report(2, 0.5, 9, 9, false) + report(4, 1.0, 2.5, 4, true) + report(6, 1.0, 0.8, 1.5, true);
+  WriteAll(run / "metrics.jsonl", log);
+  WriteAll(run / "config.txt", "preset = default\nenv.hold = true\n");
+}
+
+std::string Value(const std::string& key_values, const std::string& key) {
+  for (const std::string& line : Lines(key_values)) {
+    if (line.rfind(key + "=", 0) == 0) return line.substr(key.size() + 1);
+  }
+  return "(missing " + key + ")";
+}
+
+TEST_F(PlayTest, ReportComparesRunsWithTheBaseline) {
+  const fs::path run = dir_ / "runs" / "tiny";
+  WriteRunDir(run, policy_);
+  const fs::path out = dir_ / "report";
+  const Result r = Run("report --run tiny=" + run.string() + " --run copy=" + run.string() +
+                       " --out-dir " + out.string() + " --speeds 0.5,8");
+  ASSERT_EQ(r.code, 0) << r.err;
+  // The run table, from the metrics log.
+  EXPECT_EQ(Value(r.out, "tiny.wall_s"), "10") << r.out;
+  EXPECT_EQ(Value(r.out, "tiny.env_steps"), "2468");
+  EXPECT_EQ(Value(r.out, "tiny.updates"), "777");
+  EXPECT_EQ(Value(r.out, "tiny.time_to_paper_bars_s"), "4");
+  EXPECT_EQ(Value(r.out, "tiny.time_to_precision_goal_s"), "6");
+  // The baseline holds every held-out target; a barely initialised actor holds none.
+  EXPECT_EQ(Value(r.out, "IK_baseline.heldout_success"), "1.000");
+  EXPECT_EQ(Value(r.out, "IK_baseline.meets_paper_bars"), "true");
+  EXPECT_EQ(Value(r.out, "tiny.heldout_success"), "0.000");
+  EXPECT_EQ(Value(r.out, "tiny.steady_mean_mm"), Value(r.out, "copy.steady_mean_mm"));
+  // A faster target needs faster chambers, and the baseline falls behind.
+  EXPECT_GT(std::stod(Value(r.out, "sweep.speed_8.00.needed_rate")),
+            std::stod(Value(r.out, "sweep.speed_0.50.needed_rate")));
+  EXPECT_GT(std::stod(Value(r.out, "sweep.speed_8.00.IK_baseline.mean_mm")),
+            std::stod(Value(r.out, "sweep.speed_0.50.IK_baseline.mean_mm")));
+  // Open loop, a wrong connector moves the baseline's tip off the targets it holds.
+  EXPECT_EQ(Value(r.out, "robustness.training_x1.00.ik_open_steady_mean_mm"), "0.000");
+  EXPECT_GT(std::stod(Value(r.out, "robustness.connector_mm_x1.10.ik_open_steady_mean_mm")), 0.5);
+
+  const std::string md = ReadAll(out / "results.md");
+  EXPECT_NE(md.find("| IK baseline | 100.0% | 100.0% |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| tiny | default | true | 10 | 2468 | 777 | 3 | 4 | 6 |"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("## Tracking speed sweep"), std::string::npos);
+  EXPECT_NE(md.find("## Robustness to model mismatch"), std::string::npos);
+  for (const char* name :
+       {"position_paper_a.svg", "position_paper_b.svg", "tracking_paper_line_1.svg",
+        "tracking_paper_line_2.svg", "training_curves.svg", "speed_sweep.svg"}) {
+    ASSERT_TRUE(fs::exists(out / name)) << name;
+    EXPECT_EQ(ReadAll(out / name).rfind("<?xml", 0), 0u) << name;
+  }
+}
+
+TEST_F(PlayTest, ReportRejectsBadRunsWithTheRightExitCode) {
+  const fs::path out = dir_ / "report";
+  EXPECT_EQ(Run("report --out-dir " + out.string()).code, 2);
+  EXPECT_EQ(Run("report --run nodir --out-dir " + out.string()).code, 2);
+  EXPECT_EQ(
+      Run("report --run a=" + dir_.string() + " --out-dir " + out.string() + " --speeds 1,-2").code,
+      2);
+  const Result missing =
+      Run("report --run gone=" + (dir_ / "gone").string() + " --out-dir " + out.string());
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("--run gone"), std::string::npos) << missing.err;
 }
 
 }  // namespace

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+
+#include "libs/eval/report_proto.h"
 
 namespace softarm::eval {
 namespace {
@@ -63,6 +66,112 @@ TEST(EvaluationTest, TrackingErrorIsMeasuredAfterTheSettlePeriod) {
   EXPECT_LE(r.mean_error_mm, r.max_error_mm);
   // During the settle period the arm is still travelling from the straight start.
   EXPECT_GT(r.trace[0].error_mm, 5.0);
+}
+
+TEST(EvaluationTest, PlantEqualToTheTrainingArmChangesNothing) {
+  EvalSettings settings;
+  settings.heldout_count = 4;
+  settings.include_curves = false;
+  const Controller ik = IkBaselineController(arm::PccModel(), 1.0);
+  const EvalReport nominal = Evaluate(env::EnvSettings(), settings, ik);
+  settings.plant_arm = arm::ArmParams();
+  for (bool feedback : {false, true}) {
+    settings.plant_feedback = feedback;
+    const EvalReport same = Evaluate(env::EnvSettings(), settings, ik);
+    ASSERT_EQ(same.tasks.size(), nominal.tasks.size());
+    for (size_t t = 0; t < same.tasks.size(); ++t) {
+      // Open loop the plant is commanded lengths through float increments: equal to
+      // rounding.
+      EXPECT_NEAR(same.tasks[t].steady_state_error_mm, nominal.tasks[t].steady_state_error_mm,
+                  1e-5);
+      EXPECT_NEAR(same.tasks[t].mean_error_mm, nominal.tasks[t].mean_error_mm, 1e-5);
+    }
+  }
+}
+
+TEST(EvaluationTest, OpenLoopErrorIsMeasuredOnThePlant) {
+  // A schedule computed on the training model and replayed on a longer connector: the
+  // model's tip sits on the target, the plant's tip does not.
+  EvalSettings settings;
+  settings.heldout_count = 4;
+  settings.include_curves = false;
+  arm::ArmParams plant;
+  plant.connector_mm *= 1.10;
+  settings.plant_arm = plant;
+  const EvalReport open_loop =
+      Evaluate(env::EnvSettings(), settings, IkBaselineController(arm::PccModel(), 1.0));
+  EXPECT_GT(open_loop.steady_state_mean_mm, 0.5);
+  // Open loop the plant's lengths equal the model's, so the tip error is the model error
+  // at those lengths: the controller never corrects it.
+  const arm::PccModel plant_model(plant);
+  const StepTrace& last = open_loop.tasks[0].trace.back();
+  EXPECT_NEAR((plant_model.Tip(last.lengths) - last.target).norm(), last.error_mm, 1e-6);
+
+  // Told the plant (and observing it), the same controller holds the targets again.
+  settings.plant_feedback = true;
+  const EvalReport closed =
+      Evaluate(env::EnvSettings(), settings, IkBaselineController(arm::PccModel(plant), 1.0));
+  EXPECT_LT(closed.steady_state_mean_mm, 0.01);
+}
+
+TEST(EvaluationTest, OpenLoopCommandsLengthsSoWiderBoundsChangeNothing) {
+  // The model stops a chamber at 200 mm; a plant allowed 220 mm is commanded the same
+  // lengths, not the increments the policy kept pushing against the model's bound.
+  EvalSettings settings;
+  settings.heldout_count = 2;
+  settings.include_curves = false;
+  const Controller push = [](const env::BatchedReachEnv&, std::span<float> a) {
+    for (size_t i = 0; i < a.size(); ++i) a[i] = i % 6 == 1 ? 1.0f : 0.0f;
+  };
+  const EvalReport nominal = Evaluate(env::EnvSettings(), settings, push);
+  arm::ArmParams plant;
+  plant.max_length_mm = 220;
+  settings.plant_arm = plant;
+  const EvalReport open_loop = Evaluate(env::EnvSettings(), settings, push);
+  EXPECT_NEAR(open_loop.tasks[0].trace.back().lengths[1], 200.0, 1e-4);
+  EXPECT_NEAR(open_loop.tasks[0].final_error_mm, nominal.tasks[0].final_error_mm, 1e-4);
+  settings.plant_feedback = true;
+  const EvalReport closed = Evaluate(env::EnvSettings(), settings, push);
+  EXPECT_NEAR(closed.tasks[0].trace.back().lengths[1], 220.0, 1e-4);
+}
+
+TEST(EvaluationTest, GoalTiersOutrankTheScore) {
+  proto::EvaluationReport spiky, steady;
+  spiky.set_score(99.5);  // better mean errors, a 6 mm tracking spike
+  spiky.set_position_success_rate(1.0);
+  spiky.set_tracking_max_mm(6.0);
+  steady.set_score(99.0);
+  steady.set_position_success_rate(1.0);
+  steady.set_meets_paper_bars(true);
+  steady.set_steady_state_max_mm(2.0);
+  steady.set_tracking_max_mm(3.0);
+  EXPECT_EQ(GoalTier(spiky), 0);
+  EXPECT_EQ(GoalTier(steady), 1);
+  EXPECT_TRUE(Outranks(steady, spiky));
+  EXPECT_FALSE(Outranks(spiky, steady));
+  proto::EvaluationReport precise = steady;
+  precise.set_score(98.0);
+  precise.set_steady_state_max_mm(0.9);
+  precise.set_tracking_max_mm(1.9);
+  EXPECT_EQ(GoalTier(precise), 2);
+  EXPECT_TRUE(Outranks(precise, steady));
+  proto::EvaluationReport better = steady;
+  better.set_score(99.2);
+  EXPECT_TRUE(Outranks(better, steady));
+}
+
+TEST(EvaluationTest, PeakChamberRateGrowsWithTheTrajectorySpeed) {
+  const arm::PccModel model;
+  const arm::Lengths start = arm::Lengths::Constant(160.0);
+  const double slow = PeakChamberRate(
+      model, env::Trajectory::Line("l", {30, 80, 339}, {100, 170, 310}, 0.5, 5), start);
+  const double fast = PeakChamberRate(
+      model, env::Trajectory::Line("l", {30, 80, 339}, {100, 170, 310}, 2.0, 5), start);
+  EXPECT_GT(slow, 0.0);
+  EXPECT_NEAR(fast / slow, 4.0, 0.6);
+  const double unreachable = PeakChamberRate(
+      model, env::Trajectory::Line("far", {30, 80, 339}, {900, 0, 0}, 1.0, 5), start);
+  EXPECT_TRUE(std::isinf(unreachable));
 }
 
 }  // namespace
