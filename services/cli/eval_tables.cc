@@ -193,8 +193,9 @@ std::string RobustnessSection(const env::EnvSettings& training, const eval::Cont
       ArmText(training.arm) +
       ". The targets are the same in every row (drawn on the training arm), as a user "
       "would command them. **Open loop**: the controller runs on the training model, as a "
-      "schedule computed offline would, and its chamber increments are replayed on the "
-      "plant (what the paper's open-loop control does on a physical arm). **Closed loop**: "
+      "schedule computed offline would, and the plant is commanded that schedule's chamber "
+      "lengths, clamped to its own bounds (what the paper's open-loop control does on a "
+      "physical arm). **Closed loop**: "
       "the policy observes the plant's tip error (a tip sensor); it still scales "
       "observations as in training. IK open loop plans on the training model; IK told the "
       "plant knows the changed arm and shows what is reachable at all. Cells: held-out "
