@@ -206,6 +206,13 @@ Verdict ValidateActorWeights(const proto::ActorWeights& weights, const Validatio
   if (Verdict v = CheckSchema(weights.schema_version()); !v.ok) return v;
   if (weights.version() == 0) return Verdict::Reject(RejectReason::kBadShape, "weights version 0");
   if (!weights.has_actor()) return Verdict::Reject(RejectReason::kBadShape, "no actor network");
+  // One ack per worker; far more than any run has workers means a malformed message.
+  if (weights.acks_size() > 4096) return Verdict::Reject(RejectReason::kBadShape, "too many acks");
+  for (const proto::WorkerAck& a : weights.acks()) {
+    if (a.worker_id().empty() || a.worker_id().size() > 256) {
+      return Verdict::Reject(RejectReason::kBadShape, "ack without a valid worker id");
+    }
+  }
   return ValidateNetwork(weights.actor(), limits);
 }
 

@@ -238,6 +238,10 @@ const std::vector<Entry>& Entries() {
                    "wait for the learner's first weights before acting"),
       SOFTARM_INT("worker.batch_transitions", worker.batch_transitions,
                   "transitions per published batch"),
+      SOFTARM_INT("worker.max_batches_in_flight", worker.max_batches_in_flight,
+                  "credit window: batches not yet taken by the learner (0: off)"),
+      SOFTARM_DOUBLE("worker.credit_timeout_s", worker.credit_timeout_s,
+                     "publish anyway after waiting this long for credit"),
       SOFTARM_INT("worker.max_env_steps", worker.max_env_steps,
                   "stop after N env steps (0: never)"),
       SOFTARM_INT("evaluator.every_kth", evaluator.every_kth,
@@ -357,6 +361,12 @@ RunConfig LoadRunConfig(const std::string& config_file,
   }
   if (c.learner_service.checkpoints_kept < 1)
     throw ConfigError("learner.checkpoints_kept must be >= 1");
+  if (c.worker.max_batches_in_flight < 0 || c.worker.max_batches_in_flight > 1'000'000) {
+    throw ConfigError("worker.max_batches_in_flight must be in [0, 1000000]");
+  }
+  if (!(c.worker.credit_timeout_s > 0 && c.worker.credit_timeout_s <= 3600)) {
+    throw ConfigError("worker.credit_timeout_s must be in (0, 3600]");
+  }
   if (c.worker.batch_transitions < 1 || c.worker.batch_transitions > 65536) {
     throw ConfigError("worker.batch_transitions must be in [1, 65536]");
   }

@@ -51,6 +51,11 @@ struct WorkerServiceSettings {
   bool wait_for_weights = true;
   // Transitions per published batch.
   int batch_transitions = 512;
+  // Credit window: most batches published but not yet taken by the learner (0: no
+  // window, only DDS back-pressure). Bounds the data waiting in DDS and the policy lag.
+  int max_batches_in_flight = 8;
+  // A worker refused credit this long publishes anyway (a restarted or lost learner).
+  double credit_timeout_s = 1.0;
   // Stop after this many env steps (0: run until stopped).
   std::int64_t max_env_steps = 0;
 };

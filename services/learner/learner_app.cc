@@ -98,6 +98,9 @@ std::vector<fs::path> CheckpointsNewestFirst(const fs::path& dir) {
   return out;
 }
 
+// Longest a worker waits for an ack while the learner is taking its data.
+constexpr auto kAckRefresh = std::chrono::milliseconds(250);
+
 }  // namespace
 
 int LearnerApp::Run() {
@@ -128,6 +131,10 @@ int LearnerApp::Run() {
   transport::Publisher<proto::Metrics> metrics_pub(*participant);
   WeightsBroadcaster broadcaster(*participant);
 
+  // Highest batch seq taken per worker, sent back with the weights (credit window).
+  std::map<std::string, std::uint64_t> taken_seq;
+  bool taken_since_offer = false;
+  auto last_offer = Clock::now();
   auto offer = [&] {
     proto::ActorWeights w;
     w.set_schema_version(transport::kSchemaVersion);
@@ -137,7 +144,14 @@ int LearnerApp::Run() {
     *w.mutable_actor() = learner.ActorProto();
     w.set_publish_time_ns(NowNs());
     w.set_inserted_transitions(static_cast<std::uint64_t>(learner.replay().total_added()));
+    for (const auto& [worker, seq] : taken_seq) {
+      proto::WorkerAck* a = w.add_acks();
+      a->set_worker_id(worker);
+      a->set_seq(seq);
+    }
     broadcaster.Offer(std::move(w));
+    taken_since_offer = false;
+    last_offer = Clock::now();
   };
   offer();  // workers waiting for weights can start at once
 
@@ -202,6 +216,9 @@ int LearnerApp::Run() {
         ++lag_count;
         workers_seen[b.worker_id()] = Clock::now();
       }
+      // Dropped batches are acknowledged too: the worker must not wait for them.
+      if (!b.worker_id().empty()) taken_seq[b.worker_id()] = b.seq();
+      taken_since_offer = true;
       pending.pop_front();
       worked = true;
     }
@@ -217,6 +234,9 @@ int LearnerApp::Run() {
       }
       if (ls.max_updates > 0 && learner.stats().updates >= ls.max_updates) break;
     }
+    // Acks must flow even when updates wait for data (the workers may be waiting for
+    // credit): re-send the current weights with fresh acks.
+    if (taken_since_offer && Clock::now() - last_offer >= kAckRefresh) offer();
     if (learner.stats().updates - last_ckpt_updates >= ls.checkpoint_every_updates ||
         (learner.stats().updates > last_ckpt_updates &&
          Clock::now() - last_ckpt_time >= std::chrono::duration<double>(ls.checkpoint_every_s))) {

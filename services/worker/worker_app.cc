@@ -6,6 +6,7 @@
 #include <mutex>
 #include <optional>
 
+#include "libs/agent/credit_window.h"
 #include "libs/agent/rollout.h"
 #include "libs/agent/transition_codec.h"
 #include "libs/nn/network_io.h"
@@ -46,9 +47,16 @@ int WorkerApp::Run() {
   transport::Publisher<proto::TransitionBatch> transitions(*participant);
   transport::Publisher<proto::Metrics> metrics_pub(*participant);
   WeightsSlot slot;
+  agent::CreditWindow credit(
+      config_.worker.max_batches_in_flight,
+      std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000)));
   transport::Subscriber<proto::ActorWeights> weights(
-      *participant,
-      [&slot](proto::ActorWeights&& w, const transport::SampleMeta&) { slot.Put(std::move(w)); });
+      *participant, [&slot, &credit, &id](proto::ActorWeights&& w, const transport::SampleMeta&) {
+        for (const proto::WorkerAck& a : w.acks()) {
+          if (a.worker_id() == id) credit.Ack(a.seq());
+        }
+        slot.Put(std::move(w));
+      });
 
   const agent::TrainerSettings& t = config_.trainer;
   nn::Mlp actor = agent::MakeActor(env::kObsDim, env::kActionDim, t.learner.actor_hidden);
@@ -95,6 +103,7 @@ int WorkerApp::Run() {
 
   agent::BatchBuilder builder(id, env::kObsDim, env::kActionDim);
   std::uint64_t seq = 0, published = 0, publish_retries = 0, episodes = 0, successes = 0;
+  std::uint64_t credit_waits = 0, published_seq = 0;
   MetricsBuilder mb(id, "worker");
   auto next_metrics = Clock::now();
   auto window_start = Clock::now();
@@ -119,6 +128,10 @@ int WorkerApp::Run() {
           .Counter("successes", "episodes", successes)
           .Counter("transitions_published", "transitions", published)
           .Counter("publish_retries", "calls", publish_retries)
+          .Counter("credit_waits", "batches", credit_waits)
+          .Counter("credit_timeouts", "batches", credit.timeouts())
+          .Gauge("batches_in_flight", "batches",
+                 static_cast<double>(credit.InFlight(published_seq + 1)))
           .Counter("bad_weights", "messages", bad_weights)
           .Gauge("env_steps_per_s", "steps/s", dt > 0 ? window_steps / dt : 0)
           .Gauge("policy_version", "version", static_cast<double>(rollout.policy_version()))
@@ -140,6 +153,14 @@ int WorkerApp::Run() {
   auto flush = [&]() {
     if (builder.size() == 0) return;
     const proto::TransitionBatch& msg = builder.Finish(++seq, rollout.policy_version());
+    // Credit: wait (not stepping) while too much of ours is still unread by the learner.
+    if (!credit.MayPublish(seq, Clock::now())) {
+      ++credit_waits;
+      while (!credit.MayPublish(seq, Clock::now()) && !StopRequested()) {
+        maybe_metrics();
+        WaitForStop(std::chrono::milliseconds(1));
+      }
+    }
     // Back-pressure from the learner: retry until it takes the batch or we stop.
     while (!transitions.Publish(msg)) {
       ++publish_retries;
@@ -147,6 +168,7 @@ int WorkerApp::Run() {
       if (StopRequested()) break;
     }
     published += builder.size();
+    published_seq = seq;
     builder.Clear();
   };
 

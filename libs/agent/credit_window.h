@@ -1,0 +1,51 @@
+// Credit-based flow control on the worker side of the transitions topic: a worker keeps
+// at most `max_in_flight` batches that the learner has not yet taken, so data waiting in
+// DDS queues (and the policy lag it causes) stays bounded instead of growing until the
+// reader's history fills. The learner acknowledges, with its weights, the highest batch
+// seq it took from each worker (ActorWeights.acks).
+//
+// Contract: Ack() may be called from any thread (the weights callback); MayPublish() from
+// the worker's loop. MayPublish(seq) is true when fewer than max_in_flight batches before
+// `seq` are unacknowledged, or when it has been refusing `seq` for stall_timeout (a lost
+// or restarted learner must never deadlock a worker: it then behaves as without credits).
+// A seq at or below the last ack (a restarted worker counting from 1 again) is always
+// allowed. max_in_flight <= 0 disables the window. Never blocks, never throws.
+#ifndef SOFTARM_LIBS_AGENT_CREDIT_WINDOW_H_
+#define SOFTARM_LIBS_AGENT_CREDIT_WINDOW_H_
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <optional>
+
+namespace softarm::agent {
+
+class CreditWindow {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  CreditWindow(int max_in_flight, std::chrono::milliseconds stall_timeout);
+
+  // The learner's latest ack for this worker: the highest seq it has taken.
+  void Ack(std::uint64_t seq) { acked_.store(seq, std::memory_order_relaxed); }
+  std::uint64_t acked() const { return acked_.load(std::memory_order_relaxed); }
+
+  // Batches published before `seq` that the learner has not taken yet.
+  std::uint64_t InFlight(std::uint64_t seq) const;
+
+  // May batch `seq` be published at `now`? Counts refusals that ended by timeout.
+  bool MayPublish(std::uint64_t seq, Clock::time_point now);
+  std::uint64_t timeouts() const { return timeouts_; }
+
+ private:
+  int max_in_flight_;
+  std::chrono::milliseconds stall_timeout_;
+  std::atomic<std::uint64_t> acked_{0};
+  std::uint64_t waiting_seq_ = 0;  // the seq being refused, 0 when none
+  Clock::time_point waiting_since_;
+  std::uint64_t timeouts_ = 0;
+};
+
+}  // namespace softarm::agent
+
+#endif  // SOFTARM_LIBS_AGENT_CREDIT_WINDOW_H_

@@ -1,0 +1,51 @@
+#include "libs/agent/credit_window.h"
+
+#include <gtest/gtest.h>
+
+namespace softarm::agent {
+namespace {
+
+using std::chrono::milliseconds;
+const CreditWindow::Clock::time_point kT0{};
+
+TEST(CreditWindowTest, AllowsUpToTheWindowThenBlocksUntilAcked) {
+  CreditWindow w(3, milliseconds(1000));
+  EXPECT_TRUE(w.MayPublish(1, kT0));
+  EXPECT_TRUE(w.MayPublish(2, kT0));
+  EXPECT_TRUE(w.MayPublish(3, kT0));
+  EXPECT_EQ(w.InFlight(4), 3u);
+  EXPECT_FALSE(w.MayPublish(4, kT0));
+  EXPECT_FALSE(w.MayPublish(4, kT0 + milliseconds(500)));
+  w.Ack(1);
+  EXPECT_TRUE(w.MayPublish(4, kT0 + milliseconds(600)));
+  EXPECT_EQ(w.timeouts(), 0u);
+}
+
+TEST(CreditWindowTest, ASilentLearnerCannotDeadlockTheWorker) {
+  CreditWindow w(2, milliseconds(100));
+  EXPECT_FALSE(w.MayPublish(3, kT0));
+  EXPECT_FALSE(w.MayPublish(3, kT0 + milliseconds(99)));
+  EXPECT_TRUE(w.MayPublish(3, kT0 + milliseconds(100)));
+  EXPECT_EQ(w.timeouts(), 1u);
+  // The next batch waits again: the valve opens once per stall, not for good.
+  EXPECT_FALSE(w.MayPublish(4, kT0 + milliseconds(101)));
+}
+
+TEST(CreditWindowTest, ARestartedWorkerIsNotHeldByItsPreviousLifesAcks) {
+  CreditWindow w(2, milliseconds(1000));
+  w.Ack(5000);  // the learner still remembers this worker id's old sequence
+  EXPECT_EQ(w.InFlight(1), 0u);
+  EXPECT_TRUE(w.MayPublish(1, kT0));
+  w.Ack(1);
+  EXPECT_TRUE(w.MayPublish(3, kT0));
+  EXPECT_FALSE(w.MayPublish(4, kT0));
+}
+
+TEST(CreditWindowTest, ZeroWindowMeansNoFlowControl) {
+  CreditWindow w(0, milliseconds(1));
+  EXPECT_TRUE(w.MayPublish(1'000'000, kT0));
+  EXPECT_EQ(w.timeouts(), 0u);
+}
+
+}  // namespace
+}  // namespace softarm::agent
