@@ -131,16 +131,16 @@ TaskResult TrackingResult(const env::Trajectory& trajectory, const std::vector<d
   return r;
 }
 
+}  // namespace
+
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
+  const double pos = q * static_cast<double>(v.size() - 1);
   const size_t lo = static_cast<size_t>(std::floor(pos));
   const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (v[hi] - v[lo]) * (pos - lo);
+  return v[lo] + (v[hi] - v[lo]) * (pos - static_cast<double>(lo));
 }
-
-}  // namespace
 
 EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& settings,
                     const Controller& controller) {

@@ -112,6 +112,10 @@ inline bool MeetsPrecisionGoal(double position_success_rate, double steady_state
          tracking_max_mm <= kPrecisionTrackingMm;
 }
 
+// The q-quantile (q in [0, 1]) by linear interpolation between order statistics; 0 for
+// an empty sample. The suite's p95 is Percentile(errors, 0.95).
+double Percentile(std::vector<double> values, double q);
+
 EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& settings,
                     const Controller& controller);
 

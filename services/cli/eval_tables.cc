@@ -16,16 +16,6 @@ namespace {
 
 constexpr const char* kHeldOutPrefix = "heldout_";
 
-// Linear interpolation between order statistics, as the evaluation suite computes it.
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (v[hi] - v[lo]) * (pos - static_cast<double>(lo));
-}
-
 // One arm that differs from the training arm in one parameter.
 struct Variant {
   std::string parameter;  // ArmParams field name; "(training arm)" for the reference row
@@ -80,7 +70,7 @@ HeldOutSummary Summarize(const eval::EvalReport& report) {
     double sum = 0;
     for (double v : steady) sum += v;
     s.steady_mean_mm = sum / s.heldout_count;
-    s.steady_p95_mm = Percentile(steady, 0.95);
+    s.steady_p95_mm = eval::Percentile(steady, 0.95);
     s.steady_max_mm = *std::max_element(steady.begin(), steady.end());
   }
   s.tracking_mean_mm = tracking > 0 ? tracking_sum / tracking : 0;
