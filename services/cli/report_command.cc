@@ -285,6 +285,8 @@ std::string KeyName(const std::string& name) {
   return out;
 }
 
+constexpr const char* kDefaultSpeeds = "0.25,0.5,1,2,3,4,5";
+
 constexpr const char* kHelp =
     "usage: softarm report --run NAME=DIR [--run NAME=DIR ...] --out-dir DIR [--speeds LIST]\n"
     "                      [--no-robustness]\n\n"
@@ -307,7 +309,7 @@ int RunReportCommand(std::span<const std::string> args) {
   util::Flags flags;
   flags.Add("run", "NAME=DIR", "a run to compare (repeat; the first is the main one)")
       .Add("out-dir", "DIR", "folder for results.md and the figures")
-      .Add("speeds", "LIST", "target speeds of the sweep, mm per step", "0.25,0.5,1,2,3,4,5")
+      .Add("speeds", "LIST", "target speeds of the sweep, mm per step", kDefaultSpeeds)
       .AddBool("no-robustness", "skip the robustness table")
       .AddBool("help", "show this help");
   std::vector<std::pair<std::string, fs::path>> run_args;
@@ -331,7 +333,7 @@ int RunReportCommand(std::span<const std::string> args) {
     }
     if (run_args.empty()) throw util::FlagError("--run NAME=DIR is required");
     if (!flags.Get("out-dir")) throw util::FlagError("--out-dir DIR is required");
-    speeds = ParseList(flags.GetOr("speeds", "0.25,0.5,1,2,3,4,5"));
+    speeds = ParseList(flags.GetOr("speeds", kDefaultSpeeds));
   } catch (const util::FlagError& e) {
     std::cerr << "softarm report: " << e.what() << " (see --help)\n";
     return kExitUsage;

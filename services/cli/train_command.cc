@@ -14,6 +14,7 @@
 #include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/eval/evaluation.h"
+#include "libs/eval/report_proto.h"
 #include "libs/plot/eval_figures.h"
 #include "libs/plot/svg_chart.h"
 #include "libs/util/atomic_file.h"
@@ -269,9 +270,7 @@ int RunTrainCommand(std::span<const std::string> args) {
         break;
       }
     }
-    if (view.best &&
-        eval::MeetsPrecisionGoal(view.best->position_success_rate(),
-                                 view.best->steady_state_max_mm(), view.best->tracking_max_mm())) {
+    if (view.best && eval::GoalTier(*view.best) == 2) {
       if (precise_at < 0) precise_at = elapsed;
       if (config.train.stop_at_precision_goal) {
         goal = true;
