@@ -1,5 +1,6 @@
 # Floors of the system, lowest first (see docs/architecture.md).
 add_subdirectory(util)
+add_subdirectory(config)
 add_subdirectory(plot)
 add_subdirectory(nn)
 add_subdirectory(arm)

@@ -27,4 +27,16 @@ bool RateLimiter::CanInsert(std::int64_t n) const {
          Offset() + settings_.error_buffer;
 }
 
+config::Keys<RateLimiterSettings> RateLimiterSettingsKeys() {
+  using S = RateLimiterSettings;
+  config::Keys<S> keys;
+  keys.Add("samples_per_insert", &S::samples_per_insert,
+           "replay ratio: samples per inserted transition", config::InRange(1e-6, 1e6))
+      .Add("min_replay", &S::min_size_to_sample, "transitions before the first update",
+           config::AtLeast<std::int64_t>(1))
+      .Add("error_buffer", &S::error_buffer, "allowed drift from the ratio, in samples",
+           config::AtLeast(1.0));
+  return keys;
+}
+
 }  // namespace softarm::agent

@@ -15,6 +15,8 @@
 #include <optional>
 #include <string>
 
+#include "libs/config/keys.h"
+
 namespace softarm::agent {
 
 struct RateLimiterSettings {
@@ -28,6 +30,9 @@ struct RateLimiterSettings {
   // nullopt when valid, else a message naming the key ("rate_limiter.<field>").
   std::optional<std::string> Validate() const;
 };
+
+// The configuration keys of RateLimiterSettings (mounted as "rate.*").
+config::Keys<RateLimiterSettings> RateLimiterSettingsKeys();
 
 class RateLimiter {
  public:

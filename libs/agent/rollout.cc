@@ -193,4 +193,30 @@ EpisodeStats RolloutActor::TakeStats() {
   return out;
 }
 
+config::Keys<RolloutSettings> RolloutSettingsKeys() {
+  using S = RolloutSettings;
+  config::Keys<S> keys;
+  keys.Add("num_envs", &S::num_envs, "environments per worker", config::InRange(1, 65536))
+      .Add("seed", &S::seed, "base seed of the environments and the exploration noise")
+      .Add(
+          "noise_std", [](S& s) -> float& { return s.noise.standard_deviation; },
+          "OU exploration standard deviation", config::AtLeast(0.0f))
+      .Add(
+          "noise_theta", [](S& s) -> float& { return s.noise.mean_attraction_constant; },
+          "OU mean attraction constant", config::AtLeast(0.0f))
+      .Add(
+          "noise_decay", [](S& s) -> float& { return s.noise.standard_deviation_decay_rate; },
+          "OU standard deviation decay rate per step", config::InRange(0.0f, 1.0f))
+      .Add(
+          "noise_min", [](S& s) -> float& { return s.noise.standard_deviation_min; },
+          "OU standard deviation floor", config::AtLeast(0.0f))
+      .Add("random_steps", &S::random_steps, "uniform random steps per env before the actor acts",
+           config::AtLeast(0))
+      .Add(
+          "her", [](S& s) -> int& { return s.hindsight.relabels_per_step; },
+          "hindsight relabels per step (0: off)", config::InRange(0, 16))
+      .AddCheck([](const S& s) { return s.Validate(); });
+  return keys;
+}
+
 }  // namespace softarm::agent

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "libs/config/keys.h"
 #include "libs/env/reach_env.h"
 #include "libs/nn/mlp.h"
 #include "libs/rl/nstep_adder.h"
@@ -43,13 +44,17 @@ struct RolloutSettings {
   rl::OuNoiseSettings noise = {0.0f, 0.15f, 0.3f, 0.0f, 0.0f, 1.0f, 0.0f};
   // Steps (per env) of uniform random actions before the actor takes over.
   int random_steps = 0;
-  // n-step return horizon and discount of the emitted transitions.
+  // n-step return horizon and discount of the emitted transitions. Not keys of their
+  // own: a run takes them from learner.n_step and learner.gamma (one value for both).
   int n_step = 1;
   float gamma = 0.99f;
   HindsightSettings hindsight;
 
   std::optional<std::string> Validate() const;
 };
+
+// The configuration keys of RolloutSettings (mounted as "rollout.*"), with Validate().
+config::Keys<RolloutSettings> RolloutSettingsKeys();
 
 // Episode statistics accumulated since the last TakeStats().
 struct EpisodeStats {

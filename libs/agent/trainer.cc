@@ -150,4 +150,19 @@ eval::EvalReport Trainer::Train(const std::function<void(const TrainerProgress&)
   return last;
 }
 
+config::Keys<TrainerSettings> TrainerLocalKeys() {
+  using S = TrainerSettings;
+  config::Keys<S> keys;
+  keys.Add("budget_env_steps", &S::env_step_budget, "environment steps, all envs together",
+           config::AtLeast<std::int64_t>(1))
+      .Add("eval_every_env_steps", &S::eval_every_env_steps,
+           "evaluate every this many env steps (0: only at the end)",
+           config::AtLeast<std::int64_t>(0))
+      .Add("policy_sync_updates", &S::policy_sync_updates,
+           "the actor copies the learner's weights every N updates", config::AtLeast(1))
+      .Add("stop_at_paper_bars", &S::stop_at_paper_bars,
+           "stop once an evaluation meets the paper's bars");
+  return keys;
+}
+
 }  // namespace softarm::agent

@@ -53,6 +53,11 @@ struct TrainerSettings {
 // chosen to match; nullopt for an unknown name.
 std::optional<TrainerSettings> TrainerPreset(const std::string& name);
 
+// The keys of what only the in-process trainer (`softarm train-local`) uses, mounted as
+// "local.*": budget, evaluation period, policy sync, early stop. The env, learner,
+// rollout, rate and evaluator keys are mounted by the caller, as for the services.
+config::Keys<TrainerSettings> TrainerLocalKeys();
+
 struct TrainerProgress {
   std::int64_t env_steps = 0;
   std::int64_t updates = 0;

@@ -52,4 +52,20 @@ std::optional<std::string> ArmParams::Validate() const {
   return std::nullopt;
 }
 
+config::Keys<ArmParams> ArmParamsKeys() {
+  config::Keys<ArmParams> keys;
+  keys.Add("chamber_radius_mm", &ArmParams::chamber_radius_mm,
+           "chamber distance d from the segment axis, mm", config::Positive<double>())
+      .Add("min_length_mm", &ArmParams::min_length_mm, "shortest chamber length, mm",
+           config::Positive<double>())
+      .Add("max_length_mm", &ArmParams::max_length_mm, "longest chamber length, mm",
+           config::Positive<double>())
+      .Add("connector_mm", &ArmParams::connector_mm, "connector length between the segments, mm",
+           config::AtLeast(0.0))
+      .Add("initial_length_mm", &ArmParams::initial_length_mm,
+           "length of every chamber at an episode's start, mm", config::Positive<double>())
+      .AddCheck([](const ArmParams& arm) { return arm.Validate(); });
+  return keys;
+}
+
 }  // namespace softarm::arm

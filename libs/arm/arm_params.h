@@ -10,6 +10,8 @@
 #include <optional>
 #include <string>
 
+#include "libs/config/keys.h"
+
 namespace softarm::arm {
 
 // Largest bending angle of one segment (rad) that the model accepts. The arc functions
@@ -35,6 +37,9 @@ struct ArmParams {
   // 2 (max - min) / (3 d), reached when two chambers sit on one bound and one on the other.
   double MaxBendingAngle() const;
 };
+
+// The configuration keys of ArmParams (mounted as "arm.*"), with Validate() as check.
+config::Keys<ArmParams> ArmParamsKeys();
 
 }  // namespace softarm::arm
 

@@ -61,4 +61,50 @@ std::optional<std::string> EnvSettings::Validate() const {
   return std::nullopt;
 }
 
+config::Keys<EnvSettings> EnvSettingsKeys() {
+  config::Keys<RewardSettings> reward;
+  reward
+      .Add("threshold_mm", &RewardSettings::success_threshold_mm,
+           "success threshold eps, mm (paper 5)", config::Positive<double>())
+      .Add("success", &RewardSettings::success_reward, "reward inside the threshold (paper 500)")
+      .Add("distance", &RewardSettings::distance_coeff,
+           "weight of the distance outside (paper 0.001)")
+      .Add("inside", &RewardSettings::inside_distance_coeff,
+           "weight of the distance inside (paper 0)")
+      .Add("action", &RewardSettings::action_coeff, "weight of the action L1 norm (paper 0.05)")
+      .Add("axis", &RewardSettings::axis_coeff, "weight of the per-axis errors (paper 0.0003)");
+  config::Keys<TaskRegion> task;
+  task.Add("min_length_mm", &TaskRegion::min_length_mm,
+           "training targets: lower end of the chamber-length box, mm")
+      .Add("max_length_mm", &TaskRegion::max_length_mm,
+           "training targets: upper end of the chamber-length box, mm");
+  config::Keys<EnvSettings> keys;
+  keys.Add("max_steps", &EnvSettings::max_steps, "steps per episode (truncation)",
+           config::InRange(1, 1'000'000))
+      .Add("max_increment_mm", &EnvSettings::max_increment_mm, "mm per action unit",
+           config::Positive<double>())
+      .Add(
+          "error_scale", [](EnvSettings& s) -> double& { return s.observation.error_scale; },
+          "observation scale of the tip error, 1/mm", config::Positive<double>())
+      .AddCustom(
+          "hold", "episodes go on after reaching (the hold variant; paper: false)", "BOOL",
+          [](EnvSettings& s, std::string_view v) { s.terminate_on_success = !config::ParseBool(v); },
+          [](const EnvSettings& s) { return std::string(s.terminate_on_success ? "false" : "true"); })
+      .Include("reward.", &EnvSettings::reward, reward)
+      .Include("task.", &EnvSettings::task_region, task)
+      .AddCheck([](const EnvSettings& s) -> std::optional<std::string> {
+        if (s.task_region.min_length_mm < s.arm.min_length_mm) {
+          return "env.task.min_length_mm must be >= arm.min_length_mm";
+        }
+        if (s.task_region.max_length_mm > s.arm.max_length_mm) {
+          return "env.task.max_length_mm must be <= arm.max_length_mm";
+        }
+        if (s.task_region.max_length_mm <= s.task_region.min_length_mm) {
+          return "env.task.max_length_mm must be > env.task.min_length_mm";
+        }
+        return s.Validate();
+      });
+  return keys;
+}
+
 }  // namespace softarm::env

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "libs/arm/arm_params.h"
+#include "libs/config/keys.h"
 
 namespace softarm::env {
 
@@ -81,6 +82,11 @@ struct EnvSettings {
 
   std::optional<std::string> Validate() const;
 };
+
+// The configuration keys of EnvSettings (mounted as "env.*"): reward.*, task.*, the
+// episode and observation knobs. The arm is mounted separately ("arm.*": play, eval and
+// calibration share it), so these keys leave `arm` alone.
+config::Keys<EnvSettings> EnvSettingsKeys();
 
 }  // namespace softarm::env
 

@@ -272,4 +272,15 @@ Controller IkBaselineController(const arm::PccModel& model, double max_increment
   };
 }
 
+config::Keys<EvalSettings> EvalSettingsKeys() {
+  using S = EvalSettings;
+  config::Keys<S> keys;
+  keys.Add("heldout_count", &S::heldout_count, "held-out position targets",
+           config::InRange(0, 100000))
+      .Add("heldout_seed", &S::heldout_seed, "seed of the held-out set")
+      .Add("tracking_speed", &S::tracking_speed_mm_per_step, "tracking speed, mm per step",
+           config::InRange(1e-6, 1000.0));
+  return keys;
+}
+
 }  // namespace softarm::eval

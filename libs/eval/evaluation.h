@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "libs/arm/pcc_model.h"
+#include "libs/config/keys.h"
 #include "libs/env/env_settings.h"
 #include "libs/env/reach_env.h"
 #include "libs/env/tasks.h"
@@ -67,6 +68,9 @@ struct EvalSettings {
   // With plant_arm: the controller observes the plant (true) or the training model (false).
   bool plant_feedback = false;
 };
+
+// The configuration keys of the evaluation suite (mounted as "evaluator.*").
+config::Keys<EvalSettings> EvalSettingsKeys();
 
 struct StepTrace {
   arm::Lengths lengths;

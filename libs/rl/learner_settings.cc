@@ -83,6 +83,44 @@ std::string Validate(const LearnerSettings& s) {
   return {};
 }
 
+config::Keys<LearnerSettings> LearnerSettingsKeys() {
+  using S = LearnerSettings;
+  config::Keys<S> keys;
+  keys.Add("actor_hidden", &S::actor_hidden, "actor hidden widths, e.g. 400,400,400,400",
+           config::Widths(1, 65536))
+      .Add("critic_hidden", &S::critic_hidden, "critic hidden widths, e.g. 400,400",
+           config::Widths(1, 65536))
+      .Add(
+          "lr_actor", [](S& s) -> float& { return s.actor_optimizer.learning_rate; },
+          "actor learning rate", config::InRange(1e-12f, 1.0f))
+      .Add(
+          "lr_critic", [](S& s) -> float& { return s.critic_optimizer.learning_rate; },
+          "critic learning rate", config::InRange(1e-12f, 1.0f))
+      .Add("gamma", &S::gamma, "discount per env step", config::InRange(0.0f, 1.0f))
+      .Add("tau", &S::tau, "soft target update rate", config::InRange(1e-9f, 1.0f))
+      .Add("batch_size", &S::batch_size, "minibatch size", config::InRange(1, 65536))
+      .Add("n_step", &S::n_step, "n-step return horizon", config::InRange(1, 255))
+      .Add("twin_critics", &S::twin_critics, "TD3 twin critics")
+      .Add("target_noise_std", &S::target_noise_std,
+           "TD3 target policy smoothing noise (0: off)", config::InRange(0.0f, 10.0f))
+      .Add("actor_delay", &S::actor_delay, "TD3 delayed actor updates", config::InRange(1, 1000))
+      .Add("max_grad_norm", &S::max_grad_norm, "global gradient-norm clip (0: off)",
+           config::AtLeast(0.0f))
+      .Add(
+          "replay_capacity", [](S& s) -> std::int64_t& { return s.replay.capacity; },
+          "replay transitions", config::InRange<std::int64_t>(1, 4'000'000'000))
+      .Add(
+          "prioritized", [](S& s) -> bool& { return s.replay.prioritized; },
+          "prioritized replay")
+      .Add("seed", &S::seed, "seed of the learner's random streams")
+      .AddCheck([](const S& s) -> std::optional<std::string> {
+        const std::string problem = Validate(s);
+        if (problem.empty()) return std::nullopt;
+        return "learner: " + problem;
+      });
+  return keys;
+}
+
 std::string ToText(const LearnerSettings& s) {
   std::ostringstream out;
   out << "obs_dim=" << s.obs_dim << "\naction_dim=" << s.action_dim

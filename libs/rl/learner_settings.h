@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "libs/config/keys.h"
 #include "libs/nn/adam.h"
 #include "libs/rl/replay_buffer.h"
 
@@ -72,6 +73,9 @@ std::optional<LearnerSettings> Preset(std::string_view name);
 std::vector<std::string> PresetNames();
 
 std::string Validate(const LearnerSettings& settings);
+
+// The configuration keys of LearnerSettings (mounted as "learner.*"), with Validate().
+config::Keys<LearnerSettings> LearnerSettingsKeys();
 std::string ToText(const LearnerSettings& settings);
 
 }  // namespace softarm::rl

@@ -79,6 +79,40 @@ void CheckSettings(const TransportSettings& settings) {
   }
 }
 
+config::Keys<TransportSettings> TransportSettingsKeys() {
+  using S = TransportSettings;
+  config::Keys<S> keys;
+  keys.AddCustom(
+          "dds", "DDS vendor: fastdds or cyclonedds (they interoperate)", "VENDOR",
+          [](S& s, std::string_view v) {
+            auto backend = ParseBackend(v);
+            if (!backend) {
+              throw std::invalid_argument("must be fastdds or cyclonedds, got '" +
+                                          std::string(v) + "'");
+            }
+            s.backend = *backend;
+          },
+          [](const S& s) { return std::string(BackendName(s.backend)); })
+      .Add("domain_id", &S::domain_id, "DDS domain id (0..232)", config::InRange(0u, 232u))
+      .Add("loopback_only", &S::loopback_only, "all traffic on 127.0.0.1 (single host, tests)")
+      .Add("multicast", &S::multicast, "multicast discovery")
+      .Add("interface", &S::interface_address, "IPv4 address of the network interface to use")
+      .Add("peers", &S::peers, "unicast discovery peers, comma-separated IPv4 addresses")
+      .Add("vendor_config", &S::vendor_config_file,
+           "vendor XML replacing the embedded tuning (deploy/dds/)")
+      .AddCheck([](const S& s) -> std::optional<std::string> {
+        try {
+          TransportSettings checked = s;
+          checked.run_id = "x";  // the run id is checked as run.id
+          CheckSettings(checked);
+        } catch (const std::exception& e) {
+          return std::string("transport: ") + e.what();
+        }
+        return std::nullopt;
+      });
+  return keys;
+}
+
 std::string QualifiedTopicName(std::string_view run_id, Topic topic) {
   std::string name = "softarm_";
   name += run_id;

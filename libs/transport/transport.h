@@ -40,6 +40,7 @@
 #include <string_view>
 #include <vector>
 
+#include "libs/config/keys.h"
 #include "libs/transport/qos.h"
 
 namespace softarm::transport {
@@ -103,6 +104,10 @@ struct TransportSettings {
 
 // Throws TransportError when a setting is out of range (run id, domain id, addresses).
 void CheckSettings(const TransportSettings& settings);
+
+// The configuration keys of TransportSettings (mounted as "transport.*"); run_id is the
+// run's (run.id), not a transport key. The check is CheckSettings().
+config::Keys<TransportSettings> TransportSettingsKeys();
 
 // The DDS topic name of `topic` under `run_id`: "softarm_<run_id>_<base name>".
 std::string QualifiedTopicName(std::string_view run_id, Topic topic);

@@ -4,44 +4,28 @@
 
 #include <chrono>
 #include <iostream>
+#include <memory>
 #include <vector>
 
 #include "libs/env/reach_env.h"
-#include "libs/util/flags.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
 
-int RunBenchEnvCommand(std::span<const std::string> args) {
-  util::Flags flags;
-  flags.Add("envs", "N", "environments stepped together", "1024")
-      .Add("seconds", "S", "measurement time", "3")
-      .Add("seed", "N", "environment seed", "1")
-      .AddBool("no-pin", "do not pin the process to one CPU")
-      .AddBool("help", "show this help");
-  long long envs = 0, seed = 0;
-  double seconds = 0;
-  try {
-    flags.Parse(args);
-    envs = flags.GetInt("envs", 1024);
-    seconds = flags.GetDouble("seconds", 3);
-    seed = flags.GetInt("seed", 1);
-  } catch (const util::FlagError& e) {
-    std::cerr << "softarm bench env: " << e.what() << "\n";
-    return kExitUsage;
-  }
-  if (flags.GetBool("help")) {
-    std::cout << "usage: softarm bench env [flags]\n\nTimes BatchedReachEnv::Step + "
-                 "ResetFinished with random actions on one core.\nPrints env_steps_per_s=...\n\n"
-                 "flags:\n"
-              << flags.Help();
-    return kExitOk;
-  }
-  if (envs < 1 || envs > (1 << 24) || !(seconds > 0)) {
-    std::cerr << "softarm bench env: --envs must be in [1, 16777216] and --seconds > 0\n";
-    return kExitUsage;
-  }
-  if (!flags.GetBool("no-pin")) {
+namespace {
+
+struct BenchEnvOptions {
+  long long envs = 1024;
+  double seconds = 3;
+  std::uint64_t seed = 1;
+  bool no_pin = false;
+};
+
+int RunBenchEnv(const BenchEnvOptions& options) {
+  const long long envs = options.envs;
+  const double seconds = options.seconds;
+  const std::uint64_t seed = options.seed;
+  if (!options.no_pin) {
     cpu_set_t set;
     CPU_ZERO(&set);
     CPU_SET(sched_getcpu(), &set);
@@ -75,6 +59,24 @@ int RunBenchEnvCommand(std::span<const std::string> args) {
             << "\nenv_steps_per_s=" << static_cast<long long>(steps / elapsed)
             << "\nns_per_step=" << elapsed * 1e9 / steps << "\n";
   return kExitOk;
+}
+
+}  // namespace
+
+void AddBenchEnvCommand(CLI::App& bench, CommandTable& table) {
+  auto options = std::make_shared<BenchEnvOptions>();
+  CLI::App* app = AddSubcommand(bench, "env", "batched environment steps per second on one core",
+                                "Times BatchedReachEnv::Step + ResetFinished with random actions "
+                                "on one core.\nPrints env_steps_per_s=...");
+  app->add_option("--rollout.num_envs", options->envs, "environments stepped together")
+      ->capture_default_str()
+      ->check(CLI::Range(1LL, 1LL << 24));
+  app->add_option("--seconds", options->seconds, "measurement time")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 3600.0));
+  app->add_option("--rollout.seed", options->seed, "environment seed")->capture_default_str();
+  app->add_flag("--no-pin", options->no_pin, "do not pin the process to one CPU");
+  table.Bind(app, [options] { return RunBenchEnv(*options); });
 }
 
 }  // namespace softarm::cli

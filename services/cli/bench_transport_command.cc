@@ -2,54 +2,45 @@
 // (libs/transport/benchmark.h): transitions/s worker->learner and 2 MB weight latency.
 // Prints key=value lines.
 #include <iostream>
+#include <memory>
 
 #include "libs/transport/benchmark.h"
-#include "libs/util/flags.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
 
-int RunBenchTransportCommand(std::span<const std::string> args) {
-  util::Flags flags;
-  flags.Add("dds", "BACKEND", "DDS implementation: fastdds or cyclonedds", "cyclonedds")
-      .Add("seconds", "S", "length of the transition phase", "5")
-      .Add("batch", "N", "transitions per batch", "1000")
-      .Add("weights-bytes", "N", "serialized size of one weight message", "2097152")
-      .Add("weights-samples", "N", "weight messages to time", "200")
-      .Add("domain", "N", "DDS domain id (loopback only)", "97")
-      .AddBool("help", "show this help");
-  transport::TransportBenchmarkOptions options;
-  try {
-    flags.Parse(args);
-    const auto backend = transport::ParseBackend(flags.GetOr("dds", "cyclonedds"));
-    if (!backend) throw util::FlagError("--dds must be fastdds or cyclonedds");
-    options.backend = *backend;
-    options.seconds = flags.GetDouble("seconds", 5);
-    options.batch = static_cast<std::uint32_t>(flags.GetInt("batch", 1000));
-    options.weights_bytes = static_cast<std::size_t>(flags.GetInt("weights-bytes", 2 << 20));
-    options.weights_samples = static_cast<std::uint32_t>(flags.GetInt("weights-samples", 200));
-    options.domain_id = static_cast<std::uint32_t>(flags.GetInt("domain", 97));
-  } catch (const util::FlagError& e) {
-    std::cerr << "softarm bench transport: " << e.what() << "\n";
-    return kExitUsage;
-  }
-  if (flags.GetBool("help")) {
-    std::cout << "usage: softarm bench transport [flags]\n\nForks a receiver and streams "
-                 "transition batches to it over DDS on 127.0.0.1 for --seconds, then "
-                 "times weight broadcasts one at a time.\nPrints backend=, "
-                 "transitions_per_s=, weights_p50_ms=, weights_p99_ms= (one-way, same "
-                 "host clock) and more.\n\nflags:\n"
-              << flags.Help();
-    return kExitOk;
-  }
-  if (!(options.seconds > 0) || options.batch < 1 || options.batch > 100000 ||
-      options.weights_bytes < 1024 || options.weights_bytes > (32u << 20) ||
-      options.domain_id > 232) {
-    std::cerr << "softarm bench transport: --seconds > 0, --batch in [1, 100000], "
-                 "--weights-bytes in [1024, 32 MiB], --domain in [0, 232]\n";
-    return kExitUsage;
-  }
-  return transport::RunTransportBenchmark(options, std::cout);
+void AddBenchTransportCommand(CLI::App& bench, CommandTable& table) {
+  auto options = std::make_shared<transport::TransportBenchmarkOptions>();
+  auto dds = std::make_shared<std::string>("cyclonedds");
+  CLI::App* app = AddSubcommand(
+      bench, "transport", "transitions/s and 2 MB weight latency over loopback DDS",
+      "Forks a receiver and streams transition batches to it over DDS on 127.0.0.1 for\n"
+      "--seconds, then times weight broadcasts one at a time. Prints backend=,\n"
+      "transitions_per_s=, weights_p50_ms=, weights_p99_ms= (one-way, same host clock)\n"
+      "and more.");
+  app->add_option("--transport.dds", *dds, "DDS vendor: fastdds or cyclonedds")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  app->add_option("--seconds", options->seconds, "length of the transition phase")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 3600.0));
+  app->add_option("--worker.batch_transitions", options->batch, "transitions per batch")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 100000u));
+  app->add_option("--weights-bytes", options->weights_bytes,
+                  "serialized size of one weight message")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1024}, std::size_t{32} << 20));
+  app->add_option("--weights-samples", options->weights_samples, "weight messages to time")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 1000000u));
+  app->add_option("--transport.domain_id", options->domain_id, "DDS domain id (loopback only)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 232u));
+  table.Bind(app, [options, dds] {
+    options->backend = *transport::ParseBackend(*dds);
+    return transport::RunTransportBenchmark(*options, std::cout);
+  });
 }
 
 }  // namespace softarm::cli

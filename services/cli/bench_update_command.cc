@@ -1,43 +1,33 @@
 // `softarm bench update`: DDPG updates per second on one thread against the machine's
 // single-thread sgemm roofline (libs/rl/update_benchmark.h). Prints key=value lines.
 #include <iostream>
+#include <memory>
 
 #include "libs/rl/update_benchmark.h"
-#include "libs/util/flags.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
 
-int RunBenchUpdateCommand(std::span<const std::string> args) {
-  util::Flags flags;
-  flags.Add("preset", "NAME", "learner preset: paper or default", "paper")
-      .Add("seconds", "S", "measurement time", "10")
-      .Add("batch", "N", "minibatch size", "256")
-      .AddBool("help", "show this help");
-  rl::UpdateBenchmarkOptions options;
-  try {
-    flags.Parse(args);
-    options.preset = flags.GetOr("preset", "paper");
-    options.seconds = flags.GetDouble("seconds", 10);
-    options.batch = static_cast<int>(flags.GetInt("batch", 256));
-  } catch (const util::FlagError& e) {
-    std::cerr << "softarm bench update: " << e.what() << "\n";
-    return kExitUsage;
-  }
-  if (flags.GetBool("help")) {
-    std::cout << "usage: softarm bench update [flags]\n\nTimes DDPG updates (sample + "
-                 "critic step + actor step + soft target update) on one thread, then "
-                 "single-thread sgemm at the update's shapes.\nPrints updates_per_s=, "
-                 "gflops=, sgemm_gflops=, roofline_fraction=, blas=, openblas_core=\n\n"
-                 "flags:\n"
-              << flags.Help();
-    return kExitOk;
-  }
-  if (!(options.seconds > 0) || options.batch < 1 || options.batch > 65536) {
-    std::cerr << "softarm bench update: --seconds must be > 0 and --batch in [1, 65536]\n";
-    return kExitUsage;
-  }
-  return rl::RunUpdateBenchmark(options, std::cout);
+void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table) {
+  auto options = std::make_shared<rl::UpdateBenchmarkOptions>();
+  options->preset = "paper";
+  options->seconds = 10;
+  options->batch = 256;
+  CLI::App* app = AddSubcommand(
+      bench, "update", "DDPG updates per second (batch 256) on one core",
+      "Times DDPG updates (sample + critic step + actor step + soft target update) on one\n"
+      "thread, then single-thread sgemm at the update's shapes. Prints updates_per_s=,\n"
+      "gflops=, sgemm_gflops=, roofline_fraction=, blas=, openblas_core=");
+  app->add_option("--preset", options->preset, "learner preset: paper or default")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"paper", "default"}));
+  app->add_option("--seconds", options->seconds, "measurement time")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 3600.0));
+  app->add_option("--learner.batch_size", options->batch, "minibatch size")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 65536));
+  table.Bind(app, [options] { return rl::RunUpdateBenchmark(*options, std::cout); });
 }
 
 }  // namespace softarm::cli

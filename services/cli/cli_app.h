@@ -1,24 +1,17 @@
-// The `softarm` command-line front end: dispatches `softarm <command> [args]` (and
-// `softarm bench <what>`) to the subcommands in commands.h.
+// The `softarm` command-line front end: one CLI11 tree of every subcommand
+// (commands.h), `softarm bench <what>` included.
 //
-// Contract: Run() never throws; it returns the subcommand's exit code, or 2 for an
-// unknown command, printing the usage to stderr.
+// Contract: Run() never throws; it returns the selected subcommand's exit code, 0 for
+// --help/--version, or 2 for a usage error (unknown command or flag, stray argument),
+// printing the message to stderr. An exception escaping a command gives exit 1.
 #ifndef SOFTARM_SERVICES_CLI_CLI_APP_H_
 #define SOFTARM_SERVICES_CLI_CLI_APP_H_
 
-#include <span>
-#include <string>
-#include <vector>
+#include <CLI/CLI.hpp>
+
+#include "services/cli/commands.h"
 
 namespace softarm::cli {
-
-using CommandFn = int (*)(std::span<const std::string> args);
-
-struct Command {
-  const char* name;
-  const char* summary;
-  CommandFn run;
-};
 
 class CliApp {
  public:
@@ -26,11 +19,8 @@ class CliApp {
   int Run(int argc, char** argv);
 
  private:
-  int Dispatch(const std::vector<Command>& table, const std::string& prefix,
-               std::span<const std::string> args);
-
-  std::vector<Command> commands_;
-  std::vector<Command> bench_commands_;
+  CLI::App app_;
+  CommandTable table_;
 };
 
 }  // namespace softarm::cli

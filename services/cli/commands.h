@@ -1,30 +1,62 @@
-// The subcommands of the `softarm` CLI. Each takes the arguments after its own name and
+// The subcommands of the `softarm` CLI, on the one command-line convention of
+// services/common/command_line.h. Each Add*Command() registers a subcommand (its flags,
+// help and the action that runs after a successful parse) under `parent`; the action
 // returns the process exit code: 0 success, 1 the command ran but failed (for example an
-// unreachable target), 2 usage or configuration error. Each prints its own --help.
+// unreachable target), 2 usage or configuration error (nothing was done).
 #ifndef SOFTARM_SERVICES_CLI_COMMANDS_H_
 #define SOFTARM_SERVICES_CLI_COMMANDS_H_
 
+#include <CLI/CLI.hpp>
+#include <functional>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
+
+#include "services/common/command_line.h"
 
 namespace softarm::cli {
 
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;
-inline constexpr int kExitUsage = 2;
+using services::kExitFailure;
+using services::kExitOk;
+using services::kExitUsage;
 
-int RunFkCommand(std::span<const std::string> args);
-int RunIkCommand(std::span<const std::string> args);
-int RunBenchEnvCommand(std::span<const std::string> args);
-int RunTrainLocalCommand(std::span<const std::string> args);
-int RunTrainCommand(std::span<const std::string> args);
-int RunWatchCommand(std::span<const std::string> args);
-int RunPullCommand(std::span<const std::string> args);
-int RunBenchUpdateCommand(std::span<const std::string> args);
-int RunBenchTransportCommand(std::span<const std::string> args);
-int RunPlayCommand(std::span<const std::string> args);
-int RunPlotEvalCommand(std::span<const std::string> args);
-int RunReportCommand(std::span<const std::string> args);
+// What runs when a subcommand was selected.
+using Action = std::function<int()>;
+
+// The actions of the registered subcommands, looked up by the parsed leaf.
+class CommandTable {
+ public:
+  void Bind(const CLI::App* command, Action action) {
+    actions_.emplace_back(command, std::move(action));
+  }
+  const Action* Find(const CLI::App* command) const {
+    for (const auto& [c, a] : actions_) {
+      if (c == command) return &a;
+    }
+    return nullptr;
+  }
+
+ private:
+  std::vector<std::pair<const CLI::App*, Action>> actions_;
+};
+
+// A subcommand with the convention applied (help flag, no stray arguments).
+CLI::App* AddSubcommand(CLI::App& parent, const std::string& name, const std::string& summary,
+                        const std::string& description = "");
+
+void AddArmCommands(CLI::App& root, CommandTable& table);  // fk, ik
+void AddConfigCommand(CLI::App& root, CommandTable& table);
+void AddTrainCommand(CLI::App& root, CommandTable& table);
+void AddTrainLocalCommand(CLI::App& root, CommandTable& table);
+void AddWatchCommand(CLI::App& root, CommandTable& table);
+void AddPullCommand(CLI::App& root, CommandTable& table);
+void AddPlayCommand(CLI::App& root, CommandTable& table);
+void AddPlotEvalCommand(CLI::App& root, CommandTable& table);
+void AddReportCommand(CLI::App& root, CommandTable& table);
+void AddBenchEnvCommand(CLI::App& bench, CommandTable& table);
+void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table);
+void AddBenchTransportCommand(CLI::App& bench, CommandTable& table);
 
 }  // namespace softarm::cli
 

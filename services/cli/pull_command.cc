@@ -3,55 +3,34 @@
 #include <unistd.h>
 
 #include <iostream>
+#include <memory>
 
 #include "libs/agent/policy_file.h"
 #include "libs/transport/request_reply.h"
-#include "libs/util/flags.h"
 #include "services/cli/commands.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
 
 namespace softarm::cli {
 
-int RunPullCommand(std::span<const std::string> args) {
-  services::RunConfig config;
+namespace {
+
+struct PullOptions {
   std::string out;
   double timeout_s = 10;
+  std::unique_ptr<services::ConfigOptions> config;
+};
+
+int RunPull(const PullOptions& options) {
+  services::RunConfig config;
   try {
-    std::vector<std::string> rest;
-    for (size_t i = 0; i < args.size(); ++i) {
-      if ((args[i] == "--out" || args[i] == "--timeout") && i + 1 < args.size()) {
-        if (args[i] == "--out") {
-          out = args[++i];
-        } else {
-          auto t = util::ParseDouble(args[++i]);
-          if (!t || *t <= 0) throw services::ConfigError("--timeout must be a positive number");
-          timeout_s = *t;
-        }
-      } else if (args[i].starts_with("--out=")) {
-        out = args[i].substr(6);
-      } else {
-        rest.push_back(args[i]);
-      }
-    }
-    services::CommandLine cl = services::ParseCommandLine(rest);
-    if (cl.help) {
-      std::cout << "usage: softarm pull --out FILE --run.id ID [--timeout S] [--config FILE] "
-                   "[--KEY VALUE]\n\n"
-                   "Requests the best policy from the run's evaluator and writes it (a\n"
-                   "softarm.proto.PolicyFile: actor, environment settings, evaluation report)\n"
-                   "atomically to FILE. Exit 1 when no evaluator answers within the timeout\n"
-                   "(default 10 s) or it has no policy yet.\n";
-      return kExitOk;
-    }
-    if (out.empty()) throw services::ConfigError("--out FILE is required");
-    if (!cl.positionals.empty())
-      throw services::ConfigError("unexpected argument '" + cl.positionals[0] + "'");
-    config = services::LoadRunConfig(cl.config_file, cl.overrides);
+    config = options.config->Load();
   } catch (const services::ConfigError& e) {
     std::cerr << "softarm pull: configuration error: " << e.what() << "\n";
     return kExitUsage;
   }
+  const std::string& out = options.out;
+  const double timeout_s = options.timeout_s;
   auto participant = transport::CreateParticipant(services::TransportFor(config));
   transport::PolicyClient client(*participant, "pull-" + std::to_string(::getpid()));
   auto reply = client.Call(proto::PolicyRequest(),
@@ -102,6 +81,23 @@ int RunPullCommand(std::span<const std::string> args) {
     }
   }
   return kExitOk;
+}
+
+}  // namespace
+
+void AddPullCommand(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<PullOptions>();
+  CLI::App* app = AddSubcommand(
+      root, "pull", "fetch the best policy of a run from its evaluator",
+      "Requests the best policy from the run's evaluator and writes it (a\n"
+      "softarm.proto.PolicyFile: actor, environment settings, evaluation report) atomically\n"
+      "to FILE. Exit 1 when no evaluator answers within the timeout or it has no policy yet.");
+  app->add_option("--out", options->out, "policy file to write")->required()->type_name("FILE");
+  app->add_option("--timeout", options->timeout_s, "seconds to wait for the evaluator")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 3600.0));
+  options->config = std::make_unique<services::ConfigOptions>(*app);
+  table.Bind(app, [options] { return RunPull(*options); });
 }
 
 }  // namespace softarm::cli

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "libs/agent/policy_file.h"
@@ -146,54 +147,50 @@ std::string DefaultRunId() {
   return buf;
 }
 
-bool Mentions(const services::CommandLine& cl, const std::string& key) {
-  for (const auto& [k, v] : cl.overrides) {
-    if (k == key) return true;
-  }
-  if (cl.config_file.empty()) return false;
-  std::ifstream in(cl.config_file);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.find(key) != std::string::npos) return true;
-  }
-  return false;
-}
+struct TrainOptions {
+  std::unique_ptr<services::ConfigOptions> config;
+  bool quiet = false;
+  bool no_plots = false;
+};
+
+int RunTrain(const TrainOptions& options);
 
 }  // namespace
 
-int RunTrainCommand(std::span<const std::string> args) {
+void AddTrainCommand(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<TrainOptions>();
+  CLI::App* app = AddSubcommand(
+      root, "train", "run a training on this host: learner, workers, evaluator (the main job)",
+      "Runs a training on this host: the learner, train.workers workers and the evaluator\n"
+      "as child processes over loopback DDS. Shows a progress line, restarts crashed\n"
+      "children, stops when the evaluator reports the paper's bars\n"
+      "(train.stop_at_paper_bars), the precision goal (train.stop_at_precision_goal: every\n"
+      "position task held within 1 mm, tracking within 2 mm) or at train.budget_env_steps /\n"
+      "train.budget_seconds, then prints where the best policy, checkpoints, metrics and\n"
+      "plots are. Without --run.id a new run id is made; give an existing one to resume it.\n"
+      "Without transport.loopback_only set, it is true (one host).\n\n"
+      "Exit codes: 0 goal or budget reached, 1 the run failed, 2 bad configuration.");
+  app->add_flag("--quiet", options->quiet, "no progress line, only the summary");
+  app->add_flag("--no-plots", options->no_plots, "do not draw the figures at the end");
+  options->config = std::make_unique<services::ConfigOptions>(*app);
+  table.Bind(app, [options] { return RunTrain(*options); });
+}
+
+namespace {
+
+int RunTrain(const TrainOptions& options) {
   services::RunConfig config;
-  services::CommandLine cl;
   try {
-    cl = services::ParseCommandLine(args, {"quiet", "no-plots"});
-    if (cl.help) {
-      std::cout
-          << "usage: softarm train [--config FILE] [--KEY VALUE ...] [--quiet] [--no-plots]\n\n"
-             "Runs a training on this host: the learner, train.workers workers and the\n"
-             "evaluator as child processes over loopback DDS. Shows a progress line, restarts\n"
-             "crashed children, stops when the evaluator reports the paper's bars\n"
-             "(train.stop_at_paper_bars), the precision goal (train.stop_at_precision_goal:\n"
-             "every position task held within 1 mm, tracking within 2 mm) or at\n"
-             "train.budget_env_steps / train.budget_seconds,\n"
-             "then prints where the best policy, checkpoints, metrics and plots are.\n"
-             "Without --run.id a new run id is made; give an existing one to resume it.\n\n"
-             "Exit codes: 0 goal or budget reached, 1 the run failed, 2 bad configuration.\n\n"
-          << services::ConfigHelp();
-      return kExitOk;
-    }
-    if (!cl.positionals.empty()) {
-      throw services::ConfigError("unexpected argument '" + cl.positionals[0] + "'");
-    }
-    config = services::LoadRunConfig(cl.config_file, cl.overrides);
-    if (!Mentions(cl, "run.id")) config.run_id = DefaultRunId();
-    if (!Mentions(cl, "transport.loopback_only")) config.transport.loopback_only = true;
+    config = options.config->Load();
+    if (!options.config->Sets("run.id")) config.run_id = DefaultRunId();
+    if (!options.config->Sets("transport.loopback_only")) config.transport.loopback_only = true;
     config.run_root = fs::absolute(config.run_root).string();
   } catch (const services::ConfigError& e) {
     std::cerr << "softarm train: configuration error: " << e.what() << "\n";
     return kExitUsage;
   }
-  const bool quiet = std::find(cl.bools.begin(), cl.bools.end(), "quiet") != cl.bools.end();
-  const bool plots = std::find(cl.bools.begin(), cl.bools.end(), "no-plots") == cl.bools.end();
+  const bool quiet = options.quiet;
+  const bool plots = !options.no_plots;
 
   const fs::path run_dir = config.RunDir();
   fs::create_directories(run_dir / "logs");
@@ -325,4 +322,5 @@ int RunTrainCommand(std::span<const std::string> args) {
   return kExitOk;
 }
 
+}  // namespace
 }  // namespace softarm::cli

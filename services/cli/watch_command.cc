@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <thread>
 
-#include "libs/util/flags.h"
 #include "services/cli/commands.h"
 #include "services/cli/run_monitor.h"
 #include "services/common/run_config.h"
@@ -71,36 +71,24 @@ void PrintTable(const RunView& v, std::ostream& out) {
   if (v.reports.empty() && !v.best) out << "no evaluation reports yet\n";
 }
 
-}  // namespace
-
-int RunWatchCommand(std::span<const std::string> args) {
-  services::RunConfig config;
-  services::CommandLine cl;
+struct WatchOptions {
   double seconds = 3;
+  bool once = false;
+  bool json = false;
+  std::unique_ptr<services::ConfigOptions> config;
+};
+
+int RunWatch(const WatchOptions& options) {
+  services::RunConfig config;
   try {
-    cl = services::ParseCommandLine(args, {"once", "json"});
-    if (cl.help) {
-      std::cout
-          << "usage: softarm watch --run.id ID [--once] [--json] [--config FILE] [--KEY VALUE]\n\n"
-             "Subscribes to a run's metrics and evaluation reports and shows a table per\n"
-             "process, refreshed every second (Ctrl-C to quit). --once: collect for a few\n"
-             "seconds (positional SECONDS, default 3) and print one snapshot; --json:\n"
-             "print JSON (one object per message live, or one snapshot with --once).\n"
-             "Use the same transport settings as the run (softarm train uses loopback).\n";
-      return kExitOk;
-    }
-    if (!cl.positionals.empty()) {
-      auto s = util::ParseDouble(cl.positionals[0]);
-      if (!s || *s <= 0) throw services::ConfigError("SECONDS must be a positive number");
-      seconds = *s;
-    }
-    config = services::LoadRunConfig(cl.config_file, cl.overrides);
+    config = options.config->Load();
   } catch (const services::ConfigError& e) {
     std::cerr << "softarm watch: configuration error: " << e.what() << "\n";
     return kExitUsage;
   }
-  const bool once = std::find(cl.bools.begin(), cl.bools.end(), "once") != cl.bools.end();
-  const bool json = std::find(cl.bools.begin(), cl.bools.end(), "json") != cl.bools.end();
+  const bool once = options.once;
+  const bool json = options.json;
+  const double seconds = options.seconds;
   services::InstallStopSignals();
   auto participant = transport::CreateParticipant(services::TransportFor(config));
   RunMonitor monitor(*participant, "");
@@ -148,6 +136,25 @@ int RunWatchCommand(std::span<const std::string> args) {
     services::WaitForStop(std::chrono::milliseconds(1000));
   }
   return kExitOk;
+}
+
+}  // namespace
+
+void AddWatchCommand(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<WatchOptions>();
+  CLI::App* app = AddSubcommand(
+      root, "watch", "live table of a run's processes and evaluation reports",
+      "Subscribes to a run's metrics and evaluation reports and shows a table per process,\n"
+      "refreshed every second (Ctrl-C to quit). --once: collect for SECONDS and print one\n"
+      "snapshot; --json: print JSON (one object per message live, or one snapshot with\n"
+      "--once). Use the same transport settings as the run (softarm train uses loopback).");
+  app->add_option("seconds", options->seconds, "with --once: how long to collect")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 1e6));
+  app->add_flag("--once", options->once, "print one snapshot and exit");
+  app->add_flag("--json", options->json, "print JSON for scripts");
+  options->config = std::make_unique<services::ConfigOptions>(*app);
+  table.Bind(app, [options] { return RunWatch(*options); });
 }
 
 }  // namespace softarm::cli

@@ -3,9 +3,11 @@
 // on the environment, the networks and the transport.
 //
 // Format: one `key = value` per line, `#` starts a comment, keys as listed by
-// ConfigKeys() (e.g. `learner.batch_size = 256`). `preset = default|paper` is applied
+// `softarm config` (e.g. `learner.batch_size = 256`). `preset = default|paper` is applied
 // first wherever it appears; every other key then overrides it. On the command line any
 // key may be given as `--key value` or `--key=value`, overriding the file (--config FILE).
+// Each key is declared next to the field it sets (e.g. rl::LearnerSettingsKeys() in
+// libs/rl/learner_settings.cc); this file only mounts them under their prefixes.
 //
 // Contract: LoadRunConfig() never touches the network; any problem (unknown key, bad
 // value, invalid combination) throws ConfigError whose message names the key (and the
@@ -15,20 +17,18 @@
 #define SOFTARM_SERVICES_COMMON_RUN_CONFIG_H_
 
 #include <cstdint>
-#include <span>
-#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "libs/agent/trainer.h"
+#include "libs/config/keys.h"
+#include "libs/config/loader.h"
 #include "libs/transport/transport.h"
 
 namespace softarm::services {
 
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using ConfigError = config::ConfigError;
 
 struct LearnerServiceSettings {
   // Publish the actor every this many updates.
@@ -85,6 +85,11 @@ struct TrainServiceSettings {
   std::string worker_dds;
 };
 
+config::Keys<LearnerServiceSettings> LearnerServiceKeys();
+config::Keys<WorkerServiceSettings> WorkerServiceKeys();
+config::Keys<EvaluatorServiceSettings> EvaluatorServiceKeys();
+config::Keys<TrainServiceSettings> TrainServiceKeys();
+
 struct RunConfig {
   // Name of the preset the other values started from.
   std::string preset = "default";
@@ -94,8 +99,12 @@ struct RunConfig {
   std::string run_root = "runs";
   // Seconds between metrics snapshots of every process.
   double metrics_period_s = 1.0;
+  // spdlog level of every process: trace, debug, info, warn, error, critical or off.
+  std::string log_level = "info";
   transport::TransportSettings transport;
-  agent::TrainerSettings trainer;  // env, learner, rollout, rate limiter, eval suite
+  // env, learner, rollout, rate limiter, eval suite; and for train-local (local.*) the
+  // budget and evaluation period of the in-process trainer.
+  agent::TrainerSettings trainer;
   LearnerServiceSettings learner_service;
   WorkerServiceSettings worker;
   EvaluatorServiceSettings evaluator;
@@ -103,37 +112,35 @@ struct RunConfig {
 
   // run_root/run_id
   std::string RunDir() const;
+  // The transport settings of a process of this run (run_id filled in).
+  transport::TransportSettings Transport() const;
 };
 
-struct ConfigKey {
-  std::string name;
-  std::string help;
-};
-// Every key, with a one-line description (for --help and docs).
-std::vector<ConfigKey> ConfigKeys();
+// Every key of a run, mounted from the structs that declare them: run.*, log.*,
+// metrics.*, transport.*, arm.*, env.*, learner.*, rate.*, rollout.*, worker.*,
+// evaluator.*, train.*, local.*. Built once; the order is the order of `softarm config`.
+const config::Keys<RunConfig>& RunConfigKeys();
 
-// Builds a RunConfig: preset, then `config_file` (when non-empty), then `overrides`
-// ((key, value) pairs, e.g. from the command line). Throws ConfigError.
+// The named presets ("default", "paper") and the configuration each starts from.
+std::vector<std::string> PresetNames();
+// Throws ConfigError naming `preset` for an unknown name.
+RunConfig PresetConfig(const std::string& name);
+
+// Builds a RunConfig in layers: the preset (the last `preset` assignment of any layer,
+// else "default"), `SPDLOG_LEVEL` from the environment as log.level, the file (when
+// non-empty), then `overrides` (command-line values). Then every key's check and the
+// cross checks. Throws ConfigError naming the key; reads nothing but the file.
 RunConfig LoadRunConfig(const std::string& config_file,
-                        const std::vector<std::pair<std::string, std::string>>& overrides);
+                        const std::vector<config::Assignment>& overrides);
+// (key, value) pairs as command-line assignments (origin "--key").
+std::vector<config::Assignment> FlagAssignments(
+    const std::vector<std::pair<std::string, std::string>>& flags);
 
-// Parses a process's command line: --help, --config FILE, --key value for any config key,
-// and the extra flags named in `extra_bool` (returned in `bools`). Throws ConfigError
-// for unknown flags. `help` is set when --help was given.
-struct CommandLine {
-  std::string config_file;
-  std::vector<std::pair<std::string, std::string>> overrides;
-  std::vector<std::string> bools;
-  std::vector<std::string> positionals;
-  bool help = false;
-};
-CommandLine ParseCommandLine(std::span<const std::string> args,
-                             const std::vector<std::string>& extra_bool = {});
-
-// Text for --help: every key with its description.
+// Text for --help: every key with its type, description and default per preset.
 std::string ConfigHelp();
 
-// The whole configuration as key = value lines (loadable again by LoadRunConfig).
+// The whole configuration as key = value lines (loadable again by LoadRunConfig); what
+// `softarm config` prints and a run writes to config.txt.
 std::string DumpRunConfig(const RunConfig& config);
 
 }  // namespace softarm::services

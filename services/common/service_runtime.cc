@@ -2,6 +2,7 @@
 
 #include <poll.h>
 #include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "libs/transport/validation.h"
+#include "services/common/command_line.h"
 
 namespace softarm::services {
 namespace {
@@ -93,39 +95,45 @@ proto::Metrics MetricsBuilder::Take() {
   return out;
 }
 
-transport::TransportSettings TransportFor(const RunConfig& config) {
-  transport::TransportSettings t = config.transport;
-  t.run_id = config.run_id;
-  return t;
+transport::TransportSettings TransportFor(const RunConfig& config) { return config.Transport(); }
+
+void SetUpLogging(const RunConfig& config, const std::string& process) {
+  auto logger = std::make_shared<spdlog::logger>(
+      process, std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
+  spdlog::set_level(spdlog::level::from_str(config.log_level));
+  // Warnings and errors reach the log file at once, even if the process is killed.
+  spdlog::flush_on(spdlog::level::warn);
 }
 
 int ServiceMain(int argc, char** argv, const ServiceInfo& info,
                 const std::function<int(const RunConfig&)>& run) {
-  std::vector<std::string> args(argv + 1, argv + argc);
+  CLI::App app(std::string(info.description) +
+                   "\n\nExit codes: 0 stopped cleanly, 1 failed, 2 bad flags or configuration.",
+               info.name);
+  ApplyConvention(app, info.name);
+  ConfigOptions options(app);
+  if (std::optional<int> code = Parse(app, argc, argv)) return *code;
   RunConfig config;
   try {
-    CommandLine cl = ParseCommandLine(args);
-    if (cl.help) {
-      std::cout << "usage: " << info.name << " [--config FILE] [--KEY VALUE ...]\n\n"
-                << info.description << "\n\nExit codes: 0 stopped cleanly, 1 failed, 2 bad "
-                << "configuration.\n\n"
-                << ConfigHelp();
-      return 0;
-    }
-    if (!cl.positionals.empty())
-      throw ConfigError("unexpected argument '" + cl.positionals[0] + "'");
-    config = LoadRunConfig(cl.config_file, cl.overrides);
+    config = options.Load();
   } catch (const ConfigError& e) {
     std::cerr << info.name << ": configuration error: " << e.what() << "\n";
-    return 2;
+    return kExitUsage;
   }
   InstallStopSignals();
-  spdlog::set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
+  std::string process = info.name;
+  if (process.starts_with("softarm-")) process = process.substr(8);
+  if (process == "worker") process = config.worker.id;
+  SetUpLogging(config, process);
+  spdlog::debug("{} starting: run {} in {}, {} via {}", VersionLine(info.name), config.run_id,
+                config.RunDir(), config.preset, transport::BackendName(config.transport.backend));
   try {
     return run(config);
   } catch (const std::exception& e) {
     spdlog::critical("{}: {}", info.name, e.what());
-    return 1;
+    return kExitFailure;
   }
 }
 

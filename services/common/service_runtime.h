@@ -51,6 +51,10 @@ class MetricsBuilder {
 // Builds the transport settings of a process from the run configuration.
 transport::TransportSettings TransportFor(const RunConfig& config);
 
+// Makes the default spdlog logger one named `process` (e.g. "learner", "worker-1") on
+// stderr, at config.log_level, so that every line says which process wrote it.
+void SetUpLogging(const RunConfig& config, const std::string& process);
+
 struct ServiceInfo {
   const char* name;         // e.g. "softarm-learner"
   const char* description;  // one paragraph for --help

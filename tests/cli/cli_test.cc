@@ -1,9 +1,12 @@
 // Runs the real `softarm` binary as a user would and checks its output and exit codes.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace {
@@ -13,8 +16,8 @@ struct Result {
   std::string out;
 };
 
-Result RunSoftarm(const std::string& args) {
-  const std::string cmd = std::string(SOFTARM_BIN) + " " + args + " 2>&1";
+Result RunProgram(const std::string& cmd_line) {
+  const std::string cmd = cmd_line + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;
@@ -23,6 +26,8 @@ Result RunSoftarm(const std::string& args) {
   const int status = pclose(pipe);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
+
+Result RunSoftarm(const std::string& args) { return RunProgram(std::string(SOFTARM_BIN) + " " + args); }
 
 TEST(CliTest, FkPrintsTheStraightTip) {
   const Result r = RunSoftarm("fk 160 160 160 160 160 160");
@@ -34,7 +39,7 @@ TEST(CliTest, FkRejectsBadInputWithUsageExitCode) {
   EXPECT_EQ(RunSoftarm("fk 160 160").code, 2);
   EXPECT_EQ(RunSoftarm("fk 160 160 160 160 160 abc").code, 2);
   EXPECT_EQ(RunSoftarm("fk 100 160 160 160 160 160").code, 2);  // below the chamber bound
-  const Result bad = RunSoftarm("fk 160 160 160 160 160 160 --chamber-radius -1");
+  const Result bad = RunSoftarm("fk 160 160 160 160 160 160 --arm.chamber_radius_mm -1");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("arm.chamber_radius_mm"), std::string::npos);
 }
@@ -64,9 +69,98 @@ TEST(CliTest, HelpAndUnknownCommands) {
 }
 
 TEST(CliTest, BenchEnvPrintsMachineReadableFigures) {
-  const Result r = RunSoftarm("bench env --seconds 0.2 --envs 64");
+  const Result r = RunSoftarm("bench env --seconds 0.2 --rollout.num_envs 64");
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("env_steps_per_s="), std::string::npos) << r.out;
+}
+
+// Every command answers -h and --help with its usage and exit 0, and does no work: the
+// run root given to train must not appear.
+TEST(CliConventionTest, EveryCommandAnswersHelpWithoutStartingWork) {
+  const std::string root = testing::TempDir() + "/help_root_" + std::to_string(::getpid());
+  for (const char* command :
+       {"train", "watch", "pull", "config", "fk", "ik", "train-local", "play", "plot-eval",
+        "report", "bench", "bench env", "bench update", "bench transport"}) {
+    for (const char* flag : {"-h", "--help"}) {
+      const Result r = RunSoftarm(std::string(command) + " " + flag);
+      EXPECT_EQ(r.code, 0) << command << " " << flag << ": " << r.out;
+      EXPECT_NE(r.out.find("sage"), std::string::npos) << command << " " << flag << ": " << r.out;
+    }
+  }
+  EXPECT_EQ(RunSoftarm("train --train.budget_seconds 5 -h --run.root " + root).code, 0);
+  EXPECT_EQ(RunSoftarm("train-local --local.budget_env_steps 10 --help").code, 0);
+  EXPECT_FALSE(std::filesystem::exists(root));
+}
+
+TEST(CliConventionTest, VersionComesFromTheProjectAndTheCommit) {
+  const Result r = RunSoftarm("--version");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_EQ(r.out.rfind("softarm ", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find("(git "), std::string::npos) << r.out;
+}
+
+TEST(CliConventionTest, StrayArgumentsAndUnknownFlagsAreUsageErrors) {
+  const Result stray = RunSoftarm("config extra");
+  EXPECT_EQ(stray.code, 2);
+  EXPECT_NE(stray.out.find("unexpected argument 'extra'"), std::string::npos) << stray.out;
+  const Result unknown = RunSoftarm("config --learner.batch_sz 4");
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.out.find("did you mean --learner.batch_size"), std::string::npos)
+      << unknown.out;
+  EXPECT_EQ(RunSoftarm("fk 160 160 160 160 160 160 160").code, 2);
+  EXPECT_EQ(RunSoftarm("bench env --envs 64").code, 2);  // the old spelling is gone
+}
+
+TEST(CliConfigTest, PrintsTheEffectiveConfigurationLoadableAgain) {
+  const Result r = RunSoftarm("config --preset paper --learner.batch_size 128");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("preset = paper\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("learner.batch_size = 128\n"), std::string::npos);
+  EXPECT_NE(r.out.find("learner.actor_hidden = 400,400,400,400\n"), std::string::npos);
+  const std::string path = testing::TempDir() + "/effective_" + std::to_string(::getpid());
+  std::ofstream(path) << r.out;
+  const Result again = RunSoftarm("config --config " + path);
+  EXPECT_EQ(again.code, 0);
+  EXPECT_EQ(again.out, r.out);
+  // Flags override the file.
+  const Result over = RunSoftarm("config --config " + path + " --learner.batch_size=64");
+  EXPECT_NE(over.out.find("learner.batch_size = 64\n"), std::string::npos);
+  std::remove(path.c_str());
+}
+
+TEST(CliConfigTest, BadValuesExitTwoNamingTheKey) {
+  const Result r = RunSoftarm("config --learner.lr_actor 1e300");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("learner.lr_actor"), std::string::npos) << r.out;
+  const Result dir = RunSoftarm("config --config /tmp");
+  EXPECT_EQ(dir.code, 2);
+  EXPECT_NE(dir.out.find("not a regular file"), std::string::npos) << dir.out;
+}
+
+TEST(CliConfigTest, TrainRefusesABadRunIdBeforeCreatingAnything) {
+  const std::string root = testing::TempDir() + "/bad_id_root_" + std::to_string(::getpid());
+  for (const char* id : {"..", "../x", "a-b", "''"}) {
+    const Result r = RunSoftarm(std::string("train --run.root ") + root + " --run.id " + id);
+    EXPECT_EQ(r.code, 2) << id << ": " << r.out;
+    EXPECT_NE(r.out.find("run.id"), std::string::npos) << r.out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(root));
+  EXPECT_FALSE(std::filesystem::exists(testing::TempDir() + "/x"));
+}
+
+TEST(CliConfigTest, ServicesShareTheConventionAndExitTwoOnBadConfiguration) {
+  const std::string dir = std::filesystem::path(SOFTARM_BIN).parent_path().string();
+  for (const char* service : {"softarm-learner", "softarm-worker", "softarm-evaluator"}) {
+    const std::string bin = dir + "/" + service;
+    EXPECT_EQ(RunProgram(bin + " --help").code, 0) << service;
+    const Result version = RunProgram(bin + " --version");
+    EXPECT_EQ(version.code, 0) << service;
+    EXPECT_EQ(version.out.rfind(std::string(service) + " ", 0), 0u) << version.out;
+    const Result bad = RunProgram(bin + " --learner.batch_size 0");
+    EXPECT_EQ(bad.code, 2) << service << ": " << bad.out;
+    EXPECT_NE(bad.out.find("learner.batch_size"), std::string::npos) << bad.out;
+    EXPECT_EQ(RunProgram(bin + " stray").code, 2) << service;
+  }
 }
 
 }  // namespace

@@ -11,7 +11,3 @@ if(SOFTARM_BUILD_BENCHMARKS)
   target_link_libraries(rl_update_bench PRIVATE softarm::rl benchmark::benchmark)
   softarm_target_settings(rl_update_bench)
 endif()
-add_executable(rl_bench_update_cli_bench bench_update_main.cc
-               ${PROJECT_SOURCE_DIR}/services/cli/bench_update_command.cc)
-target_link_libraries(rl_bench_update_cli_bench PRIVATE softarm::rl softarm::util)
-softarm_target_settings(rl_bench_update_cli_bench)

@@ -1,0 +1,74 @@
+// One command-line convention for every softarm binary and `softarm` command, on CLI11:
+// -h/--help everywhere, --version, --config FILE and --KEY VALUE (or --KEY=VALUE) for
+// every configuration key, stray positionals and unknown flags refused (with the
+// nearest flag that exists), and three exit codes.
+//
+// Contract: Parse() never exits; it returns the exit code to end with (0 after --help or
+// --version, 2 after a usage error, the message already printed) or nullopt to go on.
+// ConfigOptions::Load() only reads the --config file and throws ConfigError naming the
+// key; callers print it and exit 2 before anything is written or joins DDS.
+#ifndef SOFTARM_SERVICES_COMMON_COMMAND_LINE_H_
+#define SOFTARM_SERVICES_COMMON_COMMAND_LINE_H_
+
+#include <CLI/CLI.hpp>
+#include <deque>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "services/common/run_config.h"
+
+namespace softarm::services {
+
+inline constexpr int kExitOk = 0;       // did what was asked
+inline constexpr int kExitFailure = 1;  // ran, and failed (the message says why)
+inline constexpr int kExitUsage = 2;    // bad flags or configuration; nothing was done
+
+// "<program> <project version> (git <commit>)", from project(VERSION) and the checkout.
+std::string VersionLine(std::string_view program);
+
+// An app with the convention's defaults: help flag, --version, no stray positionals.
+void ApplyConvention(CLI::App& app, std::string_view program);
+
+// Adds --config FILE and one option per run-config key (group "Configuration") to
+// `app`; after parsing, Load() builds the layered configuration. With `prefixes`, only
+// the keys under them become flags (`fk` takes arm.*); the file may still set any key.
+class ConfigOptions {
+ public:
+  explicit ConfigOptions(CLI::App& app, const std::vector<std::string>& prefixes = {});
+  ConfigOptions(const ConfigOptions&) = delete;
+  ConfigOptions& operator=(const ConfigOptions&) = delete;
+
+  // Preset, then the --config file, then the flags given. Throws ConfigError.
+  RunConfig Load() const;
+  // The keys given as flags, as assignments ("--key").
+  std::vector<config::Assignment> Given() const;
+  bool WasGiven(std::string_view key) const;
+  // Given as a flag or set in the --config file.
+  bool Sets(std::string_view key) const;
+  const std::string& config_file() const { return config_file_; }
+
+ private:
+  std::string config_file_;
+  // (key, value, option); a deque keeps the value addresses CLI11 writes to stable.
+  struct Slot {
+    std::string key;
+    std::string value;
+    CLI::Option* option = nullptr;
+  };
+  std::deque<Slot> slots_;
+};
+
+// Parses `args` (without the program name) into `app`. Unknown flags are reported with
+// the nearest registered flag. Returns nullopt to go on, else the exit code.
+std::optional<int> Parse(CLI::App& app, std::vector<std::string> args);
+std::optional<int> Parse(CLI::App& app, int argc, char** argv);
+
+// The leaf subcommand that was selected (or `app` itself when none).
+CLI::App* SelectedLeaf(CLI::App& app);
+
+}  // namespace softarm::services
+
+#endif  // SOFTARM_SERVICES_COMMON_COMMAND_LINE_H_
