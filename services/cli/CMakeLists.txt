@@ -15,9 +15,9 @@ add_executable(softarm
   supervisor.cc
   play_command.cc
   plot_eval_command.cc
-  eval_tables.cc
+  command_text.cc
   report_command.cc
 )
-target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval
+target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval softarm::report
                       softarm::service_common)
 softarm_target_settings(softarm)

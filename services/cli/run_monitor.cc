@@ -1,49 +1,8 @@
 #include "services/cli/run_monitor.h"
 
-#include <cmath>
-#include <sstream>
-
 #include "libs/eval/report_proto.h"
 
 namespace softarm::cli {
-namespace {
-
-std::string Quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-std::string Num(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream out;
-  out.precision(10);
-  out << v;
-  return out.str();
-}
-
-}  // namespace
-
 double ProcessView::Gauge(const std::string& name, double fallback) const {
   for (const auto& g : metrics.gauges()) {
     if (g.name() == name) return g.value();
@@ -87,7 +46,7 @@ int RunView::live(const std::string& role, std::chrono::seconds within) const {
 }
 
 RunMonitor::RunMonitor(transport::Participant& participant, const std::string& jsonl_path) {
-  if (!jsonl_path.empty()) jsonl_ = std::fopen(jsonl_path.c_str(), "a");
+  if (!jsonl_path.empty()) log_ = std::make_unique<report::MetricsLogWriter>(jsonl_path);
   metrics_ = std::make_unique<transport::Subscriber<proto::Metrics>>(
       participant,
       [this](proto::Metrics&& m, const transport::SampleMeta&) { OnMetrics(std::move(m)); });
@@ -100,7 +59,6 @@ RunMonitor::RunMonitor(transport::Participant& participant, const std::string& j
 RunMonitor::~RunMonitor() {
   metrics_.reset();
   reports_.reset();
-  if (jsonl_ != nullptr) std::fclose(jsonl_);
 }
 
 RunView RunMonitor::View() const {
@@ -109,10 +67,7 @@ RunView RunMonitor::View() const {
 }
 
 void RunMonitor::Log(const std::string& line) {
-  if (jsonl_ == nullptr) return;
-  std::fputs(line.c_str(), jsonl_);
-  std::fputc('\n', jsonl_);
-  std::fflush(jsonl_);
+  if (log_ != nullptr) log_->AppendLine(line);
 }
 
 void RunMonitor::OnMetrics(proto::Metrics&& m) {
@@ -139,39 +94,6 @@ void RunMonitor::OnReport(proto::EvaluationReport&& r) {
   }
   if (!view_.best || eval::Outranks(r, *view_.best)) view_.best = r;
   view_.reports.push_back(std::move(r));
-}
-
-std::string ToJson(const proto::Metrics& m) {
-  std::ostringstream out;
-  out << "{\"type\":\"metrics\",\"source\":" << Quote(m.source()) << ",\"role\":" << Quote(m.role())
-      << ",\"time_ns\":" << m.time_ns() << ",\"seq\":" << m.seq() << ",\"counters\":{";
-  for (int i = 0; i < m.counters_size(); ++i) {
-    out << (i ? "," : "") << Quote(m.counters(i).name()) << ":" << m.counters(i).value();
-  }
-  out << "},\"gauges\":{";
-  for (int i = 0; i < m.gauges_size(); ++i) {
-    out << (i ? "," : "") << Quote(m.gauges(i).name()) << ":" << Num(m.gauges(i).value());
-  }
-  out << "}}";
-  return out.str();
-}
-
-std::string ToJson(const proto::EvaluationReport& r) {
-  std::ostringstream out;
-  out << "{\"type\":\"eval_report\",\"policy_version\":" << r.policy_version()
-      << ",\"baseline\":" << (r.baseline() ? "true" : "false") << ",\"time_ns\":" << r.time_ns()
-      << ",\"updates\":" << r.updates() << ",\"env_steps\":" << r.env_steps()
-      << ",\"score\":" << Num(r.score())
-      << ",\"position_success_rate\":" << Num(r.position_success_rate())
-      << ",\"steady_state_mean_mm\":" << Num(r.steady_state_mean_mm())
-      << ",\"steady_state_p95_mm\":" << Num(r.steady_state_p95_mm())
-      << ",\"steady_state_max_mm\":" << Num(r.steady_state_max_mm())
-      << ",\"tracking_mean_mm\":" << Num(r.tracking_mean_mm())
-      << ",\"tracking_max_mm\":" << Num(r.tracking_max_mm())
-      << ",\"mean_steps_to_reach\":" << Num(r.mean_steps_to_reach())
-      << ",\"meets_paper_bars\":" << (r.meets_paper_bars() ? "true" : "false")
-      << ",\"is_best\":" << (r.is_best() ? "true" : "false") << "}";
-  return out.str();
 }
 
 }  // namespace softarm::cli

@@ -5,13 +5,12 @@
 // Contract: callbacks arrive on the transport's subscriber threads; every accessor
 // returns a copy under a mutex, so callers on any thread see a consistent view. When
 // `jsonl_path` is non-empty every metrics message and report is appended to it as one
-// JSON line (flushed per line). Construction joins DDS and throws TransportError when it
-// cannot.
+// JSON line (flushed per line; the format is libs/report/metrics_log.h's). Construction
+// joins DDS and throws TransportError when it cannot.
 #ifndef SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
 #define SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
 
 #include <chrono>
-#include <cstdio>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -19,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "libs/report/metrics_log.h"
 #include "libs/transport/pubsub.h"
 #include "proto/evaluation.pb.h"
 #include "proto/metrics.pb.h"
@@ -56,14 +56,13 @@ class RunMonitor {
 
   mutable std::mutex mu_;
   RunView view_;
-  std::FILE* jsonl_ = nullptr;
+  std::unique_ptr<report::MetricsLogWriter> log_;  // null: no log
   std::unique_ptr<transport::Subscriber<proto::Metrics>> metrics_;
   std::unique_ptr<transport::Subscriber<proto::EvaluationReport>> reports_;
 };
 
-// One-line JSON renderings (for --json and the metrics log).
-std::string ToJson(const proto::Metrics& m);
-std::string ToJson(const proto::EvaluationReport& r);
+// One-line JSON renderings (for --json and the metrics log): the metrics log's own.
+using report::ToJson;
 
 }  // namespace softarm::cli
 

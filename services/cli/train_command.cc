@@ -15,8 +15,9 @@
 #include "libs/agent/trainer.h"
 #include "libs/eval/evaluation.h"
 #include "libs/eval/report_proto.h"
-#include "libs/plot/eval_figures.h"
 #include "libs/plot/svg_chart.h"
+#include "libs/report/paper_figures.h"
+#include "libs/report/training_history.h"
 #include "libs/util/atomic_file.h"
 #include "services/cli/commands.h"
 #include "services/cli/run_monitor.h"
@@ -79,63 +80,22 @@ std::string ProgressLine(const RunView& v, double elapsed, int workers) {
   return buf;
 }
 
+// plots/training.svg: the evaluation curve as the run saw it.
 void WriteTrainingCurves(const RunView& v, std::int64_t start_ns, const std::string& path) {
-  plot::Figure fig;
-  fig.title = "Training: evaluation of each published policy";
-  plot::Series score_t{"score", {}, {}, "", false, 1.5};
-  plot::Series ss_t{"steady-state mean (mm)", {}, {}, "", false, 1.5};
-  plot::Series tr_t{"tracking mean (mm)", {}, {}, "", false, 1.5};
-  plot::Series ss_s = ss_t, tr_s = tr_t, score_s = score_t;
-  for (const auto& r : v.reports) {
-    const double t = (r.time_ns() - start_ns) * 1e-9;
-    const double s = static_cast<double>(r.env_steps());
-    score_t.x.push_back(t);
-    score_t.y.push_back(r.score());
-    ss_t.x.push_back(t);
-    ss_t.y.push_back(r.steady_state_mean_mm());
-    tr_t.x.push_back(t);
-    tr_t.y.push_back(r.tracking_mean_mm());
-    score_s.x.push_back(s);
-    score_s.y.push_back(r.score());
-    ss_s.x.push_back(s);
-    ss_s.y.push_back(r.steady_state_mean_mm());
-    tr_s.x.push_back(s);
-    tr_s.y.push_back(r.tracking_mean_mm());
-  }
-  plot::Panel p1{"Score vs wall time", "seconds since start", "score", {score_t}};
-  plot::Panel p2{"Errors vs wall time", "seconds since start", "mm", {ss_t, tr_t}, true};
-  p2.y_max = 30;
-  plot::Panel p3{"Errors vs transitions inserted",
-                 "transitions inserted by the learner",
-                 "mm",
-                 {ss_s, tr_s},
-                 true};
-  p3.y_max = 30;
-  fig.panels = {p1, p2, p3};
   std::string error;
-  if (!plot::WriteSvg(path, fig, &error)) std::cerr << "softarm train: " << error << "\n";
+  if (!plot::WriteSvg(path, report::TrainProgressFigure(v.reports, start_ns), &error)) {
+    std::cerr << "softarm train: " << error << "\n";
+  }
 }
 
+// plots/position_*.svg and tracking_*.svg: the best policy on the paper's tasks.
 void WritePolicyFigures(const std::string& policy_path, const std::string& dir) {
   std::string error;
   auto loaded = agent::LoadPolicyFile(policy_path, &error);
   if (!loaded) return;
-  const eval::Controller policy = agent::PolicyController(loaded->actor);
-  for (const env::PositionTask& task : env::PaperPositionTasks()) {
-    const eval::TaskResult r = eval::RunPosition(loaded->env, task, 200, 50, policy);
-    plot::TraceFigureSettings s;
-    s.title = "Position " + task.name + " (best policy)";
-    s.threshold_mm = loaded->env.reward.success_threshold_mm;
-    plot::WriteSvg(dir + "/position_" + task.name + ".svg", plot::TraceFigure({{"policy", &r}}, s),
-                   &error);
-  }
-  for (const env::Trajectory& traj : env::PaperTrajectories()) {
-    const eval::TaskResult r = eval::RunTrajectory(loaded->env, traj, policy);
-    plot::TraceFigureSettings s;
-    s.title = "Tracking " + traj.name() + " (best policy)";
-    s.settle_steps = traj.settle_steps();
-    plot::WriteSvg(dir + "/tracking_" + traj.name() + ".svg",
-                   plot::TraceFigure({{"policy", &r}}, s), &error);
+  if (!report::WriteEndOfRunFigures(loaded->env, agent::PolicyController(loaded->actor), dir,
+                                    &error)) {
+    std::cerr << "softarm train: " << error << "\n";
   }
 }
 

@@ -1,0 +1,76 @@
+// The metrics log (RUN_DIR/metrics.jsonl): one JSON object per line, appended by `softarm
+// train` for every metrics snapshot and evaluation report it receives, read back by
+// `softarm report`. This is the only code that writes or parses the format.
+//
+// Format. {"type":"metrics","source":S,"role":S,"time_ns":I,"seq":U,"counters":{NAME:U,...},
+// "gauges":{NAME:D,...}} and {"type":"eval_report","policy_version":U,"baseline":B,
+// "time_ns":I,"updates":U,"env_steps":U,"score":D,"position_success_rate":D,
+// "steady_state_mean_mm":D,"steady_state_p95_mm":D,"steady_state_max_mm":D,
+// "tracking_mean_mm":D,"tracking_max_mm":D,"mean_steps_to_reach":D,"meets_paper_bars":B,
+// "is_best":B}, keys in that order, no spaces. Doubles carry 10 significant digits
+// (integral values print without a fraction) and non-finite ones are null.
+//
+// Contract: ToJson is pure. MetricsLogWriter appends and flushes one line per call, so a
+// reader (or a crash) sees whole lines only; it blocks on the write. The reader never
+// throws: a line that is not JSON, or lacks "type"/"time_ns" (and "baseline" for a
+// report), or has a field of the wrong type, or names an unknown type, is skipped and
+// counted. Fields left out of a line read as NaN (doubles), 0 or false.
+#ifndef SOFTARM_LIBS_REPORT_METRICS_LOG_H_
+#define SOFTARM_LIBS_REPORT_METRICS_LOG_H_
+
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "proto/evaluation.pb.h"
+#include "proto/metrics.pb.h"
+
+namespace softarm::report {
+
+// One line of the log. Only the fields listed above travel: a Metrics' counter and gauge
+// units, a report's tasks, evaluator id and seed are not logged.
+using MetricsLogEntry = std::variant<proto::Metrics, proto::EvaluationReport>;
+
+// One line, without the newline (also what `softarm watch --json` prints).
+std::string ToJson(const proto::Metrics& m);
+std::string ToJson(const proto::EvaluationReport& r);
+
+// Parses one line; nullopt with `error` set when it is skipped (see above).
+std::optional<MetricsLogEntry> ParseMetricsLogLine(std::string_view line, std::string* error);
+
+// Appends to a log, creating it when missing. A writer that could not open its file
+// drops every line (the run goes on without a log) and says so through is_open().
+class MetricsLogWriter {
+ public:
+  explicit MetricsLogWriter(const std::filesystem::path& path);
+  ~MetricsLogWriter();
+  MetricsLogWriter(const MetricsLogWriter&) = delete;
+  MetricsLogWriter& operator=(const MetricsLogWriter&) = delete;
+
+  bool is_open() const { return file_ != nullptr; }
+  void Append(const proto::Metrics& m) { AppendLine(ToJson(m)); }
+  void Append(const proto::EvaluationReport& r) { AppendLine(ToJson(r)); }
+  // A line already rendered by ToJson (lets callers render outside their own lock).
+  void AppendLine(std::string_view line);
+
+ private:
+  std::FILE* file_ = nullptr;
+};
+
+struct MetricsLog {
+  std::vector<MetricsLogEntry> entries;  // file order
+  int malformed_lines = 0;               // skipped; blank lines are not counted
+  std::string first_error;               // "line N: why", empty when none was skipped
+};
+
+// Reads a whole log. A missing or unreadable file reads as an empty log (a run that
+// logged nothing); the caller decides whether that matters.
+MetricsLog ReadMetricsLog(const std::filesystem::path& path);
+
+}  // namespace softarm::report
+
+#endif  // SOFTARM_LIBS_REPORT_METRICS_LOG_H_
