@@ -2,7 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -10,32 +10,58 @@
 namespace softarm::report {
 namespace {
 
-// Keys keep the order they are written in: the log reads as it always has, and the
-// e2e scripts match fixed key sequences in `softarm watch --json`.
+// Parsed objects keep their keys in file order (a Metrics' counters and gauges).
 using Json = nlohmann::ordered_json;
 
-// The log has always carried doubles as std::ostream at precision 10 (%.10g) printed
-// them. nlohmann prints the shortest text that reads back as the same double, so
-// rounding to 10 digits first gives the same digits; integral values go in as integers
-// so that 3 stays "3" rather than "3.0".
-Json Number(double v) {
-  if (!std::isfinite(v)) return nullptr;
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.10g", v);
-  const double rounded = std::strtod(text, nullptr);
-  // (Below 1e10 the text is exactly the old one; from 1e10 to 1e15 %.10g wrote an
-  // exponent, this writes the same number in full.)
-  if (rounded == std::trunc(rounded) && std::abs(rounded) < 1e15) {
-    return static_cast<std::int64_t>(rounded);
-  }
-  return rounded;
-}
+// The writer builds its line itself: nlohmann prints doubles with Grisu2, whose text is
+// not always the shortest (20.40148823 comes out as 20.401488229999998), and the log
+// has always carried std::ostream's %.10g, which readers of older runs and the e2e
+// scripts see. Strings and keys go through nlohmann, so escaping is the library's.
+class LineWriter {
+ public:
+  LineWriter() { text_ += '{'; }
 
-std::string Dump(const Json& j) {
-  // Names come from the processes of the run; a stray invalid UTF-8 byte must not lose
-  // the line.
-  return j.dump(-1, ' ', false, Json::error_handler_t::replace);
-}
+  LineWriter& String(std::string_view key, const std::string& value) {
+    return Raw(key, Json(value).dump(-1, ' ', false, Json::error_handler_t::replace));
+  }
+  LineWriter& Integer(std::string_view key, std::int64_t value) {
+    return Raw(key, std::to_string(value));
+  }
+  LineWriter& Unsigned(std::string_view key, std::uint64_t value) {
+    return Raw(key, std::to_string(value));
+  }
+  LineWriter& Bool(std::string_view key, bool value) { return Raw(key, value ? "true" : "false"); }
+  LineWriter& Double(std::string_view key, double value) { return Raw(key, Number(value)); }
+  // A nested object from a finished writer.
+  LineWriter& Object(std::string_view key, LineWriter&& inner) {
+    return Raw(key, inner.Finish());
+  }
+
+  // Closes the object; the writer is spent.
+  std::string Finish() {
+    text_ += '}';
+    return std::move(text_);
+  }
+
+  static std::string Number(double v) {
+    if (!std::isfinite(v)) return "null";
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.10g", v);
+    return text;
+  }
+
+ private:
+  LineWriter& Raw(std::string_view key, const std::string& value) {
+    if (text_.size() > 1) text_ += ',';
+    // Not `"," + x`-style temporaries: GCC 12 reports a false -Wrestrict on those.
+    text_ += Json(std::string(key)).dump(-1, ' ', false, Json::error_handler_t::replace);
+    text_ += ':';
+    text_ += value;
+    return *this;
+  }
+
+  std::string text_;
+};
 
 // Typed field access that records the first problem instead of throwing.
 class Fields {
@@ -173,40 +199,40 @@ std::optional<MetricsLogEntry> ParseReport(Fields& f) {
 }  // namespace
 
 std::string ToJson(const proto::Metrics& m) {
-  Json counters = Json::object();
-  for (const proto::Counter& c : m.counters()) counters[c.name()] = c.value();
-  Json gauges = Json::object();
-  for (const proto::Gauge& g : m.gauges()) gauges[g.name()] = Number(g.value());
-  Json j;
-  j["type"] = "metrics";
-  j["source"] = m.source();
-  j["role"] = m.role();
-  j["time_ns"] = m.time_ns();
-  j["seq"] = m.seq();
-  j["counters"] = std::move(counters);
-  j["gauges"] = std::move(gauges);
-  return Dump(j);
+  LineWriter counters;
+  for (const proto::Counter& c : m.counters()) counters.Unsigned(c.name(), c.value());
+  LineWriter gauges;
+  for (const proto::Gauge& g : m.gauges()) gauges.Double(g.name(), g.value());
+  return LineWriter()
+      .String("type", "metrics")
+      .String("source", m.source())
+      .String("role", m.role())
+      .Integer("time_ns", m.time_ns())
+      .Unsigned("seq", m.seq())
+      .Object("counters", std::move(counters))
+      .Object("gauges", std::move(gauges))
+      .Finish();
 }
 
 std::string ToJson(const proto::EvaluationReport& r) {
-  Json j;
-  j["type"] = "eval_report";
-  j["policy_version"] = r.policy_version();
-  j["baseline"] = r.baseline();
-  j["time_ns"] = r.time_ns();
-  j["updates"] = r.updates();
-  j["env_steps"] = r.env_steps();
-  j["score"] = Number(r.score());
-  j["position_success_rate"] = Number(r.position_success_rate());
-  j["steady_state_mean_mm"] = Number(r.steady_state_mean_mm());
-  j["steady_state_p95_mm"] = Number(r.steady_state_p95_mm());
-  j["steady_state_max_mm"] = Number(r.steady_state_max_mm());
-  j["tracking_mean_mm"] = Number(r.tracking_mean_mm());
-  j["tracking_max_mm"] = Number(r.tracking_max_mm());
-  j["mean_steps_to_reach"] = Number(r.mean_steps_to_reach());
-  j["meets_paper_bars"] = r.meets_paper_bars();
-  j["is_best"] = r.is_best();
-  return Dump(j);
+  return LineWriter()
+      .String("type", "eval_report")
+      .Unsigned("policy_version", r.policy_version())
+      .Bool("baseline", r.baseline())
+      .Integer("time_ns", r.time_ns())
+      .Unsigned("updates", r.updates())
+      .Unsigned("env_steps", r.env_steps())
+      .Double("score", r.score())
+      .Double("position_success_rate", r.position_success_rate())
+      .Double("steady_state_mean_mm", r.steady_state_mean_mm())
+      .Double("steady_state_p95_mm", r.steady_state_p95_mm())
+      .Double("steady_state_max_mm", r.steady_state_max_mm())
+      .Double("tracking_mean_mm", r.tracking_mean_mm())
+      .Double("tracking_max_mm", r.tracking_max_mm())
+      .Double("mean_steps_to_reach", r.mean_steps_to_reach())
+      .Bool("meets_paper_bars", r.meets_paper_bars())
+      .Bool("is_best", r.is_best())
+      .Finish();
 }
 
 std::optional<MetricsLogEntry> ParseMetricsLogLine(std::string_view line, std::string* error) {

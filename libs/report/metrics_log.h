@@ -7,12 +7,13 @@
 // "time_ns":I,"updates":U,"env_steps":U,"score":D,"position_success_rate":D,
 // "steady_state_mean_mm":D,"steady_state_p95_mm":D,"steady_state_max_mm":D,
 // "tracking_mean_mm":D,"tracking_max_mm":D,"mean_steps_to_reach":D,"meets_paper_bars":B,
-// "is_best":B}, keys in that order, no spaces. Doubles carry 10 significant digits
-// (integral values print without a fraction) and non-finite ones are null.
+// "is_best":B}, keys in that order, no spaces. Doubles print as %.10g (10 significant
+// digits) and non-finite ones as null; I and U are exact integers.
 //
-// Contract: ToJson is pure. MetricsLogWriter appends and flushes one line per call, so a
-// reader (or a crash) sees whole lines only; it blocks on the write. The reader never
-// throws: a line that is not JSON, or lacks "type"/"time_ns" (and "baseline" for a
+// Contract: ToJson is pure (nlohmann-json escapes the strings; the numbers keep the
+// format above); the reader parses with nlohmann-json. MetricsLogWriter appends and
+// flushes one line per call, so a reader (or a crash) sees whole lines only; it blocks
+// on the write. The reader never throws: a line that is not JSON, or lacks "type"/"time_ns" (and "baseline" for a
 // report), or has a field of the wrong type, or names an unknown type, is skipped and
 // counted. Fields left out of a line read as NaN (doubles), 0 or false.
 #ifndef SOFTARM_LIBS_REPORT_METRICS_LOG_H_

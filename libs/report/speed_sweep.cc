@@ -84,14 +84,20 @@ std::string SpeedSweepSection(const std::vector<NamedController>& controllers,
       Fixed(limit_mm_per_step) +
       " mm per chamber per step, so above that no controller can keep up.\n\n| speed (mm/step) "
       "| needed rate (mm/step) |";
-  for (const NamedController& c : controllers) md += " " + c.name + " |";
+  for (const NamedController& c : controllers) {
+    // Appends, not " " + x: GCC 12 reports a false -Wrestrict on that temporary here.
+    md += ' ';
+    md += c.name;
+    md += " |";
+  }
   md += "\n|---:|---:|";
   for (size_t c = 0; c < controllers.size(); ++c) md += "---|";
   md += "\n";
   for (const SweepRow& r : rows) {
     md += "| " + Fixed(r.speed) + " | " + Fixed(r.peak_rate) + " |";
     for (size_t c = 0; c < controllers.size(); ++c) {
-      md += " " + Fixed(r.mean_mm[c]) + " / " + Fixed(r.max_mm[c]) + " |";
+      md += ' ';
+      md += Fixed(r.mean_mm[c]) + " / " + Fixed(r.max_mm[c]) + " |";
       kv += "sweep.speed_" + Fixed(r.speed) + "." + KeyName(controllers[c].name) +
             ".mean_mm=" + Fixed(r.mean_mm[c], 3) + "\n";
     }
