@@ -203,8 +203,8 @@ bool WriteComparison(const std::vector<ComparedRun>& runs, const ComparisonSetti
   if (settings.robustness) {
     if (progress) progress("robustness of " + runs.front().name);
     const NamedController& main = controllers.front();
-    const std::vector<RobustnessRow> rows = RobustnessStudy(
-        main.env, main.controller, es, StandardRobustnessVariants(), progress);
+    const std::vector<RobustnessRow> rows =
+        RobustnessStudy(main.env, main.controller, es, StandardRobustnessVariants(), progress);
     md += "\n" + RobustnessSection(main.env, rows, es, &kv);
   }
   md += "\n## Figures\n\n";

@@ -6,6 +6,9 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <utility>
 
 namespace softarm::report {
 namespace {
@@ -33,9 +36,7 @@ class LineWriter {
   LineWriter& Bool(std::string_view key, bool value) { return Raw(key, value ? "true" : "false"); }
   LineWriter& Double(std::string_view key, double value) { return Raw(key, Number(value)); }
   // A nested object from a finished writer.
-  LineWriter& Object(std::string_view key, LineWriter&& inner) {
-    return Raw(key, inner.Finish());
-  }
+  LineWriter& Object(std::string_view key, LineWriter&& inner) { return Raw(key, inner.Finish()); }
 
   // Closes the object; the writer is spent.
   std::string Finish() {
@@ -285,7 +286,9 @@ MetricsLog ReadMetricsLog(const std::filesystem::path& path) {
     std::string error;
     std::optional<MetricsLogEntry> entry = ParseMetricsLogLine(line, &error);
     if (!entry) {
-      if (log.malformed_lines++ == 0) log.first_error = "line " + std::to_string(number) + ": " + error;
+      if (log.malformed_lines++ == 0) {
+        log.first_error = "line " + std::to_string(number) + ": " + error;
+      }
       continue;
     }
     log.entries.push_back(std::move(*entry));

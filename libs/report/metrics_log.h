@@ -13,9 +13,9 @@
 // Contract: ToJson is pure (nlohmann-json escapes the strings; the numbers keep the
 // format above); the reader parses with nlohmann-json. MetricsLogWriter appends and
 // flushes one line per call, so a reader (or a crash) sees whole lines only; it blocks
-// on the write. The reader never throws: a line that is not JSON, or lacks "type"/"time_ns" (and "baseline" for a
-// report), or has a field of the wrong type, or names an unknown type, is skipped and
-// counted. Fields left out of a line read as NaN (doubles), 0 or false.
+// on the write. The reader never throws: a line that is not JSON, lacks "type" or
+// "time_ns" (or "baseline", for a report), has a field of the wrong type or names an
+// unknown type is skipped and counted. Fields left out read as NaN (doubles), 0 or false.
 #ifndef SOFTARM_LIBS_REPORT_METRICS_LOG_H_
 #define SOFTARM_LIBS_REPORT_METRICS_LOG_H_
 

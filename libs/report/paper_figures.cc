@@ -56,8 +56,8 @@ eval::EvalReport RunPaperTasks(const env::EnvSettings& env, const eval::EvalSett
                                const eval::Controller& controller) {
   eval::EvalReport report;
   for (const env::PositionTask& task : env::PaperPositionTasks()) {
-    report.tasks.push_back(eval::RunPosition(env, task, es.position_steps,
-                                             es.steady_state_window, controller));
+    report.tasks.push_back(
+        eval::RunPosition(env, task, es.position_steps, es.steady_state_window, controller));
   }
   for (const env::Trajectory& t :
        env::PaperTrajectories(es.tracking_speed_mm_per_step, es.settle_steps)) {

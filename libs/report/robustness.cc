@@ -102,13 +102,12 @@ std::string RobustnessSection(const env::EnvSettings& training,
       const std::string key = "robustness." +
                               (row.reference ? std::string("training") : row.parameter) + "_x" +
                               Fixed(row.factor) + ".";
-      *key_values += key + "policy_open_success=" + Fixed(row.policy_open.success_rate, 3) +
-                     "\n" + key + "policy_open_steady_mean_mm=" +
-                     Fixed(row.policy_open.steady_mean_mm, 3) + "\n" + key +
-                     "policy_closed_success=" + Fixed(row.policy_closed.success_rate, 3) + "\n" +
-                     key + "policy_closed_steady_mean_mm=" +
-                     Fixed(row.policy_closed.steady_mean_mm, 3) + "\n" + key +
-                     "ik_open_steady_mean_mm=" + Fixed(row.ik_open.steady_mean_mm, 3) + "\n";
+      *key_values +=
+          key + "policy_open_success=" + Fixed(row.policy_open.success_rate, 3) + "\n" + key +
+          "policy_open_steady_mean_mm=" + Fixed(row.policy_open.steady_mean_mm, 3) + "\n" + key +
+          "policy_closed_success=" + Fixed(row.policy_closed.success_rate, 3) + "\n" + key +
+          "policy_closed_steady_mean_mm=" + Fixed(row.policy_closed.steady_mean_mm, 3) + "\n" +
+          key + "ik_open_steady_mean_mm=" + Fixed(row.ik_open.steady_mean_mm, 3) + "\n";
     }
   }
   md += "\nSuccess is over the " + std::to_string(es.heldout_count) +

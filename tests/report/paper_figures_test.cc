@@ -38,9 +38,9 @@ TEST_F(PaperFiguresFileTest, WritesOneFigurePerTaskOfTheFirstRun) {
   std::string error;
   ASSERT_TRUE(WritePaperFigures(dir_, {{"ik", &r}, {"partial", &partial}}, fs, &written, &error))
       << error;
-  EXPECT_EQ(written, (std::vector<std::string>{"position_paper_a.svg", "position_paper_b.svg",
-                                               "tracking_paper_line_1.svg",
-                                               "tracking_paper_line_2.svg"}));
+  EXPECT_EQ(written,
+            (std::vector<std::string>{"position_paper_a.svg", "position_paper_b.svg",
+                                      "tracking_paper_line_1.svg", "tracking_paper_line_2.svg"}));
   for (const std::string& f : written) EXPECT_TRUE(fs::exists(dir_ / f)) << f;
 
   fs.tracking_tasks = {"paper_line_2"};

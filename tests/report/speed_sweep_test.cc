@@ -30,8 +30,9 @@ TEST(SpeedSweepTest, FigureAndSectionHaveAColumnPerController) {
   EXPECT_EQ(fig.panels[2].series[1].y[0], env.max_increment_mm);
   std::string kv;
   const std::string md = SpeedSweepSection(cs, rows, env.max_increment_mm, &kv);
-  EXPECT_NE(md.find("| speed (mm/step) | needed rate (mm/step) | a | IK baseline |\n|---:|---:|---|---|"),
-            std::string::npos)
+  EXPECT_NE(
+      md.find("| speed (mm/step) | needed rate (mm/step) | a | IK baseline |\n|---:|---:|---|---|"),
+      std::string::npos)
       << md;
   EXPECT_NE(kv.find("sweep.speed_1.00.IK_baseline.mean_mm="), std::string::npos) << kv;
   EXPECT_NE(kv.find("sweep.speed_1.00.needed_rate="), std::string::npos) << kv;

@@ -65,9 +65,8 @@ TEST(TrainingHistoryTest, SumsEachWorkersLatestStepsAndKeepsTheLearnersMostUpdat
 TEST(TrainingHistoryTest, CurveLeavesTheBaselineOutAndFindsTheFirstGoal) {
   MetricsLog log;
   log.entries = {Counters("worker-0", "worker", 0, "env_steps", 1),
-                 Report(1, 1.0, 0.0, 0.0, true, /*baseline=*/true),
-                 Report(2, 0.5, 9, 9, false), Report(4, 1.0, 2.5, 4, true),
-                 Report(6, 1.0, 0.8, 1.5, true)};
+                 Report(1, 1.0, 0.0, 0.0, true, /*baseline=*/true), Report(2, 0.5, 9, 9, false),
+                 Report(4, 1.0, 2.5, 4, true), Report(6, 1.0, 0.8, 1.5, true)};
   const TrainingHistory h = HistoryFromLog(log);
   ASSERT_EQ(h.curve.size(), 3u);
   EXPECT_DOUBLE_EQ(h.curve[0].seconds, 2);
@@ -99,8 +98,8 @@ TEST(TrainingHistoryTest, FiguresHaveOneSeriesPerRun) {
   EXPECT_EQ(fig.panels[0].series[1].name, "b");
   EXPECT_EQ(fig.panels[0].series[0].x.size(), 2u);
 
-  const plot::Figure train = TrainProgressFigure(
-      {std::get<proto::EvaluationReport>(log.entries[0])}, At(0));
+  const plot::Figure train =
+      TrainProgressFigure({std::get<proto::EvaluationReport>(log.entries[0])}, At(0));
   ASSERT_EQ(train.panels.size(), 3u);
   EXPECT_DOUBLE_EQ(train.panels[0].series[0].x[0], 2);
 }
