@@ -36,6 +36,21 @@ env::EnvSettings FromProto(const proto::PolicyEnvironment& p, env::EnvSettings b
   return base;
 }
 
+proto::PolicyFile MakePolicyFile(const proto::Network& actor,
+                                 const proto::PolicyEnvironment& environment, PolicyOrigin origin) {
+  proto::PolicyFile file;
+  file.set_format_version(kPolicyFileFormatVersion);
+  *file.mutable_actor() = actor;
+  file.set_policy_version(origin.policy_version);
+  file.set_updates(origin.updates);
+  *file.mutable_environment() = environment;
+  // Absent, not empty, for a raw export (has_report() tells the two apart).
+  if (origin.report) *file.mutable_report() = std::move(*origin.report);
+  file.set_run_id(std::move(origin.run_id));
+  file.set_saved_time_ns(origin.saved_time_ns);
+  return file;
+}
+
 std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error) {
   if (file.format_version() != kPolicyFileFormatVersion) {
     *error = "policy file format_version " + std::to_string(file.format_version()) +

@@ -23,5 +23,6 @@ softarm_library(NAME transport
     fastdds/envelope_type.cc
     fastdds/fastdds_participant.cc
     cyclonedds/cyclone_participant.cc
+    inprocess/inprocess_participant.cc
   DEPS softarm::proto Threads::Threads
   PRIVATE_DEPS softarm::util fastrtps fastcdr softarm_transport_cyclone_wire spdlog::spdlog)

@@ -4,6 +4,7 @@
 
 #include "libs/transport/cyclonedds/cyclone_participant.h"
 #include "libs/transport/fastdds/fastdds_participant.h"
+#include "libs/transport/inprocess/inprocess_participant.h"
 
 namespace softarm::transport {
 namespace {
@@ -41,12 +42,21 @@ bool PollUntil(std::size_t count, std::chrono::milliseconds timeout, CountFn fn)
 }  // namespace
 
 std::string_view BackendName(Backend backend) {
-  return backend == Backend::kFastDds ? "fastdds" : "cyclonedds";
+  switch (backend) {
+    case Backend::kFastDds:
+      return "fastdds";
+    case Backend::kCycloneDds:
+      return "cyclonedds";
+    case Backend::kInProcess:
+      return "inprocess";
+  }
+  return "unknown";
 }
 
 std::optional<Backend> ParseBackend(std::string_view name) {
   if (name == "fastdds") return Backend::kFastDds;
   if (name == "cyclonedds") return Backend::kCycloneDds;
+  if (name == "inprocess") return Backend::kInProcess;
   return std::nullopt;
 }
 
@@ -109,6 +119,8 @@ std::unique_ptr<Participant> CreateParticipant(const TransportSettings& settings
       return fastdds::CreateFastDdsParticipant(settings);
     case Backend::kCycloneDds:
       return cyclonedds::CreateCycloneParticipant(settings);
+    case Backend::kInProcess:
+      return inprocess::CreateInProcessParticipant(settings);
   }
   throw TransportError("unknown backend");
 }

@@ -2,7 +2,8 @@
 //
 // Contract
 // - What it does: CreateParticipant() joins a DDS domain with one of two vendor
-//   backends (Fast DDS or Cyclone DDS, chosen at run time) configured for this
+//   backends (Fast DDS or Cyclone DDS, chosen at run time; a third, in-process backend
+//   serves tests without a network, see inprocess/inprocess_participant.h) configured for this
 //   project (UDPv4 only, tuned for 2 MB samples, see deploy/dds/). Every topic carries
 //   one wire type, softarm::wire::Envelope {seq, kind, payload}, whose payload holds
 //   protobuf bytes; the two vendors interoperate on it. Topic names are prefixed with
@@ -49,9 +50,11 @@ class TransportError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class Backend { kFastDds, kCycloneDds };
+// kInProcess: topics within this process only, no network (inprocess/, for tests of the
+// services without DDS).
+enum class Backend { kFastDds, kCycloneDds, kInProcess };
 
-// "fastdds" / "cyclonedds" (the spelling of the CLI flag --dds).
+// "fastdds" / "cyclonedds" / "inprocess" (the spelling of the CLI flag --dds).
 std::string_view BackendName(Backend backend);
 std::optional<Backend> ParseBackend(std::string_view name);
 

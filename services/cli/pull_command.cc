@@ -65,15 +65,13 @@ int RunPullCommand(std::span<const std::string> args) {
     std::cerr << "softarm pull: the evaluator has no policy yet: " << reply->error() << "\n";
     return kExitFailure;
   }
-  proto::PolicyFile file;
-  file.set_format_version(agent::kPolicyFileFormatVersion);
-  *file.mutable_actor() = reply->policy().actor();
-  file.set_policy_version(reply->policy().version());
-  file.set_updates(reply->policy().updates());
-  *file.mutable_environment() = reply->environment();
-  *file.mutable_report() = reply->report();
-  file.set_run_id(config.run_id);
-  file.set_saved_time_ns(services::NowNs());
+  const proto::PolicyFile file =
+      agent::MakePolicyFile(reply->policy().actor(), reply->environment(),
+                            {.policy_version = reply->policy().version(),
+                             .updates = reply->policy().updates(),
+                             .report = reply->report(),
+                             .run_id = config.run_id,
+                             .saved_time_ns = services::NowNs()});
   std::string error;
   if (!agent::CheckPolicyFile(file, &error)) {
     std::cerr << "softarm pull: the evaluator's reply is not a usable policy: " << error << "\n";

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "libs/eval/report_proto.h"
+#include "services/common/metric_names.h"
 
 namespace softarm::cli {
 namespace {
@@ -61,7 +62,8 @@ double ProcessView::Counter(const std::string& name, double fallback) const {
 double RunView::env_steps() const {
   double sum = 0;
   for (const auto& [source, p] : processes) {
-    if (p.metrics.role() == "worker") sum += p.Counter("env_steps");
+    if (p.metrics.role() == services::metric::kRoleWorker)
+      sum += p.Counter(services::metric::kEnvSteps);
   }
   return sum;
 }
@@ -70,8 +72,9 @@ double RunView::env_steps_per_s() const {
   double sum = 0;
   const auto now = std::chrono::steady_clock::now();
   for (const auto& [source, p] : processes) {
-    if (p.metrics.role() == "worker" && now - p.received < std::chrono::seconds(5)) {
-      sum += p.Gauge("env_steps_per_s");
+    if (p.metrics.role() == services::metric::kRoleWorker &&
+        now - p.received < std::chrono::seconds(5)) {
+      sum += p.Gauge(services::metric::kEnvStepsPerS);
     }
   }
   return sum;

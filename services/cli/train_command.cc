@@ -21,6 +21,7 @@
 #include "services/cli/commands.h"
 #include "services/cli/run_monitor.h"
 #include "services/cli/supervisor.h"
+#include "services/common/metric_names.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
 
@@ -52,11 +53,11 @@ std::string ProgressLine(const RunView& v, double elapsed, int workers) {
   double updates = 0, updates_per_s = 0, train_success = 0;
   int reporting = 0;
   for (const auto& [source, p] : v.processes) {
-    if (p.metrics.role() == "learner") {
-      updates = p.Counter("updates");
-      updates_per_s = p.Gauge("updates_per_s");
-    } else if (p.metrics.role() == "worker") {
-      train_success += p.Gauge("success_rate");
+    if (p.metrics.role() == services::metric::kRoleLearner) {
+      updates = p.Counter(services::metric::kUpdates);
+      updates_per_s = p.Gauge(services::metric::kUpdatesPerS);
+    } else if (p.metrics.role() == services::metric::kRoleWorker) {
+      train_success += p.Gauge(services::metric::kSuccessRate);
       ++reporting;
     }
   }
@@ -75,7 +76,8 @@ std::string ProgressLine(const RunView& v, double elapsed, int workers) {
                 "workers %d/%d",
                 elapsed, Human(v.env_steps()).c_str(), Human(v.env_steps_per_s()).c_str(),
                 Human(updates).c_str(), updates_per_s, reporting ? train_success / reporting : 0.0,
-                best.c_str(), v.live("worker", std::chrono::seconds(5)), workers);
+                best.c_str(), v.live(services::metric::kRoleWorker, std::chrono::seconds(5)),
+                workers);
   return buf;
 }
 

@@ -151,11 +151,8 @@ int RunTrainLocalCommand(std::span<const std::string> args) {
               << " q=" << p.update->mean_q << std::endl;
   });
   if (auto out = flags.Get("out")) {
-    proto::PolicyFile file;
-    file.set_format_version(agent::kPolicyFileFormatVersion);
-    *file.mutable_actor() = nn::MlpToProto(trainer.best_actor());
-    *file.mutable_environment() = agent::ToProto(s.env);
-    file.set_run_id("train-local");
+    const proto::PolicyFile file = agent::MakePolicyFile(
+        nn::MlpToProto(trainer.best_actor()), agent::ToProto(s.env), {.run_id = "train-local"});
     std::string error;
     if (!agent::SavePolicyFile(*out, file, &error)) {
       std::cerr << "softarm train-local: " << error << "\n";

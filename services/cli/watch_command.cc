@@ -12,11 +12,14 @@
 #include "libs/util/flags.h"
 #include "services/cli/commands.h"
 #include "services/cli/run_monitor.h"
+#include "services/common/metric_names.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
 
 namespace softarm::cli {
 namespace {
+
+namespace m = services::metric;
 
 void PrintTable(const RunView& v, std::ostream& out) {
   char line[256];
@@ -28,25 +31,25 @@ void PrintTable(const RunView& v, std::ostream& out) {
     const double age = std::chrono::duration<double>(now - p.received).count();
     std::string figures;
     char buf[256];
-    if (p.metrics.role() == "learner") {
+    if (p.metrics.role() == m::kRoleLearner) {
       std::snprintf(buf, sizeof(buf),
                     "updates %.0f (%.0f/s) inserts/s %.0f replay %.0f spi %.2f/%.0f q %.2f "
                     "critic_loss %.3f lag %.1f workers %.0f",
-                    p.Counter("updates"), p.Gauge("updates_per_s"), p.Gauge("inserts_per_s"),
-                    p.Gauge("replay_size"), p.Gauge("samples_per_insert"),
-                    p.Gauge("samples_per_insert_target"), p.Gauge("mean_q"), p.Gauge("critic_loss"),
-                    p.Gauge("policy_lag"), p.Gauge("live_workers"));
-    } else if (p.metrics.role() == "worker") {
+                    p.Counter(m::kUpdates), p.Gauge(m::kUpdatesPerS), p.Gauge(m::kInsertsPerS),
+                    p.Gauge(m::kReplaySize), p.Gauge(m::kSamplesPerInsert),
+                    p.Gauge(m::kSamplesPerInsertTarget), p.Gauge(m::kMeanQ),
+                    p.Gauge(m::kCriticLoss), p.Gauge(m::kPolicyLag), p.Gauge(m::kLiveWorkers));
+    } else if (p.metrics.role() == m::kRoleWorker) {
       std::snprintf(buf, sizeof(buf),
                     "env_steps %.0f (%.0f/s) policy v%.0f success %.2f final_dist %.1f mm "
                     "retries %.0f",
-                    p.Counter("env_steps"), p.Gauge("env_steps_per_s"), p.Gauge("policy_version"),
-                    p.Gauge("success_rate"), p.Gauge("mean_final_distance_mm"),
-                    p.Counter("publish_retries"));
-    } else if (p.metrics.role() == "evaluator") {
+                    p.Counter(m::kEnvSteps), p.Gauge(m::kEnvStepsPerS), p.Gauge(m::kPolicyVersion),
+                    p.Gauge(m::kSuccessRate), p.Gauge(m::kMeanFinalDistanceMm),
+                    p.Counter(m::kPublishRetries));
+    } else if (p.metrics.role() == m::kRoleEvaluator) {
       std::snprintf(buf, sizeof(buf), "evaluated %.0f best v%.0f score %.2f last_eval %.2f s",
-                    p.Counter("evaluated"), p.Gauge("best_version"), p.Gauge("best_score"),
-                    p.Gauge("last_eval_s"));
+                    p.Counter(m::kEvaluated), p.Gauge(m::kBestVersion), p.Gauge(m::kBestScore),
+                    p.Gauge(m::kLastEvalS));
     } else {
       std::snprintf(buf, sizeof(buf), "%d counters, %d gauges", p.metrics.counters_size(),
                     p.metrics.gauges_size());

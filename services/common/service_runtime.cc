@@ -53,6 +53,35 @@ bool WaitForStop(std::chrono::milliseconds timeout) {
   return g_stop.load();
 }
 
+void StopSource::Stop() {
+  {
+    std::lock_guard lock(mu_);
+    stopped_.store(true);
+  }
+  cv_.notify_all();
+}
+
+bool StopSource::WaitFor(std::chrono::nanoseconds timeout) const {
+  std::unique_lock lock(mu_);
+  return cv_.wait_for(lock, timeout, [this] { return stopped_.load(); });
+}
+
+StopOnSignal::StopOnSignal(std::function<void()> stop)
+    : thread_([this, stop = std::move(stop)] {
+        // Short waits so that the destructor need not wait for a signal.
+        while (!done_.load()) {
+          if (WaitForStop(std::chrono::milliseconds(50))) {
+            stop();
+            return;
+          }
+        }
+      }) {}
+
+StopOnSignal::~StopOnSignal() {
+  done_.store(true);
+  thread_.join();
+}
+
 std::int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::system_clock::now().time_since_epoch())

@@ -6,13 +6,21 @@
 // and a pipe). ServiceMain() parses the command line, loads and validates the
 // configuration before anything joins DDS (exit 2 with the message naming the key),
 // then calls `run`; an exception escaping `run` is logged and gives exit 1.
+//
+// The service apps (LearnerApp, WorkerApp, EvaluatorApp) do not read the process-wide
+// flag: each owns a StopSource and a Stop() method, and main.cc ties the signals to it
+// with StopOnSignal, so tests can run and stop several apps in one process.
 #ifndef SOFTARM_SERVICES_COMMON_SERVICE_RUNTIME_H_
 #define SOFTARM_SERVICES_COMMON_SERVICE_RUNTIME_H_
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "proto/metrics.pb.h"
 #include "services/common/run_config.h"
@@ -24,6 +32,37 @@ bool StopRequested();
 void RequestStop();
 // Sleeps up to `timeout`; returns early (true) when a stop was requested.
 bool WaitForStop(std::chrono::milliseconds timeout);
+
+// A stop request for one app: any thread may Stop(); the app's loop polls
+// stop_requested() and sleeps in WaitFor(), which Stop() cuts short. Not for signal
+// handlers (it takes a mutex); see StopOnSignal.
+class StopSource {
+ public:
+  void Stop();
+  bool stop_requested() const { return stopped_.load(); }
+  // Sleeps up to `timeout`; returns true (early) once stopped.
+  bool WaitFor(std::chrono::nanoseconds timeout) const;
+
+ private:
+  std::atomic<bool> stopped_{false};
+  mutable std::mutex mu_;
+  mutable std::condition_variable cv_;
+};
+
+// While alive, calls `stop` once, from a helper thread, when SIGINT/SIGTERM arrives (or
+// arrived before: InstallStopSignals' flag is checked first). The destructor joins the
+// helper within about 50 ms.
+class StopOnSignal {
+ public:
+  explicit StopOnSignal(std::function<void()> stop);
+  ~StopOnSignal();
+  StopOnSignal(const StopOnSignal&) = delete;
+  StopOnSignal& operator=(const StopOnSignal&) = delete;
+
+ private:
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
 
 std::int64_t NowNs();
 

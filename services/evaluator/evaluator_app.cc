@@ -2,218 +2,207 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
-#include <condition_variable>
-#include <filesystem>
-#include <mutex>
-#include <optional>
+#include <algorithm>
 
 #include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/eval/report_proto.h"
 #include "libs/nn/gemm.h"
 #include "libs/nn/network_io.h"
-#include "libs/transport/pubsub.h"
-#include "libs/transport/request_reply.h"
-#include "services/common/service_runtime.h"
+#include "services/common/metric_names.h"
 
 namespace softarm::services {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-class Inbox {
- public:
-  void Put(proto::ActorWeights&& w) {
-    std::lock_guard lock(mu_);
-    ++received_;
-    if (latest_ && latest_->version() >= w.version()) return;
-    latest_ = std::move(w);
-    cv_.notify_all();
+// A previous best policy of the run (kept across restarts), if it loads.
+std::optional<proto::PolicyFile> LoadKeptBest(const RunConfig& config,
+                                              const std::filesystem::path& path) {
+  std::filesystem::create_directories(config.RunDir());
+  if (!std::filesystem::exists(path)) return std::nullopt;
+  std::string error;
+  auto loaded = agent::LoadPolicyFile(path.string(), &error);
+  if (!loaded) {
+    spdlog::warn("evaluator: ignoring {}: {}", path.string(), error);
+    return std::nullopt;
   }
-  std::optional<proto::ActorWeights> Wait(std::chrono::milliseconds timeout) {
-    std::unique_lock lock(mu_);
-    cv_.wait_for(lock, timeout, [this] { return latest_.has_value(); });
-    std::optional<proto::ActorWeights> out = std::move(latest_);
-    latest_.reset();
-    return out;
-  }
-  std::uint64_t received() {
-    std::lock_guard lock(mu_);
-    return received_;
-  }
-
- private:
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::optional<proto::ActorWeights> latest_;
-  std::uint64_t received_ = 0;
-};
+  spdlog::info("evaluator: kept best policy v{} (score {:.2f}) from {}",
+               loaded->file.policy_version(), loaded->file.report().score(), path.string());
+  return std::move(loaded->file);
+}
 
 }  // namespace
 
-int EvaluatorApp::Run() {
+EvaluatorApp::EvaluatorApp(const RunConfig& config, transport::Participant& participant)
+    : config_(config),
+      best_path_(std::filesystem::path(config_.RunDir()) / "best_policy.pb"),
+      started_(Clock::now()),
+      best_(LoadKeptBest(config_, best_path_)),
+      reports_(participant),
+      metrics_pub_(participant),
+      metrics_("evaluator", metric::kRoleEvaluator),
+      weights_(participant, [this](proto::ActorWeights&& w,
+                                   const transport::SampleMeta&) { mailbox_.Put(std::move(w)); }),
+      server_(participant, [this](const proto::PolicyRequest& r) { return ServeBest(r); }) {
   nn::SetBlasThreads(1);
-  const agent::TrainerSettings& t = config_.trainer;
-  const std::filesystem::path best_path =
-      std::filesystem::path(config_.RunDir()) / "best_policy.pb";
-  std::filesystem::create_directories(config_.RunDir());
-  const auto started = Clock::now();
+}
 
-  std::mutex best_mu;  // guards `best` (read by the request handler thread)
-  std::optional<proto::PolicyFile> best;
-  {
-    std::string error;
-    if (std::filesystem::exists(best_path)) {
-      if (auto loaded = agent::LoadPolicyFile(best_path.string(), &error)) {
-        best = loaded->file;
-        spdlog::info("evaluator: kept best policy v{} (score {:.2f}) from {}",
-                     best->policy_version(), best->report().score(), best_path.string());
-      } else {
-        spdlog::warn("evaluator: ignoring {}: {}", best_path.string(), error);
-      }
+int EvaluatorApp::Run() {
+  if (config_.evaluator.baseline) ScoreBaseline();
+  AnnounceKeptBest();
+  next_metrics_ = Clock::now();
+  while (!stop_.stop_requested()) {
+    if (std::optional<proto::ActorWeights> w = mailbox_.WaitTake(std::chrono::milliseconds(200))) {
+      Consider(*w);
     }
+    MaybePublishMetrics();
   }
-
-  auto participant = transport::CreateParticipant(TransportFor(config_));
-  transport::Publisher<proto::EvaluationReport> reports(*participant);
-  transport::Publisher<proto::Metrics> metrics_pub(*participant);
-  Inbox inbox;
-  transport::Subscriber<proto::ActorWeights> weights(
-      *participant,
-      [&inbox](proto::ActorWeights&& w, const transport::SampleMeta&) { inbox.Put(std::move(w)); });
-  transport::PolicyServer server(*participant, [&](const proto::PolicyRequest&) {
-    proto::PolicyReply reply;
-    std::lock_guard lock(best_mu);
-    if (!best) {
-      reply.set_found(false);
-      reply.set_error("no policy evaluated yet");
-      return reply;
-    }
-    reply.set_found(true);
-    proto::ActorWeights* w = reply.mutable_policy();
-    w->set_schema_version(transport::kSchemaVersion);
-    w->set_version(std::max<std::uint64_t>(best->policy_version(), 1));
-    w->set_updates(best->updates());
-    w->set_learner_id("learner");
-    *w->mutable_actor() = best->actor();
-    *reply.mutable_report() = best->report();
-    *reply.mutable_environment() = best->environment();
-    return reply;
-  });
-
-  auto publish_report = [&](proto::EvaluationReport r) {
-    r.set_schema_version(transport::kSchemaVersion);
-    r.set_evaluator_id("evaluator");
-    r.set_time_ns(NowNs());
-    r.set_suite_seed(t.eval.heldout_seed);
-    reports.Publish(r);
-  };
-
-  if (config_.evaluator.baseline) {
-    const auto start = Clock::now();
-    const eval::EvalReport b = eval::Evaluate(
-        t.env, t.eval,
-        eval::IkBaselineController(arm::PccModel(t.env.arm), t.env.max_increment_mm));
-    proto::EvaluationReport r = eval::ToProto(b);
-    r.set_baseline(true);
-    publish_report(r);
-    spdlog::info(
-        "evaluator: IK baseline score {:.2f}, success {:.2f}, steady-state {:.3f} mm, "
-        "tracking {:.3f} mm ({:.1f} s)",
-        b.score, b.position_success_rate, b.steady_state_mean_mm, b.tracking_mean_mm,
-        std::chrono::duration<double>(Clock::now() - start).count());
-  }
-  // Re-announce a kept best so watchers and `softarm train` see it after a restart.
-  {
-    std::lock_guard lock(best_mu);
-    if (best) {
-      proto::EvaluationReport r = best->report();
-      r.set_is_best(true);
-      publish_report(r);
-    }
-  }
-
-  MetricsBuilder mb("evaluator", "evaluator");
-  std::uint64_t evaluated = 0, bad_weights = 0, considered = 0;
-  double last_eval_s = 0;
-  auto next_metrics = Clock::now();
-  while (!StopRequested()) {
-    std::optional<proto::ActorWeights> w = inbox.Wait(std::chrono::milliseconds(200));
-    if (w && (++considered % static_cast<std::uint64_t>(config_.evaluator.every_kth) == 0)) {
-      nn::Mlp actor;
-      std::string error;
-      if (!nn::MlpFromProto(w->actor(), &actor, &error) || actor.input_size() != env::kObsDim ||
-          actor.output_size() != env::kActionDim) {
-        ++bad_weights;
-        spdlog::warn("evaluator: ignoring weights v{}: {}", w->version(), error);
-      } else {
-        const auto start = Clock::now();
-        const eval::EvalReport e = eval::Evaluate(t.env, t.eval, agent::PolicyController(actor));
-        last_eval_s = std::chrono::duration<double>(Clock::now() - start).count();
-        ++evaluated;
-        proto::EvaluationReport r = eval::ToProto(e);
-        r.set_policy_version(w->version());
-        r.set_updates(w->updates());
-        r.set_env_steps(w->inserted_transitions());
-        bool is_best = false;
-        {
-          std::lock_guard lock(best_mu);
-          is_best = !best || eval::Outranks(r, best->report());
-        }
-        if (is_best) {
-          r.set_is_best(true);
-          proto::PolicyFile file;
-          file.set_format_version(agent::kPolicyFileFormatVersion);
-          *file.mutable_actor() = w->actor();
-          file.set_policy_version(w->version());
-          file.set_updates(w->updates());
-          *file.mutable_environment() = agent::ToProto(t.env);
-          *file.mutable_report() = r;
-          file.set_run_id(config_.run_id);
-          file.set_saved_time_ns(NowNs());
-          std::string save_error;
-          if (agent::SavePolicyFile(best_path.string(), file, &save_error)) {
-            std::lock_guard lock(best_mu);
-            best = std::move(file);
-          } else {
-            spdlog::error("evaluator: cannot persist the best policy: {}", save_error);
-          }
-        }
-        publish_report(r);
-        spdlog::info(
-            "evaluator: v{} score {:.2f} success {:.2f} steady-state {:.2f} mm tracking "
-            "{:.2f}/{:.2f} mm{}",
-            w->version(), e.score, e.position_success_rate, e.steady_state_mean_mm,
-            e.tracking_mean_mm, e.tracking_max_mm, is_best ? " (best)" : "");
-      }
-    }
-    const auto now = Clock::now();
-    if (now >= next_metrics) {
-      double best_score = 0;
-      std::uint64_t best_version = 0;
-      {
-        std::lock_guard lock(best_mu);
-        if (best) {
-          best_score = best->report().score();
-          best_version = best->policy_version();
-        }
-      }
-      mb.Counter("evaluated", "policies", evaluated)
-          .Counter("weights_received", "messages", inbox.received())
-          .Counter("bad_weights", "messages", bad_weights)
-          .Gauge("best_score", "score", best_score)
-          .Gauge("best_version", "version", static_cast<double>(best_version))
-          .Gauge("last_eval_s", "s", last_eval_s)
-          .Gauge("uptime_s", "s", std::chrono::duration<double>(now - started).count())
-          .Gauge("healthy", "bool", 1.0);
-      metrics_pub.Publish(mb.Take());
-      next_metrics = After(now, config_.metrics_period_s);
-    }
-  }
-  reports.WaitForAcknowledgments(std::chrono::milliseconds(1000));
-  spdlog::info("evaluator: stopped after {} evaluations", evaluated);
+  reports_.WaitForAcknowledgments(std::chrono::milliseconds(1000));
+  spdlog::info("evaluator: stopped after {} evaluations", evaluated_);
   return 0;
+}
+
+void EvaluatorApp::ScoreBaseline() {
+  const agent::TrainerSettings& t = config_.trainer;
+  const auto start = Clock::now();
+  const eval::EvalReport b = eval::Evaluate(
+      t.env, t.eval, eval::IkBaselineController(arm::PccModel(t.env.arm), t.env.max_increment_mm));
+  proto::EvaluationReport r = eval::ToProto(b);
+  r.set_baseline(true);
+  PublishReport(r);
+  spdlog::info(
+      "evaluator: IK baseline score {:.2f}, success {:.2f}, steady-state {:.3f} mm, "
+      "tracking {:.3f} mm ({:.1f} s)",
+      b.score, b.position_success_rate, b.steady_state_mean_mm, b.tracking_mean_mm,
+      std::chrono::duration<double>(Clock::now() - start).count());
+}
+
+void EvaluatorApp::AnnounceKeptBest() {
+  // Re-announced so watchers and `softarm train` see it after a restart.
+  std::optional<proto::EvaluationReport> r;
+  {
+    std::lock_guard lock(best_mu_);
+    if (best_) r = best_->report();
+  }
+  if (!r) return;
+  r->set_is_best(true);
+  PublishReport(*r);
+}
+
+void EvaluatorApp::Consider(const proto::ActorWeights& w) {
+  if (++considered_ % static_cast<std::uint64_t>(config_.evaluator.every_kth) != 0) {
+    spdlog::debug("evaluator: skipping weights v{} (every_kth {})", w.version(),
+                  config_.evaluator.every_kth);
+    return;
+  }
+  nn::Mlp actor;
+  std::string error;
+  if (!nn::MlpFromProto(w.actor(), &actor, &error) || actor.input_size() != env::kObsDim ||
+      actor.output_size() != env::kActionDim) {
+    ++bad_weights_;
+    spdlog::warn("evaluator: ignoring weights v{}: {}", w.version(),
+                 error.empty() ? "not an actor of the environment's widths" : error);
+    return;
+  }
+  const agent::TrainerSettings& t = config_.trainer;
+  const auto start = Clock::now();
+  const eval::EvalReport e = eval::Evaluate(t.env, t.eval, agent::PolicyController(actor));
+  last_eval_s_ = std::chrono::duration<double>(Clock::now() - start).count();
+  ++evaluated_;
+  proto::EvaluationReport r = eval::ToProto(e);
+  r.set_policy_version(w.version());
+  r.set_updates(w.updates());
+  r.set_env_steps(w.inserted_transitions());
+  bool is_best = false;
+  {
+    std::lock_guard lock(best_mu_);
+    is_best = !best_ || eval::Outranks(r, best_->report());
+  }
+  if (is_best) {
+    r.set_is_best(true);
+    KeepBest(agent::MakePolicyFile(w.actor(), agent::ToProto(t.env),
+                                   {.policy_version = w.version(),
+                                    .updates = w.updates(),
+                                    .report = r,
+                                    .run_id = config_.run_id,
+                                    .saved_time_ns = NowNs()}));
+  }
+  PublishReport(r);
+  spdlog::info(
+      "evaluator: v{} score {:.2f} success {:.2f} steady-state {:.2f} mm tracking "
+      "{:.2f}/{:.2f} mm{}",
+      w.version(), e.score, e.position_success_rate, e.steady_state_mean_mm, e.tracking_mean_mm,
+      e.tracking_max_mm, is_best ? " (best)" : "");
+}
+
+bool EvaluatorApp::KeepBest(proto::PolicyFile file) {
+  std::string error;
+  // Written before it is served: a reply never carries a policy that is not on disk.
+  if (!agent::SavePolicyFile(best_path_.string(), file, &error)) {
+    spdlog::error("evaluator: cannot persist the best policy: {}", error);
+    return false;
+  }
+  spdlog::debug("evaluator: best policy v{} written to {}", file.policy_version(),
+                best_path_.string());
+  std::lock_guard lock(best_mu_);
+  best_ = std::move(file);
+  return true;
+}
+
+void EvaluatorApp::PublishReport(proto::EvaluationReport r) {
+  r.set_schema_version(transport::kSchemaVersion);
+  r.set_evaluator_id("evaluator");
+  r.set_time_ns(NowNs());
+  r.set_suite_seed(config_.trainer.eval.heldout_seed);
+  reports_.Publish(r);
+}
+
+void EvaluatorApp::MaybePublishMetrics() {
+  const auto now = Clock::now();
+  if (now < next_metrics_) return;
+  namespace m = metric;
+  double best_score = 0;
+  std::uint64_t best_version = 0;
+  {
+    std::lock_guard lock(best_mu_);
+    if (best_) {
+      best_score = best_->report().score();
+      best_version = best_->policy_version();
+    }
+  }
+  metrics_.Counter(m::kEvaluated, "policies", evaluated_)
+      .Counter(m::kWeightsReceived, "messages", mailbox_.received())
+      .Counter(m::kBadWeights, "messages", bad_weights_)
+      .Gauge(m::kBestScore, "score", best_score)
+      .Gauge(m::kBestVersion, "version", static_cast<double>(best_version))
+      .Gauge(m::kLastEvalS, "s", last_eval_s_)
+      .Gauge(m::kUptimeS, "s", std::chrono::duration<double>(now - started_).count())
+      .Gauge(m::kHealthy, "bool", 1.0);
+  metrics_pub_.Publish(metrics_.Take());
+  next_metrics_ = After(now, config_.metrics_period_s);
+}
+
+proto::PolicyReply EvaluatorApp::ServeBest(const proto::PolicyRequest& request) const {
+  proto::PolicyReply reply;
+  std::lock_guard lock(best_mu_);
+  if (!best_) {
+    reply.set_found(false);
+    reply.set_error("no policy evaluated yet");
+    spdlog::debug("evaluator: request {} of {}: no policy yet", request.request_id(),
+                  request.client_id());
+    return reply;
+  }
+  reply.set_found(true);
+  proto::ActorWeights* w = reply.mutable_policy();
+  w->set_schema_version(transport::kSchemaVersion);
+  w->set_version(std::max<std::uint64_t>(best_->policy_version(), 1));
+  w->set_updates(best_->updates());
+  w->set_learner_id("learner");
+  *w->mutable_actor() = best_->actor();
+  *reply.mutable_report() = best_->report();
+  *reply.mutable_environment() = best_->environment();
+  spdlog::debug("evaluator: request {} of {}: served best policy v{}", request.request_id(),
+                request.client_id(), best_->policy_version());
+  return reply;
 }
 
 }  // namespace softarm::services

@@ -10,6 +10,11 @@ int main(int argc, char** argv) {
        "publishes a report per version, keeps the best policy (persisted atomically in the\n"
        "run folder) and answers best-policy requests (softarm pull)."},
       [](const softarm::services::RunConfig& c) {
-        return softarm::services::EvaluatorApp(c).Run();
+        // The process owns the transport; the app runs over it until a signal stops it.
+        auto participant =
+            softarm::transport::CreateParticipant(softarm::services::TransportFor(c));
+        softarm::services::EvaluatorApp app(c, *participant);
+        softarm::services::StopOnSignal stop_on_signal([&app] { app.Stop(); });
+        return app.Run();
       });
 }

@@ -9,5 +9,12 @@ int main(int argc, char** argv) {
        "Learner: inserts the workers' transitions into replay, runs DDPG/TD3 updates under a\n"
        "samples-per-insert rate limiter, broadcasts actor weights and checkpoints itself;\n"
        "on start it resumes from the newest valid checkpoint of the run."},
-      [](const softarm::services::RunConfig& c) { return softarm::services::LearnerApp(c).Run(); });
+      [](const softarm::services::RunConfig& c) {
+        // The process owns the transport; the app runs over it until a signal stops it.
+        auto participant =
+            softarm::transport::CreateParticipant(softarm::services::TransportFor(c));
+        softarm::services::LearnerApp app(c, *participant);
+        softarm::services::StopOnSignal stop_on_signal([&app] { app.Stop(); });
+        return app.Run();
+      });
 }

@@ -8,5 +8,12 @@ int main(int argc, char** argv) {
       {"softarm-worker",
        "Rollout worker: steps a batch of soft-arm environments with the latest actor plus\n"
        "its own exploration noise and streams the transitions to the learner over DDS."},
-      [](const softarm::services::RunConfig& c) { return softarm::services::WorkerApp(c).Run(); });
+      [](const softarm::services::RunConfig& c) {
+        // The process owns the transport; the app runs over it until a signal stops it.
+        auto participant =
+            softarm::transport::CreateParticipant(softarm::services::TransportFor(c));
+        softarm::services::WorkerApp app(c, *participant);
+        softarm::services::StopOnSignal stop_on_signal([&app] { app.Stop(); });
+        return app.Run();
+      });
 }

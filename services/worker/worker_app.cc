@@ -2,192 +2,184 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
-#include <mutex>
-#include <optional>
+#include <random>
 
-#include "libs/agent/credit_window.h"
-#include "libs/agent/rollout.h"
-#include "libs/agent/transition_codec.h"
 #include "libs/nn/network_io.h"
-#include "libs/transport/pubsub.h"
-#include "services/common/service_runtime.h"
+#include "services/common/metric_names.h"
 
 namespace softarm::services {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-// The newest weights received, handed from the subscriber's thread to the rollout loop.
-class WeightsSlot {
- public:
-  void Put(proto::ActorWeights&& w) {
-    std::lock_guard lock(mu_);
-    if (latest_ && latest_->version() >= w.version()) return;  // stale or duplicate
-    latest_ = std::move(w);
-  }
-  std::optional<proto::ActorWeights> TakeNewerThan(std::uint64_t version) {
-    std::lock_guard lock(mu_);
-    if (!latest_ || latest_->version() <= version) return std::nullopt;
-    std::optional<proto::ActorWeights> out = std::move(latest_);
-    latest_.reset();
-    return out;
-  }
-
- private:
-  std::mutex mu_;
-  std::optional<proto::ActorWeights> latest_;
-};
+nn::Mlp ConfiguredActor(const RunConfig& config) {
+  const agent::TrainerSettings& t = config.trainer;
+  nn::Mlp actor = agent::MakeActor(env::kObsDim, env::kActionDim, t.learner.actor_hidden);
+  std::mt19937_64 rng(rl::DeriveSeed(t.rollout.seed, 7919u * config.worker.index + 1));
+  actor.Initialize(rng, t.learner.final_layer_init);
+  return actor;
+}
 
 }  // namespace
 
+WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participant)
+    : config_(config),
+      id_(config_.worker.id),
+      transitions_(participant),
+      metrics_pub_(participant),
+      credit_(config_.worker.max_batches_in_flight,
+              std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000))),
+      actor_(ConfiguredActor(config_)),
+      builder_(id_, env::kObsDim, env::kActionDim),
+      metrics_(id_, metric::kRoleWorker),
+      weights_(participant, [this](proto::ActorWeights&& w, const transport::SampleMeta&) {
+        OnWeights(std::move(w));
+      }) {}
+
 int WorkerApp::Run() {
-  const std::string& id = config_.worker.id;
-  auto participant = transport::CreateParticipant(TransportFor(config_));
-  transport::Publisher<proto::TransitionBatch> transitions(*participant);
-  transport::Publisher<proto::Metrics> metrics_pub(*participant);
-  WeightsSlot slot;
-  agent::CreditWindow credit(
-      config_.worker.max_batches_in_flight,
-      std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000)));
-  transport::Subscriber<proto::ActorWeights> weights(
-      *participant, [&slot, &credit, &id](proto::ActorWeights&& w, const transport::SampleMeta&) {
-        for (const proto::WorkerAck& a : w.acks()) {
-          if (a.worker_id() == id) credit.Ack(a.seq());
-        }
-        slot.Put(std::move(w));
-      });
-
-  const agent::TrainerSettings& t = config_.trainer;
-  nn::Mlp actor = agent::MakeActor(env::kObsDim, env::kActionDim, t.learner.actor_hidden);
-  {
-    std::mt19937_64 rng(rl::DeriveSeed(t.rollout.seed, 7919u * config_.worker.index + 1));
-    actor.Initialize(rng, t.learner.final_layer_init);
+  if (config_.worker.wait_for_weights && !WaitForFirstWeights()) return 0;
+  StartActing();
+  while (!stop_.stop_requested() && !ReachedMaxEnvSteps()) {
+    ApplyNewestWeights();
+    StepEnvs();
+    if (builder_.size() >= config_.worker.batch_transitions) FlushBatch();
+    MaybePublishMetrics();
   }
-  std::uint64_t version = 0;
-  std::uint64_t bad_weights = 0;
-  auto apply = [&](const proto::ActorWeights& w, agent::RolloutActor* rollout) {
-    nn::Mlp next;
-    std::string error;
-    if (!nn::MlpFromProto(w.actor(), &next, &error) || !next.SameArchitecture(actor)) {
-      ++bad_weights;
-      spdlog::warn("{}: ignoring weights v{}: {}", id, w.version(),
-                   error.empty() ? "architecture differs from the configured actor" : error);
-      return;
-    }
-    if (rollout) {
-      rollout->SetPolicy(next, w.version());
-    } else {
-      actor = std::move(next);
-    }
-    version = w.version();
-  };
+  FlushBatch();
+  transitions_.WaitForAcknowledgments(std::chrono::milliseconds(2000));
+  spdlog::info("{}: stopped after {} env steps, {} transitions published", id_,
+               rollout_->env_steps(), published_);
+  return 0;
+}
 
-  if (config_.worker.wait_for_weights) {
-    spdlog::info("{}: waiting for the learner's weights", id);
-    while (!StopRequested()) {
-      if (auto w = slot.TakeNewerThan(0)) {
-        apply(*w, nullptr);
-        if (version > 0) break;
+void WorkerApp::OnWeights(proto::ActorWeights&& w) {
+  for (const proto::WorkerAck& a : w.acks()) {
+    if (a.worker_id() == id_) credit_.Ack(a.seq());
+  }
+  mailbox_.Put(std::move(w));
+}
+
+bool WorkerApp::WaitForFirstWeights() {
+  spdlog::info("{}: waiting for the learner's weights", id_);
+  while (!stop_.stop_requested()) {
+    if (auto w = mailbox_.TakeNewerThan(0)) {
+      nn::Mlp next;
+      if (LoadWeights(*w, &next)) {
+        actor_ = std::move(next);
+        version_ = w->version();
+        if (version_ > 0) return true;
       }
-      WaitForStop(std::chrono::milliseconds(20));
     }
-    if (StopRequested()) return 0;
+    stop_.WaitFor(std::chrono::milliseconds(20));
   }
+  return false;
+}
 
+void WorkerApp::StartActing() {
+  const agent::TrainerSettings& t = config_.trainer;
   agent::RolloutSettings rs = t.rollout;
   rs.seed = rl::DeriveSeed(t.rollout.seed, 7919u * config_.worker.index + 2);
-  agent::RolloutActor rollout(t.env, actor, rs);
-  if (version > 0) rollout.SetPolicy(actor, version);
-  spdlog::info("{}: acting with {} envs, policy v{}", id, rs.num_envs, version);
+  rollout_.emplace(t.env, actor_, rs);
+  if (version_ > 0) rollout_->SetPolicy(actor_, version_);
+  spdlog::info("{}: acting with {} envs, policy v{}", id_, rs.num_envs, version_);
+  next_metrics_ = window_start_ = Clock::now();
+}
 
-  agent::BatchBuilder builder(id, env::kObsDim, env::kActionDim);
-  std::uint64_t seq = 0, published = 0, publish_retries = 0, episodes = 0, successes = 0;
-  std::uint64_t credit_waits = 0, published_seq = 0;
-  MetricsBuilder mb(id, "worker");
-  auto next_metrics = Clock::now();
-  auto window_start = Clock::now();
-  std::int64_t window_steps = 0;
-  double return_sum = 0, final_dist_sum = 0;
-  std::int64_t window_episodes = 0;
+void WorkerApp::ApplyNewestWeights() {
+  auto w = mailbox_.TakeNewerThan(rollout_->policy_version());
+  if (!w) return;
+  nn::Mlp next;
+  if (!LoadWeights(*w, &next)) return;
+  rollout_->SetPolicy(next, w->version());
+  spdlog::debug("{}: acting with policy v{}", id_, w->version());
+}
 
-  // Also called while a publish waits on back-pressure, so a blocked worker still
-  // shows up as alive on the metrics topic.
-  auto maybe_metrics = [&]() {
-    const auto now = Clock::now();
-    if (now >= next_metrics) {
-      const agent::EpisodeStats s = rollout.TakeStats();
-      episodes += s.episodes;
-      successes += s.successes;
-      window_episodes += s.episodes;
-      return_sum += s.return_sum;
-      final_dist_sum += s.final_distance_sum;
-      const double dt = std::chrono::duration<double>(now - window_start).count();
-      mb.Counter("env_steps", "steps", rollout.env_steps())
-          .Counter("episodes", "episodes", episodes)
-          .Counter("successes", "episodes", successes)
-          .Counter("transitions_published", "transitions", published)
-          .Counter("publish_retries", "calls", publish_retries)
-          .Counter("credit_waits", "batches", credit_waits)
-          .Counter("credit_timeouts", "batches", credit.timeouts())
-          .Gauge("batches_in_flight", "batches",
-                 static_cast<double>(credit.InFlight(published_seq + 1)))
-          .Counter("bad_weights", "messages", bad_weights)
-          .Gauge("env_steps_per_s", "steps/s", dt > 0 ? window_steps / dt : 0)
-          .Gauge("policy_version", "version", static_cast<double>(rollout.policy_version()))
-          .Gauge("success_rate", "fraction", s.success_rate())
-          .Gauge("mean_return", "reward", window_episodes ? return_sum / window_episodes : 0)
-          .Gauge("mean_final_distance_mm", "mm",
-                 window_episodes ? final_dist_sum / window_episodes : 0)
-          .Gauge("noise_std", "action", rollout.noise().standard_deviation())
-          .Gauge("healthy", "bool", 1.0);
-      metrics_pub.Publish(mb.Take());
-      window_start = now;
-      window_steps = 0;
-      window_episodes = 0;
-      return_sum = final_dist_sum = 0;
-      next_metrics = After(now, config_.metrics_period_s);
-    }
-  };
-
-  auto flush = [&]() {
-    if (builder.size() == 0) return;
-    const proto::TransitionBatch& msg = builder.Finish(++seq, rollout.policy_version());
-    // Credit: wait (not stepping) while too much of ours is still unread by the learner.
-    if (!credit.MayPublish(seq, Clock::now())) {
-      ++credit_waits;
-      while (!credit.MayPublish(seq, Clock::now()) && !StopRequested()) {
-        maybe_metrics();
-        WaitForStop(std::chrono::milliseconds(1));
-      }
-    }
-    // Back-pressure from the learner: retry until it takes the batch or we stop.
-    while (!transitions.Publish(msg)) {
-      ++publish_retries;
-      maybe_metrics();
-      if (StopRequested()) break;
-    }
-    published += builder.size();
-    published_seq = seq;
-    builder.Clear();
-  };
-
-  while (!StopRequested()) {
-    if (config_.worker.max_env_steps > 0 && rollout.env_steps() >= config_.worker.max_env_steps) {
-      break;
-    }
-    if (auto w = slot.TakeNewerThan(rollout.policy_version())) apply(*w, &rollout);
-    const std::int64_t before = rollout.env_steps();
-    rollout.Step(&builder);
-    window_steps += rollout.env_steps() - before;
-    if (builder.size() >= config_.worker.batch_transitions) flush();
-    maybe_metrics();
+bool WorkerApp::LoadWeights(const proto::ActorWeights& w, nn::Mlp* out) {
+  std::string error;
+  if (!nn::MlpFromProto(w.actor(), out, &error) || !out->SameArchitecture(actor_)) {
+    ++bad_weights_;
+    spdlog::warn("{}: ignoring weights v{}: {}", id_, w.version(),
+                 error.empty() ? "architecture differs from the configured actor" : error);
+    return false;
   }
-  flush();
-  transitions.WaitForAcknowledgments(std::chrono::milliseconds(2000));
-  spdlog::info("{}: stopped after {} env steps, {} transitions published", id, rollout.env_steps(),
-               published);
-  return 0;
+  return true;
+}
+
+void WorkerApp::StepEnvs() {
+  const std::int64_t before = rollout_->env_steps();
+  rollout_->Step(&builder_);
+  window_steps_ += rollout_->env_steps() - before;
+}
+
+void WorkerApp::FlushBatch() {
+  if (builder_.size() == 0) return;
+  const proto::TransitionBatch& msg = builder_.Finish(++seq_, rollout_->policy_version());
+  WaitForCredit(seq_);
+  PublishBatch(msg);
+  published_ += builder_.size();
+  published_seq_ = seq_;
+  builder_.Clear();
+}
+
+void WorkerApp::WaitForCredit(std::uint64_t seq) {
+  // Not stepping while too much of ours is still unread by the learner.
+  if (credit_.MayPublish(seq, Clock::now())) return;
+  ++credit_waits_;
+  spdlog::debug("{}: batch {} waits for credit ({} in flight)", id_, seq, credit_.InFlight(seq));
+  while (!credit_.MayPublish(seq, Clock::now()) && !stop_.stop_requested()) {
+    MaybePublishMetrics();
+    stop_.WaitFor(std::chrono::milliseconds(1));
+  }
+}
+
+void WorkerApp::PublishBatch(const proto::TransitionBatch& msg) {
+  // Back-pressure from the learner: retry until it takes the batch or we stop.
+  while (!transitions_.Publish(msg)) {
+    ++publish_retries_;
+    spdlog::debug("{}: batch {} publish timed out, retrying", id_, msg.seq());
+    MaybePublishMetrics();
+    if (stop_.stop_requested()) break;
+  }
+}
+
+void WorkerApp::MaybePublishMetrics() {
+  const auto now = Clock::now();
+  if (now < next_metrics_) return;
+  namespace m = metric;
+  const agent::EpisodeStats s = rollout_->TakeStats();
+  episodes_ += s.episodes;
+  successes_ += s.successes;
+  window_episodes_ += s.episodes;
+  return_sum_ += s.return_sum;
+  final_dist_sum_ += s.final_distance_sum;
+  const double dt = std::chrono::duration<double>(now - window_start_).count();
+  metrics_.Counter(m::kEnvSteps, "steps", rollout_->env_steps())
+      .Counter(m::kEpisodes, "episodes", episodes_)
+      .Counter(m::kSuccesses, "episodes", successes_)
+      .Counter(m::kTransitionsPublished, "transitions", published_)
+      .Counter(m::kPublishRetries, "calls", publish_retries_)
+      .Counter(m::kCreditWaits, "batches", credit_waits_)
+      .Counter(m::kCreditTimeouts, "batches", credit_.timeouts())
+      .Gauge(m::kBatchesInFlight, "batches",
+             static_cast<double>(credit_.InFlight(published_seq_ + 1)))
+      .Counter(m::kBadWeights, "messages", bad_weights_)
+      .Gauge(m::kEnvStepsPerS, "steps/s", dt > 0 ? window_steps_ / dt : 0)
+      .Gauge(m::kPolicyVersion, "version", static_cast<double>(rollout_->policy_version()))
+      .Gauge(m::kSuccessRate, "fraction", s.success_rate())
+      .Gauge(m::kMeanReturn, "reward", window_episodes_ ? return_sum_ / window_episodes_ : 0)
+      .Gauge(m::kMeanFinalDistanceMm, "mm",
+             window_episodes_ ? final_dist_sum_ / window_episodes_ : 0)
+      .Gauge(m::kNoiseStd, "action", rollout_->noise().standard_deviation())
+      .Gauge(m::kHealthy, "bool", 1.0);
+  metrics_pub_.Publish(metrics_.Take());
+  window_start_ = now;
+  window_steps_ = 0;
+  window_episodes_ = 0;
+  return_sum_ = final_dist_sum_ = 0;
+  next_metrics_ = After(now, config_.metrics_period_s);
+}
+
+bool WorkerApp::ReachedMaxEnvSteps() const {
+  const std::int64_t max = config_.worker.max_env_steps;
+  return max > 0 && rollout_->env_steps() >= max;
 }
 
 }  // namespace softarm::services

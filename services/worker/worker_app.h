@@ -1,28 +1,93 @@
 // softarm-worker: steps a batch of environments with the latest actor and its own
 // exploration noise, and streams the transitions to the learner.
 //
-// Data flow: weights topic -> (latest version, applied between steps, never stopping)
-// -> RolloutActor -> BatchBuilder -> transitions topic. Episode statistics and rates go
-// to the metrics topic every metrics.period_s.
+// Data flow: weights topic -> mailbox (latest version, applied between steps, never
+// stopping) -> RolloutActor -> BatchBuilder -> transitions topic. Episode statistics and
+// rates go to the metrics topic every metrics.period_s.
 //
-// Contract: Run() blocks until SIGINT/SIGTERM or worker.max_env_steps, then flushes the
-// pending batch and returns 0. Publishing blocks under the learner's back-pressure (the
-// learner's rate limiter holds inserts); a publish that times out is retried, never
-// dropped. Weights that fail to load (validated again here) are counted and skipped.
+// Contract: the caller owns the transport and keeps it alive while the app runs. Run()
+// (optionally) waits for the learner's first weights, then steps until Stop() or
+// worker.max_env_steps, flushes the pending batch and returns 0; stopped while waiting
+// for weights it returns 0 at once. Stop() may be called from any thread. Publishing
+// waits for credit (worker.max_batches_in_flight unacknowledged batches, with the
+// credit_timeout_s valve) and then blocks under the learner's back-pressure; a publish
+// that times out is retried, never dropped. Weights that fail to load (validated again
+// here) are counted and skipped. Run() throws TransportError when the transport fails.
 #ifndef SOFTARM_SERVICES_WORKER_WORKER_APP_H_
 #define SOFTARM_SERVICES_WORKER_WORKER_APP_H_
 
+#include <chrono>
+#include <cstdint>
+#include <optional>
+
+#include "libs/agent/credit_window.h"
+#include "libs/agent/rollout.h"
+#include "libs/agent/transition_codec.h"
+#include "libs/transport/pubsub.h"
+#include "services/common/latest_mailbox.h"
 #include "services/common/run_config.h"
+#include "services/common/service_runtime.h"
 
 namespace softarm::services {
 
 class WorkerApp {
  public:
-  explicit WorkerApp(const RunConfig& config) : config_(config) {}
+  WorkerApp(const RunConfig& config, transport::Participant& participant);
+  WorkerApp(const WorkerApp&) = delete;
+  WorkerApp& operator=(const WorkerApp&) = delete;
+
   int Run();
+  void Stop() { stop_.Stop(); }
 
  private:
-  RunConfig config_;
+  using Clock = std::chrono::steady_clock;
+
+  // Subscriber thread: credit from the acks, weights into the mailbox.
+  void OnWeights(proto::ActorWeights&& w);
+  // The steps of Run().
+  bool WaitForFirstWeights();  // false: stopped while waiting
+  void StartActing();          // builds the rollout with the current actor
+  void ApplyNewestWeights();   // between steps, when newer weights arrived
+  bool LoadWeights(const proto::ActorWeights& w, nn::Mlp* out);  // false: counted, skipped
+  void StepEnvs();
+  void FlushBatch();  // credit, then publish with retries
+  void WaitForCredit(std::uint64_t seq);
+  void PublishBatch(const proto::TransitionBatch& msg);
+  // Also called while a publish waits for credit or back-pressure, so a blocked worker
+  // still shows up as alive on the metrics topic.
+  void MaybePublishMetrics();
+  bool ReachedMaxEnvSteps() const;
+
+  const RunConfig config_;
+  const std::string id_;
+  StopSource stop_;
+  transport::Publisher<proto::TransitionBatch> transitions_;
+  transport::Publisher<proto::Metrics> metrics_pub_;
+  LatestMailbox<proto::ActorWeights> mailbox_;
+  agent::CreditWindow credit_;
+  nn::Mlp actor_;              // the configured actor until weights arrive
+  std::uint64_t version_ = 0;  // of actor_ before acting
+  std::optional<agent::RolloutActor> rollout_;
+  agent::BatchBuilder builder_;
+
+  std::uint64_t seq_ = 0;
+  std::uint64_t published_ = 0;
+  std::uint64_t published_seq_ = 0;
+  std::uint64_t publish_retries_ = 0;
+  std::uint64_t credit_waits_ = 0;
+  std::uint64_t bad_weights_ = 0;
+  std::uint64_t episodes_ = 0;
+  std::uint64_t successes_ = 0;
+  MetricsBuilder metrics_;
+  Clock::time_point next_metrics_;
+  Clock::time_point window_start_;
+  std::int64_t window_steps_ = 0;
+  std::int64_t window_episodes_ = 0;
+  double return_sum_ = 0;
+  double final_dist_sum_ = 0;
+
+  // Last: its dispatch thread calls OnWeights, so it stops before the state above goes.
+  transport::Subscriber<proto::ActorWeights> weights_;
 };
 
 }  // namespace softarm::services

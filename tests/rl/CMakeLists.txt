@@ -15,3 +15,5 @@ add_executable(rl_bench_update_cli_bench bench_update_main.cc
                ${PROJECT_SOURCE_DIR}/services/cli/bench_update_command.cc)
 target_link_libraries(rl_bench_update_cli_bench PRIVATE softarm::rl softarm::util)
 softarm_target_settings(rl_bench_update_cli_bench)
+softarm_test(NAME rl_checkpoint_rotation_test SOURCES checkpoint_rotation_test.cc
+             DEPS softarm::rl TIMEOUT 30)

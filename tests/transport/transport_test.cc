@@ -1,5 +1,6 @@
 // The backend-parameterised suite: every test runs on Fast DDS and on Cyclone DDS, with
-// all entities in this process on 127.0.0.1.
+// all entities in this process on 127.0.0.1, and on the in-process backend (the same
+// semantics without a network).
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
@@ -385,13 +386,15 @@ TEST_P(TransportTest, BadSettingsFailClearly) {
   s = Settings();
   s.peers = {"not-an-address"};
   EXPECT_THROW(CreateParticipant(s), TransportError);
+  if (GetParam() == Backend::kInProcess) return;  // reads no vendor file
   s = Settings();
   s.vendor_config_file = "/nonexistent/dds.xml";
   EXPECT_THROW(CreateParticipant(s), TransportError);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, TransportTest,
-                         ::testing::Values(Backend::kFastDds, Backend::kCycloneDds),
+                         ::testing::Values(Backend::kFastDds, Backend::kCycloneDds,
+                                           Backend::kInProcess),
                          [](const ::testing::TestParamInfo<Backend>& info) {
                            return std::string(BackendName(info.param));
                          });
@@ -399,6 +402,8 @@ INSTANTIATE_TEST_SUITE_P(Backends, TransportTest,
 TEST(BackendTest, ParsesFlagSpelling) {
   EXPECT_EQ(ParseBackend("fastdds"), Backend::kFastDds);
   EXPECT_EQ(ParseBackend("cyclonedds"), Backend::kCycloneDds);
+  EXPECT_EQ(ParseBackend("inprocess"), Backend::kInProcess);
+  EXPECT_EQ(BackendName(Backend::kInProcess), "inprocess");
   EXPECT_FALSE(ParseBackend("opendds").has_value());
   EXPECT_EQ(BackendName(Backend::kFastDds), "fastdds");
   EXPECT_EQ(QualifiedTopicName("run1", Topic::kWeights), "softarm_run1_weights");

@@ -1,0 +1,70 @@
+// Names on the metrics topic (proto::Metrics), shared by the services that write them
+// (learner, worker, evaluator) and the tools that read them (`softarm watch`, `softarm
+// train`, the run monitor's metrics log), so a rename cannot split writer and reader.
+//
+// Contract: pure constants, nothing blocks or fails. The strings are wire format:
+// changing one breaks dashboards and logs of older runs, so they only ever get added.
+// Each constant converts to std::string and std::string_view alike.
+#ifndef SOFTARM_SERVICES_COMMON_METRIC_NAMES_H_
+#define SOFTARM_SERVICES_COMMON_METRIC_NAMES_H_
+
+namespace softarm::services::metric {
+
+// Metrics.role of each service.
+inline constexpr char kRoleLearner[] = "learner";
+inline constexpr char kRoleWorker[] = "worker";
+inline constexpr char kRoleEvaluator[] = "evaluator";
+
+// Every service.
+inline constexpr char kHealthy[] = "healthy";
+
+// Learner.
+inline constexpr char kUpdates[] = "updates";
+inline constexpr char kSkippedUpdates[] = "skipped_updates";
+inline constexpr char kInserted[] = "inserted";
+inline constexpr char kWeightsPublished[] = "weights_published";
+inline constexpr char kBadBatches[] = "bad_batches";
+inline constexpr char kUpdatesPerS[] = "updates_per_s";
+inline constexpr char kInsertsPerS[] = "inserts_per_s";
+inline constexpr char kReplaySize[] = "replay_size";
+inline constexpr char kSamplesPerInsert[] = "samples_per_insert";
+inline constexpr char kSamplesPerInsertTarget[] = "samples_per_insert_target";
+inline constexpr char kCriticLoss[] = "critic_loss";
+inline constexpr char kActorLoss[] = "actor_loss";
+inline constexpr char kMeanQ[] = "mean_q";
+inline constexpr char kPolicyLag[] = "policy_lag";
+inline constexpr char kLiveWorkers[] = "live_workers";
+inline constexpr char kPendingBatches[] = "pending_batches";
+inline constexpr char kTransitionsGaps[] = "transitions_gaps";
+inline constexpr char kTransitionsMissing[] = "transitions_missing";
+// Followed by transport::RejectReasonName(reason), one counter per reason.
+inline constexpr char kRejectedPrefix[] = "rejected_";
+
+// Worker.
+inline constexpr char kEnvSteps[] = "env_steps";
+inline constexpr char kEpisodes[] = "episodes";
+inline constexpr char kSuccesses[] = "successes";
+inline constexpr char kTransitionsPublished[] = "transitions_published";
+inline constexpr char kPublishRetries[] = "publish_retries";
+inline constexpr char kCreditWaits[] = "credit_waits";
+inline constexpr char kCreditTimeouts[] = "credit_timeouts";
+inline constexpr char kBatchesInFlight[] = "batches_in_flight";
+inline constexpr char kBadWeights[] = "bad_weights";  // also the evaluator's
+inline constexpr char kEnvStepsPerS[] = "env_steps_per_s";
+inline constexpr char kPolicyVersion[] = "policy_version";
+inline constexpr char kSuccessRate[] = "success_rate";
+inline constexpr char kMeanReturn[] = "mean_return";
+inline constexpr char kMeanFinalDistanceMm[] = "mean_final_distance_mm";
+inline constexpr char kNoiseStd[] = "noise_std";
+
+// Evaluator.
+inline constexpr char kEvaluated[] = "evaluated";
+inline constexpr char kWeightsReceived[] = "weights_received";
+inline constexpr char kBestScore[] = "best_score";
+inline constexpr char kBestVersion[] = "best_version";
+inline constexpr char kLastEvalS[] = "last_eval_s";
+inline constexpr char kUptimeS[] = "uptime_s";
+
+}  // namespace softarm::services::metric
+
+#endif  // SOFTARM_SERVICES_COMMON_METRIC_NAMES_H_

@@ -1,0 +1,146 @@
+// LearnerApp over the in-process transport: the test plays the workers (transitions in,
+// weights and acks out) and reads the learner's files.
+#include "services/learner/learner_app.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <optional>
+
+#include "libs/rl/checkpoint_rotation.h"
+#include "services/common/metric_names.h"
+#include "tests/services/app_test_support.h"
+
+namespace softarm::services {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::Eventually;
+using testing::MetricValue;
+using testing::RunningApp;
+using testing::SmallRun;
+
+// Weights the learner published so far, newest last.
+class WeightsLog {
+ public:
+  explicit WeightsLog(transport::Participant& p) : sub_(p) {}
+  const std::vector<proto::ActorWeights>& Poll() {
+    for (auto& w : sub_.Take()) all_.push_back(std::move(w));
+    return all_;
+  }
+  // The seq acknowledged for `worker` by the newest weights, 0 when none.
+  std::uint64_t AckedSeq(const std::string& worker) {
+    Poll();
+    if (all_.empty()) return 0;
+    for (const proto::WorkerAck& a : all_.back().acks()) {
+      if (a.worker_id() == worker) return a.seq();
+    }
+    return 0;
+  }
+  std::int64_t NewestUpdates() {
+    Poll();
+    return all_.empty() ? -1 : static_cast<std::int64_t>(all_.back().updates());
+  }
+
+ private:
+  transport::Subscriber<proto::ActorWeights> sub_;
+  std::vector<proto::ActorWeights> all_;
+};
+
+TEST(LearnerAppTest, LearnerPublishesWeightsAfterMinReplay) {
+  SmallRun run;  // min_size_to_sample 64, batches of 16 here
+  auto side = run.Join();
+  auto learner_side = run.Join();
+  WeightsLog weights(*side);
+  transport::Publisher<proto::TransitionBatch> batches(*side);
+  RunningApp<LearnerApp> learner(run.config(), *learner_side);
+
+  // At once: the initial actor, so waiting workers can start.
+  ASSERT_TRUE(Eventually([&] { return !weights.Poll().empty(); }));
+  EXPECT_EQ(weights.Poll().front().version(), 1u);
+  EXPECT_EQ(weights.Poll().front().updates(), 0u);
+
+  // 48 transitions: taken and acknowledged, but too few to learn from.
+  for (std::uint64_t seq = 1; seq <= 3; ++seq)
+    ASSERT_TRUE(batches.Publish(run.Batch("w", seq, 16)));
+  ASSERT_TRUE(Eventually([&] { return weights.AckedSeq("w") == 3; }));
+  for (const proto::ActorWeights& w : weights.Poll()) EXPECT_EQ(w.updates(), 0u);
+
+  // From 64 on the updates start, and weights with them.
+  for (std::uint64_t seq = 4; seq <= 5; ++seq)
+    ASSERT_TRUE(batches.Publish(run.Batch("w", seq, 16)));
+  ASSERT_TRUE(Eventually([&] { return weights.NewestUpdates() > 0; }));
+  const proto::ActorWeights& newest = weights.Poll().back();
+  EXPECT_EQ(newest.version(), newest.updates() + 1);
+  EXPECT_GE(newest.inserted_transitions(), 64u);
+  EXPECT_EQ(learner.Join(), 0);
+}
+
+TEST(LearnerAppTest, LearnerDropsBatchOfAnotherWidthAndStillAcksIt) {
+  SmallRun run;
+  auto side = run.Join();
+  auto learner_side = run.Join();
+  WeightsLog weights(*side);
+  transport::Subscriber<proto::Metrics> metrics(*side);
+  transport::Publisher<proto::TransitionBatch> batches(*side);
+  RunningApp<LearnerApp> learner(run.config(), *learner_side);
+
+  // Valid on the wire (the transport allows any width in its limits), wrong for replay.
+  ASSERT_TRUE(batches.Publish(transport::SampleTransitionBatch("w", 1, 16, 12, 3)));
+  ASSERT_TRUE(batches.Publish(run.Batch("w", 2, 16)));
+  ASSERT_TRUE(Eventually([&] { return weights.AckedSeq("w") == 2; }));
+  std::optional<proto::Metrics> last;
+  ASSERT_TRUE(Eventually([&] {
+    for (auto& m : metrics.Take()) last = std::move(m);
+    return last && MetricValue(*last, metric::kBadBatches) == 1 &&
+           MetricValue(*last, metric::kInserted) == 16;
+  }));
+  EXPECT_EQ(last->role(), metric::kRoleLearner);
+  EXPECT_FALSE(learner.Finished(0ms)) << "a bad batch must not stop the learner";
+  EXPECT_EQ(learner.Join(), 0);
+}
+
+TEST(LearnerAppTest, LearnerStopsAtMaxUpdatesWithCheckpointAndResumesFromIt) {
+  SmallRun run;
+  run.config().learner_service.max_updates = 8;
+  run.config().learner_service.checkpoints_kept = 1;
+  const std::filesystem::path ckpt_dir = run.dir() / "checkpoints";
+  auto side = run.Join();
+  {
+    // Scoped: its retained batches must not reach the resumed learner below.
+    transport::Publisher<proto::TransitionBatch> batches(*side);
+    auto learner_side = run.Join();
+    RunningApp<LearnerApp> learner(run.config(), *learner_side);
+    for (std::uint64_t seq = 1; seq <= 8; ++seq)
+      ASSERT_TRUE(batches.Publish(run.Batch("w", seq, 16)));
+    ASSERT_TRUE(learner.Finished(20s)) << "max_updates must end Run() by itself";
+    EXPECT_EQ(learner.Join(), 0);
+  }
+  const auto files = rl::CheckpointRotation(ckpt_dir, 1).NewestFirst();
+  ASSERT_EQ(files.size(), 1u) << "rotation keeps learner.checkpoints_kept";
+  EXPECT_EQ(files.front().filename(), rl::CheckpointRotation::FileName(8));
+
+  // A new learner of the run starts where the last one stopped: its updates count on
+  // from 8 (it may update a little more from the restored replay; a fresh learner
+  // without data would stay at 0).
+  run.config().learner_service.max_updates = 0;
+  auto learner_side = run.Join();
+  WeightsLog weights(*side);
+  RunningApp<LearnerApp> resumed(run.config(), *learner_side);
+  ASSERT_TRUE(Eventually([&] { return !weights.Poll().empty(); }));
+  EXPECT_GE(weights.Poll().front().updates(), 8u);
+  EXPECT_GE(weights.Poll().front().inserted_transitions(), 64u);
+  EXPECT_EQ(resumed.Join(), 0);
+}
+
+TEST(LearnerAppTest, LearnerStoppedBeforeDataStillCheckpoints) {
+  SmallRun run;
+  auto learner_side = run.Join();
+  LearnerApp learner(run.config(), *learner_side);
+  learner.Stop();
+  EXPECT_EQ(learner.Run(), 0);
+  EXPECT_EQ(rl::CheckpointRotation(run.dir() / "checkpoints", 2).NewestFirst().size(), 1u);
+}
+
+}  // namespace
+}  // namespace softarm::services

@@ -1,0 +1,133 @@
+// WorkerApp over the in-process transport: the test plays the learner (weights with acks
+// out, transitions in).
+#include "services/worker/worker_app.h"
+
+#include <gtest/gtest.h>
+
+#include <optional>
+#include <vector>
+
+#include "services/common/metric_names.h"
+#include "tests/services/app_test_support.h"
+
+namespace softarm::services {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::Eventually;
+using testing::MetricValue;
+using testing::RunningApp;
+using testing::SmallRun;
+
+// Collects the worker's batches.
+class BatchLog {
+ public:
+  explicit BatchLog(transport::Participant& p) : sub_(p) {}
+  std::size_t Count() {
+    for (auto& b : sub_.Take()) all_.push_back(std::move(b));
+    return all_.size();
+  }
+  // Count() after `settle` of quiet, to show that nothing more comes.
+  std::size_t CountAfter(std::chrono::milliseconds settle) {
+    std::this_thread::sleep_for(settle);
+    return Count();
+  }
+  const proto::TransitionBatch& at(std::size_t i) const { return all_.at(i); }
+
+ private:
+  transport::Subscriber<proto::TransitionBatch> sub_;
+  std::vector<proto::TransitionBatch> all_;
+};
+
+proto::ActorWeights WithAck(proto::ActorWeights w, const std::string& worker, std::uint64_t seq) {
+  proto::WorkerAck* a = w.add_acks();
+  a->set_worker_id(worker);
+  a->set_seq(seq);
+  return w;
+}
+
+TEST(WorkerAppTest, WorkerWaitsForWeightsThenHoldsAtCreditWindow) {
+  SmallRun run;
+  run.config().worker.max_batches_in_flight = 2;
+  auto side = run.Join();
+  auto worker_side = run.Join();
+  BatchLog batches(*side);
+  transport::Publisher<proto::ActorWeights> weights(*side);
+  RunningApp<WorkerApp> worker(run.config(), *worker_side);
+  const std::string id = run.config().worker.id;
+
+  EXPECT_EQ(batches.CountAfter(200ms), 0u) << "no acting before the learner's weights";
+
+  ASSERT_TRUE(weights.Publish(run.Weights(1)));
+  ASSERT_TRUE(Eventually([&] { return batches.Count() >= 2; }));
+  EXPECT_EQ(batches.CountAfter(300ms), 2u) << "two unacknowledged batches fill the window";
+  EXPECT_EQ(batches.at(0).seq(), 1u);
+  EXPECT_EQ(batches.at(1).seq(), 2u);
+  EXPECT_EQ(batches.at(0).worker_id(), id);
+  EXPECT_EQ(batches.at(0).policy_version(), 1u);
+  EXPECT_EQ(batches.at(0).count(), 16u);
+
+  // The learner took both: two more may go, and they are acted with the new weights
+  // (batch 3 was built while waiting, so only batch 4 is certain to use them).
+  ASSERT_TRUE(weights.Publish(WithAck(run.Weights(2), id, 2)));
+  ASSERT_TRUE(Eventually([&] { return batches.Count() >= 4; }));
+  EXPECT_EQ(batches.CountAfter(300ms), 4u);
+  EXPECT_EQ(batches.at(3).seq(), 4u);
+  EXPECT_EQ(batches.at(3).policy_version(), 2u);
+  EXPECT_EQ(worker.Join(), 0);
+}
+
+TEST(WorkerAppTest, WorkerSkipsWeightsOfAnotherArchitecture) {
+  SmallRun run;
+  auto side = run.Join();
+  auto worker_side = run.Join();
+  BatchLog batches(*side);
+  transport::Subscriber<proto::Metrics> metrics(*side);
+  transport::Publisher<proto::ActorWeights> weights(*side);
+  RunningApp<WorkerApp> worker(run.config(), *worker_side);
+
+  // Valid on the wire, but not the configured actor: the worker keeps waiting.
+  ASSERT_TRUE(weights.Publish(transport::SampleActorWeights(1, 1000)));
+  EXPECT_EQ(batches.CountAfter(200ms), 0u);
+  ASSERT_TRUE(weights.Publish(run.Weights(2)));
+  ASSERT_TRUE(Eventually([&] { return batches.Count() >= 1; }));
+  EXPECT_EQ(batches.at(0).policy_version(), 2u);
+  std::optional<proto::Metrics> last;
+  ASSERT_TRUE(Eventually([&] {
+    for (auto& m : metrics.Take()) last = std::move(m);
+    return last.has_value();
+  }));
+  EXPECT_EQ(last->role(), metric::kRoleWorker);
+  EXPECT_EQ(MetricValue(*last, metric::kBadWeights), 1);
+  EXPECT_EQ(MetricValue(*last, metric::kPolicyVersion), 2);
+  EXPECT_EQ(worker.Join(), 0);
+}
+
+TEST(WorkerAppTest, WorkerStopsAtMaxEnvStepsAndFlushes) {
+  SmallRun run;
+  run.config().worker.wait_for_weights = false;
+  run.config().worker.max_batches_in_flight = 0;  // no window: nobody acks here
+  run.config().worker.max_env_steps = 40;
+  auto side = run.Join();
+  auto worker_side = run.Join();
+  BatchLog batches(*side);
+  RunningApp<WorkerApp> worker(run.config(), *worker_side);
+  ASSERT_TRUE(worker.Finished(20s));
+  EXPECT_EQ(worker.Join(), 0);
+  std::uint64_t transitions = 0;
+  for (std::size_t i = 0; i < batches.Count(); ++i) transitions += batches.at(i).count();
+  EXPECT_GT(transitions, 0u);
+  EXPECT_EQ(batches.at(0).policy_version(), 0u) << "acting with its own random actor";
+}
+
+TEST(WorkerAppTest, WorkerStoppedWhileWaitingForWeightsReturnsAtOnce) {
+  SmallRun run;
+  auto worker_side = run.Join();
+  RunningApp<WorkerApp> worker(run.config(), *worker_side);
+  worker.app().Stop();
+  EXPECT_TRUE(worker.Finished(2s));
+  EXPECT_EQ(worker.Join(), 0);
+}
+
+}  // namespace
+}  // namespace softarm::services
