@@ -2,6 +2,6 @@
 # over the in-process transport, with tiny settings, in one process each.
 softarm_test(NAME services_test
              SOURCES learner_app_test.cc worker_app_test.cc evaluator_app_test.cc
-                     training_run_test.cc latest_mailbox_test.cc
+                     training_run_test.cc latest_mailbox_test.cc stop_test.cc
              DEPS softarm::learner_app softarm::worker_app softarm::evaluator_app
              TIMEOUT 60 LABELS services)
