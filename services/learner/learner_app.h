@@ -42,6 +42,7 @@ class LearnerApp {
   LearnerApp(const LearnerApp&) = delete;
   LearnerApp& operator=(const LearnerApp&) = delete;
 
+  // Call once.
   int Run();
   void Stop() { stop_.Stop(); }
 
