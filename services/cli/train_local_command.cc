@@ -53,11 +53,8 @@ int RunTrainLocal(const TrainLocalOptions& options) {
               << " q=" << p.update->mean_q << std::endl;
   });
   if (!options.out.empty()) {
-    proto::PolicyFile file;
-    file.set_format_version(agent::kPolicyFileFormatVersion);
-    *file.mutable_actor() = nn::MlpToProto(trainer.best_actor());
-    *file.mutable_environment() = agent::ToProto(s.env);
-    file.set_run_id("train-local");
+    const proto::PolicyFile file = agent::MakePolicyFile(
+        nn::MlpToProto(trainer.best_actor()), agent::ToProto(s.env), {.run_id = "train-local"});
     std::string error;
     if (!agent::SavePolicyFile(options.out, file, &error)) {
       std::cerr << "softarm train-local: " << error << "\n";

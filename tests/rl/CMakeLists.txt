@@ -11,3 +11,5 @@ if(SOFTARM_BUILD_BENCHMARKS)
   target_link_libraries(rl_update_bench PRIVATE softarm::rl benchmark::benchmark)
   softarm_target_settings(rl_update_bench)
 endif()
+softarm_test(NAME rl_checkpoint_rotation_test SOURCES checkpoint_rotation_test.cc
+             DEPS softarm::rl TIMEOUT 30)
