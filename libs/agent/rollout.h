@@ -24,7 +24,7 @@
 #include "libs/nn/mlp.h"
 #include "libs/rl/nstep_adder.h"
 #include "libs/rl/ou_noise.h"
-#include "libs/rl/replay_buffer.h"
+#include "libs/rl/transition.h"
 #include "proto/network.pb.h"
 
 namespace softarm::agent {

@@ -1,4 +1,4 @@
-// The single-process trainer: environment + DDPG in one process, no DDS. It is the
+// The single-process trainer: environment + learner (DDPG/TD3) in one process, no DDS. It is the
 // reference the distributed system must match, and the way tests check learning
 // deterministically: the same settings (seed included) give the same weights, bit for bit.
 //
@@ -20,38 +20,11 @@
 
 #include "libs/agent/rate_limiter.h"
 #include "libs/agent/rollout.h"
-#include "libs/env/env_settings.h"
+#include "libs/agent/trainer_settings.h"
 #include "libs/eval/evaluation.h"
 #include "libs/rl/learner.h"
 
 namespace softarm::agent {
-
-struct TrainerSettings {
-  // Environment (arm, reward, task region, episode length).
-  env::EnvSettings env;
-  // DDPG/TD3 learner (networks, optimisers, replay, seed).
-  rl::LearnerSettings learner;
-  // Acting: envs, exploration noise, n-step, hindsight.
-  RolloutSettings rollout;
-  // Samples-per-insert rate limiting between acting and learning.
-  RateLimiterSettings rate_limiter;
-  // The actor copies the learner's weights after this many updates.
-  int policy_sync_updates = 50;
-  // Stop after this many environment steps (all envs together).
-  std::int64_t env_step_budget = 200000;
-  // Evaluate every this many env steps (0: only at the end).
-  std::int64_t eval_every_env_steps = 20000;
-  // Evaluation suite.
-  eval::EvalSettings eval;
-  // Stop early once an evaluation meets the paper's bars.
-  bool stop_at_paper_bars = false;
-
-  std::optional<std::string> Validate() const;
-};
-
-// Settings for a named preset ("default" or "paper"), with env, rollout and limiter
-// chosen to match; nullopt for an unknown name.
-std::optional<TrainerSettings> TrainerPreset(const std::string& name);
 
 struct TrainerProgress {
   std::int64_t env_steps = 0;
@@ -77,6 +50,7 @@ class Trainer {
   rl::Learner& mutable_learner() { return *learner_; }
   const RolloutActor& rollout() const { return *rollout_; }
   const RateLimiter& rate_limiter() const { return limiter_; }
+  // The best evaluation so far by eval::Outranks() (goal tier, then score), and its actor.
   const eval::EvalReport& best_report() const { return best_report_; }
   const nn::Mlp& best_actor() const { return best_actor_; }
 

@@ -133,6 +133,22 @@ TaskResult TrackingResult(const env::Trajectory& trajectory, const std::vector<d
 
 }  // namespace
 
+int GoalTier(double position_success_rate, double steady_state_max_mm, double tracking_max_mm,
+             bool meets_paper_bars) {
+  if (MeetsPrecisionGoal(position_success_rate, steady_state_max_mm, tracking_max_mm)) return 2;
+  return meets_paper_bars ? 1 : 0;
+}
+
+int GoalTier(const EvalReport& r) {
+  return GoalTier(r.position_success_rate, r.steady_state_max_mm, r.tracking_max_mm,
+                  r.meets_paper_bars);
+}
+
+bool Outranks(const EvalReport& a, const EvalReport& b) {
+  const int ta = GoalTier(a), tb = GoalTier(b);
+  return ta != tb ? ta > tb : a.score > b.score;
+}
+
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());

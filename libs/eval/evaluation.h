@@ -112,6 +112,16 @@ inline bool MeetsPrecisionGoal(double position_success_rate, double steady_state
          tracking_max_mm <= kPrecisionTrackingMm;
 }
 
+// How "the best policy" is chosen, by every keeper of one (trainer, evaluator, monitors):
+// a report that meets a stricter goal outranks one that does not (the precision goal,
+// tier 2, then the paper's bars, tier 1), and the score decides among equals. The score
+// alone would trade a tracking spike (which fails the bars) for a slightly lower mean
+// error. The wire report has the same pair (libs/eval/report_proto.h).
+int GoalTier(double position_success_rate, double steady_state_max_mm, double tracking_max_mm,
+             bool meets_paper_bars);
+int GoalTier(const EvalReport& report);
+bool Outranks(const EvalReport& a, const EvalReport& b);
+
 // The q-quantile (q in [0, 1]) by linear interpolation between order statistics; 0 for
 // an empty sample. The suite's p95 is Percentile(errors, 0.95).
 double Percentile(std::vector<double> values, double q);

@@ -30,10 +30,8 @@ proto::EvaluationReport ToProto(const EvalReport& r) {
 }
 
 int GoalTier(const proto::EvaluationReport& r) {
-  if (MeetsPrecisionGoal(r.position_success_rate(), r.steady_state_max_mm(), r.tracking_max_mm())) {
-    return 2;
-  }
-  return r.meets_paper_bars() ? 1 : 0;
+  return GoalTier(r.position_success_rate(), r.steady_state_max_mm(), r.tracking_max_mm(),
+                  r.meets_paper_bars());
 }
 
 bool Outranks(const proto::EvaluationReport& a, const proto::EvaluationReport& b) {

@@ -11,10 +11,7 @@ namespace softarm::eval {
 
 proto::EvaluationReport ToProto(const EvalReport& report);
 
-// How "the best policy" is chosen: a report that meets a stricter goal outranks one that
-// does not (the precision goal, then the paper's bars), and the score decides among
-// equals. The score alone would trade a tracking spike (which fails the bars) for a
-// slightly lower mean error.
+// The ranking of libs/eval/evaluation.h's GoalTier()/Outranks(), on the wire report.
 int GoalTier(const proto::EvaluationReport& report);
 bool Outranks(const proto::EvaluationReport& a, const proto::EvaluationReport& b);
 

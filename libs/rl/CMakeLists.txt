@@ -1,6 +1,13 @@
 find_package(ZLIB REQUIRED)
+# An algorithm is one folder here (its sources below) plus one line in
+# algorithm_registry.cc.
 softarm_library(NAME rl
-  SOURCES rng.cc sum_tree.cc replay_buffer.cc ou_noise.cc nstep_adder.cc
-          learner_settings.cc learner.cc checkpoint.cc update_benchmark.cc
+  SOURCES rng.cc sum_tree.cc transition.cc replay_buffer.cc ou_noise.cc nstep_adder.cc
+          learner_settings.cc algorithm_registry.cc learner.cc checkpoint.cc
+          ddpg/deterministic_actor_critic.cc ddpg/ddpg.cc
+          td3/td3.cc
   DEPS softarm::nn softarm::proto softarm::util Eigen3::Eigen
   PRIVATE_DEPS spdlog::spdlog ZLIB::ZLIB)
+# `softarm bench update` and its test: measurement code, kept out of the learner's
+# production library.
+softarm_library(NAME rl_bench SOURCES update_benchmark.cc DEPS softarm::rl softarm::nn)

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "libs/rl/algorithm_registry.h"
+
 namespace softarm::rl {
 namespace {
 
@@ -20,6 +22,7 @@ std::string Join(const std::vector<int>& v) {
 std::optional<LearnerSettings> Preset(std::string_view name) {
   LearnerSettings s;
   if (name == "paper") {
+    s.algorithm = "ddpg";
     s.actor_hidden = {400, 400, 400, 400};
     s.critic_hidden = {400, 400};
     s.actor_optimizer.learning_rate = 1e-4f;
@@ -36,6 +39,7 @@ std::optional<LearnerSettings> Preset(std::string_view name) {
     return s;
   }
   if (name == "default") {
+    s.algorithm = "td3";
     s.actor_hidden = {256, 256};
     s.critic_hidden = {256, 256};
     s.actor_optimizer.learning_rate = 3e-4f;
@@ -80,12 +84,16 @@ std::string Validate(const LearnerSettings& s) {
     return "learning rates must be > 0";
   }
   if (s.replay.capacity <= 0) return "replay capacity must be > 0";
-  return {};
+  const AlgorithmRegistration* algorithm = FindAlgorithm(s.algorithm);
+  if (algorithm == nullptr) {
+    return "unknown algorithm '" + s.algorithm + "' (known: " + AlgorithmNameList() + ")";
+  }
+  return algorithm->validate(s);
 }
 
 std::string ToText(const LearnerSettings& s) {
   std::ostringstream out;
-  out << "obs_dim=" << s.obs_dim << "\naction_dim=" << s.action_dim
+  out << "algorithm=" << s.algorithm << "\nobs_dim=" << s.obs_dim << "\naction_dim=" << s.action_dim
       << "\nactor_hidden=" << Join(s.actor_hidden) << "\ncritic_hidden=" << Join(s.critic_hidden)
       << "\naction_scale=" << s.action_scale << "\naction_bias=" << s.action_bias
       << "\nfinal_layer_init=" << s.final_layer_init

@@ -1,8 +1,11 @@
-// Every knob of the DDPG/TD3 learner, and the named presets.
+// Every knob of the learner (its algorithm, networks, optimisers, replay), and the named
+// presets.
 //
 // Contract: plain data. Preset() returns the named settings or nullopt for an unknown
-// name; Validate() returns an empty string for usable settings, else the first problem.
-// ToText() renders key=value lines (stored in checkpoints, printed by benchmarks).
+// name; Validate() returns an empty string for usable settings, else the first problem
+// (an unknown algorithm names the registered ones, rl::AlgorithmNames(); then the
+// algorithm's own checks). ToText() renders key=value lines (stored in checkpoints,
+// printed by benchmarks).
 #ifndef SOFTARM_LIBS_RL_LEARNER_SETTINGS_H_
 #define SOFTARM_LIBS_RL_LEARNER_SETTINGS_H_
 
@@ -18,6 +21,9 @@
 namespace softarm::rl {
 
 struct LearnerSettings {
+  // The update rule, a name registered in libs/rl/algorithm_registry.h: "ddpg" (the
+  // paper's) or "td3" (which reads twin_critics, target_noise_* and actor_delay below).
+  std::string algorithm = "ddpg";
   // Observation length: the paper's tip error (3) plus the previous action (6).
   int obs_dim = 9;
   // Action length: six chamber-length increments.
@@ -45,7 +51,8 @@ struct LearnerSettings {
   // Horizon of the n-step adder that feeds the replay (1 = plain one-step DDPG). The
   // learner itself reads n from each transition; this is for the code building adders.
   int n_step = 1;
-  // TD3 (Fujimoto et al. 2018): two critics, the target takes their minimum.
+  // TD3 (Fujimoto et al. 2018; algorithm "td3" only): two critics, the target takes
+  // their minimum.
   bool twin_critics = false;
   // TD3 target policy smoothing: N(0, std) noise clipped to +-clip added to the target
   // action (in action units); std 0 disables it.
@@ -65,9 +72,10 @@ struct LearnerSettings {
   std::uint64_t seed = 1;
 };
 
-// "paper": exactly the paper's DDPG (actor 4x400, critic 2x400, lr 1e-4 / 1e-3, gamma
-// 0.99, batch 256, tau 1e-3, replay 1e8 shrunk to fit the machine). "default": smaller
-// networks, faster targets and TD3's fixes, meant to learn quickly on two cores.
+// "paper": exactly the paper's DDPG (algorithm ddpg, actor 4x400, critic 2x400, lr 1e-4 /
+// 1e-3, gamma 0.99, batch 256, tau 1e-3, replay 1e8 shrunk to fit the machine).
+// "default": algorithm td3 with all three fixes, smaller networks and faster targets,
+// meant to learn quickly on two cores.
 std::optional<LearnerSettings> Preset(std::string_view name);
 std::vector<std::string> PresetNames();
 

@@ -13,7 +13,7 @@
 #include <span>
 #include <vector>
 
-#include "libs/rl/replay_buffer.h"
+#include "libs/rl/transition.h"
 
 namespace softarm::rl {
 

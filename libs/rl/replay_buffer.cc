@@ -36,16 +36,6 @@ void GetArray(std::string_view* raw, T* data, std::size_t n) {
 
 }  // namespace
 
-Batch::Batch(int max_batch, int obs_dim, int action_dim)
-    : obs(Eigen::MatrixXf::Zero(obs_dim, max_batch)),
-      action(Eigen::MatrixXf::Zero(action_dim, max_batch)),
-      next_obs(Eigen::MatrixXf::Zero(obs_dim, max_batch)),
-      reward(Eigen::VectorXf::Zero(max_batch)),
-      terminal(Eigen::VectorXf::Zero(max_batch)),
-      steps(Eigen::VectorXf::Ones(max_batch)),
-      weight(Eigen::VectorXf::Ones(max_batch)),
-      index(static_cast<std::size_t>(max_batch), 0) {}
-
 std::uint64_t ReplayBytesPerTransition(const ReplaySettings& s) {
   const auto floats = static_cast<std::uint64_t>(2 * s.obs_dim + s.action_dim + 1);
   std::uint64_t bytes = floats * sizeof(float) + 2;  // + terminal flag + step count

@@ -11,7 +11,6 @@
 #ifndef SOFTARM_LIBS_RL_REPLAY_BUFFER_H_
 #define SOFTARM_LIBS_RL_REPLAY_BUFFER_H_
 
-#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -22,60 +21,13 @@
 
 #include "libs/rl/rng.h"
 #include "libs/rl/sum_tree.h"
+#include "libs/rl/transition.h"
 
 namespace softarm::proto {
 class ReplayState;
 }
 
 namespace softarm::rl {
-
-// One transition as environment code hands it over; spans are borrowed for the call.
-struct TransitionView {
-  std::span<const float> obs;
-  std::span<const float> action;
-  // For an n-step transition: sum_{k<n} gamma^k r_{t+k}.
-  float reward = 0.0f;
-  // The observation n steps later (the one to bootstrap from).
-  std::span<const float> next_obs;
-  // True when the episode really ended within these n steps: no bootstrap. A time-limit
-  // truncation is NOT terminal.
-  bool terminal = false;
-  // n, the number of environment steps the transition spans; the target discounts its
-  // bootstrap by gamma^steps. 1..255.
-  int steps = 1;
-};
-
-// Where finished transitions go (the replay buffer, or a publisher in a worker).
-class TransitionSink {
- public:
-  virtual ~TransitionSink() = default;
-  virtual void Add(const TransitionView& transition) = 0;
-};
-
-// A sampled minibatch, column = sample. Preallocated for max_batch; the first `size`
-// columns are valid. Hindsight relabelling may rewrite obs/next_obs/reward/terminal in
-// place between Sample() and Learner::Update().
-struct Batch {
-  Batch() = default;
-  Batch(int max_batch, int obs_dim, int action_dim);
-
-  int size = 0;
-  Eigen::MatrixXf obs;       // obs_dim x max_batch
-  Eigen::MatrixXf action;    // action_dim x max_batch
-  Eigen::MatrixXf next_obs;  // obs_dim x max_batch
-  Eigen::VectorXf reward;    // max_batch
-  // 1 where the transition ended its episode (no bootstrap), else 0.
-  Eigen::VectorXf terminal;
-  // n of each transition (the bootstrap is discounted by gamma^n).
-  Eigen::VectorXf steps;
-  // Importance-sampling weights of prioritized replay, normalised to max 1; all 1 for
-  // uniform sampling.
-  Eigen::VectorXf weight;
-  // Ring slots the samples came from, for UpdatePriorities().
-  std::vector<std::int64_t> index;
-
-  int max_batch() const { return static_cast<int>(index.size()); }
-};
 
 struct ReplaySettings {
   // Transitions kept; the oldest is overwritten when full. The paper uses 1e8.

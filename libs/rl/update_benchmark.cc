@@ -128,6 +128,7 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
                           {"nt", nn::Trans::kNo, nn::Trans::kYes, w, w, b}};
   double best = 0.0;
   out << "preset=" << options.preset << "\n"
+      << "algorithm=" << settings.algorithm << "\n"
       << "blas=" << nn::BlasBackendName() << "\n"
       << "openblas_core=" << nn::BlasCoreName() << "\n"
       << "threads=1\n"

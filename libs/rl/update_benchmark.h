@@ -1,16 +1,17 @@
-// `softarm bench update`: DDPG update throughput on one thread, against this machine's
-// single-thread sgemm roofline measured in the same run.
+// `softarm bench update`: learner update throughput (the preset's algorithm) on one
+// thread, against this machine's single-thread sgemm roofline measured in the same run.
+// Measurement code: it lives in the softarm::rl_bench target, not in softarm::rl.
 //
 // Contract: RunUpdateBenchmark() pins BLAS to one thread, builds a learner from the
 // preset (replay shrunk to a small ring of random transitions: only the update is
 // timed), warms up, then runs Step() (sample + update) for `seconds` and prints
-// key=value lines to `out`: preset, blas, openblas_core, batch, flops_per_update (counted
-// from the GEMMs actually issued), updates_per_s (wall clock), updates_per_cpu_s (this
-// thread's CPU time, robust to other load on a shared machine), gflops (per CPU second),
-// sgemm_<shape>_gflops at the update's big shapes (per CPU second), sgemm_gflops (the
-// best of them) and roofline_fraction = gflops / sgemm_gflops. Blocks for about
-// seconds + 3 s. Returns 0, or 2 with a message on `out` for an unknown preset or a bad
-// option.
+// key=value lines to `out`: preset, algorithm, blas, openblas_core, batch,
+// flops_per_update (counted from the GEMMs actually issued), updates_per_s (wall clock),
+// updates_per_cpu_s (this thread's CPU time, robust to other load on a shared machine),
+// gflops (per CPU second), sgemm_<shape>_gflops at the update's big shapes (per CPU
+// second), sgemm_gflops (the best of them) and roofline_fraction = gflops / sgemm_gflops.
+// Blocks for about seconds + 3 s. Returns 0, or 2 with a message on `out` for an unknown
+// preset or a bad option.
 #ifndef SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 #define SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 

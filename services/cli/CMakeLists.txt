@@ -20,4 +20,6 @@ add_executable(softarm
 )
 target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval
                       softarm::service_common)
+# `softarm bench update` (measurement code outside the production libraries).
+target_link_libraries(softarm PRIVATE softarm::rl_bench)
 softarm_target_settings(softarm)

@@ -1,7 +1,8 @@
 softarm_test(NAME rl_test
   SOURCES replay_buffer_test.cc ou_noise_test.cc nstep_adder_test.cc learner_test.cc
-          checkpoint_test.cc update_benchmark_test.cc
+          checkpoint_test.cc algorithm_test.cc
   DEPS softarm::rl)
+softarm_test(NAME rl_bench_test SOURCES update_benchmark_test.cc DEPS softarm::rl_bench)
 # Its own binary: it interposes malloc for the whole process.
 softarm_test(NAME rl_no_allocation_test
   SOURCES no_allocation_test.cc
@@ -13,5 +14,5 @@ if(SOFTARM_BUILD_BENCHMARKS)
 endif()
 add_executable(rl_bench_update_cli_bench bench_update_main.cc
                ${PROJECT_SOURCE_DIR}/services/cli/bench_update_command.cc)
-target_link_libraries(rl_bench_update_cli_bench PRIVATE softarm::rl softarm::util)
+target_link_libraries(rl_bench_update_cli_bench PRIVATE softarm::rl_bench softarm::util)
 softarm_target_settings(rl_bench_update_cli_bench)

@@ -1,0 +1,58 @@
+#include "libs/agent/trainer_settings.h"
+
+namespace softarm::agent {
+
+std::optional<std::string> TrainerSettings::Validate() const {
+  if (auto e = env.Validate()) return e;
+  if (const std::string e = rl::Validate(learner); !e.empty()) return "learner: " + e;
+  if (auto e = rollout.Validate()) return e;
+  if (auto e = rate_limiter.Validate()) return e;
+  if (learner.obs_dim != env::kObsDim || learner.action_dim != env::kActionDim) {
+    return "learner.obs_dim/action_dim must match the environment (9, 6)";
+  }
+  if (policy_sync_updates < 1) return "policy_sync_updates must be >= 1";
+  if (env_step_budget < 1) return "env_step_budget must be >= 1";
+  if (eval_every_env_steps < 0) return "eval_every_env_steps must be >= 0";
+  return std::nullopt;
+}
+
+std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
+  std::optional<rl::LearnerSettings> learner = rl::Preset(name);
+  if (!learner) return std::nullopt;
+  TrainerSettings s;
+  s.learner = *learner;
+  if (name == "paper") {
+    // The paper's MDP as written: reward eq. (1), the episode ends on reaching; MATLAB's
+    // default OU noise; one update (batch 256) per environment step, as in Algorithm 1.
+    s.rollout.num_envs = 16;
+    s.rollout.noise = {0.0f, 0.15f, 0.3f, 0.0f, 0.0f, 1.0f, 0.0f};
+    s.rate_limiter.samples_per_insert = 256.0;
+  } else {
+    // "default", chosen by measurement (docs/tuning.md, train-local sweeps): the
+    // hold variant (the episode goes on after reaching, so the policy learns to stay),
+    // a dense reward scaled so that Q stays O(10), small networks that update fast on
+    // one core, gentle noise, and a low replay ratio because env steps are nearly free.
+    s.learner.actor_hidden = {128, 128};
+    s.learner.critic_hidden = {128, 128};
+    // A slow actor and slow targets: the only setting whose every seed (5 of 5) met
+    // the paper's bars within 300k env steps in the sweeps (docs/tuning.md).
+    s.learner.actor_optimizer.learning_rate = 5e-5f;
+    s.learner.critic_optimizer.learning_rate = 1e-3f;
+    s.learner.tau = 0.002f;
+    s.learner.replay.capacity = 500'000;
+    s.env.terminate_on_success = false;
+    s.env.reward.success_reward = 1.0;
+    s.env.reward.distance_coeff = 0.01;
+    s.env.reward.inside_distance_coeff = 0.2;
+    s.env.reward.action_coeff = 0.01;
+    s.env.reward.axis_coeff = 0.0;
+    s.rollout.num_envs = 64;
+    s.rollout.noise = {0.0f, 0.15f, 0.1f, 0.0f, 0.0f, 1.0f, 0.0f};
+    s.rate_limiter.samples_per_insert = 8.0;
+  }
+  s.rollout.n_step = s.learner.n_step;
+  s.rollout.gamma = s.learner.gamma;
+  return s;
+}
+
+}  // namespace softarm::agent

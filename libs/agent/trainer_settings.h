@@ -1,0 +1,51 @@
+// The root settings of a training run: environment, learner, acting, rate limiting and
+// evaluation, shared by the single-process trainer and the distributed services, and the
+// named presets that fill them.
+//
+// Contract: plain data. Validate() returns nullopt for usable settings, else the first
+// problem; TrainerPreset() returns nullopt for an unknown name. Nothing blocks.
+#ifndef SOFTARM_LIBS_AGENT_TRAINER_SETTINGS_H_
+#define SOFTARM_LIBS_AGENT_TRAINER_SETTINGS_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "libs/agent/rate_limiter.h"
+#include "libs/agent/rollout.h"
+#include "libs/env/env_settings.h"
+#include "libs/eval/evaluation.h"
+#include "libs/rl/learner_settings.h"
+
+namespace softarm::agent {
+
+struct TrainerSettings {
+  // Environment (arm, reward, task region, episode length).
+  env::EnvSettings env;
+  // Learner: algorithm (DDPG/TD3), networks, optimisers, replay, seed.
+  rl::LearnerSettings learner;
+  // Acting: envs, exploration noise, n-step, hindsight.
+  RolloutSettings rollout;
+  // Samples-per-insert rate limiting between acting and learning.
+  RateLimiterSettings rate_limiter;
+  // The actor copies the learner's weights after this many updates.
+  int policy_sync_updates = 50;
+  // Stop after this many environment steps (all envs together).
+  std::int64_t env_step_budget = 200000;
+  // Evaluate every this many env steps (0: only at the end).
+  std::int64_t eval_every_env_steps = 20000;
+  // Evaluation suite.
+  eval::EvalSettings eval;
+  // Stop early once an evaluation meets the paper's bars.
+  bool stop_at_paper_bars = false;
+
+  std::optional<std::string> Validate() const;
+};
+
+// Settings for a named preset ("default" or "paper"), with env, rollout and limiter
+// chosen to match; nullopt for an unknown name.
+std::optional<TrainerSettings> TrainerPreset(const std::string& name);
+
+}  // namespace softarm::agent
+
+#endif  // SOFTARM_LIBS_AGENT_TRAINER_SETTINGS_H_
