@@ -160,6 +160,40 @@ TEST(EvaluationTest, GoalTiersOutrankTheScore) {
   EXPECT_TRUE(Outranks(better, steady));
 }
 
+// The suite's own report ranks as its wire form does.
+TEST(EvaluationTest, EvalReportsRankAsTheirProtos) {
+  EvalReport spiky, steady;
+  spiky.score = 99.5;
+  spiky.position_success_rate = 1.0;
+  spiky.tracking_max_mm = 6.0;
+  steady.score = 99.0;
+  steady.position_success_rate = 1.0;
+  steady.meets_paper_bars = true;
+  steady.steady_state_max_mm = 2.0;
+  steady.tracking_max_mm = 3.0;
+  EvalReport precise = steady;
+  precise.score = 98.0;
+  precise.steady_state_max_mm = 0.9;
+  precise.tracking_max_mm = 1.9;
+  EvalReport better = steady;
+  better.score = 99.2;
+  const EvalReport reports[] = {spiky, steady, precise, better};
+  for (const EvalReport& a : reports) {
+    EXPECT_EQ(GoalTier(a), GoalTier(ToProto(a)));
+    for (const EvalReport& b : reports) {
+      EXPECT_EQ(Outranks(a, b), Outranks(ToProto(a), ToProto(b)));
+    }
+  }
+  EXPECT_EQ(GoalTier(spiky), 0);
+  EXPECT_EQ(GoalTier(steady), 1);
+  EXPECT_EQ(GoalTier(precise), 2);
+  EXPECT_TRUE(Outranks(steady, spiky));
+  EXPECT_FALSE(Outranks(spiky, steady));
+  EXPECT_TRUE(Outranks(precise, better));
+  EXPECT_TRUE(Outranks(better, steady));
+  EXPECT_FALSE(Outranks(steady, steady));
+}
+
 TEST(EvaluationTest, PeakChamberRateGrowsWithTheTrajectorySpeed) {
   const arm::PccModel model;
   const arm::Lengths start = arm::Lengths::Constant(160.0);
