@@ -1,6 +1,7 @@
-// The single-process trainer: environment + learner (DDPG/TD3) in one process, no DDS. It is the
-// reference the distributed system must match, and the way tests check learning
-// deterministically: the same settings (seed included) give the same weights, bit for bit.
+// The single-process trainer: environment + learner (DDPG/TD3) in one process, no DDS.
+// It is the reference the distributed system must match, and the way tests check
+// learning deterministically: the same settings (seed included) give the same weights,
+// bit for bit.
 //
 // Loop: the rollout actor steps its envs and inserts into the replay while the rate
 // limiter allows; the learner updates while the limiter allows sampling; the actor picks
