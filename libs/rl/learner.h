@@ -93,7 +93,9 @@ class Learner {
 
 // The algorithm a checkpoint without a recorded one was written by, from its
 // settings_text (ToText() of the writer's settings): "td3" when any of TD3's fixes was
-// on, else "ddpg"; empty when the text says nothing either way.
+// on, else "ddpg"; empty when the text says nothing either way. Frozen history: such
+// checkpoints predate the registry, when those two were the only update rules, so a new
+// algorithm never needs an entry here.
 std::string ImpliedAlgorithm(std::string_view settings_text);
 
 }  // namespace softarm::rl
