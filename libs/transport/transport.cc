@@ -93,11 +93,14 @@ config::Keys<TransportSettings> TransportSettingsKeys() {
   using S = TransportSettings;
   config::Keys<S> keys;
   keys.AddCustom(
-          "dds", "DDS vendor: fastdds or cyclonedds (they interoperate); inprocess: one process only (tests)", "VENDOR",
+          "dds",
+          "DDS vendor: fastdds or cyclonedds (they interoperate); inprocess: one process "
+          "only (tests)",
+          "VENDOR",
           [](S& s, std::string_view v) {
             auto backend = ParseBackend(v);
             if (!backend) {
-              throw std::invalid_argument("must be fastdds or cyclonedds, got '" +
+              throw std::invalid_argument("must be fastdds, cyclonedds or inprocess, got '" +
                                           std::string(v) + "'");
             }
             s.backend = *backend;
