@@ -1,4 +1,4 @@
-softarm_library(NAME util SOURCES flags.cc atomic_file.cc)
+softarm_library(NAME util SOURCES numbers.cc atomic_file.cc)
 
 # The build's version and git commit, regenerated at every build (cmake/version.cmake).
 set(_version_cc ${CMAKE_CURRENT_BINARY_DIR}/version.cc)

@@ -4,7 +4,6 @@ add_executable(softarm
   main.cc
   cli_app.cc
   config_command.cc
-  legacy_commands.cc
   arm_commands.cc
   bench_env_command.cc
   bench_transport_command.cc

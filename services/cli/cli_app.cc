@@ -37,6 +37,7 @@ CliApp::CliApp()
 }
 
 int CliApp::Run(int argc, char** argv) {
+  table_.set_args(std::vector<std::string>(argv + 1, argv + argc));
   if (std::optional<int> code = services::Parse(app_, argc, argv)) return *code;
   CLI::App* leaf = services::SelectedLeaf(app_);
   const Action* action = table_.Find(leaf);

@@ -36,9 +36,21 @@ class CommandTable {
     }
     return nullptr;
   }
+  // The command line as given (without the program name), for commands that quote it.
+  void set_args(std::vector<std::string> args) { args_ = std::move(args); }
+  // The arguments after `command`'s name.
+  std::vector<std::string> ArgsOf(const CLI::App* command) const {
+    for (size_t i = 0; i < args_.size(); ++i) {
+      if (args_[i] == command->get_name()) {
+        return std::vector<std::string>(args_.begin() + static_cast<long>(i) + 1, args_.end());
+      }
+    }
+    return {};
+  }
 
  private:
   std::vector<std::pair<const CLI::App*, Action>> actions_;
+  std::vector<std::string> args_;
 };
 
 // A subcommand with the convention applied (help flag, no stray arguments).

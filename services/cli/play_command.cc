@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -22,7 +23,7 @@
 #include "libs/plot/eval_figures.h"
 #include "libs/plot/svg_chart.h"
 #include "libs/util/atomic_file.h"
-#include "libs/util/flags.h"
+#include "libs/util/numbers.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -42,45 +43,31 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+struct PlayOptions {
+  std::string policy;
+  std::vector<double> target;
+  long long steps = 200;
+  std::string trajectory;
+  std::string trajectory_file;
+  double speed = env::kDefaultTrackingSpeed;
+  int settle = env::kDefaultSettleSteps;
+  bool baseline = false;
+  std::string plot;
+  std::string out;
+  // To tell a flag given from its default.
+  CLI::Option* target_option = nullptr;
+  CLI::Option* steps_option = nullptr;
+  CLI::Option* trajectory_option = nullptr;
+  CLI::Option* file_option = nullptr;
+  CLI::Option* speed_option = nullptr;
+  CLI::Option* settle_option = nullptr;
+};
+
 std::string Trim(std::string_view s) {
   const size_t b = s.find_first_not_of(" \t\r");
   if (b == std::string_view::npos) return "";
   const size_t e = s.find_last_not_of(" \t\r");
   return std::string(s.substr(b, e - b + 1));
-}
-
-// Takes `--target X Y Z` out of `args` (the flag parser knows single-valued flags only, and
-// would read "-91" as a flag); everything else is returned for util::Flags.
-std::vector<std::string> ExtractTarget(std::span<const std::string> args,
-                                       std::optional<Eigen::Vector3d>* target) {
-  std::vector<std::string> rest;
-  for (size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--") {
-      rest.insert(rest.end(), args.begin() + static_cast<long>(i), args.end());
-      break;
-    }
-    if (args[i].rfind("--target=", 0) == 0) {
-      throw UsageError("--target takes three numbers: --target X Y Z (mm)");
-    }
-    if (args[i] != "--target") {
-      rest.push_back(args[i]);
-      continue;
-    }
-    if (target->has_value()) throw UsageError("--target given twice");
-    Eigen::Vector3d t;
-    for (int k = 0; k < 3; ++k) {
-      const size_t j = i + 1 + static_cast<size_t>(k);
-      std::optional<double> v = j < args.size() ? util::ParseDouble(args[j]) : std::nullopt;
-      if (!v) {
-        throw UsageError("--target takes three numbers: --target X Y Z (mm)" +
-                         (j < args.size() ? ", got '" + args[j] + "'" : std::string()));
-      }
-      t[k] = *v;
-    }
-    *target = t;
-    i += 3;
-  }
-  return rest;
 }
 
 // Reads a user's CSV of timed target points: a header `step,x,y,z`, then one row per
@@ -167,16 +154,9 @@ std::string CsvRows(const eval::TaskResult& result) {
   return out;
 }
 
-// "0.5", not std::to_string's "0.500000".
-std::string FormatDefault(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%g", v);
-  return buf;
-}
-
-constexpr const char* kHelp =
-    "usage: softarm play (--policy FILE | --baseline) TASK [flags]\n"
-    "  TASK is one of: --target X Y Z | --trajectory NAME | --trajectory-file FILE\n\n"
+constexpr const char* kDescription =
+    "TASK is one of: --target X Y Z | --trajectory NAME | --trajectory-file FILE, with\n"
+    "--policy FILE or --baseline.\n\n"
     "Runs a policy file open loop on the arm model (the policy's own arm and observation\n"
     "scaling) and prints the chamber-length schedule a physical arm would be sent, as CSV:\n"
     "  step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error\n"
@@ -188,82 +168,47 @@ constexpr const char* kHelp =
     "--baseline: run the damped-least-squares IK baseline instead (on the policy's arm\n"
     "  when --policy is given, else on the default arm), to compare.\n\n"
     "Exit codes: 0 ok, 1 unreadable/invalid policy file or unwritable output,\n"
-    "2 usage error (including a bad trajectory file).\n\nflags:\n";
+    "2 usage error (including a bad trajectory file).";
 
 }  // namespace
 
-int RunPlayCommand(std::span<const std::string> args) {
-  util::Flags flags;
-  flags.Add("policy", "FILE", "policy file (softarm.proto.PolicyFile) to run")
-      .Add("target", "X Y Z", "hold this target (mm) for --steps steps")
-      .Add("steps", "N", "steps of a --target run", "200")
-      .Add("trajectory", "NAME", "track a standard trajectory")
-      .Add("trajectory-file", "FILE", "track a CSV of timed points (step,x,y,z)")
-      .Add("speed", "MM_PER_STEP", "speed along --trajectory",
-           FormatDefault(env::kDefaultTrackingSpeed))
-      .Add("settle", "N", "steps at the trajectory's first point before it moves",
-           std::to_string(env::kDefaultSettleSteps))
-      .AddBool("baseline", "run the IK baseline instead of the policy")
-      .Add("plot", "FILE.svg", "also write tip vs target and error over time as SVG")
-      .Add("out", "FILE.csv", "write the CSV here instead of stdout")
-      .AddBool("help", "show this help");
-
+int RunPlay(const PlayOptions& o) {
   std::optional<Eigen::Vector3d> target;
   std::optional<env::Trajectory> trajectory;
-  long long steps = 200;
+  const long long steps = o.steps;
+  auto given = [](const CLI::Option* option) { return option->count() > 0; };
   try {
-    const std::vector<std::string> rest = ExtractTarget(args, &target);
-    flags.Parse(rest);
-    if (flags.GetBool("help")) {
-      std::cout << kHelp << flags.Help();
-      return kExitOk;
-    }
-    if (!flags.positionals().empty()) {
-      throw UsageError("unexpected argument '" + flags.positionals()[0] + "' (see --help)");
-    }
-    const int tasks = target.has_value() + flags.Has("trajectory") + flags.Has("trajectory-file");
+    if (given(o.target_option)) target = Eigen::Vector3d(o.target[0], o.target[1], o.target[2]);
+    const int tasks = target.has_value() + given(o.trajectory_option) + given(o.file_option);
     if (tasks != 1) {
       throw UsageError(
           "give exactly one of --target X Y Z, --trajectory NAME, "
           "--trajectory-file FILE (see --help)");
     }
-    if (!flags.GetBool("baseline") && !flags.Has("policy")) {
+    if (!o.baseline && o.policy.empty()) {
       throw UsageError("--policy FILE is required (or --baseline for the IK baseline)");
     }
     if (target) {
-      if (flags.Has("speed") || flags.Has("settle")) {
+      if (given(o.speed_option) || given(o.settle_option)) {
         throw UsageError("--speed and --settle apply to trajectories, not to --target");
       }
-      steps = flags.GetInt("steps", steps);
-      if (steps < 1 || steps > kMaxSteps) {
-        throw UsageError("--steps must be in [1, " + std::to_string(kMaxSteps) + "]");
-      }
     } else {
-      if (flags.Has("steps")) {
+      if (given(o.steps_option)) {
         throw UsageError("--steps applies to --target; a trajectory sets its own length");
       }
-      const double speed = flags.GetDouble("speed", env::kDefaultTrackingSpeed);
-      const long long settle = flags.GetInt("settle", env::kDefaultSettleSteps);
-      if (!(speed > 0)) throw UsageError("--speed must be > 0 mm per step");
-      if (settle < 0 || settle > kMaxSteps) {
-        throw UsageError("--settle must be in [0, " + std::to_string(kMaxSteps) + "]");
-      }
-      if (auto name = flags.Get("trajectory")) {
+      if (!o.trajectory.empty()) {
         try {
-          trajectory = env::TrajectoryByName(*name, speed, static_cast<int>(settle));
+          trajectory = env::TrajectoryByName(o.trajectory, o.speed, o.settle);
         } catch (const std::invalid_argument& e) {
           throw UsageError(std::string("--trajectory: ") + e.what());
         }
       } else {
-        if (flags.Has("speed")) {
+        if (given(o.speed_option)) {
           throw UsageError("--speed applies to --trajectory; a trajectory file sets its timing");
         }
-        trajectory = ReadTrajectoryFile(*flags.Get("trajectory-file"), static_cast<int>(settle));
+        trajectory = ReadTrajectoryFile(o.trajectory_file, o.settle);
       }
     }
-  } catch (const util::FlagError& e) {
-    std::cerr << "softarm play: " << e.what() << "\n";
-    return kExitUsage;
   } catch (const UsageError& e) {
     std::cerr << "softarm play: " << e.what() << "\n";
     return kExitUsage;
@@ -276,16 +221,16 @@ int RunPlayCommand(std::span<const std::string> args) {
   // baseline without a policy runs on the default arm.
   env::EnvSettings env_settings;
   std::optional<agent::LoadedPolicy> loaded;
-  if (auto path = flags.Get("policy")) {
+  if (!o.policy.empty()) {
     std::string error;
-    loaded = agent::LoadPolicyFile(*path, &error);
+    loaded = agent::LoadPolicyFile(o.policy, &error);
     if (!loaded) {
       std::cerr << "softarm play: --policy: " << error << "\n";
       return kExitFailure;
     }
     env_settings = loaded->env;
   }
-  const bool baseline = flags.GetBool("baseline");
+  const bool baseline = o.baseline;
   const arm::PccModel model(env_settings.arm);
   const eval::Controller controller =
       baseline ? eval::IkBaselineController(model, env_settings.max_increment_mm)
@@ -313,22 +258,22 @@ int RunPlayCommand(std::span<const std::string> args) {
   }
 
   const std::string csv = CsvRows(result);
-  if (auto out = flags.Get("out")) {
+  if (!o.out.empty()) {
     std::string error;
-    if (!util::WriteFileAtomically(*out, csv, &error)) {
+    if (!util::WriteFileAtomically(o.out, csv, &error)) {
       std::cerr << "softarm play: --out: " << error << "\n";
       return kExitFailure;
     }
   } else {
     std::cout << csv << std::flush;
   }
-  if (auto plot_path = flags.Get("plot")) {
+  if (!o.plot.empty()) {
     plot::TraceFigureSettings fs;
     fs.title = task_title + " (" + controller_name + ")";
     fs.threshold_mm = env_settings.reward.success_threshold_mm;
     fs.settle_steps = trajectory ? trajectory->settle_steps() : 0;
     std::string error;
-    if (!plot::WriteSvg(*plot_path, plot::TraceFigure({{controller_name, &result}}, fs), &error)) {
+    if (!plot::WriteSvg(o.plot, plot::TraceFigure({{controller_name, &result}}, fs), &error)) {
       std::cerr << "softarm play: --plot: " << error << "\n";
       return kExitFailure;
     }
@@ -353,6 +298,38 @@ int RunPlayCommand(std::span<const std::string> args) {
   }
   std::cerr << line;
   return kExitOk;
+}
+
+void AddPlayCommand(CLI::App& root, CommandTable& table) {
+  auto o = std::make_shared<PlayOptions>();
+  CLI::App* app = AddSubcommand(
+      root, "play", "run a policy on the arm model: chamber-length schedule as CSV", kDescription);
+  app->add_option("--policy", o->policy, "policy file (softarm.proto.PolicyFile) to run")
+      ->type_name("FILE");
+  o->target_option = app->add_option("--target", o->target, "hold this target (mm) for --steps")
+                         ->expected(3)
+                         ->type_name("X Y Z");
+  o->steps_option = app->add_option("--steps", o->steps, "steps of a --target run")
+                        ->capture_default_str()
+                        ->check(CLI::Range(1LL, kMaxSteps));
+  o->trajectory_option =
+      app->add_option("--trajectory", o->trajectory, "track a standard trajectory")
+          ->type_name("NAME");
+  o->file_option = app->add_option("--trajectory-file", o->trajectory_file,
+                                   "track a CSV of timed points (step,x,y,z)")
+                       ->type_name("FILE");
+  o->speed_option = app->add_option("--speed", o->speed, "speed along --trajectory, mm per step")
+                        ->capture_default_str()
+                        ->check(CLI::PositiveNumber);
+  o->settle_option =
+      app->add_option("--settle", o->settle, "steps at the trajectory's first point before it moves")
+          ->capture_default_str()
+          ->check(CLI::Range(0, static_cast<int>(kMaxSteps)));
+  app->add_flag("--baseline", o->baseline, "run the IK baseline instead of the policy");
+  app->add_option("--plot", o->plot, "also write tip vs target and error over time as SVG")
+      ->type_name("FILE.svg");
+  app->add_option("--out", o->out, "write the CSV here instead of stdout")->type_name("FILE.csv");
+  table.Bind(app, [o] { return RunPlay(*o); });
 }
 
 }  // namespace softarm::cli

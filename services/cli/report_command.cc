@@ -4,6 +4,7 @@
 // lines.
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -14,7 +15,7 @@
 #include "libs/report/comparison.h"
 #include "libs/report/metrics_log.h"
 #include "libs/report/training_history.h"
-#include "libs/util/flags.h"
+#include "services/common/run_config.h"
 #include "services/cli/command_text.h"
 #include "services/cli/commands.h"
 
@@ -23,38 +24,24 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// What the report takes from a run's config.txt; "?" for a key it does not set (or a
-// missing file), "" for a key set to nothing.
+// What the report takes from a run's config.txt (through the one configuration loader);
+// "?" when the run has none or it does not load (said on stderr).
 struct RunConfigValues {
   std::string preset = "?";
   std::string hold = "?";  // env.hold
 };
 
-// The one reader of config.txt here (the first "KEY VALUE" or "KEY = VALUE" line of each
-// key counts; a " #" starts a comment).
 RunConfigValues ReadRunConfigValues(const fs::path& config) {
   RunConfigValues values;
-  bool have_preset = false, have_hold = false;
-  auto match = [](const std::string& line, const std::string& key, std::string* value) {
-    if (line.rfind(key + " ", 0) != 0 && line.rfind(key + "=", 0) != 0) return false;
-    std::string v = line.substr(key.size());
-    const size_t start = v.find_first_not_of(" =");
-    if (start == std::string::npos) {
-      *value = "";
-      return true;
-    }
-    v = v.substr(start);
-    const size_t hash = v.find(" #");
-    if (hash != std::string::npos) v = v.substr(0, hash);
-    while (!v.empty() && v.back() == ' ') v.pop_back();
-    *value = v;
-    return true;
-  };
-  std::ifstream in(config);
-  std::string line;
-  while (std::getline(in, line) && !(have_preset && have_hold)) {
-    if (!have_preset) have_preset = match(line, "preset", &values.preset);
-    if (!have_hold) have_hold = match(line, "env.hold", &values.hold);
+  std::error_code ec;
+  if (!fs::exists(config, ec)) return values;
+  try {
+    const services::RunConfig c =
+        services::LoadRunConfig(config.string(), std::vector<config::Assignment>());
+    values.preset = c.preset;
+    values.hold = services::RunConfigKeys().Find("env.hold")->get(c);
+  } catch (const services::ConfigError& e) {
+    std::cerr << "softarm report: " << e.what() << " (preset and env.hold shown as ?)\n";
   }
   return values;
 }
@@ -82,25 +69,9 @@ std::optional<report::ComparedRun> ReadRun(const std::string& name, const fs::pa
   return run;
 }
 
-std::vector<double> ParseList(const std::string& text) {
-  std::vector<double> out;
-  size_t start = 0;
-  while (start <= text.size()) {
-    const size_t comma = std::min(text.find(',', start), text.size());
-    const std::optional<double> v = util::ParseDouble(text.substr(start, comma - start));
-    if (!v || *v <= 0)
-      throw util::FlagError("--speeds: expected positive numbers, got '" + text + "'");
-    out.push_back(*v);
-    start = comma + 1;
-  }
-  return out;
-}
-
 constexpr const char* kDefaultSpeeds = "0.25,0.5,1,2,3,4,5";
 
-constexpr const char* kHelp =
-    "usage: softarm report --run NAME=DIR [--run NAME=DIR ...] --out-dir DIR [--speeds LIST]\n"
-    "                      [--no-robustness]\n\n"
+constexpr const char* kDescription =
     "Compares finished runs of `softarm train` (each DIR holds best_policy.pb, metrics.jsonl\n"
     "and config.txt) with each other and with the IK baseline, and writes into --out-dir:\n"
     "  results.md            the runs, the held-out table, the paper's targets and lines,\n"
@@ -111,45 +82,33 @@ constexpr const char* kHelp =
     "  training_curves.svg   evaluation errors vs wall time and vs transitions, every run\n"
     "  speed_sweep.svg       tracking error vs target speed, and the chamber rate needed\n"
     "The figures quoted in results.md are also printed as key=value lines.\n\n"
-    "Exit codes: 0 ok, 1 a run cannot be read or the output cannot be written, 2 usage.\n\n"
-    "flags:\n";
+    "Exit codes: 0 ok, 1 a run cannot be read or the output cannot be written, 2 usage.";
 
-}  // namespace
-
-int RunReportCommand(std::span<const std::string> args) {
-  util::Flags flags;
-  flags.Add("run", "NAME=DIR", "a run to compare (repeat; the first is the main one)")
-      .Add("out-dir", "DIR", "folder for results.md and the figures")
-      .Add("speeds", "LIST", "target speeds of the sweep, mm per step", kDefaultSpeeds)
-      .AddBool("no-robustness", "skip the robustness table")
-      .AddBool("help", "show this help");
-  std::vector<std::pair<std::string, fs::path>> run_args;
+struct ReportOptions {
+  std::vector<std::string> runs;
+  std::string out_dir;
   std::vector<double> speeds;
-  try {
-    flags.Parse(args);
-    if (flags.GetBool("help")) {
-      std::cout << kHelp << flags.Help();
-      return kExitOk;
+  bool no_robustness = false;
+  std::vector<std::string> args;  // as given, for the "generated by" line
+};
+
+int RunReport(const ReportOptions& options) {
+  std::vector<std::pair<std::string, fs::path>> run_args;
+  for (const std::string& value : options.runs) {
+    const size_t eq = value.find('=');
+    if (eq == 0 || eq == std::string::npos || eq + 1 == value.size()) {
+      std::cerr << "softarm report: --run: expected NAME=DIR, got '" << value << "'\n";
+      return kExitUsage;
     }
-    if (!flags.positionals().empty()) {
-      throw util::FlagError("unexpected argument '" + flags.positionals()[0] + "'");
-    }
-    for (const auto& [key, value] : flags.given()) {
-      if (key != "run") continue;
-      const size_t eq = value.find('=');
-      if (eq == 0 || eq == std::string::npos || eq + 1 == value.size()) {
-        throw util::FlagError("--run: expected NAME=DIR, got '" + value + "'");
-      }
-      run_args.emplace_back(value.substr(0, eq), fs::path(value.substr(eq + 1)));
-    }
-    if (run_args.empty()) throw util::FlagError("--run NAME=DIR is required");
-    if (!flags.Get("out-dir")) throw util::FlagError("--out-dir DIR is required");
-    speeds = ParseList(flags.GetOr("speeds", kDefaultSpeeds));
-  } catch (const util::FlagError& e) {
-    std::cerr << "softarm report: " << e.what() << " (see --help)\n";
-    return kExitUsage;
+    run_args.emplace_back(value.substr(0, eq), fs::path(value.substr(eq + 1)));
   }
-  const fs::path out(*flags.Get("out-dir"));
+  std::vector<double> speeds = options.speeds;
+  if (speeds.empty()) {
+    for (const std::string& s : config::SplitList(kDefaultSpeeds)) {
+      speeds.push_back(config::ParseFinite(s, 1e6));
+    }
+  }
+  const fs::path out(options.out_dir);
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec || !fs::is_directory(out)) {
@@ -167,9 +126,9 @@ int RunReportCommand(std::span<const std::string> args) {
     runs.push_back(std::move(*run));
   }
   report::ComparisonSettings settings;
-  settings.command = CommandLine("report", args);
+  settings.command = CommandLine("report", options.args);
   settings.speeds = speeds;
-  settings.robustness = !flags.GetBool("no-robustness");
+  settings.robustness = !options.no_robustness;
   settings.progress = [](const std::string& line) {
     std::cerr << "softarm report: " << line << "\n";
   };
@@ -182,6 +141,31 @@ int RunReportCommand(std::span<const std::string> args) {
   std::cout << output.key_values << "wrote " << output.figures.size()
             << " figures and results.md to " << out.string() << "\n";
   return kExitOk;
+}
+
+}  // namespace
+
+void AddReportCommand(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<ReportOptions>();
+  CLI::App* app = AddSubcommand(root, "report",
+                                "compare finished runs: the reproduction tables and figures (docs/)",
+                                kDescription);
+  app->add_option("--run", options->runs, "a run to compare (repeat; the first is the main one)")
+      ->type_name("NAME=DIR")
+      ->required();
+  app->add_option("--out-dir", options->out_dir, "folder for results.md and the figures")
+      ->type_name("DIR")
+      ->required();
+  app->add_option("--speeds", options->speeds,
+                  std::string("target speeds of the sweep, mm per step [") + kDefaultSpeeds + "]")
+      ->type_name("LIST")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
+  app->add_flag("--no-robustness", options->no_robustness, "skip the robustness table");
+  table.Bind(app, [options, app, &table] {
+    options->args = table.ArgsOf(app);
+    return RunReport(*options);
+  });
 }
 
 }  // namespace softarm::cli

@@ -1,6 +1,5 @@
 # Shared by the services and the CLI: configuration, the command-line convention,
 # signals, metrics, logging.
-find_package(CLI11 REQUIRED)
 softarm_library(NAME service_common
   SOURCES run_config.cc command_line.cc service_runtime.cc
   DEPS softarm::agent softarm::transport softarm::proto softarm::util softarm::config

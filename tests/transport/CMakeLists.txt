@@ -1,7 +1,7 @@
 # Tests of libs/transport. Every DDS test uses loopback-only settings with per-test run
 # ids and domains (test_support.h), so ctest may run them in parallel.
 add_executable(transport_peer transport_peer.cc)
-target_link_libraries(transport_peer PRIVATE softarm::transport softarm::util)
+target_link_libraries(transport_peer PRIVATE softarm::transport softarm::util CLI11::CLI11)
 softarm_target_settings(transport_peer)
 
 softarm_test(NAME transport_validation_test SOURCES validation_test.cc

@@ -12,6 +12,7 @@
 // server/client: policy request/reply; the client checks --count replies.
 // bench: runs RunTransportBenchmark (what `softarm bench transport` runs) for --seconds.
 // Exit status: 0 ok, 1 verification failed or timed out, 2 usage error.
+#include <CLI/CLI.hpp>
 #include <google/protobuf/util/message_differencer.h>
 
 #include <atomic>
@@ -27,7 +28,6 @@
 #include "libs/transport/pubsub.h"
 #include "libs/transport/request_reply.h"
 #include "libs/transport/sample_messages.h"
-#include "libs/util/flags.h"
 
 namespace softarm::transport {
 namespace {
@@ -199,44 +199,46 @@ int Run(Participant& p, const Options& o) {
 
 int main(int argc, char** argv) {
   using namespace softarm;
-  util::Flags flags;
-  flags.Add("dds", "BACKEND", "fastdds or cyclonedds")
-      .Add("role", "ROLE", "pub, sub, server or client")
-      .Add("topic", "TOPIC", "transitions, weights, metrics, eval_reports or policy")
-      .Add("domain", "N", "DDS domain id")
-      .Add("run-id", "ID", "run id (topic prefix)")
-      .Add("count", "N", "messages", "1")
-      .Add("bytes", "N", "approximate weights size", "2097152")
-      .Add("timeout-ms", "N", "overall timeout", "20000")
-      .Add("seconds", "S", "bench: transition phase length", "5")
-      .Add("samples", "N", "bench: weight messages", "200");
   transport::Options o;
   transport::TransportSettings s;
+  std::string dds;
+  std::uint32_t domain = 0;
+  long long timeout_ms = 20000;
+  double seconds = 5;
+  std::uint32_t samples = 200;
+  o.count = 1;
+  o.bytes = 2 << 20;
+  s.run_id = "peer";
+  CLI::App app("A transport peer for the interop tests (one role, one topic).", "transport_peer");
+  app.add_option("--dds", dds, "fastdds or cyclonedds")
+      ->required()
+      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  app.add_option("--role", o.role, "pub, sub, server, client or bench")->required();
+  app.add_option("--topic", o.topic, "transitions, weights, metrics, eval_reports or policy");
+  app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0u, 232u));
+  app.add_option("--run-id", s.run_id, "run id (topic prefix)");
+  app.add_option("--count", o.count, "messages");
+  app.add_option("--bytes", o.bytes, "approximate weights size");
+  app.add_option("--timeout-ms", timeout_ms, "overall timeout")->check(CLI::PositiveNumber);
+  app.add_option("--seconds", seconds, "bench: transition phase length");
+  app.add_option("--samples", samples, "bench: weight messages");
   try {
-    flags.Parse(std::vector<std::string>(argv + 1, argv + argc));
-    auto backend = transport::ParseBackend(flags.GetOr("dds", ""));
-    if (!backend) throw util::FlagError("--dds must be fastdds or cyclonedds");
-    s.backend = *backend;
-    s.loopback_only = true;
-    s.domain_id = static_cast<std::uint32_t>(flags.GetInt("domain", 0));
-    s.run_id = flags.GetOr("run-id", "peer");
-    o.role = flags.GetOr("role", "");
-    o.topic = flags.GetOr("topic", "");
-    o.count = static_cast<std::uint64_t>(flags.GetInt("count", 1));
-    o.bytes = static_cast<std::size_t>(flags.GetInt("bytes", 2 << 20));
-    o.timeout = std::chrono::milliseconds(flags.GetInt("timeout-ms", 20000));
-  } catch (const util::FlagError& e) {
-    std::cerr << "transport_peer: " << e.what() << "\n" << flags.Help();
-    return 2;
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
+  s.backend = *transport::ParseBackend(dds);
+  s.loopback_only = true;
+  s.domain_id = domain;
+  o.timeout = std::chrono::milliseconds(timeout_ms);
   if (o.role == "bench") {
     // Before any participant exists: the benchmark forks.
     transport::TransportBenchmarkOptions b;
     b.backend = s.backend;
     b.domain_id = s.domain_id;
-    b.seconds = flags.GetDouble("seconds", 5);
+    b.seconds = seconds;
     b.weights_bytes = o.bytes;
-    b.weights_samples = static_cast<std::uint32_t>(flags.GetInt("samples", 200));
+    b.weights_samples = samples;
     return transport::RunTransportBenchmark(b, std::cout);
   }
   std::signal(SIGTERM, transport::OnSigterm);

@@ -6,47 +6,21 @@
 #include <vector>
 
 #include "libs/util/atomic_file.h"
-#include "libs/util/flags.h"
+#include "libs/util/numbers.h"
 
 namespace softarm::util {
 namespace {
 
-TEST(FlagsTest, ParsesValuesBooleansAndPositionals) {
-  Flags flags;
-  flags.Add("steps", "N", "").Add("out", "FILE", "").AddBool("json", "");
-  const std::vector<std::string> args = {"--steps", "12", "a", "--out=x.pb", "--json", "-3.5"};
-  flags.Parse(args);
-  EXPECT_EQ(flags.GetInt("steps", 0), 12);
-  EXPECT_EQ(flags.GetOr("out", ""), "x.pb");
-  EXPECT_TRUE(flags.GetBool("json"));
-  EXPECT_EQ(flags.positionals(), (std::vector<std::string>{"a", "-3.5"}));
-  ASSERT_EQ(flags.given().size(), 3u);
-  EXPECT_EQ(flags.given()[0].first, "steps");
-}
-
-TEST(FlagsTest, RejectsUnknownFlagsMissingValuesAndBadNumbers) {
-  Flags flags;
-  flags.Add("steps", "N", "").AddBool("json", "");
-  EXPECT_THROW(flags.Parse(std::vector<std::string>{"--nope"}), FlagError);
-  Flags f2;
-  f2.Add("steps", "N", "");
-  EXPECT_THROW(f2.Parse(std::vector<std::string>{"--steps"}), FlagError);
-  Flags f3;
-  f3.Add("steps", "N", "");
-  f3.Parse(std::vector<std::string>{"--steps", "12x"});
-  try {
-    f3.GetInt("steps", 0);
-    FAIL();
-  } catch (const FlagError& e) {
-    EXPECT_NE(std::string(e.what()).find("--steps"), std::string::npos);
-  }
-  Flags f4;
-  f4.AddBool("json", "");
-  EXPECT_THROW(f4.Parse(std::vector<std::string>{"--json=1"}), FlagError);
-  EXPECT_FALSE(ParseDouble("nan").has_value());
-  EXPECT_FALSE(ParseDouble("inf").has_value());
-  EXPECT_FALSE(ParseDouble("").has_value());
-  EXPECT_EQ(*ParseDouble("-91.5"), -91.5);
+TEST(NumbersTest, ParseTheWholeTextOrNothing) {
+  EXPECT_EQ(ParseDouble("2.5"), 2.5);
+  EXPECT_EQ(ParseDouble("-91"), -91.0);
+  EXPECT_FALSE(ParseDouble("2.5x"));
+  EXPECT_FALSE(ParseDouble(""));
+  EXPECT_FALSE(ParseDouble("nan"));
+  EXPECT_FALSE(ParseDouble("1e999"));
+  EXPECT_EQ(ParseInt("42"), 42);
+  EXPECT_FALSE(ParseInt("4.2"));
+  EXPECT_FALSE(ParseInt("99999999999999999999"));
 }
 
 TEST(AtomicFileTest, ReplacesContentsAndLeavesNoTemporaryFiles) {
