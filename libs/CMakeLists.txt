@@ -1,5 +1,8 @@
 # Floors of the system, lowest first (see docs/architecture.md).
 add_subdirectory(util)
+# The message schemas (softarm::wire, proto only) sit right above util; the codec
+# targets of libs/wire link the floors they convert from (see libs/wire/CMakeLists.txt).
+add_subdirectory(wire)
 add_subdirectory(plot)
 add_subdirectory(nn)
 add_subdirectory(arm)

@@ -1,5 +1,6 @@
 # Tests mirror libs/: tests/<lib>/ holds the tests of libs/<lib>/.
 add_subdirectory(util)
+add_subdirectory(wire)
 add_subdirectory(plot)
 add_subdirectory(nn)
 add_subdirectory(arm)

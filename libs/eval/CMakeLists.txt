@@ -1,3 +1,3 @@
 # Floor 3: the evaluation suite and its score. Sees controllers only as callbacks, so it
 # knows neither networks nor DDS.
-softarm_library(NAME eval SOURCES evaluation.cc report_proto.cc DEPS softarm::env softarm::proto)
+softarm_library(NAME eval SOURCES evaluation.cc ranking.cc DEPS softarm::env softarm::proto)

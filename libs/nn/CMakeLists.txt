@@ -7,8 +7,8 @@ set(SOFTARM_BLAS "eigen" CACHE STRING "GEMM backend of libs/nn: openblas or eige
 set_property(CACHE SOFTARM_BLAS PROPERTY STRINGS openblas eigen)
 
 softarm_library(NAME nn
-  SOURCES gemm.cc mlp.cc adam.cc losses.cc network_io.cc
-  DEPS Eigen3::Eigen softarm::proto)
+  SOURCES gemm.cc mlp.cc adam.cc losses.cc
+  DEPS Eigen3::Eigen)
 # errno from sqrt is never read here, and keeping it would stop GCC from vectorising the
 # Adam loop (measured: Adam was 7.7% of a paper update with scalar vsqrtss/vdivss).
 target_compile_options(softarm_nn PRIVATE -fno-math-errno)

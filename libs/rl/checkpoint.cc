@@ -59,9 +59,10 @@ bool UnframeCheckpoint(std::string_view contents, std::string_view* message, std
     return false;
   }
   const auto version = Get<std::uint32_t>(contents, 8);
-  if (version != kCheckpointFormatVersion) {
+  if (version != wire::kCheckpointFormatVersion) {
     *error = "checkpoint format version " + std::to_string(version) +
-             " is not known (this build reads " + std::to_string(kCheckpointFormatVersion) + ")";
+             " is not known (this build reads " + std::to_string(wire::kCheckpointFormatVersion) +
+             ")";
     return false;
   }
   const auto stored_crc = Get<std::uint32_t>(contents, 12);

@@ -3,7 +3,7 @@
 //
 // Layout (little-endian):
 //   bytes 0..7    magic "SACKPT\r\n" (the CR/LF pair exposes text-mode mangling)
-//   bytes 8..11   uint32 file format version (kCheckpointFormatVersion)
+//   bytes 8..11   uint32 file format version (wire::kCheckpointFormatVersion)
 //   bytes 12..15  uint32 CRC32 (zlib polynomial) of every byte from 16 to the end
 //   bytes 16..23  uint64 length of the serialized proto::Checkpoint
 //   then the message, then the raw section (whatever follows the message).
@@ -20,9 +20,10 @@
 #include <string>
 #include <string_view>
 
+#include "libs/wire/limits.h"
+
 namespace softarm::rl {
 
-inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
 inline constexpr std::size_t kCheckpointHeaderBytes = 24;
 
 std::uint32_t Crc32(std::string_view data);
@@ -30,7 +31,7 @@ std::uint32_t Crc32(std::string_view data);
 // `append_raw` must append exactly raw_bytes bytes.
 std::string FrameCheckpoint(std::string_view message, std::size_t raw_bytes,
                             const std::function<void(std::string*)>& append_raw,
-                            std::uint32_t version = kCheckpointFormatVersion);
+                            std::uint32_t version = wire::kCheckpointFormatVersion);
 bool UnframeCheckpoint(std::string_view contents, std::string_view* message, std::string_view* raw,
                        std::string* error);
 

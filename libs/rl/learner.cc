@@ -8,9 +8,10 @@
 #include <utility>
 
 #include "libs/nn/losses.h"
-#include "libs/nn/network_io.h"
 #include "libs/rl/checkpoint.h"
 #include "libs/util/atomic_file.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/network_codec.h"
 #include "proto/checkpoint.pb.h"
 
 namespace softarm::rl {
@@ -306,20 +307,20 @@ const UpdateStats& Learner::Update(const Batch& batch) {
   return stats_;
 }
 
-proto::Network Learner::ActorProto() const { return nn::MlpToProto(actor_); }
+proto::Network Learner::ActorProto() const { return wire::MlpToProto(actor_); }
 
 bool Learner::SaveCheckpoint(const std::string& path, std::string* error,
                              std::span<const OuNoise* const> exploration) const {
   proto::Checkpoint checkpoint;
-  checkpoint.set_format_version(kCheckpointFormatVersion);
+  checkpoint.set_format_version(wire::kCheckpointFormatVersion);
   proto::LearnerState* state = checkpoint.mutable_learner();
   state->set_obs_dim(static_cast<std::uint32_t>(settings_.obs_dim));
   state->set_action_dim(static_cast<std::uint32_t>(settings_.action_dim));
-  *state->mutable_actor() = nn::MlpToProto(actor_);
-  *state->mutable_target_actor() = nn::MlpToProto(target_actor_);
+  *state->mutable_actor() = wire::MlpToProto(actor_);
+  *state->mutable_target_actor() = wire::MlpToProto(target_actor_);
   for (std::size_t k = 0; k < critics_.size(); ++k) {
-    *state->add_critics() = nn::MlpToProto(critics_[k]);
-    *state->add_target_critics() = nn::MlpToProto(target_critics_[k]);
+    *state->add_critics() = wire::MlpToProto(critics_[k]);
+    *state->add_target_critics() = wire::MlpToProto(target_critics_[k]);
     SaveAdam(critic_adam_[k], state->add_critic_adam());
   }
   SaveAdam(actor_adam_, state->mutable_actor_adam());
@@ -351,7 +352,7 @@ bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
     *error = "checkpoint message does not parse";
     return false;
   }
-  if (checkpoint.format_version() != kCheckpointFormatVersion) {
+  if (checkpoint.format_version() != wire::kCheckpointFormatVersion) {
     *error = "checkpoint message format_version " + std::to_string(checkpoint.format_version()) +
              " is not known";
     return false;
@@ -376,7 +377,7 @@ bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
   // Build every piece on the side; members change only after all of them validated.
   auto load_net = [&](const proto::Network& net, const nn::Mlp& like, nn::Mlp* out,
                       const char* name) {
-    if (!nn::MlpFromProto(net, out, error)) {
+    if (!wire::MlpFromProto(net, out, error)) {
       *error = std::string(name) + ": " + *error;
       return false;
     }

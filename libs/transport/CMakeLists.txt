@@ -11,17 +11,25 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${_dds_dir}/cyclonedds.xml ${_dds_dir}/fastdds.xml)
 configure_file(embedded_config.cc.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cc @ONLY)
 
+# Bytes, topics and QoS: what a message must contain is libs/wire's (softarm::wire, which
+# needs only proto); the subscriber runs its validators once per received sample.
 softarm_library(NAME transport
   SOURCES
     qos.cc
     transport.cc
-    validation.cc
+    message_topic.cc
+    reject_stats.cc
     pubsub.cc
-    sample_messages.cc
-    benchmark.cc
     ${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cc
     fastdds/envelope_type.cc
     fastdds/fastdds_participant.cc
     cyclonedds/cyclone_participant.cc
-  DEPS softarm::proto Threads::Threads
+  DEPS softarm::proto softarm::wire Threads::Threads
   PRIVATE_DEPS softarm::util fastrtps fastcdr softarm_transport_cyclone_wire spdlog::spdlog)
+
+# The two-process loopback benchmark (fork()s, see benchmark.h): linked only by the tests
+# and the `softarm bench transport` command, never by the services.
+softarm_library(NAME transport_testing
+  SOURCES benchmark.cc
+  DEPS softarm::transport
+  PRIVATE_DEPS softarm::wire_testing)

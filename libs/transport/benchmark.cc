@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "libs/transport/pubsub.h"
-#include "libs/transport/sample_messages.h"
+#include "libs/wire/sample_messages.h"
 
 namespace softarm::transport {
 namespace {
@@ -94,7 +94,7 @@ int RunReceiver(const TransportBenchmarkOptions& o, const std::string& run_id, i
           std::lock_guard lock(mu);
           latency_ms.push_back(ms);
         }
-        proto::Metrics ack = SampleMetrics("bench_receiver", w.version());
+        proto::Metrics ack = wire::SampleMetrics("bench_receiver", w.version());
         acks.Publish(ack);
       });
   char c;
@@ -136,7 +136,8 @@ int RunSender(const TransportBenchmarkOptions& o, const std::string& run_id, std
   // Phase 1: transitions, a few distinct pre-built batches re-sent with fresh seq.
   std::vector<proto::TransitionBatch> pool;
   for (int i = 0; i < 4; ++i) {
-    pool.push_back(SampleTransitionBatch("bench_worker", i + 1, o.batch, o.obs_dim, o.action_dim));
+    pool.push_back(
+        wire::SampleTransitionBatch("bench_worker", i + 1, o.batch, o.obs_dim, o.action_dim));
   }
   const std::size_t batch_bytes = pool.front().ByteSizeLong();
   std::uint64_t sent = 0;
@@ -156,7 +157,7 @@ int RunSender(const TransportBenchmarkOptions& o, const std::string& run_id, std
   transitions.WaitForAcknowledgments(std::chrono::seconds(10));
 
   // Phase 2: weights ping-pong.
-  proto::ActorWeights w = SampleActorWeights(1, o.weights_bytes);
+  proto::ActorWeights w = wire::SampleActorWeights(1, o.weights_bytes);
   const std::size_t weight_bytes = w.ByteSizeLong();
   std::vector<double> rtt_ms;
   std::uint32_t lost = 0;

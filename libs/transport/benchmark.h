@@ -1,5 +1,6 @@
 // Two-process transport benchmark over loopback: worker->learner transition throughput
 // and 2 MB weight-broadcast latency.
+// Part of softarm::transport_testing: only tests and `softarm bench transport` link it.
 //
 // Contract
 // - RunTransportBenchmark() forks once: the child is the receiving side (a "learner"

@@ -7,6 +7,8 @@
 namespace softarm::transport::internal {
 namespace {
 
+using wire::RejectReason;
+
 // How long the dispatch thread sleeps in WaitForData before re-checking stop_; Wake()
 // normally ends the wait at once, so this only bounds a lost wake-up.
 constexpr auto kDispatchPoll = std::chrono::milliseconds(200);
@@ -68,7 +70,7 @@ void SubscriberCore::Handle(const RawSample& sample, const Decode& decode) {
     reject(RejectReason::kWrongKind, "kind '" + std::string(sample.kind) + "'");
     return;
   }
-  Verdict verdict;
+  wire::Verdict verdict;
   try {
     verdict = decode(sample.payload, SampleMeta{sample.sender, sample.seq});
   } catch (const std::exception& e) {

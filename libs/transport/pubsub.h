@@ -6,9 +6,11 @@
 //   at 1. Publish() blocks under back-pressure (reliable keep-all topics: while the
 //   readers' histories are full) at most the topic's max_blocking and returns false if
 //   that ran out; it throws TransportError on other failures.
-// - Subscriber<Msg> checks every received envelope before the user sees it: payload
-//   size against the topic ceiling (before parsing), envelope kind, per-sender sequence
-//   (duplicates dropped, gaps counted), protobuf parse, then MessageTraits<Msg>::Validate.
+// - Subscriber<Msg> checks every received envelope before the user sees it:
+//   per-sender sequence (duplicates dropped, gaps counted), payload size against the
+//   topic ceiling (before parsing), envelope kind, then wire::Decode() (protobuf parse
+//   and the message's validator). This is the one validation of a received message:
+//   code behind a subscriber relies on it and does not check again.
 //   A bad sample is dropped, counted per sender and reason (Stats()) and logged with rate
 //   limiting; it never stops the subscriber.
 // - Two delivery modes, chosen at construction:
@@ -40,8 +42,12 @@
 #include <utility>
 #include <vector>
 
+#include "libs/transport/message_topic.h"
+#include "libs/transport/reject_stats.h"
 #include "libs/transport/transport.h"
-#include "libs/transport/validation.h"
+#include "libs/wire/decode.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/verdict.h"
 
 namespace softarm::transport {
 
@@ -59,7 +65,7 @@ namespace internal {
 class SubscriberCore {
  public:
   using Decode =
-      std::function<Verdict(std::span<const std::uint8_t> payload, const SampleMeta& meta)>;
+      std::function<wire::Verdict(std::span<const std::uint8_t> payload, const SampleMeta& meta)>;
 
   SubscriberCore(Participant& participant, Topic topic);
   ~SubscriberCore();
@@ -73,7 +79,7 @@ class SubscriberCore {
   bool WaitForData(std::chrono::nanoseconds timeout) { return reader_->WaitForData(timeout); }
 
   Topic topic() const { return topic_; }
-  const ValidationLimits& limits() const { return limits_; }
+  const wire::Limits& limits() const { return limits_; }
   RejectStats Stats() const { return counters_.Snapshot(); }
   std::size_t MatchedWriters() const { return reader_->MatchedWriters(); }
   bool WaitForMatched(std::size_t n, std::chrono::milliseconds timeout) const {
@@ -87,7 +93,7 @@ class SubscriberCore {
   const Topic topic_;
   const std::string_view expected_kind_;
   const std::size_t max_payload_bytes_;
-  const ValidationLimits limits_;
+  const wire::Limits limits_;
   std::unique_ptr<RawReader> reader_;
   SequenceTracker sequence_;  // touched only by the draining thread
   RejectCounters counters_;
@@ -162,7 +168,7 @@ class Subscriber {
     core_->StartDispatch([limits = core_->limits(), cb = std::move(callback)](
                              std::span<const std::uint8_t> p, const SampleMeta& meta) {
       Msg msg;
-      Verdict verdict = Decode(p, limits, &msg);
+      wire::Verdict verdict = wire::Decode(p, limits, &msg);
       if (verdict.ok) cb(std::move(msg), meta);
       return verdict;
     });
@@ -175,7 +181,7 @@ class Subscriber {
     std::vector<Msg> out;
     core_->Drain(max, [this, &out](std::span<const std::uint8_t> p, const SampleMeta&) {
       Msg msg;
-      Verdict verdict = Decode(p, core_->limits(), &msg);
+      wire::Verdict verdict = wire::Decode(p, core_->limits(), &msg);
       if (verdict.ok) out.push_back(std::move(msg));
       return verdict;
     });
@@ -202,14 +208,6 @@ class Subscriber {
   RejectStats Stats() const { return core_->Stats(); }
 
  private:
-  static Verdict Decode(std::span<const std::uint8_t> payload, const ValidationLimits& limits,
-                        Msg* msg) {
-    if (!msg->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
-      return Verdict::Reject(RejectReason::kUnparsable, "protobuf parse failed");
-    }
-    return MessageTraits<Msg>::Validate(*msg, limits);
-  }
-
   std::unique_ptr<internal::SubscriberCore> core_;
   bool callback_mode_ = false;
 };

@@ -13,9 +13,9 @@
 // - ReplyServer runs `handler` on its subscriber's dispatch thread, one request at a
 //   time, copies the correlation fields into the reply and publishes it. The handler
 //   should return quickly (it delays later requests); exceptions from it are counted by
-//   the request subscriber (RejectReason::kCallbackError) and no reply is sent.
+//   the request subscriber (wire::RejectReason::kCallbackError) and no reply is sent.
 // - Req and Rep are protobuf messages with request_id / client_id / schema_version
-//   fields and MessageTraits (validation.h).
+//   fields, a MessageTraits entry (message_topic.h) and a validator (libs/wire).
 #ifndef SOFTARM_LIBS_TRANSPORT_REQUEST_REPLY_H_
 #define SOFTARM_LIBS_TRANSPORT_REQUEST_REPLY_H_
 
@@ -31,6 +31,7 @@
 #include <utility>
 
 #include "libs/transport/pubsub.h"
+#include "libs/wire/limits.h"
 
 namespace softarm::transport {
 
@@ -57,7 +58,7 @@ class RequestClient {
     const std::uint64_t id = ++next_request_id_;
     pending_.emplace(id, std::nullopt);
     lock.unlock();
-    request.set_schema_version(kSchemaVersion);
+    request.set_schema_version(wire::kSchemaVersion);
     request.set_client_id(client_id_);
     request.set_request_id(id);
     // Without a matched server there is nobody to send to yet.
@@ -122,7 +123,7 @@ class ReplyServer {
  private:
   void OnRequest(const Req& request) {
     Rep reply = handler_(request);
-    reply.set_schema_version(kSchemaVersion);
+    reply.set_schema_version(wire::kSchemaVersion);
     reply.set_request_id(request.request_id());
     reply.set_client_id(request.client_id());
     replies_.Publish(reply);

@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "libs/transport/qos.h"
+#include "libs/wire/limits.h"
 
 namespace softarm::transport {
 
@@ -54,22 +55,6 @@ enum class Backend { kFastDds, kCycloneDds };
 // "fastdds" / "cyclonedds" (the spelling of the CLI flag --dds).
 std::string_view BackendName(Backend backend);
 std::optional<Backend> ParseBackend(std::string_view name);
-
-// Bounds that validation (validation.h) applies to received samples.
-struct ValidationLimits {
-  // Rewards outside [reward_min, reward_max] are rejected as out of bounds; the default
-  // is generous because the reward scale belongs to libs/env.
-  float reward_min = -1.0e6f;
-  float reward_max = 1.0e6f;
-  // Largest accepted observation / action width and transitions per batch; protects
-  // the learner from absurd allocations driven by a corrupt header.
-  std::uint32_t max_obs_dim = 4096;
-  std::uint32_t max_action_dim = 256;
-  std::uint32_t max_batch_count = 1u << 20;
-  // Largest accepted network: layers and units per layer.
-  std::uint32_t max_layers = 64;
-  std::uint32_t max_layer_width = 1u << 16;
-};
 
 struct TransportSettings {
   // Vendor implementation; both speak standard RTPS over UDPv4 and interoperate.
@@ -91,11 +76,11 @@ struct TransportSettings {
   // Unicast discovery peers (IPv4 addresses) for networks without multicast.
   std::vector<std::string> peers;
   // Per-topic payload ceilings in bytes (index: static_cast<size_t>(Topic)); a received
-  // payload above it is dropped unparsed (RejectReason::kOversized). 0: the QoS table's
+  // payload above it is dropped unparsed (wire::RejectReason::kOversized). 0: the QoS table's
   // default (DefaultQos(topic).max_payload_bytes).
   std::array<std::size_t, kTopicCount> max_payload_bytes{};
-  // Bounds checked by validation on every received sample.
-  ValidationLimits limits;
+  // Content bounds every received sample is validated against (libs/wire/decode.h).
+  wire::Limits limits;
   // Optional vendor configuration file replacing the embedded tuning
   // (deploy/dds/cyclonedds.xml or deploy/dds/fastdds.xml); empty: embedded copy.
   std::string vendor_config_file;

@@ -19,5 +19,7 @@ add_executable(softarm
   report_command.cc
 )
 target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval
-                      softarm::service_common)
+                      softarm::service_common softarm::wire_codecs
+                      # `softarm bench transport` only; the services never link it.
+                      softarm::transport_testing)
 softarm_target_settings(softarm)

@@ -12,7 +12,6 @@
 #include <utility>
 #include <vector>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/arm/ik.h"
 #include "libs/arm/pcc_model.h"
@@ -23,6 +22,7 @@
 #include "libs/plot/svg_chart.h"
 #include "libs/util/atomic_file.h"
 #include "libs/util/flags.h"
+#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -275,10 +275,10 @@ int RunPlayCommand(std::span<const std::string> args) {
   // The policy's environment defines its observation scaling and action size; the
   // baseline without a policy runs on the default arm.
   env::EnvSettings env_settings;
-  std::optional<agent::LoadedPolicy> loaded;
+  std::optional<wire::LoadedPolicy> loaded;
   if (auto path = flags.Get("policy")) {
     std::string error;
-    loaded = agent::LoadPolicyFile(*path, &error);
+    loaded = wire::LoadPolicyFile(*path, &error);
     if (!loaded) {
       std::cerr << "softarm play: --policy: " << error << "\n";
       return kExitFailure;

@@ -12,7 +12,6 @@
 #include <string>
 #include <vector>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/arm/pcc_model.h"
 #include "libs/env/env_settings.h"
@@ -22,6 +21,7 @@
 #include "libs/plot/svg_chart.h"
 #include "libs/util/atomic_file.h"
 #include "libs/util/flags.h"
+#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 #include "services/cli/eval_tables.h"
 
@@ -88,7 +88,7 @@ int RunPlotEvalCommand(std::span<const std::string> args) {
     return kExitUsage;
   }
   std::string error;
-  const std::optional<agent::LoadedPolicy> loaded = agent::LoadPolicyFile(*policy_path, &error);
+  const std::optional<wire::LoadedPolicy> loaded = wire::LoadPolicyFile(*policy_path, &error);
   if (!loaded) {
     std::cerr << "softarm plot-eval: --policy: " << error << "\n";
     return kExitFailure;

@@ -4,9 +4,9 @@
 
 #include <iostream>
 
-#include "libs/agent/policy_file.h"
 #include "libs/transport/request_reply.h"
 #include "libs/util/flags.h"
+#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
@@ -66,7 +66,7 @@ int RunPullCommand(std::span<const std::string> args) {
     return kExitFailure;
   }
   proto::PolicyFile file;
-  file.set_format_version(agent::kPolicyFileFormatVersion);
+  file.set_format_version(wire::kPolicyFileFormatVersion);
   *file.mutable_actor() = reply->policy().actor();
   file.set_policy_version(reply->policy().version());
   file.set_updates(reply->policy().updates());
@@ -75,11 +75,11 @@ int RunPullCommand(std::span<const std::string> args) {
   file.set_run_id(config.run_id);
   file.set_saved_time_ns(services::NowNs());
   std::string error;
-  if (!agent::CheckPolicyFile(file, &error)) {
+  if (!wire::CheckPolicyFile(file, &error)) {
     std::cerr << "softarm pull: the evaluator's reply is not a usable policy: " << error << "\n";
     return kExitFailure;
   }
-  if (!agent::SavePolicyFile(out, file, &error)) {
+  if (!wire::SavePolicyFile(out, file, &error)) {
     std::cerr << "softarm pull: " << error << "\n";
     return kExitFailure;
   }

@@ -16,7 +16,6 @@
 #include <string>
 #include <vector>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/arm/pcc_model.h"
 #include "libs/env/tasks.h"
@@ -24,6 +23,7 @@
 #include "libs/plot/eval_figures.h"
 #include "libs/plot/svg_chart.h"
 #include "libs/util/flags.h"
+#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 #include "services/cli/eval_tables.h"
 
@@ -49,7 +49,7 @@ struct RunData {
   fs::path dir;
   std::string preset = "?";
   std::string hold = "?";
-  agent::LoadedPolicy policy;
+  wire::LoadedPolicy policy;
   std::vector<CurvePoint> curve;
   double wall_s = 0;  // first to last logged message
   double updates = 0;
@@ -92,7 +92,7 @@ std::optional<RunData> ReadRun(const std::string& name, const fs::path& dir, std
   RunData run;
   run.name = name;
   run.dir = dir;
-  auto policy = agent::LoadPolicyFile((dir / "best_policy.pb").string(), error);
+  auto policy = wire::LoadPolicyFile((dir / "best_policy.pb").string(), error);
   if (!policy) return std::nullopt;
   run.policy = std::move(*policy);
   run.preset = ConfigValue(dir / "config.txt", "preset");

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "libs/eval/report_proto.h"
+#include "libs/eval/ranking.h"
 
 namespace softarm::cli {
 namespace {

@@ -11,13 +11,13 @@
 #include <iostream>
 #include <sstream>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/eval/evaluation.h"
-#include "libs/eval/report_proto.h"
+#include "libs/eval/ranking.h"
 #include "libs/plot/eval_figures.h"
 #include "libs/plot/svg_chart.h"
 #include "libs/util/atomic_file.h"
+#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 #include "services/cli/run_monitor.h"
 #include "services/cli/supervisor.h"
@@ -118,7 +118,7 @@ void WriteTrainingCurves(const RunView& v, std::int64_t start_ns, const std::str
 
 void WritePolicyFigures(const std::string& policy_path, const std::string& dir) {
   std::string error;
-  auto loaded = agent::LoadPolicyFile(policy_path, &error);
+  auto loaded = wire::LoadPolicyFile(policy_path, &error);
   if (!loaded) return;
   const eval::Controller policy = agent::PolicyController(loaded->actor);
   for (const env::PositionTask& task : env::PaperPositionTasks()) {

@@ -5,12 +5,12 @@
 #include <iomanip>
 #include <iostream>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/nn/gemm.h"
-#include "libs/nn/network_io.h"
 #include "libs/util/atomic_file.h"
 #include "libs/util/flags.h"
+#include "libs/wire/network_codec.h"
+#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -152,12 +152,12 @@ int RunTrainLocalCommand(std::span<const std::string> args) {
   });
   if (auto out = flags.Get("out")) {
     proto::PolicyFile file;
-    file.set_format_version(agent::kPolicyFileFormatVersion);
-    *file.mutable_actor() = nn::MlpToProto(trainer.best_actor());
-    *file.mutable_environment() = agent::ToProto(s.env);
+    file.set_format_version(wire::kPolicyFileFormatVersion);
+    *file.mutable_actor() = wire::MlpToProto(trainer.best_actor());
+    *file.mutable_environment() = wire::ToProto(s.env);
     file.set_run_id("train-local");
     std::string error;
-    if (!agent::SavePolicyFile(*out, file, &error)) {
+    if (!wire::SavePolicyFile(*out, file, &error)) {
       std::cerr << "softarm train-local: " << error << "\n";
       return kExitFailure;
     }

@@ -10,7 +10,7 @@
 #include <iostream>
 #include <vector>
 
-#include "libs/transport/validation.h"
+#include "libs/wire/limits.h"
 
 namespace softarm::services {
 namespace {
@@ -85,7 +85,7 @@ MetricsBuilder& MetricsBuilder::Gauge(const std::string& name, const std::string
 
 proto::Metrics MetricsBuilder::Take() {
   proto::Metrics out = current_;
-  out.set_schema_version(transport::kSchemaVersion);
+  out.set_schema_version(wire::kSchemaVersion);
   out.set_time_ns(NowNs());
   out.set_seq(++seq_);
   current_.clear_counters();

@@ -8,13 +8,15 @@
 #include <mutex>
 #include <optional>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
-#include "libs/eval/report_proto.h"
+#include "libs/eval/ranking.h"
 #include "libs/nn/gemm.h"
-#include "libs/nn/network_io.h"
 #include "libs/transport/pubsub.h"
 #include "libs/transport/request_reply.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/network_codec.h"
+#include "libs/wire/policy_file.h"
+#include "libs/wire/reports_codec.h"
 #include "services/common/service_runtime.h"
 
 namespace softarm::services {
@@ -65,7 +67,7 @@ int EvaluatorApp::Run() {
   {
     std::string error;
     if (std::filesystem::exists(best_path)) {
-      if (auto loaded = agent::LoadPolicyFile(best_path.string(), &error)) {
+      if (auto loaded = wire::LoadPolicyFile(best_path.string(), &error)) {
         best = loaded->file;
         spdlog::info("evaluator: kept best policy v{} (score {:.2f}) from {}",
                      best->policy_version(), best->report().score(), best_path.string());
@@ -92,7 +94,7 @@ int EvaluatorApp::Run() {
     }
     reply.set_found(true);
     proto::ActorWeights* w = reply.mutable_policy();
-    w->set_schema_version(transport::kSchemaVersion);
+    w->set_schema_version(wire::kSchemaVersion);
     w->set_version(std::max<std::uint64_t>(best->policy_version(), 1));
     w->set_updates(best->updates());
     w->set_learner_id("learner");
@@ -103,7 +105,7 @@ int EvaluatorApp::Run() {
   });
 
   auto publish_report = [&](proto::EvaluationReport r) {
-    r.set_schema_version(transport::kSchemaVersion);
+    r.set_schema_version(wire::kSchemaVersion);
     r.set_evaluator_id("evaluator");
     r.set_time_ns(NowNs());
     r.set_suite_seed(t.eval.heldout_seed);
@@ -115,7 +117,7 @@ int EvaluatorApp::Run() {
     const eval::EvalReport b = eval::Evaluate(
         t.env, t.eval,
         eval::IkBaselineController(arm::PccModel(t.env.arm), t.env.max_increment_mm));
-    proto::EvaluationReport r = eval::ToProto(b);
+    proto::EvaluationReport r = wire::ToProto(b);
     r.set_baseline(true);
     publish_report(r);
     spdlog::info(
@@ -141,10 +143,9 @@ int EvaluatorApp::Run() {
   while (!StopRequested()) {
     std::optional<proto::ActorWeights> w = inbox.Wait(std::chrono::milliseconds(200));
     if (w && (++considered % static_cast<std::uint64_t>(config_.evaluator.every_kth) == 0)) {
-      nn::Mlp actor;
-      std::string error;
-      if (!nn::MlpFromProto(w->actor(), &actor, &error) || actor.input_size() != env::kObsDim ||
-          actor.output_size() != env::kActionDim) {
+      nn::Mlp actor = wire::MlpFromValidatedProto(w->actor());  // the subscriber validated it
+      std::string error = "not a 9 -> 6 actor";
+      if (actor.input_size() != env::kObsDim || actor.output_size() != env::kActionDim) {
         ++bad_weights;
         spdlog::warn("evaluator: ignoring weights v{}: {}", w->version(), error);
       } else {
@@ -152,7 +153,7 @@ int EvaluatorApp::Run() {
         const eval::EvalReport e = eval::Evaluate(t.env, t.eval, agent::PolicyController(actor));
         last_eval_s = std::chrono::duration<double>(Clock::now() - start).count();
         ++evaluated;
-        proto::EvaluationReport r = eval::ToProto(e);
+        proto::EvaluationReport r = wire::ToProto(e);
         r.set_policy_version(w->version());
         r.set_updates(w->updates());
         r.set_env_steps(w->inserted_transitions());
@@ -164,16 +165,16 @@ int EvaluatorApp::Run() {
         if (is_best) {
           r.set_is_best(true);
           proto::PolicyFile file;
-          file.set_format_version(agent::kPolicyFileFormatVersion);
+          file.set_format_version(wire::kPolicyFileFormatVersion);
           *file.mutable_actor() = w->actor();
           file.set_policy_version(w->version());
           file.set_updates(w->updates());
-          *file.mutable_environment() = agent::ToProto(t.env);
+          *file.mutable_environment() = wire::ToProto(t.env);
           *file.mutable_report() = r;
           file.set_run_id(config_.run_id);
           file.set_saved_time_ns(NowNs());
           std::string save_error;
-          if (agent::SavePolicyFile(best_path.string(), file, &save_error)) {
+          if (wire::SavePolicyFile(best_path.string(), file, &save_error)) {
             std::lock_guard lock(best_mu);
             best = std::move(file);
           } else {

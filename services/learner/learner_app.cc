@@ -12,11 +12,12 @@
 #include <thread>
 
 #include "libs/agent/rate_limiter.h"
-#include "libs/agent/transition_codec.h"
 #include "libs/nn/gemm.h"
-#include "libs/nn/network_io.h"
 #include "libs/rl/learner.h"
 #include "libs/transport/pubsub.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/transitions_codec.h"
+#include "libs/wire/verdict.h"
 #include "services/common/service_runtime.h"
 
 namespace softarm::services {
@@ -137,7 +138,7 @@ int LearnerApp::Run() {
   auto last_offer = Clock::now();
   auto offer = [&] {
     proto::ActorWeights w;
-    w.set_schema_version(transport::kSchemaVersion);
+    w.set_schema_version(wire::kSchemaVersion);
     w.set_version(static_cast<std::uint64_t>(learner.stats().updates) + 1);
     w.set_learner_id("learner");
     w.set_updates(static_cast<std::uint64_t>(learner.stats().updates));
@@ -181,7 +182,9 @@ int LearnerApp::Run() {
   std::deque<proto::TransitionBatch> pending;
   rl::Batch batch = learner.MakeBatch();
   std::map<std::string, Clock::time_point> workers_seen;
-  std::uint64_t bad_batches = 0;
+  // Bad batches are refused (and counted per reason) by the transitions subscriber; the
+  // counter stays for the metrics layout.
+  const std::uint64_t bad_batches = 0;
   double lag_sum = 0;
   std::uint64_t lag_count = 0;
   std::int64_t updates_since_publish = 0;
@@ -202,20 +205,16 @@ int LearnerApp::Run() {
     // would deadlock whenever batch x samples_per_insert exceeds the error buffer.
     while (!pending.empty() && limiter.CanInsert(1)) {
       proto::TransitionBatch& b = pending.front();
-      std::string error;
       const std::int64_t before = learner.replay().total_added();
-      if (!agent::InsertBatch(b, &learner.replay(), &error)) {
-        ++bad_batches;
-        spdlog::warn("learner: dropping batch {} of {}: {}", b.seq(), b.worker_id(), error);
-      } else {
-        const std::int64_t n = learner.replay().total_added() - before;
-        limiter.Inserted(n);
-        window_inserts += n;
-        const double current = static_cast<double>(learner.stats().updates) + 1;
-        lag_sum += std::max(0.0, current - static_cast<double>(b.policy_version()));
-        ++lag_count;
-        workers_seen[b.worker_id()] = Clock::now();
-      }
+      // The transitions subscriber validated the batch (libs/wire/transitions.h).
+      wire::InsertBatch(b, &learner.replay());
+      const std::int64_t n = learner.replay().total_added() - before;
+      limiter.Inserted(n);
+      window_inserts += n;
+      const double current = static_cast<double>(learner.stats().updates) + 1;
+      lag_sum += std::max(0.0, current - static_cast<double>(b.policy_version()));
+      ++lag_count;
+      workers_seen[b.worker_id()] = Clock::now();
       // Dropped batches are acknowledged too: the worker must not wait for them.
       if (!b.worker_id().empty()) taken_seq[b.worker_id()] = b.seq();
       taken_since_offer = true;
@@ -269,9 +268,9 @@ int LearnerApp::Run() {
           .Gauge("healthy", "bool", 1.0);
       mb.Counter("transitions_gaps", "batches", rejects.gaps)
           .Counter("transitions_missing", "batches", rejects.missing);
-      for (std::size_t r = 0; r < transport::kRejectReasonCount; ++r) {
-        const auto reason = static_cast<transport::RejectReason>(r);
-        mb.Counter("rejected_" + std::string(transport::RejectReasonName(reason)), "samples",
+      for (std::size_t r = 0; r < wire::kRejectReasonCount; ++r) {
+        const auto reason = static_cast<wire::RejectReason>(r);
+        mb.Counter("rejected_" + std::string(wire::RejectReasonName(reason)), "samples",
                    rejects.rejected_for(reason));
       }
       metrics_pub.Publish(mb.Take());

@@ -2,7 +2,7 @@
 // under a samples-per-insert rate limiter, broadcasts versioned actor weights and
 // checkpoints its whole state.
 //
-// Data flow: transitions topic -> validation (transport) -> pending queue -> rate limiter
+// Data flow: transitions topic -> validation (libs/wire) -> pending queue -> rate limiter
 // -> replay -> updates -> weights topic (every learner.publish_every_updates, from a
 // publisher thread so that a 2 MB broadcast never stalls the updates).
 //

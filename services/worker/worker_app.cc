@@ -8,9 +8,9 @@
 
 #include "libs/agent/credit_window.h"
 #include "libs/agent/rollout.h"
-#include "libs/agent/transition_codec.h"
-#include "libs/nn/network_io.h"
 #include "libs/transport/pubsub.h"
+#include "libs/wire/network_codec.h"
+#include "libs/wire/transitions_codec.h"
 #include "services/common/service_runtime.h"
 
 namespace softarm::services {
@@ -67,9 +67,9 @@ int WorkerApp::Run() {
   std::uint64_t version = 0;
   std::uint64_t bad_weights = 0;
   auto apply = [&](const proto::ActorWeights& w, agent::RolloutActor* rollout) {
-    nn::Mlp next;
+    nn::Mlp next = wire::MlpFromValidatedProto(w.actor());  // the subscriber validated it
     std::string error;
-    if (!nn::MlpFromProto(w.actor(), &next, &error) || !next.SameArchitecture(actor)) {
+    if (!next.SameArchitecture(actor)) {
       ++bad_weights;
       spdlog::warn("{}: ignoring weights v{}: {}", id, w.version(),
                    error.empty() ? "architecture differs from the configured actor" : error);
@@ -101,7 +101,7 @@ int WorkerApp::Run() {
   if (version > 0) rollout.SetPolicy(actor, version);
   spdlog::info("{}: acting with {} envs, policy v{}", id, rs.num_envs, version);
 
-  agent::BatchBuilder builder(id, env::kObsDim, env::kActionDim);
+  wire::BatchBuilder builder(id, env::kObsDim, env::kActionDim);
   std::uint64_t seq = 0, published = 0, publish_retries = 0, episodes = 0, successes = 0;
   std::uint64_t credit_waits = 0, published_seq = 0;
   MetricsBuilder mb(id, "worker");

@@ -8,7 +8,8 @@
 // Contract: Run() blocks until SIGINT/SIGTERM or worker.max_env_steps, then flushes the
 // pending batch and returns 0. Publishing blocks under the learner's back-pressure (the
 // learner's rate limiter holds inserts); a publish that times out is retried, never
-// dropped. Weights that fail to load (validated again here) are counted and skipped.
+// dropped. Weights (validated once, by the subscriber) whose architecture differs from
+// the configured actor are counted and skipped.
 #ifndef SOFTARM_SERVICES_WORKER_WORKER_APP_H_
 #define SOFTARM_SERVICES_WORKER_WORKER_APP_H_
 

@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/rollout.h"
 #include "libs/env/env_settings.h"
-#include "libs/nn/network_io.h"
+#include "libs/wire/network_codec.h"
+#include "libs/wire/policy_file.h"
 
 namespace softarm {
 namespace {
@@ -72,12 +72,12 @@ class PlayTest : public ::testing::Test {
     std::mt19937_64 rng(7);
     actor.Initialize(rng, 0.003f);
     proto::PolicyFile file;
-    file.set_format_version(agent::kPolicyFileFormatVersion);
-    *file.mutable_actor() = nn::MlpToProto(actor);
-    *file.mutable_environment() = agent::ToProto(env::EnvSettings{});
+    file.set_format_version(wire::kPolicyFileFormatVersion);
+    *file.mutable_actor() = wire::MlpToProto(actor);
+    *file.mutable_environment() = wire::ToProto(env::EnvSettings{});
     file.set_run_id("play-test");
     std::string error;
-    ASSERT_TRUE(agent::SavePolicyFile(policy_, file, &error)) << error;
+    ASSERT_TRUE(wire::SavePolicyFile(policy_, file, &error)) << error;
   }
   void TearDown() override { fs::remove_all(dir_); }
 

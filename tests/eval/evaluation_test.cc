@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "libs/eval/report_proto.h"
+#include "libs/eval/ranking.h"
 
 namespace softarm::eval {
 namespace {

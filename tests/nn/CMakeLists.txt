@@ -1,3 +1,3 @@
 softarm_test(NAME nn_test
-  SOURCES mlp_test.cc adam_test.cc network_io_test.cc gemm_test.cc
+  SOURCES mlp_test.cc adam_test.cc gemm_test.cc
   DEPS softarm::nn)

@@ -136,13 +136,13 @@ TEST_F(CheckpointTest, RefusesWrongVersion) {
   OuNoise noise({}, 2, 6, 5);
   SaveTrained(&learner, &noise);
   std::string full = ReadAll();
-  const std::uint32_t version = kCheckpointFormatVersion + 1;
+  const std::uint32_t version = wire::kCheckpointFormatVersion + 1;
   std::memcpy(full.data() + 8, &version, sizeof(version));
   WriteAll(full);
   ExpectRefusedAndUntouched("version");
   // A valid frame around a message of an unknown layout version is refused too.
   proto::Checkpoint future;
-  future.set_format_version(kCheckpointFormatVersion + 1);
+  future.set_format_version(wire::kCheckpointFormatVersion + 1);
   WriteAll(FrameCheckpoint(future.SerializeAsString(), 0, [](std::string*) {}));
   ExpectRefusedAndUntouched("format_version");
 }

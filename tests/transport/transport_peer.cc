@@ -1,6 +1,6 @@
 // transport_peer: one side of a cross-process, cross-vendor check (spawned by
 // interop_test). Publishes or subscribes one topic with the given backend on loopback
-// and verifies content exactly (libs/transport/sample_messages.h).
+// and verifies content exactly (libs/wire/sample_messages.h).
 //
 //   transport_peer --dds fastdds|cyclonedds --role pub|sub|server|client|bench
 //                  --topic transitions|weights|metrics|eval_reports|policy
@@ -26,8 +26,9 @@
 #include "libs/transport/benchmark.h"
 #include "libs/transport/pubsub.h"
 #include "libs/transport/request_reply.h"
-#include "libs/transport/sample_messages.h"
 #include "libs/util/flags.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/sample_messages.h"
 
 namespace softarm::transport {
 namespace {
@@ -35,6 +36,12 @@ namespace {
 using namespace std::chrono_literals;
 using google::protobuf::util::MessageDifferencer;
 using Clock = std::chrono::steady_clock;
+// The messages and versions are libs/wire's.
+using wire::kSchemaVersion;
+using wire::SampleActorWeights;
+using wire::SampleEvaluationReport;
+using wire::SampleMetrics;
+using wire::SampleTransitionBatch;
 
 // Set by SIGTERM: the test stops a publisher this way once its subscriber is done
 // (Fast DDS notices a Cyclone reader's departure only when its lease expires, ~10 s).

@@ -11,7 +11,9 @@
 
 #include "libs/transport/pubsub.h"
 #include "libs/transport/request_reply.h"
-#include "libs/transport/sample_messages.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/sample_messages.h"
+#include "libs/wire/verdict.h"
 #include "tests/transport/test_support.h"
 
 namespace softarm::transport {
@@ -20,6 +22,14 @@ namespace {
 using namespace std::chrono_literals;
 using google::protobuf::util::MessageDifferencer;
 using testing::LoopbackSettings;
+// The messages, versions and reject reasons are libs/wire's.
+using wire::kSchemaVersion;
+using wire::RejectReason;
+using wire::RejectReasonName;
+using wire::SampleActorWeights;
+using wire::SampleEvaluationReport;
+using wire::SampleMetrics;
+using wire::SampleTransitionBatch;
 
 class TransportTest : public ::testing::TestWithParam<Backend> {
  protected:

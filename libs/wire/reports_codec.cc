@@ -1,11 +1,15 @@
-#include "libs/eval/report_proto.h"
+#include "libs/wire/reports_codec.h"
 
-namespace softarm::eval {
+#include <cstdint>
 
-proto::EvaluationReport ToProto(const EvalReport& r) {
+#include "libs/wire/limits.h"
+
+namespace softarm::wire {
+
+proto::EvaluationReport ToProto(const eval::EvalReport& r) {
   proto::EvaluationReport p;
-  p.set_schema_version(1);
-  for (const TaskResult& t : r.tasks) {
+  p.set_schema_version(kSchemaVersion);
+  for (const eval::TaskResult& t : r.tasks) {
     proto::TaskResult* q = p.add_tasks();
     q->set_task_name(t.name);
     q->set_kind(t.tracking ? proto::TASK_KIND_TRACKING : proto::TASK_KIND_POSITION);
@@ -29,16 +33,4 @@ proto::EvaluationReport ToProto(const EvalReport& r) {
   return p;
 }
 
-int GoalTier(const proto::EvaluationReport& r) {
-  if (MeetsPrecisionGoal(r.position_success_rate(), r.steady_state_max_mm(), r.tracking_max_mm())) {
-    return 2;
-  }
-  return r.meets_paper_bars() ? 1 : 0;
-}
-
-bool Outranks(const proto::EvaluationReport& a, const proto::EvaluationReport& b) {
-  const int ta = GoalTier(a), tb = GoalTier(b);
-  return ta != tb ? ta > tb : a.score() > b.score();
-}
-
-}  // namespace softarm::eval
+}  // namespace softarm::wire

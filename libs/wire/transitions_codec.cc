@@ -1,14 +1,14 @@
-#include "libs/agent/transition_codec.h"
+#include "libs/wire/transitions_codec.h"
 
-// proto/transitions.proto layout version this code writes.
-namespace {
-constexpr std::uint32_t kTransitionSchemaVersion = 1;
-}  // namespace
+#include <cstddef>
+#include <span>
+#include <utility>
 
-namespace softarm::agent {
+#include "libs/wire/limits.h"
 
-BatchBuilder::BatchBuilder(std::string worker_id, int obs_dim, int action_dim)
-    : obs_dim_(obs_dim), action_dim_(action_dim) {
+namespace softarm::wire {
+
+BatchBuilder::BatchBuilder(std::string worker_id, int obs_dim, int action_dim) {
   batch_.set_worker_id(std::move(worker_id));
   batch_.set_obs_dim(obs_dim);
   batch_.set_action_dim(action_dim);
@@ -27,7 +27,7 @@ void BatchBuilder::Add(const rl::TransitionView& t) {
 
 const proto::TransitionBatch& BatchBuilder::Finish(std::uint64_t seq,
                                                    std::uint64_t policy_version) {
-  batch_.set_schema_version(kTransitionSchemaVersion);
+  batch_.set_schema_version(kSchemaVersion);
   batch_.set_seq(seq);
   batch_.set_policy_version(policy_version);
   return batch_;
@@ -44,34 +44,21 @@ void BatchBuilder::Clear() {
   batch_.set_count(0);
 }
 
-bool InsertBatch(const proto::TransitionBatch& b, rl::TransitionSink* sink, std::string* error) {
-  const size_t n = b.count();
-  const size_t od = b.obs_dim();
-  const size_t ad = b.action_dim();
-  if (static_cast<size_t>(b.obs_size()) != n * od ||
-      static_cast<size_t>(b.next_obs_size()) != n * od ||
-      static_cast<size_t>(b.action_size()) != n * ad || static_cast<size_t>(b.reward_size()) != n ||
-      b.terminal().size() != n || (!b.horizon().empty() && b.horizon().size() != n)) {
-    *error = "transition batch sizes disagree with count";
-    return false;
-  }
-  for (char h : b.horizon()) {
-    if (static_cast<unsigned char>(h) < 1) {
-      *error = "transition horizon must be in 1..255";
-      return false;
-    }
-  }
-  for (size_t i = 0; i < n; ++i) {
+void InsertBatch(const proto::TransitionBatch& b, rl::TransitionSink* sink) {
+  const std::size_t n = b.count();
+  const std::size_t od = b.obs_dim();
+  const std::size_t ad = b.action_dim();
+  for (std::size_t i = 0; i < n; ++i) {
     rl::TransitionView t;
     t.obs = std::span(b.obs().data() + i * od, od);
     t.action = std::span(b.action().data() + i * ad, ad);
     t.reward = b.reward(static_cast<int>(i));
     t.next_obs = std::span(b.next_obs().data() + i * od, od);
     t.terminal = b.terminal()[i] != 0;
+    // A batch without horizons holds one-step transitions.
     t.steps = b.horizon().empty() ? 1 : static_cast<unsigned char>(b.horizon()[i]);
     sink->Add(t);
   }
-  return true;
 }
 
-}  // namespace softarm::agent
+}  // namespace softarm::wire

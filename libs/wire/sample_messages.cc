@@ -1,11 +1,11 @@
-#include "libs/transport/sample_messages.h"
+#include "libs/wire/sample_messages.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "libs/transport/validation.h"
+#include "libs/wire/limits.h"
 
-namespace softarm::transport {
+namespace softarm::wire {
 namespace {
 
 // Cheap deterministic values in [-1, 1].
@@ -132,4 +132,4 @@ proto::EvaluationReport SampleEvaluationReport(std::uint64_t policy_version) {
   return r;
 }
 
-}  // namespace softarm::transport
+}  // namespace softarm::wire

@@ -1,11 +1,12 @@
 // Synthetic, valid messages of every topic type, deterministic in their arguments, for
-// the tests, the benchmark and the cross-vendor peer helper (tests/transport/).
+// the tests, the transport benchmark and the cross-vendor peer helper (tests/transport/).
+// Part of softarm::wire_testing: production targets do not link it.
 //
 // Contract: pure functions; nothing blocks, nothing fails. Every message returned passes
-// its validator (validation.h) with default ValidationLimits, and the same arguments
-// give the same bytes in every process, so a receiver can check content exactly.
-#ifndef SOFTARM_LIBS_TRANSPORT_SAMPLE_MESSAGES_H_
-#define SOFTARM_LIBS_TRANSPORT_SAMPLE_MESSAGES_H_
+// its validator (decode.h) with default Limits, and the same arguments give the same
+// bytes in every process, so a receiver can check content exactly.
+#ifndef SOFTARM_LIBS_WIRE_SAMPLE_MESSAGES_H_
+#define SOFTARM_LIBS_WIRE_SAMPLE_MESSAGES_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -17,7 +18,7 @@
 #include "proto/transitions.pb.h"
 #include "proto/weights.pb.h"
 
-namespace softarm::transport {
+namespace softarm::wire {
 
 // `count` transitions of width obs_dim / action_dim from `worker_id`, batch `seq`.
 proto::TransitionBatch SampleTransitionBatch(const std::string& worker_id, std::uint64_t seq,
@@ -31,6 +32,6 @@ proto::ActorWeights SampleActorWeights(std::uint64_t version, std::size_t approx
 proto::Metrics SampleMetrics(const std::string& source, std::uint64_t seq);
 proto::EvaluationReport SampleEvaluationReport(std::uint64_t policy_version);
 
-}  // namespace softarm::transport
+}  // namespace softarm::wire
 
-#endif  // SOFTARM_LIBS_TRANSPORT_SAMPLE_MESSAGES_H_
+#endif  // SOFTARM_LIBS_WIRE_SAMPLE_MESSAGES_H_

@@ -1,11 +1,12 @@
-#include "libs/agent/policy_file.h"
+#include "libs/wire/policy_file.h"
 
 #include <algorithm>
 
-#include "libs/nn/network_io.h"
 #include "libs/util/atomic_file.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/network_codec.h"
 
-namespace softarm::agent {
+namespace softarm::wire {
 
 proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
   proto::PolicyEnvironment p;
@@ -43,7 +44,7 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
     return std::nullopt;
   }
   LoadedPolicy out;
-  if (!nn::MlpFromProto(file.actor(), &out.actor, error)) {
+  if (!MlpFromProto(file.actor(), &out.actor, error)) {
     *error = "policy file actor: " + *error;
     return std::nullopt;
   }
@@ -86,4 +87,4 @@ std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string*
   return loaded;
 }
 
-}  // namespace softarm::agent
+}  // namespace softarm::wire

@@ -1,4 +1,6 @@
-#include "libs/nn/network_io.h"
+// nn::Mlp <-> proto::Network: bit-exact round trips, and MlpFromProto refusing what
+// ValidateNetwork refuses (files and checkpoints come through it).
+#include "libs/wire/network_codec.h"
 
 #include <gtest/gtest.h>
 
@@ -6,8 +8,14 @@
 #include <cstring>
 #include <random>
 
-namespace softarm::nn {
+#include "libs/wire/limits.h"
+
+namespace softarm::wire {
+
 namespace {
+
+using nn::Activation;
+using nn::Mlp;
 
 Mlp MakeActor() {
   std::mt19937_64 rng(3);
@@ -22,7 +30,7 @@ Mlp MakeActor() {
   return mlp;
 }
 
-TEST(NetworkIoTest, RoundTripIsBitExact) {
+TEST(NetworkCodecTest, RoundTripIsBitExact) {
   const Mlp mlp = MakeActor();
   proto::Network net = MlpToProto(mlp);
   std::string bytes;
@@ -39,6 +47,19 @@ TEST(NetworkIoTest, RoundTripIsBitExact) {
   EXPECT_EQ(back.output_scale(), mlp.output_scale());
   EXPECT_EQ(back.output_bias(), mlp.output_bias());
   EXPECT_EQ(back.layer(2).activation, Activation::kTanh);
+  EXPECT_EQ(net.format_version(), kNetworkFormatVersion);
+}
+
+TEST(NetworkCodecTest, ValidatedBuildMatchesCheckedBuild) {
+  const proto::Network net = MlpToProto(MakeActor());
+  Mlp checked;
+  std::string error;
+  ASSERT_TRUE(MlpFromProto(net, &checked, &error)) << error;
+  const Mlp trusted = MlpFromValidatedProto(net);
+  ASSERT_TRUE(trusted.SameArchitecture(checked));
+  EXPECT_EQ(std::memcmp(trusted.params().data(), checked.params().data(),
+                        checked.num_params() * sizeof(float)),
+            0);
 }
 
 void ExpectRefused(const proto::Network& net, const std::string& fragment) {
@@ -49,13 +70,13 @@ void ExpectRefused(const proto::Network& net, const std::string& fragment) {
   EXPECT_EQ(out.num_layers(), 0);
 }
 
-TEST(NetworkIoTest, RefusesUnknownFormatVersion) {
+TEST(NetworkCodecTest, RefusesUnknownFormatVersion) {
   proto::Network net = MlpToProto(MakeActor());
   net.set_format_version(2);
-  ExpectRefused(net, "format_version");
+  ExpectRefused(net, "invalid network: network format_version 2 is not known");
 }
 
-TEST(NetworkIoTest, RefusesInconsistentShapes) {
+TEST(NetworkCodecTest, RefusesInconsistentShapes) {
   proto::Network net = MlpToProto(MakeActor());
   net.mutable_layers(1)->set_inputs(15);
   ExpectRefused(net, "layer 1");
@@ -76,7 +97,7 @@ TEST(NetworkIoTest, RefusesInconsistentShapes) {
   ExpectRefused(net, "input_size");
 }
 
-TEST(NetworkIoTest, RefusesNonFiniteValues) {
+TEST(NetworkCodecTest, RefusesNonFiniteValues) {
   proto::Network net = MlpToProto(MakeActor());
   net.mutable_layers(1)->set_weights(5, std::nanf(""));
   ExpectRefused(net, "non-finite");
@@ -86,4 +107,4 @@ TEST(NetworkIoTest, RefusesNonFiniteValues) {
 }
 
 }  // namespace
-}  // namespace softarm::nn
+}  // namespace softarm::wire

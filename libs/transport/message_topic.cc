@@ -1,0 +1,23 @@
+#include "libs/transport/message_topic.h"
+
+namespace softarm::transport {
+
+std::string_view KindOf(Topic topic) {
+  switch (topic) {
+    case Topic::kTransitions:
+      return "softarm.proto.TransitionBatch";
+    case Topic::kWeights:
+      return "softarm.proto.ActorWeights";
+    case Topic::kMetrics:
+      return "softarm.proto.Metrics";
+    case Topic::kEvalReports:
+      return "softarm.proto.EvaluationReport";
+    case Topic::kPolicyRequest:
+      return "softarm.proto.PolicyRequest";
+    case Topic::kPolicyReply:
+      return "softarm.proto.PolicyReply";
+  }
+  return "";
+}
+
+}  // namespace softarm::transport

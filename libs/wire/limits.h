@@ -1,0 +1,51 @@
+// Every version and every limit of the messages (proto/) and files the system exchanges:
+// the one place to look up, or bump, what a reader accepts.
+//
+// Contract: constants and a plain struct only; nothing here blocks or fails. Writers
+// stamp these versions, and the validators of libs/wire refuse any other, so a bump here
+// is a deliberate format change (docs/architecture.md); proto/*.proto says when one is
+// due.
+#ifndef SOFTARM_LIBS_WIRE_LIMITS_H_
+#define SOFTARM_LIBS_WIRE_LIMITS_H_
+
+#include <cstdint>
+
+namespace softarm::wire {
+
+// schema_version of every DDS message of proto/ (TransitionBatch, ActorWeights, Metrics,
+// EvaluationReport, PolicyRequest, PolicyReply).
+inline constexpr std::uint32_t kSchemaVersion = 1;
+// proto::Network::format_version (actors and critics on the wire, in policy files and
+// in checkpoints).
+inline constexpr std::uint32_t kNetworkFormatVersion = 1;
+// proto::PolicyFile::format_version (best_policy.pb, `softarm pull` output).
+inline constexpr std::uint32_t kPolicyFileFormatVersion = 1;
+// Checkpoint files: the framing header's version and proto::Checkpoint::format_version
+// (libs/rl/checkpoint.h).
+inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
+
+// Bounds on the content of received messages and loaded files; the defaults are what
+// every reader applies unless a transport is configured otherwise
+// (transport::TransportSettings::limits). They protect readers from absurd allocations
+// driven by a corrupt header, not from merely unusual values.
+struct Limits {
+  // Rewards outside [reward_min, reward_max] are rejected as out of bounds; the default
+  // is generous because the reward scale belongs to libs/env.
+  float reward_min = -1.0e6f;
+  float reward_max = 1.0e6f;
+  // Largest accepted observation / action width and transitions per batch.
+  std::uint32_t max_obs_dim = 4096;
+  std::uint32_t max_action_dim = 256;
+  std::uint32_t max_batch_count = 1u << 20;
+  // Largest accepted network: layers, and units per layer (input_size included).
+  std::uint32_t max_layers = 64;
+  std::uint32_t max_layer_width = 1u << 16;
+  // One ack per worker in ActorWeights; far more than any run has workers means a
+  // malformed message. Worker ids are at most this long.
+  std::uint32_t max_acks = 4096;
+  std::uint32_t max_worker_id_bytes = 256;
+};
+
+}  // namespace softarm::wire
+
+#endif  // SOFTARM_LIBS_WIRE_LIMITS_H_

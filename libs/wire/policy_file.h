@@ -1,0 +1,46 @@
+// Policy files (proto/policy_file.proto): a trained actor together with the environment
+// settings that give its inputs and outputs their meaning; written by the evaluator and
+// `softarm train-local`/`pull`, read by `play`, `report`, `plot-eval` and `train`.
+//
+// Contract
+// - SavePolicyFile() writes atomically (util::WriteFileAtomically); false with `error`
+//   set when serialization or the write fails.
+// - CheckPolicyFile() is the boundary check of a PolicyFile, whether read from disk or
+//   assembled from a PolicyReply: format_version == kPolicyFileFormatVersion, an actor
+//   that passes ValidateNetwork() mapping env::kObsDim observations to env::kActionDim
+//   actions, environment settings present and valid. It returns nullopt with `error`
+//   naming the first problem; a damaged file is never half-loaded.
+// - LoadPolicyFile() = read + parse + CheckPolicyFile(); errors are prefixed with the
+//   path. Blocks on the file read only.
+#ifndef SOFTARM_LIBS_WIRE_POLICY_FILE_H_
+#define SOFTARM_LIBS_WIRE_POLICY_FILE_H_
+
+#include <optional>
+#include <string>
+
+#include "libs/env/env_settings.h"
+#include "libs/nn/mlp.h"
+#include "libs/wire/limits.h"  // kPolicyFileFormatVersion, for writers of PolicyFile
+#include "proto/policy_file.pb.h"
+
+namespace softarm::wire {
+
+struct LoadedPolicy {
+  nn::Mlp actor;
+  // The training environment with the file's arm, scaling and threshold applied.
+  env::EnvSettings env;
+  proto::PolicyFile file;  // everything else (versions, report, run id)
+};
+
+proto::PolicyEnvironment ToProto(const env::EnvSettings& env);
+// Applies a PolicyEnvironment onto `base`; the result must still pass Validate().
+env::EnvSettings FromProto(const proto::PolicyEnvironment& proto, env::EnvSettings base = {});
+
+std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error);
+
+bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std::string* error);
+std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error);
+
+}  // namespace softarm::wire
+
+#endif  // SOFTARM_LIBS_WIRE_POLICY_FILE_H_

@@ -1,0 +1,38 @@
+// Transitions (libs/rl) to and from the transitions message (proto/transitions.proto);
+// what a batch must look like is transitions.h.
+//
+// Contract: BatchBuilder is a TransitionSink that appends to a TransitionBatch (no
+// allocation once the repeated fields reached their working size) and stamps
+// kSchemaVersion. InsertBatch() feeds a batch into a sink; the batch must have passed
+// ValidateTransitionBatch() (transport's Subscriber runs it on arrival), which is not
+// repeated here. Single-threaded.
+#ifndef SOFTARM_LIBS_WIRE_TRANSITIONS_CODEC_H_
+#define SOFTARM_LIBS_WIRE_TRANSITIONS_CODEC_H_
+
+#include <cstdint>
+#include <string>
+
+#include "libs/rl/replay_buffer.h"
+#include "proto/transitions.pb.h"
+
+namespace softarm::wire {
+
+class BatchBuilder : public rl::TransitionSink {
+ public:
+  BatchBuilder(std::string worker_id, int obs_dim, int action_dim);
+  void Add(const rl::TransitionView& t) override;
+  int size() const { return static_cast<int>(batch_.count()); }
+  // Sets the header (seq, policy version) and returns the message to publish.
+  const proto::TransitionBatch& Finish(std::uint64_t seq, std::uint64_t policy_version);
+  void Clear();
+
+ private:
+  proto::TransitionBatch batch_;
+};
+
+// Adds every transition of a validated batch to `sink`, in order.
+void InsertBatch(const proto::TransitionBatch& batch, rl::TransitionSink* sink);
+
+}  // namespace softarm::wire
+
+#endif  // SOFTARM_LIBS_WIRE_TRANSITIONS_CODEC_H_

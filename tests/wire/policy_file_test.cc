@@ -1,0 +1,94 @@
+// Policy files: save/load round trip, and every refusal of CheckPolicyFile.
+#include "libs/wire/policy_file.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include "libs/wire/limits.h"
+#include "libs/wire/network_codec.h"
+
+namespace softarm::wire {
+namespace {
+
+proto::PolicyFile GoodFile() {
+  std::mt19937_64 rng(5);
+  nn::Mlp actor({.input_size = env::kObsDim,
+                 .hidden = {8},
+                 .output_size = env::kActionDim,
+                 .output_activation = nn::Activation::kTanh});
+  actor.Initialize(rng, 3e-3f);
+  proto::PolicyFile file;
+  file.set_format_version(kPolicyFileFormatVersion);
+  *file.mutable_actor() = MlpToProto(actor);
+  *file.mutable_environment() = ToProto(env::EnvSettings{});
+  file.set_policy_version(4);
+  return file;
+}
+
+void ExpectRefused(const proto::PolicyFile& file, const std::string& fragment) {
+  std::string error;
+  EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
+  EXPECT_NE(error.find(fragment), std::string::npos) << error;
+}
+
+TEST(PolicyFileTest, SaveThenLoadRoundTrips) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "wire_policy_file_test.pb").string();
+  std::string error;
+  ASSERT_TRUE(SavePolicyFile(path, GoodFile(), &error)) << error;
+  auto loaded = LoadPolicyFile(path, &error);
+  ASSERT_TRUE(loaded.has_value()) << error;
+  EXPECT_EQ(loaded->actor.input_size(), env::kObsDim);
+  EXPECT_EQ(loaded->actor.output_size(), env::kActionDim);
+  EXPECT_EQ(loaded->file.policy_version(), 4u);
+  EXPECT_EQ(loaded->file.SerializeAsString(), GoodFile().SerializeAsString());
+  std::filesystem::remove(path);
+}
+
+TEST(PolicyFileTest, WrongVersionIsRefused) {
+  auto file = GoodFile();
+  file.set_format_version(kPolicyFileFormatVersion + 1);
+  ExpectRefused(file, "policy file format_version 2 is not supported (expected 1)");
+  file = GoodFile();
+  file.mutable_actor()->set_format_version(kNetworkFormatVersion + 1);
+  ExpectRefused(file, "policy file actor: invalid network: network format_version 2");
+}
+
+TEST(PolicyFileTest, WrongWidthsAndNonFiniteActorsAreRefused) {
+  auto file = GoodFile();
+  file.mutable_actor()->mutable_layers(0)->mutable_weights()->RemoveLast();
+  ExpectRefused(file, "policy file actor: invalid network: layer 0: ");
+  file = GoodFile();
+  file.mutable_actor()->mutable_layers(1)->set_biases(0, std::nanf(""));
+  ExpectRefused(file, "non-finite weight or bias");
+  std::mt19937_64 rng(1);
+  nn::Mlp wide({.input_size = env::kObsDim + 1, .hidden = {4}, .output_size = env::kActionDim});
+  wide.Initialize(rng, 3e-3f);
+  file = GoodFile();
+  *file.mutable_actor() = MlpToProto(wide);
+  ExpectRefused(file, "must map 9 observations to 6 actions");
+}
+
+TEST(PolicyFileTest, MissingEnvironmentIsRefused) {
+  auto file = GoodFile();
+  file.clear_environment();
+  ExpectRefused(file, "no environment settings");
+}
+
+TEST(PolicyFileTest, DamagedFileIsRefusedWithItsPath) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "wire_policy_file_damaged.pb").string();
+  { std::ofstream(path) << "\xff\xff not a policy"; }
+  std::string error;
+  EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
+  EXPECT_EQ(error, path + ": not a softarm policy file (protobuf parse failed)");
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace softarm::wire

@@ -1,0 +1,95 @@
+// BatchBuilder -> bytes -> Decode -> InsertBatch reproduces the transitions exactly.
+#include "libs/wire/transitions_codec.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "libs/wire/decode.h"
+
+namespace softarm::wire {
+namespace {
+
+struct Recorded {
+  std::vector<float> obs, action, next_obs;
+  float reward;
+  bool terminal;
+  int steps;
+};
+
+class RecordingSink : public rl::TransitionSink {
+ public:
+  void Add(const rl::TransitionView& t) override {
+    got.push_back({{t.obs.begin(), t.obs.end()},
+                   {t.action.begin(), t.action.end()},
+                   {t.next_obs.begin(), t.next_obs.end()},
+                   t.reward,
+                   t.terminal,
+                   t.steps});
+  }
+  std::vector<Recorded> got;
+};
+
+TEST(TransitionsCodecTest, BuiltBatchValidatesAndRoundTrips) {
+  BatchBuilder builder("worker-0", 2, 1);
+  const float obs[2][2] = {{0.1f, 0.2f}, {0.3f, 0.4f}};
+  const float next[2][2] = {{0.5f, 0.6f}, {0.7f, 0.8f}};
+  const float act[2][1] = {{-0.5f}, {1.0f}};
+  for (int i = 0; i < 2; ++i) {
+    rl::TransitionView t;
+    t.obs = std::span<const float>(obs[i], 2);
+    t.action = std::span<const float>(act[i], 1);
+    t.next_obs = std::span<const float>(next[i], 2);
+    t.reward = -1.5f * static_cast<float>(i);
+    t.terminal = i == 1;
+    t.steps = 3 + i;
+    builder.Add(t);
+  }
+  EXPECT_EQ(builder.size(), 2);
+  const proto::TransitionBatch& batch = builder.Finish(7, 11);
+  EXPECT_EQ(batch.schema_version(), kSchemaVersion);
+  EXPECT_EQ(batch.seq(), 7u);
+  EXPECT_EQ(batch.policy_version(), 11u);
+
+  const std::string bytes = batch.SerializeAsString();
+  proto::TransitionBatch received;
+  const Verdict v = Decode({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()},
+                           Limits{}, &received);
+  ASSERT_TRUE(v.ok) << v.detail;
+  RecordingSink sink;
+  InsertBatch(received, &sink);
+  ASSERT_EQ(sink.got.size(), 2u);
+  EXPECT_EQ(sink.got[1].obs, (std::vector<float>{0.3f, 0.4f}));
+  EXPECT_EQ(sink.got[1].next_obs, (std::vector<float>{0.7f, 0.8f}));
+  EXPECT_EQ(sink.got[1].action, (std::vector<float>{1.0f}));
+  EXPECT_EQ(sink.got[1].reward, -1.5f);
+  EXPECT_TRUE(sink.got[1].terminal);
+  EXPECT_FALSE(sink.got[0].terminal);
+  EXPECT_EQ(sink.got[0].steps, 3);
+  EXPECT_EQ(sink.got[1].steps, 4);
+
+  builder.Clear();
+  EXPECT_EQ(builder.size(), 0);
+}
+
+TEST(TransitionsCodecTest, BatchWithoutHorizonsHoldsOneStepTransitions) {
+  BatchBuilder builder("w", 1, 1);
+  const float x = 0.25f;
+  rl::TransitionView t;
+  t.obs = t.action = t.next_obs = std::span<const float>(&x, 1);
+  t.steps = 5;
+  builder.Add(t);
+  proto::TransitionBatch batch = builder.Finish(1, 1);
+  batch.clear_horizon();
+  ASSERT_TRUE(ValidateTransitionBatch(batch, Limits{}).ok);
+  RecordingSink sink;
+  InsertBatch(batch, &sink);
+  ASSERT_EQ(sink.got.size(), 1u);
+  EXPECT_EQ(sink.got[0].steps, 1);
+}
+
+}  // namespace
+}  // namespace softarm::wire
