@@ -87,8 +87,7 @@ void AppendRejectCounters(const RejectStats& stats, std::string_view prefix,
   }
 }
 
-void LogReject(Topic topic, std::string_view sender, RejectReason reason,
-               std::string_view detail) {
+void LogReject(Topic topic, std::string_view sender, RejectReason reason, std::string_view detail) {
   // One slot per (topic, reason): a flood of one kind of bad sample costs one line per
   // second, and does not hide a different problem on another topic.
   static std::array<std::atomic<std::int64_t>, kTopicCount * kRejectReasonCount> last_ns{};

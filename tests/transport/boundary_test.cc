@@ -38,7 +38,9 @@ class QueueReader : public RawReader {
     for (; n < max && !queue_->empty(); ++n) {
       const QueuedSample s = std::move(queue_->front());
       queue_->pop_front();
-      fn(RawSample{s.sender, s.seq, s.kind,
+      fn(RawSample{s.sender,
+                   s.seq,
+                   s.kind,
                    {reinterpret_cast<const std::uint8_t*>(s.payload.data()), s.payload.size()}});
     }
     return n;
@@ -117,13 +119,12 @@ TEST(BoundaryTest, EveryBadSampleIsRejectedCountedAndNamed) {
 
   std::string lines;
   for (const std::string& line : log->last_formatted()) lines += line;
-  for (const char* expected :
-       {"oversized (", "unparsable (protobuf parse failed)",
-        "bad_schema_version (schema_version 2, expected 1)",
-        "bad_shape (obs has 120 values, expected 130)",
-        "non_finite (non-finite value in a transition)",
-        "out_of_bounds (horizon byte 0 (must be 1..255))", "wrong_kind (kind 'softarm.proto.Metrics')",
-        "duplicate (seq 8)"}) {
+  for (const char* expected : {"oversized (", "unparsable (protobuf parse failed)",
+                               "bad_schema_version (schema_version 2, expected 1)",
+                               "bad_shape (obs has 120 values, expected 130)",
+                               "non_finite (non-finite value in a transition)",
+                               "out_of_bounds (horizon byte 0 (must be 1..255))",
+                               "wrong_kind (kind 'softarm.proto.Metrics')", "duplicate (seq 8)"}) {
     EXPECT_NE(lines.find(expected), std::string::npos) << expected << "\nin:\n" << lines;
   }
   spdlog::default_logger()->sinks().pop_back();

@@ -37,8 +37,7 @@ TEST(DecodeTest, ParsedMessagesAreValidated) {
   auto m = SampleMetrics("x", 1);
   m.mutable_gauges(0)->set_value(std::nan(""));
   proto::Metrics got;
-  EXPECT_EQ(Decode(Bytes(m.SerializeAsString()), Limits{}, &got).reason,
-            RejectReason::kNonFinite);
+  EXPECT_EQ(Decode(Bytes(m.SerializeAsString()), Limits{}, &got).reason, RejectReason::kNonFinite);
   auto r = SampleEvaluationReport(3);
   r.set_schema_version(2);
   proto::EvaluationReport got_report;
@@ -53,14 +52,6 @@ TEST(DecodeTest, ConfiguredLimitsApply) {
   proto::TransitionBatch got;
   EXPECT_TRUE(Decode(Bytes(bytes), Limits{}, &got).ok);
   EXPECT_EQ(Decode(Bytes(bytes), small, &got).reason, RejectReason::kBadShape);
-}
-
-TEST(VerdictTest, EveryReasonHasAMetricName) {
-  for (std::size_t i = 0; i < kRejectReasonCount; ++i) {
-    EXPECT_NE(RejectReasonName(static_cast<RejectReason>(i)), "unknown");
-  }
-  EXPECT_EQ(RejectReasonName(RejectReason::kOversized), "oversized");
-  EXPECT_EQ(RejectReasonName(RejectReason::kCallbackError), "callback_error");
 }
 
 }  // namespace

@@ -14,8 +14,8 @@ namespace {
 
 const Limits kLimits;
 
-void ExpectRejected(const proto::ActorWeights& w, RejectReason reason,
-                    const std::string& fragment, const Limits& limits = kLimits) {
+void ExpectRejected(const proto::ActorWeights& w, RejectReason reason, const std::string& fragment,
+                    const Limits& limits = kLimits) {
   const Verdict v = ValidateActorWeights(w, limits);
   ASSERT_FALSE(v.ok);
   EXPECT_EQ(v.reason, reason) << v.detail;
