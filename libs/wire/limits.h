@@ -2,9 +2,9 @@
 // the one place to look up, or bump, what a reader accepts.
 //
 // Contract: constants and a plain struct only; nothing here blocks or fails. Writers
-// stamp these versions, and the validators of libs/wire refuse any other, so a bump here
-// is a deliberate format change (docs/architecture.md); proto/*.proto says when one is
-// due.
+// stamp these versions and the readers of libs/wire refuse any other, so a bump here is
+// a deliberate format change; the evolution rule atop each proto/*.proto says when one
+// is due.
 #ifndef SOFTARM_LIBS_WIRE_LIMITS_H_
 #define SOFTARM_LIBS_WIRE_LIMITS_H_
 

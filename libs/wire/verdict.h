@@ -2,9 +2,9 @@
 // to refuse them (the names are metric names: "<prefix>.<topic>.rejected.<reason>").
 //
 // Contract: value types and a pure name function; nothing blocks, nothing throws
-// (except std::bad_alloc). The first four reasons after kUnparsable are decided by the
-// validators of libs/wire; kOversized, kDuplicate, kWrongKind and kCallbackError by
-// libs/transport's subscriber around them. The numeric order is part of the metrics
+// (except std::bad_alloc). kUnparsable through kOutOfBounds are decided by libs/wire
+// (Decode() and the validators); kOversized, kDuplicate, kWrongKind and kCallbackError
+// by libs/transport's subscriber around them. The numeric order is part of the metrics
 // layout: append new reasons at the end.
 #ifndef SOFTARM_LIBS_WIRE_VERDICT_H_
 #define SOFTARM_LIBS_WIRE_VERDICT_H_
