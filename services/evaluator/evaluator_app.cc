@@ -144,10 +144,9 @@ int EvaluatorApp::Run() {
     std::optional<proto::ActorWeights> w = inbox.Wait(std::chrono::milliseconds(200));
     if (w && (++considered % static_cast<std::uint64_t>(config_.evaluator.every_kth) == 0)) {
       nn::Mlp actor = wire::MlpFromValidatedProto(w->actor());  // the subscriber validated it
-      std::string error = "not a 9 -> 6 actor";
       if (actor.input_size() != env::kObsDim || actor.output_size() != env::kActionDim) {
         ++bad_weights;
-        spdlog::warn("evaluator: ignoring weights v{}: {}", w->version(), error);
+        spdlog::warn("evaluator: ignoring weights v{}: not a 9 -> 6 actor", w->version());
       } else {
         const auto start = Clock::now();
         const eval::EvalReport e = eval::Evaluate(t.env, t.eval, agent::PolicyController(actor));

@@ -68,11 +68,10 @@ int WorkerApp::Run() {
   std::uint64_t bad_weights = 0;
   auto apply = [&](const proto::ActorWeights& w, agent::RolloutActor* rollout) {
     nn::Mlp next = wire::MlpFromValidatedProto(w.actor());  // the subscriber validated it
-    std::string error;
     if (!next.SameArchitecture(actor)) {
       ++bad_weights;
-      spdlog::warn("{}: ignoring weights v{}: {}", id, w.version(),
-                   error.empty() ? "architecture differs from the configured actor" : error);
+      spdlog::warn("{}: ignoring weights v{}: architecture differs from the configured actor", id,
+                   w.version());
       return;
     }
     if (rollout) {
