@@ -3,6 +3,8 @@
 #include <memory>
 #include <stdexcept>
 
+#include "libs/eval/ranking.h"
+
 namespace softarm::agent {
 
 eval::Controller PolicyController(const nn::Mlp& actor) {

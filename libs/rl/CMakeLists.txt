@@ -7,8 +7,8 @@ softarm_library(NAME rl
           checkpoint_rotation.cc
           ddpg/deterministic_actor_critic.cc ddpg/ddpg.cc
           td3/td3.cc
-  DEPS softarm::nn softarm::proto softarm::util softarm::config Eigen3::Eigen
-  PRIVATE_DEPS spdlog::spdlog ZLIB::ZLIB)
+  DEPS softarm::nn softarm::proto softarm::util softarm::config softarm::wire Eigen3::Eigen
+  PRIVATE_DEPS softarm::wire_network spdlog::spdlog ZLIB::ZLIB)
 # `softarm bench update` and its test: measurement code, kept out of the learner's
 # production library.
 softarm_library(NAME rl_bench SOURCES update_benchmark.cc DEPS softarm::rl softarm::nn)

@@ -8,10 +8,11 @@
 #include <string_view>
 #include <utility>
 
-#include "libs/nn/network_io.h"
 #include "libs/rl/algorithm_registry.h"
 #include "libs/rl/checkpoint.h"
 #include "libs/util/atomic_file.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/network_codec.h"
 #include "proto/checkpoint.pb.h"
 
 namespace softarm::rl {
@@ -96,12 +97,12 @@ bool Learner::Step(Batch* batch) {
   return true;
 }
 
-proto::Network Learner::ActorProto() const { return nn::MlpToProto(actor()); }
+proto::Network Learner::ActorProto() const { return wire::MlpToProto(actor()); }
 
 bool Learner::SaveCheckpoint(const std::string& path, std::string* error,
                              std::span<const OuNoise* const> exploration) const {
   proto::Checkpoint checkpoint;
-  checkpoint.set_format_version(kCheckpointFormatVersion);
+  checkpoint.set_format_version(wire::kCheckpointFormatVersion);
   proto::LearnerState* state = checkpoint.mutable_learner();
   state->set_obs_dim(static_cast<std::uint32_t>(settings_.obs_dim));
   state->set_action_dim(static_cast<std::uint32_t>(settings_.action_dim));
@@ -131,7 +132,7 @@ bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
     *error = "checkpoint message does not parse";
     return false;
   }
-  if (checkpoint.format_version() != kCheckpointFormatVersion) {
+  if (checkpoint.format_version() != wire::kCheckpointFormatVersion) {
     *error = "checkpoint message format_version " + std::to_string(checkpoint.format_version()) +
              " is not known";
     return false;

@@ -13,7 +13,6 @@
 #include <utility>
 #include <vector>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/arm/ik.h"
 #include "libs/arm/pcc_model.h"
@@ -24,6 +23,7 @@
 #include "libs/plot/svg_chart.h"
 #include "libs/util/atomic_file.h"
 #include "libs/util/numbers.h"
+#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -220,10 +220,10 @@ int RunPlay(const PlayOptions& o) {
   // The policy's environment defines its observation scaling and action size; the
   // baseline without a policy runs on the default arm.
   env::EnvSettings env_settings;
-  std::optional<agent::LoadedPolicy> loaded;
+  std::optional<wire::LoadedPolicy> loaded;
   if (!o.policy.empty()) {
     std::string error;
-    loaded = agent::LoadPolicyFile(o.policy, &error);
+    loaded = wire::LoadPolicyFile(o.policy, &error);
     if (!loaded) {
       std::cerr << "softarm play: --policy: " << error << "\n";
       return kExitFailure;

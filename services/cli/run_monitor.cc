@@ -1,6 +1,6 @@
 #include "services/cli/run_monitor.h"
 
-#include "libs/eval/report_proto.h"
+#include "libs/eval/ranking.h"
 #include "services/common/metric_names.h"
 
 namespace softarm::cli {

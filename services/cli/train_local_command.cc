@@ -6,11 +6,11 @@
 #include <iostream>
 #include <memory>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
 #include "libs/nn/gemm.h"
-#include "libs/nn/network_io.h"
 #include "libs/util/atomic_file.h"
+#include "libs/wire/network_codec.h"
+#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -53,10 +53,10 @@ int RunTrainLocal(const TrainLocalOptions& options) {
               << " q=" << p.update->mean_q << std::endl;
   });
   if (!options.out.empty()) {
-    const proto::PolicyFile file = agent::MakePolicyFile(
-        nn::MlpToProto(trainer.best_actor()), agent::ToProto(s.env), {.run_id = "train-local"});
+    const proto::PolicyFile file = wire::MakePolicyFile(
+        wire::MlpToProto(trainer.best_actor()), wire::ToProto(s.env), {.run_id = "train-local"});
     std::string error;
-    if (!agent::SavePolicyFile(options.out, file, &error)) {
+    if (!wire::SavePolicyFile(options.out, file, &error)) {
       std::cerr << "softarm train-local: " << error << "\n";
       return kExitFailure;
     }

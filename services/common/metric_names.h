@@ -37,7 +37,7 @@ inline constexpr char kLiveWorkers[] = "live_workers";
 inline constexpr char kPendingBatches[] = "pending_batches";
 inline constexpr char kTransitionsGaps[] = "transitions_gaps";
 inline constexpr char kTransitionsMissing[] = "transitions_missing";
-// Followed by transport::RejectReasonName(reason), one counter per reason.
+// Followed by wire::RejectReasonName(reason), one counter per reason.
 inline constexpr char kRejectedPrefix[] = "rejected_";
 
 // Worker.

@@ -11,7 +11,7 @@
 #include <iostream>
 #include <vector>
 
-#include "libs/transport/validation.h"
+#include "libs/wire/limits.h"
 #include "services/common/command_line.h"
 
 namespace softarm::services {
@@ -116,7 +116,7 @@ MetricsBuilder& MetricsBuilder::Gauge(const std::string& name, const std::string
 
 proto::Metrics MetricsBuilder::Take() {
   proto::Metrics out = current_;
-  out.set_schema_version(transport::kSchemaVersion);
+  out.set_schema_version(wire::kSchemaVersion);
   out.set_time_ns(NowNs());
   out.set_seq(++seq_);
   current_.clear_counters();

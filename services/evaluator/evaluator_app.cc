@@ -4,11 +4,13 @@
 
 #include <algorithm>
 
-#include "libs/agent/policy_file.h"
 #include "libs/agent/trainer.h"
-#include "libs/eval/report_proto.h"
+#include "libs/eval/ranking.h"
 #include "libs/nn/gemm.h"
-#include "libs/nn/network_io.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/network_codec.h"
+#include "libs/wire/policy_file.h"
+#include "libs/wire/reports_codec.h"
 #include "services/common/metric_names.h"
 
 namespace softarm::services {
@@ -20,7 +22,7 @@ std::optional<proto::PolicyFile> LoadKeptBest(const RunConfig& config,
   std::filesystem::create_directories(config.RunDir());
   if (!std::filesystem::exists(path)) return std::nullopt;
   std::string error;
-  auto loaded = agent::LoadPolicyFile(path.string(), &error);
+  auto loaded = wire::LoadPolicyFile(path.string(), &error);
   if (!loaded) {
     spdlog::warn("evaluator: ignoring {}: {}", path.string(), error);
     return std::nullopt;
@@ -66,7 +68,7 @@ void EvaluatorApp::ScoreBaseline() {
   const auto start = Clock::now();
   const eval::EvalReport b = eval::Evaluate(
       t.env, t.eval, eval::IkBaselineController(arm::PccModel(t.env.arm), t.env.max_increment_mm));
-  proto::EvaluationReport r = eval::ToProto(b);
+  proto::EvaluationReport r = wire::ToProto(b);
   r.set_baseline(true);
   PublishReport(r);
   spdlog::info(
@@ -94,13 +96,11 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
                   config_.evaluator.every_kth);
     return;
   }
-  nn::Mlp actor;
-  std::string error;
-  if (!nn::MlpFromProto(w.actor(), &actor, &error) || actor.input_size() != env::kObsDim ||
-      actor.output_size() != env::kActionDim) {
+  const nn::Mlp actor = wire::MlpFromValidatedProto(w.actor());  // the subscriber validated it
+  if (actor.input_size() != env::kObsDim || actor.output_size() != env::kActionDim) {
     ++bad_weights_;
-    spdlog::warn("evaluator: ignoring weights v{}: {}", w.version(),
-                 error.empty() ? "not an actor of the environment's widths" : error);
+    spdlog::warn("evaluator: ignoring weights v{}: not an actor of the environment's widths",
+                 w.version());
     return;
   }
   const agent::TrainerSettings& t = config_.trainer;
@@ -108,7 +108,7 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
   const eval::EvalReport e = eval::Evaluate(t.env, t.eval, agent::PolicyController(actor));
   last_eval_s_ = std::chrono::duration<double>(Clock::now() - start).count();
   ++evaluated_;
-  proto::EvaluationReport r = eval::ToProto(e);
+  proto::EvaluationReport r = wire::ToProto(e);
   r.set_policy_version(w.version());
   r.set_updates(w.updates());
   r.set_env_steps(w.inserted_transitions());
@@ -119,12 +119,12 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
   }
   if (is_best) {
     r.set_is_best(true);
-    KeepBest(agent::MakePolicyFile(w.actor(), agent::ToProto(t.env),
-                                   {.policy_version = w.version(),
-                                    .updates = w.updates(),
-                                    .report = r,
-                                    .run_id = config_.run_id,
-                                    .saved_time_ns = NowNs()}));
+    KeepBest(wire::MakePolicyFile(w.actor(), wire::ToProto(t.env),
+                                  {.policy_version = w.version(),
+                                   .updates = w.updates(),
+                                   .report = r,
+                                   .run_id = config_.run_id,
+                                   .saved_time_ns = NowNs()}));
   }
   PublishReport(r);
   spdlog::info(
@@ -137,7 +137,7 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
 bool EvaluatorApp::KeepBest(proto::PolicyFile file) {
   std::string error;
   // Written before it is served: a reply never carries a policy that is not on disk.
-  if (!agent::SavePolicyFile(best_path_.string(), file, &error)) {
+  if (!wire::SavePolicyFile(best_path_.string(), file, &error)) {
     spdlog::error("evaluator: cannot persist the best policy: {}", error);
     return false;
   }
@@ -149,7 +149,7 @@ bool EvaluatorApp::KeepBest(proto::PolicyFile file) {
 }
 
 void EvaluatorApp::PublishReport(proto::EvaluationReport r) {
-  r.set_schema_version(transport::kSchemaVersion);
+  r.set_schema_version(wire::kSchemaVersion);
   r.set_evaluator_id("evaluator");
   r.set_time_ns(NowNs());
   r.set_suite_seed(config_.trainer.eval.heldout_seed);
@@ -193,7 +193,7 @@ proto::PolicyReply EvaluatorApp::ServeBest(const proto::PolicyRequest& request) 
   }
   reply.set_found(true);
   proto::ActorWeights* w = reply.mutable_policy();
-  w->set_schema_version(transport::kSchemaVersion);
+  w->set_schema_version(wire::kSchemaVersion);
   w->set_version(std::max<std::uint64_t>(best_->policy_version(), 1));
   w->set_updates(best_->updates());
   w->set_learner_id("learner");

@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "libs/agent/transition_codec.h"
 #include "libs/nn/gemm.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/transitions_codec.h"
+#include "libs/wire/verdict.h"
 #include "services/common/metric_names.h"
 
 namespace softarm::services {
@@ -23,8 +25,8 @@ constexpr std::size_t kTakeAtOnce = 8;
 // Updates per loop turn: keeps the loop responsive to data and Stop().
 constexpr int kUpdateBurst = 32;
 
-// The transport accepts any width within its limits; replay refuses (throws on) all but
-// its own, so a batch of a misconfigured worker is turned away here instead.
+// The transitions subscriber accepts any width within wire::Limits; replay refuses
+// (throws on) all but its own, so a batch of a misconfigured worker is turned away here.
 bool FitsReplay(const proto::TransitionBatch& b, const rl::ReplaySettings& replay,
                 std::string* error) {
   if (b.obs_dim() == static_cast<std::uint32_t>(replay.obs_dim) &&
@@ -112,11 +114,12 @@ bool LearnerApp::InsertPending() {
     proto::TransitionBatch& b = pending_.front();
     std::string error;
     const std::int64_t before = learner_.replay().total_added();
-    if (!FitsReplay(b, learner_.replay().settings(), &error) ||
-        !agent::InsertBatch(b, &learner_.replay(), &error)) {
+    if (!FitsReplay(b, learner_.replay().settings(), &error)) {
       ++bad_batches_;
       spdlog::warn("learner: dropping batch {} of {}: {}", b.seq(), b.worker_id(), error);
     } else {
+      // The transitions subscriber validated the batch (libs/wire/transitions.h).
+      wire::InsertBatch(b, &learner_.replay());
       const std::int64_t n = learner_.replay().total_added() - before;
       limiter_.Inserted(n);
       window_inserts_ += n;
@@ -155,7 +158,7 @@ bool LearnerApp::Update() {
 
 void LearnerApp::PublishWeights() {
   proto::ActorWeights w;
-  w.set_schema_version(transport::kSchemaVersion);
+  w.set_schema_version(wire::kSchemaVersion);
   w.set_version(static_cast<std::uint64_t>(learner_.stats().updates) + 1);
   w.set_learner_id("learner");
   w.set_updates(static_cast<std::uint64_t>(learner_.stats().updates));
@@ -231,10 +234,10 @@ void LearnerApp::MaybePublishMetrics() {
       .Gauge(m::kHealthy, "bool", 1.0);
   metrics_.Counter(m::kTransitionsGaps, "batches", rejects.gaps)
       .Counter(m::kTransitionsMissing, "batches", rejects.missing);
-  for (std::size_t r = 0; r < transport::kRejectReasonCount; ++r) {
-    const auto reason = static_cast<transport::RejectReason>(r);
-    metrics_.Counter(m::kRejectedPrefix + std::string(transport::RejectReasonName(reason)),
-                     "samples", rejects.rejected_for(reason));
+  for (std::size_t r = 0; r < wire::kRejectReasonCount; ++r) {
+    const auto reason = static_cast<wire::RejectReason>(r);
+    metrics_.Counter(m::kRejectedPrefix + std::string(wire::RejectReasonName(reason)), "samples",
+                     rejects.rejected_for(reason));
   }
   metrics_pub_->Publish(metrics_.Take());
   window_start_ = now;

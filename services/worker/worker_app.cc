@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "libs/nn/network_io.h"
+#include "libs/wire/network_codec.h"
 #include "services/common/metric_names.h"
 
 namespace softarm::services {
@@ -93,11 +93,11 @@ void WorkerApp::ApplyNewestWeights() {
 }
 
 bool WorkerApp::LoadWeights(const proto::ActorWeights& w, nn::Mlp* out) {
-  std::string error;
-  if (!nn::MlpFromProto(w.actor(), out, &error) || !out->SameArchitecture(actor_)) {
+  *out = wire::MlpFromValidatedProto(w.actor());  // the subscriber validated it
+  if (!out->SameArchitecture(actor_)) {
     ++bad_weights_;
-    spdlog::warn("{}: ignoring weights v{}: {}", id_, w.version(),
-                 error.empty() ? "architecture differs from the configured actor" : error);
+    spdlog::warn("{}: ignoring weights v{}: architecture differs from the configured actor", id_,
+                 w.version());
     return false;
   }
   return true;

@@ -11,8 +11,9 @@
 // for weights it returns 0 at once. Stop() may be called from any thread. Publishing
 // waits for credit (worker.max_batches_in_flight unacknowledged batches, with the
 // credit_timeout_s valve) and then blocks under the learner's back-pressure; a publish
-// that times out is retried, never dropped. Weights that fail to load (validated again
-// here) are counted and skipped. Run() throws TransportError when the transport fails.
+// that times out is retried, never dropped. Weights (validated once, by the subscriber)
+// whose architecture differs from the configured actor are counted and skipped. Run()
+// throws TransportError when the transport fails.
 #ifndef SOFTARM_SERVICES_WORKER_WORKER_APP_H_
 #define SOFTARM_SERVICES_WORKER_WORKER_APP_H_
 
@@ -22,8 +23,8 @@
 
 #include "libs/agent/credit_window.h"
 #include "libs/agent/rollout.h"
-#include "libs/agent/transition_codec.h"
 #include "libs/transport/pubsub.h"
+#include "libs/wire/transitions_codec.h"
 #include "services/common/latest_mailbox.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
@@ -68,7 +69,7 @@ class WorkerApp {
   nn::Mlp actor_;              // the configured actor until weights arrive
   std::uint64_t version_ = 0;  // of actor_ before acting
   std::optional<agent::RolloutActor> rollout_;
-  agent::BatchBuilder builder_;
+  wire::BatchBuilder builder_;
 
   std::uint64_t seq_ = 0;
   std::uint64_t published_ = 0;

@@ -26,9 +26,10 @@
 
 #include "libs/agent/rollout.h"
 #include "libs/agent/trainer.h"
-#include "libs/nn/network_io.h"
 #include "libs/transport/pubsub.h"
-#include "libs/transport/sample_messages.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/network_codec.h"
+#include "libs/wire/sample_messages.h"
 #include "services/common/run_config.h"
 
 namespace softarm::services::testing {
@@ -99,17 +100,17 @@ class SmallRun {
     std::mt19937_64 rng(seed);
     actor.Initialize(rng, t.learner.final_layer_init);
     proto::ActorWeights w;
-    w.set_schema_version(transport::kSchemaVersion);
+    w.set_schema_version(wire::kSchemaVersion);
     w.set_version(version);
     w.set_learner_id("test");
-    *w.mutable_actor() = nn::MlpToProto(actor);
+    *w.mutable_actor() = wire::MlpToProto(actor);
     return w;
   }
 
   // A batch of `count` valid transitions of the environment's widths.
   static proto::TransitionBatch Batch(const std::string& worker, std::uint64_t seq,
                                       std::uint32_t count) {
-    return transport::SampleTransitionBatch(worker, seq, count, env::kObsDim, env::kActionDim);
+    return wire::SampleTransitionBatch(worker, seq, count, env::kObsDim, env::kActionDim);
   }
 
  private:

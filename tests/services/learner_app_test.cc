@@ -86,7 +86,7 @@ TEST(LearnerAppTest, LearnerDropsBatchOfAnotherWidthAndStillAcksIt) {
   RunningApp<LearnerApp> learner(run.config(), *learner_side);
 
   // Valid on the wire (the transport allows any width in its limits), wrong for replay.
-  ASSERT_TRUE(batches.Publish(transport::SampleTransitionBatch("w", 1, 16, 12, 3)));
+  ASSERT_TRUE(batches.Publish(wire::SampleTransitionBatch("w", 1, 16, 12, 3)));
   ASSERT_TRUE(batches.Publish(run.Batch("w", 2, 16)));
   ASSERT_TRUE(Eventually([&] { return weights.AckedSeq("w") == 2; }));
   std::optional<proto::Metrics> last;

@@ -87,7 +87,7 @@ TEST(WorkerAppTest, WorkerSkipsWeightsOfAnotherArchitecture) {
   RunningApp<WorkerApp> worker(run.config(), *worker_side);
 
   // Valid on the wire, but not the configured actor: the worker keeps waiting.
-  ASSERT_TRUE(weights.Publish(transport::SampleActorWeights(1, 1000)));
+  ASSERT_TRUE(weights.Publish(wire::SampleActorWeights(1, 1000)));
   EXPECT_EQ(batches.CountAfter(200ms), 0u);
   ASSERT_TRUE(weights.Publish(run.Weights(2)));
   ASSERT_TRUE(Eventually([&] { return batches.Count() >= 1; }));

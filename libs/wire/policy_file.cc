@@ -1,11 +1,13 @@
-#include "libs/agent/policy_file.h"
+#include "libs/wire/policy_file.h"
 
 #include <algorithm>
+#include <utility>
 
-#include "libs/nn/network_io.h"
 #include "libs/util/atomic_file.h"
+#include "libs/wire/limits.h"
+#include "libs/wire/network_codec.h"
 
-namespace softarm::agent {
+namespace softarm::wire {
 
 proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
   proto::PolicyEnvironment p;
@@ -58,7 +60,7 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
     return std::nullopt;
   }
   LoadedPolicy out;
-  if (!nn::MlpFromProto(file.actor(), &out.actor, error)) {
+  if (!MlpFromProto(file.actor(), &out.actor, error)) {
     *error = "policy file actor: " + *error;
     return std::nullopt;
   }
@@ -101,4 +103,4 @@ std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string*
   return loaded;
 }
 
-}  // namespace softarm::agent
+}  // namespace softarm::wire

@@ -1,14 +1,22 @@
-// Reading and writing PolicyFile (proto/policy_file.proto): a trained actor together with
-// the environment settings that give its inputs and outputs their meaning.
+// Policy files (proto/policy_file.proto): a trained actor together with the environment
+// settings that give its inputs and outputs their meaning; written by the evaluator and
+// `softarm train-local`/`pull`, read by `play`, `report`, `plot-eval` and `train`.
 //
-// Contract: SavePolicyFile() writes atomically (util::WriteFileAtomically). LoadPolicyFile()
-// validates everything (format version, network shapes and finiteness via
-// nn::MlpFromProto, 9 inputs and 6 outputs, environment settings) and returns nullopt
-// with `error` set otherwise; a damaged file is never half-loaded. MakePolicyFile() is the
-// one place that assembles a PolicyFile (the evaluator's best policy, `softarm pull`,
-// `softarm train-local --out`), so every writer fills the same fields the same way.
-#ifndef SOFTARM_LIBS_AGENT_POLICY_FILE_H_
-#define SOFTARM_LIBS_AGENT_POLICY_FILE_H_
+// Contract
+// - MakePolicyFile() is the one place that assembles a PolicyFile (the evaluator's best
+//   policy, `softarm pull`, `softarm train-local --out`), so every writer fills the same
+//   fields the same way; it validates nothing (CheckPolicyFile() does).
+// - SavePolicyFile() writes atomically (util::WriteFileAtomically); false with `error`
+//   set when serialization or the write fails.
+// - CheckPolicyFile() is the boundary check of a PolicyFile, whether read from disk or
+//   assembled from a PolicyReply: format_version == kPolicyFileFormatVersion, an actor
+//   that passes ValidateNetwork() mapping env::kObsDim observations to env::kActionDim
+//   actions, environment settings present and valid. It returns nullopt with `error`
+//   naming the first problem; a damaged file is never half-loaded.
+// - LoadPolicyFile() = read + parse + CheckPolicyFile(); errors are prefixed with the
+//   path. Blocks on the file read only.
+#ifndef SOFTARM_LIBS_WIRE_POLICY_FILE_H_
+#define SOFTARM_LIBS_WIRE_POLICY_FILE_H_
 
 #include <cstdint>
 #include <optional>
@@ -16,11 +24,10 @@
 
 #include "libs/env/env_settings.h"
 #include "libs/nn/mlp.h"
+#include "libs/wire/limits.h"  // kPolicyFileFormatVersion, for writers of PolicyFile
 #include "proto/policy_file.pb.h"
 
-namespace softarm::agent {
-
-inline constexpr unsigned kPolicyFileFormatVersion = 1;
+namespace softarm::wire {
 
 struct LoadedPolicy {
   nn::Mlp actor;
@@ -46,12 +53,11 @@ struct PolicyOrigin {
 proto::PolicyFile MakePolicyFile(const proto::Network& actor,
                                  const proto::PolicyEnvironment& environment, PolicyOrigin origin);
 
-// Checks a PolicyFile message (as received from the evaluator or read from disk).
 std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error);
 
 bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std::string* error);
 std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error);
 
-}  // namespace softarm::agent
+}  // namespace softarm::wire
 
-#endif  // SOFTARM_LIBS_AGENT_POLICY_FILE_H_
+#endif  // SOFTARM_LIBS_WIRE_POLICY_FILE_H_
