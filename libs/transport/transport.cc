@@ -116,7 +116,9 @@ config::Keys<TransportSettings> TransportSettingsKeys() {
       .AddCheck([](const S& s) -> std::optional<std::string> {
         try {
           TransportSettings checked = s;
-          checked.run_id = "x";  // the run id is checked as run.id
+          // The run id is checked as run.id. (assign(1, c): GCC 12 warns falsely,
+          // -Wrestrict, on assigning a literal here.)
+          checked.run_id.assign(1, 'x');
           CheckSettings(checked);
         } catch (const std::exception& e) {
           return std::string("transport: ") + e.what();
