@@ -37,7 +37,25 @@ CliApp::CliApp()
 }
 
 int CliApp::Run(int argc, char** argv) {
-  table_.set_args(std::vector<std::string>(argv + 1, argv + argc));
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  table_.set_args(args);
+  // An unknown command word is named as such (CLI11 would only say one is required).
+  const CLI::App* parent = &app_;
+  for (const std::string& word : args) {
+    if (word.starts_with("-")) break;
+    const CLI::App* sub = nullptr;
+    for (const CLI::App* s : parent->get_subcommands({})) {
+      if (s->get_name() == word) sub = s;
+    }
+    if (sub == nullptr) {
+      std::cerr << parent->get_name() << ": unknown command '" << word << "'; commands:";
+      for (const CLI::App* s : parent->get_subcommands({})) std::cerr << " " << s->get_name();
+      std::cerr << " (see --help)\n";
+      return kExitUsage;
+    }
+    if (sub->get_subcommands({}).empty()) break;
+    parent = sub;
+  }
   if (std::optional<int> code = services::Parse(app_, argc, argv)) return *code;
   CLI::App* leaf = services::SelectedLeaf(app_);
   const Action* action = table_.Find(leaf);

@@ -64,7 +64,10 @@ TEST(CliTest, HelpAndUnknownCommands) {
   EXPECT_EQ(RunSoftarm("--help").code, 0);
   EXPECT_EQ(RunSoftarm("fk --help").code, 0);
   EXPECT_EQ(RunSoftarm("bench env --help").code, 0);
-  EXPECT_EQ(RunSoftarm("frobnicate").code, 2);
+  const Result unknown = RunSoftarm("frobnicate");
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.out.find("unknown command 'frobnicate'"), std::string::npos) << unknown.out;
+  EXPECT_NE(RunSoftarm("bench frob").out.find("unknown command 'frob'"), std::string::npos);
   EXPECT_EQ(RunSoftarm("").code, 2);
 }
 
