@@ -20,12 +20,10 @@ struct ArmCommandOptions {
 
 // The model of the configured arm; nullopt (after printing the error) when invalid.
 std::optional<arm::PccModel> Model(const ArmCommandOptions& o, const char* command) {
-  try {
-    return arm::PccModel(o.config->Load().trainer.env.arm);
-  } catch (const services::ConfigError& e) {
-    std::cerr << "softarm " << command << ": " << e.what() << "\n";
-    return std::nullopt;
-  }
+  const std::optional<services::RunConfig> config =
+      o.config->LoadOrReport(std::string("softarm ") + command);
+  if (!config) return std::nullopt;
+  return arm::PccModel(config->trainer.env.arm);
 }
 
 bool ParseNumbers(const ArmCommandOptions& o, const char* command, double* out) {

@@ -16,12 +16,9 @@ void AddConfigCommand(CLI::App& root, CommandTable& table) {
       "Exit 2 with the key named when a value is wrong.");
   auto options = std::make_shared<services::ConfigOptions>(*app);
   table.Bind(app, [options] {
-    try {
-      std::cout << services::DumpRunConfig(options->Load());
-    } catch (const services::ConfigError& e) {
-      std::cerr << "softarm config: " << e.what() << "\n";
-      return kExitUsage;
-    }
+    const std::optional<services::RunConfig> config = options->LoadOrReport("softarm config");
+    if (!config) return kExitUsage;
+    std::cout << services::DumpRunConfig(*config);
     return kExitOk;
   });
 }

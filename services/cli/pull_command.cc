@@ -22,13 +22,9 @@ struct PullOptions {
 };
 
 int RunPull(const PullOptions& options) {
-  services::RunConfig config;
-  try {
-    config = options.config->Load();
-  } catch (const services::ConfigError& e) {
-    std::cerr << "softarm pull: configuration error: " << e.what() << "\n";
-    return kExitUsage;
-  }
+  const std::optional<services::RunConfig> loaded = options.config->LoadOrReport("softarm pull");
+  if (!loaded) return kExitUsage;
+  const services::RunConfig& config = *loaded;
   const std::string& out = options.out;
   const double timeout_s = options.timeout_s;
   auto participant = transport::CreateParticipant(services::TransportFor(config));

@@ -141,16 +141,13 @@ void AddTrainCommand(CLI::App& root, CommandTable& table) {
 namespace {
 
 int RunTrain(const TrainOptions& options) {
-  services::RunConfig config;
-  try {
-    config = options.config->Load();
-    if (!options.config->Sets("run.id")) config.run_id = DefaultRunId();
-    if (!options.config->Sets("transport.loopback_only")) config.transport.loopback_only = true;
-    config.run_root = fs::absolute(config.run_root).string();
-  } catch (const services::ConfigError& e) {
-    std::cerr << "softarm train: configuration error: " << e.what() << "\n";
-    return kExitUsage;
-  }
+  std::optional<services::RunConfig> loaded = options.config->LoadOrReport("softarm train");
+  if (!loaded) return kExitUsage;
+  services::RunConfig& config = *loaded;
+  // Sets() rereads the file Load() just read, so it cannot fail here.
+  if (!options.config->Sets("run.id")) config.run_id = DefaultRunId();
+  if (!options.config->Sets("transport.loopback_only")) config.transport.loopback_only = true;
+  config.run_root = fs::absolute(config.run_root).string();
   const bool quiet = options.quiet;
   const bool plots = !options.no_plots;
 

@@ -22,13 +22,10 @@ struct TrainLocalOptions {
 };
 
 int RunTrainLocal(const TrainLocalOptions& options) {
-  agent::TrainerSettings s;
-  try {
-    s = options.config->Load().trainer;
-  } catch (const services::ConfigError& e) {
-    std::cerr << "softarm train-local: configuration error: " << e.what() << "\n";
-    return kExitUsage;
-  }
+  const std::optional<services::RunConfig> config =
+      options.config->LoadOrReport("softarm train-local");
+  if (!config) return kExitUsage;
+  agent::TrainerSettings s = config->trainer;
   s.eval.keep_traces = false;
   if (auto e = s.Validate()) {
     std::cerr << "softarm train-local: configuration error: " << *e << "\n";

@@ -82,13 +82,9 @@ struct WatchOptions {
 };
 
 int RunWatch(const WatchOptions& options) {
-  services::RunConfig config;
-  try {
-    config = options.config->Load();
-  } catch (const services::ConfigError& e) {
-    std::cerr << "softarm watch: configuration error: " << e.what() << "\n";
-    return kExitUsage;
-  }
+  const std::optional<services::RunConfig> loaded = options.config->LoadOrReport("softarm watch");
+  if (!loaded) return kExitUsage;
+  const services::RunConfig& config = *loaded;
   const bool once = options.once;
   const bool json = options.json;
   const double seconds = options.seconds;

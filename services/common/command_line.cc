@@ -90,6 +90,15 @@ bool ConfigOptions::Sets(std::string_view key) const {
 
 RunConfig ConfigOptions::Load() const { return LoadRunConfig(config_file_, Given()); }
 
+std::optional<RunConfig> ConfigOptions::LoadOrReport(std::string_view who) const {
+  try {
+    return Load();
+  } catch (const ConfigError& e) {
+    std::cerr << who << ": configuration error: " << e.what() << "\n";
+    return std::nullopt;
+  }
+}
+
 CLI::App* SelectedLeaf(CLI::App& app) {
   CLI::App* leaf = &app;
   for (;;) {

@@ -43,6 +43,9 @@ class ConfigOptions {
 
   // Preset, then the --config file, then the flags given. Throws ConfigError.
   RunConfig Load() const;
+  // Load(), or nullopt after printing "<who>: configuration error: <message>" to stderr
+  // (the caller then exits kExitUsage).
+  std::optional<RunConfig> LoadOrReport(std::string_view who) const;
   // The keys given as flags, as assignments ("--key").
   std::vector<config::Assignment> Given() const;
   bool WasGiven(std::string_view key) const;
