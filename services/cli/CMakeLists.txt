@@ -1,5 +1,7 @@
 # Floor 5: the `softarm` CLI (launch, supervise, watch, pull, play, bench). Holds no
 # training logic of its own: every command is a thin layer over the libraries.
+# The progress line's formatting, apart so that tests/cli can test it directly.
+softarm_library(NAME cli_progress SOURCES progress_line.cc)
 add_executable(softarm
   main.cc
   cli_app.cc
@@ -20,7 +22,7 @@ add_executable(softarm
   report_command.cc
 )
 target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval softarm::report
-                      softarm::service_common)
+                      softarm::service_common softarm::cli_progress)
 # `softarm bench update` (measurement code outside the production libraries).
 target_link_libraries(softarm PRIVATE softarm::rl_bench)
 softarm_target_settings(softarm)

@@ -21,6 +21,7 @@
 #include "libs/report/training_history.h"
 #include "libs/util/atomic_file.h"
 #include "services/cli/commands.h"
+#include "services/cli/progress_line.h"
 #include "services/cli/run_monitor.h"
 #include "services/cli/supervisor.h"
 #include "services/common/metric_names.h"
@@ -39,48 +40,34 @@ std::string SiblingBinary(const std::string& name) {
   return (self.parent_path() / name).string();
 }
 
-std::string Human(double v) {
-  char buf[32];
-  if (v >= 1e6) {
-    std::snprintf(buf, sizeof(buf), "%.2fM", v / 1e6);
-  } else if (v >= 1e3) {
-    std::snprintf(buf, sizeof(buf), "%.1fk", v / 1e3);
-  } else {
-    std::snprintf(buf, sizeof(buf), "%.0f", v);
-  }
-  return buf;
-}
-
-std::string ProgressLine(const RunView& v, double elapsed, int workers) {
-  double updates = 0, updates_per_s = 0, train_success = 0;
+// What the progress line shows (services/cli/progress_line.h formats it).
+ProgressFields Progress(const RunView& v, double elapsed, const services::RunConfig& config) {
+  ProgressFields f;
+  f.elapsed_s = elapsed;
+  f.budget_seconds = config.train.budget_seconds;
+  f.budget_env_steps = static_cast<double>(config.train.budget_env_steps);
+  f.env_steps = v.env_steps();
+  f.env_steps_per_s = v.env_steps_per_s();
+  f.workers = config.train.workers;
+  f.workers_live = v.live(services::metric::kRoleWorker, std::chrono::seconds(5));
+  double train_success = 0;
   int reporting = 0;
   for (const auto& [source, p] : v.processes) {
     if (p.metrics.role() == services::metric::kRoleLearner) {
-      updates = p.Counter(services::metric::kUpdates);
-      updates_per_s = p.Gauge(services::metric::kUpdatesPerS);
+      f.updates = p.Counter(services::metric::kUpdates);
+      f.updates_per_s = p.Gauge(services::metric::kUpdatesPerS);
     } else if (p.metrics.role() == services::metric::kRoleWorker) {
       train_success += p.Gauge(services::metric::kSuccessRate);
       ++reporting;
     }
   }
-  char buf[512];
-  std::string best = "best eval: none yet";
+  if (reporting > 0) f.train_success = train_success / reporting;
   if (v.best) {
-    char b[200];
-    std::snprintf(b, sizeof(b), "best eval v%llu: success %.2f, steady %.2f mm, track %.2f/%.2f mm",
-                  static_cast<unsigned long long>(v.best->policy_version()),
-                  v.best->position_success_rate(), v.best->steady_state_mean_mm(),
-                  v.best->tracking_mean_mm(), v.best->tracking_max_mm());
-    best = b;
+    f.best = BestEvalFields{v.best->policy_version(), v.best->position_success_rate(),
+                            v.best->steady_state_mean_mm(), v.best->tracking_mean_mm(),
+                            v.best->tracking_max_mm()};
   }
-  std::snprintf(buf, sizeof(buf),
-                "[%5.0fs] env %s steps (%s/s) | updates %s (%.0f/s) | train success %.2f | %s | "
-                "workers %d/%d",
-                elapsed, Human(v.env_steps()).c_str(), Human(v.env_steps_per_s()).c_str(),
-                Human(updates).c_str(), updates_per_s, reporting ? train_success / reporting : 0.0,
-                best.c_str(), v.live(services::metric::kRoleWorker, std::chrono::seconds(5)),
-                workers);
-  return buf;
+  return f;
 }
 
 // plots/training.svg: the evaluation curve as the run saw it.
@@ -184,11 +171,19 @@ int RunTrain(const TrainOptions& options) {
     }
     spec("worker-" + std::to_string(i), "softarm-worker", extra);
   }
-  std::cout << "softarm train: run " << config.run_id << " (preset " << config.preset << ", "
+  const bool tty = ::isatty(STDOUT_FILENO);
+  TerminalColumns columns(STDOUT_FILENO);
+  // One-off messages on a terminal wrap at spaces, not mid-word.
+  auto message = [&](const std::string& text) {
+    return tty ? WrapForTerminal(text, columns.Columns() - 1) : text;
+  };
+  std::ostringstream header;
+  header << "softarm train: run " << config.run_id << " (preset " << config.preset << ", "
             << config.train.workers << " workers, DDS "
             << transport::BackendName(config.transport.backend)
             << (config.train.worker_dds.empty() ? "" : ", workers on " + config.train.worker_dds)
-            << ") in " << run_dir.string() << std::endl;
+            << ") in " << run_dir.string();
+  std::cout << message(header.str()) << std::endl;
 
   auto participant = transport::CreateParticipant(services::TransportFor(config));
   const std::string metrics_log = (run_dir / "metrics.jsonl").string();
@@ -197,14 +192,13 @@ int RunTrain(const TrainOptions& options) {
   const auto start = Clock::now();
   supervisor.StartAll();
 
-  const bool tty = ::isatty(STDOUT_FILENO);
   auto last_line = Clock::now() - std::chrono::hours(1);
   std::string outcome = "stopped by the user";
   bool goal = false;
   double solved_at = -1, precise_at = -1;
   while (!services::StopRequested()) {
     for (const std::string& e : supervisor.Poll()) {
-      std::cout << (tty ? "\r\033[K" : "") << "softarm train: " << e << std::endl;
+      std::cout << (tty ? "\r\033[K" : "") << message("softarm train: " + e) << std::endl;
     }
     if (supervisor.any_failed()) {
       outcome = "a process kept failing";
@@ -213,11 +207,14 @@ int RunTrain(const TrainOptions& options) {
     const RunView view = monitor.View();
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     if (!quiet && (tty || Clock::now() - last_line >= std::chrono::seconds(10))) {
-      const std::string line = ProgressLine(view, elapsed, config.train.workers);
+      const ProgressFields fields = Progress(view, elapsed, config);
       if (tty) {
-        std::cout << "\r\033[K" << line.substr(0, 200) << std::flush;
+        // One column spare: a line that fills the last column wraps on some terminals.
+        // Clearing after the text (not before) keeps the redraw from flickering.
+        std::cout << "\r" << FitProgressLine(fields, columns.Columns() - 1) << "\033[K"
+                  << std::flush;
       } else {
-        std::cout << line << std::endl;
+        std::cout << FullProgressLine(fields) << std::endl;
       }
       last_line = Clock::now();
     }
@@ -249,8 +246,9 @@ int RunTrain(const TrainOptions& options) {
   }
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   if (tty) std::cout << "\n";
-  std::cout << "softarm train: " << outcome << " after " << static_cast<int>(elapsed)
-            << " s; stopping the processes" << std::endl;
+  std::cout << message("softarm train: " + outcome + " after " +
+                       std::to_string(static_cast<int>(elapsed)) + " s; stopping the processes")
+            << std::endl;
   supervisor.StopAll(std::chrono::milliseconds(15000));
   const RunView view = monitor.View();
 
