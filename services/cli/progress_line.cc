@@ -164,8 +164,16 @@ std::string FitProgressLine(const ProgressFields& f, int columns) {
   std::stable_sort(order.begin(), order.end(),
                    [](const Field* a, const Field* b) { return a->importance > b->importance; });
   std::string line = Join(fields);
-  // Least important first: shorten a field step by step, drop it when its shortest form
-  // is still too long, then go on to the next; the elapsed time is never dropped.
+  // First every field, least important first, takes its short form (the second variant)
+  // until the line fits; then, again least important first, each is shortened to its
+  // shortest form and dropped when that is still too long. The elapsed time stays.
+  for (Field* field : order) {
+    if (line.size() <= width) break;
+    if (field->variants.size() > 1) {
+      field->current = 1;
+      line = Join(fields);
+    }
+  }
   for (Field* field : order) {
     if (line.size() <= width) break;
     while (line.size() > width && field->current + 1 < field->variants.size()) {
