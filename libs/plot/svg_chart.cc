@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "libs/plot/text_metrics.h"
 #include "libs/util/atomic_file.h"
 
 namespace softarm::plot {
@@ -18,10 +19,23 @@ constexpr int kPaletteSize = sizeof(kPalette) / sizeof(kPalette[0]);
 // Layout in pixels.
 constexpr double kFigureTitleHeight = 32;
 constexpr double kMarginLeft = 72;    // y tick labels and the rotated y label
-constexpr double kLegendWidth = 170;  // legend column right of the plot area
+constexpr double kLegendWidth = 170;  // legend column right of the plot area (at least)
 constexpr double kMarginTop = 30;     // panel title
 constexpr double kMarginBottom = 46;  // x tick labels and the x label
 constexpr double kLegendRow = 18;
+// Legend entries: a 24 px line, 6 px gap, the label; the column starts 12 px right of
+// the plot area and keeps 6 px free at the canvas edge.
+constexpr double kLegendOffset = 12;
+constexpr double kLegendSwatch = 30;
+constexpr double kLegendPad = 6;
+constexpr double kLegendFont = 11;
+// A legend column wider than this (labels of over about 30 characters) moves below
+// the plot instead, where entries flow in rows.
+constexpr double kMaxLegendWidth = 260;
+constexpr double kLegendGap = 18;         // between entries in a row below the plot
+constexpr double kRightMarginBelow = 24;  // right of the plot when the legend is below
+constexpr double kTickFont = 11;
+constexpr double kTextPad = 4;  // kept free between any text and the canvas edge
 
 // Any pixel coordinate is clamped into this band so that wild data cannot produce
 // unreadable numbers or overflow; the band lies far outside any sane canvas.
@@ -82,13 +96,107 @@ Axis AxisFor(const Range& range) {
   return NiceAxis(range.lo, range.hi);
 }
 
-void RenderPanel(const Panel& panel, double top, double width, double height, int index,
-                 std::string& out) {
-  const PanelRanges ranges = DataRanges(panel);
-  const Axis ax = AxisFor(ranges.x);
-  const Axis ay = AxisFor(ranges.y);
-  const double left = kMarginLeft;
-  const double right = std::max(left + 10, width - kLegendWidth);
+// Where everything goes, sized from the text: the defaults (900 px wide, a 170 px legend
+// column, a 72 px left margin) stay as they were wherever the text fits them; otherwise
+// the canvas grows so that the plot area keeps its size, and a legend too wide for a
+// column (or too tall for its panel) moves below the plot of every panel.
+struct Layout {
+  double width = 0, height = 0;
+  double left = kMarginLeft, right = 0;
+  bool legend_below = false;
+  double title_height = 0;
+  std::vector<double> panel_top;
+  std::vector<double> legend_rows;  // per panel, below the plot
+};
+
+double LegendTextWidth(const Series& s) { return TextWidth(s.name, kLegendFont); }
+
+// Rows the legend takes below a plot spanning [left, limit].
+int LegendRowsBelow(const Panel& panel, double left, double limit) {
+  int rows = 0;
+  double x = limit;  // forces a first row
+  for (const Series& s : panel.series) {
+    if (s.name.empty()) continue;
+    const double w = kLegendSwatch + LegendTextWidth(s);
+    if (x > left && x + w > limit) {
+      ++rows;
+      x = left;
+    }
+    x += w + kLegendGap;
+  }
+  return rows;
+}
+
+Layout ComputeLayout(const Figure& figure, const std::vector<Axis>& x_axes,
+                     const std::vector<Axis>& y_axes) {
+  Layout l;
+  const double base_width = std::clamp(figure.width, 200, 20000);
+  const double panel_height = std::clamp(figure.panel_height, 100, 20000);
+  l.title_height = figure.title.empty() ? 0 : kFigureTitleHeight;
+  // Left margin: y tick labels end 6 px left of the plot and stay clear of the y label.
+  double widest_y_tick = 0, widest_x_tick = 0, widest_legend = 0;
+  size_t most_entries = 0;
+  for (size_t p = 0; p < figure.panels.size(); ++p) {
+    for (double t : y_axes[p].ticks) {
+      widest_y_tick = std::max(widest_y_tick, TextWidth(FormatTick(t, y_axes[p].step), kTickFont));
+    }
+    if (!x_axes[p].ticks.empty()) {
+      const Axis& ax = x_axes[p];
+      widest_x_tick = std::max(widest_x_tick, TextWidth(FormatTick(ax.ticks.back(), ax.step), kTickFont));
+    }
+    size_t entries = 0;
+    for (const Series& s : figure.panels[p].series) {
+      if (s.name.empty()) continue;
+      widest_legend = std::max(widest_legend, LegendTextWidth(s));
+      ++entries;
+    }
+    most_entries = std::max(most_entries, entries);
+  }
+  l.left = std::max(kMarginLeft, widest_y_tick + 28);
+  const double legend_column = kLegendOffset + kLegendSwatch + widest_legend + kLegendPad;
+  // The last legend row must end inside its panel.
+  const double legend_bottom =
+      kMarginTop + 10 + kLegendRow * (static_cast<double>(most_entries) - 1) + 8;
+  l.legend_below = legend_column > kMaxLegendWidth ||
+                   (most_entries > 0 && legend_bottom > panel_height);
+  double right_margin = std::max(kLegendWidth, legend_column);
+  if (l.legend_below) right_margin = std::max(kRightMarginBelow, widest_x_tick / 2 + kTextPad);
+  l.width = base_width + (l.left - kMarginLeft);
+  if (!l.legend_below) l.width += right_margin - kLegendWidth;
+  // Titles and labels wider than the canvas widen it (they are centred, then clamped).
+  l.width = std::max(l.width, TextWidth(figure.title, 16, true) + 4 * kTextPad);
+  for (const Panel& panel : figure.panels) {
+    l.width = std::max(l.width, TextWidth(panel.title, 14, true) + 2 * kTextPad);
+    l.width = std::max(l.width, TextWidth(panel.x_label, 12) + 2 * kTextPad);
+    if (l.legend_below) {
+      for (const Series& s : panel.series) {
+        if (s.name.empty()) continue;
+        l.width = std::max(l.width, l.left + kLegendSwatch + LegendTextWidth(s) + kTextPad);
+      }
+    }
+  }
+  l.right = std::max(l.left + 10, l.width - right_margin);
+  double y = l.title_height;
+  for (const Panel& panel : figure.panels) {
+    l.panel_top.push_back(y);
+    const int rows = l.legend_below ? LegendRowsBelow(panel, l.left, l.width - kTextPad) : 0;
+    l.legend_rows.push_back(rows);
+    y += panel_height + (rows > 0 ? rows * kLegendRow + 4 : 0);
+  }
+  l.height = figure.panels.empty() ? l.title_height + panel_height : y;
+  return l;
+}
+
+// The centre of a text `w` wide, as near `x` as the canvas allows.
+double CenterInside(double x, double w, double width) {
+  return std::clamp(x, w / 2 + kTextPad, std::max(w / 2 + kTextPad, width - w / 2 - kTextPad));
+}
+
+void RenderPanel(const Panel& panel, const Layout& layout, size_t index, double height,
+                 const Axis& ax, const Axis& ay, std::string& out) {
+  const double top = layout.panel_top[index];
+  const double left = layout.left;
+  const double right = layout.right;
   const double plot_top = top + kMarginTop;
   const double plot_bottom = std::max(plot_top + 10, top + height - kMarginBottom);
   auto px = [&](double x) { return left + (x - ax.min) / (ax.max - ax.min) * (right - left); };
@@ -98,7 +206,8 @@ void RenderPanel(const Panel& panel, double top, double width, double height, in
 
   out += "<g class=\"panel\">\n";
   if (!panel.title.empty()) {
-    out += "<text class=\"panel-title\" x=\"" + Num((left + right) / 2) + "\" y=\"" +
+    const double x = CenterInside((left + right) / 2, TextWidth(panel.title, 14, true), layout.width);
+    out += "<text class=\"panel-title\" x=\"" + Num(x) + "\" y=\"" +
            Num(top + 20) + "\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
            EscapeXml(panel.title) + "</text>\n";
   }
@@ -120,19 +229,23 @@ void RenderPanel(const Panel& panel, double top, double width, double height, in
   out += "<rect x=\"" + Num(left) + "\" y=\"" + Num(plot_top) + "\" width=\"" + Num(right - left) +
          "\" height=\"" + Num(plot_bottom - plot_top) + "\" fill=\"none\" stroke=\"#333333\"/>\n";
   if (!panel.x_label.empty()) {
-    out += "<text class=\"x-label\" x=\"" + Num((left + right) / 2) + "\" y=\"" +
+    const double x = CenterInside((left + right) / 2, TextWidth(panel.x_label, 12), layout.width);
+    out += "<text class=\"x-label\" x=\"" + Num(x) + "\" y=\"" +
            Num(plot_bottom + 36) + "\" text-anchor=\"middle\" font-size=\"12\">" +
            EscapeXml(panel.x_label) + "</text>\n";
   }
   if (!panel.y_label.empty()) {
-    const double cx = 18, cy = (plot_top + plot_bottom) / 2;
+    // Rotated: its width runs along y.
+    const double cx = 18,
+                 cy = CenterInside((plot_top + plot_bottom) / 2, TextWidth(panel.y_label, 12),
+                                   layout.height);
     out += "<text class=\"y-label\" x=\"" + Num(cx) + "\" y=\"" + Num(cy) +
            "\" text-anchor=\"middle\" font-size=\"12\" transform=\"rotate(-90 " + Num(cx) + " " +
            Num(cy) + ")\">" + EscapeXml(panel.y_label) + "</text>\n";
   }
 
   // Series, clipped to the plot area; each run of finite points is one polyline.
-  const std::string clip_id = "plot-area-" + std::to_string(index);
+  const std::string clip_id = "plot-area-" + std::to_string(static_cast<int>(index));
   out += "<clipPath id=\"" + clip_id + "\"><rect x=\"" + Num(left) + "\" y=\"" + Num(plot_top) +
          "\" width=\"" + Num(right - left) + "\" height=\"" + Num(plot_bottom - plot_top) +
          "\"/></clipPath>\n";
@@ -174,19 +287,39 @@ void RenderPanel(const Panel& panel, double top, double width, double height, in
   }
   out += "</g>\n";
 
-  // Legend, in the column right of the plot area so it never hides data.
-  double row_y = plot_top + 10;
-  for (size_t i = 0; i < panel.series.size(); ++i) {
+  // Legend, in the column right of the plot area or in rows below it, so that it never
+  // hides data.
+  auto entry = [&](size_t i, double lx, double row_y) {
     const Series& s = panel.series[i];
-    if (s.name.empty()) continue;
-    const double lx = right + 12;
     out += "<line x1=\"" + Num(lx) + "\" y1=\"" + Num(row_y) + "\" x2=\"" + Num(lx + 24) +
            "\" y2=\"" + Num(row_y) + "\" stroke=\"" + colors[i] + "\" stroke-width=\"" +
            Num(std::max(2.0, s.width)) + "\"" + (s.dashed ? " stroke-dasharray=\"6,4\"" : "") +
            "/>\n";
-    out += "<text class=\"legend\" x=\"" + Num(lx + 30) + "\" y=\"" + Num(row_y + 4) +
-           "\" font-size=\"11\">" + EscapeXml(s.name) + "</text>\n";
-    row_y += kLegendRow;
+    out += "<text class=\"legend\" x=\"" + Num(lx + kLegendSwatch) + "\" y=\"" +
+           Num(row_y + 4) + "\" font-size=\"11\">" + EscapeXml(s.name) + "</text>\n";
+  };
+  if (!layout.legend_below) {
+    double row_y = plot_top + 10;
+    for (size_t i = 0; i < panel.series.size(); ++i) {
+      if (panel.series[i].name.empty()) continue;
+      entry(i, right + kLegendOffset, row_y);
+      row_y += kLegendRow;
+    }
+  } else {
+    // Rows under the x label, flowing like LegendRowsBelow() counted them.
+    const double limit = layout.width - kTextPad;
+    double row_y = top + height + 8 - kLegendRow;
+    double x = limit;
+    for (size_t i = 0; i < panel.series.size(); ++i) {
+      if (panel.series[i].name.empty()) continue;
+      const double w = kLegendSwatch + LegendTextWidth(panel.series[i]);
+      if (x > left && x + w > limit) {
+        row_y += kLegendRow;
+        x = left;
+      }
+      entry(i, x, row_y);
+      x += w + kLegendGap;
+    }
   }
   out += "</g>\n";
 }
@@ -281,12 +414,15 @@ std::string EscapeXml(std::string_view text) {
 }
 
 std::string RenderSvg(const Figure& figure) {
-  const double width = std::clamp(figure.width, 200, 20000);
   const double panel_height = std::clamp(figure.panel_height, 100, 20000);
-  const double title_height = figure.title.empty() ? 0 : kFigureTitleHeight;
-  const size_t panels = figure.panels.size();
-  const double height =
-      title_height + panel_height * static_cast<double>(std::max<size_t>(panels, 1));
+  std::vector<Axis> x_axes, y_axes;
+  for (const Panel& panel : figure.panels) {
+    const PanelRanges ranges = DataRanges(panel);
+    x_axes.push_back(AxisFor(ranges.x));
+    y_axes.push_back(AxisFor(ranges.y));
+  }
+  const Layout layout = ComputeLayout(figure, x_axes, y_axes);
+  const double width = layout.width, height = layout.height;
   std::string out;
   out += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
   out += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + Num(width) + "\" height=\"" +
@@ -298,9 +434,8 @@ std::string RenderSvg(const Figure& figure) {
            "\" y=\"22\" text-anchor=\"middle\" font-size=\"16\" font-weight=\"bold\">" +
            EscapeXml(figure.title) + "</text>\n";
   }
-  for (size_t p = 0; p < panels; ++p) {
-    RenderPanel(figure.panels[p], title_height + panel_height * static_cast<double>(p), width,
-                panel_height, static_cast<int>(p), out);
+  for (size_t p = 0; p < figure.panels.size(); ++p) {
+    RenderPanel(figure.panels[p], layout, p, panel_height, x_axes[p], y_axes[p], out);
   }
   out += "</svg>\n";
   return out;
