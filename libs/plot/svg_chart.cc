@@ -105,6 +105,7 @@ struct Layout {
   double left = kMarginLeft, right = 0;
   bool legend_below = false;
   double title_height = 0;
+  double panel_height = 0;  // each panel's, without a legend below
   std::vector<double> panel_top;
   std::vector<double> legend_rows;  // per panel, below the plot
 };
@@ -131,7 +132,12 @@ Layout ComputeLayout(const Figure& figure, const std::vector<Axis>& x_axes,
                      const std::vector<Axis>& y_axes) {
   Layout l;
   const double base_width = std::clamp(figure.width, 200, 20000);
-  const double panel_height = std::clamp(figure.panel_height, 100, 20000);
+  double panel_height = std::clamp(figure.panel_height, 100, 20000);
+  // A rotated y label longer than its panel is tall makes every panel taller.
+  for (const Panel& panel : figure.panels) {
+    panel_height = std::max(panel_height, TextWidth(panel.y_label, 12) + 2 * kTextPad);
+  }
+  l.panel_height = panel_height;
   l.title_height = figure.title.empty() ? 0 : kFigureTitleHeight;
   // Left margin: y tick labels end 6 px left of the plot and stay clear of the y label.
   double widest_y_tick = 0, widest_x_tick = 0, widest_legend = 0;
@@ -192,8 +198,9 @@ double CenterInside(double x, double w, double width) {
   return std::clamp(x, w / 2 + kTextPad, std::max(w / 2 + kTextPad, width - w / 2 - kTextPad));
 }
 
-void RenderPanel(const Panel& panel, const Layout& layout, size_t index, double height,
-                 const Axis& ax, const Axis& ay, std::string& out) {
+void RenderPanel(const Panel& panel, const Layout& layout, size_t index, const Axis& ax,
+                 const Axis& ay, std::string& out) {
+  const double height = layout.panel_height;
   const double top = layout.panel_top[index];
   const double left = layout.left;
   const double right = layout.right;
@@ -235,10 +242,11 @@ void RenderPanel(const Panel& panel, const Layout& layout, size_t index, double 
            EscapeXml(panel.x_label) + "</text>\n";
   }
   if (!panel.y_label.empty()) {
-    // Rotated: its width runs along y.
+    // Rotated, its width runs along y: kept inside its panel (ComputeLayout made the
+    // panel tall enough).
     const double cx = 18,
-                 cy = CenterInside((plot_top + plot_bottom) / 2, TextWidth(panel.y_label, 12),
-                                   layout.height);
+                 cy = top + CenterInside((plot_top + plot_bottom) / 2 - top,
+                                         TextWidth(panel.y_label, 12), layout.panel_height);
     out += "<text class=\"y-label\" x=\"" + Num(cx) + "\" y=\"" + Num(cy) +
            "\" text-anchor=\"middle\" font-size=\"12\" transform=\"rotate(-90 " + Num(cx) + " " +
            Num(cy) + ")\">" + EscapeXml(panel.y_label) + "</text>\n";
@@ -414,7 +422,6 @@ std::string EscapeXml(std::string_view text) {
 }
 
 std::string RenderSvg(const Figure& figure) {
-  const double panel_height = std::clamp(figure.panel_height, 100, 20000);
   std::vector<Axis> x_axes, y_axes;
   for (const Panel& panel : figure.panels) {
     const PanelRanges ranges = DataRanges(panel);
@@ -435,7 +442,7 @@ std::string RenderSvg(const Figure& figure) {
            EscapeXml(figure.title) + "</text>\n";
   }
   for (size_t p = 0; p < figure.panels.size(); ++p) {
-    RenderPanel(figure.panels[p], layout, p, panel_height, x_axes[p], y_axes[p], out);
+    RenderPanel(figure.panels[p], layout, p, x_axes[p], y_axes[p], out);
   }
   out += "</svg>\n";
   return out;

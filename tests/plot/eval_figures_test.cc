@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+
+#include "tests/plot/svg_text_bounds.h"
 
 namespace softarm::plot {
 namespace {
@@ -65,6 +68,25 @@ TEST(EvalFiguresTest, NoRunsGiveEmptyPanels) {
   const Figure f = TraceFigure({}, TraceFigureSettings{});
   EXPECT_EQ(f.panels.size(), 4u);
   EXPECT_NE(RenderSvg(f).find("</svg>"), std::string::npos);
+}
+
+// `softarm play --plot` and `plot-eval` figures keep every label inside the canvas,
+// whatever the controllers are called; the tracking title is the longest one there is.
+TEST(EvalFiguresTest, TraceFiguresKeepTheirTextInside) {
+  const eval::TaskResult policy = SyntheticRun(120, 60, 3);
+  const eval::TaskResult baseline = SyntheticRun(120, 40, 2);
+  for (const std::string& label :
+       {std::string("policy"), std::string("IK baseline"),
+        std::string("run_20261215_134500_ddpg_seed_7 (best policy v123456)")}) {
+    TraceFigureSettings fs;
+    fs.title = "Tracking paper_line_1, " + label + " policy";
+    fs.settle_steps = 20;
+    const Figure f = TraceFigure({{label, &policy}, {"IK baseline", &baseline}}, fs);
+    EXPECT_EQ(testing::TextOutsideViewBox(RenderSvg(f)), "") << label;
+    fs.settle_steps = 0;
+    EXPECT_EQ(testing::TextOutsideViewBox(RenderSvg(TraceFigure({{label, &policy}}, fs))), "")
+        << label;
+  }
 }
 
 }  // namespace

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <string>
 
+#include "tests/plot/svg_text_bounds.h"
+
 namespace softarm::plot {
 namespace {
 
@@ -231,6 +233,106 @@ TEST(SvgChartTest, WriteSvgWritesTheFileAndReportsErrors) {
   EXPECT_FALSE(WriteSvg((dir / "missing" / "chart.svg").string(), f, &error));
   EXPECT_FALSE(error.empty());
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace softarm::plot
+
+namespace softarm::plot {
+namespace {
+
+// Text is never cut at the canvas edge, however long the labels get; where it fits the
+// defaults, the layout is the old one.
+class SvgTextFitsTest : public ::testing::Test {
+ protected:
+  static void ExpectInside(const Figure& f) {
+    const std::string svg = RenderSvg(f);
+    EXPECT_EQ(testing::TextOutsideViewBox(svg), "") << svg.substr(0, 400);
+  }
+  static std::string Dimensions(const Figure& f) {
+    const std::string svg = RenderSvg(f);
+    const size_t at = svg.find("viewBox=\"");
+    return svg.substr(at + 9, svg.find('"', at + 9) - at - 9);
+  }
+};
+
+TEST_F(SvgTextFitsTest, ShortLabelsKeepTheDefaultLayout) {
+  Figure f;
+  f.title = "Tip vs target";
+  Panel p;
+  p.title = "Position";
+  p.x_label = "step";
+  p.y_label = "mm";
+  p.series = {Ramp("tip x", 20, 1.0), Ramp("target x", 20, 1.0, true)};
+  f.panels = {p};
+  EXPECT_EQ(Dimensions(f), "0 0 900 332");
+  const std::string svg = RenderSvg(f);
+  EXPECT_NE(svg.find("<rect x=\"72\" y=\"62\" width=\"658\" height=\"224\""), std::string::npos);
+  EXPECT_NE(svg.find("<text class=\"legend\" x=\"772\" y=\"76\" font-size=\"11\">tip x</text>"),
+            std::string::npos);
+  ExpectInside(f);
+}
+
+TEST_F(SvgTextFitsTest, AWideLegendWidensTheCanvasNotThePlot) {
+  Figure f;
+  Panel p;
+  p.series = {Ramp("steady-state mean (mm)", 20, 1.0), Ramp("tracking mean (mm)", 20, 2.0)};
+  f.panels = {p};
+  const std::string svg = RenderSvg(f);
+  // The plot area is as wide as before; the canvas grows by what the label needs.
+  EXPECT_NE(svg.find("<rect x=\"72\" y=\"30\" width=\"658\" height=\"224\""), std::string::npos);
+  EXPECT_EQ(Dimensions(f), "0 0 915.08 300");
+  ExpectInside(f);
+}
+
+TEST_F(SvgTextFitsTest, ALongLegendMovesBelowThePlot) {
+  Figure f;
+  f.title = "Training";
+  Panel a, b;
+  a.x_label = "step";
+  a.series = {Ramp("error (run_20261215_134500 trained with a long name, seed 7)", 20, 1.0),
+              Ramp("threshold", 20, 0.0, true), Ramp("end of settle", 20, 2.0, true)};
+  b.series = {Ramp("score", 20, 1.0)};
+  f.panels = {a, b};
+  const std::string svg = RenderSvg(f);
+  EXPECT_EQ(Dimensions(f), "0 0 900 676");  // one legend row (18 px + 4) under each panel
+  // Every panel's plot spans the same width, now nearly the whole canvas.
+  EXPECT_EQ(Count(svg, "width=\"804\" height=\"224\" fill=\"none\""), 2u) << svg;
+  ExpectInside(f);
+}
+
+TEST_F(SvgTextFitsTest, ManyEntriesMoveBelowTooAndNothingIsCut) {
+  Figure f;
+  f.panel_height = 150;
+  Panel p;
+  for (int i = 0; i < 12; ++i) p.series.push_back(Ramp("run " + std::to_string(i), 10, i));
+  f.panels = {p};
+  ExpectInside(f);
+  EXPECT_NE(RenderSvg(f).find("width=\"804\" height=\"74\" fill=\"none\""), std::string::npos);
+}
+
+TEST_F(SvgTextFitsTest, LongTitlesLabelsAndTicksFit) {
+  Figure f;
+  f.title = std::string(150, 'W');
+  f.width = 200;
+  Panel p;
+  p.title = "A panel title much longer than the plot area of a narrow figure would allow";
+  p.x_label = "an x label that is also much longer than a narrow figure is wide, by far";
+  p.y_label = "a y label longer than the panel is tall, rotated along the y axis of it";
+  Series s = Ramp("s", 10, -123456.7);
+  p.series = {s};
+  f.panels = {p};
+  ExpectInside(f);
+  // The wide negative y ticks widen the left margin.
+  EXPECT_EQ(RenderSvg(f).find("<rect x=\"72\" y=\""), std::string::npos);
+}
+
+TEST_F(SvgTextFitsTest, EscapedAndNonAsciiTextIsMeasured) {
+  Figure f;
+  Panel p;
+  p.series = {Ramp("a<b & \"c\" \xc2\xb1 0.5 \xc2\xb5m, \xe2\x80\x94 long enough to widen", 5, 1)};
+  f.panels = {p};
+  ExpectInside(f);
 }
 
 }  // namespace
