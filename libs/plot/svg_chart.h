@@ -3,6 +3,13 @@
 // title, axis labels, automatic "nice" ticks (1, 2 or 5 times a power of ten), any number
 // of named line Series and a legend to the right of the plot area.
 //
+// Nothing is cut at the canvas edge: titles, labels, ticks and legends are measured with
+// libs/plot/text_metrics.h and the layout grows to fit them. Where the text fits the
+// defaults (a 72 px left margin, a 170 px legend column) the layout is exactly the
+// default one; a wider legend or wider tick labels widen the canvas so that the plot
+// area keeps its size, and a legend column wider than 260 px (or too tall for its panel)
+// moves below the plot of every panel, in rows, making each panel taller.
+//
 // Contract: pure functions of their arguments; RenderSvg() never throws for any input
 // and always returns a standalone, well-formed SVG document. Non-finite points (NaN,
 // +-inf) are skipped and break the line there; empty series draw nothing but keep their
@@ -51,9 +58,11 @@ struct Panel {
 struct Figure {
   // Shown above the first panel; empty for none.
   std::string title;
-  // Total width in pixels (the plot area is what the margins and the legend leave).
+  // Total width in pixels (the plot area is what the margins and the legend leave);
+  // the canvas is wider where its text needs it.
   int width = 900;
-  // Height of each panel in pixels, including its title and axis labels.
+  // Height of each panel in pixels, including its title and axis labels (plus the rows
+  // of a legend below the plot, and more where a y label needs it).
   int panel_height = 300;
   std::vector<Panel> panels;
 };
