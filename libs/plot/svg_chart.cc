@@ -148,7 +148,8 @@ Layout ComputeLayout(const Figure& figure, const std::vector<Axis>& x_axes,
     }
     if (!x_axes[p].ticks.empty()) {
       const Axis& ax = x_axes[p];
-      widest_x_tick = std::max(widest_x_tick, TextWidth(FormatTick(ax.ticks.back(), ax.step), kTickFont));
+      widest_x_tick =
+          std::max(widest_x_tick, TextWidth(FormatTick(ax.ticks.back(), ax.step), kTickFont));
     }
     size_t entries = 0;
     for (const Series& s : figure.panels[p].series) {
@@ -163,8 +164,8 @@ Layout ComputeLayout(const Figure& figure, const std::vector<Axis>& x_axes,
   // The last legend row must end inside its panel.
   const double legend_bottom =
       kMarginTop + 10 + kLegendRow * (static_cast<double>(most_entries) - 1) + 8;
-  l.legend_below = legend_column > kMaxLegendWidth ||
-                   (most_entries > 0 && legend_bottom > panel_height);
+  l.legend_below =
+      legend_column > kMaxLegendWidth || (most_entries > 0 && legend_bottom > panel_height);
   double right_margin = std::max(kLegendWidth, legend_column);
   if (l.legend_below) right_margin = std::max(kRightMarginBelow, widest_x_tick / 2 + kTextPad);
   l.width = base_width + (l.left - kMarginLeft);
@@ -213,9 +214,10 @@ void RenderPanel(const Panel& panel, const Layout& layout, size_t index, const A
 
   out += "<g class=\"panel\">\n";
   if (!panel.title.empty()) {
-    const double x = CenterInside((left + right) / 2, TextWidth(panel.title, 14, true), layout.width);
-    out += "<text class=\"panel-title\" x=\"" + Num(x) + "\" y=\"" +
-           Num(top + 20) + "\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
+    const double x =
+        CenterInside((left + right) / 2, TextWidth(panel.title, 14, true), layout.width);
+    out += "<text class=\"panel-title\" x=\"" + Num(x) + "\" y=\"" + Num(top + 20) +
+           "\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
            EscapeXml(panel.title) + "</text>\n";
   }
   // Grid and ticks.
@@ -237,9 +239,8 @@ void RenderPanel(const Panel& panel, const Layout& layout, size_t index, const A
          "\" height=\"" + Num(plot_bottom - plot_top) + "\" fill=\"none\" stroke=\"#333333\"/>\n";
   if (!panel.x_label.empty()) {
     const double x = CenterInside((left + right) / 2, TextWidth(panel.x_label, 12), layout.width);
-    out += "<text class=\"x-label\" x=\"" + Num(x) + "\" y=\"" +
-           Num(plot_bottom + 36) + "\" text-anchor=\"middle\" font-size=\"12\">" +
-           EscapeXml(panel.x_label) + "</text>\n";
+    out += "<text class=\"x-label\" x=\"" + Num(x) + "\" y=\"" + Num(plot_bottom + 36) +
+           "\" text-anchor=\"middle\" font-size=\"12\">" + EscapeXml(panel.x_label) + "</text>\n";
   }
   if (!panel.y_label.empty()) {
     // Rotated, its width runs along y: kept inside its panel (ComputeLayout made the
@@ -303,8 +304,8 @@ void RenderPanel(const Panel& panel, const Layout& layout, size_t index, const A
            "\" y2=\"" + Num(row_y) + "\" stroke=\"" + colors[i] + "\" stroke-width=\"" +
            Num(std::max(2.0, s.width)) + "\"" + (s.dashed ? " stroke-dasharray=\"6,4\"" : "") +
            "/>\n";
-    out += "<text class=\"legend\" x=\"" + Num(lx + kLegendSwatch) + "\" y=\"" +
-           Num(row_y + 4) + "\" font-size=\"11\">" + EscapeXml(s.name) + "</text>\n";
+    out += "<text class=\"legend\" x=\"" + Num(lx + kLegendSwatch) + "\" y=\"" + Num(row_y + 4) +
+           "\" font-size=\"11\">" + EscapeXml(s.name) + "</text>\n";
   };
   if (!layout.legend_below) {
     double row_y = plot_top + 10;

@@ -53,11 +53,11 @@ std::vector<Field> Fields(const ProgressFields& f) {
   fields.push_back({0, {Printf("[%5.0fs]", f.elapsed_s)}});
   if (const std::optional<double> share = BudgetShare(f)) {
     const std::string pct = Printf("%.0f%%", std::floor(*share * 100));
-    const bool by_time =
-        f.budget_seconds > 0 &&
-        (f.budget_env_steps <= 0 || f.elapsed_s / f.budget_seconds >= f.env_steps / f.budget_env_steps);
-    const std::string of = by_time ? FormatDuration(f.budget_seconds)
-                                   : FormatCount(f.budget_env_steps) + " steps";
+    const bool by_time = f.budget_seconds > 0 &&
+                         (f.budget_env_steps <= 0 ||
+                          f.elapsed_s / f.budget_seconds >= f.env_steps / f.budget_env_steps);
+    const std::string of =
+        by_time ? FormatDuration(f.budget_seconds) : FormatCount(f.budget_env_steps) + " steps";
     const std::optional<double> left = SecondsLeft(f);
     Field budget{1, {}};
     if (left) {
@@ -69,19 +69,18 @@ std::vector<Field> Fields(const ProgressFields& f) {
     }
     fields.push_back(std::move(budget));
   }
-  fields.push_back({3,
-                    {"env " + FormatCount(f.env_steps) + " steps (" +
-                         FormatCount(f.env_steps_per_s) + "/s)",
-                     "env " + FormatCount(f.env_steps) + " (" + FormatCount(f.env_steps_per_s) +
-                         "/s)",
-                     "env " + FormatCount(f.env_steps)}});
+  fields.push_back(
+      {3,
+       {"env " + FormatCount(f.env_steps) + " steps (" + FormatCount(f.env_steps_per_s) + "/s)",
+        "env " + FormatCount(f.env_steps) + " (" + FormatCount(f.env_steps_per_s) + "/s)",
+        "env " + FormatCount(f.env_steps)}});
   fields.push_back({5,
                     {"updates " + FormatCount(f.updates) + Printf(" (%.0f/s)", f.updates_per_s),
                      "updates " + FormatCount(f.updates), "upd " + FormatCount(f.updates)}});
   if (f.train_success) {
-    fields.push_back({6,
-                      {Printf("train success %.2f", *f.train_success),
-                       Printf("train %.2f", *f.train_success)}});
+    fields.push_back(
+        {6,
+         {Printf("train success %.2f", *f.train_success), Printf("train %.2f", *f.train_success)}});
   } else {
     fields.push_back({6, {"train success -", "train -"}});
   }
@@ -91,8 +90,7 @@ std::vector<Field> Fields(const ProgressFields& f) {
     fields.push_back(
         {2,
          {Printf("best eval v%llu: success %.2f, steady %.2f mm, track %.2f/%.2f mm", v,
-                 b.position_success, b.steady_state_mean_mm, b.tracking_mean_mm,
-                 b.tracking_max_mm),
+                 b.position_success, b.steady_state_mean_mm, b.tracking_mean_mm, b.tracking_max_mm),
           Printf("best v%llu: success %.2f, steady %.2f mm", v, b.position_success,
                  b.steady_state_mean_mm),
           Printf("best v%llu: %.2f, %.1f mm", v, b.position_success, b.steady_state_mean_mm)}});

@@ -179,10 +179,10 @@ int RunTrain(const TrainOptions& options) {
   };
   std::ostringstream header;
   header << "softarm train: run " << config.run_id << " (preset " << config.preset << ", "
-            << config.train.workers << " workers, DDS "
-            << transport::BackendName(config.transport.backend)
-            << (config.train.worker_dds.empty() ? "" : ", workers on " + config.train.worker_dds)
-            << ") in " << run_dir.string();
+         << config.train.workers << " workers, DDS "
+         << transport::BackendName(config.transport.backend)
+         << (config.train.worker_dds.empty() ? "" : ", workers on " + config.train.worker_dds)
+         << ") in " << run_dir.string();
   std::cout << message(header.str()) << std::endl;
 
   auto participant = transport::CreateParticipant(services::TransportFor(config));

@@ -28,7 +28,7 @@ using Clock = std::chrono::steady_clock;
 struct PtyRun {
   bool started = false;
   std::string skip_reason;
-  std::string output;  // everything the terminal received
+  std::string output;                     // everything the terminal received
   size_t resized_at = std::string::npos;  // offset in output when the resize was sent
   int status = -1;
 };
@@ -106,7 +106,8 @@ struct Segment {
 };
 
 // Every "\r"- or "\n"-delimited piece of the output.
-std::vector<Segment> Segments(const std::string& raw, size_t from = 0, size_t to = std::string::npos) {
+std::vector<Segment> Segments(const std::string& raw, size_t from = 0,
+                              size_t to = std::string::npos) {
   std::vector<Segment> out;
   std::string current;
   to = std::min(to, raw.size());
@@ -153,13 +154,12 @@ void ExpectFitsAndRedrawsInPlace(const PtyRun& run, int columns, const char* wha
   const std::vector<Segment> progress = Segments(run.output, phase.begin, phase.end);
   const auto newlines = std::count(run.output.begin() + static_cast<long>(phase.begin),
                                    run.output.begin() + static_cast<long>(phase.end), '\n');
-  const auto redraws = std::count_if(progress.begin(), progress.end(), [](const Segment& s) {
-    return s.text.rfind("[", 0) == 0;
-  });
+  const auto redraws = std::count_if(progress.begin(), progress.end(),
+                                     [](const Segment& s) { return s.text.rfind("[", 0) == 0; });
   const size_t lines = static_cast<size_t>(std::count(run.output.begin(), run.output.end(), '\n'));
-  std::cout << what << ": widest segment " << Widest(all)
-            << " (progress " << Widest(progress) << "), " << redraws << " redraws, "
-            << newlines << " newlines during progress, " << lines << " lines in all\n";
+  std::cout << what << ": widest segment " << Widest(all) << " (progress " << Widest(progress)
+            << "), " << redraws << " redraws, " << newlines << " newlines during progress, "
+            << lines << " lines in all\n";
   for (const Segment& s : all) {
     EXPECT_LE(s.text.size(), static_cast<size_t>(columns)) << what << ": \"" << s.text << "\"";
   }

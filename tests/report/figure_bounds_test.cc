@@ -61,8 +61,8 @@ TEST_F(FigureBoundsTest, TrainFigures) {
   const std::vector<proto::EvaluationReport> reports = {
       Report(10, 5e4, -50, 25, 30), Report(60, 4e5, 20, 8, 12), Report(300, 2.5e6, 60, 2, 3)};
   std::string error;
-  ASSERT_TRUE(plot::WriteSvg((dir_ / "training.svg").string(), TrainProgressFigure(reports, 0),
-                             &error))
+  ASSERT_TRUE(
+      plot::WriteSvg((dir_ / "training.svg").string(), TrainProgressFigure(reports, 0), &error))
       << error;
   const env::EnvSettings env;
   ASSERT_TRUE(WriteEndOfRunFigures(env, Ik(env), dir_, &error)) << error;
