@@ -2,7 +2,8 @@
 // pseudo-terminal of a given size, as a user's terminal would show it, and checks that
 // the progress line is redrawn in place: no line or "\r"-segment is wider than the
 // terminal (so nothing wraps), and the redraws add no lines. A resize (TIOCSWINSZ on the
-// master, which sends SIGWINCH) must take effect at the next redraw.
+// master, which sends SIGWINCH) must take effect at the next redraw. Without a terminal
+// the output stays plain lines.
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <pty.h>
@@ -14,6 +15,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -190,6 +192,32 @@ TEST(TrainPtyTest, ProgressFitsA160ColumnTerminalAndFollowsAResize) {
   std::cout << "after the resize to 60 columns: widest segment " << Widest(after) << " over "
             << after.size() << " segments\n";
   for (const Segment& s : after) EXPECT_LE(s.text.size(), 60u) << "\"" << s.text << "\"";
+}
+
+// Not a terminal (a pipe, as under a log collector): the full line every 10 s, plain
+// text without "\r" or escape sequences, as before.
+TEST(TrainPtyTest, WithoutATerminalPlainLinesAsBefore) {
+  const std::string root = "/tmp/tty_test_pipe_" + std::to_string(::getpid());
+  const std::string cmd = std::string(SOFTARM_BIN) +
+                          " train --train.budget_seconds 3 --train.stop_at_paper_bars false "
+                          "--no-plots --run.root " +
+                          root + " --run.id tty_pipe 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof(buf), pipe)) > 0) out.append(buf, n);
+  ::pclose(pipe);
+  std::error_code ec;
+  std::filesystem::remove_all(root, ec);
+  EXPECT_EQ(out.find('\r'), std::string::npos) << out;
+  EXPECT_EQ(out.find('\033'), std::string::npos) << out;
+  // One line at the start (the next would be due after 10 s), with every field.
+  const size_t line = out.find("\n[ ");
+  ASSERT_NE(line, std::string::npos) << out;
+  EXPECT_NE(out.find(" | workers ", line), std::string::npos) << out;
+  EXPECT_EQ(out.find("\n[", line + 1), std::string::npos) << out;
 }
 
 }  // namespace
