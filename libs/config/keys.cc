@@ -111,8 +111,8 @@ std::string ValueCodec<std::vector<std::string>>::Format(const std::vector<std::
 std::vector<int> ValueCodec<std::vector<int>>::Parse(std::string_view text) {
   std::vector<int> out;
   for (const std::string& item : SplitList(text)) {
-    out.push_back(static_cast<int>(ParseInteger(item, std::numeric_limits<int>::min(),
-                                                std::numeric_limits<int>::max())));
+    out.push_back(static_cast<int>(
+        ParseInteger(item, std::numeric_limits<int>::min(), std::numeric_limits<int>::max())));
   }
   return out;
 }
@@ -146,8 +146,8 @@ Check<std::string> Identifier(std::size_t max_length) {
              std::to_string(id.size());
     }
     for (char c : id) {
-      const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                      (c >= '0' && c <= '9') || c == '_';
+      const bool ok =
+          (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
       if (!ok) return "only letters, digits and '_' are allowed, got '" + id + "'";
     }
     return std::nullopt;

@@ -44,13 +44,12 @@ std::string FormatDouble(double value);
 std::string FormatFloat(float value);
 
 template <typename T>
-  requires(std::integral<T> && !std::same_as<T, bool>)
-struct ValueCodec<T> {
+requires(std::integral<T> && !std::same_as<T, bool>) struct ValueCodec<T> {
   static constexpr std::string_view kType = std::is_signed_v<T> ? "INT" : "UINT";
   static T Parse(std::string_view text) {
     if constexpr (std::is_signed_v<T>) {
-      return static_cast<T>(ParseInteger(text, std::numeric_limits<T>::min(),
-                                         std::numeric_limits<T>::max()));
+      return static_cast<T>(
+          ParseInteger(text, std::numeric_limits<T>::min(), std::numeric_limits<T>::max()));
     } else {
       return static_cast<T>(ParseUnsigned(text, std::numeric_limits<T>::max()));
     }
@@ -177,9 +176,8 @@ class Keys {
                   std::function<void(S&, std::string_view)> set,
                   std::function<std::string(const S&)> get,
                   std::function<std::optional<std::string>(const S&)> check = {}) {
-    keys_.push_back(
-        {std::move(name), std::move(help), std::move(type), std::move(set), std::move(get),
-         std::move(check)});
+    keys_.push_back({std::move(name), std::move(help), std::move(type), std::move(set),
+                     std::move(get), std::move(check)});
     return *this;
   }
 
@@ -213,9 +211,8 @@ class Keys {
       keys_.push_back(std::move(key));
     }
     for (const auto& check : sub.checks()) {
-      checks_.push_back([member, check](const S& s) {
-        return check(std::invoke(member, const_cast<S&>(s)));
-      });
+      checks_.push_back(
+          [member, check](const S& s) { return check(std::invoke(member, const_cast<S&>(s))); });
     }
     return *this;
   }

@@ -71,8 +71,9 @@ std::string NearestName(std::string_view name, const std::vector<std::string>& n
   for (const std::string& candidate : names) {
     // A key typed without its prefix ("batch_size") still finds "learner.batch_size".
     const size_t dot = candidate.rfind('.');
-    const std::string_view tail =
-        dot == std::string::npos ? std::string_view(candidate) : std::string_view(candidate).substr(dot + 1);
+    const std::string_view tail = dot == std::string::npos
+                                      ? std::string_view(candidate)
+                                      : std::string_view(candidate).substr(dot + 1);
     const size_t d = std::min(EditDistance(name, candidate), EditDistance(name, tail) + 1);
     if (d < best_distance) {
       best_distance = d;

@@ -88,8 +88,12 @@ config::Keys<EnvSettings> EnvSettingsKeys() {
           "observation scale of the tip error, 1/mm", config::Positive<double>())
       .AddCustom(
           "hold", "episodes go on after reaching (the hold variant; paper: false)", "BOOL",
-          [](EnvSettings& s, std::string_view v) { s.terminate_on_success = !config::ParseBool(v); },
-          [](const EnvSettings& s) { return std::string(s.terminate_on_success ? "false" : "true"); })
+          [](EnvSettings& s, std::string_view v) {
+            s.terminate_on_success = !config::ParseBool(v);
+          },
+          [](const EnvSettings& s) {
+            return std::string(s.terminate_on_success ? "false" : "true");
+          })
       .Include("reward.", &EnvSettings::reward, reward)
       .Include("task.", &EnvSettings::task_region, task)
       .AddCheck([](const EnvSettings& s) -> std::optional<std::string> {

@@ -9,12 +9,7 @@ namespace softarm::rl {
 namespace {
 
 std::string Join(const std::vector<int>& v) {
-  std::string out;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (i > 0) out += ',';
-    out += std::to_string(v[i]);
-  }
-  return out;
+  return config::ValueCodec<std::vector<int>>::Format(v);
 }
 
 }  // namespace
@@ -95,8 +90,9 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
   using S = LearnerSettings;
   config::Keys<S> keys;
   keys.Add("algorithm", &S::algorithm,
-           "update rule: " + AlgorithmNameList() + " (td3's fixes: twin_critics, "
-           "target_noise_std, actor_delay)",
+           "update rule: " + AlgorithmNameList() +
+               " (td3's fixes: twin_critics, "
+               "target_noise_std, actor_delay)",
            [](const std::string& name) -> std::optional<std::string> {
              if (FindAlgorithm(name) != nullptr) return std::nullopt;
              return "unknown algorithm '" + name + "' (known: " + AlgorithmNameList() + ")";
@@ -116,8 +112,8 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
       .Add("batch_size", &S::batch_size, "minibatch size", config::InRange(1, 65536))
       .Add("n_step", &S::n_step, "n-step return horizon", config::InRange(1, 255))
       .Add("twin_critics", &S::twin_critics, "TD3 twin critics")
-      .Add("target_noise_std", &S::target_noise_std,
-           "TD3 target policy smoothing noise (0: off)", config::InRange(0.0f, 10.0f))
+      .Add("target_noise_std", &S::target_noise_std, "TD3 target policy smoothing noise (0: off)",
+           config::InRange(0.0f, 10.0f))
       .Add("actor_delay", &S::actor_delay, "TD3 delayed actor updates", config::InRange(1, 1000))
       .Add("max_grad_norm", &S::max_grad_norm, "global gradient-norm clip (0: off)",
            config::AtLeast(0.0f))
@@ -125,8 +121,7 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
           "replay_capacity", [](S& s) -> std::int64_t& { return s.replay.capacity; },
           "replay transitions", config::InRange<std::int64_t>(1, 4'000'000'000))
       .Add(
-          "prioritized", [](S& s) -> bool& { return s.replay.prioritized; },
-          "prioritized replay")
+          "prioritized", [](S& s) -> bool& { return s.replay.prioritized; }, "prioritized replay")
       .Add("seed", &S::seed, "seed of the learner's random streams")
       .AddCheck([](const S& s) -> std::optional<std::string> {
         const std::string problem = Validate(s);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "libs/config/keys.h"
 #include "libs/nn/gemm.h"
 #include "libs/rl/learner.h"
 
@@ -20,12 +21,7 @@ double Seconds(Clock::time_point since) {
 }
 
 std::string Join(const std::vector<int>& v) {
-  std::string out;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (i > 0) out += ',';
-    out += std::to_string(v[i]);
-  }
-  return out;
+  return config::ValueCodec<std::vector<int>>::Format(v);
 }
 
 // CPU time of this thread: on a shared machine it shows how much of the wall-clock rate

@@ -15,9 +15,10 @@ CLI::App* AddSubcommand(CLI::App& parent, const std::string& name, const std::st
 }
 
 CliApp::CliApp()
-    : app_("softarm: distributed DDPG training of a two-segment hydraulic soft arm.\n"
-           "`softarm <command> --help` describes each command.",
-           "softarm") {
+    : app_(
+          "softarm: distributed DDPG training of a two-segment hydraulic soft arm.\n"
+          "`softarm <command> --help` describes each command.",
+          "softarm") {
   services::ApplyConvention(app_, "softarm");
   app_.require_subcommand(1);
   AddTrainCommand(app_, table_);

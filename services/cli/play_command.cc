@@ -321,10 +321,10 @@ void AddPlayCommand(CLI::App& root, CommandTable& table) {
   o->speed_option = app->add_option("--speed", o->speed, "speed along --trajectory, mm per step")
                         ->capture_default_str()
                         ->check(CLI::PositiveNumber);
-  o->settle_option =
-      app->add_option("--settle", o->settle, "steps at the trajectory's first point before it moves")
-          ->capture_default_str()
-          ->check(CLI::Range(0, static_cast<int>(kMaxSteps)));
+  o->settle_option = app->add_option("--settle", o->settle,
+                                     "steps at the trajectory's first point before it moves")
+                         ->capture_default_str()
+                         ->check(CLI::Range(0, static_cast<int>(kMaxSteps)));
   app->add_flag("--baseline", o->baseline, "run the IK baseline instead of the policy");
   app->add_option("--plot", o->plot, "also write tip vs target and error over time as SVG")
       ->type_name("FILE.svg");

@@ -76,8 +76,7 @@ int RunPlotEval(const PlotEvalOptions& options) {
   const std::vector<std::string>& figures = output.figures;
   const report::HeldOutSummary& ps = output.policy;
   std::cout << "wrote " << figures.size() << " figures and summary.md"
-            << (options.robustness ? " and robustness.md" : "") << " to " << dir.string()
-            << "\n";
+            << (options.robustness ? " and robustness.md" : "") << " to " << dir.string() << "\n";
   std::cout << "policy: held_out_success=" << report::Fixed(ps.success_rate, 3)
             << " steady_state_mean_mm=" << report::Fixed(ps.steady_mean_mm, 3)
             << " tracking_mean_mm=" << report::Fixed(ps.tracking_mean_mm, 3)
@@ -89,11 +88,10 @@ int RunPlotEval(const PlotEvalOptions& options) {
 
 void AddPlotEvalCommand(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<PlotEvalOptions>();
-  CLI::App* app = AddSubcommand(root, "plot-eval",
-                                "evaluate a policy file: paper figures (SVG) and summary tables",
-                                kDescription);
-  app->add_option("--policy", options->policy,
-                  "policy file (softarm.proto.PolicyFile) to evaluate")
+  CLI::App* app =
+      AddSubcommand(root, "plot-eval",
+                    "evaluate a policy file: paper figures (SVG) and summary tables", kDescription);
+  app->add_option("--policy", options->policy, "policy file (softarm.proto.PolicyFile) to evaluate")
       ->type_name("FILE")
       ->required();
   app->add_option("--out-dir", options->out_dir, "folder for the figures and tables")

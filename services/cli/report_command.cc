@@ -4,8 +4,8 @@
 // lines.
 #include <filesystem>
 #include <fstream>
-#include <memory>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,9 +15,9 @@
 #include "libs/report/metrics_log.h"
 #include "libs/report/training_history.h"
 #include "libs/wire/policy_file.h"
-#include "services/common/run_config.h"
 #include "services/cli/command_text.h"
 #include "services/cli/commands.h"
+#include "services/common/run_config.h"
 
 namespace softarm::cli {
 namespace {
@@ -147,9 +147,9 @@ int RunReport(const ReportOptions& options) {
 
 void AddReportCommand(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<ReportOptions>();
-  CLI::App* app = AddSubcommand(root, "report",
-                                "compare finished runs: the reproduction tables and figures (docs/)",
-                                kDescription);
+  CLI::App* app = AddSubcommand(
+      root, "report", "compare finished runs: the reproduction tables and figures (docs/)",
+      kDescription);
   app->add_option("--run", options->runs, "a run to compare (repeat; the first is the main one)")
       ->type_name("NAME=DIR")
       ->required();

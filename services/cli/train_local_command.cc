@@ -57,7 +57,8 @@ int RunTrainLocal(const TrainLocalOptions& options) {
       std::cerr << "softarm train-local: " << error << "\n";
       return kExitFailure;
     }
-    std::cout << "best_actor=" << options.out << " best_score=" << trainer.best_report().score << "\n";
+    std::cout << "best_actor=" << options.out << " best_score=" << trainer.best_report().score
+              << "\n";
   }
   return kExitOk;
 }

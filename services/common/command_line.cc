@@ -51,9 +51,8 @@ ConfigOptions::ConfigOptions(CLI::App& app, const std::vector<std::string>& pref
       ->group(group);
   for (const config::Key<RunConfig>& key : RunConfigKeys().keys()) {
     const bool wanted =
-        prefixes.empty() || std::any_of(prefixes.begin(), prefixes.end(), [&](const auto& p) {
-          return key.name.starts_with(p);
-        });
+        prefixes.empty() || std::any_of(prefixes.begin(), prefixes.end(),
+                                        [&](const auto& p) { return key.name.starts_with(p); });
     if (!wanted) continue;
     Slot& slot = slots_.emplace_back();
     slot.key = key.name;

@@ -12,8 +12,7 @@
 namespace softarm::services {
 namespace {
 
-constexpr const char* kLogLevels[] = {"trace", "debug", "info", "warn",
-                                      "error", "critical", "off"};
+constexpr const char* kLogLevels[] = {"trace", "debug", "info", "warn", "error", "critical", "off"};
 
 std::optional<std::string> CheckLogLevel(const std::string& level) {
   for (const char* l : kLogLevels) {
@@ -229,8 +228,6 @@ std::string ConfigHelp() {
          config::Help(RunConfigKeys(), presets);
 }
 
-std::string DumpRunConfig(const RunConfig& config) {
-  return config::Dump(RunConfigKeys(), config);
-}
+std::string DumpRunConfig(const RunConfig& config) { return config::Dump(RunConfigKeys(), config); }
 
 }  // namespace softarm::services

@@ -27,7 +27,9 @@ Result RunProgram(const std::string& cmd_line) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
-Result RunSoftarm(const std::string& args) { return RunProgram(std::string(SOFTARM_BIN) + " " + args); }
+Result RunSoftarm(const std::string& args) {
+  return RunProgram(std::string(SOFTARM_BIN) + " " + args);
+}
 
 TEST(CliTest, FkPrintsTheStraightTip) {
   const Result r = RunSoftarm("fk 160 160 160 160 160 160");

@@ -1,5 +1,7 @@
 // libs/config: strict value parsing, keys mounted under prefixes, layered loading with
 // errors that name the key and where it came from.
+#include "libs/config/keys.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -7,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 
-#include "libs/config/keys.h"
 #include "libs/config/loader.h"
 
 namespace softarm::config {
@@ -69,8 +70,7 @@ TEST(ValueParsingTest, IntegersParseWholeTextWithinTheFieldsType) {
   // 2^32 + 256 would wrap to 256 in an int: refused instead.
   EXPECT_THROW(ValueCodec<int>::Parse("4294967552"), std::invalid_argument);
   EXPECT_THROW(ValueCodec<std::uint32_t>::Parse("-1"), std::invalid_argument);
-  EXPECT_EQ(ValueCodec<std::uint64_t>::Parse("18446744073709551615"),
-            18446744073709551615ull);
+  EXPECT_EQ(ValueCodec<std::uint64_t>::Parse("18446744073709551615"), 18446744073709551615ull);
 }
 
 TEST(ValueParsingTest, NumbersMustBeFiniteAndFitTheirType) {
@@ -108,8 +108,7 @@ TEST(LoaderTest, ErrorsNameTheKeyAndTheFileLine) {
   const std::string bad = ErrorOf({{"count", "x", "run.conf:3"}});
   EXPECT_EQ(bad, "run.conf:3: count: not an integer: 'x'");
   EXPECT_EQ(ErrorOf({{"count", "0", "--count"}}), "count: must be >= 1, got 0");
-  EXPECT_EQ(ErrorOf({{"inner.rate", "2", "--inner.rate"}}),
-            "inner.rate: must be in [0, 1], got 2");
+  EXPECT_EQ(ErrorOf({{"inner.rate", "2", "--inner.rate"}}), "inner.rate: must be in [0, 1], got 2");
   EXPECT_EQ(ErrorOf({{"name", "../x", "--name"}}),
             "name: only letters, digits and '_' are allowed, got '../x'");
   EXPECT_EQ(ErrorOf({{"inner.widths", "", "--inner.widths"}}),
@@ -133,8 +132,7 @@ TEST(LoaderTest, CrossChecksRunAfterEveryValueIsApplied) {
 
 TEST(LoaderTest, DumpLoadsBackToTheSameValues) {
   Outer o;
-  Apply(OuterKeys(), {{"inner.rate", "0.125", "-"}, {"seed", "99", "-"}, {"name", "abc", "-"}},
-        o);
+  Apply(OuterKeys(), {{"inner.rate", "0.125", "-"}, {"seed", "99", "-"}, {"name", "abc", "-"}}, o);
   const std::string dump = Dump(OuterKeys(), o);
   const std::string path = testing::TempDir() + "/dump_" + std::to_string(::getpid()) + ".conf";
   std::ofstream(path) << dump;

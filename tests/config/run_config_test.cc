@@ -1,13 +1,13 @@
 // The run configuration as every process loads it (services/common/run_config.h): each
 // key declared once, presets that dump and load back, checks at load time.
+#include "services/common/run_config.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <fstream>
 #include <set>
-
-#include "services/common/run_config.h"
 
 namespace softarm::services {
 namespace {
@@ -32,7 +32,8 @@ TEST(RunConfigTest, EveryKeyIsDeclaredOnce) {
 
 TEST(RunConfigTest, EveryPresetDumpsAndLoadsBackIdentically) {
   for (const std::string& preset : PresetNames()) {
-    const std::string dump = DumpRunConfig(LoadRunConfig("", FlagAssignments({{"preset", preset}})));
+    const std::string dump =
+        DumpRunConfig(LoadRunConfig("", FlagAssignments({{"preset", preset}})));
     const std::string path =
         testing::TempDir() + "/preset_" + preset + std::to_string(::getpid()) + ".conf";
     std::ofstream(path) << dump;
@@ -53,7 +54,8 @@ TEST(RunConfigTest, EveryKeyAcceptsTheTextItPrints) {
 
 TEST(RunConfigTest, OneKeyIsOneValueInEveryProcess) {
   // The rollout's discount and n-step are the learner's, not values of their own.
-  const RunConfig c = LoadRunConfig("", FlagAssignments({{"learner.gamma", "0.9"}, {"learner.n_step", "5"}}));
+  const RunConfig c =
+      LoadRunConfig("", FlagAssignments({{"learner.gamma", "0.9"}, {"learner.n_step", "5"}}));
   EXPECT_FLOAT_EQ(c.trainer.rollout.gamma, 0.9f);
   EXPECT_EQ(c.trainer.rollout.n_step, 5);
   EXPECT_EQ(RunConfigKeys().Find("rollout.gamma"), nullptr);
@@ -68,10 +70,8 @@ TEST(RunConfigTest, RunIdIsCheckedWhenTheConfigurationLoads) {
 }
 
 TEST(RunConfigTest, ValuesThatCannotRunAreRefusedWithTheKey) {
-  EXPECT_EQ(LoadError({{"learner.batch_size", "4294967552"}}).rfind("learner.batch_size: ", 0),
-            0u);
-  EXPECT_EQ(LoadError({{"learner.batch_size", "100000000"}}).rfind("learner.batch_size: ", 0),
-            0u);
+  EXPECT_EQ(LoadError({{"learner.batch_size", "4294967552"}}).rfind("learner.batch_size: ", 0), 0u);
+  EXPECT_EQ(LoadError({{"learner.batch_size", "100000000"}}).rfind("learner.batch_size: ", 0), 0u);
   EXPECT_EQ(LoadError({{"learner.lr_actor", "1e300"}}).rfind("learner.lr_actor: ", 0), 0u);
   EXPECT_EQ(LoadError({{"learner.actor_hidden", "65536,65537"}}).rfind("learner.actor_hidden", 0),
             0u);
@@ -88,8 +88,7 @@ TEST(RunConfigTest, UnknownKeysNameAKeyThatExists) {
 }
 
 TEST(RunConfigTest, ADirectoryGivenAsConfigIsAnError) {
-  EXPECT_THROW(LoadRunConfig(testing::TempDir(), std::vector<config::Assignment>()),
-               ConfigError);
+  EXPECT_THROW(LoadRunConfig(testing::TempDir(), std::vector<config::Assignment>()), ConfigError);
 }
 
 TEST(RunConfigTest, PresetAppliesFirstWhereverItStands) {

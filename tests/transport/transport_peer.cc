@@ -12,9 +12,9 @@
 // server/client: policy request/reply; the client checks --count replies.
 // bench: runs RunTransportBenchmark (what `softarm bench transport` runs) for --seconds.
 // Exit status: 0 ok, 1 verification failed or timed out, 2 usage error.
-#include <CLI/CLI.hpp>
 #include <google/protobuf/util/message_differencer.h>
 
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <csignal>
