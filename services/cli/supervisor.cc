@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,11 +20,17 @@ void Supervisor::Launch(Child& c) {
   std::vector<char*> argv;
   for (std::string& a : c.spec.argv) argv.push_back(a.data());
   argv.push_back(nullptr);
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid == 0) {
     // Child: its own process group, so a terminal's Ctrl-C reaches the supervisor only
     // and the supervisor decides the order of shutdown.
     ::setpgid(0, 0);
+    // A supervisor killed outright (SIGKILL, OOM) must not leave its run training on:
+    // the child then gets SIGTERM and stops as on a normal shutdown (final checkpoint).
+    // The check after it covers a supervisor that died before the prctl took effect.
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(1);
     const int fd = ::open(c.spec.log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd >= 0) {
       ::dup2(fd, STDOUT_FILENO);

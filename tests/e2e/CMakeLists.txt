@@ -18,3 +18,7 @@ softarm_e2e_train(mixed --transport.dds fastdds --train.worker_dds cyclonedds)
 
 add_test(NAME e2e.fault_tolerance COMMAND ${E2E_DIR}/fault_e2e.sh ${BIN_DIR})
 set_tests_properties(e2e.fault_tolerance PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 LABELS e2e)
+
+add_test(NAME e2e.orphaned_children_stop COMMAND ${E2E_DIR}/orphan_e2e.sh ${BIN_DIR})
+set_tests_properties(e2e.orphaned_children_stop PROPERTIES RUN_SERIAL TRUE TIMEOUT 120
+                     LABELS e2e)
