@@ -139,12 +139,18 @@ Check<std::vector<int>> Widths(int lo, int hi) {
   };
 }
 
+Check<std::string> Length(std::size_t lo, std::size_t hi) {
+  return [lo, hi](const std::string& text) -> std::optional<std::string> {
+    if (text.size() >= lo && text.size() <= hi) return std::nullopt;
+    return "must be " + std::to_string(lo) + ".." + std::to_string(hi) + " characters, got " +
+           std::to_string(text.size());
+  };
+}
+
 Check<std::string> Identifier(std::size_t max_length) {
-  return [max_length](const std::string& id) -> std::optional<std::string> {
-    if (id.empty() || id.size() > max_length) {
-      return "must be 1.." + std::to_string(max_length) + " characters, got " +
-             std::to_string(id.size());
-    }
+  return [max_length,
+          length = Length(1, max_length)](const std::string& id) -> std::optional<std::string> {
+    if (auto problem = length(id)) return problem;
     for (char c : id) {
       const bool ok =
           (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';

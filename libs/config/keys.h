@@ -127,6 +127,8 @@ Check<T> Positive() {
 }
 // Every width in [lo, hi] and at least one.
 Check<std::vector<int>> Widths(int lo, int hi);
+// A text of lo..hi characters.
+Check<std::string> Length(std::size_t lo, std::size_t hi);
 // Letters, digits and '_' only, 1..max_length characters (ids used in names and paths).
 Check<std::string> Identifier(std::size_t max_length);
 

@@ -106,25 +106,29 @@ struct NamedDefaults {
   S settings;
 };
 
-// Help text: every key with its type, help and its value in each preset (the first one
-// is "default"; others are shown only where they differ).
+// " [default: V; paper: W]": the key's value in each preset, the first always, the
+// others only where they differ; "" without presets.
+template <typename S>
+std::string PresetValues(const Key<S>& key, const std::vector<NamedDefaults<S>>& presets) {
+  if (presets.empty()) return "";
+  auto shown = [](const std::string& v) { return v.empty() ? std::string("\"\"") : v; };
+  const std::string first = key.get(presets.front().settings);
+  std::string text = " [" + presets.front().name + ": " + shown(first);
+  for (size_t i = 1; i < presets.size(); ++i) {
+    const std::string v = key.get(presets[i].settings);
+    if (v != first) text += "; " + presets[i].name + ": " + shown(v);
+  }
+  return text + "]";
+}
+
+// Help text: every key with its type, help and PresetValues().
 template <typename S>
 std::string Help(const Keys<S>& keys, const std::vector<NamedDefaults<S>>& presets) {
   std::ostringstream out;
   for (const Key<S>& k : keys.keys()) {
     std::string left = "  --" + k.name + " " + k.type;
     left += std::string(left.size() < 40 ? 40 - left.size() : 1, ' ');
-    out << left << k.help;
-    if (!presets.empty()) {
-      const std::string first = k.get(presets.front().settings);
-      out << " [" << presets.front().name << ": " << (first.empty() ? "\"\"" : first);
-      for (size_t i = 1; i < presets.size(); ++i) {
-        const std::string v = k.get(presets[i].settings);
-        if (v != first) out << "; " << presets[i].name << ": " << (v.empty() ? "\"\"" : v);
-      }
-      out << "]";
-    }
-    out << "\n";
+    out << left << k.help << PresetValues(k, presets) << "\n";
   }
   return out.str();
 }

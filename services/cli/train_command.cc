@@ -131,7 +131,6 @@ int RunTrain(const TrainOptions& options) {
   std::optional<services::RunConfig> loaded = options.config->LoadOrReport("softarm train");
   if (!loaded) return kExitUsage;
   services::RunConfig& config = *loaded;
-  // Sets() rereads the file Load() just read, so it cannot fail here.
   if (!options.config->Sets("run.id")) config.run_id = DefaultRunId();
   if (!options.config->Sets("transport.loopback_only")) config.transport.loopback_only = true;
   config.run_root = fs::absolute(config.run_root).string();
@@ -182,7 +181,7 @@ int RunTrain(const TrainOptions& options) {
          << ") in " << run_dir.string();
   std::cout << message(header.str()) << std::endl;
 
-  auto participant = transport::CreateParticipant(services::TransportFor(config));
+  auto participant = transport::CreateParticipant(config.Transport());
   const std::string metrics_log = (run_dir / "metrics.jsonl").string();
   RunMonitor monitor(*participant, metrics_log);
   const std::int64_t start_ns = services::NowNs();

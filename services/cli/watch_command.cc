@@ -89,7 +89,7 @@ int RunWatch(const WatchOptions& options) {
   const bool json = options.json;
   const double seconds = options.seconds;
   services::InstallStopSignals();
-  auto participant = transport::CreateParticipant(services::TransportFor(config));
+  auto participant = transport::CreateParticipant(config.Transport());
   RunMonitor monitor(*participant, "");
   if (once) {
     services::WaitForStop(std::chrono::milliseconds(static_cast<int>(seconds * 1000)));

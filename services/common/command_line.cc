@@ -15,21 +15,6 @@ void CollectFlags(const CLI::App& app, std::vector<std::string>* out) {
   }
 }
 
-std::string DefaultsText(const config::Key<RunConfig>& key) {
-  static const std::vector<std::pair<std::string, RunConfig>> presets = [] {
-    std::vector<std::pair<std::string, RunConfig>> p;
-    for (const std::string& name : PresetNames()) p.emplace_back(name, PresetConfig(name));
-    return p;
-  }();
-  const std::string first = key.get(presets.front().second);
-  std::string text = " [" + presets.front().first + ": " + (first.empty() ? "\"\"" : first);
-  for (size_t i = 1; i < presets.size(); ++i) {
-    const std::string v = key.get(presets[i].second);
-    if (v != first) text += "; " + presets[i].first + ": " + (v.empty() ? "\"\"" : v);
-  }
-  return text + "]";
-}
-
 }  // namespace
 
 std::string VersionLine(std::string_view program) {
@@ -56,10 +41,11 @@ ConfigOptions::ConfigOptions(CLI::App& app, const std::vector<std::string>& pref
     if (!wanted) continue;
     Slot& slot = slots_.emplace_back();
     slot.key = key.name;
-    slot.option = app.add_option("--" + key.name, slot.value, key.help + DefaultsText(key))
-                      ->type_name(key.type)
-                      ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast)
-                      ->group(group);
+    slot.option =
+        app.add_option("--" + key.name, slot.value, key.help + config::PresetValues(key, Presets()))
+            ->type_name(key.type)
+            ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast)
+            ->group(group);
   }
 }
 
@@ -80,14 +66,17 @@ bool ConfigOptions::WasGiven(std::string_view key) const {
 
 bool ConfigOptions::Sets(std::string_view key) const {
   if (WasGiven(key)) return true;
-  if (config_file_.empty()) return false;
-  for (const config::Assignment& a : config::ReadConfigFile(config_file_)) {
+  for (const config::Assignment& a : file_values_) {
     if (a.key == key) return true;
   }
   return false;
 }
 
-RunConfig ConfigOptions::Load() const { return LoadRunConfig(config_file_, Given()); }
+RunConfig ConfigOptions::Load() const {
+  file_values_ = config_file_.empty() ? std::vector<config::Assignment>()
+                                      : config::ReadConfigFile(config_file_);
+  return LoadRunConfigFrom(file_values_, Given());
+}
 
 std::optional<RunConfig> ConfigOptions::LoadOrReport(std::string_view who) const {
   try {

@@ -49,12 +49,14 @@ class ConfigOptions {
   // The keys given as flags, as assignments ("--key").
   std::vector<config::Assignment> Given() const;
   bool WasGiven(std::string_view key) const;
-  // Given as a flag or set in the --config file.
+  // Given as a flag or set in the --config file (as read by the last Load()).
   bool Sets(std::string_view key) const;
   const std::string& config_file() const { return config_file_; }
 
  private:
   std::string config_file_;
+  // The file's assignments as Load() read them, so Sets() need not read it again.
+  mutable std::vector<config::Assignment> file_values_;
   // (key, value, option); a deque keeps the value addresses CLI11 writes to stable.
   struct Slot {
     std::string key;

@@ -30,10 +30,7 @@ config::Keys<RunConfig> BuildKeys() {
       .Add("run.id", &RunConfig::run_id, "run id: DDS topic prefix and folder name",
            config::Identifier(64))
       .Add("run.root", &RunConfig::run_root, "folder holding the runs' files",
-           [](const std::string& root) -> std::optional<std::string> {
-             if (root.empty()) return "must not be empty";
-             return std::nullopt;
-           })
+           config::Length(1, 4096))
       .Add("log.level", &RunConfig::log_level,
            "log level: trace, debug, info, warn, error, critical, off (default from "
            "SPDLOG_LEVEL)",
@@ -96,11 +93,7 @@ config::Keys<LearnerServiceSettings> LearnerServiceKeys() {
 config::Keys<WorkerServiceSettings> WorkerServiceKeys() {
   using S = WorkerServiceSettings;
   config::Keys<S> keys;
-  keys.Add("id", &S::id, "worker name on the wire and in metrics",
-           [](const std::string& id) -> std::optional<std::string> {
-             if (id.empty() || id.size() > 64) return "must have 1..64 characters";
-             return std::nullopt;
-           })
+  keys.Add("id", &S::id, "worker name on the wire and in metrics", config::Length(1, 64))
       .Add("index", &S::index, "worker index (seeds differ per index)",
            config::InRange(0, 1'000'000))
       .Add("wait_for_weights", &S::wait_for_weights,
@@ -186,14 +179,18 @@ RunConfig PresetConfig(const std::string& name) {
 
 RunConfig LoadRunConfig(const std::string& config_file,
                         const std::vector<config::Assignment>& overrides) {
+  return LoadRunConfigFrom(
+      config_file.empty() ? std::vector<config::Assignment>() : config::ReadConfigFile(config_file),
+      overrides);
+}
+
+RunConfig LoadRunConfigFrom(const std::vector<config::Assignment>& file_values,
+                            const std::vector<config::Assignment>& overrides) {
   std::vector<config::Assignment> values;
   if (const char* level = std::getenv("SPDLOG_LEVEL"); level != nullptr && *level != '\0') {
     values.push_back({"log.level", level, "SPDLOG_LEVEL"});
   }
-  if (!config_file.empty()) {
-    std::vector<config::Assignment> file = config::ReadConfigFile(config_file);
-    values.insert(values.end(), file.begin(), file.end());
-  }
+  values.insert(values.end(), file_values.begin(), file_values.end());
   values.insert(values.end(), overrides.begin(), overrides.end());
   std::string preset = "default";
   for (const config::Assignment& a : values) {
@@ -220,12 +217,19 @@ std::vector<config::Assignment> FlagAssignments(
   return values;
 }
 
+const std::vector<config::NamedDefaults<RunConfig>>& Presets() {
+  static const std::vector<config::NamedDefaults<RunConfig>> presets = [] {
+    std::vector<config::NamedDefaults<RunConfig>> p;
+    for (const std::string& name : PresetNames()) p.push_back({name, PresetConfig(name)});
+    return p;
+  }();
+  return presets;
+}
+
 std::string ConfigHelp() {
-  std::vector<config::NamedDefaults<RunConfig>> presets;
-  for (const std::string& name : PresetNames()) presets.push_back({name, PresetConfig(name)});
   return "configuration keys (in a --config file as 'key = value', or as --key VALUE;\n"
          "[default preset value; paper preset value where it differs]):\n" +
-         config::Help(RunConfigKeys(), presets);
+         config::Help(RunConfigKeys(), Presets());
 }
 
 std::string DumpRunConfig(const RunConfig& config) { return config::Dump(RunConfigKeys(), config); }

@@ -132,9 +132,15 @@ RunConfig PresetConfig(const std::string& name);
 // cross checks. Throws ConfigError naming the key; reads nothing but the file.
 RunConfig LoadRunConfig(const std::string& config_file,
                         const std::vector<config::Assignment>& overrides);
+// The same with the file's assignments already read (config::ReadConfigFile).
+RunConfig LoadRunConfigFrom(const std::vector<config::Assignment>& file_values,
+                            const std::vector<config::Assignment>& overrides);
 // (key, value) pairs as command-line assignments (origin "--key").
 std::vector<config::Assignment> FlagAssignments(
     const std::vector<std::pair<std::string, std::string>>& flags);
+
+// Every preset by name, built once.
+const std::vector<config::NamedDefaults<RunConfig>>& Presets();
 
 // Text for --help: every key with its type, description and default per preset.
 std::string ConfigHelp();

@@ -124,8 +124,6 @@ proto::Metrics MetricsBuilder::Take() {
   return out;
 }
 
-transport::TransportSettings TransportFor(const RunConfig& config) { return config.Transport(); }
-
 void SetUpLogging(const RunConfig& config, const std::string& process) {
   auto logger = std::make_shared<spdlog::logger>(
       process, std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
@@ -152,8 +150,10 @@ int ServiceMain(int argc, char** argv, const ServiceInfo& info,
     return kExitUsage;
   }
   InstallStopSignals();
+  // "softarm-learner" logs as "learner", a worker as its id.
+  constexpr std::string_view kPrefix = "softarm-";
   std::string process = info.name;
-  if (process.starts_with("softarm-")) process = process.substr(8);
+  if (process.starts_with(kPrefix)) process.erase(0, kPrefix.size());
   if (process == "worker") process = config.worker.id;
   SetUpLogging(config, process);
   spdlog::debug("{} starting: run {} in {}, {} via {}", VersionLine(info.name), config.run_id,

@@ -87,9 +87,6 @@ class MetricsBuilder {
   std::uint64_t seq_ = 0;
 };
 
-// Builds the transport settings of a process from the run configuration.
-transport::TransportSettings TransportFor(const RunConfig& config);
-
 // Makes the default spdlog logger one named `process` (e.g. "learner", "worker-1") on
 // stderr, at config.log_level, so that every line says which process wrote it.
 void SetUpLogging(const RunConfig& config, const std::string& process);

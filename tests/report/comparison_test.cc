@@ -13,13 +13,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 ComparedRun FakeRun(const std::string& name, const env::EnvSettings& env) {
   ComparedRun run;
   run.name = name;

@@ -20,13 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Checks every .svg in `dir`; returns how many there were. With SOFTARM_KEEP_FIGURES
 // set to a folder, the figures are copied there to look at.
 int ExpectAllTextInside(const fs::path& dir) {

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "libs/arm/pcc_model.h"
@@ -22,6 +24,14 @@ inline eval::EvalSettings SmallSuite() {
 
 inline eval::Controller Ik(const env::EnvSettings& env) {
   return eval::IkBaselineController(arm::PccModel(env.arm), env.max_increment_mm);
+}
+
+// The whole file as text ("" when it cannot be read).
+inline std::string ReadAll(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 // A fresh folder per test, removed afterwards.
