@@ -7,6 +7,7 @@
 #ifndef SOFTARM_LIBS_ARM_ARM_PARAMS_H_
 #define SOFTARM_LIBS_ARM_ARM_PARAMS_H_
 
+#include <array>
 #include <optional>
 #include <string>
 
@@ -30,11 +31,32 @@ struct ArmParams {
   // Length of every chamber at the start of an episode, mm (straight arm).
   double initial_length_mm = 160.0;
 
+  // The fields below describe one physical arm as `softarm calibrate` fits it; their
+  // defaults are the nominal model exactly. Lengths everywhere (bounds, actions, CSVs) are
+  // the commanded lengths; tip positions are in the tracker's frame.
+
+  // Chamber distance of segment 2, mm; 0 = the same as chamber_radius_mm (segment 1).
+  double chamber_radius2_mm = 0.0;
+  // Actual chamber length = commanded length + offset, mm, chambers 1..6.
+  std::array<double, 6> length_offset_mm{};
+  // The arm's base frame in the tracker frame: p_tracker = R * p_base + base_position_mm,
+  // R the rotation vector base_rotation_deg (axis times angle, degrees).
+  std::array<double, 3> base_position_mm{};
+  std::array<double, 3> base_rotation_deg{};
+
+  // Chamber distance of segment 1 or 2 (segment = 0 or 1), mm.
+  double SegmentRadius(int segment) const {
+    return segment == 1 && chamber_radius2_mm > 0 ? chamber_radius2_mm : chamber_radius_mm;
+  }
+
+  bool operator==(const ArmParams&) const = default;
+
   // nullopt when valid; otherwise "arm.<key> ..." describing the first violation.
   std::optional<std::string> Validate() const;
 
   // Largest bending angle of a segment over the whole length box, rad:
-  // 2 (max - min) / (3 d), reached when two chambers sit on one bound and one on the other.
+  // 2 (max - min + offset spread) / (3 d) for the smaller d, reached when two chambers sit on
+  // one bound and one on the other.
   double MaxBendingAngle() const;
 };
 

@@ -58,8 +58,10 @@ struct SegmentTransform {
 
 // Segment transform from its three chamber lengths (chambers at 90, 210, 330 degrees).
 // R = Rz(phi) Ry(theta) Rz(-phi): bending without twist about the segment axis.
-template <typename T>
-inline SegmentTransform<T> Segment(const T& l1, const T& l2, const T& l3, double chamber_radius) {
+// P is the parameters' scalar type (double, or a dual number when differentiating with
+// respect to the arm's parameters, as libs/calib does).
+template <typename T, typename P = double>
+inline SegmentTransform<T> Segment(const T& l1, const T& l2, const T& l3, const P& chamber_radius) {
   constexpr double kInvSqrt3 = 0.57735026918962576451;
   const T s = (l1 + l2 + l3) * (1.0 / 3.0);
   const T tx = (l2 - l3) * (kInvSqrt3 / chamber_radius);
@@ -87,17 +89,42 @@ inline SegmentTransform<T> Segment(const T& l1, const T& l2, const T& l3, double
   return out;
 }
 
-// Tip of the two-segment arm: T1(l[0..2]) * Tz(connector) * T2(l[3..5]) applied to 0.
-template <typename T>
-inline void Tip(const T* l, double chamber_radius, double connector, T* tip) {
-  const SegmentTransform<T> a = Segment(l[0], l[1], l[2], chamber_radius);
-  const SegmentTransform<T> b = Segment(l[3], l[4], l[5], chamber_radius);
+// Tip of the two-segment arm in its base frame: T1(l[0..2]) * Tz(connector) * T2(l[3..5])
+// applied to 0, with l the actual chamber lengths.
+template <typename T, typename P = double>
+inline void Tip(const T* l, const P& radius1, const P& radius2, const P& connector, T* tip) {
+  const SegmentTransform<T> a = Segment(l[0], l[1], l[2], radius1);
+  const SegmentTransform<T> b = Segment(l[3], l[4], l[5], radius2);
   const T q0 = b.p[0];
   const T q1 = b.p[1];
   const T q2 = b.p[2] + connector;
   tip[0] = a.p[0] + a.r[0] * q0 + a.r[1] * q1 + a.r[2] * q2;
   tip[1] = a.p[1] + a.r[3] * q0 + a.r[4] * q1 + a.r[5] * q2;
   tip[2] = a.p[2] + a.r[6] * q0 + a.r[7] * q1 + a.r[8] * q2;
+}
+
+// Everything the placed tip needs, precomputed from ArmParams (PccModel::Constants()).
+struct ArmConstants {
+  double radius1;
+  double radius2;
+  double connector;
+  double offset[6];  // actual length = commanded + offset
+  double rot[9];     // base frame -> tracker frame, row-major
+  double pos[3];
+};
+
+// Tip in the tracker frame for the commanded lengths: R * Tip(commanded + offset) + pos.
+// With zero offsets, R = identity and pos = 0 this is Tip() bit for bit (x + 0, 1 * x and
+// 0 * y are exact), so the nominal arm's numbers do not change.
+template <typename T>
+inline void PlacedTip(const T* commanded, const ArmConstants& k, T* out) {
+  T l[6];
+  for (int i = 0; i < 6; ++i) l[i] = commanded[i] + k.offset[i];
+  T p[3];
+  Tip(l, k.radius1, k.radius2, k.connector, p);
+  for (int r = 0; r < 3; ++r) {
+    out[r] = k.rot[3 * r] * p[0] + k.rot[3 * r + 1] * p[1] + k.rot[3 * r + 2] * p[2] + k.pos[r];
+  }
 }
 
 }  // namespace softarm::arm::kernel

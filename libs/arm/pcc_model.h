@@ -1,5 +1,10 @@
 // Forward kinematics and Jacobian of the two-segment PCC soft arm.
 //
+// Every function takes the *commanded* chamber lengths and returns positions in the
+// tracker frame: the arm's per-chamber length offsets and base pose (ArmParams) are applied
+// here, so fk, ik, the environments, play and the evaluation all see the same arm. With the
+// default ArmParams the two frames coincide and the offsets are zero.
+//
 // Contract: PccModel is immutable after construction and safe to share across threads.
 // The constructor throws std::invalid_argument (message naming the config key) when the
 // parameters fail ArmParams::Validate(). Lengths outside the bounds are evaluated as given
@@ -12,6 +17,7 @@
 #include <vector>
 
 #include "libs/arm/arm_params.h"
+#include "libs/arm/pcc_kernel.h"
 
 namespace softarm::arm {
 
@@ -20,7 +26,8 @@ inline constexpr int kNumChambers = 6;
 using Lengths = Eigen::Matrix<double, kNumChambers, 1>;
 using Jacobian = Eigen::Matrix<double, 3, kNumChambers>;
 
-// Frames along the arm, all expressed in the base frame (z up the straight arm).
+// Frames along the arm, all expressed in the tracker frame (for the default base pose the
+// arm's base frame: z up the straight arm).
 struct ArmFrames {
   Eigen::Isometry3d segment1_tip;   // end of segment 1
   Eigen::Isometry3d segment2_base;  // after the connector
@@ -36,7 +43,12 @@ class PccModel {
   // Every chamber at the initial length (the straight start pose).
   Lengths InitialLengths() const;
 
-  // Tip position (mm) for six chamber lengths (mm).
+  // The base frame's pose in the tracker frame (from base_position_mm, base_rotation_deg).
+  const Eigen::Isometry3d& base() const { return base_; }
+  // The constants of kernel::PlacedTip() for this arm (for batched evaluation).
+  const kernel::ArmConstants& constants() const { return constants_; }
+
+  // Tip position (mm) for six commanded chamber lengths (mm).
   Eigen::Vector3d Tip(const Lengths& lengths) const;
 
   ArmFrames Frames(const Lengths& lengths) const;
@@ -54,7 +66,12 @@ class PccModel {
 
  private:
   ArmParams params_;
+  Eigen::Isometry3d base_;
+  kernel::ArmConstants constants_;
 };
+
+// The base pose of `params` as an isometry (rotation vector in degrees).
+Eigen::Isometry3d BasePose(const ArmParams& params);
 
 }  // namespace softarm::arm
 

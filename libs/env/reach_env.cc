@@ -27,8 +27,7 @@ Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& regio
 namespace {
 
 struct KernelConstants {
-  double chamber_radius;
-  double connector;
+  arm::kernel::ArmConstants arm;
   RewardSettings reward;
   double max_increment_mm;
   int max_steps;
@@ -51,7 +50,7 @@ void StepKernel(size_t n, const double* __restrict len, const float* __restrict 
     const double l[arm::kNumChambers] = {len[i],         len[n + i],     len[2 * n + i],
                                          len[3 * n + i], len[4 * n + i], len[5 * n + i]};
     double p[3];
-    arm::kernel::Tip(l, k.chamber_radius, k.connector, p);
+    arm::kernel::PlacedTip(l, k.arm, p);
     const double ex = target[i] - p[0];
     const double ey = target[n + i] - p[1];
     const double ez = target[2 * n + i] - p[2];
@@ -184,8 +183,7 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
 
   StepKernel(n, lengths_.data(), prev_action_.data(), target_.data(), tip_.data(), distance_.data(),
              reward_.data(), terminated_.data(), truncated_.data(), steps_.data(),
-             KernelConstants{settings_.arm.chamber_radius_mm, settings_.arm.connector_mm,
-                             settings_.reward, settings_.max_increment_mm, settings_.max_steps,
+             KernelConstants{model_.constants(), settings_.reward, settings_.max_increment_mm, settings_.max_steps,
                              settings_.terminate_on_success});
 
   const double* target = target_.data();

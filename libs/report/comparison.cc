@@ -13,8 +13,9 @@ namespace softarm::report {
 namespace {
 
 bool SameArm(const arm::ArmParams& a, const arm::ArmParams& b) {
-  return a.chamber_radius_mm == b.chamber_radius_mm && a.connector_mm == b.connector_mm &&
-         a.min_length_mm == b.min_length_mm && a.max_length_mm == b.max_length_mm;
+  arm::ArmParams start_ignored = b;  // the start length is not part of the arm
+  start_ignored.initial_length_mm = a.initial_length_mm;
+  return a == start_ignored;
 }
 
 // Every run is scored on the main run's environment (arm, threshold, task region); each

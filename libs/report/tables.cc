@@ -76,10 +76,21 @@ std::string KeyName(const std::string& name) {
   return out;
 }
 
+// `a` with the fields only a calibration sets at their defaults.
+static arm::ArmParams CalibratedFieldsCleared(arm::ArmParams a) {
+  const arm::ArmParams nominal;
+  a.chamber_radius2_mm = nominal.chamber_radius2_mm;
+  a.length_offset_mm = nominal.length_offset_mm;
+  a.base_position_mm = nominal.base_position_mm;
+  a.base_rotation_deg = nominal.base_rotation_deg;
+  return a;
+}
+
 std::string ArmText(const arm::ArmParams& a) {
   return "chamber radius " + Fixed(a.chamber_radius_mm) + " mm, lengths [" +
          Fixed(a.min_length_mm) + ", " + Fixed(a.max_length_mm) + "] mm, connector " +
-         Fixed(a.connector_mm) + " mm, start length " + Fixed(a.initial_length_mm) + " mm";
+         Fixed(a.connector_mm) + " mm, start length " + Fixed(a.initial_length_mm) + " mm" +
+         (a == CalibratedFieldsCleared(a) ? "" : " (calibrated: per-segment d, offsets, base pose)");
 }
 
 std::string ProtocolText(const eval::EvalSettings& es, const env::EnvSettings& env) {

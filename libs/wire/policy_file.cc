@@ -17,6 +17,10 @@ proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
   arm->set_max_length_mm(env.arm.max_length_mm);
   arm->set_connector_mm(env.arm.connector_mm);
   arm->set_initial_length_mm(env.arm.initial_length_mm);
+  arm->set_chamber_radius2_mm(env.arm.chamber_radius2_mm);
+  for (double v : env.arm.length_offset_mm) arm->add_length_offset_mm(v);
+  for (double v : env.arm.base_position_mm) arm->add_base_position_mm(v);
+  for (double v : env.arm.base_rotation_deg) arm->add_base_rotation_deg(v);
   p.set_error_scale(env.observation.error_scale);
   p.set_max_increment_mm(env.max_increment_mm);
   p.set_success_threshold_mm(env.reward.success_threshold_mm);
@@ -29,6 +33,14 @@ env::EnvSettings FromProto(const proto::PolicyEnvironment& p, env::EnvSettings b
   base.arm.max_length_mm = p.arm().max_length_mm();
   base.arm.connector_mm = p.arm().connector_mm();
   base.arm.initial_length_mm = p.arm().initial_length_mm();
+  base.arm.chamber_radius2_mm = p.arm().chamber_radius2_mm();
+  // A list of the wrong size is refused by CheckPolicyFile(); here it leaves the default.
+  const auto copy = [](const auto& from, auto& to) {
+    if (static_cast<size_t>(from.size()) == to.size()) std::copy(from.begin(), from.end(), to.begin());
+  };
+  copy(p.arm().length_offset_mm(), base.arm.length_offset_mm);
+  copy(p.arm().base_position_mm(), base.arm.base_position_mm);
+  copy(p.arm().base_rotation_deg(), base.arm.base_rotation_deg);
   base.observation.error_scale = p.error_scale();
   base.max_increment_mm = p.max_increment_mm();
   base.reward.success_threshold_mm = p.success_threshold_mm();
@@ -70,6 +82,14 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
   }
   if (!file.has_environment()) {
     *error = "policy file has no environment settings";
+    return std::nullopt;
+  }
+  const proto::ArmGeometry& arm = file.environment().arm();
+  if ((arm.length_offset_mm_size() != 0 && arm.length_offset_mm_size() != 6) ||
+      (arm.base_position_mm_size() != 0 && arm.base_position_mm_size() != 3) ||
+      (arm.base_rotation_deg_size() != 0 && arm.base_rotation_deg_size() != 3)) {
+    *error = "policy file arm: length_offset_mm needs 6 values, base_position_mm and "
+             "base_rotation_deg 3 each (or none)";
     return std::nullopt;
   }
   out.env = FromProto(file.environment());

@@ -30,6 +30,8 @@ CliApp::CliApp()
   AddPlayCommand(app_, table_);
   AddPlotEvalCommand(app_, table_);
   AddReportCommand(app_, table_);
+  AddCalibrateCommand(app_, table_);
+  AddExportCommand(app_, table_);
   CLI::App* bench = AddSubcommand(app_, "bench", "benchmarks: softarm bench --help");
   bench->require_subcommand(1);
   AddBenchEnvCommand(*bench, table_);

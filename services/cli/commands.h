@@ -66,6 +66,8 @@ void AddPullCommand(CLI::App& root, CommandTable& table);
 void AddPlayCommand(CLI::App& root, CommandTable& table);
 void AddPlotEvalCommand(CLI::App& root, CommandTable& table);
 void AddReportCommand(CLI::App& root, CommandTable& table);
+void AddCalibrateCommand(CLI::App& root, CommandTable& table);  // calibrate (libs/calib)
+void AddExportCommand(CLI::App& root, CommandTable& table);     // export (libs/export)
 void AddBenchEnvCommand(CLI::App& bench, CommandTable& table);
 void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table);
 void AddBenchTransportCommand(CLI::App& bench, CommandTable& table);

@@ -1,0 +1,64 @@
+// A trained policy in the forms controllers run (`softarm export`): a dependency-free C99
+// header, an ONNX model, or JSON. Every form carries the observation layout and scaling,
+// the action scaling and the arm the policy was trained on, all from ONE description
+// (DescribeObservation()), so the formats cannot disagree about what the inputs mean.
+//
+// Contract: pure functions of a checked policy (wire::CheckPolicyFile() / LoadPolicyFile());
+// they allocate their output and never throw for such a policy, except ExportOnnx() and
+// ExportJson(), which throw std::runtime_error if protobuf cannot serialise. No I/O.
+#ifndef SOFTARM_LIBS_EXPORT_POLICY_EXPORT_H_
+#define SOFTARM_LIBS_EXPORT_POLICY_EXPORT_H_
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "libs/wire/policy_file.h"
+#include "proto/policy_file.pb.h"
+
+namespace softarm::exporter {
+
+// One input or output of the policy.
+struct InterfaceField {
+  int index = 0;
+  std::string name;        // "err_x", "prev_a1", "a1"
+  std::string definition;  // how to compute it, in words and symbols
+  std::string unit;
+};
+
+struct ObservationDescription {
+  std::vector<InterfaceField> observation;  // env::kObsDim entries, in order
+  std::vector<InterfaceField> action;       // env::kActionDim entries
+  double error_scale = 0;                   // 1/mm
+  double max_increment_mm = 0;              // mm per action unit
+  double min_length_mm = 0;
+  double max_length_mm = 0;
+  double initial_length_mm = 0;
+  // How the action is applied, one sentence.
+  std::string action_rule;
+  // The arm the policy was trained on, as `arm.<key>` = value (loadable by --config).
+  std::vector<std::pair<std::string, std::string>> arm;
+};
+
+// THE description of a policy's interface. Today's layout (libs/env): obs[0..2] =
+// (target - tip) * error_scale, obs[3..8] = the previous action; when PolicyEnvironment
+// grows an observation layout, this function is the one place to read it.
+ObservationDescription DescribeObservation(const proto::PolicyEnvironment& environment);
+
+// The description as a markdown table (docs, --help) and as commented text lines.
+std::string ObservationTable(const ObservationDescription& d);
+
+// C99 header: static const weight arrays, softarm_policy_act(obs, action) and
+// softarm_policy_observation(target, tip, prev_action, obs). Needs only <math.h> (tanhf).
+std::string ExportC(const wire::LoadedPolicy& policy);
+// ONNX (opset 13, IR 7): input "observation" [batch, 9] float32, output "action"
+// [batch, 6]; Gemm + Relu/Tanh (+ Mul/Add for the output scaling); the description in
+// doc_string and metadata_props. Returns the serialised ModelProto.
+std::string ExportOnnx(const wire::LoadedPolicy& policy);
+// {"format": "softarm-policy-json-1", "observation": [...], "action": [...], "arm": {...},
+//  "policy_file": <the PolicyFile as protobuf JSON, proto field names>}.
+std::string ExportJson(const wire::LoadedPolicy& policy);
+
+}  // namespace softarm::exporter
+
+#endif  // SOFTARM_LIBS_EXPORT_POLICY_EXPORT_H_

@@ -1,0 +1,351 @@
+// `softarm export` end to end: a policy file is played by `softarm play`, exported, and
+// the exported forms (C header compiled with the system C compiler, ONNX checked by
+// onnx.checker and run by a numpy forward pass, JSON parsed back) must act as the C++
+// actor does to 1e-5 on that schedule's observations.
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "libs/env/env_settings.h"
+#include "libs/export/policy_export.h"
+#include "libs/nn/mlp.h"
+#include "libs/wire/network_codec.h"
+#include "libs/wire/policy_file.h"
+
+namespace softarm::exporter {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code;
+  std::string out;
+};
+
+Result Run(const std::string& cmd_line) {
+  const std::string cmd = cmd_line + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void Spit(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+// One step of the schedule: what the C++ side computed.
+struct Step {
+  std::array<float, 3> target;
+  std::array<float, 3> tip;  // before the action
+  std::array<float, 6> prev_action;
+  std::array<float, 9> obs;
+  std::array<float, 6> action;
+};
+
+class ExportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("softarm_export_test_" + std::to_string(getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+    // A small untrained actor of the real shape family (ReLU hidden, tanh out, scaling),
+    // with weights large enough that its actions vary, on a calibrated arm.
+    nn::MlpSpec spec;
+    spec.input_size = env::kObsDim;
+    spec.hidden = {32, 24};
+    spec.output_size = env::kActionDim;
+    spec.hidden_activation = nn::Activation::kRelu;
+    spec.output_activation = nn::Activation::kTanh;
+    spec.output_scale = {1.0f, 0.9f, 0.8f, 1.0f, 0.7f, 1.0f};
+    spec.output_bias = {0.0f, 0.05f, -0.05f, 0.0f, 0.1f, 0.0f};
+    actor_ = nn::Mlp(spec);
+    std::mt19937_64 rng(5);
+    actor_.Initialize(rng, 1.0f);
+    env::EnvSettings env;
+    env.arm.chamber_radius2_mm = 19.4;
+    env.arm.length_offset_mm = {0.4, -0.3, 0.5, -0.5, 0.2, -0.1};
+    env.arm.base_position_mm = {3.0, -2.5, 4.0};
+    env.arm.base_rotation_deg = {2.0, -1.5, 3.0};
+    env_ = env;
+    wire::PolicyOrigin origin;
+    origin.policy_version = 7;
+    origin.run_id = "export_test";
+    file_ = wire::MakePolicyFile(wire::MlpToProto(actor_), wire::ToProto(env), origin);
+    std::string error;
+    ASSERT_TRUE(wire::SavePolicyFile((dir_ / "p.pb").string(), file_, &error)) << error;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Plays the policy to a target and rebuilds, from the schedule, the observation the
+  // policy saw at each step and its action.
+  std::vector<Step> PlaySchedule() {
+    const Result play = Run(std::string(SOFTARM_BIN) + " play --policy " + (dir_ / "p.pb").string() +
+                            " --target 60 -40 320 --steps 80 --out " + (dir_ / "s.csv").string());
+    EXPECT_EQ(play.code, 0) << play.out;
+    std::istringstream csv(Slurp(dir_ / "s.csv"));
+    std::string line;
+    std::getline(csv, line);  // header
+    EXPECT_EQ(line, "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error");
+    const arm::PccModel model(env_.arm);
+    const Eigen::Vector3d start = model.Tip(model.InitialLengths());
+    std::array<float, 3> tip = {float(start.x()), float(start.y()), float(start.z())};
+    std::array<float, 6> prev{};
+    std::array<double, 6> lengths;
+    lengths.fill(env_.arm.initial_length_mm);
+    nn::MlpWorkspace ws(actor_, 1);
+    std::vector<Step> steps;
+    while (std::getline(csv, line)) {
+      std::vector<double> v;
+      std::istringstream fields(line);
+      std::string f;
+      while (std::getline(fields, f, ',')) v.push_back(std::stod(f));
+      EXPECT_EQ(v.size(), 14u);
+      Step s;
+      for (int k = 0; k < 3; ++k) s.target[k] = static_cast<float>(v[10 + k]);
+      s.tip = tip;
+      s.prev_action = prev;
+      for (int k = 0; k < 3; ++k) {
+        s.obs[k] = static_cast<float>((double(s.target[k]) - double(tip[k])) * env_.observation.error_scale);
+      }
+      for (int k = 0; k < 6; ++k) s.obs[3 + k] = prev[k];
+      const nn::ConstMatrixView out = actor_.Forward(nn::ConstMatrixView(s.obs.data(), 9, 1), &ws);
+      for (int k = 0; k < 6; ++k) s.action[k] = out(k, 0);
+      // The schedule's lengths are this action applied: the C++ actor is what play ran.
+      for (int k = 0; k < 6; ++k) {
+        const float a = std::min(1.0f, std::max(-1.0f, s.action[k]));
+        lengths[k] = std::clamp(lengths[k] + a * env_.max_increment_mm, env_.arm.min_length_mm,
+                                env_.arm.max_length_mm);
+        EXPECT_NEAR(lengths[k], v[1 + k], 2e-4) << "step " << v[0] << " chamber " << k;
+        lengths[k] = v[1 + k];
+        prev[k] = a;
+      }
+      for (int k = 0; k < 3; ++k) tip[k] = static_cast<float>(v[7 + k]);
+      steps.push_back(s);
+    }
+    EXPECT_EQ(steps.size(), 80u);
+    return steps;
+  }
+
+  fs::path dir_;
+  nn::Mlp actor_;
+  env::EnvSettings env_;
+  proto::PolicyFile file_;
+};
+
+TEST_F(ExportTest, CHeaderCompilesAndActsAsTheCppActor) {
+  if (Run("command -v cc").code != 0) GTEST_SKIP() << "no system C compiler (cc) on PATH";
+  const std::vector<Step> steps = PlaySchedule();
+  const fs::path header = dir_ / "softarm_policy.h";
+  const Result exp = Run(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
+                         " --format c --out " + header.string());
+  ASSERT_EQ(exp.code, 0) << exp.out;
+  const std::string text = Slurp(header);
+  EXPECT_NE(text.find("obs[0] err_x = (target_x - tip_x) * 0.05"), std::string::npos);
+  EXPECT_NE(text.find("arm.chamber_radius2_mm = 19.4"), std::string::npos);
+  // Reads "target tip prev_action" rows, prints the observation and the action.
+  Spit(dir_ / "main.c", R"(#include <stdio.h>
+#include "softarm_policy.h"
+int main(void) {
+  float target[3], tip[3], prev[6], obs[SOFTARM_POLICY_OBS_DIM], action[SOFTARM_POLICY_ACTION_DIM];
+  int k;
+  for (;;) {
+    for (k = 0; k < 3; ++k) if (scanf("%f", &target[k]) != 1) return 0;
+    for (k = 0; k < 3; ++k) if (scanf("%f", &tip[k]) != 1) return 1;
+    for (k = 0; k < 6; ++k) if (scanf("%f", &prev[k]) != 1) return 1;
+    softarm_policy_observation(target, tip, prev, obs);
+    softarm_policy_act(obs, action);
+    for (k = 0; k < SOFTARM_POLICY_OBS_DIM; ++k) printf("%.9g ", obs[k]);
+    for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) printf("%.9g ", action[k]);
+    printf("\n");
+  }
+}
+)");
+  const Result cc = Run("cc -std=c99 -Wall -Wextra -pedantic -Werror -O2 -o " +
+                        (dir_ / "policy").string() + " " + (dir_ / "main.c").string() + " -lm");
+  ASSERT_EQ(cc.code, 0) << cc.out;
+  std::string input;
+  char buf[64];
+  for (const Step& s : steps) {
+    for (float v : s.target) input += (std::snprintf(buf, sizeof(buf), "%.9g ", v), buf);
+    for (float v : s.tip) input += (std::snprintf(buf, sizeof(buf), "%.9g ", v), buf);
+    for (float v : s.prev_action) input += (std::snprintf(buf, sizeof(buf), "%.9g ", v), buf);
+    input += "\n";
+  }
+  Spit(dir_ / "in.txt", input);
+  const Result c = Run((dir_ / "policy").string() + " < " + (dir_ / "in.txt").string());
+  ASSERT_EQ(c.code, 0) << c.out;
+  std::istringstream lines(c.out);
+  std::string line;
+  size_t row = 0;
+  double worst = 0;
+  while (std::getline(lines, line) && row < steps.size()) {
+    std::istringstream f(line);
+    for (int k = 0; k < 9; ++k) {
+      double v;
+      f >> v;
+      EXPECT_NEAR(v, steps[row].obs[k], 1e-6) << "row " << row << " obs " << k;
+    }
+    for (int k = 0; k < 6; ++k) {
+      double v;
+      f >> v;
+      worst = std::max(worst, std::abs(v - steps[row].action[k]));
+    }
+    ++row;
+  }
+  EXPECT_EQ(row, steps.size());
+  EXPECT_LE(worst, 1e-5);
+  // Not trivially zero: the actions move.
+  double moved = 0;
+  for (const Step& s : steps) moved += std::abs(s.action[0]);
+  EXPECT_GT(moved, 1.0);
+}
+
+constexpr const char* kOnnxCheck = R"(import sys
+try:
+    import numpy as np
+    import onnx
+    from onnx import numpy_helper
+except ImportError as e:
+    print("SKIP", e)
+    sys.exit(3)
+m = onnx.load(sys.argv[1])
+onnx.checker.check_model(m, full_check=True)
+assert m.opset_import[0].version == 13
+g = m.graph
+assert [i.name for i in g.input] == ["observation"] and [o.name for o in g.output] == ["action"]
+assert g.input[0].type.tensor_type.elem_type == onnx.TensorProto.FLOAT
+v = {t.name: numpy_helper.to_array(t) for t in g.initializer}
+for t in v.values():
+    assert t.dtype == np.float32
+v["observation"] = np.loadtxt(sys.argv[2], dtype=np.float32, ndmin=2)
+for n in g.node:
+    x = [v[i] for i in n.input]
+    if n.op_type == "Gemm":
+        y = x[0] @ x[1] + x[2]
+    elif n.op_type == "Relu":
+        y = np.maximum(x[0], 0)
+    elif n.op_type == "Tanh":
+        y = np.tanh(x[0])
+    elif n.op_type == "Mul":
+        y = x[0] * x[1]
+    elif n.op_type == "Add":
+        y = x[0] + x[1]
+    else:
+        raise SystemExit("unexpected op " + n.op_type)
+    v[n.output[0]] = y.astype(np.float32)
+meta = {p.key: p.value for p in m.metadata_props}
+assert meta["softarm.observation.error_scale"] == "0.05", meta
+np.savetxt(sys.stdout, v["action"], fmt="%.9g")
+)";
+
+TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
+  if (Run("python3 -c 'import onnx, numpy'").code != 0) {
+    GTEST_SKIP() << "python3 with onnx and numpy not installed (Debian: python3-onnx "
+                    "python3-numpy, see deploy/setup)";
+  }
+  const std::vector<Step> steps = PlaySchedule();
+  const fs::path model = dir_ / "policy.onnx";
+  const Result exp = Run(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
+                         " --format onnx --out " + model.string());
+  ASSERT_EQ(exp.code, 0) << exp.out;
+  std::string obs;
+  char buf[64];
+  for (const Step& s : steps) {
+    for (float v : s.obs) obs += (std::snprintf(buf, sizeof(buf), "%.9g ", v), buf);
+    obs += "\n";
+  }
+  Spit(dir_ / "obs.txt", obs);
+  Spit(dir_ / "check.py", kOnnxCheck);
+  const Result py = Run("python3 " + (dir_ / "check.py").string() + " " + model.string() + " " +
+                        (dir_ / "obs.txt").string());
+  ASSERT_EQ(py.code, 0) << py.out;
+  std::istringstream lines(py.out);
+  double worst = 0;
+  for (const Step& s : steps) {
+    for (int k = 0; k < 6; ++k) {
+      double v;
+      ASSERT_TRUE(lines >> v) << py.out;
+      worst = std::max(worst, std::abs(v - s.action[k]));
+    }
+  }
+  EXPECT_LE(worst, 1e-5);
+}
+
+TEST_F(ExportTest, JsonIsThePolicyFileWithTheLayout) {
+  const fs::path out = dir_ / "policy.json";
+  const Result exp = Run(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
+                         " --format json --out " + out.string());
+  ASSERT_EQ(exp.code, 0) << exp.out;
+  const nlohmann::json j = nlohmann::json::parse(Slurp(out));
+  EXPECT_EQ(j["format"], "softarm-policy-json-1");
+  ASSERT_EQ(j["observation"].size(), 9u);
+  EXPECT_EQ(j["observation"][3]["name"], "prev_a1");
+  EXPECT_EQ(j["arm"]["arm.base_position_mm"], "3,-2.5,4");
+  proto::PolicyFile back;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(j["policy_file"].dump(), &back).ok());
+  EXPECT_EQ(back.SerializeAsString(), file_.SerializeAsString());
+  std::string error;
+  const auto loaded = wire::CheckPolicyFile(back, &error);
+  ASSERT_TRUE(loaded) << error;
+  EXPECT_EQ(loaded->env.arm, env_.arm);
+}
+
+TEST_F(ExportTest, BadInputIsRefusedAndNothingWritten) {
+  const std::string bin = SOFTARM_BIN;
+  const fs::path out = dir_ / "x.h";
+  EXPECT_EQ(Run(bin + " export --policy " + (dir_ / "p.pb").string() + " --format rust --out " +
+                out.string())
+                .code,
+            2);
+  EXPECT_EQ(Run(bin + " export --policy " + (dir_ / "p.pb").string() + " --format c").code, 2);
+  Spit(dir_ / "bad.pb", "not a policy");
+  EXPECT_EQ(Run(bin + " export --policy " + (dir_ / "bad.pb").string() + " --format c --out " +
+                out.string())
+                .code,
+            1);
+  EXPECT_FALSE(fs::exists(out));
+  // A policy file whose arm lists are the wrong size is damaged, not half-read.
+  proto::PolicyFile damaged = file_;
+  damaged.mutable_environment()->mutable_arm()->add_base_position_mm(1.0);
+  std::string error;
+  EXPECT_FALSE(wire::CheckPolicyFile(damaged, &error));
+  EXPECT_NE(error.find("base_position_mm"), std::string::npos) << error;
+}
+
+TEST(ExportDescriptionTest, OneDescriptionForEveryFormat) {
+  env::EnvSettings env;
+  env.observation.error_scale = 0.1;
+  env.max_increment_mm = 0.5;
+  const ObservationDescription d = DescribeObservation(wire::ToProto(env));
+  ASSERT_EQ(d.observation.size(), 9u);
+  ASSERT_EQ(d.action.size(), 6u);
+  EXPECT_EQ(d.observation[2].definition.find("(target_z - tip_z) * 0.1"), 0u);
+  EXPECT_NE(d.action_rule.find("action[i] * 0.5 mm"), std::string::npos);
+  EXPECT_NE(ObservationTable(d).find("| obs[8] | prev_a6 |"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace softarm::exporter
