@@ -38,7 +38,10 @@ void AddList(config::Keys<ArmParams>& keys, const char* name,
   };
   const auto get = [field](const ArmParams& a) {
     std::string out;
-    for (size_t i = 0; i < N; ++i) out += (i ? "," : "") + config::FormatDouble((a.*field)[i]);
+    for (size_t i = 0; i < N; ++i) {
+      if (i > 0) out.push_back(',');
+      out.append(config::FormatDouble((a.*field)[i]));
+    }
     return out;
   };
   keys.AddCustom(name, help, "N,N,..", set, get);
@@ -51,8 +54,8 @@ double ArmParams::MaxBendingAngle() const {
   for (int segment = 0; segment < 2; ++segment) {
     const auto first = length_offset_mm.begin() + 3 * segment;
     const double spread = *std::max_element(first, first + 3) - *std::min_element(first, first + 3);
-    worst = std::max(worst, 2.0 * (max_length_mm - min_length_mm + spread) /
-                                (3.0 * SegmentRadius(segment)));
+    worst = std::max(
+        worst, 2.0 * (max_length_mm - min_length_mm + spread) / (3.0 * SegmentRadius(segment)));
   }
   return worst;
 }
@@ -61,12 +64,10 @@ std::optional<std::string> ArmParams::Validate() const {
   const struct {
     const char* key;
     double value;
-  } fields[] = {{"chamber_radius_mm", chamber_radius_mm},
-                {"min_length_mm", min_length_mm},
-                {"max_length_mm", max_length_mm},
-                {"connector_mm", connector_mm},
-                {"initial_length_mm", initial_length_mm},
-                {"chamber_radius2_mm", chamber_radius2_mm}};
+  } fields[] = {
+      {"chamber_radius_mm", chamber_radius_mm}, {"min_length_mm", min_length_mm},
+      {"max_length_mm", max_length_mm},         {"connector_mm", connector_mm},
+      {"initial_length_mm", initial_length_mm}, {"chamber_radius2_mm", chamber_radius2_mm}};
   for (const auto& field : fields) {
     if (!std::isfinite(field.value)) return Describe(field.key, "must be finite", field.value);
   }
@@ -75,7 +76,8 @@ std::optional<std::string> ArmParams::Validate() const {
                     chamber_radius2_mm);
   }
   for (double v : length_offset_mm) {
-    if (!(std::abs(v) <= kMaxOffsetMm)) return Describe("length_offset_mm", "must be within +-20", v);
+    if (!(std::abs(v) <= kMaxOffsetMm))
+      return Describe("length_offset_mm", "must be within +-20", v);
   }
   for (double v : base_position_mm) {
     if (!(std::abs(v) <= kMaxBasePositionMm)) {
@@ -104,8 +106,9 @@ std::optional<std::string> ArmParams::Validate() const {
   if (MaxBendingAngle() > kMaxBendingAngleRad) {
     std::ostringstream out;
     const bool second = chamber_radius2_mm > 0 && chamber_radius2_mm < chamber_radius_mm;
-    out << (second ? "arm.chamber_radius2_mm" : "arm.chamber_radius_mm") << " too small for the length range: a segment could bend "
-        << MaxBendingAngle() << " rad, more than the model's " << kMaxBendingAngleRad
+    out << (second ? "arm.chamber_radius2_mm" : "arm.chamber_radius_mm")
+        << " too small for the length range: a segment could bend " << MaxBendingAngle()
+        << " rad, more than the model's " << kMaxBendingAngleRad
         << " rad (need chamber_radius_mm >= "
         << 2.0 * (max_length_mm - min_length_mm) / (3.0 * kMaxBendingAngleRad) << ")";
     return out.str();

@@ -1,8 +1,8 @@
 #include "libs/calib/calibration.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -188,8 +188,16 @@ std::string ParamName(int index) {
 
 const char* ParamUnit(int index) { return index >= 12 ? "deg" : "mm"; }
 
-std::vector<Measurement> ParseMeasurements(const std::string& text, const std::string& source,
-                                           const arm::ArmParams& bounds) {
+namespace {
+
+// Rows of `columns` (9: measurements, 6: poses only) fields; see ParseMeasurements().
+std::vector<Measurement> ParseRows(const std::string& text, const std::string& source,
+                                   const arm::ArmParams& bounds, size_t columns) {
+  std::string expected_header;
+  for (size_t c = 0; c < columns; ++c) {
+    if (c > 0) expected_header.push_back(',');
+    expected_header.append(kColumns[c]);
+  }
   std::vector<Measurement> out;
   std::map<std::array<double, 6>, int> seen;
   bool header = false;
@@ -206,26 +214,30 @@ std::vector<Measurement> ParseMeasurements(const std::string& text, const std::s
     const std::vector<std::string> fields = SplitFields(line);
     if (!header) {
       std::string joined;
-      for (size_t i = 0; i < fields.size(); ++i) joined += (i ? "," : "") + fields[i];
-      if (joined != kMeasurementHeader) {
-        throw InputError(where + "header must be '" + kMeasurementHeader + "', got '" + line + "'");
+      for (size_t i = 0; i < fields.size(); ++i) {
+        if (i > 0) joined.push_back(',');
+        joined.append(fields[i]);
+      }
+      if (joined != expected_header) {
+        throw InputError(where + "header must be '" + expected_header + "', got '" + line + "'");
       }
       header = true;
       continue;
     }
-    if (fields.size() != 9) {
-      const size_t column = std::min<size_t>(fields.size(), 9);
-      throw InputError(where + "expected 9 fields, got " + std::to_string(fields.size()) +
-                       (fields.size() < 9 ? " (column " + std::string(kColumns[column]) + " missing)"
-                                          : ""));
+    if (fields.size() != columns) {
+      throw InputError(where + "expected " + std::to_string(columns) + " fields, got " +
+                       std::to_string(fields.size()) +
+                       (fields.size() < columns
+                            ? " (column " + std::string(kColumns[fields.size()]) + " missing)"
+                            : ""));
     }
     if (out.size() >= kMaxMeasurements) {
       throw InputError(where + "more than " + std::to_string(kMaxMeasurements) + " measurements");
     }
     Measurement m;
     m.line = line_no;
-    double v[9];
-    for (int c = 0; c < 9; ++c) {
+    double v[9] = {};
+    for (size_t c = 0; c < columns; ++c) {
       try {
         v[c] = config::ParseFinite(fields[c], 1e9);
       } catch (const std::invalid_argument& e) {
@@ -251,7 +263,71 @@ std::vector<Measurement> ParseMeasurements(const std::string& text, const std::s
     }
     out.push_back(m);
   }
-  if (!header) throw InputError(source + ": empty (expected the header " + kMeasurementHeader + ")");
+  if (!header) throw InputError(source + ": empty (expected the header " + expected_header + ")");
+  return out;
+}
+
+}  // namespace
+
+std::vector<Measurement> ParseMeasurements(const std::string& text, const std::string& source,
+                                           const arm::ArmParams& bounds) {
+  return ParseRows(text, source, bounds, 9);
+}
+
+std::vector<arm::Lengths> ParsePoses(const std::string& text, const std::string& source,
+                                     const arm::ArmParams& bounds) {
+  std::vector<arm::Lengths> out;
+  for (const Measurement& m : ParseRows(text, source, bounds, 6)) out.push_back(m.lengths);
+  return out;
+}
+
+std::vector<Measurement> Simulate(const arm::ArmParams& plant,
+                                  const std::vector<arm::Lengths>& poses, double noise_rms_mm,
+                                  std::uint64_t seed) {
+  const arm::PccModel model(plant);
+  std::uint64_t state = seed;
+  const auto uniform = [&state] {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    return (static_cast<double>(z >> 11) + 0.5) * 0x1.0p-53;
+  };
+  // Box-Muller; sigma per coordinate so that the 3-D RMS is noise_rms_mm.
+  const double sigma = noise_rms_mm / std::sqrt(3.0);
+  const auto gauss = [&] {
+    return sigma * std::sqrt(-2.0 * std::log(uniform())) * std::cos(2.0 * M_PI * uniform());
+  };
+  std::vector<Measurement> out;
+  int line = 2;
+  for (const arm::Lengths& l : poses) {
+    Measurement m;
+    m.lengths = l;
+    m.position = model.Tip(l);
+    for (int k = 0; k < 3; ++k) m.position[k] += gauss();
+    m.line = line++;
+    out.push_back(m);
+  }
+  return out;
+}
+
+std::vector<arm::Lengths> RandomPoses(const arm::ArmParams& bounds, int n, std::uint64_t seed) {
+  std::uint64_t state = seed ^ 0x5DEECE66DULL;
+  const auto uniform = [&state] {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    return static_cast<double>(z >> 11) * 0x1.0p-53;
+  };
+  std::vector<arm::Lengths> out(n);
+  for (auto& l : out) {
+    for (int i = 0; i < 6; ++i) {
+      const double v =
+          bounds.min_length_mm + (bounds.max_length_mm - bounds.min_length_mm) * uniform();
+      l[i] = std::clamp(std::round(v * 100) / 100, bounds.min_length_mm, bounds.max_length_mm);
+    }
+  }
   return out;
 }
 
@@ -341,8 +417,7 @@ FitResult Fit(const std::vector<Measurement>& m, const arm::ArmParams& start,
     State aligned = s;
     aligned.r = t.topLeftCorner<3, 3>();
     aligned.t = t.topRightCorner<3, 1>();
-    if (Usable(start, aligned) &&
-        Linearise(aligned, m, false).cost < Linearise(s, m, false).cost) {
+    if (Usable(start, aligned) && Linearise(aligned, m, false).cost < Linearise(s, m, false).cost) {
       s = aligned;
     }
   }
@@ -405,7 +480,8 @@ FitResult Fit(const std::vector<Measurement>& m, const arm::ArmParams& start,
   // Identifiability on the column-scaled Jacobian (unit-free), and the covariance: the
   // singular values of J S^-1 are the square roots of the eigenvalues of S^-1 J^T J S^-1.
   const ParamVec scale = ColumnScale(lin.a);
-  const Normal scaled = scale.cwiseInverse().asDiagonal() * lin.a * scale.cwiseInverse().asDiagonal();
+  const Normal scaled =
+      scale.cwiseInverse().asDiagonal() * lin.a * scale.cwiseInverse().asDiagonal();
   const Eigen::SelfAdjointEigenSolver<Normal> eig(scaled);
   // Descending, as singular values usually are.
   const ParamVec sv = eig.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
@@ -413,8 +489,8 @@ FitResult Fit(const std::vector<Measurement>& m, const arm::ArmParams& start,
   const double smax = sv[0];
   result.rank = 0;
   for (int k = 0; k < sv.size(); ++k) result.rank += sv[k] > smax * 1e-6;
-  result.condition = sv[sv.size() - 1] > 0 ? smax / sv[sv.size() - 1]
-                                           : std::numeric_limits<double>::infinity();
+  result.condition =
+      sv[sv.size() - 1] > 0 ? smax / sv[sv.size() - 1] : std::numeric_limits<double>::infinity();
   ParamVec variance = ParamVec::Zero();
   std::vector<bool> unidentified(kNumParams, false);
   for (int k = 0; k < sv.size(); ++k) {
@@ -426,7 +502,8 @@ FitResult Fit(const std::vector<Measurement>& m, const arm::ArmParams& start,
       v.col(k).cwiseAbs().maxCoeff(&dominant);
       std::string others;
       for (int i = 0; i < kNumParams; ++i) {
-        if (i != dominant && std::abs(v(i, k)) > 0.3) others += (others.empty() ? "" : ", ") + ParamName(i);
+        if (i != dominant && std::abs(v(i, k)) > 0.3)
+          others += (others.empty() ? "" : ", ") + ParamName(i);
         if (degenerate && std::abs(v(i, k)) > 1e-3) unidentified[i] = true;
       }
       result.warnings.push_back(
@@ -438,16 +515,17 @@ FitResult Fit(const std::vector<Measurement>& m, const arm::ArmParams& start,
     }
   }
   for (int i = 0; i < kNumParams; ++i) {
-    result.standard_error[i] = unidentified[i] ? std::numeric_limits<double>::infinity()
-                                               : result.sigma_mm * std::sqrt(variance[i]) / scale[i];
+    result.standard_error[i] = unidentified[i]
+                                   ? std::numeric_limits<double>::infinity()
+                                   : result.sigma_mm * std::sqrt(variance[i]) / scale[i];
   }
   return result;
 }
 
-Plan PlanPoses(const arm::ArmParams& a, const PlanSettings& settings, double noise_mm) {
+Plan PlanPoses(const arm::ArmParams& a, const PlanSettings& settings, double noise_rms_mm) {
   if (settings.poses < kNumParams) {
-    throw InputError("--plan: need at least " + std::to_string(kNumParams) +
-                     " poses for the " + std::to_string(kNumParams) + " parameters, got " +
+    throw InputError("--plan: need at least " + std::to_string(kNumParams) + " poses for the " +
+                     std::to_string(kNumParams) + " parameters, got " +
                      std::to_string(settings.poses));
   }
   if (settings.candidates < settings.poses) {
@@ -509,7 +587,8 @@ Plan PlanPoses(const arm::ArmParams& a, const PlanSettings& settings, double noi
   plan.log_det = 2 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
   const Info cov = info.inverse();
   for (int i = 0; i < kNumParams; ++i) {
-    plan.expected_standard_error[i] = noise_mm * std::sqrt(cov(i, i)) / scale[i];
+    plan.expected_standard_error[i] =
+        noise_rms_mm / std::sqrt(3.0) * std::sqrt(cov(i, i)) / scale[i];
   }
   return plan;
 }

@@ -48,9 +48,9 @@ class InputError : public std::runtime_error {
 };
 
 struct Measurement {
-  arm::Lengths lengths;       // commanded, mm
-  Eigen::Vector3d position;   // measured tip, tracker frame, mm
-  int line = 0;               // 1-based line in the CSV (0 when synthetic)
+  arm::Lengths lengths;      // commanded, mm
+  Eigen::Vector3d position;  // measured tip, tracker frame, mm
+  int line = 0;              // 1-based line in the CSV (0 when synthetic)
 };
 
 inline constexpr const char* kMeasurementHeader = "l1,l2,l3,l4,l5,l6,x,y,z";
@@ -59,6 +59,17 @@ inline constexpr const char* kMeasurementHeader = "l1,l2,l3,l4,l5,l6,x,y,z";
 std::vector<Measurement> ParseMeasurements(const std::string& text, const std::string& source,
                                            const arm::ArmParams& bounds);
 std::string FormatMeasurements(const std::vector<Measurement>& measurements);
+// A poses CSV `l1,l2,l3,l4,l5,l6` (what --plan writes), with the same checks.
+std::vector<arm::Lengths> ParsePoses(const std::string& text, const std::string& source,
+                                     const arm::ArmParams& bounds);
+
+// Synthetic measurements of a known arm (`calibrate --simulate`, tests, docs): the tip of
+// `plant` at each pose plus Gaussian noise of 3-D RMS `noise_rms_mm`; deterministic.
+std::vector<Measurement> Simulate(const arm::ArmParams& plant,
+                                  const std::vector<arm::Lengths>& poses, double noise_rms_mm,
+                                  std::uint64_t seed);
+// n poses uniform in the length box (to 0.01 mm), deterministic for a seed.
+std::vector<arm::Lengths> RandomPoses(const arm::ArmParams& bounds, int n, std::uint64_t seed);
 
 // The arm's parameters as a vector (rotation as a rotation vector in degrees) and back.
 std::array<double, kNumParams> ParamVector(const arm::ArmParams& arm);
@@ -90,8 +101,8 @@ struct FitResult {
   Residuals residuals;
   double sigma_mm = 0;  // per-coordinate noise estimate
   int iterations = 0;
-  int rank = 0;             // of the column-scaled Jacobian at the solution
-  double condition = 0;     // its condition number
+  int rank = 0;          // of the column-scaled Jacobian at the solution
+  double condition = 0;  // its condition number
   // One line per poorly identified direction, naming its dominant parameter.
   std::vector<std::string> warnings;
 };
@@ -119,14 +130,14 @@ struct PlanSettings {
 struct Plan {
   std::vector<arm::Lengths> poses;
   // log det of the scaled information matrix, and the standard errors the plan would
-  // give at `noise_mm` per coordinate.
+  // give at a measurement noise of 3-D RMS `noise_rms_mm`.
   double log_det = 0;
   std::array<double, kNumParams> expected_standard_error{};
 };
 
 // Chooses poses greedily, each maximising det(J^T J) of the set so far (on `arm`).
 // Throws InputError when poses < kNumParams / 3 + 1 or candidates < poses.
-Plan PlanPoses(const arm::ArmParams& arm, const PlanSettings& settings, double noise_mm = 0.2);
+Plan PlanPoses(const arm::ArmParams& arm, const PlanSettings& settings, double noise_rms_mm = 0.2);
 std::string FormatPlan(const Plan& plan);
 
 // The arm as a config file of every arm.* key, loadable with --config, with a comment

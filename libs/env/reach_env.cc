@@ -183,8 +183,8 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
 
   StepKernel(n, lengths_.data(), prev_action_.data(), target_.data(), tip_.data(), distance_.data(),
              reward_.data(), terminated_.data(), truncated_.data(), steps_.data(),
-             KernelConstants{model_.constants(), settings_.reward, settings_.max_increment_mm, settings_.max_steps,
-                             settings_.terminate_on_success});
+             KernelConstants{model_.constants(), settings_.reward, settings_.max_increment_mm,
+                             settings_.max_steps, settings_.terminate_on_success});
 
   const double* target = target_.data();
   const double* tip = tip_.data();

@@ -90,7 +90,8 @@ std::string ArmText(const arm::ArmParams& a) {
   return "chamber radius " + Fixed(a.chamber_radius_mm) + " mm, lengths [" +
          Fixed(a.min_length_mm) + ", " + Fixed(a.max_length_mm) + "] mm, connector " +
          Fixed(a.connector_mm) + " mm, start length " + Fixed(a.initial_length_mm) + " mm" +
-         (a == CalibratedFieldsCleared(a) ? "" : " (calibrated: per-segment d, offsets, base pose)");
+         (a == CalibratedFieldsCleared(a) ? ""
+                                          : " (calibrated: per-segment d, offsets, base pose)");
 }
 
 std::string ProtocolText(const eval::EvalSettings& es, const env::EnvSettings& env) {

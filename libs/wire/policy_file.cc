@@ -36,7 +36,8 @@ env::EnvSettings FromProto(const proto::PolicyEnvironment& p, env::EnvSettings b
   base.arm.chamber_radius2_mm = p.arm().chamber_radius2_mm();
   // A list of the wrong size is refused by CheckPolicyFile(); here it leaves the default.
   const auto copy = [](const auto& from, auto& to) {
-    if (static_cast<size_t>(from.size()) == to.size()) std::copy(from.begin(), from.end(), to.begin());
+    if (static_cast<size_t>(from.size()) == to.size())
+      std::copy(from.begin(), from.end(), to.begin());
   };
   copy(p.arm().length_offset_mm(), base.arm.length_offset_mm);
   copy(p.arm().base_position_mm(), base.arm.base_position_mm);
@@ -88,8 +89,9 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
   if ((arm.length_offset_mm_size() != 0 && arm.length_offset_mm_size() != 6) ||
       (arm.base_position_mm_size() != 0 && arm.base_position_mm_size() != 3) ||
       (arm.base_rotation_deg_size() != 0 && arm.base_rotation_deg_size() != 3)) {
-    *error = "policy file arm: length_offset_mm needs 6 values, base_position_mm and "
-             "base_rotation_deg 3 each (or none)";
+    *error =
+        "policy file arm: length_offset_mm needs 6 values, base_position_mm and "
+        "base_rotation_deg 3 each (or none)";
     return std::nullopt;
   }
   out.env = FromProto(file.environment());

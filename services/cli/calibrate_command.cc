@@ -27,6 +27,9 @@ struct CalibrateOptions {
   int plan = 0;
   bool check = false;
   bool evaluate = false;
+  bool simulate = false;
+  std::string poses;
+  int random = 0;
   std::string plant;
   std::string policy;
   int candidates = 4000;
@@ -75,7 +78,8 @@ arm::ArmParams ReadArmFile(const std::string& path) {
 }
 
 std::string ResidualLine(const calib::Residuals& r) {
-  return "residual_rms_mm=" + Fmt("%.4f", r.rms_mm) + " residual_mean_mm=" + Fmt("%.4f", r.mean_mm) +
+  return "residual_rms_mm=" + Fmt("%.4f", r.rms_mm) +
+         " residual_mean_mm=" + Fmt("%.4f", r.mean_mm) +
          " residual_worst_mm=" + Fmt("%.4f", r.worst_mm) + " (line " +
          std::to_string(r.worst_line) + ")";
 }
@@ -102,9 +106,9 @@ int RunFit(const CalibrateOptions& o, const arm::ArmParams& start) {
     report += line;
   }
   report += ResidualLine(fit.residuals) + "\n";
-  report += "sigma_mm=" + Fmt("%.4f", fit.sigma_mm) + " (per coordinate) rank=" +
-            std::to_string(fit.rank) + "/" + std::to_string(calib::kNumParams) +
-            " condition=" + Fmt("%.1f", fit.condition) + "\n";
+  report += "sigma_mm=" + Fmt("%.4f", fit.sigma_mm) +
+            " (per coordinate) rank=" + std::to_string(fit.rank) + "/" +
+            std::to_string(calib::kNumParams) + " condition=" + Fmt("%.1f", fit.condition) + "\n";
   for (const std::string& w : fit.warnings) report += "warning: " + w + "\n";
   std::string comment = "Fitted by `softarm calibrate` from " + o.measurements + " (" +
                         std::to_string(m.size()) + " poses): " + ResidualLine(fit.residuals) +
@@ -130,7 +134,7 @@ int RunPlan(const CalibrateOptions& o, const arm::ArmParams& arm) {
   Write(o.out, calib::FormatPlan(plan));
   std::cout << "plan: " << plan.poses.size() << " poses (greedy D-optimal over " << o.candidates
             << " random candidates, seed " << o.seed << "), log_det=" << Fmt("%.2f", plan.log_det)
-            << "\nexpected standard errors at " << o.noise_mm << " mm noise per coordinate:\n";
+            << "\nexpected standard errors at " << o.noise_mm << " mm RMS measurement noise:\n";
   for (int p = 0; p < calib::kNumParams; ++p) {
     std::cout << "  " << calib::ParamName(p) << " " << Fmt("%.4f", plan.expected_standard_error[p])
               << " " << calib::ParamUnit(p) << "\n";
@@ -187,7 +191,33 @@ int RunEvaluate(const CalibrateOptions& o, const arm::ArmParams& config_arm) {
   }
   std::cout << "ik_baseline on the " << (policy ? "policy's" : "configured") << " model: "
             << Summary(eval::Evaluate(
-                   env, es, eval::IkBaselineController(arm::PccModel(env.arm), env.max_increment_mm)))
+                   env, es,
+                   eval::IkBaselineController(arm::PccModel(env.arm), env.max_increment_mm)))
+            << "\n";
+  return kExitOk;
+}
+
+int RunSimulate(const CalibrateOptions& o, const arm::ArmParams& config_arm) {
+  if (o.plant.empty()) throw calib::InputError("--simulate needs --plant ARM.conf (the true arm)");
+  if (o.out.empty()) throw calib::InputError("--simulate needs --out FILE.csv");
+  if (o.poses.empty() == (o.random == 0)) {
+    throw calib::InputError("--simulate needs one of --poses FILE.csv or --random N");
+  }
+  const arm::ArmParams plant = ReadArmFile(o.plant);
+  std::vector<arm::Lengths> poses;
+  if (!o.poses.empty()) {
+    std::string error;
+    const std::optional<std::string> text = util::ReadFile(o.poses, &error);
+    if (!text) throw calib::InputError("--poses: " + error);
+    poses = calib::ParsePoses(*text, o.poses, config_arm);
+  } else {
+    poses = calib::RandomPoses(config_arm, o.random, o.seed);
+  }
+  const auto m = calib::Simulate(plant, poses, o.noise_mm, o.seed);
+  Write(o.out, "# synthetic: the tips of " + o.plant + " plus " + Fmt("%g", o.noise_mm) +
+                   " mm RMS noise (seed " + std::to_string(o.seed) + ")\n" +
+                   calib::FormatMeasurements(m));
+  std::cout << "simulate: " << m.size() << " measurements of " << o.plant << "\nwrote " << o.out
             << "\n";
   return kExitOk;
 }
@@ -196,9 +226,12 @@ int Run(const CalibrateOptions& o) {
   const std::optional<services::RunConfig> config = o.config->LoadOrReport("softarm calibrate");
   if (!config) return kExitUsage;
   const arm::ArmParams& arm = config->trainer.env.arm;
-  const int modes = (o.plan > 0) + o.check + o.evaluate;
+  const int modes = (o.plan > 0) + o.check + o.evaluate + o.simulate;
   try {
-    if (modes > 1) throw calib::InputError("--plan, --check and --evaluate exclude each other");
+    if (modes > 1) {
+      throw calib::InputError("--plan, --check, --evaluate and --simulate exclude each other");
+    }
+    if (o.simulate) return RunSimulate(o, arm);
     if (o.plan > 0) return RunPlan(o, arm);
     if (o.check) return RunCheck(o, arm);
     if (o.evaluate) return RunEvaluate(o, arm);
@@ -225,7 +258,9 @@ constexpr const char* kDescription =
     "  softarm calibrate --measurements M.csv --out arm.conf      fit\n"
     "  softarm calibrate --plan 30 --out poses.csv                plan poses to measure\n"
     "  softarm calibrate --check --measurements M2.csv --config arm.conf\n"
-    "  softarm calibrate --evaluate --plant true.conf [--policy P.pb] [--config arm.conf]\n\n"
+    "  softarm calibrate --evaluate --plant true.conf [--policy P.pb] [--config arm.conf]\n"
+    "  softarm calibrate --simulate --plant true.conf --poses poses.csv --out M.csv\n"
+    "                                        synthetic measurements (or --random N poses)\n\n"
     "Measurements: CSV with header l1,l2,l3,l4,l5,l6,x,y,z (commanded chamber lengths and\n"
     "the tracker's tip position, mm; '#' comments). Bad rows exit 2 naming line and\n"
     "column; nothing is written on failure. See docs/calibration.md.";
@@ -234,12 +269,12 @@ constexpr const char* kDescription =
 
 void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<CalibrateOptions>();
-  CLI::App* app = AddSubcommand(root, "calibrate",
-                                "fit the arm model to measured poses; plan and check them",
-                                kDescription);
+  CLI::App* app = AddSubcommand(
+      root, "calibrate", "fit the arm model to measured poses; plan and check them", kDescription);
   app->add_option("--measurements", o->measurements, "measured poses CSV (fit, --check)")
       ->type_name("FILE.csv");
-  app->add_option("--out", o->out, "fit: arm.conf to write; --plan: poses CSV; --check: residuals CSV")
+  app->add_option("--out", o->out,
+                  "fit: arm.conf to write; --plan: poses CSV; --check: residuals CSV")
       ->type_name("FILE");
   app->add_option("--plan", o->plan, "plan N poses instead of fitting")
       ->type_name("N")
@@ -247,7 +282,14 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   app->add_flag("--check", o->check, "residuals of the --config arm on --measurements");
   app->add_flag("--evaluate", o->evaluate,
                 "policy and IK baseline open loop on --plant (held-out targets)");
-  app->add_option("--plant", o->plant, "--evaluate: the arm actions act on (arm.* file)")
+  app->add_flag("--simulate", o->simulate,
+                "write synthetic measurements of --plant at --poses or --random N poses");
+  app->add_option("--poses", o->poses, "--simulate: poses CSV (l1..l6, as --plan writes)")
+      ->type_name("FILE.csv");
+  app->add_option("--random", o->random, "--simulate: N random poses in the bounds")
+      ->type_name("N")
+      ->check(CLI::Range(1, 100000));
+  app->add_option("--plant", o->plant, "--evaluate, --simulate: the true arm (arm.* file)")
       ->type_name("ARM.conf");
   app->add_option("--policy", o->policy, "--evaluate: policy file to run")->type_name("FILE");
   app->add_option("--heldout", o->heldout, "--evaluate: number of held-out targets")
@@ -256,8 +298,8 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   app->add_option("--candidates", o->candidates, "--plan: random candidate poses")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
-  app->add_option("--seed", o->seed, "--plan: seed of the candidates")->capture_default_str();
-  app->add_option("--noise", o->noise_mm, "--plan: noise per coordinate for expected errors, mm")
+  app->add_option("--seed", o->seed, "--plan, --simulate: seed")->capture_default_str();
+  app->add_option("--noise", o->noise_mm, "--plan, --simulate: measurement noise, 3-D RMS, mm")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app->add_option("--max-iterations", o->max_iterations, "fit: Levenberg-Marquardt iterations")

@@ -62,8 +62,8 @@ constexpr const char* kDescription =
 
 void AddExportCommand(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<ExportOptions>();
-  CLI::App* app = AddSubcommand(root, "export", "a policy as a C header, an ONNX model or JSON",
-                                kDescription);
+  CLI::App* app =
+      AddSubcommand(root, "export", "a policy as a C header, an ONNX model or JSON", kDescription);
   app->add_option("--policy", o->policy, "policy file to export")->required()->type_name("FILE");
   app->add_option("--format", o->format, "c, onnx or json")
       ->required()

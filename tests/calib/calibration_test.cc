@@ -70,9 +70,9 @@ TEST(CalibrationTest, ParamJacobianMatchesFiniteDifferences) {
     const double h = 1e-5;
     plus[p] += h;
     minus[p] -= h;
-    const Eigen::Vector3d fd = (arm::PccModel(WithParams(a, plus)).Tip(l) -
-                                arm::PccModel(WithParams(a, minus)).Tip(l)) /
-                               (2 * h);
+    const Eigen::Vector3d fd =
+        (arm::PccModel(WithParams(a, plus)).Tip(l) - arm::PccModel(WithParams(a, minus)).Tip(l)) /
+        (2 * h);
     EXPECT_LT((fd - j.col(p)).norm(), 1e-6) << ParamName(p);
   }
   // Rotation columns: a small rotation (degrees) about each tracker axis.
@@ -138,8 +138,8 @@ TEST(CalibrationTest, ThirtyPlannedPosesRecoverTheTrueArm) {
   for (int p = 0; p < kNumParams; ++p) {
     EXPECT_TRUE(std::isfinite(fit.standard_error[p])) << ParamName(p);
     EXPECT_LT(std::abs(fit.value[p] - truth[p]), 4 * fit.standard_error[p] + 1e-9)
-        << ParamName(p) << " fitted " << fit.value[p] << " +- " << fit.standard_error[p]
-        << " true " << truth[p];
+        << ParamName(p) << " fitted " << fit.value[p] << " +- " << fit.standard_error[p] << " true "
+        << truth[p];
   }
   // Held-out poses anywhere in the length box, measured with the same noise: the issue's
   // goal is residual RMS <= 0.3 mm.
@@ -278,8 +278,8 @@ TEST(CalibrationTest, IkBaselineOnTheCalibratedModelHoldsTheTrueArm) {
   const eval::EvalReport good = eval::Evaluate(
       calibrated, es,
       eval::IkBaselineController(arm::PccModel(calibrated.arm), calibrated.max_increment_mm));
-  const eval::EvalReport bad = eval::Evaluate(
-      env::EnvSettings(), es, eval::IkBaselineController(arm::PccModel(), 1.0));
+  const eval::EvalReport bad =
+      eval::Evaluate(env::EnvSettings(), es, eval::IkBaselineController(arm::PccModel(), 1.0));
   EXPECT_LE(good.steady_state_mean_mm, 1.0);
   EXPECT_GT(bad.steady_state_mean_mm, 3.0);
 }

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "libs/arm/pcc_model.h"
 #include "libs/env/env_settings.h"
 #include "libs/export/policy_export.h"
 #include "libs/nn/mlp.h"
@@ -33,7 +34,7 @@ struct Result {
   std::string out;
 };
 
-Result Run(const std::string& cmd_line) {
+Result Sh(const std::string& cmd_line) {
   const std::string cmd = cmd_line + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   std::string out;
@@ -68,8 +69,9 @@ struct Step {
 class ExportTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("softarm_export_test_" + std::to_string(getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("softarm_export_test_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
     // A small untrained actor of the real shape family (ReLU hidden, tanh out, scaling),
     // with weights large enough that its actions vary, on a calibrated arm.
@@ -102,8 +104,9 @@ class ExportTest : public ::testing::Test {
   // Plays the policy to a target and rebuilds, from the schedule, the observation the
   // policy saw at each step and its action.
   std::vector<Step> PlaySchedule() {
-    const Result play = Run(std::string(SOFTARM_BIN) + " play --policy " + (dir_ / "p.pb").string() +
-                            " --target 60 -40 320 --steps 80 --out " + (dir_ / "s.csv").string());
+    const Result play =
+        Sh(std::string(SOFTARM_BIN) + " play --policy " + (dir_ / "p.pb").string() +
+            " --target 60 -40 320 --steps 80 --out " + (dir_ / "s.csv").string());
     EXPECT_EQ(play.code, 0) << play.out;
     std::istringstream csv(Slurp(dir_ / "s.csv"));
     std::string line;
@@ -128,7 +131,8 @@ class ExportTest : public ::testing::Test {
       s.tip = tip;
       s.prev_action = prev;
       for (int k = 0; k < 3; ++k) {
-        s.obs[k] = static_cast<float>((double(s.target[k]) - double(tip[k])) * env_.observation.error_scale);
+        s.obs[k] = static_cast<float>((double(s.target[k]) - double(tip[k])) *
+                                      env_.observation.error_scale);
       }
       for (int k = 0; k < 6; ++k) s.obs[3 + k] = prev[k];
       const nn::ConstMatrixView out = actor_.Forward(nn::ConstMatrixView(s.obs.data(), 9, 1), &ws);
@@ -156,10 +160,10 @@ class ExportTest : public ::testing::Test {
 };
 
 TEST_F(ExportTest, CHeaderCompilesAndActsAsTheCppActor) {
-  if (Run("command -v cc").code != 0) GTEST_SKIP() << "no system C compiler (cc) on PATH";
+  if (Sh("command -v cc").code != 0) GTEST_SKIP() << "no system C compiler (cc) on PATH";
   const std::vector<Step> steps = PlaySchedule();
   const fs::path header = dir_ / "softarm_policy.h";
-  const Result exp = Run(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
+  const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
                          " --format c --out " + header.string());
   ASSERT_EQ(exp.code, 0) << exp.out;
   const std::string text = Slurp(header);
@@ -183,7 +187,7 @@ int main(void) {
   }
 }
 )");
-  const Result cc = Run("cc -std=c99 -Wall -Wextra -pedantic -Werror -O2 -o " +
+  const Result cc = Sh("cc -std=c99 -Wall -Wextra -pedantic -Werror -O2 -o " +
                         (dir_ / "policy").string() + " " + (dir_ / "main.c").string() + " -lm");
   ASSERT_EQ(cc.code, 0) << cc.out;
   std::string input;
@@ -195,7 +199,7 @@ int main(void) {
     input += "\n";
   }
   Spit(dir_ / "in.txt", input);
-  const Result c = Run((dir_ / "policy").string() + " < " + (dir_ / "in.txt").string());
+  const Result c = Sh((dir_ / "policy").string() + " < " + (dir_ / "in.txt").string());
   ASSERT_EQ(c.code, 0) << c.out;
   std::istringstream lines(c.out);
   std::string line;
@@ -206,7 +210,9 @@ int main(void) {
     for (int k = 0; k < 9; ++k) {
       double v;
       f >> v;
-      EXPECT_NEAR(v, steps[row].obs[k], 1e-6) << "row " << row << " obs " << k;
+      // Float arithmetic in C against double in C++: equal to float precision.
+      EXPECT_NEAR(v, steps[row].obs[k], 1e-6 * std::max(1.0, std::abs(v)))
+          << "row " << row << " obs " << k;
     }
     for (int k = 0; k < 6; ++k) {
       double v;
@@ -256,19 +262,48 @@ for n in g.node:
     else:
         raise SystemExit("unexpected op " + n.op_type)
     v[n.output[0]] = y.astype(np.float32)
+# The vendored schema's field numbers are the official ones (this onnx's onnx.proto).
+import os, re
+def numbers(path):
+    out, stack = {}, []
+    text = re.sub(r"//.*", "", open(path).read())
+    pattern = r"(message|enum)\s+(\w+)\s*\{|\}|(?:optional|repeated)?\s*[\w.]+\s+(\w+)\s*=\s*(\d+)|(\w+)\s*=\s*(\d+)\s*;"
+    for t in re.finditer(pattern, text):
+        if t.group(1):
+            stack.append(t.group(2))
+        elif t.group(0) == "}":
+            stack = stack[:-1]
+        elif t.group(3):
+            out[".".join(stack + [t.group(3)])] = int(t.group(4))
+        elif t.group(5):
+            out[".".join(stack + [t.group(5)])] = int(t.group(6))
+    return out
+official = os.path.join(os.path.dirname(onnx.__file__), "onnx.proto")
+if os.path.exists(official):
+    mine = numbers(sys.argv[3])
+    wrong = [(k, n, numbers(official).get(k)) for k, n in mine.items() if numbers(official).get(k) != n]
+    assert len(mine) > 50 and not wrong, wrong
 meta = {p.key: p.value for p in m.metadata_props}
 assert meta["softarm.observation.error_scale"] == "0.05", meta
 np.savetxt(sys.stdout, v["action"], fmt="%.9g")
 )";
 
 TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
-  if (Run("python3 -c 'import onnx, numpy'").code != 0) {
-    GTEST_SKIP() << "python3 with onnx and numpy not installed (Debian: python3-onnx "
-                    "python3-numpy, see deploy/setup)";
+  // Debian's python3 first: a python3 earlier on PATH (pyenv, a venv) may lack the modules.
+  std::string python;
+  for (const char* candidate : {"/usr/bin/python3", "python3"}) {
+    if (Sh(std::string(candidate) + " -c 'import onnx, numpy'").code == 0) {
+      python = candidate;
+      break;
+    }
+  }
+  if (python.empty()) {
+    GTEST_SKIP() << "no python3 with onnx and numpy (Debian: python3-onnx python3-numpy, "
+                    "installed by deploy/setup)";
   }
   const std::vector<Step> steps = PlaySchedule();
   const fs::path model = dir_ / "policy.onnx";
-  const Result exp = Run(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
+  const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
                          " --format onnx --out " + model.string());
   ASSERT_EQ(exp.code, 0) << exp.out;
   std::string obs;
@@ -279,8 +314,8 @@ TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
   }
   Spit(dir_ / "obs.txt", obs);
   Spit(dir_ / "check.py", kOnnxCheck);
-  const Result py = Run("python3 " + (dir_ / "check.py").string() + " " + model.string() + " " +
-                        (dir_ / "obs.txt").string());
+  const Result py = Sh(python + " " + (dir_ / "check.py").string() + " " + model.string() + " " +
+                        (dir_ / "obs.txt").string() + " " + SOFTARM_ONNX_PROTO);
   ASSERT_EQ(py.code, 0) << py.out;
   std::istringstream lines(py.out);
   double worst = 0;
@@ -296,7 +331,7 @@ TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
 
 TEST_F(ExportTest, JsonIsThePolicyFileWithTheLayout) {
   const fs::path out = dir_ / "policy.json";
-  const Result exp = Run(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
+  const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
                          " --format json --out " + out.string());
   ASSERT_EQ(exp.code, 0) << exp.out;
   const nlohmann::json j = nlohmann::json::parse(Slurp(out));
@@ -316,13 +351,13 @@ TEST_F(ExportTest, JsonIsThePolicyFileWithTheLayout) {
 TEST_F(ExportTest, BadInputIsRefusedAndNothingWritten) {
   const std::string bin = SOFTARM_BIN;
   const fs::path out = dir_ / "x.h";
-  EXPECT_EQ(Run(bin + " export --policy " + (dir_ / "p.pb").string() + " --format rust --out " +
+  EXPECT_EQ(Sh(bin + " export --policy " + (dir_ / "p.pb").string() + " --format rust --out " +
                 out.string())
                 .code,
             2);
-  EXPECT_EQ(Run(bin + " export --policy " + (dir_ / "p.pb").string() + " --format c").code, 2);
+  EXPECT_EQ(Sh(bin + " export --policy " + (dir_ / "p.pb").string() + " --format c").code, 2);
   Spit(dir_ / "bad.pb", "not a policy");
-  EXPECT_EQ(Run(bin + " export --policy " + (dir_ / "bad.pb").string() + " --format c --out " +
+  EXPECT_EQ(Sh(bin + " export --policy " + (dir_ / "bad.pb").string() + " --format c --out " +
                 out.string())
                 .code,
             1);
