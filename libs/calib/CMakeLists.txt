@@ -1,4 +1,4 @@
-# Floor 1: fitting the arm model to a physical arm's measurements (softarm calibrate).
+# Floor 2: fitting the arm model to a physical arm's measurements (softarm calibrate).
 softarm_library(NAME calib
   SOURCES calibration.cc
   DEPS softarm::arm softarm::config)
