@@ -159,7 +159,7 @@ int RunCheck(const CalibrateOptions& o, const arm::ArmParams& arm) {
 }
 
 std::string Summary(const eval::EvalReport& r) {
-  return "heldout_success=" + Fmt("%.3f", r.position_success_rate) +
+  return "position_success=" + Fmt("%.3f", r.position_success_rate) +
          " steady_state_mean_mm=" + Fmt("%.3f", r.steady_state_mean_mm) +
          " steady_state_max_mm=" + Fmt("%.3f", r.steady_state_max_mm);
 }
@@ -182,9 +182,9 @@ int RunEvaluate(const CalibrateOptions& o, const arm::ArmParams& config_arm) {
   es.keep_traces = false;
   es.plant_arm = plant;
   es.plant_feedback = false;
-  std::cout << "evaluate: open loop on the plant " << o.plant << ", " << o.heldout
-            << " held-out targets drawn on the " << (policy ? "policy's" : "configured")
-            << " arm\n";
+  std::cout << "evaluate: open loop on the plant " << o.plant << ", the paper's 2 targets and "
+            << o.heldout << " held-out targets, drawn on the "
+            << (policy ? "policy's" : "configured") << " arm\n";
   if (policy) {
     std::cout << "policy " << o.policy << ": "
               << Summary(eval::Evaluate(env, es, agent::PolicyController(policy->actor))) << "\n";
@@ -292,7 +292,7 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   app->add_option("--plant", o->plant, "--evaluate, --simulate: the true arm (arm.* file)")
       ->type_name("ARM.conf");
   app->add_option("--policy", o->policy, "--evaluate: policy file to run")->type_name("FILE");
-  app->add_option("--heldout", o->heldout, "--evaluate: number of held-out targets")
+  app->add_option("--heldout", o->heldout, "--evaluate: held-out targets (besides the paper's 2)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   app->add_option("--candidates", o->candidates, "--plan: random candidate poses")

@@ -154,6 +154,20 @@ TEST(CalibrationTest, ThirtyPlannedPosesRecoverTheTrueArm) {
   EXPECT_GT(CheckModel(arm::PccModel(), held_out).rms_mm, 5.0);
 }
 
+TEST(CalibrationTest, ConvergesFromATrackerFrameFarFromTheArm) {
+  // Half a metre away and rotated 81 degrees: the rigid alignment starts LM close.
+  arm::ArmParams far = TrueArm();
+  far.base_position_mm = {500, -300, 100};
+  far.base_rotation_deg = {30, 60, -45};
+  const Calibrated c = CalibrateTrueArm();
+  const FitResult fit = Fit(Measure(far, c.plan.poses, 3), arm::ArmParams());
+  const auto truth = ParamVector(far);
+  for (int p = 9; p < kNumParams; ++p) {
+    EXPECT_LT(std::abs(fit.value[p] - truth[p]), 4 * fit.standard_error[p]) << ParamName(p);
+  }
+  EXPECT_LT(fit.residuals.rms_mm, 0.25);
+}
+
 TEST(CalibrationTest, PlanIsDeterministicDistinctAndBetterThanRandom) {
   PlanSettings ps;
   ps.poses = 30;
