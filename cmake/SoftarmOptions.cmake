@@ -24,6 +24,8 @@ function(softarm_target_settings target)
     # Keep GCC's default vector width for the CPU: on this EPYC (znver1) forcing
     # 256-bit vectors made the env step 25% slower.
     target_compile_options(${target} PRIVATE -march=native)
+  elseif(SOFTARM_ARCH)
+    target_compile_options(${target} PRIVATE -march=${SOFTARM_ARCH})
   endif()
 endfunction()
 

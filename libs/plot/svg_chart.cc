@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 
 #include "libs/plot/text_metrics.h"
@@ -449,8 +450,61 @@ std::string RenderSvg(const Figure& figure) {
   return out;
 }
 
+namespace {
+
+void AppendCsvField(std::string_view text, std::string& out) {
+  if (text.find_first_of(",\"\r\n") == std::string_view::npos) {
+    out += text;
+    return;
+  }
+  out += '"';
+  for (char c : text) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  out += '"';
+}
+
+void AppendCsvNumber(double value, std::string& out) {
+  if (!std::isfinite(value)) return;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", value);
+  out += buf;
+}
+
+}  // namespace
+
+std::string RenderCsv(const Figure& figure) {
+  std::string out = "panel,series,x_label,y_label,x,y\n";
+  for (const Panel& panel : figure.panels) {
+    for (const Series& series : panel.series) {
+      const size_t n = std::min(series.x.size(), series.y.size());
+      for (size_t i = 0; i < n; ++i) {
+        AppendCsvField(panel.title, out);
+        out += ',';
+        AppendCsvField(series.name, out);
+        out += ',';
+        AppendCsvField(panel.x_label, out);
+        out += ',';
+        AppendCsvField(panel.y_label, out);
+        out += ',';
+        AppendCsvNumber(series.x[i], out);
+        out += ',';
+        AppendCsvNumber(series.y[i], out);
+        out += '\n';
+      }
+    }
+  }
+  return out;
+}
+
+std::string CsvPathFor(const std::string& svg_path) {
+  return std::filesystem::path(svg_path).replace_extension(".csv").string();
+}
+
 bool WriteSvg(const std::string& path, const Figure& figure, std::string* error) {
-  return util::WriteFileAtomically(path, RenderSvg(figure), error);
+  return util::WriteFileAtomically(path, RenderSvg(figure), error) &&
+         util::WriteFileAtomically(CsvPathFor(path), RenderCsv(figure), error);
 }
 
 }  // namespace softarm::plot

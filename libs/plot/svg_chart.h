@@ -15,7 +15,8 @@
 // +-inf) are skipped and break the line there; empty series draw nothing but keep their
 // legend entry; a constant series gets a range around its value; all text is XML-escaped.
 // The output never contains "nan" or "inf": every emitted number is finite. WriteSvg()
-// replaces the file atomically (util::WriteFileAtomically).
+// replaces the file atomically (util::WriteFileAtomically) and writes the figure's data
+// beside it as CSV (same name, .csv), so users can re-plot in their own tools.
 #ifndef SOFTARM_LIBS_PLOT_SVG_CHART_H_
 #define SOFTARM_LIBS_PLOT_SVG_CHART_H_
 
@@ -88,7 +89,19 @@ std::string EscapeXml(std::string_view text);
 
 std::string RenderSvg(const Figure& figure);
 
-// Renders and writes atomically; false with `error` set when the file cannot be written.
+// The figure's data in long form, one row per point: header
+// `panel,series,x_label,y_label,x,y`, panels and series in drawing order, RFC 4180 quoting
+// (fields with a comma, quote or line break are quoted, quotes doubled). A non-finite
+// coordinate is an empty field (a gap in the line, read as missing by pandas and R); every
+// number is printed with 9 significant digits.
+std::string RenderCsv(const Figure& figure);
+
+// The CSV path written next to an SVG: `path` with its extension replaced by .csv
+// (appended when it has none).
+std::string CsvPathFor(const std::string& svg_path);
+
+// Writes the SVG and its CSV (CsvPathFor), each atomically; false with `error` set when
+// either cannot be written (the SVG is written first).
 bool WriteSvg(const std::string& path, const Figure& figure, std::string* error);
 
 }  // namespace softarm::plot

@@ -1,7 +1,6 @@
 # Floor 4 (no DDS, no networks): the studies behind `softarm report`, `softarm plot-eval`
 # and `softarm train`'s end-of-run figures, and the metrics log's one writer and reader.
 # Controllers come in as eval::Controller callbacks; the CLI reads files and flags.
-find_package(nlohmann_json 3.2 REQUIRED)
 softarm_library(NAME report
   SOURCES metrics_log.cc training_history.cc tables.cc paper_figures.cc robustness.cc
           speed_sweep.cc comparison.cc policy_evaluation.cc

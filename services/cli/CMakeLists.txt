@@ -2,6 +2,10 @@
 # training logic of its own: every command is a thin layer over the libraries.
 # The progress line's formatting, apart so that tests/cli can test it directly.
 softarm_library(NAME cli_progress SOURCES progress_line.cc)
+# Following a run from outside (train's monitor, watch) and its Prometheus endpoint.
+softarm_library(NAME cli_monitor SOURCES run_monitor.cc prometheus_exporter.cc
+                DEPS softarm::report softarm::eval softarm::transport softarm::wire_codecs
+                     prometheus-cpp::pull)
 add_executable(softarm
   main.cc
   cli_app.cc
@@ -14,7 +18,6 @@ add_executable(softarm
   train_command.cc
   watch_command.cc
   pull_command.cc
-  run_monitor.cc
   supervisor.cc
   play_command.cc
   plot_eval_command.cc
@@ -26,5 +29,5 @@ target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util so
                       # `softarm bench transport` only; the services never link it.
                       softarm::transport_testing)
 # `softarm bench update` (measurement code outside the production libraries).
-target_link_libraries(softarm PRIVATE softarm::rl_bench)
+target_link_libraries(softarm PRIVATE softarm::rl_bench softarm::cli_monitor)
 softarm_target_settings(softarm)

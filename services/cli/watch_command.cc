@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "services/cli/commands.h"
+#include "services/cli/prometheus_exporter.h"
 #include "services/cli/run_monitor.h"
 #include "services/common/metric_names.h"
 #include "services/common/run_config.h"
@@ -78,8 +79,30 @@ struct WatchOptions {
   double seconds = 3;
   bool once = false;
   bool json = false;
+  std::string prometheus;
   std::unique_ptr<services::ConfigOptions> config;
 };
+
+// --prometheus: serves /metrics until SIGINT/SIGTERM, printing nothing else.
+int ServePrometheus(const WatchOptions& options, const services::RunConfig& config,
+                    const RunMonitor& monitor) {
+  std::unique_ptr<PrometheusEndpoint> endpoint;
+  try {
+    endpoint = std::make_unique<PrometheusEndpoint>(options.prometheus, monitor, config.run_id);
+  } catch (const std::exception& e) {
+    std::cerr << "softarm watch: cannot serve Prometheus metrics on " << options.prometheus
+              << ": " << e.what() << "\n";
+    return kExitFailure;
+  }
+  const std::vector<int> ports = endpoint->Ports();
+  std::cerr << "softarm watch: serving run " << config.run_id << " at http://"
+            << options.prometheus.substr(0, options.prometheus.rfind(':')) << ":"
+            << (ports.empty() ? 0 : ports.front()) << "/metrics (Ctrl-C to stop)" << std::endl;
+  while (!services::StopRequested()) {
+    services::WaitForStop(std::chrono::milliseconds(1000));
+  }
+  return kExitOk;
+}
 
 int RunWatch(const WatchOptions& options) {
   const std::optional<services::RunConfig> loaded = options.config->LoadOrReport("softarm watch");
@@ -91,6 +114,7 @@ int RunWatch(const WatchOptions& options) {
   services::InstallStopSignals();
   auto participant = transport::CreateParticipant(config.Transport());
   RunMonitor monitor(*participant, "");
+  if (!options.prometheus.empty()) return ServePrometheus(options, config, monitor);
   if (once) {
     services::WaitForStop(std::chrono::milliseconds(static_cast<int>(seconds * 1000)));
     const RunView v = monitor.View();
@@ -146,12 +170,33 @@ void AddWatchCommand(CLI::App& root, CommandTable& table) {
       "Subscribes to a run's metrics and evaluation reports and shows a table per process,\n"
       "refreshed every second (Ctrl-C to quit). --once: collect for SECONDS and print one\n"
       "snapshot; --json: print JSON (one object per message live, or one snapshot with\n"
-      "--once). Use the same transport settings as the run (softarm train uses loopback).");
+      "--once). --prometheus HOST:PORT: serve the run's metrics for Prometheus at\n"
+      "http://HOST:PORT/metrics (labels run, role, process) until SIGINT/SIGTERM. Use the\n"
+      "same transport settings as the run (softarm train uses loopback).");
   app->add_option("seconds", options->seconds, "with --once: how long to collect")
       ->capture_default_str()
       ->check(CLI::Range(1e-3, 1e6));
   app->add_flag("--once", options->once, "print one snapshot and exit");
   app->add_flag("--json", options->json, "print JSON for scripts");
+  app->add_option("--prometheus", options->prometheus,
+                  "serve the run's metrics at http://HOST:PORT/metrics in the Prometheus text "
+                  "format instead of printing (e.g. 127.0.0.1:9464; port 0 picks a free one)")
+      ->type_name("HOST:PORT")
+      ->check([](const std::string& v) -> std::string {
+        const size_t colon = v.rfind(':');
+        if (colon == std::string::npos || colon == 0 || colon + 1 == v.size()) {
+          return "must be HOST:PORT, e.g. 127.0.0.1:9464";
+        }
+        for (size_t i = colon + 1; i < v.size(); ++i) {
+          if (v[i] < '0' || v[i] > '9') return "port must be a number 0..65535";
+        }
+        if (v.size() - colon - 1 > 5 || std::stoi(v.substr(colon + 1)) > 65535) {
+          return "port must be a number 0..65535";
+        }
+        return "";
+      })
+      ->excludes("--once")
+      ->excludes("--json");
   options->config = std::make_unique<services::ConfigOptions>(*app);
   table.Bind(app, [options] { return RunWatch(*options); });
 }

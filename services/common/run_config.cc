@@ -35,6 +35,13 @@ config::Keys<RunConfig> BuildKeys() {
            "log level: trace, debug, info, warn, error, critical, off (default from "
            "SPDLOG_LEVEL)",
            CheckLogLevel)
+      .Add("log.format", &RunConfig::log_format,
+           "log records as text lines (text) or one JSON object per line (json: time, "
+           "level, process, pid, message)",
+           [](const std::string& f) -> std::optional<std::string> {
+             if (f == "text" || f == "json") return std::nullopt;
+             return "must be text or json; got '" + f + "'";
+           })
       .Add("metrics.period_s", &RunConfig::metrics_period_s, "seconds between metrics snapshots",
            config::InRange(0.01, 3600.0))
       .Include("transport.", &RunConfig::transport, transport::TransportSettingsKeys())

@@ -101,6 +101,8 @@ struct RunConfig {
   double metrics_period_s = 1.0;
   // spdlog level of every process: trace, debug, info, warn, error, critical or off.
   std::string log_level = "info";
+  // Log records as text lines (text) or JSON lines for journald/ELK (json).
+  std::string log_format = "text";
   transport::TransportSettings transport;
   // env, learner, rollout, rate limiter, eval suite; and for train-local (local.*) the
   // budget and evaluation period of the in-process trainer.

@@ -13,6 +13,7 @@
 
 #include "libs/wire/limits.h"
 #include "services/common/command_line.h"
+#include "services/common/json_log_formatter.h"
 
 namespace softarm::services {
 namespace {
@@ -128,7 +129,11 @@ void SetUpLogging(const RunConfig& config, const std::string& process) {
   auto logger = std::make_shared<spdlog::logger>(
       process, std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
   spdlog::set_default_logger(logger);
-  spdlog::set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
+  if (config.log_format == "json") {
+    spdlog::set_formatter(std::make_unique<JsonLogFormatter>());
+  } else {
+    spdlog::set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
+  }
   spdlog::set_level(spdlog::level::from_str(config.log_level));
   // Warnings and errors reach the log file at once, even if the process is killed.
   spdlog::flush_on(spdlog::level::warn);

@@ -10,3 +10,5 @@ softarm_test(NAME progress_line_test SOURCES progress_line_test.cc DEPS softarm:
 softarm_test(NAME train_pty_test SOURCES train_pty_test.cc DEPS util TIMEOUT 120 LABELS pty)
 target_compile_definitions(train_pty_test PRIVATE SOFTARM_BIN="$<TARGET_FILE:softarm>")
 add_dependencies(train_pty_test softarm softarm-learner softarm-worker softarm-evaluator)
+softarm_test(NAME prometheus_exporter_test SOURCES prometheus_exporter_test.cc
+             DEPS softarm::cli_monitor)

@@ -230,9 +230,40 @@ TEST(SvgChartTest, WriteSvgWritesTheFileAndReportsErrors) {
   std::stringstream contents;
   contents << in.rdbuf();
   EXPECT_EQ(contents.str(), RenderSvg(f));
+  std::ifstream csv_in(dir / "chart.csv");
+  std::stringstream csv;
+  csv << csv_in.rdbuf();
+  EXPECT_EQ(csv.str(), RenderCsv(f));
   EXPECT_FALSE(WriteSvg((dir / "missing" / "chart.svg").string(), f, &error));
   EXPECT_FALSE(error.empty());
   std::filesystem::remove_all(dir);
+}
+
+TEST(SvgChartTest, CsvHoldsEveryPointInLongFormWithQuotingAndGaps) {
+  Figure f;
+  Panel p;
+  p.title = "tip, \"x\"";
+  p.x_label = "step";
+  p.y_label = "mm";
+  Series s;
+  s.name = "policy";
+  s.x = {0, 1, 2};
+  s.y = {1.5, std::numeric_limits<double>::quiet_NaN(), 1e-12};
+  p.series.push_back(s);
+  p.series.push_back(Ramp("target", 2, 2.0));
+  f.panels.push_back(p);
+  EXPECT_EQ(RenderCsv(f),
+            "panel,series,x_label,y_label,x,y\n"
+            "\"tip, \"\"x\"\"\",policy,step,mm,0,1.5\n"
+            "\"tip, \"\"x\"\"\",policy,step,mm,1,\n"
+            "\"tip, \"\"x\"\"\",policy,step,mm,2,1e-12\n"
+            "\"tip, \"\"x\"\"\",target,step,mm,0,0\n"
+            "\"tip, \"\"x\"\"\",target,step,mm,1,2\n");
+}
+
+TEST(SvgChartTest, CsvPathReplacesTheExtension) {
+  EXPECT_EQ(CsvPathFor("/a/b/training.svg"), "/a/b/training.csv");
+  EXPECT_EQ(CsvPathFor("plot"), "plot.csv");
 }
 
 }  // namespace

@@ -3,5 +3,7 @@
 softarm_test(NAME services_test
              SOURCES learner_app_test.cc worker_app_test.cc evaluator_app_test.cc
                      training_run_test.cc latest_mailbox_test.cc stop_test.cc
+                     json_log_formatter_test.cc
              DEPS softarm::learner_app softarm::worker_app softarm::evaluator_app softarm::wire_testing
+                  nlohmann_json::nlohmann_json
              TIMEOUT 60 LABELS services)

@@ -1,0 +1,65 @@
+// `softarm watch --prometheus ADDR`: a run's metrics in the Prometheus text format at
+// http://ADDR/metrics, read from the run's metrics and evaluation-report topics.
+//
+// Every counter and gauge a process reports becomes softarm_<name> (counters with the
+// conventional _total suffix), labelled run, role and process (the sender's source
+// name); per process softarm_up (1 while its metrics are fresh) and
+// softarm_last_seen_seconds; per kind of evaluation report (latest, best, baseline)
+// softarm_eval_* gauges, and softarm_eval_reports_total. Names are sanitised to
+// [a-zA-Z0-9_]; values are the ones last reported (counter resets after a process
+// restart show as resets, as Prometheus expects).
+//
+// Contract: RunFamilies() is a pure function of the view. PrometheusEndpoint starts an
+// HTTP server (civetweb, from prometheus-cpp) on construction and throws
+// std::runtime_error when it cannot bind; each scrape takes one copy of the monitor's
+// view under its mutex, so scrapes never block the subscriber threads for long.
+#ifndef SOFTARM_SERVICES_CLI_PROMETHEUS_EXPORTER_H_
+#define SOFTARM_SERVICES_CLI_PROMETHEUS_EXPORTER_H_
+
+#include <prometheus/collectable.h>
+#include <prometheus/exposer.h>
+#include <prometheus/metric_family.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "services/cli/run_monitor.h"
+
+namespace softarm::cli {
+
+// Metrics older than this mark a process down (softarm_up 0).
+inline constexpr std::chrono::seconds kPrometheusStaleAfter{10};
+
+// [a-zA-Z0-9_] only, not starting with a digit: what Prometheus accepts in a name.
+std::string PrometheusName(std::string_view name);
+
+std::vector<prometheus::MetricFamily> RunFamilies(const RunView& view, const std::string& run_id,
+                                                  std::chrono::steady_clock::time_point now);
+
+// The families in the text exposition format (what /metrics serves).
+std::string RenderPrometheusText(const std::vector<prometheus::MetricFamily>& families);
+
+class PrometheusEndpoint {
+ public:
+  // `bind_address` is host:port, e.g. 127.0.0.1:9464. `monitor` must outlive this.
+  PrometheusEndpoint(const std::string& bind_address, const RunMonitor& monitor,
+                     std::string run_id);
+  ~PrometheusEndpoint();
+  PrometheusEndpoint(const PrometheusEndpoint&) = delete;
+  PrometheusEndpoint& operator=(const PrometheusEndpoint&) = delete;
+
+  // The ports the server listens on (useful with port 0).
+  std::vector<int> Ports() const;
+
+ private:
+  class Collector;
+  std::shared_ptr<Collector> collector_;
+  std::unique_ptr<prometheus::Exposer> exposer_;
+};
+
+}  // namespace softarm::cli
+
+#endif  // SOFTARM_SERVICES_CLI_PROMETHEUS_EXPORTER_H_
