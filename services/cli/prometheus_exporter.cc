@@ -92,6 +92,18 @@ std::string PrometheusName(std::string_view name) {
   return out;
 }
 
+std::string PrometheusMetricName(std::string_view name) {
+  std::string out = PrometheusName(name);
+  // Prometheus spells units out in names (promtool lints abbreviations).
+  const auto ends_with = [&](std::string_view suffix) { return out.ends_with(suffix); };
+  if (ends_with("_per_s")) {
+    out.replace(out.size() - 1, 1, "second");
+  } else if (ends_with("_s")) {
+    out.replace(out.size() - 1, 1, "seconds");
+  }
+  return out;
+}
+
 std::vector<MetricFamily> RunFamilies(const RunView& view, const std::string& run_id,
                                       std::chrono::steady_clock::time_point now) {
   FamilySet set;
@@ -100,11 +112,11 @@ std::vector<MetricFamily> RunFamilies(const RunView& view, const std::string& ru
     const std::vector<ClientMetric::Label> labels = {
         {"process", source}, {"role", role}, {"run", run_id}};
     for (const proto::Counter& c : p.metrics.counters()) {
-      set.Add("softarm_" + PrometheusName(c.name()) + "_total", MetricType::Counter,
+      set.Add("softarm_" + PrometheusMetricName(c.name()) + "_total", MetricType::Counter,
               UnitHelp(c.name(), c.unit(), role), labels, c.value());
     }
     for (const proto::Gauge& g : p.metrics.gauges()) {
-      set.Add("softarm_" + PrometheusName(g.name()), MetricType::Gauge,
+      set.Add("softarm_" + PrometheusMetricName(g.name()), MetricType::Gauge,
               UnitHelp(g.name(), g.unit(), role), labels, g.value());
     }
     const double age = std::chrono::duration<double>(now - p.received).count();

@@ -1,8 +1,8 @@
 // `softarm watch --prometheus ADDR`: a run's metrics in the Prometheus text format at
 // http://ADDR/metrics, read from the run's metrics and evaluation-report topics.
 //
-// Every counter and gauge a process reports becomes softarm_<name> (counters with the
-// conventional _total suffix), labelled run, role and process (the sender's source
+// Every counter and gauge a process reports becomes softarm_<name> (units spelled out:
+// updates_per_s is softarm_updates_per_second; counters with the conventional _total suffix), labelled run, role and process (the sender's source
 // name); per process softarm_up (1 while its metrics are fresh) and
 // softarm_last_seen_seconds; per kind of evaluation report (latest, best, baseline)
 // softarm_eval_* gauges, and softarm_eval_reports_total. Names are sanitised to
@@ -35,6 +35,10 @@ inline constexpr std::chrono::seconds kPrometheusStaleAfter{10};
 
 // [a-zA-Z0-9_] only, not starting with a digit: what Prometheus accepts in a name.
 std::string PrometheusName(std::string_view name);
+
+// A softarm metric's name as Prometheus spells it: PrometheusName() with the units spelled
+// out (updates_per_s -> updates_per_second, uptime_s -> uptime_seconds).
+std::string PrometheusMetricName(std::string_view name);
 
 std::vector<prometheus::MetricFamily> RunFamilies(const RunView& view, const std::string& run_id,
                                                   std::chrono::steady_clock::time_point now);

@@ -61,8 +61,8 @@ TEST(PrometheusExporterTest, EveryMetricGetsTheSoftarmPrefixAndRunRoleProcessLab
   EXPECT_TRUE(Has(text, "softarm_updates_total{process=\"learner\",role=\"learner\",run=\"r1\"} "
                         "1234"))
       << text;
-  EXPECT_TRUE(Has(text, "# TYPE softarm_updates_per_s gauge")) << text;
-  EXPECT_TRUE(Has(text, "softarm_updates_per_s{process=\"learner\",role=\"learner\",run=\"r1\"} "
+  EXPECT_TRUE(Has(text, "# TYPE softarm_updates_per_second gauge")) << text;
+  EXPECT_TRUE(Has(text, "softarm_updates_per_second{process=\"learner\",role=\"learner\",run=\"r1\"} "
                         "80.5"))
       << text;
   EXPECT_TRUE(Has(text, "softarm_env_steps_total{process=\"worker-0\",role=\"worker\",run=\"r1\"}"
@@ -113,6 +113,9 @@ TEST(PrometheusExporterTest, HostileNamesAreSanitisedAndNonFiniteValuesDropped) 
   EXPECT_EQ(PrometheusName("9lives"), "_9lives");
   EXPECT_EQ(PrometheusName(""), "_");
   EXPECT_EQ(PrometheusName("a\"b\n{c}"), "a_b__c_");
+  EXPECT_EQ(PrometheusMetricName("updates_per_s"), "updates_per_second");
+  EXPECT_EQ(PrometheusMetricName("last_eval_s"), "last_eval_seconds");
+  EXPECT_EQ(PrometheusMetricName("steady_mm"), "steady_mm");
 
   const Clock::time_point now = Clock::now();
   RunView view;

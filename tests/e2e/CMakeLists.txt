@@ -22,3 +22,8 @@ set_tests_properties(e2e.fault_tolerance PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 
 add_test(NAME e2e.orphaned_children_stop COMMAND ${E2E_DIR}/orphan_e2e.sh ${BIN_DIR})
 set_tests_properties(e2e.orphaned_children_stop PROPERTIES RUN_SERIAL TRUE TIMEOUT 120
                      LABELS e2e)
+
+add_test(NAME e2e.prometheus_scrape COMMAND ${E2E_DIR}/prometheus_e2e.sh ${BIN_DIR}
+                                            ${PROJECT_SOURCE_DIR})
+set_tests_properties(e2e.prometheus_scrape PROPERTIES RUN_SERIAL TRUE TIMEOUT 180 LABELS e2e
+                     SKIP_RETURN_CODE 77)
