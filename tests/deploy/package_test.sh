@@ -27,9 +27,9 @@ build_dir=$(dirname "$deb")
 echo "package: $deb ($(du -k "$deb" | cut -f1) KiB)"
 
 # Portable: the package build never used -march=native, and used the baseline.
-grep -rq -- '-march=native' "$build_dir"/libs "$build_dir"/services --include=flags.make &&
+grep -rq --include=flags.make -e '-march=native' "$build_dir"/libs "$build_dir"/services &&
   fail "the package build compiled with -march=native"
-grep -rq -- '-march=x86-64-v3' "$build_dir"/libs --include=flags.make ||
+grep -rq --include=flags.make -e '-march=x86-64-v3' "$build_dir"/libs ||
   fail "the package build did not use the x86-64-v3 baseline"
 
 # Depends: real, installed Debian packages covering the DDS vendors and protobuf.
@@ -38,10 +38,12 @@ echo "Depends: $depends"
 for lib in libfastrtps libddsc libprotobuf libspdlog; do
   grep -q "$lib" <<<"$depends" || fail "Depends does not name $lib"
 done
-for pkg in $(tr ',' '\n' <<<"$depends" | sed 's/(.*)//; s/|.*//' | tr -d ' '); do
-  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" ||
-    fail "Depends names $pkg, which is not an installed package here"
-done
+# apt resolves Depends (virtual packages included) against what is installed: installing
+# the package here would need nothing else.
+apt-get install -s "$deb" >"$work/apt.out" 2>&1 || fail "apt cannot install it: $(cat "$work/apt.out")"
+grep '^Inst ' "$work/apt.out" | grep -v '^Inst softarm ' | grep -q . &&
+  fail "installing would pull more packages: $(grep '^Inst ' "$work/apt.out")"
+grep -q '^Inst softarm ' "$work/apt.out" || fail "apt would not install it: $(cat "$work/apt.out")"
 
 root="$work/root"
 dpkg-deb -x "$deb" "$root"
