@@ -60,6 +60,24 @@ enum class Backend { kFastDds, kCycloneDds, kInProcess };
 std::string_view BackendName(Backend backend);
 std::optional<Backend> ParseBackend(std::string_view name);
 
+// DDS Security (OMG DDS Security 1.1 builtin plugins: PKI-DH authentication,
+// Access-Permissions, AES-GCM-GMAC crypto), one participant's files. Filled in by the
+// run configuration (libs/security, keys security.*), not a transport.* key. With
+// `enabled`, both backends hand the files to the vendor's plugins; a participant whose
+// identity, governance or permissions the vendor refuses is not created
+// (TransportError), and one that cannot authenticate its peers discovers nothing.
+struct SecurityFiles {
+  bool enabled = false;
+  std::string identity_ca;           // PEM CA certificate that signs identities
+  std::string identity_certificate;  // PEM, this participant's identity
+  std::string private_key;           // PEM, unencrypted
+  std::string permissions_ca;        // PEM CA certificate that signs governance/permissions
+  std::string governance;            // S/MIME-signed governance XML
+  std::string permissions;           // S/MIME-signed permissions XML of this identity
+  // Folder of Cyclone's plugin libraries (libdds_security_{auth,ac,crypto}.so).
+  std::string cyclone_plugin_dir;
+};
+
 struct TransportSettings {
   // Vendor implementation; both speak standard RTPS over UDPv4 and interoperate.
   Backend backend = Backend::kCycloneDds;
@@ -88,6 +106,8 @@ struct TransportSettings {
   // Optional vendor configuration file replacing the embedded tuning
   // (deploy/dds/cyclonedds.xml or deploy/dds/fastdds.xml); empty: embedded copy.
   std::string vendor_config_file;
+  // DDS Security; disabled by default (then nothing of it reaches the vendor).
+  SecurityFiles security;
 };
 
 // Throws TransportError when a setting is out of range (run id, domain id, addresses).

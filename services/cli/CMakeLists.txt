@@ -20,9 +20,10 @@ add_executable(softarm
   plot_eval_command.cc
   command_text.cc
   report_command.cc
+  security_command.cc
 )
 target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval softarm::report
-                      softarm::service_common softarm::cli_progress softarm::wire_codecs
+                      softarm::service_common softarm::security softarm::cli_progress softarm::wire_codecs
                       # `softarm bench transport` only; the services never link it.
                       softarm::transport_testing)
 # `softarm bench update` (measurement code outside the production libraries).

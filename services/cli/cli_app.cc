@@ -30,6 +30,7 @@ CliApp::CliApp()
   AddPlayCommand(app_, table_);
   AddPlotEvalCommand(app_, table_);
   AddReportCommand(app_, table_);
+  AddSecurityCommands(app_, table_);
   CLI::App* bench = AddSubcommand(app_, "bench", "benchmarks: softarm bench --help");
   bench->require_subcommand(1);
   AddBenchEnvCommand(*bench, table_);
@@ -66,6 +67,10 @@ int CliApp::Run(int argc, char** argv) {
   }
   try {
     return (*action)();
+  } catch (const services::ConfigError& e) {
+    // Found after parsing (e.g. a DDS Security file named by the config is missing).
+    std::cerr << "softarm " << leaf->get_name() << ": configuration error: " << e.what() << "\n";
+    return kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "softarm " << leaf->get_name() << ": error: " << e.what() << "\n";
     return kExitFailure;

@@ -66,6 +66,7 @@ void AddPullCommand(CLI::App& root, CommandTable& table);
 void AddPlayCommand(CLI::App& root, CommandTable& table);
 void AddPlotEvalCommand(CLI::App& root, CommandTable& table);
 void AddReportCommand(CLI::App& root, CommandTable& table);
+void AddSecurityCommands(CLI::App& root, CommandTable& table);  // security init
 void AddBenchEnvCommand(CLI::App& bench, CommandTable& table);
 void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table);
 void AddBenchTransportCommand(CLI::App& bench, CommandTable& table);

@@ -27,7 +27,7 @@ int RunPull(const PullOptions& options) {
   const services::RunConfig& config = *loaded;
   const std::string& out = options.out;
   const double timeout_s = options.timeout_s;
-  auto participant = transport::CreateParticipant(config.Transport());
+  auto participant = transport::CreateParticipant(config.Transport("operator"));
   transport::PolicyClient client(*participant, "pull-" + std::to_string(::getpid()));
   auto reply = client.Call(proto::PolicyRequest(),
                            std::chrono::milliseconds(static_cast<int>(timeout_s * 1000)));

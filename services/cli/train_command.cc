@@ -100,7 +100,28 @@ struct TrainOptions {
   std::unique_ptr<services::ConfigOptions> config;
   bool quiet = false;
   bool no_plots = false;
+  // --security DIR: security.enabled = true, security.dir = DIR.
+  std::string security_dir;
 };
+
+// With security on, the files of every identity this run will use (learner,
+// evaluator, worker-0..N-1, and operator for the monitor), so a missing identity is a
+// configuration error (exit 2) before anything starts.
+std::optional<std::string> SecurityProblem(const services::RunConfig& config) {
+  if (!config.security.enabled) return std::nullopt;
+  std::vector<std::string> roles = {"learner", "evaluator", "operator"};
+  for (int i = 0; i < config.train.workers; ++i) roles.push_back("worker-" + std::to_string(i));
+  for (const std::string& role : roles) {
+    try {
+      services::RunConfig as = config;
+      as.security.identity.clear();  // each child takes its own role
+      as.Transport(role);
+    } catch (const services::ConfigError& e) {
+      return std::string(e.what()) + " (needed by " + role + ")";
+    }
+  }
+  return std::nullopt;
+}
 
 int RunTrain(const TrainOptions& options);
 
@@ -121,6 +142,9 @@ void AddTrainCommand(CLI::App& root, CommandTable& table) {
       "Exit codes: 0 goal or budget reached, 1 the run failed, 2 bad configuration.");
   app->add_flag("--quiet", options->quiet, "no progress line, only the summary");
   app->add_flag("--no-plots", options->no_plots, "do not draw the figures at the end");
+  app->add_option("--security", options->security_dir,
+                  "DDS Security: every process with its role's identity from DIR (made by "
+                  "softarm security init); = --security.enabled true --security.dir DIR");
   options->config = std::make_unique<services::ConfigOptions>(*app);
   table.Bind(app, [options] { return RunTrain(*options); });
 }
@@ -134,6 +158,32 @@ int RunTrain(const TrainOptions& options) {
   if (!options.config->Sets("run.id")) config.run_id = DefaultRunId();
   if (!options.config->Sets("transport.loopback_only")) config.transport.loopback_only = true;
   config.run_root = fs::absolute(config.run_root).string();
+  if (!options.security_dir.empty()) {
+    config.security.enabled = true;
+    config.security.dir = options.security_dir;
+  }
+  if (config.security.enabled && !config.security.dir.empty()) {
+    config.security.dir = fs::absolute(config.security.dir).lexically_normal().string();
+  }
+  if (config.security.enabled && !config.security.identity.empty()) {
+    std::cerr << "softarm train: configuration error: security.identity: must be empty for "
+                 "softarm train (each process takes its own role's identity)\n";
+    return kExitUsage;
+  }
+  if (config.security.enabled && !config.train.worker_dds.empty() &&
+      config.train.worker_dds != transport::BackendName(config.transport.backend)) {
+    // Fast DDS 2.9.1 starts the handshake with DH+MODP-2048-256 and a raw public key that
+    // Cyclone 0.10.2 cannot decode ("Begin handshake reply failed"): such pairs only
+    // match when Cyclone happens to start it (docs/security.md#vendors).
+    std::cerr << "softarm train: configuration error: train.worker_dds: DDS Security between "
+                 "Fast DDS 2.9 and Cyclone DDS 0.10 does not complete reliably; use one vendor "
+                 "for a secure run (see docs/security.md)\n";
+    return kExitUsage;
+  }
+  if (std::optional<std::string> problem = SecurityProblem(config)) {
+    std::cerr << "softarm train: configuration error: " << *problem << "\n";
+    return kExitUsage;
+  }
   const bool quiet = options.quiet;
   const bool plots = !options.no_plots;
 
@@ -181,7 +231,7 @@ int RunTrain(const TrainOptions& options) {
          << ") in " << run_dir.string();
   std::cout << message(header.str()) << std::endl;
 
-  auto participant = transport::CreateParticipant(config.Transport());
+  auto participant = transport::CreateParticipant(config.Transport("operator"));
   const std::string metrics_log = (run_dir / "metrics.jsonl").string();
   RunMonitor monitor(*participant, metrics_log);
   const std::int64_t start_ns = services::NowNs();

@@ -89,7 +89,7 @@ int RunWatch(const WatchOptions& options) {
   const bool json = options.json;
   const double seconds = options.seconds;
   services::InstallStopSignals();
-  auto participant = transport::CreateParticipant(config.Transport());
+  auto participant = transport::CreateParticipant(config.Transport("operator"));
   RunMonitor monitor(*participant, "");
   if (once) {
     services::WaitForStop(std::chrono::milliseconds(static_cast<int>(seconds * 1000)));

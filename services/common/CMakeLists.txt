@@ -2,5 +2,5 @@
 # signals, metrics, logging.
 softarm_library(NAME service_common
   SOURCES run_config.cc command_line.cc service_runtime.cc
-  DEPS softarm::agent softarm::wire_codecs softarm::transport softarm::proto softarm::util
+  DEPS softarm::agent softarm::wire_codecs softarm::transport softarm::security softarm::proto softarm::util
        softarm::config softarm::version spdlog::spdlog CLI11::CLI11)

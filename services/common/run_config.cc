@@ -38,6 +38,7 @@ config::Keys<RunConfig> BuildKeys() {
       .Add("metrics.period_s", &RunConfig::metrics_period_s, "seconds between metrics snapshots",
            config::InRange(0.01, 3600.0))
       .Include("transport.", &RunConfig::transport, transport::TransportSettingsKeys())
+      .Include("security.", &RunConfig::security, security::SecuritySettingsKeys())
       .Include(
           "arm.", [](RunConfig& c) -> arm::ArmParams& { return c.trainer.env.arm; },
           arm::ArmParamsKeys())
@@ -66,6 +67,9 @@ config::Keys<RunConfig> BuildKeys() {
         if (c.trainer.learner.obs_dim != env::kObsDim ||
             c.trainer.learner.action_dim != env::kActionDim) {
           return "learner: obs_dim/action_dim must match the environment (9, 6)";
+        }
+        if (c.security.enabled && c.transport.backend == transport::Backend::kInProcess) {
+          return "security.enabled: transport.dds inprocess has no DDS Security";
         }
         return std::nullopt;
       });
@@ -151,9 +155,10 @@ config::Keys<TrainServiceSettings> TrainServiceKeys() {
 
 std::string RunConfig::RunDir() const { return run_root + "/" + run_id; }
 
-transport::TransportSettings RunConfig::Transport() const {
+transport::TransportSettings RunConfig::Transport(std::string_view role) const {
   transport::TransportSettings t = transport;
   t.run_id = run_id;
+  t.security = security::ResolveSecurityFiles(security, role);
   return t;
 }
 

@@ -24,6 +24,7 @@
 #include "libs/agent/trainer.h"
 #include "libs/config/keys.h"
 #include "libs/config/loader.h"
+#include "libs/security/security_settings.h"
 #include "libs/transport/transport.h"
 
 namespace softarm::services {
@@ -102,6 +103,8 @@ struct RunConfig {
   // spdlog level of every process: trace, debug, info, warn, error, critical or off.
   std::string log_level = "info";
   transport::TransportSettings transport;
+  // DDS Security files (security.*); each process adds its identity in Transport().
+  security::SecuritySettings security;
   // env, learner, rollout, rate limiter, eval suite; and for train-local (local.*) the
   // budget and evaluation period of the in-process trainer.
   agent::TrainerSettings trainer;
@@ -112,8 +115,12 @@ struct RunConfig {
 
   // run_root/run_id
   std::string RunDir() const;
-  // The transport settings of a process of this run (run_id filled in).
-  transport::TransportSettings Transport() const;
+  // The transport settings of a process of this run (run_id filled in), with the DDS
+  // Security files of identity `role` (learner, evaluator, worker-<n>, operator; or
+  // security.identity) when security.enabled. Checks those files exist and are
+  // readable: throws ConfigError naming the key (the process exits 2 before joining
+  // DDS). Without security it reads nothing and never throws.
+  transport::TransportSettings Transport(std::string_view role = "") const;
 };
 
 // Every key of a run, mounted from the structs that declare them: run.*, log.*,

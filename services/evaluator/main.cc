@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
        "run folder) and answers best-policy requests (softarm pull)."},
       [](const softarm::services::RunConfig& c) {
         // The process owns the transport; the app runs over it until a signal stops it.
-        auto participant = softarm::transport::CreateParticipant(c.Transport());
+        auto participant = softarm::transport::CreateParticipant(c.Transport("evaluator"));
         softarm::services::EvaluatorApp app(c, *participant);
         softarm::services::StopOnSignal stop_on_signal([&app] { app.Stop(); });
         return app.Run();

@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
        "on start it resumes from the newest valid checkpoint of the run."},
       [](const softarm::services::RunConfig& c) {
         // The process owns the transport; the app runs over it until a signal stops it.
-        auto participant = softarm::transport::CreateParticipant(c.Transport());
+        auto participant = softarm::transport::CreateParticipant(c.Transport("learner"));
         softarm::services::LearnerApp app(c, *participant);
         softarm::services::StopOnSignal stop_on_signal([&app] { app.Stop(); });
         return app.Run();

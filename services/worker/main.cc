@@ -10,7 +10,7 @@ int main(int argc, char** argv) {
        "its own exploration noise and streams the transitions to the learner over DDS."},
       [](const softarm::services::RunConfig& c) {
         // The process owns the transport; the app runs over it until a signal stops it.
-        auto participant = softarm::transport::CreateParticipant(c.Transport());
+        auto participant = softarm::transport::CreateParticipant(c.Transport(c.worker.id));
         softarm::services::WorkerApp app(c, *participant);
         softarm::services::StopOnSignal stop_on_signal([&app] { app.Stop(); });
         return app.Run();

@@ -299,6 +299,35 @@ class CycloneParticipant final : public Participant {
   std::shared_ptr<Context> ctx_;
 };
 
+// DDS Security as participant QoS properties (not the XML Security section), so that
+// several participants of one process and domain may hold different identities. The
+// plugins are loaded from sec.cyclone_plugin_dir by full path: Debian installs them
+// outside the loader's search path.
+dds_qos_t* SecurityQos(const SecurityFiles& sec) {
+  dds_qos_t* qos = dds_create_qos();
+  auto set = [&](const char* name, const std::string& value) {
+    dds_qset_prop(qos, name, value.c_str());
+  };
+  auto file = [](const std::string& path) { return "file:" + path; };
+  const std::string dir = sec.cyclone_plugin_dir.empty() ? "" : sec.cyclone_plugin_dir + "/";
+  set("dds.sec.auth.library.path", dir + "libdds_security_auth.so");
+  set("dds.sec.auth.library.init", "init_authentication");
+  set("dds.sec.auth.library.finalize", "finalize_authentication");
+  set("dds.sec.crypto.library.path", dir + "libdds_security_crypto.so");
+  set("dds.sec.crypto.library.init", "init_crypto");
+  set("dds.sec.crypto.library.finalize", "finalize_crypto");
+  set("dds.sec.access.library.path", dir + "libdds_security_ac.so");
+  set("dds.sec.access.library.init", "init_access_control");
+  set("dds.sec.access.library.finalize", "finalize_access_control");
+  set("dds.sec.auth.identity_ca", file(sec.identity_ca));
+  set("dds.sec.auth.identity_certificate", file(sec.identity_certificate));
+  set("dds.sec.auth.private_key", file(sec.private_key));
+  set("dds.sec.access.permissions_ca", file(sec.permissions_ca));
+  set("dds.sec.access.governance", file(sec.governance));
+  set("dds.sec.access.permissions", file(sec.permissions));
+  return qos;
+}
+
 }  // namespace
 
 std::string CycloneConfig(const TransportSettings& settings) {
@@ -340,11 +369,20 @@ std::unique_ptr<Participant> CreateCycloneParticipant(const TransportSettings& s
   ctx->domain_id = settings.domain_id;
   DomainRegistry::Get().Acquire(settings.domain_id, CycloneConfig(settings));
   ctx->domain_acquired = true;
-  ctx->participant = dds_create_participant(settings.domain_id, nullptr, nullptr);
+  dds_qos_t* qos = nullptr;
+  if (settings.security.enabled) qos = SecurityQos(settings.security);
+  ctx->participant = dds_create_participant(settings.domain_id, qos, nullptr);
+  if (qos != nullptr) dds_delete_qos(qos);
   if (ctx->participant < 0) {
     const dds_return_t rc = ctx->participant;
     ctx->participant = 0;
-    Fail("cannot create participant on domain " + std::to_string(settings.domain_id), rc);
+    Fail("cannot create participant on domain " + std::to_string(settings.domain_id) +
+             (settings.security.enabled
+                  ? " (DDS Security refused this identity, governance or permissions: "
+                    "expired, wrong CA, bad signature or missing plugins? the Cyclone log "
+                    "above says which)"
+                  : ""),
+         rc);
   }
   return std::make_unique<CycloneParticipant>(std::move(ctx));
 }

@@ -69,6 +69,23 @@ Locator_t Udpv4Locator(const std::string& address) {
   return locator;
 }
 
+// DDS Security through the builtin plugins' participant properties. Fast DDS reads
+// "file://" URIs (it strips those 7 characters, so an absolute path gives file:///...).
+void AddSecurityProperties(const SecurityFiles& sec, dds::DomainParticipantQos* qos) {
+  auto& props = qos->properties().properties();
+  auto add = [&](const char* name, const std::string& value) { props.emplace_back(name, value); };
+  auto file = [](const std::string& path) { return "file://" + path; };
+  add("dds.sec.auth.plugin", "builtin.PKI-DH");
+  add("dds.sec.auth.builtin.PKI-DH.identity_ca", file(sec.identity_ca));
+  add("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(sec.identity_certificate));
+  add("dds.sec.auth.builtin.PKI-DH.private_key", file(sec.private_key));
+  add("dds.sec.access.plugin", "builtin.Access-Permissions");
+  add("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(sec.permissions_ca));
+  add("dds.sec.access.builtin.Access-Permissions.governance", file(sec.governance));
+  add("dds.sec.access.builtin.Access-Permissions.permissions", file(sec.permissions));
+  add("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
   LoadProfiles(settings.vendor_config_file);
   dds::DomainParticipantQos qos;
@@ -108,6 +125,7 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
     builtin.metatrafficMulticastLocatorList.clear();
     builtin.avoid_builtin_multicast = true;
   }
+  if (settings.security.enabled) AddSecurityProperties(settings.security, &qos);
   return qos;
 }
 
@@ -121,7 +139,12 @@ class Context {
                                                nullptr, dds::StatusMask::none());
     if (participant_ == nullptr) {
       throw TransportError("fastdds: cannot create participant on domain " +
-                           std::to_string(settings.domain_id));
+                           std::to_string(settings.domain_id) +
+                           (settings.security.enabled
+                                ? " (DDS Security refused this identity, governance or "
+                                  "permissions: expired, wrong CA or bad signature? the "
+                                  "Fast DDS log above says which)"
+                                : ""));
     }
     type_ = dds::TypeSupport(new EnvelopeType());
     if (type_.register_type(participant_) != ReturnCode::RETCODE_OK) {
