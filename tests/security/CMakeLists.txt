@@ -1,6 +1,8 @@
 # Tests of libs/security and of the backends' DDS Security wiring (label security).
 softarm_test(NAME security_pki_test SOURCES pki_test.cc
              DEPS softarm::security OpenSSL::Crypto TIMEOUT 60 LABELS security)
+softarm_test(NAME security_settings_test SOURCES security_settings_test.cc
+             DEPS softarm::security TIMEOUT 60 LABELS security)
 add_executable(secure_peer secure_peer.cc)
 target_link_libraries(secure_peer PRIVATE softarm::security softarm::transport
                       softarm::wire_testing CLI11::CLI11)

@@ -13,7 +13,9 @@ bin=$1 name=$2
 shift 2
 work=$(mktemp -d "/tmp/softarm_sec_${name}_XXXXXX")
 run_id="sec_${name}_$$"
-common=(--run.id "$run_id" --transport.loopback_only true)
+# Extra flags (the vendor) apply to every command: secure runs use one vendor.
+base=(--run.id "$run_id" --transport.loopback_only true)
+common=("${base[@]}" "$@")
 sec=(--security.enabled true --security.dir "$work/pki")
 cleanup() {
   if [[ -n "${train_pid:-}" ]] && kill -0 "$train_pid" 2>/dev/null; then
@@ -49,7 +51,7 @@ grep -q "security.dir" "$work/cmd.out" || fail "missing dir: message does not na
 expect_rc 2 "train with more workers than identities" "$bin/softarm" train "${common[@]}" \
   --run.root "$work/runs_bad" --security "$work/pki" --train.workers 4 --no-plots
 grep -q "worker-3" "$work/cmd.out" || fail "missing identity: message does not name worker-3"
-expect_rc 2 "secure run with mixed vendors" "$bin/softarm" train "${common[@]}" \
+expect_rc 2 "secure run with mixed vendors" "$bin/softarm" train "${base[@]}" \
   --run.root "$work/runs_bad" --security "$work/pki" --transport.dds fastdds \
   --train.worker_dds cyclonedds --no-plots
 grep -q "train.worker_dds" "$work/cmd.out" || fail "mixed vendors: message does not name train.worker_dds"
@@ -64,23 +66,31 @@ chmod 600 "$work/pki/learner/key.pem"
 
 "$bin/softarm" train "${common[@]}" --run.root "$work/runs" --train.workers 2 \
   --security "$work/pki" --train.budget_env_steps 0 --train.budget_seconds 240 \
-  --train.stop_at_paper_bars false --no-plots "$@" >"$work/train.out" 2>&1 &
+  --train.stop_at_paper_bars false --no-plots >"$work/train.out" 2>&1 &
 train_pid=$!
 
-# Weights and transitions flow, seen by a secure operator.
+# Weights and transitions flow: the run's own monitor (the operator identity) logs every
+# process's metrics to metrics.jsonl: the learner's inserted transitions and the
+# workers' policy_version (weights they act with) must both rise above 0.
+log="$work/runs/$run_id/metrics.jsonl"
 deadline=$((SECONDS + 200))
 inserted=0 version=0
 while :; do
   kill -0 "$train_pid" 2>/dev/null || fail "softarm train exited early"
   ((SECONDS < deadline)) || fail "no secure data flow (inserted $inserted, worker policy_version $version)"
-  snap=$("$bin/softarm" watch --once --json 3 "${common[@]}" "${sec[@]}" 2>/dev/null || true)
-  inserted=$(grep -o '"inserted":[0-9]*' <<<"$snap" | head -n 1 | cut -d: -f2)
-  version=$(grep -o '"policy_version":[0-9]*' <<<"$snap" | sort -t: -k2 -n | tail -n 1 | cut -d: -f2)
+  if [[ -f $log ]]; then
+    inserted=$( (grep '"source":"learner"' "$log" || true) | (grep -o '"inserted":[0-9]*' || true) |
+      cut -d: -f2 | sort -n | tail -n 1)
+    version=$( (grep '"role":"worker"' "$log" || true) | (grep -o '"policy_version":[0-9]*' || true) |
+      cut -d: -f2 | sort -n | tail -n 1)
+  fi
   inserted=${inserted:-0} version=${version:-0}
   echo "secure progress: learner inserted=$inserted, worker policy_version=$version"
   ((inserted > 0 && version > 0)) && [[ -f "$work/runs/$run_id/best_policy.pb" ]] && break
   sleep 3
 done
+# A secure watch (operator) sees the run.
+expect_rc 0 "secure watch" "$bin/softarm" watch --once --json 8 "${common[@]}" "${sec[@]}"
 
 # A secure operator pulls the best policy.
 expect_rc 0 "secure pull" "$bin/softarm" pull --out "$work/best.pb" --timeout 20 "${common[@]}" "${sec[@]}"
