@@ -163,7 +163,6 @@ int ServiceMain(int argc, char** argv, const ServiceInfo& info,
   } catch (const ConfigError& e) {
     // E.g. security.* files missing, found when the participant is about to be made.
     spdlog::critical("{}: configuration error: {}", info.name, e.what());
-    std::cerr << info.name << ": configuration error: " << e.what() << "\n";
     return kExitUsage;
   } catch (const std::exception& e) {
     spdlog::critical("{}: {}", info.name, e.what());

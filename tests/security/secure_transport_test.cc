@@ -176,7 +176,7 @@ INSTANTIATE_TEST_SUITE_P(Vendors, SecureTransportTest,
 // DH+MODP-2048-256 and sends its public key as raw bytes, which Cyclone 0.10.2 cannot
 // decode ("Begin handshake reply failed: Failed to convert octet sequence to ASN1
 // integer"); only a handshake Cyclone starts (ECDH) completes. A Fast DDS learner that
-// is up first is the one that starts: its weights never reach a Cyclone worker (5 of 5
+// is up first is the one that starts: its weights never reach a Cyclone worker (6 of 6
 // runs here; the other way round, a Cyclone learner first, 3 of 4 runs delivered). This
 // test pins the failing direction, so it fails, and says so, if a vendor fix makes it
 // work; `softarm train` refuses secure mixed-vendor runs (docs/security.md).
