@@ -68,6 +68,7 @@ void AddPlotEvalCommand(CLI::App& root, CommandTable& table);
 void AddReportCommand(CLI::App& root, CommandTable& table);
 void AddCalibrateCommand(CLI::App& root, CommandTable& table);  // calibrate (libs/calib)
 void AddExportCommand(CLI::App& root, CommandTable& table);     // export (libs/export)
+void AddSecurityCommands(CLI::App& root, CommandTable& table);  // security init
 void AddBenchEnvCommand(CLI::App& bench, CommandTable& table);
 void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table);
 void AddBenchTransportCommand(CLI::App& bench, CommandTable& table);

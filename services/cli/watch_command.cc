@@ -112,7 +112,7 @@ int RunWatch(const WatchOptions& options) {
   const bool json = options.json;
   const double seconds = options.seconds;
   services::InstallStopSignals();
-  auto participant = transport::CreateParticipant(config.Transport());
+  auto participant = transport::CreateParticipant(config.Transport("operator"));
   RunMonitor monitor(*participant, "");
   if (!options.prometheus.empty()) return ServePrometheus(options, config, monitor);
   if (once) {
