@@ -49,22 +49,25 @@ RolloutActor::RolloutActor(const env::EnvSettings& env_settings, const nn::Mlp& 
       workspace_(policy_, settings.num_envs),
       noise_(settings.noise, settings.num_envs, env::kActionDim,
              rl::DeriveSeed(settings.seed, 102)),
-      adder_(settings.num_envs, settings.n_step, settings.gamma, env::kObsDim, env::kActionDim),
+      adder_(settings.num_envs, settings.n_step, settings.gamma,
+             env::ObservationSize(env_settings.observation), env::kActionDim),
       rng_(rl::DeriveSeed(settings.seed, 103)),
       actions_(static_cast<size_t>(settings.num_envs) * env::kActionDim),
-      obs_before_(static_cast<size_t>(settings.num_envs) * env::kObsDim),
+      obs_before_(static_cast<size_t>(settings.num_envs) * env_.obs_dim()),
       returns_(settings.num_envs, 0.0) {
-  if (policy_.input_size() != env::kObsDim || policy_.output_size() != env::kActionDim) {
-    throw std::invalid_argument("policy must map 9 observations to 6 actions");
+  if (policy_.input_size() != env_.obs_dim() || policy_.output_size() != env::kActionDim) {
+    throw std::invalid_argument("policy must map " + std::to_string(env_.obs_dim()) +
+                                " observations to 6 actions");
   }
   if (settings_.hindsight.relabels_per_step > 0) {
     const size_t rows = static_cast<size_t>(settings.num_envs) * env_settings.max_steps;
-    ep_obs_.resize(rows * env::kObsDim);
+    ep_obs_.resize(rows * env_.obs_dim());
+    ep_next_obs_.resize(rows * env_.obs_dim());
     ep_action_.resize(rows * env::kActionDim);
     ep_tip_before_.resize(rows * 3);
     ep_tip_after_.resize(rows * 3);
-    relabel_obs_.resize(env::kObsDim);
-    relabel_next_.resize(env::kObsDim);
+    relabel_obs_.resize(env_.obs_dim());
+    relabel_next_.resize(env_.obs_dim());
   }
 }
 
@@ -79,14 +82,15 @@ void RolloutActor::SetPolicy(const nn::Mlp& policy, std::uint64_t version) {
 int RolloutActor::Step(rl::TransitionSink* sink) {
   const int n = env_.num_envs();
   const bool hindsight = settings_.hindsight.relabels_per_step > 0;
-  // The observations are row-major num_envs x 9, which is 9 x num_envs column-major:
+  // The observations are row-major num_envs x dim, which is dim x num_envs column-major:
   // exactly the network's input layout.
   const std::span<const float> obs = env_.observations();
+  const size_t dim = env_.obs_dim();
   if (steps_taken_ < settings_.random_steps) {
     for (float& a : actions_) a = static_cast<float>(rng_.Uniform01() * 2.0 - 1.0);
   } else {
     const nn::ConstMatrixView mu =
-        policy_.Forward(nn::ConstMatrixView(obs.data(), env::kObsDim, n), &workspace_);
+        policy_.Forward(nn::ConstMatrixView(obs.data(), static_cast<int>(dim), n), &workspace_);
     const Eigen::MatrixXf& noise = noise_.Sample();
     for (int e = 0; e < n; ++e) {
       for (int k = 0; k < env::kActionDim; ++k) {
@@ -101,8 +105,7 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
   if (hindsight) {
     for (int e = 0; e < n; ++e) {
       const size_t row = static_cast<size_t>(e) * max_steps + env_.step_count(e);
-      std::copy_n(&obs[static_cast<size_t>(e) * env::kObsDim], env::kObsDim,
-                  &ep_obs_[row * env::kObsDim]);
+      std::copy_n(&obs[static_cast<size_t>(e) * dim], dim, &ep_obs_[row * dim]);
       std::copy_n(&actions_[static_cast<size_t>(e) * env::kActionDim], env::kActionDim,
                   &ep_action_[row * env::kActionDim]);
       const Eigen::Vector3d tip = env_.tip(e);
@@ -122,12 +125,13 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
     const bool terminated = env_.terminated()[e];
     const bool truncated = env_.truncated()[e];
     returns_[e] += env_.rewards()[e];
-    adder_.Add(e, std::span(&obs_before_[static_cast<size_t>(e) * env::kObsDim], env::kObsDim),
+    adder_.Add(e, std::span(&obs_before_[static_cast<size_t>(e) * dim], dim),
                std::span(&actions_[static_cast<size_t>(e) * env::kActionDim], env::kActionDim),
-               env_.rewards()[e], next.subspan(static_cast<size_t>(e) * env::kObsDim, env::kObsDim),
-               terminated, truncated, &counter);
+               env_.rewards()[e], next.subspan(static_cast<size_t>(e) * dim, dim), terminated,
+               truncated, &counter);
     if (hindsight) {
       const size_t row = static_cast<size_t>(e) * max_steps + env_.step_count(e) - 1;
+      std::copy_n(&next[static_cast<size_t>(e) * dim], dim, &ep_next_obs_[row * dim]);
       const Eigen::Vector3d tip = env_.tip(e);
       std::copy_n(tip.data(), 3, &ep_tip_after_[row * 3]);
     }
@@ -149,11 +153,16 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
 
 void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
   const size_t base = static_cast<size_t>(e) * env_settings_.max_steps;
-  const double scale = env_settings_.observation.error_scale;
+  const env::ObservationLayout& layout = env_settings_.observation;
+  const double scale = layout.error_scale;
   const double inc = env_settings_.max_increment_mm;
+  const size_t dim = env_.obs_dim();
+  const int error_at = env::BlockOffset(layout, env::ObsBlock::kError);
+  const int velocity_at = env::BlockOffset(layout, env::ObsBlock::kTargetVelocity);
   for (int t = 0; t < length; ++t) {
     const size_t row = base + t;
-    const float* obs = &ep_obs_[row * env::kObsDim];
+    const float* obs = &ep_obs_[row * dim];
+    const float* next_obs = &ep_next_obs_[row * dim];
     const float* action = &ep_action_[row * env::kActionDim];
     double action_mm[env::kActionDim];
     for (int k = 0; k < env::kActionDim; ++k) action_mm[k] = action[k] * inc;
@@ -164,15 +173,17 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
       const double* goal = &ep_tip_after_[(base + future) * 3];
       const double* before = &ep_tip_before_[row * 3];
       const double* after = &ep_tip_after_[row * 3];
+      // Only the error and the target velocity depend on the goal (a relabelled goal is
+      // a fixed point); every other block is the observation as it was.
+      std::copy_n(obs, dim, relabel_obs_.begin());
+      std::copy_n(next_obs, dim, relabel_next_.begin());
       double err[3];
       for (int k = 0; k < 3; ++k) {
-        relabel_obs_[k] = static_cast<float>((goal[k] - before[k]) * scale);
+        relabel_obs_[error_at + k] = static_cast<float>((goal[k] - before[k]) * scale);
         err[k] = goal[k] - after[k];
-        relabel_next_[k] = static_cast<float>(err[k] * scale);
+        relabel_next_[error_at + k] = static_cast<float>(err[k] * scale);
+        if (velocity_at >= 0) relabel_obs_[velocity_at + k] = relabel_next_[velocity_at + k] = 0;
       }
-      // The previous-action part of both observations is unchanged by a new goal.
-      std::copy_n(obs + 3, env::kActionDim, &relabel_obs_[3]);
-      std::copy_n(action, env::kActionDim, &relabel_next_[3]);
       const env::RewardResult reward =
           env::ComputeReward(env_settings_.reward, err[0], err[1], err[2], action_mm);
       rl::TransitionView view;

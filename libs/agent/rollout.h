@@ -114,7 +114,7 @@ class RolloutActor {
   std::vector<float> obs_before_;
   std::vector<double> returns_;
   // Hindsight episode memory, per env: max_steps rows of obs, action, tip before/after.
-  std::vector<float> ep_obs_, ep_action_;
+  std::vector<float> ep_obs_, ep_next_obs_, ep_action_;
   std::vector<double> ep_tip_before_, ep_tip_after_;
   std::vector<float> relabel_obs_, relabel_next_;
   EpisodeStats stats_;

@@ -14,7 +14,7 @@ eval::Controller PolicyController(const nn::Mlp& actor) {
     const int n = env.num_envs();
     if (ws->max_batch() < n) *ws = nn::MlpWorkspace(*net, n);
     const nn::ConstMatrixView out =
-        net->Forward(nn::ConstMatrixView(env.observations().data(), env::kObsDim, n), ws.get());
+        net->Forward(nn::ConstMatrixView(env.observations().data(), env.obs_dim(), n), ws.get());
     for (int e = 0; e < n; ++e) {
       for (int k = 0; k < env::kActionDim; ++k) {
         actions[static_cast<size_t>(e) * env::kActionDim + k] = out(k, e);
@@ -39,10 +39,12 @@ Trainer::Trainer(const TrainerSettings& settings)
       batch_(learner_->MakeBatch()) {
   rollout_ = std::make_unique<RolloutActor>(settings_.env, learner_->actor(), settings_.rollout);
   best_actor_ = learner_->actor();
+  suite_ = eval::BuildSuite(settings_.env, settings_.eval);
+  baseline_report_ = eval::MarkUnreachable(settings_.env, settings_.eval, &suite_);
 }
 
 eval::EvalReport Trainer::Evaluate() const {
-  return eval::Evaluate(settings_.env, settings_.eval, PolicyController(learner_->actor()));
+  return eval::Evaluate(settings_.env, settings_.eval, suite_, PolicyController(learner_->actor()));
 }
 
 eval::EvalReport Trainer::Train(const std::function<void(const TrainerProgress&)>& progress) {
@@ -95,6 +97,7 @@ eval::EvalReport Trainer::Train(const std::function<void(const TrainerProgress&)
         progress(p);
       }
       if (settings_.stop_at_paper_bars && last.meets_paper_bars) break;
+      if (settings_.stop_at_precision_goal && eval::GoalTier(last) == 2) break;
     }
   }
   return last;

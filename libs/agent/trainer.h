@@ -46,6 +46,8 @@ class Trainer {
 
   // Evaluates the learner's current actor without noise.
   eval::EvalReport Evaluate() const;
+  // The IK baseline's report on the same suite (computed at construction).
+  const eval::EvalReport& baseline_report() const { return baseline_report_; }
 
   const rl::Learner& learner() const { return *learner_; }
   rl::Learner& mutable_learner() { return *learner_; }
@@ -77,6 +79,9 @@ class Trainer {
   RateLimiter limiter_;
   rl::Batch batch_;
   eval::EvalReport best_report_;
+  // The suite, built and checked against the IK baseline once (its unreachable tasks).
+  eval::EvalSuite suite_;
+  eval::EvalReport baseline_report_;
   nn::Mlp best_actor_;
   bool have_best_ = false;
 };

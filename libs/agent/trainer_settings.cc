@@ -7,8 +7,10 @@ std::optional<std::string> TrainerSettings::Validate() const {
   if (const std::string e = rl::Validate(learner); !e.empty()) return "learner: " + e;
   if (auto e = rollout.Validate()) return e;
   if (auto e = rate_limiter.Validate()) return e;
-  if (learner.obs_dim != env::kObsDim || learner.action_dim != env::kActionDim) {
-    return "learner.obs_dim/action_dim must match the environment (9, 6)";
+  if (learner.obs_dim != env::ObservationSize(env.observation) ||
+      learner.action_dim != env::kActionDim) {
+    return "learner.obs_dim/action_dim must match the environment's observation layout (" +
+           std::to_string(env::ObservationSize(env.observation)) + ", 6)";
   }
   if (policy_sync_updates < 1) return "policy_sync_updates must be >= 1";
   if (env_step_budget < 1) return "env_step_budget must be >= 1";
@@ -49,9 +51,28 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.rollout.num_envs = 64;
     s.rollout.noise = {0.0f, 0.15f, 0.1f, 0.0f, 0.0f, 1.0f, 0.0f};
     s.rate_limiter.samples_per_insert = 8.0;
+    // The whole workspace (issue 10): targets from the arm's whole length range,
+    // episodes from where the last one ended, a share of moving targets, and the
+    // observation blocks the ablation in docs/tuning.md kept.
+    s.env.task_region.whole_arm = true;
+    s.env.start = env::StartMode::kPrevious;
+    s.env.motion.moving_fraction = 0.3;
+    s.env.motion.max_speed_mm_per_step = 3.0;
+    s.env.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kPreviousAction,
+                                env::ObsBlock::kLengths, env::ObsBlock::kTargetVelocity};
+    // The whole-workspace suite: 100 held-out targets, 10 sequences of 5, tracking at
+    // 0.5 .. 3 mm/step over the standard trajectories and 6 workspace curves.
+    s.eval.heldout_count = 100;
+    s.eval.sequence_count = 10;
+    s.eval.sequence_length = 5;
+    s.eval.sequence_hold_steps = 100;
+    s.eval.tracking_speeds = {0.5, 1.0, 2.0, 3.0};
+    s.eval.workspace_curves = 6;
+    s.stop_at_precision_goal = true;
   }
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;
+  s.learner.obs_dim = env::ObservationSize(s.env.observation);
   return s;
 }
 
@@ -66,7 +87,9 @@ config::Keys<TrainerSettings> TrainerLocalKeys() {
       .Add("policy_sync_updates", &S::policy_sync_updates,
            "the actor copies the learner's weights every N updates", config::AtLeast(1))
       .Add("stop_at_paper_bars", &S::stop_at_paper_bars,
-           "stop once an evaluation meets the paper's bars");
+           "stop once an evaluation meets the paper's bars")
+      .Add("stop_at_precision_goal", &S::stop_at_precision_goal,
+           "stop once an evaluation meets the precision goal");
   return keys;
 }
 

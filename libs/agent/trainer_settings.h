@@ -36,8 +36,9 @@ struct TrainerSettings {
   std::int64_t eval_every_env_steps = 20000;
   // Evaluation suite.
   eval::EvalSettings eval;
-  // Stop early once an evaluation meets the paper's bars.
+  // Stop early once an evaluation meets the paper's bars / the precision goal.
   bool stop_at_paper_bars = false;
+  bool stop_at_precision_goal = false;
 
   std::optional<std::string> Validate() const;
 };

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace softarm::env {
 namespace {
@@ -30,22 +31,40 @@ std::optional<std::string> EnvSettings::Validate() const {
                 {"task_region.max_length_mm", task_region.max_length_mm},
                 {"task_region.min_start_distance_mm", task_region.min_start_distance_mm},
                 {"observation.error_scale", observation.error_scale},
-                {"max_increment_mm", max_increment_mm}};
+                {"max_increment_mm", max_increment_mm},
+                {"task.moving_fraction", motion.moving_fraction},
+                {"task.max_speed_mm_per_step", motion.max_speed_mm_per_step},
+                {"task.line_fraction", motion.line_fraction},
+                {"task.circle_fraction", motion.circle_fraction}};
   for (const auto& f : finite) {
     if (!std::isfinite(f.value)) return Bad(f.key, "must be finite", f.value);
   }
   if (reward.success_threshold_mm <= 0) {
     return Bad("reward.success_threshold_mm", "must be > 0", reward.success_threshold_mm);
   }
-  if (task_region.min_length_mm < arm.min_length_mm) {
+  if (auto error = ValidateLayout(observation)) return "env." + *error;
+  if (!(motion.moving_fraction >= 0 && motion.moving_fraction <= 1)) {
+    return Bad("task.moving_fraction", "must be in [0, 1]", motion.moving_fraction);
+  }
+  if (!(motion.max_speed_mm_per_step >= 0)) {
+    return Bad("task.max_speed_mm_per_step", "must be >= 0", motion.max_speed_mm_per_step);
+  }
+  if (!(motion.line_fraction >= 0 && motion.circle_fraction >= 0 &&
+        motion.line_fraction + motion.circle_fraction <= 1)) {
+    return Bad("task.line_fraction", "and task.circle_fraction must be >= 0 with a sum <= 1",
+               motion.line_fraction + motion.circle_fraction);
+  }
+  if (task_region.whole_arm) {
+    // The box is the arm's; min/max_length_mm are not used.
+  } else if (task_region.min_length_mm < arm.min_length_mm) {
     return Bad("task_region.min_length_mm", "must be >= arm.min_length_mm",
                task_region.min_length_mm);
   }
-  if (task_region.max_length_mm > arm.max_length_mm) {
+  if (!task_region.whole_arm && task_region.max_length_mm > arm.max_length_mm) {
     return Bad("task_region.max_length_mm", "must be <= arm.max_length_mm",
                task_region.max_length_mm);
   }
-  if (task_region.max_length_mm <= task_region.min_length_mm) {
+  if (!task_region.whole_arm && task_region.max_length_mm <= task_region.min_length_mm) {
     return Bad("task_region.max_length_mm", "must be > env.task_region.min_length_mm",
                task_region.max_length_mm);
   }
@@ -59,6 +78,15 @@ std::optional<std::string> EnvSettings::Validate() const {
   if (max_steps < 1) return Bad("max_steps", "must be >= 1", max_steps);
   if (max_increment_mm <= 0) return Bad("max_increment_mm", "must be > 0", max_increment_mm);
   return std::nullopt;
+}
+
+TaskRegion ResolvedTaskRegion(const EnvSettings& settings) {
+  TaskRegion r = settings.task_region;
+  if (r.whole_arm) {
+    r.min_length_mm = settings.arm.min_length_mm;
+    r.max_length_mm = settings.arm.max_length_mm;
+  }
+  return r;
 }
 
 config::Keys<EnvSettings> EnvSettingsKeys() {
@@ -77,7 +105,21 @@ config::Keys<EnvSettings> EnvSettingsKeys() {
   task.Add("min_length_mm", &TaskRegion::min_length_mm,
            "training targets: lower end of the chamber-length box, mm")
       .Add("max_length_mm", &TaskRegion::max_length_mm,
-           "training targets: upper end of the chamber-length box, mm");
+           "training targets: upper end of the chamber-length box, mm")
+      .Add("whole_arm", &TaskRegion::whole_arm,
+           "training targets from the arm's whole length range (arm.min/max_length_mm) "
+           "instead of task.min/max_length_mm");
+  config::Keys<TargetMotion> motion;
+  motion
+      .Add("moving_fraction", &TargetMotion::moving_fraction,
+           "fraction of training episodes whose target moves (paper 0)",
+           config::InRange(0.0, 1.0))
+      .Add("max_speed_mm_per_step", &TargetMotion::max_speed_mm_per_step,
+           "moving targets: speed uniform in [0, this], mm per step", config::InRange(0.0, 100.0))
+      .Add("line_fraction", &TargetMotion::line_fraction,
+           "moving targets: fraction on straight lines", config::InRange(0.0, 1.0))
+      .Add("circle_fraction", &TargetMotion::circle_fraction,
+           "moving targets: fraction on circles (the rest: curves)", config::InRange(0.0, 1.0));
   config::Keys<EnvSettings> keys;
   keys.Add("max_steps", &EnvSettings::max_steps, "steps per episode (truncation)",
            config::InRange(1, 1'000'000))
@@ -86,6 +128,37 @@ config::Keys<EnvSettings> EnvSettingsKeys() {
       .Add(
           "error_scale", [](EnvSettings& s) -> double& { return s.observation.error_scale; },
           "observation scale of the tip error, 1/mm", config::Positive<double>())
+      .Add(
+          "velocity_scale",
+          [](EnvSettings& s) -> double& { return s.observation.velocity_scale; },
+          "observation scale of the target velocity, steps/mm", config::Positive<double>())
+      .AddCustom(
+          "observation", "observation blocks in order: error, previous_action, lengths, "
+          "target_velocity (paper: error,previous_action)", "LIST",
+          [](EnvSettings& s, std::string_view v) {
+            s.observation.blocks = ParseObservationBlocks(v);
+          },
+          [](const EnvSettings& s) { return FormatObservationBlocks(s.observation.blocks); })
+      .AddCustom(
+          "start", "where episodes start: straight (paper), previous (where the last ended) "
+          "or random (lengths uniform in the arm's bounds)", "MODE",
+          [](EnvSettings& s, std::string_view v) {
+            if (v == "straight") {
+              s.start = StartMode::kStraight;
+            } else if (v == "previous") {
+              s.start = StartMode::kPrevious;
+            } else if (v == "random") {
+              s.start = StartMode::kRandom;
+            } else {
+              throw std::invalid_argument("must be straight, previous or random, got '" +
+                                          std::string(v) + "'");
+            }
+          },
+          [](const EnvSettings& s) {
+            return std::string(s.start == StartMode::kStraight   ? "straight"
+                               : s.start == StartMode::kPrevious ? "previous"
+                                                                 : "random");
+          })
       .AddCustom(
           "hold", "episodes go on after reaching (the hold variant; paper: false)", "BOOL",
           [](EnvSettings& s, std::string_view v) {
@@ -96,7 +169,13 @@ config::Keys<EnvSettings> EnvSettingsKeys() {
           })
       .Include("reward.", &EnvSettings::reward, reward)
       .Include("task.", &EnvSettings::task_region, task)
+      .Include("task.", &EnvSettings::motion, motion)
       .AddCheck([](const EnvSettings& s) -> std::optional<std::string> {
+        if (auto error = ValidateLayout(s.observation)) return "env." + *error;
+        if (s.motion.line_fraction + s.motion.circle_fraction > 1) {
+          return "env.task.line_fraction + env.task.circle_fraction must be <= 1";
+        }
+        if (s.task_region.whole_arm) return s.Validate();
         if (s.task_region.min_length_mm < s.arm.min_length_mm) {
           return "env.task.min_length_mm must be >= arm.min_length_mm";
         }

@@ -11,10 +11,13 @@
 
 #include "libs/arm/arm_params.h"
 #include "libs/config/keys.h"
+#include "libs/env/observation.h"
 
 namespace softarm::env {
 
-inline constexpr int kObsDim = 9;     // (target - tip) on x, y, z, then the previous action
+// The paper's observation size: (target - tip) on x, y, z, then the previous action. A
+// layout may differ (observation.h); use ObservationSize(settings.observation).
+inline constexpr int kObsDim = 9;
 inline constexpr int kActionDim = 6;  // one increment per chamber
 
 // Reward eq. (1) of the paper; err_d is the Euclidean tip error (mm), a the action in mm.
@@ -39,28 +42,42 @@ struct RewardSettings {
 
 // Where training targets come from: the tip of the arm with every chamber length drawn
 // uniformly from [min_length_mm, max_length_mm]. Every target is reachable by
-// construction. The default box covers the chamber lengths that reach all of the paper's
-// targets and trajectory end points (159.3 .. 191.9 mm, notes' table) with margin, while
-// avoiding the curled poses (z down to -170 mm) that the full 120..200 box produces.
+// construction. With whole_arm the box is the arm's own bounds (arm.min_length_mm ..
+// arm.max_length_mm), whatever they are: the whole workspace, curled poses included. The
+// paper preset's box (150..195) covers the chamber lengths that reach all of the paper's
+// targets and trajectory end points (159.3 .. 191.9 mm, notes' table) with margin.
 struct TaskRegion {
   // Lower end of the chamber-length box targets are drawn from, mm.
   double min_length_mm = 150.0;
   // Upper end of that box, mm.
   double max_length_mm = 195.0;
+  // Use the arm's bounds instead of min/max_length_mm.
+  bool whole_arm = false;
   // Targets closer than this to the start tip are redrawn (they would be solved at
   // step 0 and teach nothing), mm.
   double min_start_distance_mm = 10.0;
 };
 
-// How the networks see a state. The error is multiplied by a scale so that the errors
-// that matter, a few mm around the goal, are not lost next to the O(1) previous action;
-// far errors (up to ~300 mm) then reach ~15, which ReLU networks handle. 0.05 learned
-// faster and held more precisely than 0.01 in the train-local sweeps
-// (docs/tuning.md). Kept here, with the environment, so the learner holds no
-// magic numbers.
-struct ObservationScaling {
-  // Position error (mm) is multiplied by this before it enters the observation.
-  double error_scale = 0.05;
+// Where an episode starts.
+enum class StartMode {
+  kStraight,  // every chamber at arm.initial_length_mm (the paper)
+  kPrevious,  // where the previous episode of the env ended (the first one: straight)
+  kRandom,    // lengths uniform in the arm's bounds
+};
+
+// How training targets move. A fraction of episodes gets a moving target, its speed
+// uniform in [0, max_speed_mm_per_step]: a smooth curve that is the tip of a path in
+// chamber-length space (reachable by construction, chained from one random
+// configuration to the next), a short straight line, or a small horizontal circle
+// (lines and circles may leave the workspace near its edge; the reward still teaches
+// the closest approach).
+struct TargetMotion {
+  // Fraction of episodes with a moving target (0: every target fixed, the paper).
+  double moving_fraction = 0.0;
+  double max_speed_mm_per_step = 3.0;
+  // Of the moving ones: fractions that are lines and circles; the rest are curves.
+  double line_fraction = 0.25;
+  double circle_fraction = 0.25;
 };
 
 struct EnvSettings {
@@ -70,8 +87,14 @@ struct EnvSettings {
   RewardSettings reward;
   // Training target region.
   TaskRegion task_region;
-  // Observation scaling.
-  ObservationScaling observation;
+  // Observation layout and scaling (observation.h). The error is multiplied by a scale
+  // so that the errors that matter, a few mm around the goal, are not lost next to the
+  // O(1) previous action; far errors (up to ~300 mm) then reach ~15.
+  ObservationLayout observation;
+  // Episode starts.
+  StartMode start = StartMode::kStraight;
+  // Moving training targets.
+  TargetMotion motion;
   // Episodes are truncated (not terminated) after this many steps (paper: 200).
   int max_steps = 200;
   // An action of +-1 moves a chamber by this many mm (paper: 1).
@@ -82,6 +105,10 @@ struct EnvSettings {
 
   std::optional<std::string> Validate() const;
 };
+
+// The chamber-length box targets come from: task_region, or the arm's bounds with whole_arm.
+TaskRegion ResolvedTaskRegion(const EnvSettings& settings);
+
 
 // The configuration keys of EnvSettings (mounted as "env.*"): reward.*, task.*, the
 // episode and observation knobs. The arm is mounted separately ("arm.*": play, eval and

@@ -8,20 +8,41 @@
 
 namespace softarm::env {
 
-Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& region,
-                             SplitMix64& rng) {
-  const Eigen::Vector3d start = model.Tip(model.InitialLengths());
+arm::Lengths SampleLengths(double min_length_mm, double max_length_mm, SplitMix64& rng) {
+  arm::Lengths l;
+  for (int k = 0; k < arm::kNumChambers; ++k) {
+    l[k] = min_length_mm + (max_length_mm - min_length_mm) * rng.Uniform();
+  }
+  return l;
+}
+
+namespace {
+
+// SampleTarget() that also returns the lengths the target is the tip of.
+Eigen::Vector3d SampleTargetLengths(const arm::PccModel& model, const TaskRegion& region,
+                                    SplitMix64& rng, const Eigen::Vector3d& start,
+                                    arm::Lengths* lengths) {
   Eigen::Vector3d target;
   // Redraw the rare targets next to the start; bounded so a degenerate region cannot hang.
   for (int attempt = 0; attempt < 64; ++attempt) {
-    arm::Lengths l;
-    for (int k = 0; k < arm::kNumChambers; ++k) {
-      l[k] = region.min_length_mm + (region.max_length_mm - region.min_length_mm) * rng.Uniform();
-    }
-    target = model.Tip(l);
+    *lengths = SampleLengths(region.min_length_mm, region.max_length_mm, rng);
+    target = model.Tip(*lengths);
     if ((target - start).norm() >= region.min_start_distance_mm) break;
   }
   return target;
+}
+
+}  // namespace
+
+Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& region, SplitMix64& rng,
+                             const Eigen::Vector3d& start_tip) {
+  arm::Lengths l;
+  return SampleTargetLengths(model, region, rng, start_tip, &l);
+}
+
+Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& region,
+                             SplitMix64& rng) {
+  return SampleTarget(model, region, rng, model.Tip(model.InitialLengths()));
 }
 
 namespace {
@@ -88,16 +109,20 @@ const EnvSettings& Checked(const EnvSettings& settings) {
 
 BatchedReachEnv::BatchedReachEnv(const EnvSettings& settings, int num_envs, uint64_t seed)
     : settings_(Checked(settings)),
+      region_(ResolvedTaskRegion(settings)),
       model_(settings.arm),
       num_envs_(num_envs),
+      obs_dim_(ObservationSize(settings.observation)),
       lengths_(static_cast<size_t>(arm::kNumChambers) * num_envs),
       tip_(3 * static_cast<size_t>(num_envs)),
       target_(3 * static_cast<size_t>(num_envs)),
+      target_velocity_(3 * static_cast<size_t>(num_envs)),
+      motion_(num_envs),
       prev_action_(static_cast<size_t>(kActionDim) * num_envs),
       steps_(num_envs),
       episodes_(num_envs),
-      obs_(static_cast<size_t>(kObsDim) * num_envs),
-      next_obs_(static_cast<size_t>(kObsDim) * num_envs),
+      obs_(static_cast<size_t>(obs_dim_) * num_envs),
+      next_obs_(static_cast<size_t>(obs_dim_) * num_envs),
       reward_(num_envs),
       terminated_(num_envs),
       truncated_(num_envs),
@@ -116,41 +141,136 @@ void BatchedReachEnv::ResetAll() {
 }
 
 void BatchedReachEnv::Reset(int env) {
-  Reset(env, SampleTarget(model_, settings_.task_region, rng_[env]));
+  arm::Lengths start = model_.InitialLengths();
+  if (settings_.start == StartMode::kPrevious && episodes_[env] > 0) {
+    start = lengths(env);
+  } else if (settings_.start == StartMode::kRandom) {
+    start = SampleLengths(settings_.arm.min_length_mm, settings_.arm.max_length_mm, rng_[env]);
+  }
+  arm::Lengths target_lengths;
+  const Eigen::Vector3d target =
+      SampleTargetLengths(model_, region_, rng_[env], model_.Tip(start), &target_lengths);
+  StartEpisode(env, start, target);
+  DrawMotion(env, target_lengths);
 }
 
 void BatchedReachEnv::Reset(int env, const Eigen::Vector3d& target) {
+  StartEpisode(env, model_.InitialLengths(), target);
+}
+
+void BatchedReachEnv::ResetTo(int env, const arm::Lengths& lengths, const Eigen::Vector3d& target) {
+  StartEpisode(env, model_.Clamp(lengths), target);
+}
+
+void BatchedReachEnv::StartEpisode(int env, const arm::Lengths& start,
+                                   const Eigen::Vector3d& target) {
   const size_t n = num_envs_;
-  for (int k = 0; k < arm::kNumChambers; ++k) {
-    lengths_[k * n + env] = settings_.arm.initial_length_mm;
-  }
+  for (int k = 0; k < arm::kNumChambers; ++k) lengths_[k * n + env] = start[k];
   for (int k = 0; k < kActionDim; ++k) prev_action_[k * n + env] = 0.0f;
-  const Eigen::Vector3d tip = model_.Tip(model_.InitialLengths());
+  const Eigen::Vector3d tip = model_.Tip(start);
   for (int k = 0; k < 3; ++k) {
     tip_[k * n + env] = tip[k];
     target_[k * n + env] = target[k];
+    target_velocity_[k * n + env] = 0.0;
   }
+  motion_[env] = Motion();
   steps_[env] = 0;
   ++episodes_[env];
   distance_[env] = (target - tip).norm();
   RefreshObservation(env);
 }
 
+void BatchedReachEnv::DrawMotion(int env, const arm::Lengths& target_lengths) {
+  const TargetMotion& m = settings_.motion;
+  if (m.moving_fraction <= 0 || m.max_speed_mm_per_step <= 0) return;
+  SplitMix64& rng = rng_[env];
+  if (rng.Uniform() >= m.moving_fraction) return;
+  Motion& mo = motion_[env];
+  mo.speed = m.max_speed_mm_per_step * rng.Uniform();
+  const double kind = rng.Uniform();
+  const Eigen::Vector3d target = this->target(env);
+  if (kind < m.line_fraction) {
+    mo.kind = MotionKind::kLine;
+    Eigen::Vector3d d(2 * rng.Uniform() - 1, 2 * rng.Uniform() - 1, 2 * rng.Uniform() - 1);
+    mo.direction = d.norm() > 1e-6 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::UnitX();
+    mo.origin = target;
+    mo.extent = 10.0 + 50.0 * rng.Uniform();
+  } else if (kind < m.line_fraction + m.circle_fraction) {
+    mo.kind = MotionKind::kCircle;
+    mo.extent = 10.0 + 30.0 * rng.Uniform();
+    mo.origin = target - Eigen::Vector3d(mo.extent, 0, 0);
+  } else {
+    mo.kind = MotionKind::kCurve;
+    mo.from = target_lengths;
+    mo.to = SampleLengths(region_.min_length_mm, region_.max_length_mm, rng);
+    mo.u = 0;
+  }
+}
+
+Eigen::Vector3d BatchedReachEnv::AdvanceMotion(int env) {
+  Motion& mo = motion_[env];
+  mo.travelled += mo.speed;
+  switch (mo.kind) {
+    case MotionKind::kFixed:
+      break;
+    case MotionKind::kLine: {
+      // Back and forth along the segment, so the target stays where it started.
+      const double period = 2 * mo.extent;
+      const double phase = std::fmod(mo.travelled, period);
+      return mo.origin + mo.direction * (phase <= mo.extent ? phase : period - phase);
+    }
+    case MotionKind::kCircle: {
+      const double angle = mo.travelled / mo.extent;
+      return mo.origin + mo.extent * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0);
+    }
+    case MotionKind::kCurve: {
+      // Step the length-space parameter so that the tip moves about `speed` mm: the
+      // local tip speed per unit u, by a finite difference.
+      const Eigen::Vector3d now = model_.Tip(mo.from + mo.u * (mo.to - mo.from));
+      constexpr double kH = 1e-3;
+      const double rate =
+          (model_.Tip(mo.from + (mo.u + kH) * (mo.to - mo.from)) - now).norm() / kH;
+      mo.u += rate > 1e-9 ? mo.speed / rate : 1.0;
+      if (mo.u >= 1.0) {
+        // Chain on to a new random configuration.
+        mo.from = mo.to;
+        mo.to = SampleLengths(region_.min_length_mm, region_.max_length_mm, rng_[env]);
+        mo.u = 0;
+      }
+      return model_.Tip(mo.from + mo.u * (mo.to - mo.from));
+    }
+  }
+  return target(env);
+}
+
 void BatchedReachEnv::SetTarget(int env, const Eigen::Vector3d& target) {
   const size_t n = num_envs_;
-  for (int k = 0; k < 3; ++k) target_[k * n + env] = target[k];
+  for (int k = 0; k < 3; ++k) {
+    target_velocity_[k * n + env] = target[k] - target_[k * n + env];
+    target_[k * n + env] = target[k];
+  }
   distance_[env] = (target - tip(env)).norm();
   RefreshObservation(env);
 }
 
-void BatchedReachEnv::RefreshObservation(int env) {
+void BatchedReachEnv::WriteObservation(int env, float* row) const {
   const size_t n = num_envs_;
-  const double scale = settings_.observation.error_scale;
-  float* row = &obs_[static_cast<size_t>(env) * kObsDim];
+  double error[3], velocity[3], lengths[arm::kNumChambers];
+  float action[kActionDim];
   for (int k = 0; k < 3; ++k) {
-    row[k] = static_cast<float>((target_[k * n + env] - tip_[k * n + env]) * scale);
+    error[k] = target_[k * n + env] - tip_[k * n + env];
+    velocity[k] = target_velocity_[k * n + env];
   }
-  for (int k = 0; k < kActionDim; ++k) row[3 + k] = prev_action_[k * n + env];
+  for (int k = 0; k < arm::kNumChambers; ++k) lengths[k] = lengths_[k * n + env];
+  for (int k = 0; k < kActionDim; ++k) action[k] = prev_action_[k * n + env];
+  BuildObservation(settings_.observation,
+                   {error, action, lengths, velocity, settings_.arm.min_length_mm,
+                    settings_.arm.max_length_mm},
+                   row);
+}
+
+void BatchedReachEnv::RefreshObservation(int env) {
+  WriteObservation(env, &obs_[static_cast<size_t>(env) * obs_dim_]);
 }
 
 void BatchedReachEnv::Step(std::span<const float> actions) {
@@ -161,7 +281,6 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
   const double lo = settings_.arm.min_length_mm;
   const double hi = settings_.arm.max_length_mm;
   const double inc = settings_.max_increment_mm;
-  const double scale = settings_.observation.error_scale;
 
   // Three passes so that the middle one, all the arithmetic, is a branch-free loop over
   // contiguous arrays that the compiler vectorises; the outer two only transpose between
@@ -188,16 +307,25 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
                              settings_.reward, settings_.max_increment_mm, settings_.max_steps,
                              settings_.terminate_on_success});
 
-  const double* target = target_.data();
-  const double* tip = tip_.data();
+  // Moving targets advance after the reward (measured against the target the action was
+  // chosen for), so the next state shows the next target and its velocity.
+  for (size_t i = 0; i < n; ++i) {
+    if (motion_[i].kind == MotionKind::kFixed) {
+      for (int k = 0; k < 3; ++k) target_velocity_[k * n + i] = 0.0;
+    } else {
+      const Eigen::Vector3d next = AdvanceMotion(static_cast<int>(i));
+      for (int k = 0; k < 3; ++k) {
+        target_velocity_[k * n + i] = next[k] - target_[k * n + i];
+        target_[k * n + i] = next[k];
+      }
+    }
+  }
+  const size_t dim = obs_dim_;
   float* __restrict next = next_obs_.data();
   float* __restrict now = obs_.data();
   for (size_t i = 0; i < n; ++i) {
-    float row[kObsDim];
-    for (int k = 0; k < 3; ++k)
-      row[k] = static_cast<float>((target[k * n + i] - tip[k * n + i]) * scale);
-    for (int k = 0; k < kActionDim; ++k) row[3 + k] = act[k * n + i];
-    for (int k = 0; k < kObsDim; ++k) next[i * kObsDim + k] = now[i * kObsDim + k] = row[k];
+    WriteObservation(static_cast<int>(i), &now[i * dim]);
+    std::copy_n(&now[i * dim], dim, &next[i * dim]);
   }
 }
 

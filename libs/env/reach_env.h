@@ -1,6 +1,11 @@
 // The paper's reach MDP for many environments at once (structure of arrays).
 //
-// State: (target - tip) * error_scale on x, y, z, then the previous action (9 floats).
+// State: the observation layout of EnvSettings::observation (observation.h; the paper's:
+// (target - tip) * error_scale on x, y, z, then the previous action, 9 floats).
+// Episodes start straight, where the previous one ended or at random lengths
+// (EnvSettings::start); training targets are fixed or move (EnvSettings::motion): the
+// reward of a step is measured against the target the action was chosen for, and the
+// next state shows the target of the next step (so target_velocity is feed-forward).
 // Action: six increments in [-1, 1] (times max_increment_mm), lengths clamped to the
 // chamber bounds. Reward eq. (1). An episode terminates on reaching the target (when
 // terminate_on_success) and is truncated after max_steps; the two are reported apart
@@ -44,8 +49,13 @@ class SplitMix64 {
   uint64_t state_;
 };
 
-// Draws a training target from the task region (reachable by construction).
+// Draws a training target from the task region (reachable by construction), at least
+// region.min_start_distance_mm from `start_tip` (the straight arm's tip when omitted).
 Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& region, SplitMix64& rng);
+Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& region, SplitMix64& rng,
+                             const Eigen::Vector3d& start_tip);
+// Chamber lengths uniform in [min_length_mm, max_length_mm].
+arm::Lengths SampleLengths(double min_length_mm, double max_length_mm, SplitMix64& rng);
 
 class BatchedReachEnv {
  public:
@@ -55,13 +65,23 @@ class BatchedReachEnv {
   const EnvSettings& settings() const { return settings_; }
   const arm::PccModel& model() const { return model_; }
 
-  // Every env back to the start pose with a freshly drawn training target.
+  int obs_dim() const { return obs_dim_; }
+
+  // Every env to a new episode (start per EnvSettings::start) with a freshly drawn
+  // training target and motion.
   void ResetAll();
-  // One env back to the start pose; `target` given, or drawn from the task region.
+  // One env to a new episode: start per EnvSettings::start, target drawn from the task
+  // region, moving or not per EnvSettings::motion.
   void Reset(int env);
+  // One env back to the straight pose with a fixed `target` (evaluation).
   void Reset(int env, const Eigen::Vector3d& target);
-  // Moves the target without resetting (tracking tasks); refreshes that observation.
+  // One env at `lengths` (clamped to the bounds) with a fixed `target`.
+  void ResetTo(int env, const arm::Lengths& lengths, const Eigen::Vector3d& target);
+  // Moves the target without resetting (tracking tasks, sequences); the observation's
+  // target velocity becomes the move. Refreshes that observation.
   void SetTarget(int env, const Eigen::Vector3d& target);
+  // True while this env's training target moves.
+  bool target_moving(int env) const { return motion_[env].kind != MotionKind::kFixed; }
 
   // Applies one action per env: `actions` holds num_envs x kActionDim floats, row-major.
   // Afterwards next_observations(), rewards(), terminated(), truncated() describe the
@@ -72,7 +92,7 @@ class BatchedReachEnv {
   // returns how many. Their rows of observations() then show the new episode.
   int ResetFinished();
 
-  // num_envs x kObsDim, row-major: the state each env is in now.
+  // num_envs x obs_dim(), row-major: the state each env is in now.
   std::span<const float> observations() const { return obs_; }
   // The state reached by the last Step(), before any reset (for the transition's s').
   std::span<const float> next_observations() const { return next_obs_; }
@@ -95,15 +115,37 @@ class BatchedReachEnv {
   void set_rng_state(int env, uint64_t state) { rng_[env].set_state(state); }
 
  private:
+  enum class MotionKind { kFixed, kCurve, kLine, kCircle };
+  struct Motion {
+    MotionKind kind = MotionKind::kFixed;
+    double speed = 0;         // mm per step
+    // Curve: the tip of lengths from + u (to - from).
+    arm::Lengths from = arm::Lengths::Zero();
+    arm::Lengths to = arm::Lengths::Zero();
+    double u = 0;
+    // Line start / circle centre, and the line's direction.
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+    Eigen::Vector3d direction = Eigen::Vector3d::UnitX();
+    double extent = 0;        // line length / circle radius, mm
+    double travelled = 0;     // mm along the path
+  };
   void RefreshObservation(int env);
+  void WriteObservation(int env, float* row) const;
+  void StartEpisode(int env, const arm::Lengths& lengths, const Eigen::Vector3d& target);
+  void DrawMotion(int env, const arm::Lengths& target_lengths);
+  Eigen::Vector3d AdvanceMotion(int env);
 
   EnvSettings settings_;
+  TaskRegion region_;  // ResolvedTaskRegion(settings_)
   arm::PccModel model_;
   int num_envs_;
+  int obs_dim_;
   // Structure of arrays: lengths_[k * num_envs_ + i] is chamber k of env i, and so on.
   std::vector<double> lengths_;
   std::vector<double> tip_;
   std::vector<double> target_;
+  std::vector<double> target_velocity_;
+  std::vector<Motion> motion_;
   std::vector<float> prev_action_;
   std::vector<int> steps_;
   std::vector<uint64_t> episodes_;

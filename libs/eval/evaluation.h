@@ -8,7 +8,17 @@
 // distance over the last steady_state_window steps, which must all come after reaching
 // (else the task counts as failed). Tracking: the target moves along the trajectory, one
 // point per step; the error of step t is |tip after action t - target(t)|; mean and max
-// are taken after the settle period.
+// are taken after the settle period. Tracking runs at every speed of tracking_speeds
+// (names get "@<speed>" past the first speed) over the standard trajectories and
+// workspace_curves random smooth curves ("curve_<i>": the tip of a path through
+// random chamber lengths of the task region, resampled to the speed).
+//
+// Unreachable. MarkUnreachable() runs the IK baseline over the suite once; a task the
+// baseline cannot do (position: not held; tracking: max error above the threshold) is
+// reported with unreachable = true and left out of every aggregate, for the policy and
+// the baseline alike. The aggregates' tracking numbers (tracking_mean/max_mm, the bars,
+// the precision goal) are over the speeds up to kPrecisionMaxSpeed; the faster ones are
+// in by_speed.
 //
 // Score (higher is better): 100 * position success rate - mean steady-state error (mm)
 // - mean tracking error (mm), where a failed position task contributes its final-window
@@ -61,6 +71,18 @@ struct EvalSettings {
   int settle_steps = env::kDefaultSettleSteps;
   // Also run the circle and helix, not only the paper's lines.
   bool include_curves = true;
+  // Sequences of targets, each held sequence_hold_steps, the next from where the last
+  // ended (0 sequences: none).
+  int sequence_count = 0;
+  int sequence_length = 5;
+  int sequence_hold_steps = 100;
+  // Tracking speeds, mm per step; empty means {tracking_speed_mm_per_step}.
+  std::vector<double> tracking_speeds;
+  // Random smooth curves through the task region, per speed; their settle period (the
+  // arm goes from straight to anywhere in the workspace) and length.
+  int workspace_curves = 0;
+  int curve_settle_steps = 120;
+  double curve_length_mm = 120;
   // Keep per-step traces (for plots and `play`); off saves memory in the evaluator.
   bool keep_traces = true;
   // The arm the actions act on, when it differs from the training arm (see above).
@@ -82,6 +104,8 @@ struct StepTrace {
 struct TaskResult {
   std::string name;
   bool tracking = false;
+  bool unreachable = false;          // the IK baseline cannot do it; left out of aggregates
+  double speed_mm_per_step = 0;      // tracking
   bool success = false;              // position: reached and held through the window
   int steps_to_reach = -1;           // position: first step within the threshold, -1 never
   double final_error_mm = 0;         // error after the last step
@@ -91,8 +115,19 @@ struct TaskResult {
   std::vector<StepTrace> trace;      // when keep_traces
 };
 
+// Tracking at one speed, over its reachable trajectories.
+struct SpeedResult {
+  double speed_mm_per_step = 0;
+  int count = 0;
+  int unreachable = 0;
+  double mean_mm = 0;  // mean of the per-trajectory means
+  double max_mm = 0;
+};
+
 struct EvalReport {
   std::vector<TaskResult> tasks;
+  std::vector<SpeedResult> by_speed;
+  int unreachable_count = 0;
   double position_success_rate = 0;
   double steady_state_mean_mm = 0;
   double steady_state_p95_mm = 0;
@@ -106,14 +141,20 @@ struct EvalReport {
   bool meets_paper_bars = false;
 };
 
-// The goal past the paper's bars: every position task held, each with steady-state error
-// <= kPrecisionSteadyStateMm, and every tracking error <= kPrecisionTrackingMm.
-inline constexpr double kPrecisionSteadyStateMm = 1.0;
+// The goal past the paper's bars: at least kPrecisionSuccessRate of the (reachable)
+// position tasks held, steady-state p95 <= kPrecisionSteadyStateP95Mm and max <=
+// kPrecisionSteadyStateMm, and every tracking error (speeds up to kPrecisionMaxSpeed)
+// <= kPrecisionTrackingMm.
+inline constexpr double kPrecisionSuccessRate = 0.99;
+inline constexpr double kPrecisionSteadyStateP95Mm = 1.0;
+inline constexpr double kPrecisionSteadyStateMm = 2.0;
 inline constexpr double kPrecisionTrackingMm = 2.0;
-inline bool MeetsPrecisionGoal(double position_success_rate, double steady_state_max_mm,
-                               double tracking_max_mm) {
-  return position_success_rate >= 1.0 && steady_state_max_mm <= kPrecisionSteadyStateMm &&
-         tracking_max_mm <= kPrecisionTrackingMm;
+inline constexpr double kPrecisionMaxSpeed = 2.0;
+inline bool MeetsPrecisionGoal(double position_success_rate, double steady_state_p95_mm,
+                               double steady_state_max_mm, double tracking_max_mm) {
+  return position_success_rate >= kPrecisionSuccessRate &&
+         steady_state_p95_mm <= kPrecisionSteadyStateP95Mm &&
+         steady_state_max_mm <= kPrecisionSteadyStateMm && tracking_max_mm <= kPrecisionTrackingMm;
 }
 
 // The ranking of reports (GoalTier(), Outranks()) is libs/eval/ranking.h.
@@ -122,6 +163,25 @@ inline bool MeetsPrecisionGoal(double position_success_rate, double steady_state
 // an empty sample. The suite's p95 is Percentile(errors, 0.95).
 double Percentile(std::vector<double> values, double q);
 
+// The tasks of one suite, built once (deterministic for the settings) and reused for
+// every evaluation; `unreachable` holds the names MarkUnreachable() found.
+struct EvalSuite {
+  std::vector<env::PositionTask> positions;
+  std::vector<std::vector<env::PositionTask>> sequences;
+  std::vector<env::Trajectory> trajectories;
+  std::vector<double> trajectory_speeds;  // per trajectory
+  std::vector<std::string> unreachable;
+};
+
+EvalSuite BuildSuite(const env::EnvSettings& env_settings, const EvalSettings& settings);
+// Runs the IK baseline over the suite and records the tasks it cannot do; returns its
+// report (with those tasks flagged). Costs one evaluation of the baseline.
+EvalReport MarkUnreachable(const env::EnvSettings& env_settings, const EvalSettings& settings,
+                           EvalSuite* suite);
+
+EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& settings,
+                    const EvalSuite& suite, const Controller& controller);
+// Builds the suite and evaluates (nothing marked unreachable).
 EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& settings,
                     const Controller& controller);
 
@@ -130,6 +190,21 @@ TaskResult RunTrajectory(const env::EnvSettings& env_settings, const env::Trajec
                          const Controller& controller);
 TaskResult RunPosition(const env::EnvSettings& env_settings, const env::PositionTask& task,
                        int steps, int steady_state_window, const Controller& controller);
+// Both, from `start` lengths (clamped to the bounds) instead of the straight pose.
+TaskResult RunTrajectoryFrom(const env::EnvSettings& env_settings,
+                             const env::Trajectory& trajectory, const arm::Lengths& start,
+                             const Controller& controller);
+TaskResult RunPositionFrom(const env::EnvSettings& env_settings, const env::PositionTask& task,
+                           int steps, int steady_state_window, const arm::Lengths& start,
+                           const Controller& controller);
+
+// A smooth curve through the workspace: the tip along a path through `waypoints`
+// random chamber configurations of `region` (linear in length space between them),
+// resampled to `speed_mm_per_step` along the tip path, `length_mm` long, after
+// `settle_steps` at its first point.
+env::Trajectory WorkspaceCurve(std::string name, const arm::PccModel& model,
+                               const env::TaskRegion& region, double length_mm,
+                               double speed_mm_per_step, int settle_steps, std::uint64_t seed);
 
 // The fastest any chamber must move along `trajectory` (after its settle period) for the
 // tip to follow it exactly: IK is solved at every point, warm-started from the previous

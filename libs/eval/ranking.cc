@@ -2,15 +2,18 @@
 
 namespace softarm::eval {
 
-int GoalTier(double position_success_rate, double steady_state_max_mm, double tracking_max_mm,
-             bool meets_paper_bars) {
-  if (MeetsPrecisionGoal(position_success_rate, steady_state_max_mm, tracking_max_mm)) return 2;
+int GoalTier(double position_success_rate, double steady_state_p95_mm, double steady_state_max_mm,
+             double tracking_max_mm, bool meets_paper_bars) {
+  if (MeetsPrecisionGoal(position_success_rate, steady_state_p95_mm, steady_state_max_mm,
+                         tracking_max_mm)) {
+    return 2;
+  }
   return meets_paper_bars ? 1 : 0;
 }
 
 int GoalTier(const EvalReport& r) {
-  return GoalTier(r.position_success_rate, r.steady_state_max_mm, r.tracking_max_mm,
-                  r.meets_paper_bars);
+  return GoalTier(r.position_success_rate, r.steady_state_p95_mm, r.steady_state_max_mm,
+                  r.tracking_max_mm, r.meets_paper_bars);
 }
 
 bool Outranks(const EvalReport& a, const EvalReport& b) {
@@ -19,8 +22,8 @@ bool Outranks(const EvalReport& a, const EvalReport& b) {
 }
 
 int GoalTier(const proto::EvaluationReport& r) {
-  return GoalTier(r.position_success_rate(), r.steady_state_max_mm(), r.tracking_max_mm(),
-                  r.meets_paper_bars());
+  return GoalTier(r.position_success_rate(), r.steady_state_p95_mm(), r.steady_state_max_mm(),
+                  r.tracking_max_mm(), r.meets_paper_bars());
 }
 
 bool Outranks(const proto::EvaluationReport& a, const proto::EvaluationReport& b) {

@@ -17,8 +17,8 @@
 namespace softarm::eval {
 
 // 2: meets the precision goal, 1: meets the paper's bars, 0: neither.
-int GoalTier(double position_success_rate, double steady_state_max_mm, double tracking_max_mm,
-             bool meets_paper_bars);
+int GoalTier(double position_success_rate, double steady_state_p95_mm, double steady_state_max_mm,
+             double tracking_max_mm, bool meets_paper_bars);
 
 int GoalTier(const EvalReport& report);
 bool Outranks(const EvalReport& a, const EvalReport& b);

@@ -4,6 +4,6 @@
 find_package(nlohmann_json 3.2 REQUIRED)
 softarm_library(NAME report
   SOURCES metrics_log.cc training_history.cc tables.cc paper_figures.cc robustness.cc
-          speed_sweep.cc comparison.cc policy_evaluation.cc
+          speed_sweep.cc comparison.cc policy_evaluation.cc workspace_suite.cc
   DEPS softarm::eval softarm::env softarm::plot_eval softarm::plot softarm::proto
   PRIVATE_DEPS softarm::util nlohmann_json::nlohmann_json)

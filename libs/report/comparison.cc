@@ -8,6 +8,7 @@
 #include "libs/report/paper_figures.h"
 #include "libs/report/speed_sweep.h"
 #include "libs/report/tables.h"
+#include "libs/report/workspace_suite.h"
 
 namespace softarm::report {
 namespace {
@@ -178,6 +179,8 @@ bool WriteComparison(const std::vector<ComparedRun>& runs, const ComparisonSetti
   md += RunsSection(runs, &kv);
   md += HeldOutSection(controllers, reports, &kv);
   md += PaperTasksSection(controllers, reports, es, &kv);
+  if (progress) progress("whole-workspace suite");
+  md += "\n" + WorkspaceSection(controllers, env, WorkspaceSuiteSettings(), &kv);
 
   if (!WriteTraceFigures(controllers, reports, runs.front().name, es,
                          env.reward.success_threshold_mm, out_dir, &figures, error)) {

@@ -5,6 +5,7 @@
 #include "libs/arm/pcc_model.h"
 #include "libs/env/tasks.h"
 #include "libs/report/paper_figures.h"
+#include "libs/report/workspace_suite.h"
 
 namespace softarm::report {
 namespace {
@@ -55,6 +56,7 @@ bool WritePolicyEvaluation(const EvaluatedPolicy& evaluated,
     return false;
   }
 
+  std::string workspace_kv;
   const HeldOutSummary ps = Summarize(policy);
   const HeldOutSummary bs = Summarize(baseline);
   output->policy = ps;
@@ -97,6 +99,11 @@ bool WritePolicyEvaluation(const EvaluatedPolicy& evaluated,
     md += "| " + r.name + " | " + TrackingCells(&r) + " | " +
           TrackingCells(FindTask(baseline, r.name)) + " |\n";
   }
+  md += "\n" + WorkspaceSection({{"policy", evaluated.policy, env_settings},
+                                  {"IK baseline",
+                                   eval::IkBaselineController(model, env_settings.max_increment_mm),
+                                   env_settings}},
+                                 env_settings, WorkspaceSuiteSettings(), &workspace_kv);
   md +=
       "\n## Suite score\n\nThe evaluation suite's score over all its tasks (100 x position "
       "success rate - steady-state mean - tracking mean; the paper's two targets included) "

@@ -47,8 +47,9 @@ HeldOutSummary Summarize(const eval::EvalReport& report) {
   s.tracking_mean_mm = tracking > 0 ? tracking_sum / tracking : 0;
   s.mean_steps_to_reach = s.reached > 0 ? reach_sum / s.reached : std::nan("");
   s.meets_paper_bars = report.meets_paper_bars;
-  s.meets_precision_goal = eval::MeetsPrecisionGoal(
-      report.position_success_rate, report.steady_state_max_mm, report.tracking_max_mm);
+  s.meets_precision_goal =
+      eval::MeetsPrecisionGoal(report.position_success_rate, report.steady_state_p95_mm,
+                               report.steady_state_max_mm, report.tracking_max_mm);
   return s;
 }
 

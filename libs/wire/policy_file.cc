@@ -20,6 +20,13 @@ proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
   p.set_error_scale(env.observation.error_scale);
   p.set_max_increment_mm(env.max_increment_mm);
   p.set_success_threshold_mm(env.reward.success_threshold_mm);
+  // The paper's layout stays implicit, so such a file reads the same in old readers.
+  if (!env::IsPaperLayout(env.observation)) {
+    for (env::ObsBlock b : env.observation.blocks) {
+      p.add_observation(static_cast<proto::ObservationBlock>(static_cast<int>(b)));
+    }
+    p.set_velocity_scale(env.observation.velocity_scale);
+  }
   return p;
 }
 
@@ -32,9 +39,20 @@ env::EnvSettings FromProto(const proto::PolicyEnvironment& p, env::EnvSettings b
   base.observation.error_scale = p.error_scale();
   base.max_increment_mm = p.max_increment_mm();
   base.reward.success_threshold_mm = p.success_threshold_mm();
+  // No layout: the paper's. Unknown block values are kept out of range on purpose so
+  // that Validate() refuses the file instead of feeding the policy a wrong input.
+  base.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kPreviousAction};
+  if (p.observation_size() > 0) {
+    base.observation.blocks.clear();
+    for (int b : p.observation()) base.observation.blocks.push_back(static_cast<env::ObsBlock>(b));
+    base.observation.velocity_scale = p.velocity_scale();
+  }
   // The file's task region may not fit a different arm; clamp it into the bounds.
   base.task_region.min_length_mm = std::max(base.task_region.min_length_mm, base.arm.min_length_mm);
   base.task_region.max_length_mm = std::min(base.task_region.max_length_mm, base.arm.max_length_mm);
+  if (base.task_region.max_length_mm <= base.task_region.min_length_mm) {
+    base.task_region.whole_arm = true;
+  }
   return base;
 }
 
@@ -64,10 +82,6 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
     *error = "policy file actor: " + *error;
     return std::nullopt;
   }
-  if (out.actor.input_size() != env::kObsDim || out.actor.output_size() != env::kActionDim) {
-    *error = "policy file actor must map 9 observations to 6 actions";
-    return std::nullopt;
-  }
   if (!file.has_environment()) {
     *error = "policy file has no environment settings";
     return std::nullopt;
@@ -75,6 +89,13 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
   out.env = FromProto(file.environment());
   if (auto e = out.env.Validate()) {
     *error = "policy file environment: " + *e;
+    return std::nullopt;
+  }
+  const int obs_dim = env::ObservationSize(out.env.observation);
+  if (out.actor.input_size() != obs_dim || out.actor.output_size() != env::kActionDim) {
+    *error = "policy file actor must map " + std::to_string(obs_dim) +
+             " observations (layout " + env::FormatObservationBlocks(out.env.observation.blocks) +
+             ") to 6 actions";
     return std::nullopt;
   }
   out.file = file;

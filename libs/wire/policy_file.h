@@ -10,8 +10,9 @@
 //   set when serialization or the write fails.
 // - CheckPolicyFile() is the boundary check of a PolicyFile, whether read from disk or
 //   assembled from a PolicyReply: format_version == kPolicyFileFormatVersion, an actor
-//   that passes ValidateNetwork() mapping env::kObsDim observations to env::kActionDim
-//   actions, environment settings present and valid. It returns nullopt with `error`
+//   that passes ValidateNetwork() mapping ObservationSize(layout) observations to
+//   env::kActionDim actions, environment settings present and valid. The layout is the
+//   file's PolicyEnvironment.observation (empty: the paper's); an unknown block fails. It returns nullopt with `error`
 //   naming the first problem; a damaged file is never half-loaded.
 // - LoadPolicyFile() = read + parse + CheckPolicyFile(); errors are prefixed with the
 //   path. Blocks on the file read only.

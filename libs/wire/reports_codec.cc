@@ -19,7 +19,18 @@ proto::EvaluationReport ToProto(const eval::EvalReport& r) {
     q->set_mean_tracking_error_mm(t.mean_error_mm);
     q->set_max_tracking_error_mm(t.max_error_mm);
     q->set_steps(static_cast<std::uint32_t>(t.trace.size()));
+    q->set_unreachable(t.unreachable);
+    q->set_speed_mm_per_step(t.speed_mm_per_step);
   }
+  for (const eval::SpeedResult& s : r.by_speed) {
+    proto::TrackingSpeed* q = p.add_tracking_by_speed();
+    q->set_speed_mm_per_step(s.speed_mm_per_step);
+    q->set_count(static_cast<std::uint32_t>(s.count));
+    q->set_unreachable(static_cast<std::uint32_t>(s.unreachable));
+    q->set_mean_mm(s.mean_mm);
+    q->set_max_mm(s.max_mm);
+  }
+  p.set_unreachable_count(static_cast<std::uint32_t>(r.unreachable_count));
   p.set_score(r.score);
   p.set_success_rate(r.position_success_rate);
   p.set_position_success_rate(r.position_success_rate);

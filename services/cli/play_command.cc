@@ -54,6 +54,7 @@ struct PlayOptions {
   bool baseline = false;
   std::string plot;
   std::string out;
+  std::vector<double> start;
   // To tell a flag given from its default.
   CLI::Option* target_option = nullptr;
   CLI::Option* steps_option = nullptr;
@@ -61,6 +62,7 @@ struct PlayOptions {
   CLI::Option* file_option = nullptr;
   CLI::Option* speed_option = nullptr;
   CLI::Option* settle_option = nullptr;
+  CLI::Option* start_option = nullptr;
 };
 
 std::string Trim(std::string_view s) {
@@ -165,6 +167,10 @@ constexpr const char* kDescription =
     "--trajectory NAME: paper_line_1, paper_line_2, circle, helix.\n"
     "--trajectory-file FILE: CSV with header step,x,y,z and integer steps strictly\n"
     "  increasing from 0; targets are interpolated linearly between the points.\n"
+    "  Repeated points hold a target (step 0 and 100 at A, 101 and 200 at B: a sequence\n"
+    "  of two held targets).\n"
+    "--start L1 .. L6: start from these chamber lengths (mm, within the arm's bounds)\n"
+    "  instead of the straight arm.\n"
     "--baseline: run the damped-least-squares IK baseline instead (on the policy's arm\n"
     "  when --policy is given, else on the default arm), to compare.\n\n"
     "Exit codes: 0 ok, 1 unreadable/invalid policy file or unwritable output,\n"
@@ -232,6 +238,19 @@ int RunPlay(const PlayOptions& o) {
   }
   const bool baseline = o.baseline;
   const arm::PccModel model(env_settings.arm);
+  arm::Lengths start = model.InitialLengths();
+  if (given(o.start_option)) {
+    for (int k = 0; k < arm::kNumChambers; ++k) {
+      start[k] = o.start[k];
+      if (!(start[k] >= env_settings.arm.min_length_mm &&
+            start[k] <= env_settings.arm.max_length_mm)) {
+        std::cerr << "softarm play: --start: length " << k + 1 << " (" << start[k]
+                  << " mm) is outside the arm's bounds [" << env_settings.arm.min_length_mm
+                  << ", " << env_settings.arm.max_length_mm << "] mm\n";
+        return kExitUsage;
+      }
+    }
+  }
   const eval::Controller controller =
       baseline ? eval::IkBaselineController(model, env_settings.max_increment_mm)
                : agent::PolicyController(loaded->actor);
@@ -240,20 +259,20 @@ int RunPlay(const PlayOptions& o) {
   eval::TaskResult result;
   std::string task_title;
   if (target) {
-    const arm::IkResult ik = arm::SolveIk(model, *target, model.InitialLengths());
+    const arm::IkResult ik = arm::SolveIk(model, *target, start);
     if (!ik.reached) {
       std::cerr << "softarm play: warning: target is " << ik.error_mm
                 << " mm from the closest point the arm model can reach\n";
     }
     const int window = std::min<int>(kSteadyStateWindow, static_cast<int>(steps));
-    result = eval::RunPosition(env_settings, {"target", *target}, static_cast<int>(steps), window,
-                               controller);
+    result = eval::RunPositionFrom(env_settings, {"target", *target}, static_cast<int>(steps),
+                                   window, start, controller);
     char buf[96];
     std::snprintf(buf, sizeof(buf), "target (%g, %g, %g) mm", target->x(), target->y(),
                   target->z());
     task_title = buf;
   } else {
-    result = eval::RunTrajectory(env_settings, *trajectory, controller);
+    result = eval::RunTrajectoryFrom(env_settings, *trajectory, start, controller);
     task_title = "trajectory " + trajectory->name();
   }
 
@@ -325,6 +344,10 @@ void AddPlayCommand(CLI::App& root, CommandTable& table) {
                                      "steps at the trajectory's first point before it moves")
                          ->capture_default_str()
                          ->check(CLI::Range(0, static_cast<int>(kMaxSteps)));
+  o->start_option =
+      app->add_option("--start", o->start, "start from these chamber lengths (mm), not straight")
+          ->expected(6)
+          ->type_name("L1 L2 L3 L4 L5 L6");
   app->add_flag("--baseline", o->baseline, "run the IK baseline instead of the policy");
   app->add_option("--plot", o->plot, "also write tip vs target and error over time as SVG")
       ->type_name("FILE.svg");

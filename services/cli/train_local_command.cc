@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "libs/agent/trainer.h"
+#include "libs/eval/ranking.h"
 #include "libs/nn/gemm.h"
 #include "libs/util/atomic_file.h"
 #include "libs/wire/network_codec.h"
@@ -32,7 +33,21 @@ int RunTrainLocal(const TrainLocalOptions& options) {
     return kExitUsage;
   }
   nn::SetBlasThreads(1);
+  const auto built = std::chrono::steady_clock::now();
   agent::Trainer trainer(s);
+  {
+    const eval::EvalReport& b = trainer.baseline_report();
+    std::cout << std::fixed << std::setprecision(3) << "baseline: unreachable=" << b.unreachable_count
+              << " success=" << b.position_success_rate << " ss_mean=" << b.steady_state_mean_mm
+              << " ss_p95=" << b.steady_state_p95_mm << " ss_max=" << b.steady_state_max_mm
+              << " track_mean=" << b.tracking_mean_mm << " track_max=" << b.tracking_max_mm;
+    for (const eval::SpeedResult& v : b.by_speed) {
+      std::cout << " track@" << v.speed_mm_per_step << "=" << v.mean_mm << "/" << v.max_mm;
+    }
+    std::cout << " suite_s="
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - built).count()
+              << std::endl;
+  }
   const auto start = std::chrono::steady_clock::now();
   trainer.Train([&](const agent::TrainerProgress& p) {
     const double t =
@@ -42,12 +57,17 @@ int RunTrainLocal(const TrainLocalOptions& options) {
               << " train_final_dist=" << p.episodes.mean_final_distance()
               << " eval_success=" << p.eval->position_success_rate
               << " ss_mean=" << p.eval->steady_state_mean_mm
+              << " ss_p95=" << p.eval->steady_state_p95_mm
               << " ss_max=" << p.eval->steady_state_max_mm
               << " track_mean=" << p.eval->tracking_mean_mm
               << " track_max=" << p.eval->tracking_max_mm
               << " reach_steps=" << p.eval->mean_steps_to_reach << " score=" << p.eval->score
-              << " bars=" << p.eval->meets_paper_bars << " critic_loss=" << p.update->critic_loss
-              << " q=" << p.update->mean_q << std::endl;
+              << " bars=" << p.eval->meets_paper_bars
+              << " goal=" << (eval::GoalTier(*p.eval) == 2);
+    for (const eval::SpeedResult& v : p.eval->by_speed) {
+      std::cout << " track@" << v.speed_mm_per_step << "=" << v.mean_mm << "/" << v.max_mm;
+    }
+    std::cout << " critic_loss=" << p.update->critic_loss << " q=" << p.update->mean_q << std::endl;
   });
   if (!options.out.empty()) {
     const proto::PolicyFile file = wire::MakePolicyFile(

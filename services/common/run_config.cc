@@ -63,9 +63,9 @@ config::Keys<RunConfig> BuildKeys() {
       .Include("train.", &RunConfig::train, TrainServiceKeys())
       .Include("local.", &RunConfig::trainer, agent::TrainerLocalKeys())
       .AddCheck([](const RunConfig& c) -> std::optional<std::string> {
-        if (c.trainer.learner.obs_dim != env::kObsDim ||
+        if (c.trainer.learner.obs_dim != env::ObservationSize(c.trainer.env.observation) ||
             c.trainer.learner.action_dim != env::kActionDim) {
-          return "learner: obs_dim/action_dim must match the environment (9, 6)";
+          return "learner: obs_dim/action_dim must match the environment's observation layout";
         }
         return std::nullopt;
       });
@@ -174,6 +174,9 @@ RunConfig PresetConfig(const std::string& name) {
   c.preset = name;
   c.trainer = *trainer;
   c.trainer.eval.keep_traces = false;
+  // `softarm train` with no flags gives the best policy: the default preset goes on to
+  // the precision goal (budget as the cap); the paper preset stops at the paper's bars.
+  c.train.stop_at_precision_goal = name == "default";
   return c;
 }
 
@@ -206,6 +209,8 @@ RunConfig LoadRunConfigFrom(const std::vector<config::Assignment>& file_values,
   // One value for both: the rollout's n-step adder and discount are the learner's.
   c.trainer.rollout.n_step = c.trainer.learner.n_step;
   c.trainer.rollout.gamma = c.trainer.learner.gamma;
+  // The networks' input is the observation layout's size (env.observation).
+  c.trainer.learner.obs_dim = env::ObservationSize(c.trainer.env.observation);
   config::Validate(keys, c);
   return c;
 }

@@ -49,7 +49,7 @@ EvaluatorApp::EvaluatorApp(const RunConfig& config, transport::Participant& part
 }
 
 int EvaluatorApp::Run() {
-  if (config_.evaluator.baseline) ScoreBaseline();
+  ScoreBaseline();
   AnnounceKeptBest();
   next_metrics_ = Clock::now();
   while (!stop_.stop_requested()) {
@@ -66,16 +66,18 @@ int EvaluatorApp::Run() {
 void EvaluatorApp::ScoreBaseline() {
   const agent::TrainerSettings& t = config_.trainer;
   const auto start = Clock::now();
-  const eval::EvalReport b = eval::Evaluate(
-      t.env, t.eval, eval::IkBaselineController(arm::PccModel(t.env.arm), t.env.max_increment_mm));
+  // The suite once, and the tasks the IK baseline cannot do (left out of every score).
+  suite_ = eval::BuildSuite(t.env, t.eval);
+  const eval::EvalReport b = eval::MarkUnreachable(t.env, t.eval, &suite_);
+  spdlog::info(
+      "evaluator: IK baseline score {:.2f}, success {:.2f}, steady-state {:.3f} mm, "
+      "tracking {:.3f} mm, {} unreachable tasks ({:.1f} s)",
+      b.score, b.position_success_rate, b.steady_state_mean_mm, b.tracking_mean_mm,
+      b.unreachable_count, std::chrono::duration<double>(Clock::now() - start).count());
+  if (!config_.evaluator.baseline) return;
   proto::EvaluationReport r = wire::ToProto(b);
   r.set_baseline(true);
   PublishReport(r);
-  spdlog::info(
-      "evaluator: IK baseline score {:.2f}, success {:.2f}, steady-state {:.3f} mm, "
-      "tracking {:.3f} mm ({:.1f} s)",
-      b.score, b.position_success_rate, b.steady_state_mean_mm, b.tracking_mean_mm,
-      std::chrono::duration<double>(Clock::now() - start).count());
 }
 
 void EvaluatorApp::AnnounceKeptBest() {
@@ -97,7 +99,8 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
     return;
   }
   const nn::Mlp actor = wire::MlpFromValidatedProto(w.actor());  // the subscriber validated it
-  if (actor.input_size() != env::kObsDim || actor.output_size() != env::kActionDim) {
+  if (actor.input_size() != env::ObservationSize(config_.trainer.env.observation) ||
+      actor.output_size() != env::kActionDim) {
     ++bad_weights_;
     spdlog::warn("evaluator: ignoring weights v{}: not an actor of the environment's widths",
                  w.version());
@@ -105,7 +108,7 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
   }
   const agent::TrainerSettings& t = config_.trainer;
   const auto start = Clock::now();
-  const eval::EvalReport e = eval::Evaluate(t.env, t.eval, agent::PolicyController(actor));
+  const eval::EvalReport e = eval::Evaluate(t.env, t.eval, suite_, agent::PolicyController(actor));
   last_eval_s_ = std::chrono::duration<double>(Clock::now() - start).count();
   ++evaluated_;
   proto::EvaluationReport r = wire::ToProto(e);

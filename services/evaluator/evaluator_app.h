@@ -58,6 +58,8 @@ class EvaluatorApp {
   proto::PolicyReply ServeBest(const proto::PolicyRequest& request) const;
 
   const RunConfig config_;
+  // The suite and its unreachable tasks, built once in Run() before any evaluation.
+  eval::EvalSuite suite_;
   const std::filesystem::path best_path_;
   const Clock::time_point started_;
   StopSource stop_;

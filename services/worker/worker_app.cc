@@ -12,7 +12,8 @@ namespace {
 
 nn::Mlp ConfiguredActor(const RunConfig& config) {
   const agent::TrainerSettings& t = config.trainer;
-  nn::Mlp actor = agent::MakeActor(env::kObsDim, env::kActionDim, t.learner.actor_hidden);
+  nn::Mlp actor = agent::MakeActor(env::ObservationSize(t.env.observation), env::kActionDim,
+                                   t.learner.actor_hidden);
   std::mt19937_64 rng(rl::DeriveSeed(t.rollout.seed, 7919u * config.worker.index + 1));
   actor.Initialize(rng, t.learner.final_layer_init);
   return actor;
@@ -28,7 +29,7 @@ WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participan
       credit_(config_.worker.max_batches_in_flight,
               std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000))),
       actor_(ConfiguredActor(config_)),
-      builder_(id_, env::kObsDim, env::kActionDim),
+      builder_(id_, env::ObservationSize(config_.trainer.env.observation), env::kActionDim),
       metrics_(id_, metric::kRoleWorker),
       weights_(participant, [this](proto::ActorWeights&& w, const transport::SampleMeta&) {
         OnWeights(std::move(w));

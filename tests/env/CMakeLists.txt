@@ -1,1 +1,2 @@
-softarm_test(NAME env_test SOURCES reach_env_test.cc tasks_test.cc DEPS softarm::env)
+softarm_test(NAME env_test SOURCES reach_env_test.cc tasks_test.cc observation_test.cc
+             DEPS softarm::env)

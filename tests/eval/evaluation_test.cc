@@ -176,3 +176,119 @@ TEST(EvaluationTest, PeakChamberRateGrowsWithTheTrajectorySpeed) {
 
 }  // namespace
 }  // namespace softarm::eval
+
+namespace softarm::eval {
+namespace {
+
+EvalSettings WorkspaceSuite() {
+  EvalSettings s;
+  s.heldout_count = 6;
+  s.sequence_count = 2;
+  s.sequence_length = 3;
+  s.sequence_hold_steps = 80;
+  s.tracking_speeds = {0.5, 2.0, 3.0};
+  s.workspace_curves = 2;
+  s.curve_length_mm = 40;
+  s.keep_traces = false;
+  return s;
+}
+
+env::EnvSettings WholeArm() {
+  env::EnvSettings e;
+  e.task_region.whole_arm = true;
+  return e;
+}
+
+TEST(WorkspaceSuiteTest, HasSequencesSpeedsAndCurves) {
+  const EvalSuite suite = BuildSuite(WholeArm(), WorkspaceSuite());
+  EXPECT_EQ(suite.positions.size(), 2u + 6u);
+  ASSERT_EQ(suite.sequences.size(), 2u);
+  EXPECT_EQ(suite.sequences[1][2].name, "sequence_1_2");
+  // (4 standard + 2 curves) per speed.
+  ASSERT_EQ(suite.trajectories.size(), 3u * 6u);
+  EXPECT_EQ(suite.trajectories[0].name(), "paper_line_1");
+  EXPECT_EQ(suite.trajectories[6].name(), "paper_line_1@2");
+  EXPECT_EQ(suite.trajectories[5].name(), "curve_1");
+  // The same curve at 3 mm/step has a sixth as many moving steps as at 0.5.
+  const env::Trajectory& slow = suite.trajectories[4];
+  const env::Trajectory& fast = suite.trajectories[16];
+  EXPECT_EQ(fast.name(), "curve_0@3");
+  EXPECT_NEAR(static_cast<double>(slow.num_steps() - slow.settle_steps()) /
+                  (fast.num_steps() - fast.settle_steps()),
+              6.0, 0.2);
+  EXPECT_EQ(slow.points().front(), fast.points().front());
+  // Deterministic.
+  const EvalSuite again = BuildSuite(WholeArm(), WorkspaceSuite());
+  EXPECT_EQ(again.positions.back().target, suite.positions.back().target);
+  EXPECT_EQ(again.sequences[0][1].target, suite.sequences[0][1].target);
+}
+
+TEST(WorkspaceSuiteTest, CurvesMoveAtTheirSpeed) {
+  const arm::PccModel model;
+  const env::Trajectory c =
+      WorkspaceCurve("c", model, env::ResolvedTaskRegion(WholeArm()), 60, 1.5, 10, 3);
+  for (int i = c.settle_steps() + 1; i < c.num_steps(); ++i) {
+    EXPECT_NEAR((c.TargetAt(i) - c.TargetAt(i - 1)).norm(), 1.5, 0.05) << i;
+  }
+}
+
+TEST(WorkspaceSuiteTest, BaselineUnreachableTasksAreLeftOutOfTheAggregates) {
+  const env::EnvSettings e = WholeArm();
+  EvalSettings s = WorkspaceSuite();
+  EvalSuite suite = BuildSuite(e, s);
+  suite.positions.push_back({"far_away", {0, 0, 1000}});
+  const EvalReport baseline = MarkUnreachable(e, s, &suite);
+  ASSERT_FALSE(suite.unreachable.empty());
+  EXPECT_NE(std::find(suite.unreachable.begin(), suite.unreachable.end(), "far_away"),
+            suite.unreachable.end());
+  EXPECT_EQ(baseline.unreachable_count, static_cast<int>(suite.unreachable.size()));
+  // What is left, the baseline does: that is what "unreachable" means.
+  EXPECT_EQ(baseline.position_success_rate, 1.0);
+  EXPECT_LE(baseline.tracking_max_mm, 5.0);
+  ASSERT_EQ(baseline.by_speed.size(), 3u);
+  EXPECT_EQ(baseline.by_speed[2].speed_mm_per_step, 3.0);
+  // An idle policy fails every reachable position task, the far one not counted.
+  const EvalReport idle = Evaluate(e, s, suite, [](const env::BatchedReachEnv&, std::span<float> a) {
+    std::fill(a.begin(), a.end(), 0.0f);
+  });
+  EXPECT_EQ(idle.position_success_rate, 0.0);
+  for (const TaskResult& r : idle.tasks) {
+    if (r.name == "far_away") EXPECT_TRUE(r.unreachable);
+  }
+  // Sequence tasks are scored as position tasks: 2 + 6 + 1 + 6 of them.
+  int positions = 0;
+  for (const TaskResult& r : idle.tasks) positions += !r.tracking;
+  EXPECT_EQ(positions, 15);
+}
+
+TEST(WorkspaceSuiteTest, SequencesStartWhereTheLastTargetEnded) {
+  // The baseline holds each target of a sequence, so its second target starts from the
+  // first one's lengths, not from the straight arm: it reaches it in fewer steps than
+  // the straight-start distance would need when the two targets are close.
+  EvalSettings s = WorkspaceSuite();
+  s.heldout_count = 0;
+  s.tracking_speeds = {0.5};
+  s.include_curves = false;
+  s.workspace_curves = 0;
+  s.keep_traces = true;
+  EvalSuite suite = BuildSuite(WholeArm(), s);
+  const arm::PccModel model;
+  const EvalReport r = Evaluate(WholeArm(), s, suite, IkBaselineController(model, 1.0));
+  const TaskResult* second = nullptr;
+  for (const TaskResult& t : r.tasks) {
+    if (t.name == "sequence_0_1") second = &t;
+  }
+  ASSERT_NE(second, nullptr);
+  ASSERT_EQ(second->trace.size(), 80u);
+  const TaskResult* first = nullptr;
+  for (const TaskResult& t : r.tasks) {
+    if (t.name == "sequence_0_0") first = &t;
+  }
+  ASSERT_NE(first, nullptr);
+  // Continuity: one action (at most 1 mm per chamber) separates the two holds.
+  EXPECT_LE((second->trace.front().lengths - first->trace.back().lengths).cwiseAbs().maxCoeff(),
+            1.0 + 1e-9);
+}
+
+}  // namespace
+}  // namespace softarm::eval

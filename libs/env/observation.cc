@@ -1,0 +1,134 @@
+#include "libs/env/observation.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "libs/config/keys.h"
+
+namespace softarm::env {
+namespace {
+
+constexpr ObsBlock kAll[] = {ObsBlock::kError, ObsBlock::kPreviousAction, ObsBlock::kLengths,
+                             ObsBlock::kTargetVelocity};
+
+}  // namespace
+
+int BlockSize(ObsBlock block) {
+  switch (block) {
+    case ObsBlock::kError:
+    case ObsBlock::kTargetVelocity:
+      return 3;
+    case ObsBlock::kPreviousAction:
+    case ObsBlock::kLengths:
+      return 6;
+  }
+  return 0;
+}
+
+const char* BlockName(ObsBlock block) {
+  switch (block) {
+    case ObsBlock::kError:
+      return "error";
+    case ObsBlock::kPreviousAction:
+      return "previous_action";
+    case ObsBlock::kLengths:
+      return "lengths";
+    case ObsBlock::kTargetVelocity:
+      return "target_velocity";
+  }
+  return "?";
+}
+
+int ObservationSize(const ObservationLayout& layout) {
+  int size = 0;
+  for (ObsBlock b : layout.blocks) size += BlockSize(b);
+  return size;
+}
+
+int BlockOffset(const ObservationLayout& layout, ObsBlock block) {
+  int offset = 0;
+  for (ObsBlock b : layout.blocks) {
+    if (b == block) return offset;
+    offset += BlockSize(b);
+  }
+  return -1;
+}
+
+bool IsPaperLayout(const ObservationLayout& layout) {
+  return layout.blocks == std::vector<ObsBlock>{ObsBlock::kError, ObsBlock::kPreviousAction};
+}
+
+void BuildObservation(const ObservationLayout& layout, const ObservationInputs& in, float* out) {
+  for (ObsBlock b : layout.blocks) {
+    switch (b) {
+      case ObsBlock::kError:
+        for (int k = 0; k < 3; ++k) *out++ = static_cast<float>(in.error_mm[k] * layout.error_scale);
+        break;
+      case ObsBlock::kPreviousAction:
+        for (int k = 0; k < 6; ++k) *out++ = in.previous_action[k];
+        break;
+      case ObsBlock::kLengths: {
+        const double span = in.max_length_mm - in.min_length_mm;
+        for (int k = 0; k < 6; ++k) {
+          *out++ = static_cast<float>(2.0 * (in.lengths_mm[k] - in.min_length_mm) / span - 1.0);
+        }
+        break;
+      }
+      case ObsBlock::kTargetVelocity:
+        for (int k = 0; k < 3; ++k) {
+          *out++ = static_cast<float>(in.target_velocity[k] * layout.velocity_scale);
+        }
+        break;
+    }
+  }
+}
+
+std::vector<ObsBlock> ParseObservationBlocks(std::string_view text) {
+  std::vector<ObsBlock> blocks;
+  for (const std::string& name : config::SplitList(text)) {
+    bool found = false;
+    for (ObsBlock b : kAll) {
+      if (name == BlockName(b)) {
+        for (ObsBlock seen : blocks) {
+          if (seen == b) throw std::invalid_argument("observation block '" + name + "' repeated");
+        }
+        blocks.push_back(b);
+        found = true;
+      }
+    }
+    if (!found) {
+      throw std::invalid_argument("unknown observation block '" + name +
+                                  "' (known: error, previous_action, lengths, target_velocity)");
+    }
+  }
+  return blocks;
+}
+
+std::string FormatObservationBlocks(const std::vector<ObsBlock>& blocks) {
+  std::string out;
+  for (ObsBlock b : blocks) out += (out.empty() ? "" : ",") + std::string(BlockName(b));
+  return out;
+}
+
+std::optional<std::string> ValidateLayout(const ObservationLayout& layout) {
+  bool has_error = false;
+  for (size_t i = 0; i < layout.blocks.size(); ++i) {
+    if (BlockSize(layout.blocks[i]) == 0) return "observation: unknown block";
+    has_error = has_error || layout.blocks[i] == ObsBlock::kError;
+    for (size_t j = 0; j < i; ++j) {
+      if (layout.blocks[j] == layout.blocks[i]) {
+        return std::string("observation: block ") + BlockName(layout.blocks[i]) + " repeated";
+      }
+    }
+  }
+  if (!has_error) return "observation: the layout must hold the error block";
+  if (!(layout.error_scale > 0) || !std::isfinite(layout.error_scale)) {
+    return "observation: error_scale must be > 0";
+  }
+  if (!(layout.velocity_scale > 0) || !std::isfinite(layout.velocity_scale)) {
+    return "observation: velocity_scale must be > 0";
+  }
+  return std::nullopt;
+}
+
+}  // namespace softarm::env
