@@ -69,6 +69,13 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.eval.tracking_speeds = {0.5, 1.0, 2.0, 3.0};
     s.eval.workspace_curves = 6;
     s.stop_at_precision_goal = true;
+    // Wider networks (the policy must invert the arm's Jacobian over every pose, not
+    // around one) and hindsight relabelling (2 relabelled goals per step): together the
+    // best of the whole-workspace runs at 800k env steps (docs/tuning.md, "Whole
+    // workspace").
+    s.learner.actor_hidden = {256, 256};
+    s.learner.critic_hidden = {256, 256};
+    s.rollout.hindsight.relabels_per_step = 2;
   }
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;

@@ -10,9 +10,14 @@
 namespace softarm::agent {
 namespace {
 
+// The default preset's learner, observation layout, starts and moving targets, on the
+// paper's task box and suite (the whole workspace takes longer; docs/tuning.md).
 TEST(LearningTest, DefaultPresetLearnsThePapersPositionTargets) {
   nn::SetBlasThreads(1);
   TrainerSettings s = *TrainerPreset("default");
+  s.env.task_region.whole_arm = false;
+  s.eval = eval::EvalSettings();
+  s.stop_at_precision_goal = false;
   s.learner.seed = 1;
   s.rollout.seed = 1001;
   s.env_step_budget = 240'000;

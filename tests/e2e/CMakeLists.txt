@@ -5,10 +5,16 @@ set(E2E_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(BIN_DIR ${PROJECT_BINARY_DIR}/bin)
 set(E2E_DEPS softarm softarm-learner softarm-worker softarm-evaluator)
 
+# The system tests learn in the paper's task box with the paper's suite (fast and
+# well-measured); the default preset's whole-workspace learning is measured in
+# docs/tuning.md, not here.
+set(E2E_TASK_BOX --env.task.whole_arm false --evaluator.heldout_count 20
+    --evaluator.sequence_count 0 --evaluator.tracking_speeds 0.5 --evaluator.workspace_curves 0
+    --train.stop_at_precision_goal false)
 # name, then softarm train flags.
 function(softarm_e2e_train name)
   add_test(NAME e2e.train_${name}
-           COMMAND ${E2E_DIR}/train_e2e.sh ${BIN_DIR} ${name} 150000 0.5 ${ARGN})
+           COMMAND ${E2E_DIR}/train_e2e.sh ${BIN_DIR} ${name} 150000 0.5 ${E2E_TASK_BOX} ${ARGN})
   set_tests_properties(e2e.train_${name} PROPERTIES RUN_SERIAL TRUE TIMEOUT 1000 LABELS e2e
                        ENVIRONMENT "E2E_TIMEOUT_S=900")
 endfunction()

@@ -47,6 +47,7 @@ pid_of() { pgrep -f -- "$1.*runs/$run_id/config.txt" | head -n 1; }
 
 "$bin/softarm" train "${common[@]}" --run.root "$work/runs" --train.workers 2 \
   --train.budget_env_steps 0 --train.budget_seconds 0 --train.stop_at_paper_bars false \
+  --train.stop_at_precision_goal false \
   --learner.checkpoint_every_updates $ckpt_every --learner.checkpoint_every_s 100000 \
   --evaluator.every_kth 8 --no-plots "$@" >"$work/train.out" 2>&1 &
 train_pid=$!

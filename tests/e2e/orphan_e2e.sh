@@ -21,7 +21,7 @@ fail() {
 children() { pgrep -f -- "$work/runs/$run_id/config.txt" | wc -l; }
 
 "$bin/softarm" train --run.id "$run_id" --run.root "$work/runs" --train.workers 2 \
-  --train.budget_seconds 120 --train.stop_at_paper_bars false --no-plots --quiet \
+  --train.budget_seconds 120 --train.stop_at_paper_bars false --train.stop_at_precision_goal false --no-plots --quiet \
   >"$work/train.out" 2>&1 &
 train_pid=$!
 for _ in $(seq 100); do

@@ -209,13 +209,12 @@ TEST(WorkspaceSuiteTest, HasSequencesSpeedsAndCurves) {
   EXPECT_EQ(suite.trajectories[0].name(), "paper_line_1");
   EXPECT_EQ(suite.trajectories[6].name(), "paper_line_1@2");
   EXPECT_EQ(suite.trajectories[5].name(), "curve_1");
-  // The same curve at 3 mm/step has a sixth as many moving steps as at 0.5.
+  // The same 40 mm curve at 0.5 and 3 mm/step: 80 and 13 moving steps, plus its start.
   const env::Trajectory& slow = suite.trajectories[4];
   const env::Trajectory& fast = suite.trajectories[16];
   EXPECT_EQ(fast.name(), "curve_0@3");
-  EXPECT_NEAR(static_cast<double>(slow.num_steps() - slow.settle_steps()) /
-                  (fast.num_steps() - fast.settle_steps()),
-              6.0, 0.2);
+  EXPECT_NEAR(slow.num_steps() - slow.settle_steps(), 81, 1);
+  EXPECT_NEAR(fast.num_steps() - fast.settle_steps(), 14, 1);
   EXPECT_EQ(slow.points().front(), fast.points().front());
   // Deterministic.
   const EvalSuite again = BuildSuite(WholeArm(), WorkspaceSuite());
