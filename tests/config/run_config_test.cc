@@ -78,7 +78,8 @@ TEST(RunConfigTest, ValuesThatCannotRunAreRefusedWithTheKey) {
   EXPECT_EQ(LoadError({{"train.budget_seconds", "-1"}}).rfind("train.budget_seconds: ", 0), 0u);
   EXPECT_EQ(LoadError({{"transport.dds", "zeromq"}}).rfind("transport.dds: ", 0), 0u);
   EXPECT_EQ(LoadError({{"log.level", "loud"}}).rfind("log.level: ", 0), 0u);
-  const std::string cross = LoadError({{"env.task.min_length_mm", "100"}});
+  const std::string cross =
+      LoadError({{"env.task.whole_arm", "false"}, {"env.task.min_length_mm", "100"}});
   EXPECT_NE(cross.find("env.task.min_length_mm"), std::string::npos) << cross;
 }
 

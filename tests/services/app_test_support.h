@@ -96,7 +96,8 @@ class SmallRun {
   // Actor weights `version` of the configured architecture, seeded by `seed`.
   proto::ActorWeights Weights(std::uint64_t version, std::uint64_t seed = 1) const {
     const agent::TrainerSettings& t = config_.trainer;
-    nn::Mlp actor = agent::MakeActor(env::kObsDim, env::kActionDim, t.learner.actor_hidden);
+    nn::Mlp actor = agent::MakeActor(env::ObservationSize(t.env.observation), env::kActionDim,
+                                     t.learner.actor_hidden);
     std::mt19937_64 rng(seed);
     actor.Initialize(rng, t.learner.final_layer_init);
     proto::ActorWeights w;
@@ -108,9 +109,11 @@ class SmallRun {
   }
 
   // A batch of `count` valid transitions of the environment's widths.
-  static proto::TransitionBatch Batch(const std::string& worker, std::uint64_t seq,
-                                      std::uint32_t count) {
-    return wire::SampleTransitionBatch(worker, seq, count, env::kObsDim, env::kActionDim);
+  proto::TransitionBatch Batch(const std::string& worker, std::uint64_t seq,
+                               std::uint32_t count) const {
+    return wire::SampleTransitionBatch(worker, seq, count,
+                                       env::ObservationSize(config_.trainer.env.observation),
+                                       env::kActionDim);
   }
 
  private:

@@ -119,7 +119,7 @@ TEST(PolicyFileTest, WrongWidthsAndNonFiniteActorsAreRefused) {
   wide.Initialize(rng, 3e-3f);
   file = GoodFile();
   *file.mutable_actor() = MlpToProto(wide);
-  ExpectRefused(file, "must map 9 observations to 6 actions");
+  ExpectRefused(file, "must map 9 observations (layout error,previous_action) to 6 actions");
 }
 
 TEST(PolicyFileTest, MissingEnvironmentIsRefused) {
@@ -136,6 +136,52 @@ TEST(PolicyFileTest, DamagedFileIsRefusedWithItsPath) {
   EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
   EXPECT_EQ(error, path + ": not a softarm policy file (protobuf parse failed)");
   std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace softarm::wire
+
+namespace softarm::wire {
+namespace {
+
+TEST(PolicyFileLayoutTest, TheObservationLayoutTravelsInTheFile) {
+  env::EnvSettings s;
+  s.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kPreviousAction,
+                          env::ObsBlock::kLengths, env::ObsBlock::kTargetVelocity};
+  s.observation.velocity_scale = 0.25;
+  const proto::PolicyEnvironment p = ToProto(s);
+  ASSERT_EQ(p.observation_size(), 4);
+  EXPECT_EQ(p.observation(2), proto::OBSERVATION_BLOCK_LENGTHS);
+  const env::EnvSettings back = FromProto(p);
+  EXPECT_EQ(back.observation.blocks, s.observation.blocks);
+  EXPECT_EQ(back.observation.velocity_scale, 0.25);
+  // The paper's layout stays implicit: an old file (no layout) reads as the paper's.
+  EXPECT_EQ(ToProto(env::EnvSettings{}).observation_size(), 0);
+  env::EnvSettings wide;
+  wide.observation.blocks = {env::ObsBlock::kLengths};
+  EXPECT_TRUE(env::IsPaperLayout(FromProto(ToProto(env::EnvSettings{}), wide).observation));
+}
+
+TEST(PolicyFileLayoutTest, AnActorMustMatchItsLayoutAndUnknownBlocksAreRefused) {
+  env::EnvSettings s;
+  s.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kLengths,
+                          env::ObsBlock::kTargetVelocity};
+  proto::PolicyFile file;
+  file.set_format_version(kPolicyFileFormatVersion);
+  nn::Mlp nine({.input_size = 9, .hidden = {4}, .output_size = env::kActionDim});
+  *file.mutable_actor() = MlpToProto(nine);
+  *file.mutable_environment() = ToProto(s);
+  std::string error;
+  EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
+  EXPECT_NE(error.find("must map 12 observations (layout error,lengths,target_velocity)"),
+            std::string::npos)
+      << error;
+  nn::Mlp twelve({.input_size = 12, .hidden = {4}, .output_size = env::kActionDim});
+  *file.mutable_actor() = MlpToProto(twelve);
+  EXPECT_TRUE(CheckPolicyFile(file, &error).has_value()) << error;
+  file.mutable_environment()->add_observation(static_cast<proto::ObservationBlock>(42));
+  EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
+  EXPECT_NE(error.find("unknown block"), std::string::npos) << error;
 }
 
 }  // namespace
