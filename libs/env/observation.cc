@@ -106,7 +106,10 @@ std::vector<ObsBlock> ParseObservationBlocks(std::string_view text) {
 
 std::string FormatObservationBlocks(const std::vector<ObsBlock>& blocks) {
   std::string out;
-  for (ObsBlock b : blocks) out += (out.empty() ? "" : ",") + std::string(BlockName(b));
+  for (ObsBlock b : blocks) {
+    if (!out.empty()) out += ',';
+    out += BlockName(b);
+  }
   return out;
 }
 

@@ -474,7 +474,8 @@ config::Keys<EvalSettings> EvalSettingsKeys() {
           [](const S& s) {
             std::string out;
             for (double v : s.tracking_speeds) {
-              out += (out.empty() ? "" : ",") + config::FormatDouble(v);
+              if (!out.empty()) out += ',';
+              out += config::FormatDouble(v);
             }
             return out;
           })
