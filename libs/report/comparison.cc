@@ -180,7 +180,8 @@ bool WriteComparison(const std::vector<ComparedRun>& runs, const ComparisonSetti
   md += HeldOutSection(controllers, reports, &kv);
   md += PaperTasksSection(controllers, reports, es, &kv);
   if (progress) progress("whole-workspace suite");
-  md += "\n" + WorkspaceSection(controllers, env, WorkspaceSuiteSettings(), &kv);
+  md += '\n';
+  md += WorkspaceSection(controllers, env, WorkspaceSuiteSettings(), &kv);
 
   if (!WriteTraceFigures(controllers, reports, runs.front().name, es,
                          env.reward.success_threshold_mm, out_dir, &figures, error)) {

@@ -99,7 +99,8 @@ bool WritePolicyEvaluation(const EvaluatedPolicy& evaluated,
     md += "| " + r.name + " | " + TrackingCells(&r) + " | " +
           TrackingCells(FindTask(baseline, r.name)) + " |\n";
   }
-  md += "\n" + WorkspaceSection({{"policy", evaluated.policy, env_settings},
+  md += '\n';
+  md += WorkspaceSection({{"policy", evaluated.policy, env_settings},
                                   {"IK baseline",
                                    eval::IkBaselineController(model, env_settings.max_increment_mm),
                                    env_settings}},
