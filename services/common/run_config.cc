@@ -132,8 +132,8 @@ config::Keys<TrainServiceSettings> TrainServiceKeys() {
       .Add("stop_at_paper_bars", &S::stop_at_paper_bars,
            "stop once an evaluation meets the paper's bars")
       .Add("stop_at_precision_goal", &S::stop_at_precision_goal,
-           "go on past the paper's bars until the best policy holds every position task "
-           "within 1 mm and tracks within 2 mm")
+           "go on past the paper's bars until the best policy meets the precision goal "
+           "(>= 99 % held, steady-state p95 <= 1 mm, max <= 2 mm, tracking <= 2 mm)")
       .Add("max_restarts", &S::max_restarts, "restarts of a crashed child",
            config::InRange(0, 1000))
       .AddCustom(
