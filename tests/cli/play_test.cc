@@ -192,6 +192,28 @@ TEST_F(PlayTest, TracksAGoodTrajectoryFileWithTheSettlePeriod) {
   EXPECT_NE(r.err.find("max_tracking_error_mm="), std::string::npos) << r.err;
 }
 
+TEST_F(PlayTest, StartsFromGivenLengthsAndRepeatedPointsHoldATarget) {
+  const fs::path file = dir_ / "sequence.csv";
+  WriteAll(file, "step,x,y,z\n0,162,72,307\n100,162,72,307\n101,-91,147,311\n200,-91,147,311\n");
+  const Result r = Run("play --baseline --trajectory-file " + file.string() +
+                       " --settle 0 --start 150 170 160 165 160 155");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 1u + 201);
+  // Step 1 is one action (at most 1 mm per chamber) from the start, not from 160 mm.
+  const std::vector<double> first = Fields(lines[1]);
+  const double start[6] = {150, 170, 160, 165, 160, 155};
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(first[1 + k], start[k], 1.0 + 1e-9) << k;
+  // Held: the first target is reached and held through step 100, then the second.
+  EXPECT_LT(Fields(lines[100])[13], 1e-3);
+  EXPECT_EQ(Fields(lines[100])[10], 162);
+  EXPECT_EQ(Fields(lines[102])[10], -91);
+  EXPECT_LT(Fields(lines.back())[13], 1e-3);
+  const Result bad = Run("play --baseline --target 0 0 340 --start 150 170 160 165 160 250");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--start: length 6"), std::string::npos) << bad.err;
+}
+
 TEST_F(PlayTest, BaselineReachesThePaperTarget) {
   const Result r = Run("play --baseline --target 162 72 307");
   ASSERT_EQ(r.code, 0) << r.err;
