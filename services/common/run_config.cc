@@ -71,9 +71,9 @@ config::Keys<RunConfig> BuildKeys() {
       .Include("train.", &RunConfig::train, TrainServiceKeys())
       .Include("local.", &RunConfig::trainer, agent::TrainerLocalKeys())
       .AddCheck([](const RunConfig& c) -> std::optional<std::string> {
-        if (c.trainer.learner.obs_dim != env::kObsDim ||
+        if (c.trainer.learner.obs_dim != env::ObservationSize(c.trainer.env.observation) ||
             c.trainer.learner.action_dim != env::kActionDim) {
-          return "learner: obs_dim/action_dim must match the environment (9, 6)";
+          return "learner: obs_dim/action_dim must match the environment's observation layout";
         }
         if (c.security.enabled && c.transport.backend == transport::Backend::kInProcess) {
           return "security.enabled: transport.dds inprocess has no DDS Security";
@@ -143,8 +143,8 @@ config::Keys<TrainServiceSettings> TrainServiceKeys() {
       .Add("stop_at_paper_bars", &S::stop_at_paper_bars,
            "stop once an evaluation meets the paper's bars")
       .Add("stop_at_precision_goal", &S::stop_at_precision_goal,
-           "go on past the paper's bars until the best policy holds every position task "
-           "within 1 mm and tracks within 2 mm")
+           "go on past the paper's bars until the best policy meets the precision goal "
+           "(>= 99 % held, steady-state p95 <= 1 mm, max <= 2 mm, tracking <= 2 mm)")
       .Add("max_restarts", &S::max_restarts, "restarts of a crashed child",
            config::InRange(0, 1000))
       .AddCustom(
@@ -186,6 +186,9 @@ RunConfig PresetConfig(const std::string& name) {
   c.preset = name;
   c.trainer = *trainer;
   c.trainer.eval.keep_traces = false;
+  // `softarm train` with no flags gives the best policy: the default preset goes on to
+  // the precision goal (budget as the cap); the paper preset stops at the paper's bars.
+  c.train.stop_at_precision_goal = name == "default";
   return c;
 }
 
@@ -218,6 +221,8 @@ RunConfig LoadRunConfigFrom(const std::vector<config::Assignment>& file_values,
   // One value for both: the rollout's n-step adder and discount are the learner's.
   c.trainer.rollout.n_step = c.trainer.learner.n_step;
   c.trainer.rollout.gamma = c.trainer.learner.gamma;
+  // The networks' input is the observation layout's size (env.observation).
+  c.trainer.learner.obs_dim = env::ObservationSize(c.trainer.env.observation);
   config::Validate(keys, c);
   return c;
 }
