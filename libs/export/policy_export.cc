@@ -1,5 +1,7 @@
 #include "libs/export/policy_export.h"
 
+#include "libs/env/observation.h"
+
 #include <google/protobuf/util/json_util.h>
 
 #include <cstdio>
@@ -78,20 +80,52 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
   d.min_length_mm = env.arm.min_length_mm;
   d.max_length_mm = env.arm.max_length_mm;
   d.initial_length_mm = env.arm.initial_length_mm;
+  d.velocity_scale = env.observation.velocity_scale;
+  d.blocks = env.observation.blocks;
   const std::string scale = Num(d.error_scale);
   const char* axes[3] = {"x", "y", "z"};
-  for (int k = 0; k < 3; ++k) {
-    d.observation.push_back({k, std::string("err_") + axes[k],
-                             std::string("(target_") + axes[k] + " - tip_" + axes[k] + ") * " +
-                                 scale + ", positions in the tracker frame in mm",
-                             "1"});
+  int index = 0;
+  for (env::ObsBlock block : env.observation.blocks) {
+    switch (block) {
+      case env::ObsBlock::kError:
+        for (int k = 0; k < 3; ++k) {
+          d.observation.push_back({index++, std::string("err_") + axes[k],
+                                   std::string("(target_") + axes[k] + " - tip_" + axes[k] +
+                                       ") * " + scale + ", positions in the tracker frame in mm",
+                                   "1"});
+        }
+        break;
+      case env::ObsBlock::kPreviousAction:
+        for (int k = 0; k < env::kActionDim; ++k) {
+          d.observation.push_back({index++, "prev_a" + std::to_string(k + 1),
+                                   "the action[" + std::to_string(k) +
+                                       "] applied at the previous step, clipped to [-1, 1] (0 at "
+                                       "the start)",
+                                   "1"});
+        }
+        break;
+      case env::ObsBlock::kLengths:
+        for (int k = 0; k < env::kActionDim; ++k) {
+          d.observation.push_back(
+              {index++, "len_" + std::to_string(k + 1),
+               "2 * (l_" + std::to_string(k + 1) + " - " + Num(d.min_length_mm) + ") / (" +
+                   Num(d.max_length_mm) + " - " + Num(d.min_length_mm) +
+                   ") - 1, l = commanded chamber length now (mm)",
+               "1"});
+        }
+        break;
+      case env::ObsBlock::kTargetVelocity:
+        for (int k = 0; k < 3; ++k) {
+          d.observation.push_back({index++, std::string("tvel_") + axes[k],
+                                   std::string("(target_") + axes[k] + "(t) - target_" + axes[k] +
+                                       "(t-1)) * " + Num(d.velocity_scale) +
+                                       ", mm per step (0 for a fixed target and at the start)",
+                                   "1"});
+        }
+        break;
+    }
   }
   for (int k = 0; k < env::kActionDim; ++k) {
-    d.observation.push_back({3 + k, "prev_a" + std::to_string(k + 1),
-                             "the action[" + std::to_string(k) +
-                                 "] applied at the previous step, clipped to [-1, 1] (0 at the "
-                                 "start)",
-                             "1"});
     d.action.push_back({k, "a" + std::to_string(k + 1),
                         "increment of chamber " + std::to_string(k + 1) + " (segment " +
                             std::to_string(k / 3 + 1) + ") in units of " + Num(d.max_increment_mm) +
@@ -128,7 +162,7 @@ std::string ExportC(const wire::LoadedPolicy& policy) {
        std::to_string(policy.file.updates()) + " updates.\n *\n";
   h += " * Dependency-free C99 (needs only <math.h> for tanhf; link with -lm). Usage, once per\n"
        " * control step:\n"
-       " *   softarm_policy_observation(target, tip, prev_action, obs);\n"
+       " *   softarm_policy_observation(target, tip, prev_action, lengths, target_velocity, obs);\n"
        " *   softarm_policy_act(obs, action);\n"
        " *   then apply the action as below and keep it as the next prev_action.\n *\n";
   h += CommentBlock(DescriptionText(d), " * ");
@@ -137,6 +171,7 @@ std::string ExportC(const wire::LoadedPolicy& policy) {
   h += "#define SOFTARM_POLICY_ACTION_DIM " + std::to_string(net.output_size()) + "\n";
   h += "#define SOFTARM_POLICY_ERROR_SCALE " + FloatLiteral(static_cast<float>(d.error_scale)) +
        "\n";
+  h += "#define SOFTARM_POLICY_VELOCITY_SCALE " + Num(d.velocity_scale) + "\n";
   h += "#define SOFTARM_POLICY_MAX_INCREMENT_MM " + Num(d.max_increment_mm) + "\n";
   h += "#define SOFTARM_POLICY_MIN_LENGTH_MM " + Num(d.min_length_mm) + "\n";
   h += "#define SOFTARM_POLICY_MAX_LENGTH_MM " + Num(d.max_length_mm) + "\n";
@@ -168,7 +203,43 @@ std::string ExportC(const wire::LoadedPolicy& policy) {
     bias.resize(net.output_scale().size(), 0.0f);
     array("softarm_policy_out_bias", bias.data(), bias.size());
   }
-  h += R"(
+  std::string builder =
+      "/* The observation of the layout above. target, tip: tracker frame, mm (the tip measured,\n"
+      " * closed loop, or from the model, open loop); prev_action: the previous step's action\n"
+      " * (zeros at the start); lengths: the commanded chamber lengths now (mm);\n"
+      " * target_velocity: target(t) - target(t-1) in mm (zeros for a fixed target). Inputs\n"
+      " * the layout does not use are not read and may be NULL. */\n"
+      "static void softarm_policy_observation(const float target[3], const float tip[3],\n"
+      "                                       const float prev_action[6], const float lengths[6],\n"
+      "                                       const float target_velocity[3], float *obs) {\n"
+      "  int k;\n";
+  int offset = 0;
+  for (env::ObsBlock block : d.blocks) {
+    const std::string o = std::to_string(offset);
+    switch (block) {
+      case env::ObsBlock::kError:
+        builder += "  for (k = 0; k < 3; ++k) obs[" + o +
+                   " + k] = (target[k] - tip[k]) * SOFTARM_POLICY_ERROR_SCALE;\n";
+        break;
+      case env::ObsBlock::kPreviousAction:
+        builder += "  for (k = 0; k < 6; ++k) {\n    const float a = prev_action[k];\n    obs[" + o +
+                   " + k] = a > 1.0f ? 1.0f : (a < -1.0f ? -1.0f : a);\n  }\n";
+        break;
+      case env::ObsBlock::kLengths:
+        builder += "  for (k = 0; k < 6; ++k) {\n    obs[" + o +
+                   " + k] = (float)(2.0 * (lengths[k] - SOFTARM_POLICY_MIN_LENGTH_MM) /\n"
+                   "                     (SOFTARM_POLICY_MAX_LENGTH_MM - "
+                   "SOFTARM_POLICY_MIN_LENGTH_MM) - 1.0);\n  }\n";
+        break;
+      case env::ObsBlock::kTargetVelocity:
+        builder += "  for (k = 0; k < 3; ++k) obs[" + o +
+                   " + k] = (float)(target_velocity[k] * SOFTARM_POLICY_VELOCITY_SCALE);\n";
+        break;
+    }
+    offset += env::BlockSize(block);
+  }
+  builder += "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n}\n\n";
+  std::string body = R"(
 /* y = act(W x + b) for one layer; act 0 identity, 1 relu, 2 tanh. */
 static void softarm_policy_dense_(const float *w, const float *b, int inputs, int outputs,
                                   int act, const float *x, float *y) {
@@ -186,19 +257,7 @@ static void softarm_policy_dense_(const float *w, const float *b, int inputs, in
   }
 }
 
-/* The observation of the layout above from the target and the measured (or modelled) tip,
- * both in the tracker frame in mm, and the previous step's action (zeros at the start). */
-static void softarm_policy_observation(const float target[3], const float tip[3],
-                                       const float prev_action[6], float *obs) {
-  int k;
-  for (k = 0; k < 3; ++k) obs[k] = (target[k] - tip[k]) * SOFTARM_POLICY_ERROR_SCALE;
-  for (k = 0; k < 6; ++k) {
-    const float a = prev_action[k];
-    obs[3 + k] = a > 1.0f ? 1.0f : (a < -1.0f ? -1.0f : a);
-  }
-}
-
-/* The policy: obs[SOFTARM_POLICY_OBS_DIM] -> action[SOFTARM_POLICY_ACTION_DIM], each in
+)" + builder + R"(/* The policy: obs[SOFTARM_POLICY_OBS_DIM] -> action[SOFTARM_POLICY_ACTION_DIM], each in
  * [-1, 1] (one unit = SOFTARM_POLICY_MAX_INCREMENT_MM of chamber length). Reentrant; uses
  * 2 * SOFTARM_POLICY_MAX_WIDTH floats of stack. */
 static void softarm_policy_act(const float *obs, float *action) {
@@ -207,6 +266,7 @@ static void softarm_policy_act(const float *obs, float *action) {
   float *out = a;
   int k;
 )";
+  h += body;
   for (int l = 0; l < net.num_layers(); ++l) {
     const nn::LayerLayout& layer = net.layer(l);
     const int act = layer.activation == nn::Activation::kRelu   ? 1
@@ -245,6 +305,8 @@ std::string ExportOnnx(const wire::LoadedPolicy& policy) {
   meta("softarm.run_id", policy.file.run_id());
   meta("softarm.policy_version", std::to_string(policy.file.policy_version()));
   meta("softarm.observation.error_scale", Num(d.error_scale));
+  meta("softarm.observation.layout", env::FormatObservationBlocks(d.blocks));
+  meta("softarm.observation.velocity_scale", Num(d.velocity_scale));
   for (const InterfaceField& f : d.observation) {
     meta("softarm.observation." + std::to_string(f.index), f.name + " = " + f.definition);
   }
@@ -341,6 +403,8 @@ std::string ExportJson(const wire::LoadedPolicy& policy) {
   j["action"] = fields(d.action);
   j["action_rule"] = d.action_rule;
   j["error_scale"] = d.error_scale;
+  j["observation_layout"] = env::FormatObservationBlocks(d.blocks);
+  j["velocity_scale"] = d.velocity_scale;
   j["max_increment_mm"] = d.max_increment_mm;
   nlohmann::ordered_json arm = nlohmann::ordered_json::object();
   for (const auto& [k, v] : d.arm) arm[k] = v;

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "libs/env/observation.h"
 #include "libs/wire/policy_file.h"
 #include "proto/policy_file.pb.h"
 
@@ -27,7 +28,9 @@ struct InterfaceField {
 };
 
 struct ObservationDescription {
-  std::vector<InterfaceField> observation;  // env::kObsDim entries, in order
+  std::vector<InterfaceField> observation;  // env::ObservationSize(layout) entries, in order
+  std::vector<env::ObsBlock> blocks;        // the layout, in order
+  double velocity_scale = 0;                // target velocity multiplier (per mm per step)
   std::vector<InterfaceField> action;       // env::kActionDim entries
   double error_scale = 0;                   // 1/mm
   double max_increment_mm = 0;              // mm per action unit
@@ -40,18 +43,19 @@ struct ObservationDescription {
   std::vector<std::pair<std::string, std::string>> arm;
 };
 
-// THE description of a policy's interface. Today's layout (libs/env): obs[0..2] =
-// (target - tip) * error_scale, obs[3..8] = the previous action; when PolicyEnvironment
-// grows an observation layout, this function is the one place to read it.
+// THE description of a policy's interface, from the layout its file records
+// (PolicyEnvironment.observation, libs/env/observation.h; empty: the paper's error and
+// previous action). Field names: err_x..z, prev_a1..6, len_1..6, tvel_x..z.
 ObservationDescription DescribeObservation(const proto::PolicyEnvironment& environment);
 
 // The description as a markdown table (docs, --help) and as commented text lines.
 std::string ObservationTable(const ObservationDescription& d);
 
 // C99 header: static const weight arrays, softarm_policy_act(obs, action) and
-// softarm_policy_observation(target, tip, prev_action, obs). Needs only <math.h> (tanhf).
+// softarm_policy_observation(target, tip, prev_action, lengths, target_velocity, obs),
+// generated for the policy's layout. Needs only <math.h> (tanhf).
 std::string ExportC(const wire::LoadedPolicy& policy);
-// ONNX (opset 13, IR 7): input "observation" [batch, 9] float32, output "action"
+// ONNX (opset 13, IR 7): input "observation" [batch, ObservationSize] float32, output "action"
 // [batch, 6]; Gemm + Relu/Tanh (+ Mul/Add for the output scaling); the description in
 // doc_string and metadata_props. Returns the serialised ModelProto.
 std::string ExportOnnx(const wire::LoadedPolicy& policy);

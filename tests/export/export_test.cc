@@ -174,12 +174,13 @@ TEST_F(ExportTest, CHeaderCompilesAndActsAsTheCppActor) {
 #include "softarm_policy.h"
 int main(void) {
   float target[3], tip[3], prev[6], obs[SOFTARM_POLICY_OBS_DIM], action[SOFTARM_POLICY_ACTION_DIM];
+  const float zeros[6] = {0, 0, 0, 0, 0, 0};
   int k;
   for (;;) {
     for (k = 0; k < 3; ++k) if (scanf("%f", &target[k]) != 1) return 0;
     for (k = 0; k < 3; ++k) if (scanf("%f", &tip[k]) != 1) return 1;
     for (k = 0; k < 6; ++k) if (scanf("%f", &prev[k]) != 1) return 1;
-    softarm_policy_observation(target, tip, prev, obs);
+    softarm_policy_observation(target, tip, prev, zeros, zeros, obs);
     softarm_policy_act(obs, action);
     for (k = 0; k < SOFTARM_POLICY_OBS_DIM; ++k) printf("%.9g ", obs[k]);
     for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) printf("%.9g ", action[k]);
