@@ -15,6 +15,9 @@ option(SOFTARM_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks" ON)
 option(SOFTARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SOFTARM_NATIVE "Tune code for the build machine (-march=native)" ON)
 option(SOFTARM_WERROR "Treat compiler warnings as errors" OFF)
+# libFuzzer targets (tests/fuzz): clang only, in a build dir of their own
+# (tests/fuzz/fuzz.sh makes <build>/fuzz); the normal gcc build is unaffected.
+option(SOFTARM_FUZZ "Build the libFuzzer targets of tests/fuzz instead of the suite" OFF)
 
 # Rebuilds of an unchanged tree (CI on a machine that built before) come from the cache.
 find_program(SOFTARM_CCACHE ccache)
@@ -48,4 +51,6 @@ add_subdirectory(libs)
 add_subdirectory(services)
 if(SOFTARM_BUILD_TESTS)
   add_subdirectory(tests)
+elseif(SOFTARM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -6,6 +6,16 @@ if(SOFTARM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(SOFTARM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SOFTARM_FUZZ needs clang (CC=clang CXX=clang++); see tests/fuzz/fuzz.sh")
+  endif()
+  # Coverage for libFuzzer and the sanitizers in every library the targets reach.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Applies warnings and tuning to one of our own targets (never to generated code
 # from third parties, whose warnings we do not own).
 function(softarm_target_settings target)

@@ -2,6 +2,7 @@
 # included as "proto/<name>.pb.h" (generated into <build>/proto/); imports between files in
 # proto/ name the file only (import "network.proto";) so the generated includes resolve.
 set(SOFTARM_PROTOS
+  identity.proto
   network.proto
   checkpoint.proto
   transitions.proto

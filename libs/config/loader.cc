@@ -40,8 +40,26 @@ std::vector<Assignment> ReadConfigFile(const std::string& path) {
   if (!std::filesystem::is_regular_file(status)) {
     throw ConfigError("--config: '" + path + "' is not a regular file");
   }
-  std::ifstream in(path);
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec || size > kMaxConfigFileBytes) {
+    throw ConfigError("--config: '" + path + "' is larger than " +
+                      std::to_string(kMaxConfigFileBytes) + " bytes");
+  }
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError("--config: cannot open '" + path + "'");
+  std::string text(kMaxConfigFileBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) throw ConfigError("--config: read error in '" + path + "'");
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxConfigFileBytes) {
+    throw ConfigError("--config: '" + path + "' grew past " +
+                      std::to_string(kMaxConfigFileBytes) + " bytes");
+  }
+  return ParseConfigText(text, path);
+}
+
+std::vector<Assignment> ParseConfigText(std::string_view text, const std::string& path) {
+  std::istringstream in{std::string(text)};
   std::vector<Assignment> out;
   std::set<std::string> seen;
   std::string line;
@@ -61,7 +79,6 @@ std::vector<Assignment> ReadConfigFile(const std::string& path) {
     }
     out.push_back(std::move(a));
   }
-  if (in.bad()) throw ConfigError("--config: read error in '" + path + "'");
   return out;
 }
 

@@ -14,6 +14,7 @@
 #define SOFTARM_LIBS_CONFIG_LOADER_H_
 
 #include <algorithm>
+#include <cstddef>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -40,7 +41,11 @@ struct Assignment {
 // The assignments of a config file, in order. Throws ConfigError when the path is not a
 // readable regular file (a directory is an error, not an empty file), a line has no
 // '=', a key is empty or given twice in the file.
+// Refuses files over kMaxConfigFileBytes.
 std::vector<Assignment> ReadConfigFile(const std::string& path);
+inline constexpr std::size_t kMaxConfigFileBytes = std::size_t{1} << 20;
+// The same for text already read; `path` names it in messages.
+std::vector<Assignment> ParseConfigText(std::string_view text, const std::string& path);
 
 // The name in `names` closest to `name` (edit distance), or empty when none is close.
 std::string NearestName(std::string_view name, const std::vector<std::string>& names);

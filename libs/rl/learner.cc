@@ -123,7 +123,10 @@ bool Learner::SaveCheckpoint(const std::string& path, std::string* error,
 
 bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
                              std::span<OuNoise* const> exploration) {
-  std::optional<std::string> contents = util::ReadFile(path, error);
+  // A checkpoint larger than the memory there is cannot be loaded anyway; refusing it
+  // up front keeps a crafted or foreign file from exhausting memory.
+  const std::uint64_t cap = MemAvailableBytes().value_or(std::uint64_t{1} << 40);
+  std::optional<std::string> contents = util::ReadFile(path, error, cap);
   if (!contents) return false;
   std::string_view message, raw;
   if (!UnframeCheckpoint(*contents, &message, &raw, error)) return false;

@@ -1,6 +1,8 @@
 #include "libs/rl/learner_settings.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "libs/rl/algorithm_registry.h"
@@ -12,7 +14,67 @@ std::string Join(const std::vector<int>& v) {
   return config::ValueCodec<std::vector<int>>::Format(v);
 }
 
+// Parameters of an MLP in -> hidden... -> out (weights and biases).
+std::uint64_t MlpParams(std::uint64_t in, const std::vector<int>& hidden, std::uint64_t out) {
+  std::uint64_t params = 0, width = in;
+  for (int h : hidden) {
+    const auto w = static_cast<std::uint64_t>(std::max(h, 0));
+    params += width * w + w;
+    width = w;
+  }
+  return params + width * out + out;
+}
+
+std::uint64_t SumWidths(const std::vector<int>& hidden) {
+  std::uint64_t sum = 0;
+  for (int h : hidden) sum += static_cast<std::uint64_t>(std::max(h, 0));
+  return sum;
+}
+
+std::string GiB(std::uint64_t bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.2f GiB", static_cast<double>(bytes) / (1ull << 30));
+  return buf;
+}
+
 }  // namespace
+
+LearnerMemory EstimateLearnerMemory(const LearnerSettings& s) {
+  LearnerMemory m;
+  if (!s.fit_replay_to_memory) {
+    ReplaySettings replay = s.replay;
+    replay.obs_dim = s.obs_dim;
+    replay.action_dim = s.action_dim;
+    m.replay = ReplayBytesNeeded(replay);
+  }
+  const auto obs = static_cast<std::uint64_t>(std::max(s.obs_dim, 0));
+  const auto act = static_cast<std::uint64_t>(std::max(s.action_dim, 0));
+  const std::uint64_t critics = s.twin_critics ? 2 : 1;
+  const std::uint64_t params =
+      MlpParams(obs, s.actor_hidden, act) + critics * MlpParams(obs + act, s.critic_hidden, 1);
+  // Weights, target copy, gradient, Adam m and v: five floats per parameter.
+  m.networks = 5 * sizeof(float) * params;
+  // Per sample: the actor's and every critic's activations (online and target), with
+  // their gradients: about four floats per unit, plus the sample itself.
+  const std::uint64_t units = SumWidths(s.actor_hidden) + critics * SumWidths(s.critic_hidden);
+  const auto batch = static_cast<std::uint64_t>(std::max(s.batch_size, 0));
+  m.batch = sizeof(float) * batch * (4 * 2 * units + 2 * obs + act + 2);
+  return m;
+}
+
+std::string CheckLearnerMemory(const LearnerSettings& s, std::uint64_t available) {
+  const LearnerMemory m = EstimateLearnerMemory(s);
+  if (m.total() <= available) return {};
+  const char* key = "learner.replay_capacity";
+  if (m.networks >= m.replay && m.networks >= m.batch) {
+    key = "learner.actor_hidden / learner.critic_hidden";
+  } else if (m.batch >= m.replay) {
+    key = "learner.batch_size";
+  }
+  return std::string(key) + ": the learner would need at least " + GiB(m.total()) +
+         " (replay " + GiB(m.replay) + ", networks " + GiB(m.networks) + ", minibatch " +
+         GiB(m.batch) + ") but this machine has " + GiB(available) + " available";
+}
 
 std::optional<LearnerSettings> Preset(std::string_view name) {
   LearnerSettings s;
@@ -127,6 +189,15 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
         const std::string problem = Validate(s);
         if (problem.empty()) return std::nullopt;
         return "learner: " + problem;
+      })
+      .AddCheck([](const S& s) -> std::optional<std::string> {
+        // Checked where it loads, before anything starts: a learner that cannot hold
+        // its replay, networks or minibatch would only crash-loop.
+        const std::optional<std::uint64_t> available = MemAvailableBytes();
+        if (!available) return std::nullopt;  // cannot tell (no /proc/meminfo)
+        const std::string problem = CheckLearnerMemory(s, *available);
+        if (problem.empty()) return std::nullopt;
+        return problem;
       });
   return keys;
 }

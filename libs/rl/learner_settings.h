@@ -82,7 +82,25 @@ std::vector<std::string> PresetNames();
 
 std::string Validate(const LearnerSettings& settings);
 
-// The configuration keys of LearnerSettings (mounted as "learner.*"), with Validate().
+// What a learner with these settings will allocate, estimated from the sizes alone
+// (bytes): the replay ring (0 when fit_replay_to_memory: it is shrunk to fit), the
+// networks (weights, targets, gradients and Adam's two moments of the actor and every
+// critic) and one minibatch's activations and gradients. An estimate from below: the
+// process needs somewhat more.
+struct LearnerMemory {
+  std::uint64_t replay = 0;
+  std::uint64_t networks = 0;
+  std::uint64_t batch = 0;
+  std::uint64_t total() const { return replay + networks + batch; }
+};
+LearnerMemory EstimateLearnerMemory(const LearnerSettings& settings);
+// Empty when the estimate fits in `available` bytes, else the problem naming the key
+// (learner.replay_capacity, learner.actor_hidden / critic_hidden or learner.batch_size)
+// whose part is largest.
+std::string CheckLearnerMemory(const LearnerSettings& settings, std::uint64_t available);
+
+// The configuration keys of LearnerSettings (mounted as "learner.*"), with Validate()
+// and CheckLearnerMemory() against this machine's MemAvailable.
 config::Keys<LearnerSettings> LearnerSettingsKeys();
 std::string ToText(const LearnerSettings& settings);
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "libs/wire/limits.h"
 #include "proto/checkpoint.pb.h"
 
 namespace softarm::rl {
@@ -256,6 +257,16 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
     return fail("obs/action dims differ from the configured ones");
   }
   if (state.prioritized() != settings_.prioritized) return fail("prioritized flag differs");
+  // A crafted size or capacity near 2^63 would overflow every offset computed below:
+  // bound them by the ring sizes a learner can hold and by the bytes actually present.
+  if (state.capacity() == 0 || state.capacity() > wire::kMaxReplayCapacity) {
+    return fail("capacity " + std::to_string(state.capacity()) + " out of range (1.." +
+                std::to_string(wire::kMaxReplayCapacity) + ")");
+  }
+  if (state.size() > raw.size() / std::max<std::size_t>(RawBytes(1), 1)) {
+    return fail("size " + std::to_string(state.size()) + " does not fit the " +
+                std::to_string(raw.size()) + "-byte raw section");
+  }
   if (state.size() > state.capacity() || state.next_index() >= state.capacity() ||
       (state.size() < state.capacity() && state.next_index() != state.size())) {
     return fail("size/next_index inconsistent");

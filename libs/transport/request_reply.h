@@ -10,6 +10,10 @@
 //   is lost); servers must therefore treat requests as idempotent. Replies for other
 //   clients and late duplicates are ignored. Call() is thread-safe: concurrent calls on
 //   one client each get their own reply.
+// - CallAll() is Call() that goes on listening (and resending) for `linger` after the
+//   first reply and returns every reply to the request, duplicates included (one per
+//   resend per server), in arrival order; empty on timeout. Callers that must hear a
+//   single server (softarm pull) tell the servers apart by the replies' contents.
 // - ReplyServer runs `handler` on its subscriber's dispatch thread, one request at a
 //   time, copies the correlation fields into the reply and publishes it. The handler
 //   should return quickly (it delays later requests); exceptions from it are counted by
@@ -29,6 +33,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "libs/transport/pubsub.h"
 #include "libs/wire/limits.h"
@@ -53,10 +58,18 @@ class RequestClient {
   // Sends `request` and waits for its reply (see contract). Throws TransportError when
   // the request cannot be written.
   std::optional<Rep> Call(Req request, std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::vector<Rep> all = CallAll(std::move(request), timeout, std::chrono::milliseconds(0));
+    if (all.empty()) return std::nullopt;
+    return std::move(all.front());
+  }
+
+  std::vector<Rep> CallAll(Req request, std::chrono::milliseconds timeout,
+                           std::chrono::milliseconds linger) {
+    auto deadline = std::chrono::steady_clock::now() + timeout;
     std::unique_lock lock(mu_);
     const std::uint64_t id = ++next_request_id_;
-    pending_.emplace(id, std::nullopt);
+    pending_.emplace(id, std::vector<Rep>());
+    bool answered = false;
     lock.unlock();
     request.set_schema_version(wire::kSchemaVersion);
     request.set_client_id(client_id_);
@@ -76,12 +89,21 @@ class RequestClient {
       lock.lock();
       const auto resend_at =
           std::min(deadline, std::chrono::steady_clock::now() + resend_interval_);
-      cv_.wait_until(lock, resend_at, [&] { return pending_[id].has_value(); });
-      if (pending_[id].has_value() || std::chrono::steady_clock::now() >= deadline) break;
+      if (!answered) {
+        cv_.wait_until(lock, resend_at, [&] { return !pending_[id].empty(); });
+        if (!pending_[id].empty()) {
+          answered = true;
+          // After the first reply: listen `linger` longer for other servers.
+          deadline = std::chrono::steady_clock::now() + linger;
+        }
+      } else {
+        cv_.wait_until(lock, resend_at);
+      }
+      if (std::chrono::steady_clock::now() >= deadline) break;
     }
-    std::optional<Rep> reply = std::move(pending_[id]);
+    std::vector<Rep> replies = std::move(pending_[id]);
     pending_.erase(id);
-    return reply;
+    return replies;
   }
 
  private:
@@ -89,8 +111,10 @@ class RequestClient {
     if (reply.client_id() != client_id_) return;
     std::lock_guard lock(mu_);
     auto it = pending_.find(reply.request_id());
-    if (it == pending_.end() || it->second.has_value()) return;  // late duplicate
-    it->second = std::move(reply);
+    if (it == pending_.end()) return;  // late: the call is over
+    // Bounded: a flood of replies to one request is not kept.
+    if (it->second.size() >= kMaxRepliesPerCall) return;
+    it->second.push_back(std::move(reply));
     cv_.notify_all();
   }
 
@@ -99,7 +123,8 @@ class RequestClient {
   std::mutex mu_;
   std::condition_variable cv_;
   std::uint64_t next_request_id_ = 0;
-  std::map<std::uint64_t, std::optional<Rep>> pending_;
+  static constexpr std::size_t kMaxRepliesPerCall = 64;
+  std::map<std::uint64_t, std::vector<Rep>> pending_;
   Publisher<Req> requests_;
   // Last member: destroyed first, so its dispatch thread stops before the state above.
   Subscriber<Rep> replies_;

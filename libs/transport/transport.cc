@@ -1,5 +1,9 @@
 #include "libs/transport/transport.h"
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
+
 #include <thread>
 
 #include "libs/transport/cyclonedds/cyclone_participant.h"
@@ -37,6 +41,34 @@ bool PollUntil(std::size_t count, std::chrono::milliseconds timeout, CountFn fn)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return true;
+}
+
+// transport.interface: empty, or an IPv4 address that one of this host's interfaces has
+// (what both vendors bind to); an address the host does not have would start a process
+// that never hears anybody.
+std::optional<std::string> CheckInterface(const std::string& address) {
+  if (address.empty()) return std::nullopt;
+  if (!IsIpv4(address)) {
+    return "transport.interface: '" + address + "' is not an IPv4 address (e.g. 10.0.0.5)";
+  }
+  ifaddrs* list = nullptr;
+  if (::getifaddrs(&list) != 0) return std::nullopt;  // cannot tell; the vendor decides
+  in_addr wanted{};
+  ::inet_pton(AF_INET, address.c_str(), &wanted);
+  bool found = false;
+  std::string have;
+  for (ifaddrs* a = list; a != nullptr; a = a->ifa_next) {
+    if (a->ifa_addr == nullptr || a->ifa_addr->sa_family != AF_INET) continue;
+    const in_addr got = reinterpret_cast<const sockaddr_in*>(a->ifa_addr)->sin_addr;
+    char text[INET_ADDRSTRLEN] = {};
+    ::inet_ntop(AF_INET, &got, text, sizeof(text));
+    have += (have.empty() ? "" : ", ") + std::string(text);
+    found = found || got.s_addr == wanted.s_addr;
+  }
+  ::freeifaddrs(list);
+  if (found) return std::nullopt;
+  return "transport.interface: no interface of this host has the address " + address +
+         " (it has " + have + ")";
 }
 
 }  // namespace
@@ -124,7 +156,8 @@ config::Keys<TransportSettings> TransportSettingsKeys() {
           return std::string("transport: ") + e.what();
         }
         return std::nullopt;
-      });
+      })
+      .AddCheck([](const S& s) { return CheckInterface(s.interface_address); });
   return keys;
 }
 

@@ -7,8 +7,6 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 namespace softarm::util {
 namespace {
@@ -67,19 +65,47 @@ bool WriteFileAtomically(const std::string& path, std::string_view contents, std
   return true;
 }
 
-std::optional<std::string> ReadFile(const std::string& path, std::string* error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (error != nullptr) *error = "cannot open " + path + ": " + std::strerror(errno);
+std::optional<std::string> ReadFile(const std::string& path, std::string* error,
+                                    std::uint64_t max_bytes) {
+  auto fail = [&](const std::string& what) -> std::optional<std::string> {
+    if (error != nullptr) *error = what;
     return std::nullopt;
+  };
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return fail("cannot open " + path + ": " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return fail(path + " is not a regular file");
   }
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) {
-    if (error != nullptr) *error = "cannot read " + path;
-    return std::nullopt;
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
+    ::close(fd);
+    return fail(path + " is " + std::to_string(st.st_size) + " bytes, more than the " +
+                std::to_string(max_bytes) + " this reader accepts");
   }
-  return buffer.str();
+  std::string out;
+  out.resize(static_cast<std::size_t>(st.st_size));
+  std::size_t got = 0;
+  // Reads up to one byte past the size: a file that grew meanwhile is refused, not cut.
+  while (true) {
+    if (got == out.size()) {
+      if (out.size() > max_bytes) break;
+      out.resize(out.size() + 1);
+    }
+    const ssize_t n = ::read(fd, out.data() + got, out.size() - got);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string reason = std::strerror(errno);
+      ::close(fd);
+      return fail("cannot read " + path + ": " + reason);
+    }
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  if (got > max_bytes) return fail(path + " grew past " + std::to_string(max_bytes) + " bytes");
+  out.resize(got);
+  return out;
 }
 
 }  // namespace softarm::util

@@ -8,6 +8,7 @@
 #ifndef SOFTARM_LIBS_UTIL_ATOMIC_FILE_H_
 #define SOFTARM_LIBS_UTIL_ATOMIC_FILE_H_
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -16,8 +17,12 @@ namespace softarm::util {
 
 bool WriteFileAtomically(const std::string& path, std::string_view contents, std::string* error);
 
-// Reads a whole file; nullopt (and `error`) when it cannot be opened or read.
-std::optional<std::string> ReadFile(const std::string& path, std::string* error);
+// Reads a whole regular file of at most `max_bytes` bytes; nullopt (and `error`) when it
+// cannot be opened or read, is not a regular file (a folder, /dev/zero, a FIFO) or is
+// larger, so that no input makes a reader allocate without bound.
+inline constexpr std::uint64_t kDefaultMaxReadBytes = std::uint64_t{1} << 30;  // 1 GiB
+std::optional<std::string> ReadFile(const std::string& path, std::string* error,
+                                    std::uint64_t max_bytes = kDefaultMaxReadBytes);
 
 }  // namespace softarm::util
 

@@ -11,6 +11,7 @@
 
 #include "libs/wire/limits.h"
 #include "libs/wire/verdict.h"
+#include "proto/identity.pb.h"
 
 namespace softarm::wire::internal {
 
@@ -32,6 +33,20 @@ inline Verdict CheckSchema(std::uint32_t version) {
     return Verdict::Reject(RejectReason::kBadSchemaVersion,
                            "schema_version " + std::to_string(version) + ", expected " +
                                std::to_string(kSchemaVersion));
+  }
+  return Verdict::Ok();
+}
+
+// A sender identity is optional (older senders have none); when present its texts are
+// bounded.
+inline Verdict CheckIdentity(const proto::ProcessIdentity& id, const Limits& limits) {
+  for (const std::string* text : {&id.role(), &id.name(), &id.host(), &id.incarnation()}) {
+    if (text->size() > limits.max_identity_field_bytes) {
+      return Verdict::Reject(RejectReason::kBadShape,
+                             "sender identity field of " + std::to_string(text->size()) +
+                                 " bytes (at most " +
+                                 std::to_string(limits.max_identity_field_bytes) + ")");
+    }
   }
   return Verdict::Ok();
 }

@@ -20,6 +20,8 @@ inline constexpr std::uint32_t kSchemaVersion = 1;
 inline constexpr std::uint32_t kNetworkFormatVersion = 1;
 // proto::PolicyFile::format_version (best_policy.pb, `softarm pull` output).
 inline constexpr std::uint32_t kPolicyFileFormatVersion = 1;
+// The frame around a policy file (libs/wire/policy_file.h): magic, this version, CRC32.
+inline constexpr std::uint32_t kPolicyFrameVersion = 1;
 // Checkpoint files: the framing header's version and proto::Checkpoint::format_version
 // (libs/rl/checkpoint.h).
 inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
@@ -44,7 +46,26 @@ struct Limits {
   // malformed message. Worker ids are at most this long.
   std::uint32_t max_acks = 4096;
   std::uint32_t max_worker_id_bytes = 256;
+  // Each text field of a ProcessIdentity (role, name, host, incarnation).
+  std::uint32_t max_identity_field_bytes = 256;
 };
+
+// Files: what a reader accepts before it parses anything.
+// Policy files: the default actor is ~0.3 MB, the paper's ~2 MB; 256 MiB is an actor of
+// ~64M parameters, far past anything the learner can train here.
+inline constexpr std::uint64_t kMaxPolicyFileBytes = std::uint64_t{256} << 20;
+// Parameters of one network in a policy file.
+inline constexpr std::uint64_t kMaxPolicyNetworkParams = std::uint64_t{64} << 20;
+// Arm geometry and scales in a policy file (mm, 1/mm): finite, positive, at most this.
+// A 10 m chamber is a different machine, not a policy of this one.
+inline constexpr double kMaxGeometryMm = 10'000.0;
+inline constexpr double kMaxErrorScale = 1'000.0;
+// Trajectory CSV files (`play --trajectory-file`); configuration files have theirs in
+// libs/config/loader.h.
+inline constexpr std::uint64_t kMaxTrajectoryFileBytes = std::uint64_t{64} << 20;
+// Checkpoints: replay rings larger than this many transitions are refused on load
+// (a crafted size near 2^63 would overflow every offset computed from it).
+inline constexpr std::uint64_t kMaxReplayCapacity = std::uint64_t{1} << 40;
 
 }  // namespace softarm::wire
 

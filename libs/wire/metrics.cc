@@ -7,8 +7,9 @@
 
 namespace softarm::wire {
 
-Verdict ValidateMetrics(const proto::Metrics& metrics, const Limits&) {
+Verdict ValidateMetrics(const proto::Metrics& metrics, const Limits& limits) {
   if (Verdict v = internal::CheckSchema(metrics.schema_version()); !v.ok) return v;
+  if (Verdict v = internal::CheckIdentity(metrics.sender(), limits); !v.ok) return v;
   if (metrics.source().empty()) return Verdict::Reject(RejectReason::kBadShape, "no source");
   for (const proto::Counter& c : metrics.counters()) {
     if (c.name().empty()) return Verdict::Reject(RejectReason::kBadShape, "unnamed counter");

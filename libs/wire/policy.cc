@@ -19,6 +19,7 @@ Verdict ValidatePolicyReply(const proto::PolicyReply& reply, const Limits& limit
   if (reply.client_id().empty() || reply.request_id() == 0) {
     return Verdict::Reject(RejectReason::kBadShape, "reply without client_id/request_id");
   }
+  if (Verdict v = internal::CheckIdentity(reply.sender(), limits); !v.ok) return v;
   if (reply.found()) {
     if (Verdict v = ValidateActorWeights(reply.policy(), limits); !v.ok) {
       v.detail = "policy: " + v.detail;

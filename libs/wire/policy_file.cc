@@ -1,13 +1,108 @@
 #include "libs/wire/policy_file.h"
 
 #include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
 #include <utility>
 
+#include "libs/rl/checkpoint.h"  // Crc32
 #include "libs/util/atomic_file.h"
 #include "libs/wire/limits.h"
 #include "libs/wire/network_codec.h"
 
 namespace softarm::wire {
+namespace {
+
+static_assert(std::endian::native == std::endian::little, "header fields are native-endian");
+
+constexpr char kPolicyMagic[8] = {'S', 'A', 'P', 'O', 'L', 'I', '\r', '\n'};
+
+// Finite and in (0, max] ((lo_inclusive: [0, max])): geometry and scales of a policy.
+bool Within(double v, double max, bool zero_ok) {
+  return std::isfinite(v) && (zero_ok ? v >= 0.0 : v > 0.0) && v <= max;
+}
+
+std::optional<std::string> CheckEnvironmentBounds(const proto::PolicyEnvironment& e) {
+  const proto::ArmGeometry& a = e.arm();
+  const struct {
+    const char* name;
+    double value;
+    double max;
+    bool zero_ok;
+  } fields[] = {
+      {"arm.chamber_radius_mm", a.chamber_radius_mm(), kMaxGeometryMm, false},
+      {"arm.min_length_mm", a.min_length_mm(), kMaxGeometryMm, false},
+      {"arm.max_length_mm", a.max_length_mm(), kMaxGeometryMm, false},
+      {"arm.connector_mm", a.connector_mm(), kMaxGeometryMm, true},
+      {"arm.initial_length_mm", a.initial_length_mm(), kMaxGeometryMm, false},
+      {"error_scale", e.error_scale(), kMaxErrorScale, false},
+      {"max_increment_mm", e.max_increment_mm(), kMaxGeometryMm, false},
+      {"success_threshold_mm", e.success_threshold_mm(), kMaxGeometryMm, false},
+  };
+  for (const auto& f : fields) {
+    if (!Within(f.value, f.max, f.zero_ok)) {
+      return std::string("environment ") + f.name + " = " + std::to_string(f.value) +
+             " is outside " + (f.zero_ok ? "[0, " : "(0, ") + std::to_string(f.max) + "]";
+    }
+  }
+  return std::nullopt;
+}
+
+std::uint64_t Params(const proto::Network& n) {
+  std::uint64_t p = 0;
+  for (const proto::DenseLayer& l : n.layers()) {
+    p += static_cast<std::uint64_t>(l.weights_size()) + static_cast<std::uint64_t>(l.biases_size());
+  }
+  return p;
+}
+
+}  // namespace
+
+std::string FramePolicyFile(std::string_view message) {
+  std::string out(kPolicyMagic, sizeof(kPolicyMagic));
+  const std::uint32_t version = kPolicyFrameVersion;
+  const std::uint64_t length = message.size();
+  out.append(reinterpret_cast<const char*>(&version), sizeof(version));
+  out.append(4, '\0');  // CRC, patched below
+  out.append(reinterpret_cast<const char*>(&length), sizeof(length));
+  out.append(message);
+  const std::uint32_t crc = rl::Crc32(std::string_view(out).substr(16));
+  std::memcpy(out.data() + 12, &crc, sizeof(crc));
+  return out;
+}
+
+bool UnframePolicyFile(std::string_view contents, std::string_view* message, std::string* error) {
+  if (contents.size() < kPolicyFrameHeaderBytes ||
+      std::memcmp(contents.data(), kPolicyMagic, sizeof(kPolicyMagic)) != 0) {
+    *error =
+        "not a framed softarm policy file (no SAPOLI header; files written before the frame "
+        "was introduced are refused: pull or export the policy again)";
+    return false;
+  }
+  std::uint32_t version, stored_crc;
+  std::uint64_t length;
+  std::memcpy(&version, contents.data() + 8, 4);
+  std::memcpy(&stored_crc, contents.data() + 12, 4);
+  std::memcpy(&length, contents.data() + 16, 8);
+  if (version != kPolicyFrameVersion) {
+    *error = "policy file frame version " + std::to_string(version) +
+             " is not known (this build reads " + std::to_string(kPolicyFrameVersion) + ")";
+    return false;
+  }
+  if (length != contents.size() - kPolicyFrameHeaderBytes) {
+    *error = "policy file is truncated or has trailing bytes (message length " +
+             std::to_string(length) + ", " +
+             std::to_string(contents.size() - kPolicyFrameHeaderBytes) + " bytes present)";
+    return false;
+  }
+  if (rl::Crc32(contents.substr(16)) != stored_crc) {
+    *error = "policy file is damaged (CRC32 mismatch)";
+    return false;
+  }
+  *message = contents.substr(kPolicyFrameHeaderBytes);
+  return true;
+}
 
 proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
   proto::PolicyEnvironment p;
@@ -64,12 +159,21 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
     *error = "policy file actor: " + *error;
     return std::nullopt;
   }
+  if (Params(file.actor()) > kMaxPolicyNetworkParams) {
+    *error = "policy file actor has " + std::to_string(Params(file.actor())) +
+             " parameters, more than " + std::to_string(kMaxPolicyNetworkParams);
+    return std::nullopt;
+  }
   if (out.actor.input_size() != env::kObsDim || out.actor.output_size() != env::kActionDim) {
     *error = "policy file actor must map 9 observations to 6 actions";
     return std::nullopt;
   }
   if (!file.has_environment()) {
     *error = "policy file has no environment settings";
+    return std::nullopt;
+  }
+  if (auto e = CheckEnvironmentBounds(file.environment())) {
+    *error = "policy file " + *e;
     return std::nullopt;
   }
   out.env = FromProto(file.environment());
@@ -87,14 +191,19 @@ bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std:
     *error = "cannot serialize the policy file";
     return false;
   }
-  return util::WriteFileAtomically(path, bytes, error);
+  return util::WriteFileAtomically(path, FramePolicyFile(bytes), error);
 }
 
 std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error) {
-  auto bytes = util::ReadFile(path, error);
+  auto bytes = util::ReadFile(path, error, kMaxPolicyFileBytes);
   if (!bytes) return std::nullopt;
+  std::string_view message;
+  if (!UnframePolicyFile(*bytes, &message, error)) {
+    *error = path + ": " + *error;
+    return std::nullopt;
+  }
   proto::PolicyFile file;
-  if (!file.ParseFromString(*bytes)) {
+  if (!file.ParseFromArray(message.data(), static_cast<int>(message.size()))) {
     *error = path + ": not a softarm policy file (protobuf parse failed)";
     return std::nullopt;
   }

@@ -6,21 +6,31 @@
 // - MakePolicyFile() is the one place that assembles a PolicyFile (the evaluator's best
 //   policy, `softarm pull`, `softarm train-local --out`), so every writer fills the same
 //   fields the same way; it validates nothing (CheckPolicyFile() does).
+// - On disk a policy file is framed like a checkpoint (libs/rl/checkpoint.h), so that a
+//   flipped bit or a truncation is caught before the message is parsed:
+//     bytes 0..7   magic "SAPOLI\r\n"
+//     bytes 8..11  uint32 frame version (kPolicyFrameVersion)
+//     bytes 12..15 uint32 CRC32 (zlib) of every byte from 16 to the end
+//     bytes 16..23 uint64 length of the serialized PolicyFile (exactly the rest)
+//   Unframed files (written before the frame) are refused with a message saying so.
 // - SavePolicyFile() writes atomically (util::WriteFileAtomically); false with `error`
 //   set when serialization or the write fails.
 // - CheckPolicyFile() is the boundary check of a PolicyFile, whether read from disk or
 //   assembled from a PolicyReply: format_version == kPolicyFileFormatVersion, an actor
 //   that passes ValidateNetwork() mapping env::kObsDim observations to env::kActionDim
-//   actions, environment settings present and valid. It returns nullopt with `error`
+//   actions with at most kMaxPolicyNetworkParams parameters, environment settings present,
+//   finite and within kMaxGeometryMm / kMaxErrorScale, and valid. It returns nullopt with `error`
 //   naming the first problem; a damaged file is never half-loaded.
-// - LoadPolicyFile() = read + parse + CheckPolicyFile(); errors are prefixed with the
-//   path. Blocks on the file read only.
+// - LoadPolicyFile() = read (a regular file of at most kMaxPolicyFileBytes) + unframe +
+//   parse + CheckPolicyFile(); errors are prefixed with the path. Blocks on the file read
+//   only.
 #ifndef SOFTARM_LIBS_WIRE_POLICY_FILE_H_
 #define SOFTARM_LIBS_WIRE_POLICY_FILE_H_
 
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "libs/env/env_settings.h"
 #include "libs/nn/mlp.h"
@@ -54,6 +64,11 @@ proto::PolicyFile MakePolicyFile(const proto::Network& actor,
                                  const proto::PolicyEnvironment& environment, PolicyOrigin origin);
 
 std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error);
+
+inline constexpr std::size_t kPolicyFrameHeaderBytes = 24;
+// The file image of a serialized PolicyFile, and back (views into `contents`).
+std::string FramePolicyFile(std::string_view message);
+bool UnframePolicyFile(std::string_view contents, std::string_view* message, std::string* error);
 
 bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std::string* error);
 std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error);

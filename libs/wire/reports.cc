@@ -7,8 +7,9 @@
 
 namespace softarm::wire {
 
-Verdict ValidateEvaluationReport(const proto::EvaluationReport& report, const Limits&) {
+Verdict ValidateEvaluationReport(const proto::EvaluationReport& report, const Limits& limits) {
   if (Verdict v = internal::CheckSchema(report.schema_version()); !v.ok) return v;
+  if (Verdict v = internal::CheckIdentity(report.sender(), limits); !v.ok) return v;
   if (!std::isfinite(report.score()) || !std::isfinite(report.success_rate())) {
     return Verdict::Reject(RejectReason::kNonFinite, "non-finite score");
   }

@@ -83,6 +83,10 @@ Verdict ValidateActorWeights(const proto::ActorWeights& weights, const Limits& l
   if (Verdict v = internal::CheckSchema(weights.schema_version()); !v.ok) return v;
   if (weights.version() == 0) return Verdict::Reject(RejectReason::kBadShape, "weights version 0");
   if (!weights.has_actor()) return Verdict::Reject(RejectReason::kBadShape, "no actor network");
+  if (Verdict v = internal::CheckIdentity(weights.sender(), limits); !v.ok) return v;
+  if (weights.previous_incarnation().size() > limits.max_identity_field_bytes) {
+    return Verdict::Reject(RejectReason::kBadShape, "previous_incarnation too long");
+  }
   if (static_cast<std::uint32_t>(weights.acks_size()) > limits.max_acks) {
     return Verdict::Reject(RejectReason::kBadShape,
                            "too many acks (" + std::to_string(weights.acks_size()) + ")");

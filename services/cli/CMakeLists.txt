@@ -2,6 +2,8 @@
 # training logic of its own: every command is a thin layer over the libraries.
 # The progress line's formatting, apart so that tests/cli can test it directly.
 softarm_library(NAME cli_progress SOURCES progress_line.cc)
+# The trajectory CSV reader of `play`, apart so that tests/fuzz can fuzz it.
+softarm_library(NAME cli_trajectory SOURCES trajectory_file.cc DEPS softarm::env softarm::util)
 add_executable(softarm
   main.cc
   cli_app.cc
@@ -22,7 +24,8 @@ add_executable(softarm
   report_command.cc
 )
 target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval softarm::report
-                      softarm::service_common softarm::cli_progress softarm::wire_codecs
+                      softarm::service_common softarm::cli_progress softarm::cli_trajectory
+                      softarm::wire_codecs
                       # `softarm bench transport` only; the services never link it.
                       softarm::transport_testing)
 # `softarm bench update` (measurement code outside the production libraries).

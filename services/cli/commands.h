@@ -19,6 +19,7 @@ namespace softarm::cli {
 
 using services::kExitFailure;
 using services::kExitOk;
+using services::kExitStopped;
 using services::kExitUsage;
 
 // What runs when a subcommand was selected.

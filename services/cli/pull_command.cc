@@ -2,18 +2,26 @@
 // with its evaluation report and environment settings, as a PolicyFile.
 #include <unistd.h>
 
+#include <chrono>
 #include <iostream>
+#include <map>
+#include <string>
+#include <vector>
 #include <memory>
 
 #include "libs/transport/request_reply.h"
 #include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
+#include "services/common/process_identity.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
 
 namespace softarm::cli {
 
 namespace {
+
+// How long `pull` listens after the first answer for a second evaluator (three resends).
+constexpr std::chrono::milliseconds kLinger(1500);
 
 struct PullOptions {
   std::string out;
@@ -29,13 +37,27 @@ int RunPull(const PullOptions& options) {
   const double timeout_s = options.timeout_s;
   auto participant = transport::CreateParticipant(config.Transport());
   transport::PolicyClient client(*participant, "pull-" + std::to_string(::getpid()));
-  auto reply = client.Call(proto::PolicyRequest(),
-                           std::chrono::milliseconds(static_cast<int>(timeout_s * 1000)));
-  if (!reply) {
+  const std::vector<proto::PolicyReply> replies =
+      client.CallAll(proto::PolicyRequest(),
+                     std::chrono::milliseconds(static_cast<int>(timeout_s * 1000)), kLinger);
+  if (replies.empty()) {
     std::cerr << "softarm pull: no evaluator of run '" << config.run_id << "' answered within "
               << timeout_s << " s\n";
     return kExitFailure;
   }
+  // One run has one evaluator: answers from two mean a stray or foreign one, and which
+  // policy is the run's cannot be told.
+  std::map<std::string, std::string> evaluators;  // incarnation -> description
+  for (const proto::PolicyReply& r : replies) {
+    evaluators.emplace(r.sender().incarnation(), services::Describe(r.sender()));
+  }
+  if (evaluators.size() > 1) {
+    std::cerr << "softarm pull: " << evaluators.size() << " evaluators answered for run '"
+              << config.run_id << "'; refusing to choose:\n";
+    for (const auto& [incarnation, who] : evaluators) std::cerr << "  " << who << "\n";
+    return kExitFailure;
+  }
+  const proto::PolicyReply* reply = &replies.front();
   if (!reply->found()) {
     std::cerr << "softarm pull: the evaluator has no policy yet: " << reply->error() << "\n";
     return kExitFailure;
@@ -57,7 +79,8 @@ int RunPull(const PullOptions& options) {
   }
   const proto::EvaluationReport& r = reply->report();
   std::cout.precision(10);
-  std::cout << "policy=" << out << "\nversion=" << file.policy_version() << "\nscore=" << r.score()
+  std::cout << "policy=" << out << "\nevaluator=" << services::Describe(reply->sender())
+            << "\nversion=" << file.policy_version() << "\nscore=" << r.score()
             << "\nposition_success=" << r.position_success_rate()
             << "\nsteady_state_mean_mm=" << r.steady_state_mean_mm()
             << "\ntracking_mean_mm=" << r.tracking_mean_mm()
@@ -84,7 +107,8 @@ void AddPullCommand(CLI::App& root, CommandTable& table) {
       root, "pull", "fetch the best policy of a run from its evaluator",
       "Requests the best policy from the run's evaluator and writes it (a\n"
       "softarm.proto.PolicyFile: actor, environment settings, evaluation report) atomically\n"
-      "to FILE. Exit 1 when no evaluator answers within the timeout or it has no policy yet.");
+      "to FILE and names the evaluator that answered. Exit 1 when no evaluator answers\n"
+      "within the timeout, it has no policy yet, or more than one evaluator answers.");
   app->add_option("--out", options->out, "policy file to write")->required()->type_name("FILE");
   app->add_option("--timeout", options->timeout_s, "seconds to wait for the evaluator")
       ->capture_default_str()

@@ -1,7 +1,10 @@
 #include "services/cli/run_monitor.h"
 
+#include <algorithm>
+
 #include "libs/eval/ranking.h"
 #include "services/common/metric_names.h"
+#include "services/common/process_identity.h"
 
 namespace softarm::cli {
 double ProcessView::Gauge(const std::string& name, double fallback) const {
@@ -48,7 +51,41 @@ int RunView::live(const std::string& role, std::chrono::seconds within) const {
   return n;
 }
 
-RunMonitor::RunMonitor(transport::Participant& participant, const std::string& jsonl_path) {
+double RunView::CounterOf(const std::string& role, const std::string& name) const {
+  for (const auto& [source, p] : processes) {
+    if (p.metrics.role() == role) return p.Counter(name);
+  }
+  return 0;
+}
+
+std::vector<std::string> RunView::Conflicts(std::chrono::seconds within) const {
+  std::vector<std::string> out;
+  const auto now = std::chrono::steady_clock::now();
+  // More than two metrics periods of overlap: not a restart's hand-over.
+  const auto kOverlap = std::chrono::milliseconds(2500);
+  for (const auto& [who, by_incarnation] : senders) {
+    std::vector<const Sender*> live;
+    for (const auto& [incarnation, s] : by_incarnation) {
+      if (now - s.last <= within) live.push_back(&s);
+    }
+    for (std::size_t i = 0; i < live.size(); ++i) {
+      for (std::size_t j = i + 1; j < live.size(); ++j) {
+        const auto from = std::max(live[i]->first, live[j]->first);
+        const auto to = std::min(live[i]->last, live[j]->last);
+        if (to - from < kOverlap) continue;
+        const std::string& role = live[i]->identity.role();
+        out.push_back("conflict: two " + (role.empty() ? who : role) + " processes for one run: " +
+                      services::Describe(live[i]->identity) + " and " +
+                      services::Describe(live[j]->identity));
+      }
+    }
+  }
+  return out;
+}
+
+RunMonitor::RunMonitor(transport::Participant& participant, const std::string& jsonl_path,
+                       Accept accept)
+    : accept_(std::move(accept)) {
   if (!jsonl_path.empty()) log_ = std::make_unique<report::MetricsLogWriter>(jsonl_path);
   metrics_ = std::make_unique<transport::Subscriber<proto::Metrics>>(
       participant,
@@ -73,9 +110,28 @@ void RunMonitor::Log(const std::string& line) {
   if (log_ != nullptr) log_->AppendLine(line);
 }
 
+void RunMonitor::Saw(const proto::ProcessIdentity& sender, const std::string& fallback_role,
+                     const std::string& fallback_name) {
+  if (sender.incarnation().empty()) return;  // a sender without identity: nothing to compare
+  const std::string role = sender.role().empty() ? fallback_role : sender.role();
+  // Workers are told apart by name; learners and evaluators are one per run.
+  const std::string name = sender.name().empty() ? fallback_name : sender.name();
+  const std::string who =
+      role == services::metric::kRoleWorker ? role + ":" + name : role;
+  RunView::Sender& s = view_.senders[who][sender.incarnation()];
+  const auto now = std::chrono::steady_clock::now();
+  if (s.identity.incarnation().empty()) {
+    s.identity = sender;
+    s.first = now;
+  }
+  s.last = now;
+}
+
 void RunMonitor::OnMetrics(proto::Metrics&& m) {
   const std::string line = ToJson(m);
   std::lock_guard lock(mu_);
+  Saw(m.sender(), m.role(), m.source());
+  if (accept_ && !accept_(m.sender())) return;
   Log(line);
   ProcessView& p = view_.processes[m.source()];
   p.metrics = std::move(m);
@@ -85,6 +141,8 @@ void RunMonitor::OnMetrics(proto::Metrics&& m) {
 void RunMonitor::OnReport(proto::EvaluationReport&& r) {
   const std::string line = ToJson(r);
   std::lock_guard lock(mu_);
+  Saw(r.sender(), services::metric::kRoleEvaluator, r.evaluator_id());
+  if (accept_ && !accept_(r.sender())) return;
   Log(line);
   if (r.baseline()) {
     view_.baseline = r;

@@ -7,10 +7,17 @@
 // `jsonl_path` is non-empty every metrics message and report is appended to it as one
 // JSON line (flushed per line; the format is libs/report/metrics_log.h's). Construction
 // joins DDS and throws TransportError when it cannot.
+//
+// Every sender's identity (proto/identity.proto) is tracked whether or not `accept`
+// takes its messages: Conflicts() names two learners or two evaluators of the run (or two
+// processes under one worker name) whose lifetimes overlap, which a healthy run never
+// has (the run locks and restarts are sequential). When `accept` is set, only messages
+// it accepts reach the view and the log (`softarm train` accepts its own children).
 #ifndef SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
 #define SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -37,6 +44,17 @@ struct RunView {
   std::vector<proto::EvaluationReport> reports;  // learned policies, arrival order
   std::optional<proto::EvaluationReport> best;
   std::optional<proto::EvaluationReport> baseline;
+  struct Sender {
+    proto::ProcessIdentity identity;
+    std::chrono::steady_clock::time_point first, last;
+  };
+  // By role + name, then by incarnation.
+  std::map<std::string, std::map<std::string, Sender>> senders;
+  // Two senders for one learner, evaluator or worker name, both heard within `within`
+  // and overlapping by more than two metrics periods: one line each.
+  std::vector<std::string> Conflicts(std::chrono::seconds within) const;
+  // The counter of the (first) process with `role`, 0 when none.
+  double CounterOf(const std::string& role, const std::string& name) const;
   // Sums over the workers.
   double env_steps() const;
   double env_steps_per_s() const;
@@ -45,7 +63,9 @@ struct RunView {
 
 class RunMonitor {
  public:
-  RunMonitor(transport::Participant& participant, const std::string& jsonl_path);
+  using Accept = std::function<bool(const proto::ProcessIdentity& sender)>;
+  RunMonitor(transport::Participant& participant, const std::string& jsonl_path,
+             Accept accept = {});
   ~RunMonitor();
   RunView View() const;
 
@@ -53,7 +73,10 @@ class RunMonitor {
   void OnMetrics(proto::Metrics&& m);
   void OnReport(proto::EvaluationReport&& r);
   void Log(const std::string& line);
+  void Saw(const proto::ProcessIdentity& sender, const std::string& fallback_role,
+           const std::string& fallback_name);
 
+  Accept accept_;
   mutable std::mutex mu_;
   RunView view_;
   std::unique_ptr<report::MetricsLogWriter> log_;  // null: no log

@@ -11,6 +11,12 @@
 #include <thread>
 
 namespace softarm::cli {
+namespace {
+
+// The convention's exit code for bad flags or configuration (command_line.h kExitUsage).
+constexpr int kExitBadConfiguration = 2;
+
+}  // namespace
 
 Supervisor::~Supervisor() { StopAll(std::chrono::milliseconds(3000)); }
 
@@ -63,8 +69,17 @@ std::vector<std::string> Supervisor::Poll() {
       std::string how = WIFSIGNALED(status)
                             ? "killed by signal " + std::to_string(WTERMSIG(status))
                             : "exited with status " + std::to_string(WEXITSTATUS(status));
+      if (WIFEXITED(status) && WEXITSTATUS(status) == kExitBadConfiguration) {
+        // The same configuration would fail the same way: restarting only crash-loops.
+        c.failed = true;
+        c.failure = c.spec.name + " " + how + " (bad configuration; see " + c.spec.log_path + ")";
+        events.push_back(c.failure + "; not restarting");
+        continue;
+      }
       if (c.restarts >= max_restarts_) {
         c.failed = true;
+        c.failure = c.spec.name + " " + how + " after " + std::to_string(c.restarts) +
+                    " restarts (log: " + c.spec.log_path + ")";
         events.push_back(c.spec.name + " " + how + "; restart limit reached, giving up");
         continue;
       }
@@ -85,7 +100,18 @@ std::vector<std::string> Supervisor::Poll() {
 }
 
 void Supervisor::StopAll(std::chrono::milliseconds grace) {
+  if (stopping_) return;
   stopping_ = true;
+  auto record = [this](const Child& c, int status) {
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+    // SIGTERM is what we sent; a child that dies of it did not get to say otherwise.
+    if (WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) return;
+    stop_failures_.push_back(
+        c.spec.name + (WIFSIGNALED(status)
+                           ? " was killed by signal " + std::to_string(WTERMSIG(status))
+                           : " exited with status " + std::to_string(WEXITSTATUS(status))) +
+        " while stopping (log: " + c.spec.log_path + ")");
+  };
   for (Child& c : children_) {
     if (c.pid > 0) ::kill(c.pid, SIGTERM);
   }
@@ -96,6 +122,7 @@ void Supervisor::StopAll(std::chrono::milliseconds grace) {
       if (c.pid <= 0) continue;
       int status = 0;
       if (::waitpid(c.pid, &status, WNOHANG) == c.pid) {
+        record(c, status);
         c.pid = -1;
       } else {
         running = true;
@@ -108,6 +135,8 @@ void Supervisor::StopAll(std::chrono::milliseconds grace) {
     if (c.pid > 0) {
       ::kill(c.pid, SIGKILL);
       ::waitpid(c.pid, nullptr, 0);
+      stop_failures_.push_back(c.spec.name + " did not stop within " +
+                               std::to_string(grace.count()) + " ms and was killed");
       c.pid = -1;
     }
   }
@@ -115,6 +144,14 @@ void Supervisor::StopAll(std::chrono::milliseconds grace) {
 
 bool Supervisor::any_failed() const {
   return std::any_of(children_.begin(), children_.end(), [](const Child& c) { return c.failed; });
+}
+
+std::vector<std::string> Supervisor::Failures() const {
+  std::vector<std::string> out;
+  for (const Child& c : children_) {
+    if (c.failed) out.push_back(c.failure);
+  }
+  return out;
 }
 
 int Supervisor::restarts() const {

@@ -10,7 +10,11 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <set>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "libs/agent/trainer.h"
 #include "libs/eval/evaluation.h"
@@ -25,7 +29,9 @@
 #include "services/cli/run_monitor.h"
 #include "services/cli/supervisor.h"
 #include "services/common/metric_names.h"
+#include "services/common/process_identity.h"
 #include "services/common/run_config.h"
+#include "services/common/run_lock.h"
 #include "services/common/service_runtime.h"
 
 namespace softarm::cli {
@@ -96,6 +102,39 @@ std::string DefaultRunId() {
   return buf;
 }
 
+// How a run ended; `result=` prints the name and the exit code follows it
+// (docs/operations.md): goal 0, budget 0, stopped 130 (Ctrl-C or SIGTERM: resumable),
+// failed 1 (a child kept crashing or had a bad configuration, a checkpoint or the best
+// policy could not be written, no best policy on disk).
+enum class Result { kGoal, kBudget, kStopped, kFailed };
+
+const char* ResultName(Result r) {
+  switch (r) {
+    case Result::kGoal:
+      return "goal";
+    case Result::kBudget:
+      return "budget";
+    case Result::kStopped:
+      return "stopped";
+    case Result::kFailed:
+      return "failed";
+  }
+  return "failed";
+}
+
+int ResultExitCode(Result r) {
+  switch (r) {
+    case Result::kGoal:
+    case Result::kBudget:
+      return kExitOk;
+    case Result::kStopped:
+      return kExitStopped;
+    case Result::kFailed:
+      return kExitFailure;
+  }
+  return kExitFailure;
+}
+
 struct TrainOptions {
   std::unique_ptr<services::ConfigOptions> config;
   bool quiet = false;
@@ -118,7 +157,9 @@ void AddTrainCommand(CLI::App& root, CommandTable& table) {
       "train.budget_seconds, then prints where the best policy, checkpoints, metrics and\n"
       "plots are. Without --run.id a new run id is made; give an existing one to resume it.\n"
       "Without transport.loopback_only set, it is true (one host).\n\n"
-      "Exit codes: 0 goal or budget reached, 1 the run failed, 2 bad configuration.");
+      "Exit codes (result= in the summary): 0 goal or budget reached, 1 the run failed (a\n"
+      "process kept crashing or had a bad configuration, a checkpoint or the best policy\n"
+      "could not be written), 2 bad configuration, 130 stopped by Ctrl-C/SIGTERM.");
   app->add_flag("--quiet", options->quiet, "no progress line, only the summary");
   app->add_flag("--no-plots", options->no_plots, "do not draw the figures at the end");
   options->config = std::make_unique<services::ConfigOptions>(*app);
@@ -138,6 +179,16 @@ int RunTrain(const TrainOptions& options) {
   const bool plots = !options.no_plots;
 
   const fs::path run_dir = config.RunDir();
+  // One learner and one evaluator per run: refuse before anything is started or written.
+  for (const char* role : {"learner", "evaluator"}) {
+    std::string holder;
+    if (services::RunLock::Held(run_dir.string(), role, &holder)) {
+      std::cerr << "softarm train: run " << config.run_id << " already has a running " << role
+                << " (" << (run_dir / (std::string(role) + ".lock")).string() << ": " << holder
+                << ")\n";
+      return kExitFailure;
+    }
+  }
   fs::create_directories(run_dir / "logs");
   fs::create_directories(run_dir / "plots");
   const std::string config_path = (run_dir / "config.txt").string();
@@ -183,25 +234,40 @@ int RunTrain(const TrainOptions& options) {
 
   auto participant = transport::CreateParticipant(config.Transport());
   const std::string metrics_log = (run_dir / "metrics.jsonl").string();
-  RunMonitor monitor(*participant, metrics_log);
+  // Only this run's children count for progress, the stop condition and the log; any
+  // other sender on the run id shows up as a conflict.
+  const std::string host = services::HostName();
+  const auto self = static_cast<std::uint32_t>(::getpid());
+  RunMonitor monitor(*participant, metrics_log,
+                     [host, self](const proto::ProcessIdentity& sender) {
+                       return sender.parent_pid() == self && sender.host() == host;
+                     });
+  std::set<std::string> reported_conflicts;
   const std::int64_t start_ns = services::NowNs();
   const auto start = Clock::now();
   supervisor.StartAll();
 
   auto last_line = Clock::now() - std::chrono::hours(1);
   std::string outcome = "stopped by the user";
-  bool goal = false;
+  Result result = Result::kStopped;
   double solved_at = -1, precise_at = -1;
   while (!services::StopRequested()) {
     for (const std::string& e : supervisor.Poll()) {
       std::cout << (tty ? "\r\033[K" : "") << message("softarm train: " + e) << std::endl;
     }
     if (supervisor.any_failed()) {
-      outcome = "a process kept failing";
+      outcome = "a process failed";
+      result = Result::kFailed;
       break;
     }
     const RunView view = monitor.View();
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    for (const std::string& c : view.Conflicts(std::chrono::seconds(5))) {
+      if (reported_conflicts.insert(c).second) {
+        std::cout << (tty ? "\r\033[K" : "") << message("softarm train: error: " + c)
+                  << std::endl;
+      }
+    }
     if (!quiet && (tty || Clock::now() - last_line >= std::chrono::seconds(10))) {
       const ProgressFields fields = Progress(view, elapsed, config);
       if (tty) {
@@ -217,7 +283,7 @@ int RunTrain(const TrainOptions& options) {
     if (view.best && view.best->meets_paper_bars()) {
       if (solved_at < 0) solved_at = elapsed;
       if (config.train.stop_at_paper_bars && !config.train.stop_at_precision_goal) {
-        goal = true;
+        result = Result::kGoal;
         outcome = "goal reached: the best policy meets the paper's bars";
         break;
       }
@@ -225,16 +291,18 @@ int RunTrain(const TrainOptions& options) {
     if (view.best && eval::GoalTier(*view.best) == 2) {
       if (precise_at < 0) precise_at = elapsed;
       if (config.train.stop_at_precision_goal) {
-        goal = true;
+        result = Result::kGoal;
         outcome = "goal reached: the best policy meets the precision goal";
         break;
       }
     }
     if (config.train.budget_env_steps > 0 && view.env_steps() >= config.train.budget_env_steps) {
+      result = Result::kBudget;
       outcome = "env-step budget reached";
       break;
     }
     if (config.train.budget_seconds > 0 && elapsed >= config.train.budget_seconds) {
+      result = Result::kBudget;
       outcome = "time budget reached";
       break;
     }
@@ -248,34 +316,73 @@ int RunTrain(const TrainOptions& options) {
   supervisor.StopAll(std::chrono::milliseconds(15000));
   const RunView view = monitor.View();
 
+  // What went wrong, from the children's exits and their last metrics: any of it makes
+  // the run failed, whatever stopped it.
+  std::vector<std::string> failures = supervisor.Failures();
+  for (const std::string& f : supervisor.StopFailures()) failures.push_back(f);
+  const double checkpoint_failures =
+      view.CounterOf(services::metric::kRoleLearner, services::metric::kCheckpointFailures);
+  const double best_write_failures =
+      view.CounterOf(services::metric::kRoleEvaluator, services::metric::kBestWriteFailures);
+  if (checkpoint_failures > 0) {
+    failures.push_back("the learner could not write " +
+                       std::to_string(static_cast<long long>(checkpoint_failures)) +
+                       " checkpoint(s) (see logs/learner.log)");
+  }
+  if (best_write_failures > 0) {
+    failures.push_back("the evaluator could not write the best policy " +
+                       std::to_string(static_cast<long long>(best_write_failures)) +
+                       " time(s) (see logs/evaluator.log)");
+  }
+
+  // The best policy is what is on disk, not what was reported.
   const std::string best_path = (run_dir / "best_policy.pb").string();
-  const bool have_best = fs::exists(best_path);
+  std::optional<wire::LoadedPolicy> on_disk;
+  if (fs::exists(best_path)) {
+    std::string load_error;
+    on_disk = wire::LoadPolicyFile(best_path, &load_error);
+    if (!on_disk) failures.push_back("the best policy on disk does not load: " + load_error);
+  } else if (result != Result::kStopped) {
+    // Stopped early, a run may simply not have one yet; finished, it must.
+    failures.push_back("no best policy was written");
+  }
+  if (on_disk && view.best && on_disk->file.policy_version() != view.best->policy_version()) {
+    failures.push_back("the evaluator reported v" + std::to_string(view.best->policy_version()) +
+                       " as best, but " + best_path + " holds v" +
+                       std::to_string(on_disk->file.policy_version()));
+  }
+  if (!failures.empty()) result = Result::kFailed;
+
   if (plots) {
     WriteTrainingCurves(view, start_ns, (run_dir / "plots" / "training.svg").string());
-    if (have_best) WritePolicyFigures(best_path, (run_dir / "plots").string());
+    if (on_disk) WritePolicyFigures(best_path, (run_dir / "plots").string());
   }
-  std::cout << "result=" << (goal ? "goal" : "budget") << "\n";
+  std::cout << "result=" << ResultName(result) << "\n";
+  for (const std::string& f : failures) std::cout << "failure=" << f << "\n";
   std::cout << "elapsed_s=" << elapsed << "\n";
   if (solved_at >= 0) std::cout << "time_to_paper_bars_s=" << solved_at << "\n";
   if (precise_at >= 0) std::cout << "time_to_precision_goal_s=" << precise_at << "\n";
   std::cout << "env_steps=" << static_cast<long long>(view.env_steps()) << "\n";
-  if (view.best) {
-    std::cout << "best_version=" << view.best->policy_version() << "\n"
-              << "best_score=" << view.best->score() << "\n"
-              << "best_position_success=" << view.best->position_success_rate() << "\n"
-              << "best_steady_state_mean_mm=" << view.best->steady_state_mean_mm() << "\n"
-              << "best_steady_state_max_mm=" << view.best->steady_state_max_mm() << "\n"
-              << "best_tracking_mean_mm=" << view.best->tracking_mean_mm() << "\n"
-              << "best_tracking_max_mm=" << view.best->tracking_max_mm() << "\n";
+  if (on_disk && on_disk->file.has_report()) {
+    const proto::EvaluationReport& b = on_disk->file.report();
+    std::cout << "best_version=" << on_disk->file.policy_version() << "\n"
+              << "best_score=" << b.score() << "\n"
+              << "best_position_success=" << b.position_success_rate() << "\n"
+              << "best_steady_state_mean_mm=" << b.steady_state_mean_mm() << "\n"
+              << "best_steady_state_max_mm=" << b.steady_state_max_mm() << "\n"
+              << "best_tracking_mean_mm=" << b.tracking_mean_mm() << "\n"
+              << "best_tracking_max_mm=" << b.tracking_max_mm() << "\n";
   }
+  std::cout << "checkpoint_failures=" << static_cast<long long>(checkpoint_failures) << "\n"
+            << "best_policy_write_failures=" << static_cast<long long>(best_write_failures)
+            << "\n";
   std::cout << "restarts=" << supervisor.restarts() << "\n";
-  std::cout << "best_policy=" << (have_best ? best_path : "(none)") << "\n"
+  std::cout << "best_policy=" << (on_disk ? best_path : "(none)") << "\n"
             << "checkpoints=" << (run_dir / "checkpoints").string() << "\n"
             << "metrics_log=" << metrics_log << "\n"
             << "logs=" << (run_dir / "logs").string() << "\n"
             << "plots=" << (run_dir / "plots").string() << "\n";
-  if (supervisor.any_failed() || !have_best) return kExitFailure;
-  return kExitOk;
+  return ResultExitCode(result);
 }
 
 }  // namespace

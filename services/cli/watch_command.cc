@@ -8,6 +8,8 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <set>
+#include <string>
 #include <thread>
 
 #include "services/cli/commands.h"
@@ -20,6 +22,9 @@ namespace softarm::cli {
 namespace {
 
 namespace m = services::metric;
+
+// Senders heard within this window count for conflicts.
+constexpr std::chrono::seconds kConflictWindow(5);
 
 void PrintTable(const RunView& v, std::ostream& out) {
   char line[256];
@@ -72,6 +77,25 @@ void PrintTable(const RunView& v, std::ostream& out) {
   if (v.best) report("best", *v.best);
   if (v.baseline) report("baseline", *v.baseline);
   if (v.reports.empty() && !v.best) out << "no evaluation reports yet\n";
+  for (const std::string& c : v.Conflicts(kConflictWindow)) out << "\nERROR: " << c << "\n";
+}
+
+// JSON string literal of `text` (quotes, backslashes and control characters escaped).
+std::string JsonString(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
 }
 
 struct WatchOptions {
@@ -104,15 +128,25 @@ int RunWatch(const WatchOptions& options) {
         first = false;
       }
       std::cout << "],\"best\":" << (v.best ? ToJson(*v.best) : "null")
-                << ",\"baseline\":" << (v.baseline ? ToJson(*v.baseline) : "null") << "}\n";
+                << ",\"baseline\":" << (v.baseline ? ToJson(*v.baseline) : "null")
+                << ",\"conflicts\":[";
+      first = true;
+      for (const std::string& c : v.Conflicts(kConflictWindow)) {
+        std::cout << (first ? "" : ",") << JsonString(c);
+        first = false;
+      }
+      std::cout << "]}\n";
     } else {
       PrintTable(v, std::cout);
     }
+    // A run with two learners or evaluators is in error, whatever else it shows.
+    if (!v.Conflicts(kConflictWindow).empty()) return kExitFailure;
     return v.processes.empty() ? kExitFailure : kExitOk;
   }
   const bool tty = ::isatty(STDOUT_FILENO);
   size_t printed_reports = 0;
   std::map<std::string, std::uint64_t> printed_seq;
+  std::set<std::string> printed_conflicts;
   while (!services::StopRequested()) {
     const RunView v = monitor.View();
     if (json) {
@@ -124,6 +158,9 @@ int RunWatch(const WatchOptions& options) {
       }
       for (; printed_reports < v.reports.size(); ++printed_reports) {
         std::cout << ToJson(v.reports[printed_reports]) << "\n";
+      }
+      for (const std::string& c : v.Conflicts(kConflictWindow)) {
+        if (printed_conflicts.insert(c).second) std::cout << "{\"error\":" << JsonString(c) << "}\n";
       }
       std::cout << std::flush;
     } else {
@@ -146,7 +183,9 @@ void AddWatchCommand(CLI::App& root, CommandTable& table) {
       "Subscribes to a run's metrics and evaluation reports and shows a table per process,\n"
       "refreshed every second (Ctrl-C to quit). --once: collect for SECONDS and print one\n"
       "snapshot; --json: print JSON (one object per message live, or one snapshot with\n"
-      "--once). Use the same transport settings as the run (softarm train uses loopback).");
+      "--once). Two learners or two evaluators heard on one run are shown as an ERROR\n"
+      "(\"conflicts\" in JSON; --once then exits 1). Use the same transport settings as the\n"
+      "run (softarm train uses loopback).");
   app->add_option("seconds", options->seconds, "with --once: how long to collect")
       ->capture_default_str()
       ->check(CLI::Range(1e-3, 1e6));

@@ -1,6 +1,7 @@
 # Shared by the services and the CLI: configuration, the command-line convention,
 # signals, metrics, logging.
 softarm_library(NAME service_common
-  SOURCES run_config.cc command_line.cc service_runtime.cc
+  SOURCES run_config.cc command_line.cc service_runtime.cc process_identity.cc run_lock.cc
+          incarnation.cc
   DEPS softarm::agent softarm::wire_codecs softarm::transport softarm::proto softarm::util
        softarm::config softarm::version spdlog::spdlog CLI11::CLI11)

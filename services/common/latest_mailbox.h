@@ -2,7 +2,8 @@
 // weights from a subscriber's dispatch thread to an app's loop (worker, evaluator).
 //
 // Contract: Put() keeps the value when it is newer (T::version()) than the one waiting,
-// else drops it as stale or duplicate; every Put() is counted. TakeNewerThan() takes the
+// else drops it as stale or duplicate; Replace() keeps it unconditionally; every Put()
+// and Replace() is counted. TakeNewerThan() takes the
 // waiting value only when it is newer than what the caller already has. WaitTake() blocks
 // up to its timeout for a value. Thread-safe; nothing fails.
 #ifndef SOFTARM_SERVICES_COMMON_LATEST_MAILBOX_H_
@@ -30,6 +31,14 @@ class LatestMailbox {
     return true;
   }
 
+  // Keeps `value` whatever its version (a new learner incarnation counts from its own
+  // checkpoint, possibly below the last version of its predecessor).
+  void Replace(T&& value) {
+    std::lock_guard lock(mu_);
+    ++received_;
+    latest_ = std::move(value);
+    cv_.notify_all();
+  }
   // The waiting value if its version is above `version`; the slot is then empty.
   std::optional<T> TakeNewerThan(std::uint64_t version) {
     std::lock_guard lock(mu_);

@@ -24,6 +24,10 @@ inline constexpr char kSkippedUpdates[] = "skipped_updates";
 inline constexpr char kInserted[] = "inserted";
 inline constexpr char kWeightsPublished[] = "weights_published";
 inline constexpr char kBadBatches[] = "bad_batches";
+// Checkpoint writes that failed (disk full, permissions); the updates of the last one
+// written.
+inline constexpr char kCheckpointFailures[] = "checkpoint_failures";
+inline constexpr char kLastCheckpointUpdates[] = "last_checkpoint_updates";
 inline constexpr char kUpdatesPerS[] = "updates_per_s";
 inline constexpr char kInsertsPerS[] = "inserts_per_s";
 inline constexpr char kReplaySize[] = "replay_size";
@@ -62,6 +66,11 @@ inline constexpr char kEvaluated[] = "evaluated";
 inline constexpr char kWeightsReceived[] = "weights_received";
 inline constexpr char kBestScore[] = "best_score";
 inline constexpr char kBestVersion[] = "best_version";
+// Best-policy writes that failed.
+inline constexpr char kBestWriteFailures[] = "best_write_failures";
+// Weights messages ignored because they came from a learner other than the one followed
+// (services/common/incarnation.h).
+inline constexpr char kForeignWeights[] = "foreign_weights";
 inline constexpr char kLastEvalS[] = "last_eval_s";
 inline constexpr char kUptimeS[] = "uptime_s";
 

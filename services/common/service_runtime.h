@@ -77,6 +77,8 @@ inline std::chrono::steady_clock::time_point After(std::chrono::steady_clock::ti
 class MetricsBuilder {
  public:
   MetricsBuilder(std::string source, std::string role);
+  // Every snapshot carries `sender` (proto/identity.proto).
+  void SetSender(const proto::ProcessIdentity& sender) { *current_.mutable_sender() = sender; }
   MetricsBuilder& Counter(const std::string& name, const std::string& unit, std::uint64_t value);
   MetricsBuilder& Gauge(const std::string& name, const std::string& unit, double value);
   // The snapshot with time and sequence set; the builder starts the next one empty.

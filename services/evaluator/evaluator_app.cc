@@ -12,6 +12,7 @@
 #include "libs/wire/policy_file.h"
 #include "libs/wire/reports_codec.h"
 #include "services/common/metric_names.h"
+#include "services/common/process_identity.h"
 
 namespace softarm::services {
 namespace {
@@ -32,20 +33,47 @@ std::optional<proto::PolicyFile> LoadKeptBest(const RunConfig& config,
   return std::move(loaded->file);
 }
 
+RunLock TakeEvaluatorLock(const RunConfig& config, const proto::ProcessIdentity& me) {
+  std::string error;
+  std::optional<RunLock> lock = RunLock::Acquire(config.RunDir(), "evaluator", me, &error);
+  if (!lock) throw std::runtime_error("evaluator: " + error);
+  return std::move(*lock);
+}
+
 }  // namespace
 
 EvaluatorApp::EvaluatorApp(const RunConfig& config, transport::Participant& participant)
     : config_(config),
+      identity_(MakeProcessIdentity(metric::kRoleEvaluator, "evaluator")),
+      lock_(TakeEvaluatorLock(config_, identity_)),
+      follower_(FollowerSlackUpdates(config_.learner_service.publish_every_updates)),
       best_path_(std::filesystem::path(config_.RunDir()) / "best_policy.pb"),
       started_(Clock::now()),
       best_(LoadKeptBest(config_, best_path_)),
       reports_(participant),
       metrics_pub_(participant),
       metrics_("evaluator", metric::kRoleEvaluator),
-      weights_(participant, [this](proto::ActorWeights&& w,
-                                   const transport::SampleMeta&) { mailbox_.Put(std::move(w)); }),
+      weights_(participant,
+               [this](proto::ActorWeights&& w, const transport::SampleMeta&) {
+                 const IncarnationFollower::Decision d = follower_.Consider(w);
+                 if (!d.log.empty()) {
+                   if (d.accept) {
+                     spdlog::info("evaluator: {}", d.log);
+                   } else {
+                     spdlog::error("evaluator: {}", d.log);
+                   }
+                 }
+                 if (!d.accept) return;
+                 if (d.switched) {
+                   mailbox_.Replace(std::move(w));  // its versions restart from its checkpoint
+                 } else {
+                   mailbox_.Put(std::move(w));
+                 }
+               }),
       server_(participant, [this](const proto::PolicyRequest& r) { return ServeBest(r); }) {
   nn::SetBlasThreads(1);
+  metrics_.SetSender(identity_);
+  spdlog::info("evaluator: {} holds {}", Describe(identity_), lock_.path());
 }
 
 int EvaluatorApp::Run() {
@@ -56,11 +84,32 @@ int EvaluatorApp::Run() {
     if (std::optional<proto::ActorWeights> w = mailbox_.WaitTake(std::chrono::milliseconds(200))) {
       Consider(*w);
     }
+    if (unsaved_best_ && Clock::now() >= retry_save_at_) RetrySave();
     MaybePublishMetrics();
   }
+  if (unsaved_best_) RetrySave();
+  next_metrics_ = Clock::now();
+  MaybePublishMetrics();  // the final counts, write failures included
   reports_.WaitForAcknowledgments(std::chrono::milliseconds(1000));
   spdlog::info("evaluator: stopped after {} evaluations", evaluated_);
+  if (unsaved_best_) {
+    // Built piecewise: GCC 12 warns (-Wrestrict, falsely) on "v" + std::to_string(...).
+    std::string on_disk = "nothing";
+    if (best_) on_disk = fmt::format("v{}", best_->policy_version());
+    spdlog::error(
+        "evaluator: the best policy v{} could not be written to {} ({} failed writes); the "
+        "file there holds {}",
+        unsaved_best_->policy_version(), best_path_.string(), best_write_failures_, on_disk);
+    return 1;
+  }
   return 0;
+}
+
+void EvaluatorApp::RetrySave() {
+  proto::PolicyFile file = *unsaved_best_;
+  if (KeepBest(std::move(file))) {
+    spdlog::info("evaluator: best policy v{} written on retry", best_->policy_version());
+  }
 }
 
 void EvaluatorApp::ScoreBaseline() {
@@ -115,16 +164,19 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
   bool is_best = false;
   {
     std::lock_guard lock(best_mu_);
-    is_best = !best_ || eval::Outranks(r, best_->report());
+    // Ranked against the best found, saved or not (an unsaved one is retried).
+    const proto::PolicyFile* current = unsaved_best_ ? &*unsaved_best_ : best_ ? &*best_ : nullptr;
+    is_best = current == nullptr || eval::Outranks(r, current->report());
   }
   if (is_best) {
     r.set_is_best(true);
-    KeepBest(wire::MakePolicyFile(w.actor(), wire::ToProto(t.env),
-                                  {.policy_version = w.version(),
-                                   .updates = w.updates(),
-                                   .report = r,
-                                   .run_id = config_.run_id,
-                                   .saved_time_ns = NowNs()}));
+    // A report says is_best only for a policy that is on disk (and served).
+    r.set_is_best(KeepBest(wire::MakePolicyFile(w.actor(), wire::ToProto(t.env),
+                                                {.policy_version = w.version(),
+                                                 .updates = w.updates(),
+                                                 .report = r,
+                                                 .run_id = config_.run_id,
+                                                 .saved_time_ns = NowNs()})));
   }
   PublishReport(r);
   spdlog::info(
@@ -138,19 +190,30 @@ bool EvaluatorApp::KeepBest(proto::PolicyFile file) {
   std::string error;
   // Written before it is served: a reply never carries a policy that is not on disk.
   if (!wire::SavePolicyFile(best_path_.string(), file, &error)) {
-    spdlog::error("evaluator: cannot persist the best policy: {}", error);
+    ++best_write_failures_;
+    // 1 s, 2 s, 4 s, ... up to 60 s between tries; the newest best replaces an older
+    // unsaved one.
+    const auto backoff =
+        std::chrono::seconds(1 << std::min<std::uint64_t>(best_write_failures_ - 1, 6));
+    retry_save_at_ = Clock::now() + std::min<Clock::duration>(backoff, std::chrono::seconds(60));
+    spdlog::error("evaluator: cannot persist the best policy v{} ({} failures so far): {}",
+                  file.policy_version(), best_write_failures_, error);
+    std::lock_guard lock(best_mu_);
+    unsaved_best_ = std::move(file);
     return false;
   }
   spdlog::debug("evaluator: best policy v{} written to {}", file.policy_version(),
                 best_path_.string());
   std::lock_guard lock(best_mu_);
   best_ = std::move(file);
+  unsaved_best_.reset();
   return true;
 }
 
 void EvaluatorApp::PublishReport(proto::EvaluationReport r) {
   r.set_schema_version(wire::kSchemaVersion);
   r.set_evaluator_id("evaluator");
+  *r.mutable_sender() = identity_;
   r.set_time_ns(NowNs());
   r.set_suite_seed(config_.trainer.eval.heldout_seed);
   reports_.Publish(r);
@@ -172,6 +235,8 @@ void EvaluatorApp::MaybePublishMetrics() {
   metrics_.Counter(m::kEvaluated, "policies", evaluated_)
       .Counter(m::kWeightsReceived, "messages", mailbox_.received())
       .Counter(m::kBadWeights, "messages", bad_weights_)
+      .Counter(m::kForeignWeights, "messages", follower_.refused())
+      .Counter(m::kBestWriteFailures, "writes", best_write_failures_)
       .Gauge(m::kBestScore, "score", best_score)
       .Gauge(m::kBestVersion, "version", static_cast<double>(best_version))
       .Gauge(m::kLastEvalS, "s", last_eval_s_)
@@ -183,6 +248,7 @@ void EvaluatorApp::MaybePublishMetrics() {
 
 proto::PolicyReply EvaluatorApp::ServeBest(const proto::PolicyRequest& request) const {
   proto::PolicyReply reply;
+  *reply.mutable_sender() = identity_;
   std::lock_guard lock(best_mu_);
   if (!best_) {
     reply.set_found(false);

@@ -6,11 +6,19 @@
 // goal met, then score) -> <run>/best_policy.pb (a PolicyFile, written atomically) ->
 // policy request/reply.
 //
+// Ownership: the constructor takes <run>/evaluator.lock and throws std::runtime_error
+// naming the holder when another evaluator has it. It scores only the weights of the
+// learner incarnation it follows (services/common/incarnation.h), and its reports,
+// replies and metrics carry its identity, so `pull` and `watch` can tell two evaluators
+// apart.
+//
 // Contract: the caller owns the transport and keeps it alive while the app lives. The
 // constructor loads a previous best policy of the run if there is one (so a restart
 // keeps it) and starts serving best-policy requests. Run() scores the IK baseline once
 // (evaluator.baseline), re-announces a kept best, then evaluates until Stop() and
-// returns 0. Stop() may be called from any thread; Run() notices it within 200 ms or
+// returns 0, or 1 when the best policy it found could not be written (a failed write is
+// retried after a backoff of 1 s doubling to 60 s, and once more at the end; reports say
+// is_best only for a policy that is on disk). Stop() may be called from any thread; Run() notices it within 200 ms or
 // after the evaluation in progress. Evaluation runs on Run()'s thread; weights arriving
 // meanwhile replace each other (only the newest waits). Best-policy requests are answered
 // from the request subscriber's thread with the persisted best, never a half-written one.
@@ -27,8 +35,10 @@
 #include "libs/transport/pubsub.h"
 #include "libs/transport/request_reply.h"
 #include "proto/policy_file.pb.h"
+#include "services/common/incarnation.h"
 #include "services/common/latest_mailbox.h"
 #include "services/common/run_config.h"
+#include "services/common/run_lock.h"
 #include "services/common/service_runtime.h"
 
 namespace softarm::services {
@@ -50,19 +60,27 @@ class EvaluatorApp {
   void AnnounceKeptBest();
   // Evaluates `w` when it falls due (every_kth) and is a loadable actor.
   void Consider(const proto::ActorWeights& w);
-  // Persists `file` as the best policy; false (logged) when it cannot be written.
+  // Persists `file` as the best policy; false (logged, counted, kept for a retry after a
+  // backoff) when it cannot be written.
   bool KeepBest(proto::PolicyFile file);
+  void RetrySave();
   void PublishReport(proto::EvaluationReport r);
   void MaybePublishMetrics();
   // Request thread: the persisted best, or found = false.
   proto::PolicyReply ServeBest(const proto::PolicyRequest& request) const;
 
   const RunConfig config_;
+  const proto::ProcessIdentity identity_;
+  RunLock lock_;  // <run>/evaluator.lock: one evaluator per run
+  IncarnationFollower follower_;
   const std::filesystem::path best_path_;
   const Clock::time_point started_;
   StopSource stop_;
   mutable std::mutex best_mu_;  // guards best_ (read by the request thread)
-  std::optional<proto::PolicyFile> best_;
+  std::optional<proto::PolicyFile> best_;  // the one on disk
+  std::optional<proto::PolicyFile> unsaved_best_;  // better, but its write failed
+  std::uint64_t best_write_failures_ = 0;
+  Clock::time_point retry_save_at_{};
 
   transport::Publisher<proto::EvaluationReport> reports_;
   transport::Publisher<proto::Metrics> metrics_pub_;

@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <thread>
 
 #include "libs/nn/gemm.h"
 #include "libs/wire/limits.h"
 #include "libs/wire/transitions_codec.h"
 #include "libs/wire/verdict.h"
 #include "services/common/metric_names.h"
+#include "services/common/process_identity.h"
 
 namespace softarm::services {
 namespace {
@@ -24,6 +26,8 @@ constexpr std::size_t kMaxPending = 4;
 constexpr std::size_t kTakeAtOnce = 8;
 // Updates per loop turn: keeps the loop responsive to data and Stop().
 constexpr int kUpdateBurst = 32;
+// Tries at the final checkpoint before the learner gives up and exits 1.
+constexpr int kFinalCheckpointAttempts = 3;
 
 // The transitions subscriber accepts any width within wire::Limits; replay refuses
 // (throws on) all but its own, so a batch of a misconfigured worker is turned away here.
@@ -39,11 +43,20 @@ bool FitsReplay(const proto::TransitionBatch& b, const rl::ReplaySettings& repla
   return false;
 }
 
+RunLock TakeRunLock(const RunConfig& config, const proto::ProcessIdentity& me) {
+  std::string error;
+  std::optional<RunLock> lock = RunLock::Acquire(config.RunDir(), "learner", me, &error);
+  if (!lock) throw RunHeldError("learner: " + error);
+  return std::move(*lock);
+}
+
 }  // namespace
 
 LearnerApp::LearnerApp(const RunConfig& config, transport::Participant& participant)
     : config_(config),
       participant_(participant),
+      identity_(MakeProcessIdentity(metric::kRoleLearner, "learner")),
+      lock_(TakeRunLock(config_, identity_)),
       checkpoints_(fs::path(config_.RunDir()) / "checkpoints",
                    config_.learner_service.checkpoints_kept),
       learner_(config_.trainer.learner),
@@ -51,6 +64,11 @@ LearnerApp::LearnerApp(const RunConfig& config, transport::Participant& particip
       batch_(learner_.MakeBatch()),
       metrics_("learner", metric::kRoleLearner) {
   nn::SetBlasThreads(1);
+  metrics_.SetSender(identity_);
+  spdlog::info("learner: {} holds {}{}", Describe(identity_), lock_.path(),
+               lock_.previous_incarnation().empty()
+                   ? std::string()
+                   : ", after incarnation " + lock_.previous_incarnation().substr(0, 8));
   spdlog::info("learner: replay capacity {} ({:.3f} GiB)", learner_.replay().capacity(),
                rl::ReplayBytesNeeded(learner_.replay().settings()) / double(1ull << 30));
 }
@@ -70,14 +88,33 @@ int LearnerApp::Run() {
     // Acks must flow even when updates wait for data (the workers may be waiting for
     // credit): re-send the current weights with fresh acks.
     if (AcksDue()) PublishWeights();
-    if (CheckpointDue()) WriteCheckpoint();
+    if (CheckpointDue()) {
+      // Announced before it is written: a successor resuming from this checkpoint never
+      // claims more updates than the followers have heard of (incarnation.h).
+      PublishWeights();
+      WriteCheckpoint();
+    }
     MaybePublishMetrics();
     if (!inserted && !updated) WaitForWork();
   }
   PublishWeights();
-  WriteCheckpoint();
+  // The final checkpoint is what a restart resumes from: a few tries, a second apart.
+  bool saved = false;
+  for (int attempt = 0; attempt < kFinalCheckpointAttempts && !saved; ++attempt) {
+    if (attempt > 0) std::this_thread::sleep_for(std::chrono::seconds(1));
+    saved = WriteCheckpoint();
+  }
+  next_metrics_ = Clock::now();
+  MaybePublishMetrics();  // the final counts, checkpoint failures included
   broadcaster_->Drain(std::chrono::milliseconds(2000));
   spdlog::info("learner: stopped at {} updates", learner_.stats().updates);
+  if (!saved) {
+    spdlog::error("learner: the final checkpoint could not be written ({} failed writes); "
+                  "a restart resumes from {}",
+                  checkpoint_failures_,
+                  last_saved_.empty() ? "nothing (no checkpoint was ever written)" : last_saved_);
+    return 1;
+  }
   return 0;
 }
 
@@ -96,6 +133,7 @@ void LearnerApp::Resume() {
   limiter_.Restore(learner_.replay().total_added(),
                    learner_.stats().updates * config_.trainer.learner.batch_size);
   last_ckpt_updates_ = learner_.stats().updates;
+  resumed_updates_ = learner_.stats().updates;
   last_ckpt_time_ = Clock::now();
 }
 
@@ -161,6 +199,9 @@ void LearnerApp::PublishWeights() {
   w.set_schema_version(wire::kSchemaVersion);
   w.set_version(static_cast<std::uint64_t>(learner_.stats().updates) + 1);
   w.set_learner_id("learner");
+  *w.mutable_sender() = identity_;
+  w.set_previous_incarnation(lock_.previous_incarnation());
+  w.set_resumed_updates(static_cast<std::uint64_t>(resumed_updates_));
   w.set_updates(static_cast<std::uint64_t>(learner_.stats().updates));
   *w.mutable_actor() = learner_.ActorProto();
   w.set_publish_time_ns(NowNs());
@@ -181,20 +222,29 @@ bool LearnerApp::AcksDue() const {
 
 bool LearnerApp::CheckpointDue() const {
   const LearnerServiceSettings& ls = config_.learner_service;
+  // After a failed write, wait out the backoff: a full disk must not become a hot loop.
+  if (Clock::now() < retry_checkpoint_at_) return false;
   const std::int64_t since = learner_.stats().updates - last_ckpt_updates_;
   return since >= ls.checkpoint_every_updates ||
          (since > 0 &&
           Clock::now() - last_ckpt_time_ >= std::chrono::duration<double>(ls.checkpoint_every_s));
 }
 
-void LearnerApp::WriteCheckpoint() {
+bool LearnerApp::WriteCheckpoint() {
   const std::string name = rl::CheckpointRotation::FileName(learner_.stats().updates);
   std::string error;
   const auto start = Clock::now();
   if (!learner_.SaveCheckpoint((checkpoints_.dir() / name).string(), &error)) {
-    spdlog::error("learner: checkpoint failed: {}", error);
-    return;
+    ++checkpoint_failures_;
+    // 1 s, 2 s, 4 s, ... up to 60 s between tries.
+    const auto backoff = std::chrono::seconds(1 << std::min<std::uint64_t>(checkpoint_failures_ - 1, 6));
+    retry_checkpoint_at_ = Clock::now() + std::min<Clock::duration>(backoff, std::chrono::seconds(60));
+    spdlog::error("learner: checkpoint {} failed ({} failures so far): {}", name,
+                  checkpoint_failures_, error);
+    return false;
   }
+  last_saved_ = (checkpoints_.dir() / name).string();
+  retry_checkpoint_at_ = {};
   // The fault test and operators look for this line.
   spdlog::info("learner: checkpoint {} ({:.2f} s)", name,
                std::chrono::duration<double>(Clock::now() - start).count());
@@ -202,6 +252,7 @@ void LearnerApp::WriteCheckpoint() {
   if (removed > 0) spdlog::debug("learner: removed {} old checkpoint(s)", removed);
   last_ckpt_updates_ = learner_.stats().updates;
   last_ckpt_time_ = Clock::now();
+  return true;
 }
 
 void LearnerApp::MaybePublishMetrics() {
@@ -220,6 +271,8 @@ void LearnerApp::MaybePublishMetrics() {
                static_cast<std::uint64_t>(learner_.replay().total_added()))
       .Counter(m::kWeightsPublished, "messages", broadcaster_->published())
       .Counter(m::kBadBatches, "batches", bad_batches_)
+      .Counter(m::kCheckpointFailures, "writes", checkpoint_failures_)
+      .Gauge(m::kLastCheckpointUpdates, "updates", static_cast<double>(last_ckpt_updates_))
       .Gauge(m::kUpdatesPerS, "updates/s", dt > 0 ? window_updates_ / dt : 0)
       .Gauge(m::kInsertsPerS, "transitions/s", dt > 0 ? window_inserts_ / dt : 0)
       .Gauge(m::kReplaySize, "transitions", static_cast<double>(learner_.replay().size()))

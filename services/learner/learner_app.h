@@ -6,11 +6,20 @@
 // -> replay -> updates -> weights topic (every learner.publish_every_updates, from a
 // publisher thread so that a 2 MB broadcast never stalls the updates).
 //
+// Ownership: the constructor takes <run>/learner.lock (services/common/run_lock.h) and
+// throws RunHeldError naming the holder when another learner has it. Every weights
+// message carries this learner's identity, the incarnation that held the lock before it
+// and the updates it resumed from, which is how workers and the evaluator tell a
+// successor from a foreign learner (services/common/incarnation.h).
+//
 // Contract: the caller owns the transport (a DDS participant in main.cc, the in-process
 // one in tests) and must keep it alive while the app runs. Run() resumes from the newest
 // valid checkpoint under <run>/checkpoints (a damaged one is skipped with a warning),
 // loops over the steps below until Stop() or learner.max_updates, writes a final
-// checkpoint and returns 0. Stop() may be called from any thread, before or during Run().
+// checkpoint and returns 0; 1 when the final checkpoint cannot be written (three tries a
+// second apart). A failed periodic checkpoint is logged, counted (metric
+// checkpoint_failures) and retried after a backoff (1 s doubling to 60 s), never in a
+// hot loop. Stop() may be called from any thread, before or during Run().
 // When the limiter refuses inserts the learner stops taking from the transport, so the
 // reliable transitions topic pushes back on the workers instead of anything being
 // dropped. Checkpoints are written every learner.checkpoint_every_updates updates or
@@ -24,6 +33,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "libs/agent/rate_limiter.h"
@@ -31,10 +41,17 @@
 #include "libs/rl/learner.h"
 #include "libs/transport/pubsub.h"
 #include "services/common/run_config.h"
+#include "services/common/run_lock.h"
 #include "services/common/service_runtime.h"
 #include "services/learner/weights_broadcaster.h"
 
 namespace softarm::services {
+
+// Another process holds the run's lock.
+class RunHeldError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 class LearnerApp {
  public:
@@ -57,13 +74,16 @@ class LearnerApp {
   void PublishWeights();  // actor + acks -> broadcaster
   bool AcksDue() const;   // taken batches not yet acknowledged for a while
   bool CheckpointDue() const;
-  void WriteCheckpoint();  // save, then rotate
+  bool WriteCheckpoint();  // save, then rotate; false (counted, backoff set) on failure
   void MaybePublishMetrics();
   void WaitForWork();  // nothing inserted or updated: wait briefly for data
   bool ReachedMaxUpdates() const;
 
   const RunConfig config_;
   transport::Participant& participant_;
+  const proto::ProcessIdentity identity_;
+  // Taken first, before the replay is allocated: a second learner fails fast.
+  RunLock lock_;
   StopSource stop_;
   rl::CheckpointRotation checkpoints_;
   rl::Learner learner_;
@@ -82,7 +102,11 @@ class LearnerApp {
   Clock::time_point last_offer_;
   std::int64_t updates_since_publish_ = 0;
   std::int64_t last_ckpt_updates_ = 0;
+  std::int64_t resumed_updates_ = 0;
   Clock::time_point last_ckpt_time_;
+  std::uint64_t checkpoint_failures_ = 0;
+  Clock::time_point retry_checkpoint_at_{};
+  std::string last_saved_;  // path of the last checkpoint written
 
   // Metrics: totals, and the window since the last snapshot.
   MetricsBuilder metrics_;

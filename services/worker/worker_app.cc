@@ -6,6 +6,7 @@
 
 #include "libs/wire/network_codec.h"
 #include "services/common/metric_names.h"
+#include "services/common/process_identity.h"
 
 namespace softarm::services {
 namespace {
@@ -23,6 +24,8 @@ nn::Mlp ConfiguredActor(const RunConfig& config) {
 WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participant)
     : config_(config),
       id_(config_.worker.id),
+      identity_(MakeProcessIdentity(metric::kRoleWorker, id_)),
+      follower_(FollowerSlackUpdates(config_.learner_service.publish_every_updates)),
       transitions_(participant),
       metrics_pub_(participant),
       credit_(config_.worker.max_batches_in_flight,
@@ -32,7 +35,9 @@ WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participan
       metrics_(id_, metric::kRoleWorker),
       weights_(participant, [this](proto::ActorWeights&& w, const transport::SampleMeta&) {
         OnWeights(std::move(w));
-      }) {}
+      }) {
+  metrics_.SetSender(identity_);
+}
 
 int WorkerApp::Run() {
   if (config_.worker.wait_for_weights && !WaitForFirstWeights()) return 0;
@@ -51,10 +56,24 @@ int WorkerApp::Run() {
 }
 
 void WorkerApp::OnWeights(proto::ActorWeights&& w) {
+  const IncarnationFollower::Decision d = follower_.Consider(w);
+  if (!d.log.empty()) {
+    if (d.accept) {
+      spdlog::info("{}: {}", id_, d.log);
+    } else {
+      spdlog::error("{}: {}", id_, d.log);
+    }
+  }
+  if (!d.accept) return;  // neither its weights nor its acks
   for (const proto::WorkerAck& a : w.acks()) {
     if (a.worker_id() == id_) credit_.Ack(a.seq());
   }
-  mailbox_.Put(std::move(w));
+  if (d.switched) {
+    mailbox_.Replace(std::move(w));
+    switch_pending_ = true;
+  } else {
+    mailbox_.Put(std::move(w));
+  }
 }
 
 bool WorkerApp::WaitForFirstWeights() {
@@ -84,7 +103,9 @@ void WorkerApp::StartActing() {
 }
 
 void WorkerApp::ApplyNewestWeights() {
-  auto w = mailbox_.TakeNewerThan(rollout_->policy_version());
+  // After a switch of learner the versions start again from its checkpoint.
+  auto w = switch_pending_.exchange(false) ? mailbox_.WaitTake(std::chrono::milliseconds(0))
+                                           : mailbox_.TakeNewerThan(rollout_->policy_version());
   if (!w) return;
   nn::Mlp next;
   if (!LoadWeights(*w, &next)) return;
@@ -161,6 +182,7 @@ void WorkerApp::MaybePublishMetrics() {
       .Gauge(m::kBatchesInFlight, "batches",
              static_cast<double>(credit_.InFlight(published_seq_ + 1)))
       .Counter(m::kBadWeights, "messages", bad_weights_)
+      .Counter(m::kForeignWeights, "messages", follower_.refused())
       .Gauge(m::kEnvStepsPerS, "steps/s", dt > 0 ? window_steps_ / dt : 0)
       .Gauge(m::kPolicyVersion, "version", static_cast<double>(rollout_->policy_version()))
       .Gauge(m::kSuccessRate, "fraction", s.success_rate())

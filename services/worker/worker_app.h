@@ -17,6 +17,7 @@
 #ifndef SOFTARM_SERVICES_WORKER_WORKER_APP_H_
 #define SOFTARM_SERVICES_WORKER_WORKER_APP_H_
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <optional>
@@ -25,6 +26,7 @@
 #include "libs/agent/rollout.h"
 #include "libs/transport/pubsub.h"
 #include "libs/wire/transitions_codec.h"
+#include "services/common/incarnation.h"
 #include "services/common/latest_mailbox.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
@@ -61,6 +63,10 @@ class WorkerApp {
 
   const RunConfig config_;
   const std::string id_;
+  const proto::ProcessIdentity identity_;
+  // The learner incarnation this worker acts for (acks and weights of others ignored).
+  IncarnationFollower follower_;
+  std::atomic<bool> switch_pending_{false};
   StopSource stop_;
   transport::Publisher<proto::TransitionBatch> transitions_;
   transport::Publisher<proto::Metrics> metrics_pub_;

@@ -153,6 +153,39 @@ TEST(CliConfigTest, TrainRefusesABadRunIdBeforeCreatingAnything) {
   EXPECT_FALSE(std::filesystem::exists(testing::TempDir() + "/x"));
 }
 
+// The probes of configurations that cannot run: each is refused at load, exit 2
+// naming the key, before anything is written or started.
+TEST(CliConfigTest, ConfigurationsThatCannotRunAreRefusedBeforeAnythingStarts) {
+  const std::string root = testing::TempDir() + "/cannot_run_root_" + std::to_string(::getpid());
+  const struct {
+    const char* flags;
+    const char* key;
+  } probes[] = {
+      {"--learner.batch_size 100000000", "learner.batch_size"},
+      {"--learner.batch_size 4294967552", "learner.batch_size"},
+      {"--learner.replay_capacity 1e11", "learner.replay_capacity"},
+      {"--learner.replay_capacity 4000000000", "learner.replay_capacity"},
+      {"--learner.actor_hidden 65536,65536", "learner.actor_hidden"},
+      {"--learner.lr_actor 1e300", "learner.lr_actor"},
+      {"--train.budget_seconds -1", "train.budget_seconds"},
+      {"--transport.interface not_an_ip", "transport.interface"},
+      {"--transport.interface 203.0.113.77", "transport.interface"},
+      {"--config /tmp", "--config"},
+  };
+  for (const auto& p : probes) {
+    const Result r =
+        RunSoftarm(std::string("train --quiet --run.id probe --run.root ") + root + " " + p.flags);
+    EXPECT_EQ(r.code, 2) << p.flags << ": " << r.out;
+    EXPECT_NE(r.out.find(p.key), std::string::npos) << p.flags << ": " << r.out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(root)) << "nothing may be written";
+  // The same checks serve the services (a child never crash-loops on them).
+  const std::string dir = std::filesystem::path(SOFTARM_BIN).parent_path().string();
+  const Result learner = RunProgram(dir + "/softarm-learner --learner.actor_hidden 65536,65536");
+  EXPECT_EQ(learner.code, 2) << learner.out;
+  EXPECT_NE(learner.out.find("available"), std::string::npos) << learner.out;
+}
+
 TEST(CliConfigTest, ServicesShareTheConventionAndExitTwoOnBadConfiguration) {
   const std::string dir = std::filesystem::path(SOFTARM_BIN).parent_path().string();
   for (const char* service : {"softarm-learner", "softarm-worker", "softarm-evaluator"}) {

@@ -146,6 +146,31 @@ TEST_F(PlayTest, RejectsMissingOrGarbagePolicyFilesWithExitOne) {
   EXPECT_EQ(b.out, "");
 }
 
+// The probe: `play --policy /dev/zero` read until bad_alloc. Devices, folders
+// and FIFOs are refused before any read, and so is a policy with a 1e308 mm connector.
+TEST_F(PlayTest, RejectsDevicesAndAbsurdGeometryWithAClearError) {
+  for (const std::string path : {std::string("/dev/zero"), dir_.string()}) {
+    const Result r = Run("play --policy " + path + " --target 162 72 307");
+    EXPECT_EQ(r.code, 1) << path;
+    EXPECT_NE(r.err.find("not a regular file"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("bad_alloc"), std::string::npos) << r.err;
+  }
+  const Result traj = Run("play --policy " + policy_ + " --trajectory-file /dev/zero");
+  EXPECT_EQ(traj.code, 2) << traj.err;
+  EXPECT_NE(traj.err.find("not a regular file"), std::string::npos) << traj.err;
+
+  std::string error;
+  auto loaded = wire::LoadPolicyFile(policy_, &error);
+  ASSERT_TRUE(loaded) << error;
+  proto::PolicyFile file = loaded->file;
+  file.mutable_environment()->mutable_arm()->set_connector_mm(1e308);
+  const std::string huge = (dir_ / "huge_connector.pb").string();
+  ASSERT_TRUE(wire::SavePolicyFile(huge, file, &error)) << error;
+  const Result g = Run("play --policy " + huge + " --target 162 72 307");
+  EXPECT_EQ(g.code, 1);
+  EXPECT_NE(g.err.find("arm.connector_mm"), std::string::npos) << g.err;
+}
+
 TEST_F(PlayTest, RejectsBadTrajectoryFilesNamingTheLine) {
   struct Case {
     std::string contents;

@@ -22,3 +22,12 @@ set_tests_properties(e2e.fault_tolerance PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 
 add_test(NAME e2e.orphaned_children_stop COMMAND ${E2E_DIR}/orphan_e2e.sh ${BIN_DIR})
 set_tests_properties(e2e.orphaned_children_stop PROPERTIES RUN_SERIAL TRUE TIMEOUT 120
                      LABELS e2e)
+
+# Run ownership, outcomes on a full disk, a child with a bad configuration (issue #13).
+add_test(NAME e2e.run_ownership COMMAND ${E2E_DIR}/ownership_e2e.sh ${BIN_DIR})
+set_tests_properties(e2e.run_ownership PROPERTIES RUN_SERIAL TRUE TIMEOUT 180 LABELS e2e)
+add_test(NAME e2e.full_disk COMMAND ${E2E_DIR}/full_disk_e2e.sh ${BIN_DIR})
+set_tests_properties(e2e.full_disk PROPERTIES RUN_SERIAL TRUE TIMEOUT 180 LABELS e2e
+                     SKIP_RETURN_CODE 77)
+add_test(NAME e2e.bad_config_child COMMAND ${E2E_DIR}/bad_child_e2e.sh ${BIN_DIR})
+set_tests_properties(e2e.bad_config_child PROPERTIES RUN_SERIAL TRUE TIMEOUT 90 LABELS e2e)

@@ -108,7 +108,9 @@ echo "ok: evaluator restarted, best policy v$kept kept and served (pulled v$vers
 kill -INT "$train_pid"
 wait "$train_pid" && rc=0 || rc=$?
 train_pid=
-[[ $rc -eq 0 ]] || fail "softarm train exited $rc after SIGINT"
+# Stopped by the user: result=stopped, exit 130 (docs/operations.md).
+[[ $rc -eq 130 ]] || fail "softarm train exited $rc after SIGINT, not 130"
+grep -q '^result=stopped' "$work/train.out" || fail "no result=stopped after SIGINT"
 restarts=$(sed -n 's/^restarts=//p' "$work/train.out")
 ((restarts >= 3)) || fail "expected >= 3 restarts, saw $restarts"
 echo "PASS: fault tolerance ($restarts restarts)"

@@ -79,6 +79,8 @@ awk -v a="$reported" -v b="$played" 'BEGIN{d=a-b; if (d<0) d=-d; exit !(d <= 1e-
 kill -INT "$train_pid"
 wait "$train_pid" && rc=0 || rc=$?
 train_pid=
-[[ $rc -eq 0 ]] || fail "softarm train exited $rc after SIGINT"
+# Stopped by the user: result=stopped, exit 130 (docs/operations.md).
+[[ $rc -eq 130 ]] || fail "softarm train exited $rc after SIGINT, not 130"
+grep -q '^result=stopped' "$work/train.out" || fail "no result=stopped after SIGINT"
 grep -q '^best_policy=' "$work/train.out" || fail "train did not print where the best policy is"
 echo "PASS: $name reached best position success $best_success after $steps env steps"

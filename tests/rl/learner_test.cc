@@ -246,3 +246,47 @@ TEST(LearnerTest, RejectsInvalidSettings) {
 
 }  // namespace
 }  // namespace softarm::rl
+
+namespace softarm::rl {
+namespace {
+
+// Configuration checked for what it will do: the learner's memory, from its sizes.
+TEST(LearnerMemoryTest, EstimateCountsReplayNetworksAndBatch) {
+  LearnerSettings s = *Preset("default");
+  s.obs_dim = 9;
+  s.action_dim = 6;
+  const LearnerMemory m = EstimateLearnerMemory(s);
+  EXPECT_EQ(m.replay, 1'000'000u * ((2 * 9 + 6 + 1) * 4 + 2)) << "ReplayBytesNeeded";
+  // Actor 9-256-256-6 and two critics 15-256-256-1, five floats per parameter.
+  const std::uint64_t actor = 9 * 256 + 256 + 256 * 256 + 256 + 256 * 6 + 6;
+  const std::uint64_t critic = 15 * 256 + 256 + 256 * 256 + 256 + 256 + 1;
+  EXPECT_EQ(m.networks, 20 * (actor + 2 * critic));
+  EXPECT_GT(m.batch, 0u);
+  EXPECT_EQ(CheckLearnerMemory(s, std::uint64_t{1} << 30), "");
+}
+
+TEST(LearnerMemoryTest, RefusalNamesTheKeyWhosePartIsLargest) {
+  LearnerSettings s = *Preset("default");
+  s.obs_dim = 9;
+  s.action_dim = 6;
+  const std::uint64_t gib = std::uint64_t{1} << 30;
+  LearnerSettings wide = s;
+  wide.actor_hidden = {65536, 65536};
+  EXPECT_EQ(CheckLearnerMemory(wide, 64 * gib).rfind("learner.actor_hidden", 0), 0u)
+      << CheckLearnerMemory(wide, 64 * gib);
+  LearnerSettings big_replay = s;
+  big_replay.replay.capacity = 4'000'000'000;
+  EXPECT_EQ(CheckLearnerMemory(big_replay, 64 * gib).rfind("learner.replay_capacity", 0), 0u);
+  // Sized to memory: the replay is not counted (it is shrunk at start).
+  big_replay.fit_replay_to_memory = true;
+  EXPECT_EQ(CheckLearnerMemory(big_replay, 64 * gib), "");
+  LearnerSettings big_batch = s;
+  big_batch.batch_size = 65536;
+  big_batch.critic_hidden = {4096, 4096};
+  big_batch.replay.capacity = 1000;
+  const std::string batch = CheckLearnerMemory(big_batch, gib / 4);
+  EXPECT_NE(batch.find("minibatch"), std::string::npos) << batch;
+}
+
+}  // namespace
+}  // namespace softarm::rl

@@ -3,5 +3,6 @@
 softarm_test(NAME services_test
              SOURCES learner_app_test.cc worker_app_test.cc evaluator_app_test.cc
                      training_run_test.cc latest_mailbox_test.cc stop_test.cc
+                     ownership_test.cc outcome_test.cc
              DEPS softarm::learner_app softarm::worker_app softarm::evaluator_app softarm::wire_testing
              TIMEOUT 60 LABELS services)

@@ -26,6 +26,11 @@
 
 #include "libs/agent/rollout.h"
 #include "libs/agent/trainer.h"
+#include "libs/rl/checkpoint.h"
+#include "libs/rl/checkpoint_rotation.h"
+#include "libs/rl/learner.h"
+#include "libs/util/atomic_file.h"
+#include "proto/checkpoint.pb.h"
 #include "libs/transport/pubsub.h"
 #include "libs/wire/limits.h"
 #include "libs/wire/network_codec.h"
@@ -152,6 +157,37 @@ inline bool Eventually(const std::function<bool()>& condition,
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   return true;
+}
+
+// Writes <run>/checkpoints/learner-<file_updates>.ckpt: a real checkpoint of a fresh
+// learner of `config`, changed by `mutate` and framed again with a correct CRC (what an
+// attacker with a text editor and zlib makes). ADD_FAILUREs on any problem.
+inline void ForgeCheckpoint(const RunConfig& config, std::int64_t file_updates,
+                            const std::function<void(proto::Checkpoint&)>& mutate) {
+  rl::Learner learner(config.trainer.learner);
+  const std::filesystem::path dir = std::filesystem::path(config.RunDir()) / "checkpoints";
+  std::filesystem::create_directories(dir);
+  const std::string real = (dir / "real.tmp").string();
+  std::string error;
+  if (!learner.SaveCheckpoint(real, &error)) return ADD_FAILURE() << error, void();
+  auto bytes = util::ReadFile(real, &error);
+  std::filesystem::remove(real);
+  if (!bytes) return ADD_FAILURE() << error, void();
+  std::string_view message, raw;
+  if (!rl::UnframeCheckpoint(*bytes, &message, &raw, &error)) {
+    return ADD_FAILURE() << error, void();
+  }
+  proto::Checkpoint ckpt;
+  if (!ckpt.ParseFromArray(message.data(), static_cast<int>(message.size()))) {
+    return ADD_FAILURE() << "checkpoint does not parse", void();
+  }
+  mutate(ckpt);
+  const std::string forged = rl::FrameCheckpoint(
+      ckpt.SerializeAsString(), raw.size(), [&](std::string* out) { out->append(raw); });
+  if (!util::WriteFileAtomically((dir / rl::CheckpointRotation::FileName(file_updates)).string(),
+                                 forged, &error)) {
+    ADD_FAILURE() << error;
+  }
 }
 
 // The newest value of counter or gauge `name` in `m`, or -1 when absent.

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 
@@ -134,7 +135,90 @@ TEST(PolicyFileTest, DamagedFileIsRefusedWithItsPath) {
   { std::ofstream(path) << "\xff\xff not a policy"; }
   std::string error;
   EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
-  EXPECT_EQ(error, path + ": not a softarm policy file (protobuf parse failed)");
+  EXPECT_EQ(error.rfind(path + ": not a framed softarm policy file", 0), 0u) << error;
+  std::filesystem::remove(path);
+}
+
+std::string TempPath(const std::string& name) {
+  return (std::filesystem::temp_directory_path() /
+          (name + "_" + std::to_string(::getpid()) + ".pb"))
+      .string();
+}
+
+void WriteBytes(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+// The probe: half of 220 corrupted-but-parsable files played silently. Now
+// every single-byte change anywhere in the file, and every truncation, is refused.
+TEST(PolicyFileTest, EveryCorruptedByteAndEveryTruncationIsRefused) {
+  const std::string path = TempPath("wire_policy_corrupt");
+  std::string error;
+  ASSERT_TRUE(SavePolicyFile(path, GoodFile(), &error)) << error;
+  std::ifstream in(path, std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(good.size(), kPolicyFrameHeaderBytes);
+  std::mt19937_64 rng(13);
+  int refused = 0, tried = 0;
+  for (std::size_t i = 0; i < good.size(); ++i) {
+    std::string bad = good;
+    bad[i] = static_cast<char>(bad[i] ^ (1 + rng() % 255));
+    WriteBytes(path, bad);
+    ++tried;
+    refused += !LoadPolicyFile(path, &error).has_value();
+  }
+  for (std::size_t n = 0; n < good.size(); n += 7) {
+    WriteBytes(path, good.substr(0, n));
+    ++tried;
+    refused += !LoadPolicyFile(path, &error).has_value();
+  }
+  WriteBytes(path, good + "x");
+  ++tried;
+  refused += !LoadPolicyFile(path, &error).has_value();
+  EXPECT_EQ(refused, tried);
+  WriteBytes(path, good);
+  EXPECT_TRUE(LoadPolicyFile(path, &error).has_value()) << error;
+  std::filesystem::remove(path);
+}
+
+TEST(PolicyFileTest, UnframedFileOfTheOldFormatIsRefusedWithAClearMessage) {
+  const std::string path = TempPath("wire_policy_unframed");
+  WriteBytes(path, GoodFile().SerializeAsString());
+  std::string error;
+  EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
+  EXPECT_NE(error.find("written before the frame"), std::string::npos) << error;
+  std::filesystem::remove(path);
+}
+
+TEST(PolicyFileTest, GeometryOutOfBoundsIsRefused) {
+  auto file = GoodFile();
+  file.mutable_environment()->mutable_arm()->set_connector_mm(1e308);
+  ExpectRefused(file, "environment arm.connector_mm");
+  file = GoodFile();
+  file.mutable_environment()->mutable_arm()->set_max_length_mm(std::nan(""));
+  ExpectRefused(file, "environment arm.max_length_mm");
+  file = GoodFile();
+  file.mutable_environment()->set_error_scale(-1);
+  ExpectRefused(file, "environment error_scale");
+  file = GoodFile();
+  file.mutable_environment()->set_max_increment_mm(1e6);
+  ExpectRefused(file, "environment max_increment_mm");
+}
+
+TEST(PolicyFileTest, DevicesFoldersAndHugeFilesAreRefusedBeforeReading) {
+  std::string error;
+  EXPECT_FALSE(LoadPolicyFile("/dev/zero", &error).has_value());
+  EXPECT_NE(error.find("not a regular file"), std::string::npos) << error;
+  EXPECT_FALSE(LoadPolicyFile(std::filesystem::temp_directory_path().string(), &error));
+  EXPECT_NE(error.find("not a regular file"), std::string::npos) << error;
+  const std::string path = TempPath("wire_policy_huge");
+  {
+    std::ofstream out(path, std::ios::binary);
+    out.seekp(static_cast<std::streamoff>(kMaxPolicyFileBytes));
+    out << 'x';  // sparse: one byte past the cap
+  }
+  EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
+  EXPECT_NE(error.find("more than the"), std::string::npos) << error;
   std::filesystem::remove(path);
 }
 

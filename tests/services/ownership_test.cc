@@ -1,0 +1,205 @@
+// One learner and one evaluator per run (services/common/run_lock.h, incarnation.h):
+// a second one refuses to start naming the holder, followers ignore a foreign learner
+// (the probe: one resumed from a forged checkpoint claiming 1e9 updates), and
+// every message carries its sender's identity.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+
+#include "libs/rl/checkpoint.h"
+#include "libs/rl/checkpoint_rotation.h"
+#include "libs/rl/learner.h"
+#include "libs/transport/request_reply.h"
+#include "libs/util/atomic_file.h"
+#include "proto/checkpoint.pb.h"
+#include "services/common/incarnation.h"
+#include "services/common/metric_names.h"
+#include "services/common/process_identity.h"
+#include "services/common/run_lock.h"
+#include "services/evaluator/evaluator_app.h"
+#include "services/learner/learner_app.h"
+#include "services/worker/worker_app.h"
+#include "tests/services/app_test_support.h"
+
+namespace softarm::services {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::Eventually;
+using testing::MetricValue;
+using testing::RunningApp;
+using testing::SmallRun;
+
+TEST(RunLockTest, SecondHolderIsRefusedAndTheNextOneNamesThePrevious) {
+  SmallRun run;
+  const proto::ProcessIdentity first = MakeProcessIdentity("learner", "learner");
+  const proto::ProcessIdentity second = MakeProcessIdentity("learner", "learner");
+  ASSERT_NE(first.incarnation(), second.incarnation());
+  std::string error;
+  {
+    std::optional<RunLock> held = RunLock::Acquire(run.dir().string(), "learner", first, &error);
+    ASSERT_TRUE(held) << error;
+    EXPECT_EQ(held->previous_incarnation(), "") << "the first learner of a run";
+    EXPECT_FALSE(RunLock::Acquire(run.dir().string(), "learner", second, &error));
+    EXPECT_NE(error.find("already running"), std::string::npos) << error;
+    EXPECT_NE(error.find("pid=" + std::to_string(first.pid())), std::string::npos) << error;
+    EXPECT_NE(error.find(first.incarnation()), std::string::npos) << error;
+    std::string holder;
+    EXPECT_TRUE(RunLock::Held(run.dir().string(), "learner", &holder));
+    EXPECT_NE(holder.find(first.incarnation()), std::string::npos);
+    // Another role of the same run is another lock.
+    EXPECT_TRUE(RunLock::Acquire(run.dir().string(), "evaluator", second, &error)) << error;
+  }
+  EXPECT_FALSE(RunLock::Held(run.dir().string(), "learner", nullptr));
+  std::optional<RunLock> next = RunLock::Acquire(run.dir().string(), "learner", second, &error);
+  ASSERT_TRUE(next) << error;
+  EXPECT_EQ(next->previous_incarnation(), first.incarnation());
+}
+
+proto::ActorWeights From(const proto::ProcessIdentity& learner, std::uint64_t updates,
+                         const std::string& previous = "", std::uint64_t resumed = 0) {
+  proto::ActorWeights w;
+  *w.mutable_sender() = learner;
+  w.set_updates(updates);
+  w.set_version(updates + 1);
+  w.set_previous_incarnation(previous);
+  w.set_resumed_updates(resumed);
+  return w;
+}
+
+TEST(IncarnationFollowerTest, FollowsOneLearnerAndOnlyItsProvenSuccessor) {
+  const auto a = MakeProcessIdentity("learner", "learner");
+  const auto b = MakeProcessIdentity("learner", "learner");
+  const auto rogue = MakeProcessIdentity("learner", "learner");
+  IncarnationFollower f(FollowerSlackUpdates(50));
+  EXPECT_TRUE(f.Consider(From(a, 0)).accept) << "the first learner heard is followed";
+  EXPECT_TRUE(f.Consider(From(a, 5000)).accept);
+  // A foreign learner (its own run folder: no predecessor, or another one) is refused,
+  // however many updates it claims.
+  const auto foreign = f.Consider(From(rogue, 1'000'000'000, "", 1'000'000'000));
+  EXPECT_FALSE(foreign.accept);
+  EXPECT_NE(foreign.log.find("not the successor"), std::string::npos) << foreign.log;
+  EXPECT_FALSE(f.Consider(From(rogue, 1'000'000'001)).accept);
+  EXPECT_TRUE(f.Consider(From(rogue, 1'000'000'002)).log.empty()) << "logged once";
+  // One that took the run's lock after `a` but claims a checkpoint `a` never reached
+  // (a forged one) is refused too.
+  const auto forged = f.Consider(From(rogue, 1'000'000'000, a.incarnation(), 1'000'000'000));
+  EXPECT_FALSE(forged.accept);
+  EXPECT_EQ(f.followed(), a.incarnation());
+  EXPECT_EQ(f.refused(), 4u);
+  EXPECT_EQ(f.foreign(), 1u);
+  // The real successor: after `a`, from a checkpoint `a` announced.
+  const auto next = f.Consider(From(b, 5000, a.incarnation(), 5000));
+  EXPECT_TRUE(next.accept);
+  EXPECT_TRUE(next.switched);
+  EXPECT_EQ(f.followed(), b.incarnation());
+  EXPECT_FALSE(f.Consider(From(a, 5050)).accept) << "no way back to the predecessor";
+}
+
+TEST(OwnershipTest, SecondLearnerAndSecondEvaluatorOfARunRefuseToStart) {
+  SmallRun run;
+  auto side = run.Join();
+  RunningApp<LearnerApp> learner(run.config(), *side);
+  try {
+    LearnerApp second(run.config(), *side);
+    ADD_FAILURE() << "a second learner of the run started";
+  } catch (const RunHeldError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("learner.lock is held by"), std::string::npos) << what;
+    EXPECT_NE(what.find("pid=" + std::to_string(::getpid())), std::string::npos) << what;
+  }
+  RunningApp<EvaluatorApp> evaluator(run.config(), *side);
+  EXPECT_THROW(EvaluatorApp(run.config(), *side), std::runtime_error);
+  EXPECT_EQ(learner.Join(), 0);
+  EXPECT_EQ(evaluator.Join(), 0);
+}
+
+// Latest metrics snapshot per source, from the run's metrics topic.
+class MetricsLog {
+ public:
+  explicit MetricsLog(transport::Participant& p)
+      : sub_(p, [this](proto::Metrics&& m, const transport::SampleMeta&) {
+          std::lock_guard lock(mu_);
+          latest_[m.source()] = std::move(m);
+        }) {}
+  std::optional<proto::Metrics> Of(const std::string& source) {
+    std::lock_guard lock(mu_);
+    auto it = latest_.find(source);
+    if (it == latest_.end()) return std::nullopt;
+    return it->second;
+  }
+
+ private:
+  std::mutex mu_;
+  std::map<std::string, proto::Metrics> latest_;
+  transport::Subscriber<proto::Metrics> sub_;
+};
+
+TEST(OwnershipTest, LearnerResumedFromAForgedCheckpointDoesNotCaptureTheWorkers) {
+  SmallRun run;
+  auto side = run.Join();
+  MetricsLog metrics(*side);
+  auto learner_side = run.Join();
+  RunningApp<LearnerApp> learner(run.config(), *learner_side);
+  auto worker_side = run.Join();
+  RunningApp<WorkerApp> worker(run.config(), *worker_side);
+  ASSERT_TRUE(Eventually([&] {
+    auto m = metrics.Of("worker-0");
+    return m && MetricValue(*m, metric::kPolicyVersion) >= 1;
+  }));
+
+  // The rogue: same run id, its own run folder (so the run's lock cannot stop it), a
+  // checkpoint claiming 1e9 updates.
+  RunConfig rogue_config = run.config();
+  rogue_config.run_root = run.config().run_root + "_rogue";
+  testing::ForgeCheckpoint(rogue_config, 1'000'000'000,
+                           [](proto::Checkpoint& c) { c.mutable_learner()->set_updates(1'000'000'000); });
+  auto rogue_side = run.Join();
+  {
+    RunningApp<LearnerApp> rogue(rogue_config, *rogue_side);
+    ASSERT_TRUE(Eventually([&] {
+      auto m = metrics.Of("worker-0");
+      return m && MetricValue(*m, metric::kForeignWeights) >= 1;
+    })) << "the worker must have heard the rogue and refused it";
+    std::this_thread::sleep_for(300ms);
+    auto m = metrics.Of("worker-0");
+    ASSERT_TRUE(m);
+    EXPECT_LT(MetricValue(*m, metric::kPolicyVersion), 1e9) << "captured by the rogue";
+    EXPECT_EQ(rogue.Join(), 0);
+  }
+  std::filesystem::remove_all(rogue_config.run_root);
+  // Still acting for the real learner.
+  auto m = metrics.Of("learner");
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->sender().role(), "learner");
+  EXPECT_EQ(m->sender().pid(), static_cast<std::uint32_t>(::getpid()));
+  EXPECT_EQ(m->sender().incarnation().size(), 32u);
+  EXPECT_EQ(worker.Join(), 0);
+  EXPECT_EQ(learner.Join(), 0);
+}
+
+TEST(OwnershipTest, TwoEvaluatorsOfOneRunIdAnswerAsTwoSenders) {
+  SmallRun run;
+  RunConfig other = run.config();
+  other.run_root = run.config().run_root + "_other";
+  auto a_side = run.Join();
+  auto b_side = run.Join();
+  RunningApp<EvaluatorApp> a(run.config(), *a_side);
+  RunningApp<EvaluatorApp> b(other, *b_side);
+  auto client_side = run.Join();
+  transport::PolicyClient client(*client_side, "pull-test");
+  const std::vector<proto::PolicyReply> replies =
+      client.CallAll(proto::PolicyRequest(), 5s, 1500ms);
+  std::set<std::string> senders;
+  for (const auto& r : replies) senders.insert(r.sender().incarnation());
+  EXPECT_EQ(senders.size(), 2u) << "pull must be able to tell the two apart";
+  EXPECT_EQ(a.Join(), 0);
+  EXPECT_EQ(b.Join(), 0);
+  std::filesystem::remove_all(other.run_root);
+}
+
+}  // namespace
+}  // namespace softarm::services
