@@ -52,8 +52,8 @@ std::vector<Assignment> ReadConfigFile(const std::string& path) {
   if (in.bad()) throw ConfigError("--config: read error in '" + path + "'");
   text.resize(static_cast<std::size_t>(in.gcount()));
   if (text.size() > kMaxConfigFileBytes) {
-    throw ConfigError("--config: '" + path + "' grew past " +
-                      std::to_string(kMaxConfigFileBytes) + " bytes");
+    throw ConfigError("--config: '" + path + "' grew past " + std::to_string(kMaxConfigFileBytes) +
+                      " bytes");
   }
   return ParseConfigText(text, path);
 }

@@ -71,9 +71,9 @@ std::string CheckLearnerMemory(const LearnerSettings& s, std::uint64_t available
   } else if (m.batch >= m.replay) {
     key = "learner.batch_size";
   }
-  return std::string(key) + ": the learner would need at least " + GiB(m.total()) +
-         " (replay " + GiB(m.replay) + ", networks " + GiB(m.networks) + ", minibatch " +
-         GiB(m.batch) + ") but this machine has " + GiB(available) + " available";
+  return std::string(key) + ": the learner would need at least " + GiB(m.total()) + " (replay " +
+         GiB(m.replay) + ", networks " + GiB(m.networks) + ", minibatch " + GiB(m.batch) +
+         ") but this machine has " + GiB(available) + " available";
 }
 
 std::optional<LearnerSettings> Preset(std::string_view name) {

@@ -67,8 +67,8 @@ std::optional<std::string> CheckInterface(const std::string& address) {
   }
   ::freeifaddrs(list);
   if (found) return std::nullopt;
-  return "transport.interface: no interface of this host has the address " + address +
-         " (it has " + have + ")";
+  return "transport.interface: no interface of this host has the address " + address + " (it has " +
+         have + ")";
 }
 
 }  // namespace

@@ -5,9 +5,9 @@
 #include <chrono>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
-#include <memory>
 
 #include "libs/transport/request_reply.h"
 #include "libs/wire/policy_file.h"

@@ -74,8 +74,8 @@ std::vector<std::string> RunView::Conflicts(std::chrono::seconds within) const {
         const auto to = std::min(live[i]->last, live[j]->last);
         if (to - from < kOverlap) continue;
         const std::string& role = live[i]->identity.role();
-        out.push_back("conflict: two " + (role.empty() ? who : role) + " processes for one run: " +
-                      services::Describe(live[i]->identity) + " and " +
+        out.push_back("conflict: two " + (role.empty() ? who : role) +
+                      " processes for one run: " + services::Describe(live[i]->identity) + " and " +
                       services::Describe(live[j]->identity));
       }
     }
@@ -116,8 +116,7 @@ void RunMonitor::Saw(const proto::ProcessIdentity& sender, const std::string& fa
   const std::string role = sender.role().empty() ? fallback_role : sender.role();
   // Workers are told apart by name; learners and evaluators are one per run.
   const std::string name = sender.name().empty() ? fallback_name : sender.name();
-  const std::string who =
-      role == services::metric::kRoleWorker ? role + ":" + name : role;
+  const std::string who = role == services::metric::kRoleWorker ? role + ":" + name : role;
   RunView::Sender& s = view_.senders[who][sender.incarnation()];
   const auto now = std::chrono::steady_clock::now();
   if (s.identity.incarnation().empty()) {

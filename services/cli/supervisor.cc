@@ -106,11 +106,11 @@ void Supervisor::StopAll(std::chrono::milliseconds grace) {
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
     // SIGTERM is what we sent; a child that dies of it did not get to say otherwise.
     if (WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) return;
-    stop_failures_.push_back(
-        c.spec.name + (WIFSIGNALED(status)
-                           ? " was killed by signal " + std::to_string(WTERMSIG(status))
-                           : " exited with status " + std::to_string(WEXITSTATUS(status))) +
-        " while stopping (log: " + c.spec.log_path + ")");
+    stop_failures_.push_back(c.spec.name +
+                             (WIFSIGNALED(status)
+                                  ? " was killed by signal " + std::to_string(WTERMSIG(status))
+                                  : " exited with status " + std::to_string(WEXITSTATUS(status))) +
+                             " while stopping (log: " + c.spec.log_path + ")");
   };
   for (Child& c : children_) {
     if (c.pid > 0) ::kill(c.pid, SIGTERM);

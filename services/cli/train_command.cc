@@ -238,10 +238,9 @@ int RunTrain(const TrainOptions& options) {
   // other sender on the run id shows up as a conflict.
   const std::string host = services::HostName();
   const auto self = static_cast<std::uint32_t>(::getpid());
-  RunMonitor monitor(*participant, metrics_log,
-                     [host, self](const proto::ProcessIdentity& sender) {
-                       return sender.parent_pid() == self && sender.host() == host;
-                     });
+  RunMonitor monitor(*participant, metrics_log, [host, self](const proto::ProcessIdentity& sender) {
+    return sender.parent_pid() == self && sender.host() == host;
+  });
   std::set<std::string> reported_conflicts;
   const std::int64_t start_ns = services::NowNs();
   const auto start = Clock::now();
@@ -264,8 +263,7 @@ int RunTrain(const TrainOptions& options) {
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     for (const std::string& c : view.Conflicts(std::chrono::seconds(5))) {
       if (reported_conflicts.insert(c).second) {
-        std::cout << (tty ? "\r\033[K" : "") << message("softarm train: error: " + c)
-                  << std::endl;
+        std::cout << (tty ? "\r\033[K" : "") << message("softarm train: error: " + c) << std::endl;
       }
     }
     if (!quiet && (tty || Clock::now() - last_line >= std::chrono::seconds(10))) {
@@ -374,8 +372,7 @@ int RunTrain(const TrainOptions& options) {
               << "best_tracking_max_mm=" << b.tracking_max_mm() << "\n";
   }
   std::cout << "checkpoint_failures=" << static_cast<long long>(checkpoint_failures) << "\n"
-            << "best_policy_write_failures=" << static_cast<long long>(best_write_failures)
-            << "\n";
+            << "best_policy_write_failures=" << static_cast<long long>(best_write_failures) << "\n";
   std::cout << "restarts=" << supervisor.restarts() << "\n";
   std::cout << "best_policy=" << (on_disk ? best_path : "(none)") << "\n"
             << "checkpoints=" << (run_dir / "checkpoints").string() << "\n"

@@ -160,7 +160,8 @@ int RunWatch(const WatchOptions& options) {
         std::cout << ToJson(v.reports[printed_reports]) << "\n";
       }
       for (const std::string& c : v.Conflicts(kConflictWindow)) {
-        if (printed_conflicts.insert(c).second) std::cout << "{\"error\":" << JsonString(c) << "}\n";
+        if (printed_conflicts.insert(c).second)
+          std::cout << "{\"error\":" << JsonString(c) << "}\n";
       }
       std::cout << std::flush;
     } else {

@@ -22,9 +22,9 @@
 
 namespace softarm::services {
 
-inline constexpr int kExitOk = 0;       // did what was asked
-inline constexpr int kExitFailure = 1;  // ran, and failed (the message says why)
-inline constexpr int kExitUsage = 2;    // bad flags or configuration; nothing was done
+inline constexpr int kExitOk = 0;         // did what was asked
+inline constexpr int kExitFailure = 1;    // ran, and failed (the message says why)
+inline constexpr int kExitUsage = 2;      // bad flags or configuration; nothing was done
 inline constexpr int kExitStopped = 130;  // stopped by SIGINT/SIGTERM before it finished
 
 // "<program> <project version> (git <commit>)", from project(VERSION) and the checkout.

@@ -34,8 +34,7 @@ namespace softarm::services {
 // checkpoint can be written up to one publish period plus an update burst after the last
 // weights a follower received (the learner announces its weights before it saves).
 inline std::uint64_t FollowerSlackUpdates(int publish_every_updates) {
-  return 2 * static_cast<std::uint64_t>(publish_every_updates > 0 ? publish_every_updates : 0) +
-         64;
+  return 2 * static_cast<std::uint64_t>(publish_every_updates > 0 ? publish_every_updates : 0) + 64;
 }
 
 class IncarnationFollower {

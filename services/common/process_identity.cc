@@ -33,7 +33,8 @@ proto::ProcessIdentity MakeProcessIdentity(const std::string& role, const std::s
 }
 
 std::string Describe(const proto::ProcessIdentity& id) {
-  if (id.incarnation().empty()) return (id.name().empty() ? "a process" : id.name()) + " (no identity)";
+  if (id.incarnation().empty())
+    return (id.name().empty() ? "a process" : id.name()) + " (no identity)";
   const std::time_t start = static_cast<std::time_t>(id.start_time_ns() / 1'000'000'000);
   std::tm tm{};
   ::gmtime_r(&start, &tm);

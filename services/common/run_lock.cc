@@ -64,8 +64,8 @@ std::optional<RunLock> RunLock::Acquire(const std::string& run_dir, const std::s
     const std::string record = ReadRecord(fd);
     ::close(fd);
     if (err == EWOULDBLOCK) {
-      *error = "the run's " + role + " is already running: " + path + " is held by " +
-               OneLine(record);
+      *error =
+          "the run's " + role + " is already running: " + path + " is held by " + OneLine(record);
     } else {
       *error = "cannot lock " + path + ": " + std::strerror(err);
     }

@@ -18,9 +18,9 @@
 // (evaluator.baseline), re-announces a kept best, then evaluates until Stop() and
 // returns 0, or 1 when the best policy it found could not be written (a failed write is
 // retried after a backoff of 1 s doubling to 60 s, and once more at the end; reports say
-// is_best only for a policy that is on disk). Stop() may be called from any thread; Run() notices it within 200 ms or
-// after the evaluation in progress. Evaluation runs on Run()'s thread; weights arriving
-// meanwhile replace each other (only the newest waits). Best-policy requests are answered
+// is_best only for a policy that is on disk). Stop() may be called from any thread; Run() notices
+// it within 200 ms or after the evaluation in progress. Evaluation runs on Run()'s thread; weights
+// arriving meanwhile replace each other (only the newest waits). Best-policy requests are answered
 // from the request subscriber's thread with the persisted best, never a half-written one.
 // The constructor and Run() throw TransportError when the transport fails.
 #ifndef SOFTARM_SERVICES_EVALUATOR_EVALUATOR_APP_H_
@@ -76,8 +76,8 @@ class EvaluatorApp {
   const std::filesystem::path best_path_;
   const Clock::time_point started_;
   StopSource stop_;
-  mutable std::mutex best_mu_;  // guards best_ (read by the request thread)
-  std::optional<proto::PolicyFile> best_;  // the one on disk
+  mutable std::mutex best_mu_;                     // guards best_ (read by the request thread)
+  std::optional<proto::PolicyFile> best_;          // the one on disk
   std::optional<proto::PolicyFile> unsaved_best_;  // better, but its write failed
   std::uint64_t best_write_failures_ = 0;
   Clock::time_point retry_save_at_{};

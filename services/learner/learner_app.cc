@@ -109,10 +109,11 @@ int LearnerApp::Run() {
   broadcaster_->Drain(std::chrono::milliseconds(2000));
   spdlog::info("learner: stopped at {} updates", learner_.stats().updates);
   if (!saved) {
-    spdlog::error("learner: the final checkpoint could not be written ({} failed writes); "
-                  "a restart resumes from {}",
-                  checkpoint_failures_,
-                  last_saved_.empty() ? "nothing (no checkpoint was ever written)" : last_saved_);
+    spdlog::error(
+        "learner: the final checkpoint could not be written ({} failed writes); "
+        "a restart resumes from {}",
+        checkpoint_failures_,
+        last_saved_.empty() ? "nothing (no checkpoint was ever written)" : last_saved_);
     return 1;
   }
   return 0;
@@ -237,8 +238,10 @@ bool LearnerApp::WriteCheckpoint() {
   if (!learner_.SaveCheckpoint((checkpoints_.dir() / name).string(), &error)) {
     ++checkpoint_failures_;
     // 1 s, 2 s, 4 s, ... up to 60 s between tries.
-    const auto backoff = std::chrono::seconds(1 << std::min<std::uint64_t>(checkpoint_failures_ - 1, 6));
-    retry_checkpoint_at_ = Clock::now() + std::min<Clock::duration>(backoff, std::chrono::seconds(60));
+    const auto backoff =
+        std::chrono::seconds(1 << std::min<std::uint64_t>(checkpoint_failures_ - 1, 6));
+    retry_checkpoint_at_ =
+        Clock::now() + std::min<Clock::duration>(backoff, std::chrono::seconds(60));
     spdlog::error("learner: checkpoint {} failed ({} failures so far): {}", name,
                   checkpoint_failures_, error);
     return false;

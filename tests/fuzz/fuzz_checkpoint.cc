@@ -81,9 +81,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                                    [&raw](std::string* out) { out->append(raw); });
   }
   static const std::string path = Path();
-  {
-    std::ofstream(path, std::ios::binary | std::ios::trunc) << contents;
-  }
+  { std::ofstream(path, std::ios::binary | std::ios::trunc) << contents; }
   std::string error;
   TheLearner().LoadCheckpoint(path, &error);
   return 0;

@@ -9,9 +9,9 @@
 #include "tests/fuzz/fuzz_support.h"
 
 extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
-  softarm::fuzz::WriteSeeds(softarm::fuzz::SeedDir(*argc, *argv),
-                            {"step,x,y,z\n0,160,70,300\n50,150,60,310\n",
-                             "# a line\nstep,x,y,z\n\n0, 1e2 ,2,3\n"});
+  softarm::fuzz::WriteSeeds(
+      softarm::fuzz::SeedDir(*argc, *argv),
+      {"step,x,y,z\n0,160,70,300\n50,150,60,310\n", "# a line\nstep,x,y,z\n\n0, 1e2 ,2,3\n"});
   return 0;
 }
 

@@ -74,7 +74,8 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   Msg msg;
-  const wire::Verdict v = wire::Decode(std::span<const std::uint8_t>(data, size), wire::Limits{}, &msg);
+  const wire::Verdict v =
+      wire::Decode(std::span<const std::uint8_t>(data, size), wire::Limits{}, &msg);
   if (!v.ok) return 0;
 #if SOFTARM_FUZZ_MESSAGE == 1
   if (msg.obs_dim() == 9 && msg.action_dim() == 6) {

@@ -29,12 +29,12 @@
 #include "libs/rl/checkpoint.h"
 #include "libs/rl/checkpoint_rotation.h"
 #include "libs/rl/learner.h"
-#include "libs/util/atomic_file.h"
-#include "proto/checkpoint.pb.h"
 #include "libs/transport/pubsub.h"
+#include "libs/util/atomic_file.h"
 #include "libs/wire/limits.h"
 #include "libs/wire/network_codec.h"
 #include "libs/wire/sample_messages.h"
+#include "proto/checkpoint.pb.h"
 #include "services/common/run_config.h"
 
 namespace softarm::services::testing {
@@ -182,8 +182,8 @@ inline void ForgeCheckpoint(const RunConfig& config, std::int64_t file_updates,
     return ADD_FAILURE() << "checkpoint does not parse", void();
   }
   mutate(ckpt);
-  const std::string forged = rl::FrameCheckpoint(
-      ckpt.SerializeAsString(), raw.size(), [&](std::string* out) { out->append(raw); });
+  const std::string forged = rl::FrameCheckpoint(ckpt.SerializeAsString(), raw.size(),
+                                                 [&](std::string* out) { out->append(raw); });
   if (!util::WriteFileAtomically((dir / rl::CheckpointRotation::FileName(file_updates)).string(),
                                  forged, &error)) {
     ADD_FAILURE() << error;

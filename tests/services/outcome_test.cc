@@ -35,7 +35,8 @@ TEST(OutcomeTest, LearnerThatCannotWriteItsFinalCheckpointExitsOne) {
   const auto start = std::chrono::steady_clock::now();
   EXPECT_EQ(learner.Run(), 1);
   // Three tries a second apart, not a hot loop and not forever.
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_GE(took, 1.5);
   EXPECT_LT(took, 10.0);
 }

@@ -155,8 +155,9 @@ TEST(OwnershipTest, LearnerResumedFromAForgedCheckpointDoesNotCaptureTheWorkers)
   // checkpoint claiming 1e9 updates.
   RunConfig rogue_config = run.config();
   rogue_config.run_root = run.config().run_root + "_rogue";
-  testing::ForgeCheckpoint(rogue_config, 1'000'000'000,
-                           [](proto::Checkpoint& c) { c.mutable_learner()->set_updates(1'000'000'000); });
+  testing::ForgeCheckpoint(rogue_config, 1'000'000'000, [](proto::Checkpoint& c) {
+    c.mutable_learner()->set_updates(1'000'000'000);
+  });
   auto rogue_side = run.Join();
   {
     RunningApp<LearnerApp> rogue(rogue_config, *rogue_side);
