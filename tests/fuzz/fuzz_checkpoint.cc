@@ -46,6 +46,7 @@ std::string Path() {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
+  fuzz::QuietProtobuf();
   const std::string dir = fuzz::SeedDir(*argc, *argv);
   if (dir.empty()) return 0;
   // A real checkpoint of a learner that saw a few transitions.

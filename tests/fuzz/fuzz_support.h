@@ -15,7 +15,15 @@
 #include <string_view>
 #include <vector>
 
+#include <google/protobuf/stubs/logging.h>
+
 namespace softarm::fuzz {
+
+// Protobuf logs every refused string field (invalid UTF-8): noise, not findings.
+inline void QuietProtobuf() {
+  google::protobuf::SetLogHandler([](google::protobuf::LogLevel, const char*, int,
+                                     const std::string&) {});
+}
 
 inline std::string SeedDir(int argc, char** argv) {
   constexpr std::string_view kFlag = "--seeds=";
@@ -27,6 +35,7 @@ inline std::string SeedDir(int argc, char** argv) {
 }
 
 inline void WriteSeeds(const std::string& dir, const std::vector<std::string>& seeds) {
+  QuietProtobuf();
   if (dir.empty()) return;
   std::filesystem::create_directories(dir);
   for (std::size_t i = 0; i < seeds.size(); ++i) {
