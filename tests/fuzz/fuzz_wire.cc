@@ -84,7 +84,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       s.capacity = 4096;
       s.obs_dim = 9;
       s.action_dim = 6;
-      return new rl::ReplayBuffer(s);
+      return new rl::ReplayBuffer(s, /*seed=*/1);
     }();
     wire::InsertBatch(msg, replay);
   }
