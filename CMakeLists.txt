@@ -18,6 +18,9 @@ option(SOFTARM_NATIVE "Tune code for the build machine (-march=native)" ON)
 # Debian package (deploy/package); empty: the compiler's default (x86-64).
 set(SOFTARM_ARCH "" CACHE STRING "-march= baseline when SOFTARM_NATIVE is OFF")
 option(SOFTARM_WERROR "Treat compiler warnings as errors" OFF)
+# libFuzzer targets (tests/fuzz): clang only, in a build dir of their own
+# (tests/fuzz/fuzz.sh makes <build>/fuzz); the normal gcc build is unaffected.
+option(SOFTARM_FUZZ "Build the libFuzzer targets of tests/fuzz instead of the suite" OFF)
 
 # Rebuilds of an unchanged tree (CI on a machine that built before) come from the cache.
 find_program(SOFTARM_CCACHE ccache)
@@ -54,4 +57,6 @@ add_subdirectory(services)
 include(SoftarmInstall)
 if(SOFTARM_BUILD_TESTS)
   add_subdirectory(tests)
+elseif(SOFTARM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -6,6 +6,8 @@ softarm_library(NAME cli_progress SOURCES progress_line.cc)
 softarm_library(NAME cli_monitor SOURCES run_monitor.cc prometheus_exporter.cc
                 DEPS softarm::report softarm::eval softarm::transport softarm::wire_codecs
                      prometheus-cpp::pull)
+# The trajectory CSV reader of `play`, apart so that tests/fuzz can fuzz it.
+softarm_library(NAME cli_trajectory SOURCES trajectory_file.cc DEPS softarm::env softarm::util)
 add_executable(softarm
   main.cc
   cli_app.cc
@@ -29,7 +31,8 @@ add_executable(softarm
 )
 target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval softarm::report
                       softarm::calib softarm::export
-                      softarm::service_common softarm::security softarm::cli_progress softarm::wire_codecs
+                      softarm::service_common softarm::security softarm::cli_progress
+                      softarm::cli_trajectory softarm::wire_codecs
                       # `softarm bench transport` only; the services never link it.
                       softarm::transport_testing)
 # `softarm bench update` (measurement code outside the production libraries).

@@ -33,3 +33,12 @@ add_test(NAME e2e.prometheus_scrape COMMAND ${E2E_DIR}/prometheus_e2e.sh ${BIN_D
                                             ${PROJECT_SOURCE_DIR})
 set_tests_properties(e2e.prometheus_scrape PROPERTIES RUN_SERIAL TRUE TIMEOUT 180 LABELS e2e
                      SKIP_RETURN_CODE 77)
+
+# Run ownership, outcomes on a full disk, a child with a bad configuration (issue #13).
+add_test(NAME e2e.run_ownership COMMAND ${E2E_DIR}/ownership_e2e.sh ${BIN_DIR})
+set_tests_properties(e2e.run_ownership PROPERTIES RUN_SERIAL TRUE TIMEOUT 180 LABELS e2e)
+add_test(NAME e2e.full_disk COMMAND ${E2E_DIR}/full_disk_e2e.sh ${BIN_DIR})
+set_tests_properties(e2e.full_disk PROPERTIES RUN_SERIAL TRUE TIMEOUT 180 LABELS e2e
+                     SKIP_RETURN_CODE 77)
+add_test(NAME e2e.bad_config_child COMMAND ${E2E_DIR}/bad_child_e2e.sh ${BIN_DIR})
+set_tests_properties(e2e.bad_config_child PROPERTIES RUN_SERIAL TRUE TIMEOUT 90 LABELS e2e)
