@@ -25,8 +25,12 @@ option(SOFTARM_FUZZ "Build the libFuzzer targets of tests/fuzz instead of the su
 # Rebuilds of an unchanged tree (CI on a machine that built before) come from the cache.
 find_program(SOFTARM_CCACHE ccache)
 if(SOFTARM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  set(CMAKE_C_COMPILER_LAUNCHER ${SOFTARM_CCACHE})
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${SOFTARM_CCACHE})
+  # Paths inside the tree hash relative to it, so every clone and every build dir of it
+  # (CI's, the package's, the fuzzers') shares the cache.
+  set(CMAKE_C_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR}
+                                ${SOFTARM_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR}
+                                  ${SOFTARM_CCACHE})
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

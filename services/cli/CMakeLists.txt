@@ -5,7 +5,7 @@ softarm_library(NAME cli_progress SOURCES progress_line.cc)
 # Following a run from outside (train's monitor, watch) and its Prometheus endpoint.
 softarm_library(NAME cli_monitor SOURCES run_monitor.cc prometheus_exporter.cc
                 DEPS softarm::report softarm::eval softarm::transport softarm::wire_codecs
-                     prometheus-cpp::pull)
+                     softarm::service_common prometheus-cpp::pull)
 # The trajectory CSV reader of `play`, apart so that tests/fuzz can fuzz it.
 softarm_library(NAME cli_trajectory SOURCES trajectory_file.cc DEPS softarm::env softarm::util)
 add_executable(softarm

@@ -149,7 +149,7 @@ TEST_F(PlayTest, RejectsMissingOrGarbagePolicyFilesWithExitOne) {
 // The probe: `play --policy /dev/zero` read until bad_alloc. Devices, folders
 // and FIFOs are refused before any read, and so is a policy with a 1e308 mm connector.
 TEST_F(PlayTest, RejectsDevicesAndAbsurdGeometryWithAClearError) {
-  for (const std::string path : {std::string("/dev/zero"), dir_.string()}) {
+  for (const std::string& path : {std::string("/dev/zero"), dir_.string()}) {
     const Result r = Run("play --policy " + path + " --target 162 72 307");
     EXPECT_EQ(r.code, 1) << path;
     EXPECT_NE(r.err.find("not a regular file"), std::string::npos) << r.err;

@@ -252,7 +252,9 @@ TEST(WorkspaceSuiteTest, BaselineUnreachableTasksAreLeftOutOfTheAggregates) {
   });
   EXPECT_EQ(idle.position_success_rate, 0.0);
   for (const TaskResult& r : idle.tasks) {
-    if (r.name == "far_away") EXPECT_TRUE(r.unreachable);
+    if (r.name == "far_away") {
+      EXPECT_TRUE(r.unreachable);
+    }
   }
   // Sequence tasks are scored as position tasks: 2 + 6 + 1 + 6 of them.
   int positions = 0;
