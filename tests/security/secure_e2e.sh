@@ -112,7 +112,9 @@ expect_rc 1 "watch without security" "$bin/softarm" watch --once --json 4 "${com
 kill -INT "$train_pid"
 wait "$train_pid" && rc=0 || rc=$?
 train_pid=""
-[[ $rc == 0 ]] || fail "secure train exited $rc"
+# Stopped by Ctrl-C: result=stopped, exit 130 (the outcome convention of docs/security.md).
+[[ $rc == 130 ]] || fail "secure train stopped by SIGINT exited $rc, expected 130"
+grep -q '^result=stopped' "$work/train.out" || fail "secure train did not report result=stopped"
 grep -q '^best_policy=/' "$work/train.out" || fail "secure train has no best policy"
 # The run's own monitor (operator identity) heard every process.
 for who in learner evaluator worker-0 worker-1; do
