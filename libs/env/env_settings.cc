@@ -112,8 +112,7 @@ config::Keys<EnvSettings> EnvSettingsKeys() {
   config::Keys<TargetMotion> motion;
   motion
       .Add("moving_fraction", &TargetMotion::moving_fraction,
-           "fraction of training episodes whose target moves (paper 0)",
-           config::InRange(0.0, 1.0))
+           "fraction of training episodes whose target moves (paper 0)", config::InRange(0.0, 1.0))
       .Add("max_speed_mm_per_step", &TargetMotion::max_speed_mm_per_step,
            "moving targets: speed uniform in [0, this], mm per step", config::InRange(0.0, 100.0))
       .Add("line_fraction", &TargetMotion::line_fraction,
@@ -129,19 +128,22 @@ config::Keys<EnvSettings> EnvSettingsKeys() {
           "error_scale", [](EnvSettings& s) -> double& { return s.observation.error_scale; },
           "observation scale of the tip error, 1/mm", config::Positive<double>())
       .Add(
-          "velocity_scale",
-          [](EnvSettings& s) -> double& { return s.observation.velocity_scale; },
+          "velocity_scale", [](EnvSettings& s) -> double& { return s.observation.velocity_scale; },
           "observation scale of the target velocity, steps/mm", config::Positive<double>())
       .AddCustom(
-          "observation", "observation blocks in order: error, previous_action, lengths, "
-          "target_velocity (paper: error,previous_action)", "LIST",
+          "observation",
+          "observation blocks in order: error, previous_action, lengths, "
+          "target_velocity (paper: error,previous_action)",
+          "LIST",
           [](EnvSettings& s, std::string_view v) {
             s.observation.blocks = ParseObservationBlocks(v);
           },
           [](const EnvSettings& s) { return FormatObservationBlocks(s.observation.blocks); })
       .AddCustom(
-          "start", "where episodes start: straight (paper), previous (where the last ended) "
-          "or random (lengths uniform in the arm's bounds)", "MODE",
+          "start",
+          "where episodes start: straight (paper), previous (where the last ended) "
+          "or random (lengths uniform in the arm's bounds)",
+          "MODE",
           [](EnvSettings& s, std::string_view v) {
             if (v == "straight") {
               s.start = StartMode::kStraight;

@@ -109,7 +109,6 @@ struct EnvSettings {
 // The chamber-length box targets come from: task_region, or the arm's bounds with whole_arm.
 TaskRegion ResolvedTaskRegion(const EnvSettings& settings);
 
-
 // The configuration keys of EnvSettings (mounted as "env.*"): reward.*, task.*, the
 // episode and observation knobs. The arm is mounted separately ("arm.*": play, eval and
 // calibration share it), so these keys leave `arm` alone.

@@ -62,7 +62,8 @@ void BuildObservation(const ObservationLayout& layout, const ObservationInputs& 
   for (ObsBlock b : layout.blocks) {
     switch (b) {
       case ObsBlock::kError:
-        for (int k = 0; k < 3; ++k) *out++ = static_cast<float>(in.error_mm[k] * layout.error_scale);
+        for (int k = 0; k < 3; ++k)
+          *out++ = static_cast<float>(in.error_mm[k] * layout.error_scale);
         break;
       case ObsBlock::kPreviousAction:
         for (int k = 0; k < 6; ++k) *out++ = in.previous_action[k];

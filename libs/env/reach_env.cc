@@ -227,8 +227,7 @@ Eigen::Vector3d BatchedReachEnv::AdvanceMotion(int env) {
       // local tip speed per unit u, by a finite difference.
       const Eigen::Vector3d now = model_.Tip(mo.from + mo.u * (mo.to - mo.from));
       constexpr double kH = 1e-3;
-      const double rate =
-          (model_.Tip(mo.from + (mo.u + kH) * (mo.to - mo.from)) - now).norm() / kH;
+      const double rate = (model_.Tip(mo.from + (mo.u + kH) * (mo.to - mo.from)) - now).norm() / kH;
       mo.u += rate > 1e-9 ? mo.speed / rate : 1.0;
       if (mo.u >= 1.0) {
         // Chain on to a new random configuration.
@@ -262,10 +261,10 @@ void BatchedReachEnv::WriteObservation(int env, float* row) const {
   }
   for (int k = 0; k < arm::kNumChambers; ++k) lengths[k] = lengths_[k * n + env];
   for (int k = 0; k < kActionDim; ++k) action[k] = prev_action_[k * n + env];
-  BuildObservation(settings_.observation,
-                   {error, action, lengths, velocity, settings_.arm.min_length_mm,
-                    settings_.arm.max_length_mm},
-                   row);
+  BuildObservation(
+      settings_.observation,
+      {error, action, lengths, velocity, settings_.arm.min_length_mm, settings_.arm.max_length_mm},
+      row);
 }
 
 void BatchedReachEnv::RefreshObservation(int env) {

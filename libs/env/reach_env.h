@@ -118,7 +118,7 @@ class BatchedReachEnv {
   enum class MotionKind { kFixed, kCurve, kLine, kCircle };
   struct Motion {
     MotionKind kind = MotionKind::kFixed;
-    double speed = 0;         // mm per step
+    double speed = 0;  // mm per step
     // Curve: the tip of lengths from + u (to - from).
     arm::Lengths from = arm::Lengths::Zero();
     arm::Lengths to = arm::Lengths::Zero();
@@ -126,8 +126,8 @@ class BatchedReachEnv {
     // Line start / circle centre, and the line's direction.
     Eigen::Vector3d origin = Eigen::Vector3d::Zero();
     Eigen::Vector3d direction = Eigen::Vector3d::UnitX();
-    double extent = 0;        // line length / circle radius, mm
-    double travelled = 0;     // mm along the path
+    double extent = 0;     // line length / circle radius, mm
+    double travelled = 0;  // mm along the path
   };
   void RefreshObservation(int env);
   void WriteObservation(int env, float* row) const;

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
@@ -223,9 +223,9 @@ EvalSuite BuildSuite(const env::EnvSettings& env_settings, const EvalSettings& s
   for (size_t k = 0; k < speeds.size(); ++k) {
     const double v = speeds[k];
     const std::string suffix = k == 0 ? "" : SpeedSuffix(v);
-    std::vector<env::Trajectory> base =
-        settings.include_curves ? env::StandardTrajectories(v, settings.settle_steps)
-                                : env::PaperTrajectories(v, settings.settle_steps);
+    std::vector<env::Trajectory> base = settings.include_curves
+                                            ? env::StandardTrajectories(v, settings.settle_steps)
+                                            : env::PaperTrajectories(v, settings.settle_steps);
     for (env::Trajectory& t : base) {
       suite.trajectories.emplace_back(t.name() + suffix, t.points(), t.settle_steps());
       suite.trajectory_speeds.push_back(v);
@@ -315,10 +315,9 @@ EvalReport Evaluate(const env::EnvSettings& env_settings, const EvalSettings& se
   bool bars = true;
   for (const TaskResult& r : report.tasks) {
     if (r.tracking) {
-      auto it = std::find_if(report.by_speed.begin(), report.by_speed.end(),
-                             [&](const SpeedResult& s) {
-                               return s.speed_mm_per_step == r.speed_mm_per_step;
-                             });
+      auto it = std::find_if(
+          report.by_speed.begin(), report.by_speed.end(),
+          [&](const SpeedResult& s) { return s.speed_mm_per_step == r.speed_mm_per_step; });
       if (it == report.by_speed.end()) {
         report.by_speed.push_back({.speed_mm_per_step = r.speed_mm_per_step});
         it = report.by_speed.end() - 1;
@@ -410,8 +409,8 @@ TaskResult RunPositionFrom(const env::EnvSettings& env_settings, const env::Posi
 
 TaskResult RunTrajectory(const env::EnvSettings& env_settings, const env::Trajectory& trajectory,
                          const Controller& controller) {
-  return RunTrajectoryFrom(env_settings, trajectory, arm::PccModel(env_settings.arm).InitialLengths(),
-                           controller);
+  return RunTrajectoryFrom(env_settings, trajectory,
+                           arm::PccModel(env_settings.arm).InitialLengths(), controller);
 }
 
 TaskResult RunPosition(const env::EnvSettings& env_settings, const env::PositionTask& task,
@@ -461,8 +460,8 @@ config::Keys<EvalSettings> EvalSettingsKeys() {
            "tracking speed, mm per step (when tracking_speeds is empty)",
            config::InRange(1e-6, 1000.0))
       .AddCustom(
-          "tracking_speeds", "tracking speeds, mm per step, comma separated (empty: tracking_speed)",
-          "LIST",
+          "tracking_speeds",
+          "tracking speeds, mm per step, comma separated (empty: tracking_speed)", "LIST",
           [](S& s, std::string_view v) {
             s.tracking_speeds.clear();
             for (const std::string& item : config::SplitList(v)) {
@@ -482,8 +481,7 @@ config::Keys<EvalSettings> EvalSettingsKeys() {
       .Add("sequence_count", &S::sequence_count,
            "target sequences (each target held, the next from where the last ended)",
            config::InRange(0, 10000))
-      .Add("sequence_length", &S::sequence_length, "targets per sequence",
-           config::InRange(1, 1000))
+      .Add("sequence_length", &S::sequence_length, "targets per sequence", config::InRange(1, 1000))
       .Add("sequence_hold_steps", &S::sequence_hold_steps, "steps each sequence target is held",
            config::InRange(2, 100000))
       .Add("workspace_curves", &S::workspace_curves,

@@ -1,7 +1,5 @@
 #include "libs/export/policy_export.h"
 
-#include "libs/env/observation.h"
-
 #include <google/protobuf/util/json_util.h>
 
 #include <cstdio>
@@ -10,6 +8,7 @@
 
 #include "libs/arm/arm_params.h"
 #include "libs/env/env_settings.h"
+#include "libs/env/observation.h"
 #include "libs/export/onnx_subset.pb.h"
 #include "libs/util/version.h"
 
@@ -106,12 +105,12 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
         break;
       case env::ObsBlock::kLengths:
         for (int k = 0; k < env::kActionDim; ++k) {
-          d.observation.push_back(
-              {index++, "len_" + std::to_string(k + 1),
-               "2 * (l_" + std::to_string(k + 1) + " - " + Num(d.min_length_mm) + ") / (" +
-                   Num(d.max_length_mm) + " - " + Num(d.min_length_mm) +
-                   ") - 1, l = commanded chamber length now (mm)",
-               "1"});
+          d.observation.push_back({index++, "len_" + std::to_string(k + 1),
+                                   "2 * (l_" + std::to_string(k + 1) + " - " +
+                                       Num(d.min_length_mm) + ") / (" + Num(d.max_length_mm) +
+                                       " - " + Num(d.min_length_mm) +
+                                       ") - 1, l = commanded chamber length now (mm)",
+                                   "1"});
         }
         break;
       case env::ObsBlock::kTargetVelocity:
@@ -222,8 +221,8 @@ std::string ExportC(const wire::LoadedPolicy& policy) {
                    " + k] = (target[k] - tip[k]) * SOFTARM_POLICY_ERROR_SCALE;\n";
         break;
       case env::ObsBlock::kPreviousAction:
-        builder += "  for (k = 0; k < 6; ++k) {\n    const float a = prev_action[k];\n    obs[" + o +
-                   " + k] = a > 1.0f ? 1.0f : (a < -1.0f ? -1.0f : a);\n  }\n";
+        builder += "  for (k = 0; k < 6; ++k) {\n    const float a = prev_action[k];\n    obs[" +
+                   o + " + k] = a > 1.0f ? 1.0f : (a < -1.0f ? -1.0f : a);\n  }\n";
         break;
       case env::ObsBlock::kLengths:
         builder += "  for (k = 0; k < 6; ++k) {\n    obs[" + o +
@@ -238,8 +237,10 @@ std::string ExportC(const wire::LoadedPolicy& policy) {
     }
     offset += env::BlockSize(block);
   }
-  builder += "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n}\n\n";
-  std::string body = R"(
+  builder +=
+      "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n}\n\n";
+  std::string body =
+      R"(
 /* y = act(W x + b) for one layer; act 0 identity, 1 relu, 2 tanh. */
 static void softarm_policy_dense_(const float *w, const float *b, int inputs, int outputs,
                                   int act, const float *x, float *y) {
@@ -257,7 +258,8 @@ static void softarm_policy_dense_(const float *w, const float *b, int inputs, in
   }
 }
 
-)" + builder + R"(/* The policy: obs[SOFTARM_POLICY_OBS_DIM] -> action[SOFTARM_POLICY_ACTION_DIM], each in
+)" + builder +
+      R"(/* The policy: obs[SOFTARM_POLICY_OBS_DIM] -> action[SOFTARM_POLICY_ACTION_DIM], each in
  * [-1, 1] (one unit = SOFTARM_POLICY_MAX_INCREMENT_MM of chamber length). Reentrant; uses
  * 2 * SOFTARM_POLICY_MAX_WIDTH floats of stack. */
 static void softarm_policy_act(const float *obs, float *action) {

@@ -100,11 +100,11 @@ bool WritePolicyEvaluation(const EvaluatedPolicy& evaluated,
           TrackingCells(FindTask(baseline, r.name)) + " |\n";
   }
   md += '\n';
-  md += WorkspaceSection({{"policy", evaluated.policy, env_settings},
-                                  {"IK baseline",
-                                   eval::IkBaselineController(model, env_settings.max_increment_mm),
-                                   env_settings}},
-                                 env_settings, WorkspaceSuiteSettings(), &workspace_kv);
+  md += WorkspaceSection(
+      {{"policy", evaluated.policy, env_settings},
+       {"IK baseline", eval::IkBaselineController(model, env_settings.max_increment_mm),
+        env_settings}},
+      env_settings, WorkspaceSuiteSettings(), &workspace_kv);
   md +=
       "\n## Suite score\n\nThe evaluation suite's score over all its tasks (100 x position "
       "success rate - steady-state mean - tracking mean; the paper's two targets included) "

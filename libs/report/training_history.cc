@@ -64,10 +64,9 @@ TrainingHistory HistoryFromLog(const MetricsLog& log) {
     p.tracking_mean_mm = r.tracking_mean_mm();
     p.paper_bars = r.meets_paper_bars();
     // An unknown maximum never meets the goal.
-    p.precision_goal = eval::MeetsPrecisionGoal(p.position_success,
-                                                Or(r.steady_state_p95_mm(), 1e9),
-                                                Or(r.steady_state_max_mm(), 1e9),
-                                                Or(r.tracking_max_mm(), 1e9));
+    p.precision_goal =
+        eval::MeetsPrecisionGoal(p.position_success, Or(r.steady_state_p95_mm(), 1e9),
+                                 Or(r.steady_state_max_mm(), 1e9), Or(r.tracking_max_mm(), 1e9));
     h.curve.push_back(p);
   }
   if (!std::isnan(t0)) h.wall_s = (last - t0) * 1e-9;

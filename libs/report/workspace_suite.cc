@@ -80,8 +80,8 @@ std::string WorkspaceSection(const std::vector<NamedController>& controllers,
         std::to_string(settings.sequence_hold_steps) +
         " steps (the next from where the last ended), and tracking of the standard "
         "trajectories and " +
-        std::to_string(settings.workspace_curves) +
-        " random workspace curves at each speed. " + std::to_string(suite.unreachable.size()) +
+        std::to_string(settings.workspace_curves) + " random workspace curves at each speed. " +
+        std::to_string(suite.unreachable.size()) +
         " tasks the IK baseline cannot do (position: not held; tracking: max error above " +
         Fixed(env.reward.success_threshold_mm, 1) +
         " mm) are unreachable and left out for every controller.\n\n";
@@ -114,10 +114,10 @@ std::string WorkspaceSection(const std::vector<NamedController>& controllers,
       md += "| " + Fixed(s.speed_mm_per_step, 1) + " | " + controllers[c].name + " | " +
             std::to_string(s.count) + " | " + std::to_string(s.unreachable) + " | " +
             Fixed(s.mean_mm) + " | " + Fixed(s.max_mm) + " |\n";
-      const std::string k =
-          KeyName(controllers[c].name) + ".workspace_tracking_" + KeyName(Fixed(s.speed_mm_per_step, 1));
-      *kv += k + "_mean_mm=" + Fixed(s.mean_mm, 3) + "\n" + k + "_max_mm=" + Fixed(s.max_mm, 3) +
-             "\n";
+      const std::string k = KeyName(controllers[c].name) + ".workspace_tracking_" +
+                            KeyName(Fixed(s.speed_mm_per_step, 1));
+      *kv +=
+          k + "_mean_mm=" + Fixed(s.mean_mm, 3) + "\n" + k + "_max_mm=" + Fixed(s.max_mm, 3) + "\n";
     }
   }
   md += "\n";

@@ -11,10 +11,10 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
-#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <set>
@@ -97,7 +97,8 @@ Cert MakeCert(EVP_PKEY* key, const std::string& common_name, X509* issuer, EVP_P
     FailCrypto("issuer / public key");
   if (ca) {
     AddExtension(cert.get(), signer, NID_basic_constraints, "critical,CA:TRUE");
-    AddExtension(cert.get(), signer, NID_key_usage, "critical,keyCertSign,cRLSign,digitalSignature");
+    AddExtension(cert.get(), signer, NID_key_usage,
+                 "critical,keyCertSign,cRLSign,digitalSignature");
   } else {
     AddExtension(cert.get(), signer, NID_basic_constraints, "critical,CA:FALSE");
     AddExtension(cert.get(), signer, NID_key_usage, "critical,digitalSignature,keyAgreement");
@@ -146,11 +147,20 @@ std::string IsoTime(Clock::time_point t) {
 void EscapeInto(std::string_view text, std::string* out) {
   for (char c : text) {
     switch (c) {
-      case '<': *out += "&lt;"; break;
-      case '>': *out += "&gt;"; break;
-      case '&': *out += "&amp;"; break;
-      case '"': *out += "&quot;"; break;
-      default: *out += c;
+      case '<':
+        *out += "&lt;";
+        break;
+      case '>':
+        *out += "&gt;";
+        break;
+      case '&':
+        *out += "&amp;";
+        break;
+      case '"':
+        *out += "&quot;";
+        break;
+      default:
+        *out += c;
     }
   }
 }
@@ -230,7 +240,7 @@ Grant RoleGrants(std::string_view identity, std::string_view run_pattern) {
     g.subscribe = {topic("metrics"), topic("eval_reports"), topic("policy_reply")};
   } else {
     throw std::invalid_argument("no role for identity '" + std::string(identity) +
-                            "' (learner, evaluator, operator or worker-<n>)");
+                                "' (learner, evaluator, operator or worker-<n>)");
   }
   return g;
 }
@@ -254,26 +264,25 @@ std::string GovernanceXml(const InitOptions& o) {
       "  <domain_access_rules>\n"
       "    <domain_rule>\n";
   s += DomainsXml(o, "      ");
-  s +=
-      "      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>\n"
-      "      <enable_join_access_control>true</enable_join_access_control>\n"
-      "      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>\n"
-      "      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>\n"
-      "      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>\n"
-      "      <topic_access_rules>\n"
-      "        <topic_rule>\n"
-      "          <topic_expression>*</topic_expression>\n"
-      "          <enable_discovery_protection>true</enable_discovery_protection>\n"
-      "          <enable_liveliness_protection>true</enable_liveliness_protection>\n"
-      "          <enable_read_access_control>true</enable_read_access_control>\n"
-      "          <enable_write_access_control>true</enable_write_access_control>\n"
-      "          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>\n"
-      "          <data_protection_kind>ENCRYPT</data_protection_kind>\n"
-      "        </topic_rule>\n"
-      "      </topic_access_rules>\n"
-      "    </domain_rule>\n"
-      "  </domain_access_rules>\n"
-      "</dds>\n";
+  s += "      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>\n"
+       "      <enable_join_access_control>true</enable_join_access_control>\n"
+       "      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>\n"
+       "      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>\n"
+       "      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>\n"
+       "      <topic_access_rules>\n"
+       "        <topic_rule>\n"
+       "          <topic_expression>*</topic_expression>\n"
+       "          <enable_discovery_protection>true</enable_discovery_protection>\n"
+       "          <enable_liveliness_protection>true</enable_liveliness_protection>\n"
+       "          <enable_read_access_control>true</enable_read_access_control>\n"
+       "          <enable_write_access_control>true</enable_write_access_control>\n"
+       "          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>\n"
+       "          <data_protection_kind>ENCRYPT</data_protection_kind>\n"
+       "        </topic_rule>\n"
+       "      </topic_access_rules>\n"
+       "    </domain_rule>\n"
+       "  </domain_access_rules>\n"
+       "</dds>\n";
   return s;
 }
 
@@ -309,7 +318,8 @@ std::string PermissionsXml(std::string_view identity, const Grant& grant,
   };
   topics("publish", grant.publish);
   topics("subscribe", grant.subscribe);
-  s += "      </allow_rule>\n      <default>DENY</default>\n    </grant>\n  </permissions>\n</dds>\n";
+  s += "      </allow_rule>\n      <default>DENY</default>\n    </grant>\n  "
+       "</permissions>\n</dds>\n";
   return s;
 }
 
@@ -334,7 +344,8 @@ InitResult InitSecurityDir(const InitOptions& o) {
   const fs::path dir(o.dir);
   std::error_code ec;
   if (fs::exists(dir, ec) && !(fs::is_directory(dir, ec) && fs::is_empty(dir, ec))) {
-    throw std::invalid_argument(o.dir + " exists and is not an empty folder (refusing to overwrite)");
+    throw std::invalid_argument(o.dir +
+                                " exists and is not an empty folder (refusing to overwrite)");
   }
 
   UmaskGuard umask_guard;
@@ -344,8 +355,8 @@ InitResult InitSecurityDir(const InitOptions& o) {
   constexpr long kDay = 24 * 3600;
   const long skew = 3600;  // hosts' clocks may differ a little
   Key ca_key = NewKey();
-  Cert ca = MakeCert(ca_key.get(), "softarm CA", nullptr, ca_key.get(), -skew,
-                     o.ca_days * kDay, /*ca=*/true);
+  Cert ca = MakeCert(ca_key.get(), "softarm CA", nullptr, ca_key.get(), -skew, o.ca_days * kDay,
+                     /*ca=*/true);
   w.File(dir / "private" / "ca_key.pem", KeyPem(ca_key.get()));
   w.File(dir / "ca.pem", CertPem(ca.get()));
   const std::string governance = GovernanceXml(o);

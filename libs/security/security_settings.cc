@@ -20,7 +20,7 @@ std::string Absolute(const std::string& path) {
 
 // A regular, readable, non-empty file of sane size; else ConfigError naming `key`.
 std::string CheckFile(const std::string& path, const std::string& key, const std::string& what) {
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
     throw config::ConfigError(key + ": " + what + " '" + path + "': " + std::strerror(errno));
   }
@@ -94,8 +94,8 @@ transport::SecurityFiles ResolveSecurityFiles(const SecuritySettings& s, std::st
   if (!s.enabled) return f;
   const std::string identity = s.identity.empty() ? std::string(role) : s.identity;
   if (!SafeIdentity(identity)) {
-    throw config::ConfigError("security.identity: no identity for this process (role '" +
-                              identity + "')");
+    throw config::ConfigError("security.identity: no identity for this process (role '" + identity +
+                              "')");
   }
   auto pick = [&](const std::string& explicit_path, const std::string& key,
                   const std::string& under_dir, const std::string& what) {
@@ -103,17 +103,17 @@ transport::SecurityFiles ResolveSecurityFiles(const SecuritySettings& s, std::st
     if (s.dir.empty()) {
       throw config::ConfigError("security." + key + ": not set and no security.dir");
     }
-    return CheckFile(s.dir + "/" + under_dir, "security.dir",
-                     what + (under_dir.find('/') != std::string::npos
-                                 ? " of identity '" + identity + "'"
-                                 : std::string()));
+    return CheckFile(
+        s.dir + "/" + under_dir, "security.dir",
+        what + (under_dir.find('/') != std::string::npos ? " of identity '" + identity + "'"
+                                                         : std::string()));
   };
   f.enabled = true;
   f.identity_ca = pick(s.ca, "ca", "ca.pem", "identity CA");
-  f.permissions_ca = s.permissions_ca.empty()
-                         ? (s.ca.empty() ? pick("", "permissions_ca", "ca.pem", "permissions CA")
-                                         : f.identity_ca)
-                         : pick(s.permissions_ca, "permissions_ca", "", "permissions CA");
+  f.permissions_ca =
+      s.permissions_ca.empty()
+          ? (s.ca.empty() ? pick("", "permissions_ca", "ca.pem", "permissions CA") : f.identity_ca)
+          : pick(s.permissions_ca, "permissions_ca", "", "permissions CA");
   f.governance = pick(s.governance, "governance", "governance.p7s", "governance");
   f.identity_certificate = pick(s.cert, "cert", identity + "/cert.pem", "certificate");
   f.private_key = pick(s.key, "key", identity + "/key.pem", "private key");

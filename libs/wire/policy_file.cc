@@ -56,8 +56,9 @@ std::optional<std::string> CheckEnvironmentBounds(const proto::PolicyEnvironment
   };
   if (!bounded(a.length_offset_mm(), kMaxGeometryMm) ||
       !bounded(a.base_position_mm(), kMaxGeometryMm) || !bounded(a.base_rotation_deg(), 360.0)) {
-    return std::string("environment arm calibration (length_offset_mm, base_position_mm, "
-                       "base_rotation_deg) must be finite and within +-") +
+    return std::string(
+               "environment arm calibration (length_offset_mm, base_position_mm, "
+               "base_rotation_deg) must be finite and within +-") +
            std::to_string(kMaxGeometryMm) + " mm / +-360 deg";
   }
   return std::nullopt;
@@ -233,9 +234,8 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
   }
   const int obs_dim = env::ObservationSize(out.env.observation);
   if (out.actor.input_size() != obs_dim || out.actor.output_size() != env::kActionDim) {
-    *error = "policy file actor must map " + std::to_string(obs_dim) +
-             " observations (layout " + env::FormatObservationBlocks(out.env.observation.blocks) +
-             ") to 6 actions";
+    *error = "policy file actor must map " + std::to_string(obs_dim) + " observations (layout " +
+             env::FormatObservationBlocks(out.env.observation.blocks) + ") to 6 actions";
     return std::nullopt;
   }
   out.file = file;

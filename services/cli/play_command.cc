@@ -191,8 +191,8 @@ int RunPlay(const PlayOptions& o) {
       if (!(start[k] >= env_settings.arm.min_length_mm &&
             start[k] <= env_settings.arm.max_length_mm)) {
         std::cerr << "softarm play: --start: length " << k + 1 << " (" << start[k]
-                  << " mm) is outside the arm's bounds [" << env_settings.arm.min_length_mm
-                  << ", " << env_settings.arm.max_length_mm << "] mm\n";
+                  << " mm) is outside the arm's bounds [" << env_settings.arm.min_length_mm << ", "
+                  << env_settings.arm.max_length_mm << "] mm\n";
         return kExitUsage;
       }
     }

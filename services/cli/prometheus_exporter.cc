@@ -69,8 +69,7 @@ void AddReport(FamilySet& set, const std::string& run_id, const std::string& kin
   gauge("position_success_rate", "fraction of position targets held", r.position_success_rate());
   gauge("steady_state_mean_mm", "steady-state error, mean over position targets (mm)",
         r.steady_state_mean_mm());
-  gauge("steady_state_p95_mm", "steady-state error, 95th percentile (mm)",
-        r.steady_state_p95_mm());
+  gauge("steady_state_p95_mm", "steady-state error, 95th percentile (mm)", r.steady_state_p95_mm());
   gauge("steady_state_max_mm", "steady-state error, worst position target (mm)",
         r.steady_state_max_mm());
   gauge("tracking_mean_mm", "tracking error, mean over trajectories (mm)", r.tracking_mean_mm());
@@ -130,8 +129,8 @@ std::vector<MetricFamily> RunFamilies(const RunView& view, const std::string& ru
   if (view.best) AddReport(set, run_id, "best", *view.best);
   if (view.baseline) AddReport(set, run_id, "baseline", *view.baseline);
   set.Add("softarm_eval_reports_total", MetricType::Counter,
-          "evaluation reports of learned policies received by this exporter",
-          {{"run", run_id}}, static_cast<double>(view.reports.size()));
+          "evaluation reports of learned policies received by this exporter", {{"run", run_id}},
+          static_cast<double>(view.reports.size()));
   return set.Take();
 }
 

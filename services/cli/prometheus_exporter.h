@@ -2,10 +2,10 @@
 // http://ADDR/metrics, read from the run's metrics and evaluation-report topics.
 //
 // Every counter and gauge a process reports becomes softarm_<name> (units spelled out:
-// updates_per_s is softarm_updates_per_second; counters with the conventional _total suffix), labelled run, role and process (the sender's source
-// name); per process softarm_up (1 while its metrics are fresh) and
-// softarm_last_seen_seconds; per kind of evaluation report (latest, best, baseline)
-// softarm_eval_* gauges, and softarm_eval_reports_total. Names are sanitised to
+// updates_per_s is softarm_updates_per_second; counters with the conventional _total suffix),
+// labelled run, role and process (the sender's source name); per process softarm_up (1 while its
+// metrics are fresh) and softarm_last_seen_seconds; per kind of evaluation report (latest, best,
+// baseline) softarm_eval_* gauges, and softarm_eval_reports_total. Names are sanitised to
 // [a-zA-Z0-9_]; values are the ones last reported (counter resets after a process
 // restart show as resets, as Prometheus expects).
 //

@@ -37,7 +37,8 @@ int RunTrainLocal(const TrainLocalOptions& options) {
   agent::Trainer trainer(s);
   {
     const eval::EvalReport& b = trainer.baseline_report();
-    std::cout << std::fixed << std::setprecision(3) << "baseline: unreachable=" << b.unreachable_count
+    std::cout << std::fixed << std::setprecision(3)
+              << "baseline: unreachable=" << b.unreachable_count
               << " success=" << b.position_success_rate << " ss_mean=" << b.steady_state_mean_mm
               << " ss_p95=" << b.steady_state_p95_mm << " ss_max=" << b.steady_state_max_mm
               << " track_mean=" << b.tracking_mean_mm << " track_max=" << b.tracking_max_mm;
@@ -62,8 +63,7 @@ int RunTrainLocal(const TrainLocalOptions& options) {
               << " track_mean=" << p.eval->tracking_mean_mm
               << " track_max=" << p.eval->tracking_max_mm
               << " reach_steps=" << p.eval->mean_steps_to_reach << " score=" << p.eval->score
-              << " bars=" << p.eval->meets_paper_bars
-              << " goal=" << (eval::GoalTier(*p.eval) == 2);
+              << " bars=" << p.eval->meets_paper_bars << " goal=" << (eval::GoalTier(*p.eval) == 2);
     for (const eval::SpeedResult& v : p.eval->by_speed) {
       std::cout << " track@" << v.speed_mm_per_step << "=" << v.mean_mm << "/" << v.max_mm;
     }

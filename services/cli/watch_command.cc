@@ -114,8 +114,8 @@ int ServePrometheus(const WatchOptions& options, const services::RunConfig& conf
   try {
     endpoint = std::make_unique<PrometheusEndpoint>(options.prometheus, monitor, config.run_id);
   } catch (const std::exception& e) {
-    std::cerr << "softarm watch: cannot serve Prometheus metrics on " << options.prometheus
-              << ": " << e.what() << "\n";
+    std::cerr << "softarm watch: cannot serve Prometheus metrics on " << options.prometheus << ": "
+              << e.what() << "\n";
     return kExitFailure;
   }
   const std::vector<int> ports = endpoint->Ports();

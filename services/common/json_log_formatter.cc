@@ -29,19 +29,20 @@ std::string Rfc3339Utc(spdlog::log_clock::time_point time) {
 
 // nlohmann's dump with `replace` keeps the line valid JSON for any bytes.
 std::string Quoted(std::string_view text) {
-  return nlohmann::json(std::string(text)).dump(-1, ' ', false,
-                                                nlohmann::json::error_handler_t::replace);
+  return nlohmann::json(std::string(text))
+      .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace
 
 void JsonLogFormatter::format(const spdlog::details::log_msg& msg, spdlog::memory_buf_t& dest) {
   const spdlog::string_view_t level = spdlog::level::to_string_view(msg.level);
-  std::string line = "{\"time\":\"" + Rfc3339Utc(msg.time) + "\",\"level\":" +
-                     Quoted(std::string_view(level.data(), level.size())) + ",\"process\":" +
-                     Quoted(std::string_view(msg.logger_name.data(), msg.logger_name.size())) +
-                     ",\"pid\":" + std::to_string(::getpid()) + ",\"message\":" +
-                     Quoted(std::string_view(msg.payload.data(), msg.payload.size())) + "}\n";
+  std::string line =
+      "{\"time\":\"" + Rfc3339Utc(msg.time) +
+      "\",\"level\":" + Quoted(std::string_view(level.data(), level.size())) +
+      ",\"process\":" + Quoted(std::string_view(msg.logger_name.data(), msg.logger_name.size())) +
+      ",\"pid\":" + std::to_string(::getpid()) +
+      ",\"message\":" + Quoted(std::string_view(msg.payload.data(), msg.payload.size())) + "}\n";
   dest.append(line.data(), line.data() + line.size());
 }
 

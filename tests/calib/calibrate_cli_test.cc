@@ -61,17 +61,17 @@ TEST_F(CalibrateCliTest, PlanSimulateFitCheckAndUseTheConfig) {
   const Result plan = Sh("calibrate --plan 30 --out " + P("poses.csv"));
   ASSERT_EQ(plan.code, 0) << plan.out;
   const Result sim = Sh("calibrate --simulate --plant " + P("true.conf") + " --poses " +
-                         P("poses.csv") + " --seed 11 --out " + P("m.csv"));
+                        P("poses.csv") + " --seed 11 --out " + P("m.csv"));
   ASSERT_EQ(sim.code, 0) << sim.out;
   const Result fit = Sh("calibrate --measurements " + P("m.csv") + " --out " + P("arm.conf"));
   ASSERT_EQ(fit.code, 0) << fit.out;
   EXPECT_EQ(fit.out.find("warning"), std::string::npos) << fit.out;
   EXPECT_LT(Value(fit.out, "residual_rms_mm"), 0.25) << fit.out;
   const Result held = Sh("calibrate --simulate --plant " + P("true.conf") +
-                          " --random 100 --seed 12 --out " + P("h.csv"));
+                         " --random 100 --seed 12 --out " + P("h.csv"));
   ASSERT_EQ(held.code, 0) << held.out;
   const Result check = Sh("calibrate --check --measurements " + P("h.csv") + " --config " +
-                           P("arm.conf") + " --out " + P("r.csv"));
+                          P("arm.conf") + " --out " + P("r.csv"));
   ASSERT_EQ(check.code, 0) << check.out;
   EXPECT_LE(Value(check.out, "residual_rms_mm"), 0.3) << check.out;
   EXPECT_TRUE(fs::exists(P("r.csv")));
@@ -94,7 +94,7 @@ TEST_F(CalibrateCliTest, PlanSimulateFitCheckAndUseTheConfig) {
 TEST_F(CalibrateCliTest, BadInputExitsTwoNamingLineAndColumnAndWritesNothing) {
   ASSERT_EQ(Sh("calibrate --plan 30 --out " + P("poses.csv")).code, 0);
   ASSERT_EQ(Sh("calibrate --simulate --plant " + P("true.conf") + " --poses " + P("poses.csv") +
-                " --out " + P("m.csv"))
+               " --out " + P("m.csv"))
                 .code,
             0);
   std::ifstream in(P("m.csv"));
@@ -121,8 +121,8 @@ TEST_F(CalibrateCliTest, BadInputExitsTwoNamingLineAndColumnAndWritesNothing) {
     EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.name << ": " << r.out;
     EXPECT_FALSE(fs::exists(P(c.name + ".conf"))) << c.name;
   }
-  const Result stuck = Sh("calibrate --measurements " + P("m.csv") + " --max-iterations 1 --out " +
-                           P("stuck.conf"));
+  const Result stuck =
+      Sh("calibrate --measurements " + P("m.csv") + " --max-iterations 1 --out " + P("stuck.conf"));
   EXPECT_EQ(stuck.code, 2) << stuck.out;
   EXPECT_NE(stuck.out.find("did not converge"), std::string::npos) << stuck.out;
   EXPECT_FALSE(fs::exists(P("stuck.conf")));

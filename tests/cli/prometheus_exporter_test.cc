@@ -58,15 +58,18 @@ TEST(PrometheusExporterTest, EveryMetricGetsTheSoftarmPrefixAndRunRoleProcessLab
 
   const std::string text = RenderPrometheusText(RunFamilies(view, "r1", now));
   EXPECT_TRUE(Has(text, "# TYPE softarm_updates_total counter")) << text;
-  EXPECT_TRUE(Has(text, "softarm_updates_total{process=\"learner\",role=\"learner\",run=\"r1\"} "
-                        "1234"))
+  EXPECT_TRUE(Has(text,
+                  "softarm_updates_total{process=\"learner\",role=\"learner\",run=\"r1\"} "
+                  "1234"))
       << text;
   EXPECT_TRUE(Has(text, "# TYPE softarm_updates_per_second gauge")) << text;
-  EXPECT_TRUE(Has(text, "softarm_updates_per_second{process=\"learner\",role=\"learner\",run=\"r1\"} "
-                        "80.5"))
+  EXPECT_TRUE(Has(text,
+                  "softarm_updates_per_second{process=\"learner\",role=\"learner\",run=\"r1\"} "
+                  "80.5"))
       << text;
-  EXPECT_TRUE(Has(text, "softarm_env_steps_total{process=\"worker-0\",role=\"worker\",run=\"r1\"}"
-                        " 5000000"))
+  EXPECT_TRUE(Has(text,
+                  "softarm_env_steps_total{process=\"worker-0\",role=\"worker\",run=\"r1\"}"
+                  " 5000000"))
       << text;
   // Fresh learner up, the worker silent for 30 s down.
   EXPECT_TRUE(Has(text, "softarm_up{process=\"learner\",role=\"learner\",run=\"r1\"} 1")) << text;
@@ -96,14 +99,17 @@ TEST(PrometheusExporterTest, ReportsBecomeEvalGaugesPerKind) {
   best.set_policy_version(5);
   view.best = best;
   const std::string text = RenderPrometheusText(RunFamilies(view, "r1", Clock::now()));
-  EXPECT_TRUE(Has(text, "softarm_eval_policy_version{kind=\"latest\",process=\"evaluator\","
-                        "role=\"evaluator\",run=\"r1\"} 7"))
+  EXPECT_TRUE(Has(text,
+                  "softarm_eval_policy_version{kind=\"latest\",process=\"evaluator\","
+                  "role=\"evaluator\",run=\"r1\"} 7"))
       << text;
-  EXPECT_TRUE(Has(text, "softarm_eval_policy_version{kind=\"best\",process=\"evaluator\","
-                        "role=\"evaluator\",run=\"r1\"} 5"))
+  EXPECT_TRUE(Has(text,
+                  "softarm_eval_policy_version{kind=\"best\",process=\"evaluator\","
+                  "role=\"evaluator\",run=\"r1\"} 5"))
       << text;
-  EXPECT_TRUE(Has(text, "softarm_eval_meets_paper_bars{kind=\"latest\",process=\"evaluator\","
-                        "role=\"evaluator\",run=\"r1\"} 1"))
+  EXPECT_TRUE(Has(text,
+                  "softarm_eval_meets_paper_bars{kind=\"latest\",process=\"evaluator\","
+                  "role=\"evaluator\",run=\"r1\"} 1"))
       << text;
   EXPECT_TRUE(Has(text, "softarm_eval_reports_total{run=\"r1\"} 1")) << text;
 }

@@ -13,10 +13,10 @@
 namespace softarm::env {
 namespace {
 
-const ObservationLayout kFull{{ObsBlock::kError, ObsBlock::kPreviousAction, ObsBlock::kLengths,
-                               ObsBlock::kTargetVelocity},
-                              0.05,
-                              0.5};
+const ObservationLayout kFull{
+    {ObsBlock::kError, ObsBlock::kPreviousAction, ObsBlock::kLengths, ObsBlock::kTargetVelocity},
+    0.05,
+    0.5};
 
 TEST(ObservationTest, PaperLayoutIsTheDefaultAndHasNineFloats) {
   const ObservationLayout paper;

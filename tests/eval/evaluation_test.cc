@@ -247,9 +247,9 @@ TEST(WorkspaceSuiteTest, BaselineUnreachableTasksAreLeftOutOfTheAggregates) {
   ASSERT_EQ(baseline.by_speed.size(), 3u);
   EXPECT_EQ(baseline.by_speed[2].speed_mm_per_step, 3.0);
   // An idle policy fails every reachable position task, the far one not counted.
-  const EvalReport idle = Evaluate(e, s, suite, [](const env::BatchedReachEnv&, std::span<float> a) {
-    std::fill(a.begin(), a.end(), 0.0f);
-  });
+  const EvalReport idle = Evaluate(
+      e, s, suite,
+      [](const env::BatchedReachEnv&, std::span<float> a) { std::fill(a.begin(), a.end(), 0.0f); });
   EXPECT_EQ(idle.position_success_rate, 0.0);
   for (const TaskResult& r : idle.tasks) {
     if (r.name == "far_away") {

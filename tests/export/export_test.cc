@@ -104,9 +104,8 @@ class ExportTest : public ::testing::Test {
   // Plays the policy to a target and rebuilds, from the schedule, the observation the
   // policy saw at each step and its action.
   std::vector<Step> PlaySchedule() {
-    const Result play =
-        Sh(std::string(SOFTARM_BIN) + " play --policy " + (dir_ / "p.pb").string() +
-            " --target 60 -40 320 --steps 80 --out " + (dir_ / "s.csv").string());
+    const Result play = Sh(std::string(SOFTARM_BIN) + " play --policy " + (dir_ / "p.pb").string() +
+                           " --target 60 -40 320 --steps 80 --out " + (dir_ / "s.csv").string());
     EXPECT_EQ(play.code, 0) << play.out;
     std::istringstream csv(Slurp(dir_ / "s.csv"));
     std::string line;
@@ -164,7 +163,7 @@ TEST_F(ExportTest, CHeaderCompilesAndActsAsTheCppActor) {
   const std::vector<Step> steps = PlaySchedule();
   const fs::path header = dir_ / "softarm_policy.h";
   const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
-                         " --format c --out " + header.string());
+                        " --format c --out " + header.string());
   ASSERT_EQ(exp.code, 0) << exp.out;
   const std::string text = Slurp(header);
   EXPECT_NE(text.find("obs[0] err_x = (target_x - tip_x) * 0.05"), std::string::npos);
@@ -189,7 +188,7 @@ int main(void) {
 }
 )");
   const Result cc = Sh("cc -std=c99 -Wall -Wextra -pedantic -Werror -O2 -o " +
-                        (dir_ / "policy").string() + " " + (dir_ / "main.c").string() + " -lm");
+                       (dir_ / "policy").string() + " " + (dir_ / "main.c").string() + " -lm");
   ASSERT_EQ(cc.code, 0) << cc.out;
   std::string input;
   char buf[64];
@@ -305,7 +304,7 @@ TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
   const std::vector<Step> steps = PlaySchedule();
   const fs::path model = dir_ / "policy.onnx";
   const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
-                         " --format onnx --out " + model.string());
+                        " --format onnx --out " + model.string());
   ASSERT_EQ(exp.code, 0) << exp.out;
   std::string obs;
   char buf[64];
@@ -316,7 +315,7 @@ TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
   Spit(dir_ / "obs.txt", obs);
   Spit(dir_ / "check.py", kOnnxCheck);
   const Result py = Sh(python + " " + (dir_ / "check.py").string() + " " + model.string() + " " +
-                        (dir_ / "obs.txt").string() + " " + SOFTARM_ONNX_PROTO);
+                       (dir_ / "obs.txt").string() + " " + SOFTARM_ONNX_PROTO);
   ASSERT_EQ(py.code, 0) << py.out;
   std::istringstream lines(py.out);
   double worst = 0;
@@ -333,7 +332,7 @@ TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
 TEST_F(ExportTest, JsonIsThePolicyFileWithTheLayout) {
   const fs::path out = dir_ / "policy.json";
   const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
-                         " --format json --out " + out.string());
+                        " --format json --out " + out.string());
   ASSERT_EQ(exp.code, 0) << exp.out;
   const nlohmann::json j = nlohmann::json::parse(Slurp(out));
   EXPECT_EQ(j["format"], "softarm-policy-json-1");
@@ -353,13 +352,13 @@ TEST_F(ExportTest, BadInputIsRefusedAndNothingWritten) {
   const std::string bin = SOFTARM_BIN;
   const fs::path out = dir_ / "x.h";
   EXPECT_EQ(Sh(bin + " export --policy " + (dir_ / "p.pb").string() + " --format rust --out " +
-                out.string())
+               out.string())
                 .code,
             2);
   EXPECT_EQ(Sh(bin + " export --policy " + (dir_ / "p.pb").string() + " --format c").code, 2);
   Spit(dir_ / "bad.pb", "not a policy");
   EXPECT_EQ(Sh(bin + " export --policy " + (dir_ / "bad.pb").string() + " --format c --out " +
-                out.string())
+               out.string())
                 .code,
             1);
   EXPECT_FALSE(fs::exists(out));

@@ -6,6 +6,8 @@
 #ifndef SOFTARM_TESTS_FUZZ_FUZZ_SUPPORT_H_
 #define SOFTARM_TESTS_FUZZ_FUZZ_SUPPORT_H_
 
+#include <google/protobuf/stubs/logging.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -15,14 +17,12 @@
 #include <string_view>
 #include <vector>
 
-#include <google/protobuf/stubs/logging.h>
-
 namespace softarm::fuzz {
 
 // Protobuf logs every refused string field (invalid UTF-8): noise, not findings.
 inline void QuietProtobuf() {
-  google::protobuf::SetLogHandler([](google::protobuf::LogLevel, const char*, int,
-                                     const std::string&) {});
+  google::protobuf::SetLogHandler(
+      [](google::protobuf::LogLevel, const char*, int, const std::string&) {});
 }
 
 inline std::string SeedDir(int argc, char** argv) {

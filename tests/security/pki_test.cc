@@ -1,6 +1,8 @@
 // softarm security init: the files, their modes, the chain and the signatures (checked
 // with libcrypto here, independently of the DDS vendors), the grants per role, and the
 // refusals.
+#include "libs/security/pki.h"
+
 #include <gtest/gtest.h>
 #include <openssl/bio.h>
 #include <openssl/pem.h>
@@ -15,16 +17,13 @@
 #include <sstream>
 #include <string>
 
-#include "libs/security/pki.h"
-
 namespace softarm::security {
 namespace {
 
 namespace fs = std::filesystem;
 
 std::string TempDir(const std::string& name) {
-  return (fs::temp_directory_path() /
-          ("softarm_pki_" + std::to_string(::getpid()) + "_" + name))
+  return (fs::temp_directory_path() / ("softarm_pki_" + std::to_string(::getpid()) + "_" + name))
       .string();
 }
 
@@ -121,7 +120,7 @@ TEST_F(PkiTest, InitMakesAVerifiableIdentityPerRole) {
               std::string::npos);
     EXPECT_NE(permissions.find("<default>DENY</default>"), std::string::npos);
     // Private keys are readable by the owner only.
-    struct stat st{};
+    struct stat st {};
     ASSERT_EQ(::stat((sub + "/key.pem").c_str(), &st), 0);
     EXPECT_EQ(st.st_mode & 0777, 0600u);
   }

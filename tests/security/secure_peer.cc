@@ -32,8 +32,7 @@ std::atomic<bool> g_stop{false};
 extern "C" void OnSigterm(int) { g_stop = true; }
 
 template <class Msg, class Make>
-int Run(tr::Participant& p, const std::string& role, std::chrono::milliseconds timeout,
-        Make make) {
+int Run(tr::Participant& p, const std::string& role, std::chrono::milliseconds timeout, Make make) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   if (role == "pub") {
     std::unique_ptr<tr::Publisher<Msg>> pub;
@@ -116,8 +115,9 @@ int main(int argc, char** argv) {
   }
   const auto timeout = std::chrono::milliseconds(timeout_ms);
   if (topic == "weights") {
-    return Run<softarm::proto::ActorWeights>(
-        *p, role, timeout, [](std::uint64_t i) { return softarm::wire::SampleActorWeights(i, 4096); });
+    return Run<softarm::proto::ActorWeights>(*p, role, timeout, [](std::uint64_t i) {
+      return softarm::wire::SampleActorWeights(i, 4096);
+    });
   }
   return Run<softarm::proto::TransitionBatch>(*p, role, timeout, [](std::uint64_t i) {
     return softarm::wire::SampleTransitionBatch("peer", i, 64);

@@ -71,10 +71,18 @@ struct Peer {
 };
 
 pid_t Spawn(const Peer& p, const TransportSettings& s, int timeout_ms) {
-  std::vector<std::string> args = {SECURE_PEER_PATH, "--dds",  std::string(BackendName(p.backend)),
-                                   "--role",         p.role,   "--topic",
-                                   p.topic,          "--domain", std::to_string(s.domain_id),
-                                   "--run-id",       s.run_id, "--timeout-ms",
+  std::vector<std::string> args = {SECURE_PEER_PATH,
+                                   "--dds",
+                                   std::string(BackendName(p.backend)),
+                                   "--role",
+                                   p.role,
+                                   "--topic",
+                                   p.topic,
+                                   "--domain",
+                                   std::to_string(s.domain_id),
+                                   "--run-id",
+                                   s.run_id,
+                                   "--timeout-ms",
                                    std::to_string(timeout_ms)};
   if (!p.dir.empty()) args.insert(args.end(), {"--dir", p.dir, "--identity", p.identity});
   std::vector<char*> argv;
@@ -116,8 +124,8 @@ class SecureTransportTest : public ::testing::TestWithParam<Backend> {};
 TEST_P(SecureTransportTest, WeightsAndTransitionsFlowBetweenTheirRoles) {
   const Dirs& d = SecurityDirs();
   const Backend b = GetParam();
-  EXPECT_EQ(PubSub({b, "pub", "weights", d.main, "learner"}, {b, "sub", "weights", d.main, "worker-0"},
-                   20000),
+  EXPECT_EQ(PubSub({b, "pub", "weights", d.main, "learner"},
+                   {b, "sub", "weights", d.main, "worker-0"}, 20000),
             0)
       << "secure weights did not reach the worker";
   EXPECT_EQ(PubSub({b, "pub", "transitions", d.main, "worker-0"},
@@ -129,11 +137,12 @@ TEST_P(SecureTransportTest, WeightsAndTransitionsFlowBetweenTheirRoles) {
 TEST_P(SecureTransportTest, ParticipantWithoutSecurityGetsNothingAndGivesNothing) {
   const Dirs& d = SecurityDirs();
   const Backend b = GetParam();
-  EXPECT_EQ(PubSub({b, "pub", "weights", d.main, "learner"}, {b, "sub", "weights", "", ""}, 5000), 1)
-      << "a participant without security received the learner's weights";
-  EXPECT_EQ(PubSub({b, "pub", "transitions", "", ""}, {b, "sub", "transitions", d.main, "learner"},
-                   5000),
+  EXPECT_EQ(PubSub({b, "pub", "weights", d.main, "learner"}, {b, "sub", "weights", "", ""}, 5000),
             1)
+      << "a participant without security received the learner's weights";
+  EXPECT_EQ(
+      PubSub({b, "pub", "transitions", "", ""}, {b, "sub", "transitions", d.main, "learner"}, 5000),
+      1)
       << "the learner took transitions from a participant without security";
 }
 

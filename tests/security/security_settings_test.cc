@@ -1,5 +1,7 @@
 // security.* keys: which files a process gets, and the configuration errors (each
 // names its key) for missing, unreadable or wrong files, before anything joins DDS.
+#include "libs/security/security_settings.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -7,7 +9,6 @@
 #include <string>
 
 #include "libs/security/pki.h"
-#include "libs/security/security_settings.h"
 
 namespace softarm::security {
 namespace {
@@ -83,8 +84,8 @@ TEST_F(SecuritySettingsTest, ProblemsNameTheirKey) {
   EXPECT_NE(Error(s, "learner").find("security.key: private key"), std::string::npos);
   s = On();
   s.governance = dir_;  // a folder
-  EXPECT_NE(Error(s, "learner").find("security.governance: governance '" + dir_ +
-                                     "' is not a regular file"),
+  EXPECT_NE(Error(s, "learner")
+                .find("security.governance: governance '" + dir_ + "' is not a regular file"),
             std::string::npos);
   s = On();
   s.dir.clear();

@@ -116,9 +116,8 @@ class SmallRun {
   // A batch of `count` valid transitions of the environment's widths.
   proto::TransitionBatch Batch(const std::string& worker, std::uint64_t seq,
                                std::uint32_t count) const {
-    return wire::SampleTransitionBatch(worker, seq, count,
-                                       env::ObservationSize(config_.trainer.env.observation),
-                                       env::kActionDim);
+    return wire::SampleTransitionBatch(
+        worker, seq, count, env::ObservationSize(config_.trainer.env.observation), env::kActionDim);
   }
 
  private:

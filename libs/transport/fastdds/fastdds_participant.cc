@@ -138,13 +138,12 @@ class Context {
     participant_ = factory->create_participant(settings.domain_id, ParticipantQos(settings),
                                                nullptr, dds::StatusMask::none());
     if (participant_ == nullptr) {
-      throw TransportError("fastdds: cannot create participant on domain " +
-                           std::to_string(settings.domain_id) +
-                           (settings.security.enabled
-                                ? " (DDS Security refused this identity, governance or "
-                                  "permissions: expired, wrong CA or bad signature? the "
-                                  "Fast DDS log above says which)"
-                                : ""));
+      throw TransportError(
+          "fastdds: cannot create participant on domain " + std::to_string(settings.domain_id) +
+          (settings.security.enabled ? " (DDS Security refused this identity, governance or "
+                                       "permissions: expired, wrong CA or bad signature? the "
+                                       "Fast DDS log above says which)"
+                                     : ""));
     }
     type_ = dds::TypeSupport(new EnvelopeType());
     if (type_.register_type(participant_) != ReturnCode::RETCODE_OK) {
