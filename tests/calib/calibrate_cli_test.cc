@@ -11,24 +11,16 @@
 #include <sstream>
 #include <string>
 
+#include "tests/support/shell.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = softarm::testing_support::ShellResult;
 
 Result Sh(const std::string& args) {
-  const std::string cmd = std::string(SOFTARM_BIN) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return softarm::testing_support::RunShell(std::string(SOFTARM_BIN) + " " + args);
 }
 
 double Value(const std::string& out, const std::string& key) {

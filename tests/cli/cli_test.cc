@@ -9,22 +9,14 @@
 #include <fstream>
 #include <string>
 
+#include "tests/support/shell.h"
+
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = softarm::testing_support::ShellResult;
 
 Result RunProgram(const std::string& cmd_line) {
-  const std::string cmd = cmd_line + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return softarm::testing_support::RunShell(cmd_line);
 }
 
 Result RunSoftarm(const std::string& args) {

@@ -23,27 +23,16 @@
 #include "libs/nn/mlp.h"
 #include "libs/wire/network_codec.h"
 #include "libs/wire/policy_file.h"
+#include "tests/support/shell.h"
 
 namespace softarm::exporter {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = testing_support::ShellResult;
 
-Result Sh(const std::string& cmd_line) {
-  const std::string cmd = cmd_line + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+Result Sh(const std::string& cmd_line) { return testing_support::RunShell(cmd_line); }
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
