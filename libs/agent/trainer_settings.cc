@@ -80,6 +80,8 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;
   s.learner.obs_dim = env::ObservationSize(s.env.observation);
+  s.learner.actor_anchor_keep =
+      s.learner.actor_anchor ? env::AnchorKeep(s.env.observation) : std::vector<float>{};
   return s;
 }
 

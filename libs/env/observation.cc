@@ -135,4 +135,13 @@ std::optional<std::string> ValidateLayout(const ObservationLayout& layout) {
   return std::nullopt;
 }
 
+std::vector<float> AnchorKeep(const ObservationLayout& layout) {
+  std::vector<float> keep;
+  for (ObsBlock b : layout.blocks) {
+    keep.insert(keep.end(), static_cast<std::size_t>(BlockSize(b)),
+                b == ObsBlock::kLengths ? 1.0f : 0.0f);
+  }
+  return keep;
+}
+
 }  // namespace softarm::env

@@ -69,6 +69,11 @@ int ObservationSize(const ObservationLayout& layout);
 int BlockOffset(const ObservationLayout& layout, ObsBlock block);
 bool IsPaperLayout(const ObservationLayout& layout);
 
+// One value per observation row: 1 for the rows that say where the arm is (lengths),
+// 0 for those that vanish at rest (error, previous action, target velocity). The
+// zero-anchored actor's anchor (nn::Mlp::anchor_keep()) is the observation times this.
+std::vector<float> AnchorKeep(const ObservationLayout& layout);
+
 // Writes ObservationSize(layout) floats to `out`.
 void BuildObservation(const ObservationLayout& layout, const ObservationInputs& in, float* out);
 

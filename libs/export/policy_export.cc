@@ -268,22 +268,69 @@ static void softarm_policy_act(const float *obs, float *action) {
   float *out = a;
   int k;
 )";
-  h += body;
-  for (int l = 0; l < net.num_layers(); ++l) {
-    const nn::LayerLayout& layer = net.layer(l);
-    const int act = layer.activation == nn::Activation::kRelu   ? 1
-                    : layer.activation == nn::Activation::kTanh ? 2
-                                                                : 0;
-    h += "  softarm_policy_dense_(softarm_policy_w" + std::to_string(l) + ", softarm_policy_b" +
-         std::to_string(l) + ", " + std::to_string(layer.inputs) + ", " +
-         std::to_string(layer.outputs) + ", " + std::to_string(act) + ", in, out);\n";
-    h += "  in = out;\n  out = (out == a) ? b : a;\n";
+  const auto dense_calls = [&net](bool skip_last_activation) {
+    std::string calls;
+    for (int l = 0; l < net.num_layers(); ++l) {
+      const nn::LayerLayout& layer = net.layer(l);
+      int act = layer.activation == nn::Activation::kRelu   ? 1
+                : layer.activation == nn::Activation::kTanh ? 2
+                                                            : 0;
+      if (skip_last_activation && l + 1 == net.num_layers()) act = 0;
+      calls += "  softarm_policy_dense_(softarm_policy_w" + std::to_string(l) +
+               ", softarm_policy_b" + std::to_string(l) + ", " + std::to_string(layer.inputs) +
+               ", " + std::to_string(layer.outputs) + ", " + std::to_string(act) + ", in, out);\n";
+      calls += "  in = out;\n  out = (out == a) ? b : a;\n";
+    }
+    return calls;
+  };
+  const std::string scale_line =
+      net.has_output_scaling()
+          ? "softarm_policy_out_scale[k] * y + softarm_policy_out_bias[k];\n"
+          : "y;\n";
+  if (!net.anchored()) {
+    h += body + dense_calls(false);
+    h.append("  for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) {\n    const float y = in[k];\n")
+        .append("    action[k] = ")
+        .append(scale_line)
+        .append("  }\n");
+    h += "  (void)out;\n}\n\n#endif /* SOFTARM_POLICY_H_ */\n";
+    return h;
   }
-  h += "  for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) action[k] = ";
-  h += net.has_output_scaling()
-           ? "softarm_policy_out_scale[k] * in[k] + softarm_policy_out_bias[k];\n"
-           : "in[k];\n";
-  h += "  (void)out;\n}\n\n#endif /* SOFTARM_POLICY_H_ */\n";
+  // Zero-anchored: the last layer's pre-activation for the observation and for its
+  // anchor (obs * keep), then the activation of their difference.
+  array("softarm_policy_anchor_keep", net.anchor_keep().data(), net.anchor_keep().size());
+  const int last_act = net.layer(net.num_layers() - 1).activation == nn::Activation::kRelu ? 1
+                       : net.layer(net.num_layers() - 1).activation == nn::Activation::kTanh
+                           ? 2
+                           : 0;
+  std::string anchored = body;
+  // The layers become one pass returning the last pre-activation.
+  const std::string act_head = "/* The policy: obs[";
+  const std::string act_sig = "static void softarm_policy_act(const float *obs, float *action) {";
+  const std::size_t head = anchored.find(act_head);
+  anchored.replace(head, anchored.find(act_sig) + act_sig.size() - head,
+                   "/* One pass of the layers, the last without its activation. */\n"
+                   "static void softarm_policy_pre_(const float *obs, float *pre) {");
+  anchored += dense_calls(true);
+  anchored += "  for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) pre[k] = in[k];\n  (void)out;\n}\n\n";
+  anchored +=
+      "/* Zero-anchored: action = scale * act(z(obs) - z(obs * keep)) + bias, so the action is\n"
+      " * exactly the bias at rest (no error, no previous action, a still target). */\n"
+      "static void softarm_policy_act(const float *obs, float *action) {\n"
+      "  float anchor[SOFTARM_POLICY_OBS_DIM], z[SOFTARM_POLICY_ACTION_DIM],\n"
+      "      z0[SOFTARM_POLICY_ACTION_DIM];\n"
+      "  int k;\n"
+      "  for (k = 0; k < SOFTARM_POLICY_OBS_DIM; ++k) anchor[k] = obs[k] * softarm_policy_anchor_keep[k];\n"
+      "  softarm_policy_pre_(obs, z);\n"
+      "  softarm_policy_pre_(anchor, z0);\n"
+      "  for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) {\n"
+      "    float y = z[k] - z0[k];\n";
+  if (last_act == 1) anchored += "    y = y > 0.0f ? y : 0.0f;\n";
+  if (last_act == 2) anchored += "    y = tanhf(y);\n";
+  anchored.append("    action[k] = ")
+      .append(scale_line)
+      .append("  }\n}\n\n#endif /* SOFTARM_POLICY_H_ */\n");
+  h += anchored;
   return h;
 }
 
@@ -347,25 +394,58 @@ std::string ExportOnnx(const wire::LoadedPolicy& policy) {
     n->add_output(out);
     return n;
   };
-  std::string x = "observation";
   const int last = net.num_layers() - 1;
   for (int l = 0; l <= last; ++l) {
     const nn::LayerLayout& layer = net.layer(l);
-    const std::string w = "w" + std::to_string(l);
-    const std::string b = "b" + std::to_string(l);
     // The network's column-major outputs x inputs matrix is row-major inputs x outputs:
     // Gemm(x, W) with W of shape [inputs, outputs] needs no transpose.
-    tensor(w, {layer.inputs, layer.outputs}, net.weights(l),
+    tensor("w" + std::to_string(l), {layer.inputs, layer.outputs}, net.weights(l),
            static_cast<size_t>(layer.inputs) * layer.outputs);
-    tensor(b, {layer.outputs}, net.biases(l), layer.outputs);
-    const bool final_output = l == last && !net.has_output_scaling();
-    const bool activated = layer.activation != nn::Activation::kIdentity;
-    const std::string z = (final_output && !activated) ? "action" : "z" + std::to_string(l);
-    node("Gemm", {x, w, b}, z);
-    x = z;
-    if (activated) {
-      const std::string y = final_output ? "action" : "h" + std::to_string(l);
-      node(layer.activation == nn::Activation::kRelu ? "Relu" : "Tanh", {x}, y);
+    tensor("b" + std::to_string(l), {layer.outputs}, net.biases(l), layer.outputs);
+  }
+  // The layers on input `x`, node names suffixed; the last layer's activation only when
+  // `activate_last`. Returns the output's name (`final_name` when it is the action).
+  const auto chain = [&](std::string x, const std::string& suffix, bool activate_last,
+                         const std::string& final_name) {
+    for (int l = 0; l <= last; ++l) {
+      const nn::LayerLayout& layer = net.layer(l);
+      const bool final_output = l == last && !final_name.empty();
+      const bool activated =
+          layer.activation != nn::Activation::kIdentity && (l < last || activate_last);
+      // append(), not "literal" + string: GCC 12 warns falsely (-Wrestrict) on that.
+      const std::string z = (final_output && !activated)
+                                ? final_name
+                                : std::string("z").append(std::to_string(l)).append(suffix);
+      node("Gemm",
+           {x, std::string("w").append(std::to_string(l)),
+            std::string("b").append(std::to_string(l))},
+           z);
+      x = z;
+      if (activated) {
+        const std::string y =
+            final_output ? final_name : std::string("h").append(std::to_string(l)).append(suffix);
+        node(layer.activation == nn::Activation::kRelu ? "Relu" : "Tanh", {x}, y);
+        x = y;
+      }
+    }
+    return x;
+  };
+  std::string x;
+  if (!net.anchored()) {
+    x = chain("observation", "", true, net.has_output_scaling() ? "" : "action");
+  } else {
+    // Zero-anchored: act(z(obs) - z(obs * keep)), the two passes sharing the weights.
+    tensor("anchor_keep", {net.input_size()}, net.anchor_keep().data(), net.anchor_keep().size());
+    node("Mul", {"observation", "anchor_keep"}, "anchor");
+    const std::string z = chain("observation", "", false, "");
+    const std::string z0 = chain("anchor", "_anchor", false, "");
+    const nn::Activation act = net.layer(last).activation;
+    const bool final_output = !net.has_output_scaling() && act == nn::Activation::kIdentity;
+    node("Sub", {z, z0}, final_output ? "action" : "anchored");
+    x = final_output ? "action" : "anchored";
+    if (act != nn::Activation::kIdentity) {
+      const std::string y = net.has_output_scaling() ? "anchored_act" : "action";
+      node(act == nn::Activation::kRelu ? "Relu" : "Tanh", {x}, y);
       x = y;
     }
   }
@@ -408,6 +488,8 @@ std::string ExportJson(const wire::LoadedPolicy& policy) {
   j["observation_layout"] = env::FormatObservationBlocks(d.blocks);
   j["velocity_scale"] = d.velocity_scale;
   j["max_increment_mm"] = d.max_increment_mm;
+  // The network in policy_file.actor is zero-anchored (anchor_keep; see the C header).
+  j["actor_anchored"] = policy.actor.anchored();
   nlohmann::ordered_json arm = nlohmann::ordered_json::object();
   for (const auto& [k, v] : d.arm) arm[k] = v;
   j["arm"] = arm;

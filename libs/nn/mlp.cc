@@ -55,7 +55,11 @@ void MultiplyByDerivative(float* delta, const float* a, std::size_t n, Activatio
 
 MlpWorkspace::MlpWorkspace(const Mlp& mlp, int max_batch) : max_batch_(max_batch) {
   if (max_batch <= 0) throw std::invalid_argument("MlpWorkspace: max_batch must be > 0");
-  const auto cols = static_cast<std::size_t>(max_batch);
+  const auto cols = static_cast<std::size_t>(max_batch) * (mlp.anchored() ? 2 : 1);
+  if (mlp.anchored()) {
+    anchored_input_.assign(static_cast<std::size_t>(mlp.input_size()) * cols, 0.0f);
+    anchored_output_.assign(static_cast<std::size_t>(mlp.output_size()) * cols / 2, 0.0f);
+  }
   activations_.resize(static_cast<std::size_t>(mlp.num_layers()));
   for (int i = 0; i < mlp.num_layers(); ++i) {
     activations_[static_cast<std::size_t>(i)].assign(
@@ -77,14 +81,16 @@ Mlp::Mlp(const MlpSpec& spec) {
     width = h;
   }
   layers.push_back({width, spec.output_size, spec.output_activation});
-  *this = Mlp(spec.input_size, std::move(layers), spec.output_scale, spec.output_bias);
+  *this = Mlp(spec.input_size, std::move(layers), spec.output_scale, spec.output_bias,
+              spec.anchor_keep);
 }
 
 Mlp::Mlp(int input_size, std::vector<LayerDef> layers, std::vector<float> output_scale,
-         std::vector<float> output_bias)
+         std::vector<float> output_bias, std::vector<float> anchor_keep)
     : input_size_(input_size),
       output_scale_(std::move(output_scale)),
-      output_bias_(std::move(output_bias)) {
+      output_bias_(std::move(output_bias)),
+      anchor_keep_(std::move(anchor_keep)) {
   if (input_size <= 0) throw std::invalid_argument("Mlp: input_size must be > 0");
   if (layers.empty()) throw std::invalid_argument("Mlp: needs at least one layer");
   std::size_t offset = 0;
@@ -120,6 +126,15 @@ Mlp::Mlp(int input_size, std::vector<LayerDef> layers, std::vector<float> output
     throw std::invalid_argument("Mlp: output scale/bias need " + std::to_string(outputs) +
                                 " values each");
   }
+  if (!anchor_keep_.empty()) {
+    if (anchor_keep_.size() != static_cast<std::size_t>(input_size)) {
+      throw std::invalid_argument("Mlp: anchor_keep needs " + std::to_string(input_size) +
+                                  " values");
+    }
+    for (float k : anchor_keep_) {
+      if (k != 0.0f && k != 1.0f) throw std::invalid_argument("Mlp: anchor_keep values are 0 or 1");
+    }
+  }
   params_.assign(offset, 0.0f);
 }
 
@@ -144,19 +159,60 @@ ConstMatrixView Mlp::Forward(ConstMatrixView input, MlpWorkspace* ws) const {
   const int batch = static_cast<int>(input.cols());
   assert(input.rows() == input_size_);
   assert(batch <= ws->max_batch_ && ws->activations_.size() == layers_.size());
+  assert(!anchored() || !ws->anchored_input_.empty());
   ws->batch_ = batch;
-  ws->input_ = input.data();
   const float* x = input.data();
+  int cols = batch;
+  if (anchored()) {
+    // The samples, then their anchors: one pass over 2 batch columns shares the GEMMs.
+    float* stacked = ws->anchored_input_.data();
+    const std::size_t n = static_cast<std::size_t>(input_size_) * static_cast<std::size_t>(batch);
+    std::copy_n(x, n, stacked);
+    for (int j = 0; j < batch; ++j) {
+      const float* src = x + static_cast<std::ptrdiff_t>(j) * input_size_;
+      float* dst = stacked + n + static_cast<std::ptrdiff_t>(j) * input_size_;
+      for (int i = 0; i < input_size_; ++i) dst[i] = src[i] * anchor_keep_[i];
+    }
+    x = stacked;
+    cols = 2 * batch;
+  }
+  ws->columns_ = cols;
+  ws->input_ = x;
   for (std::size_t l = 0; l < layers_.size(); ++l) {
     const LayerLayout& layer = layers_[l];
+    const bool last = l + 1 == layers_.size();
     float* z = ws->activations_[l].data();
-    Gemm(Trans::kNo, Trans::kNo, layer.outputs, batch, layer.inputs, 1.0f,
+    Gemm(Trans::kNo, Trans::kNo, layer.outputs, cols, layer.inputs, 1.0f,
          params_.data() + layer.weight_offset, layer.outputs, x, layer.inputs, 0.0f, z,
          layer.outputs);
-    BiasAndActivate(z, params_.data() + layer.bias_offset, layer.outputs, batch, layer.activation);
+    // An anchored output layer's bias cancels in z(x) - z(anchor); its activation comes
+    // after the difference.
+    if (!(last && anchored())) {
+      BiasAndActivate(z, params_.data() + layer.bias_offset, layer.outputs, cols,
+                      layer.activation);
+    }
     x = z;
   }
   const int out = output_size();
+  if (anchored()) {
+    float* a = ws->anchored_output_.data();
+    const std::size_t n = static_cast<std::size_t>(out) * static_cast<std::size_t>(batch);
+    for (std::size_t i = 0; i < n; ++i) a[i] = x[i] - x[n + i];
+    for (int j = 0; j < batch; ++j) {
+      float* col = a + static_cast<std::ptrdiff_t>(j) * out;
+      switch (layers_.back().activation) {
+        case Activation::kIdentity:
+          break;
+        case Activation::kRelu:
+          for (int i = 0; i < out; ++i) col[i] = std::max(col[i], 0.0f);
+          break;
+        case Activation::kTanh:
+          for (int i = 0; i < out; ++i) col[i] = std::tanh(col[i]);
+          break;
+      }
+    }
+    x = a;
+  }
   if (!has_output_scaling()) return ConstMatrixView(x, out, batch);
   float* y = ws->scaled_output_.data();
   for (int j = 0; j < batch; ++j) {
@@ -170,6 +226,7 @@ ConstMatrixView Mlp::Forward(ConstMatrixView input, MlpWorkspace* ws) const {
 void Mlp::Backward(ConstMatrixView output_grad, MlpWorkspace* ws, float* param_grads,
                    const InputGradient& input_grad) const {
   const int batch = ws->batch_;
+  const int cols = ws->columns_;
   const int out = output_size();
   assert(output_grad.rows() == out && output_grad.cols() == batch);
   assert(input_grad.out == nullptr ||
@@ -187,36 +244,53 @@ void Mlp::Backward(ConstMatrixView output_grad, MlpWorkspace* ws, float* param_g
   } else {
     std::copy_n(output_grad.data(), out_n, delta);
   }
-  MultiplyByDerivative(delta, ws->activations_.back().data(), out_n, layers_.back().activation);
+  if (anchored()) {
+    // d/dz(x) = delta, d/dz(anchor) = -delta.
+    MultiplyByDerivative(delta, ws->anchored_output_.data(), out_n, layers_.back().activation);
+    for (std::size_t i = 0; i < out_n; ++i) delta[out_n + i] = -delta[i];
+  } else {
+    MultiplyByDerivative(delta, ws->activations_.back().data(), out_n, layers_.back().activation);
+  }
 
   for (int l = num_layers() - 1; l >= 0; --l) {
     const LayerLayout& layer = layers_[static_cast<std::size_t>(l)];
     const float* x = l == 0 ? ws->input_ : ws->activations_[static_cast<std::size_t>(l - 1)].data();
     if (param_grads != nullptr) {
-      Gemm(Trans::kNo, Trans::kYes, layer.outputs, layer.inputs, batch, 1.0f, delta, layer.outputs,
+      Gemm(Trans::kNo, Trans::kYes, layer.outputs, layer.inputs, cols, 1.0f, delta, layer.outputs,
            x, layer.inputs, 0.0f, param_grads + layer.weight_offset, layer.outputs);
       float* db = param_grads + layer.bias_offset;
       std::fill_n(db, layer.outputs, 0.0f);
-      for (int j = 0; j < batch; ++j) {
+      for (int j = 0; j < cols; ++j) {
         const float* col = delta + static_cast<std::ptrdiff_t>(j) * layer.outputs;
         for (int i = 0; i < layer.outputs; ++i) db[i] += col[i];
       }
     }
     const float* w = params_.data() + layer.weight_offset;
     if (l > 0) {
-      Gemm(Trans::kYes, Trans::kNo, layer.inputs, batch, layer.outputs, 1.0f, w, layer.outputs,
+      Gemm(Trans::kYes, Trans::kNo, layer.inputs, cols, layer.outputs, 1.0f, w, layer.outputs,
            delta, layer.outputs, 0.0f, spare, layer.inputs);
       MultiplyByDerivative(spare, x,
-                           static_cast<std::size_t>(layer.inputs) * static_cast<std::size_t>(batch),
+                           static_cast<std::size_t>(layer.inputs) * static_cast<std::size_t>(cols),
                            layers_[static_cast<std::size_t>(l - 1)].activation);
       std::swap(delta, spare);
     } else if (input_grad.out != nullptr) {
       const int rows = input_grad.row_end - input_grad.row_begin;
       // Columns row_begin.. of W (outputs x inputs, column-major) are contiguous, so the
       // wanted rows of W^T delta are one smaller GEMM.
-      Gemm(Trans::kYes, Trans::kNo, rows, batch, layer.outputs, 1.0f,
+      float* target = anchored() ? spare : input_grad.out;
+      Gemm(Trans::kYes, Trans::kNo, rows, cols, layer.outputs, 1.0f,
            w + static_cast<std::ptrdiff_t>(input_grad.row_begin) * layer.outputs, layer.outputs,
-           delta, layer.outputs, 0.0f, input_grad.out, rows);
+           delta, layer.outputs, 0.0f, target, rows);
+      if (anchored()) {
+        // dL/dx = the sample's part + keep * the anchor's part.
+        const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(batch);
+        for (int j = 0; j < batch; ++j) {
+          for (int i = 0; i < rows; ++i) {
+            const std::size_t k = static_cast<std::size_t>(j) * rows + i;
+            input_grad.out[k] = spare[k] + anchor_keep_[input_grad.row_begin + i] * spare[n + k];
+          }
+        }
+      }
     }
   }
 }
@@ -230,7 +304,7 @@ void Mlp::SwapParams(std::vector<float>& other) {
 
 bool Mlp::SameArchitecture(const Mlp& other) const {
   if (input_size_ != other.input_size_ || layers_.size() != other.layers_.size() ||
-      output_scale_.size() != other.output_scale_.size()) {
+      output_scale_.size() != other.output_scale_.size() || anchor_keep_ != other.anchor_keep_) {
     return false;
   }
   for (std::size_t i = 0; i < layers_.size(); ++i) {

@@ -60,6 +60,8 @@ struct MlpSpec {
   std::vector<float> output_scale;
   // The offset of that scaling, one value per output; empty means zero.
   std::vector<float> output_bias;
+  // Zero-anchored output (see Mlp::anchor_keep()); empty means a plain network.
+  std::vector<float> anchor_keep;
 };
 
 // Where one layer's parameters live inside Mlp::params().
@@ -87,7 +89,14 @@ class MlpWorkspace {
   friend class Mlp;
   int max_batch_ = 0;
   int batch_ = 0;
+  // Columns the layers ran on: batch_, or 2 batch_ for an anchored network (the samples
+  // and then their anchors).
+  int columns_ = 0;
   const float* input_ = nullptr;
+  // Anchored networks: [input | input * keep], input_size x 2 max_batch.
+  std::vector<float> anchored_input_;
+  // Anchored networks: act(z(x) - z(anchor)) before output scaling, outputs x max_batch.
+  std::vector<float> anchored_output_;
   // Post-activation outputs of each layer (before output scaling), outputs x max_batch.
   std::vector<std::vector<float>> activations_;
   // The scaled network output when the network has an output scaling, else unused.
@@ -112,7 +121,7 @@ class Mlp {
   Mlp() = default;
   explicit Mlp(const MlpSpec& spec);
   Mlp(int input_size, std::vector<LayerDef> layers, std::vector<float> output_scale = {},
-      std::vector<float> output_bias = {});
+      std::vector<float> output_bias = {}, std::vector<float> anchor_keep = {});
 
   // Glorot-uniform weights (MATLAB's default for fullyConnectedLayer), zero biases; the
   // output layer instead draws from U(-final_layer_range, final_layer_range) when that is
@@ -147,6 +156,16 @@ class Mlp {
   const std::vector<float>& output_bias() const { return output_bias_; }
   bool has_output_scaling() const { return !output_scale_.empty(); }
 
+  // A zero-anchored network computes, per sample x,
+  //   y = scale * act(z(x) - z(x * keep)) + bias
+  // where z is the output layer's pre-activation and keep (one 0/1 value per input row)
+  // says which inputs the anchor keeps. With keep zeroing the inputs that vanish at rest
+  // (an actor's error, previous action and target velocity), the output is exactly `bias`
+  // at rest whatever the weights: a converged arm has no steady-state bias. Costs two
+  // passes per sample. Empty: a plain network.
+  const std::vector<float>& anchor_keep() const { return anchor_keep_; }
+  bool anchored() const { return !anchor_keep_.empty(); }
+
   // Exchanges the parameter vector with `other` (same size required) in O(1); the
   // learner stages a step in a spare vector and swaps it in only when it is finite.
   void SwapParams(std::vector<float>& other);
@@ -162,6 +181,7 @@ class Mlp {
   std::vector<float> params_;
   std::vector<float> output_scale_;
   std::vector<float> output_bias_;
+  std::vector<float> anchor_keep_;
 };
 
 }  // namespace softarm::nn

@@ -157,6 +157,15 @@ bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
              " to resume it)";
     return false;
   }
+  // Same parameter count, other function: an anchored actor's weights mean something
+  // else in a plain one (checkpoints without the line were written by plain actors).
+  const std::optional<std::string_view> anchor = TextValue(state.settings_text(), "actor_anchor");
+  if ((anchor && *anchor != "0") != settings_.actor_anchor) {
+    *error = std::string("checkpoint was written by a ") +
+             (settings_.actor_anchor ? "plain" : "zero-anchored") + " actor, this learner's is " +
+             (settings_.actor_anchor ? "zero-anchored" : "plain") + " (learner.actor_anchor)";
+    return false;
+  }
   if (checkpoint.exploration_size() != static_cast<int>(exploration.size())) {
     *error = "checkpoint has " + std::to_string(checkpoint.exploration_size()) +
              " exploration states, caller passed " + std::to_string(exploration.size());

@@ -119,6 +119,9 @@ std::vector<std::string> PresetNames() { return {"default", "paper"}; }
 
 std::string Validate(const LearnerSettings& s) {
   if (s.obs_dim <= 0 || s.action_dim <= 0) return "obs_dim and action_dim must be > 0";
+  if (s.actor_anchor && s.actor_anchor_keep.size() != static_cast<std::size_t>(s.obs_dim)) {
+    return "actor_anchor needs the observation's anchor mask (obs_dim values)";
+  }
   for (int w : s.actor_hidden) {
     if (w <= 0) return "actor hidden widths must be > 0";
   }
@@ -161,6 +164,8 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
            })
       .Add("actor_hidden", &S::actor_hidden, "actor hidden widths, e.g. 400,400,400,400",
            config::Widths(1, 65536))
+      .Add("actor_anchor", &S::actor_anchor,
+           "zero-anchored actor: no action at zero error with a still target, exactly")
       .Add("critic_hidden", &S::critic_hidden, "critic hidden widths, e.g. 400,400",
            config::Widths(1, 65536))
       .Add(
@@ -205,7 +210,8 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
 std::string ToText(const LearnerSettings& s) {
   std::ostringstream out;
   out << "algorithm=" << s.algorithm << "\nobs_dim=" << s.obs_dim << "\naction_dim=" << s.action_dim
-      << "\nactor_hidden=" << Join(s.actor_hidden) << "\ncritic_hidden=" << Join(s.critic_hidden)
+      << "\nactor_hidden=" << Join(s.actor_hidden) << "\nactor_anchor=" << s.actor_anchor
+      << "\ncritic_hidden=" << Join(s.critic_hidden)
       << "\naction_scale=" << s.action_scale << "\naction_bias=" << s.action_bias
       << "\nfinal_layer_init=" << s.final_layer_init
       << "\nactor_lr=" << s.actor_optimizer.learning_rate

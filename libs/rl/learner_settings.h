@@ -33,6 +33,13 @@ struct LearnerSettings {
   std::vector<int> actor_hidden = {256, 256};
   // Critic hidden widths (ReLU) over concat(obs, action); identity output.
   std::vector<int> critic_hidden = {256, 256};
+  // Zero-anchored actor (nn::Mlp::anchor_keep()): the action is exactly action_bias
+  // when the observation is at rest (no error, no previous action, a still target), so
+  // a converged arm sits on its target with no steady-state bias.
+  bool actor_anchor = false;
+  // The observation rows the anchor keeps (1) or zeroes (0), obs_dim values; derived
+  // from the observation layout (env::AnchorKeep()) where obs_dim is, not a key.
+  std::vector<float> actor_anchor_keep;
   // Actions are action_bias + action_scale * tanh(.): the paper's [-1, 1] mm range.
   float action_scale = 1.0f;
   // Centre of the action range (see action_scale).

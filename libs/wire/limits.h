@@ -18,6 +18,9 @@ inline constexpr std::uint32_t kSchemaVersion = 1;
 // proto::Network::format_version (actors and critics on the wire, in policy files and
 // in checkpoints).
 inline constexpr std::uint32_t kNetworkFormatVersion = 1;
+// A zero-anchored network (proto::Network.anchor_keep); plain networks stay version 1 so
+// that older readers keep reading them.
+inline constexpr std::uint32_t kAnchoredNetworkFormatVersion = 2;
 // proto::PolicyFile::format_version (best_policy.pb, `softarm pull` output).
 inline constexpr std::uint32_t kPolicyFileFormatVersion = 1;
 // The frame around a policy file (libs/wire/policy_file.h): magic, this version, CRC32.

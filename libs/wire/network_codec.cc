@@ -55,6 +55,10 @@ proto::Network MlpToProto(const nn::Mlp& mlp) {
   }
   network.mutable_output_scale()->Add(mlp.output_scale().begin(), mlp.output_scale().end());
   network.mutable_output_bias()->Add(mlp.output_bias().begin(), mlp.output_bias().end());
+  if (mlp.anchored()) {
+    network.set_format_version(kAnchoredNetworkFormatVersion);
+    network.mutable_anchor_keep()->Add(mlp.anchor_keep().begin(), mlp.anchor_keep().end());
+  }
   return network;
 }
 
@@ -76,7 +80,8 @@ nn::Mlp MlpFromValidatedProto(const proto::Network& network) {
   }
   nn::Mlp mlp(static_cast<int>(network.input_size()), std::move(defs),
               std::vector<float>(network.output_scale().begin(), network.output_scale().end()),
-              std::vector<float>(network.output_bias().begin(), network.output_bias().end()));
+              std::vector<float>(network.output_bias().begin(), network.output_bias().end()),
+              std::vector<float>(network.anchor_keep().begin(), network.anchor_keep().end()));
   std::span<float> params = mlp.mutable_params();
   for (int i = 0; i < network.layers_size(); ++i) {
     const proto::DenseLayer& layer = network.layers(i);

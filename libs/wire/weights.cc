@@ -21,11 +21,27 @@ Verdict ValidateNetwork(const proto::Network& network, const Limits& limits) {
   auto shape = [](std::string detail) {
     return Verdict::Reject(RejectReason::kBadShape, std::move(detail));
   };
-  if (network.format_version() != kNetworkFormatVersion) {
+  if (network.format_version() != kNetworkFormatVersion &&
+      network.format_version() != kAnchoredNetworkFormatVersion) {
     return Verdict::Reject(RejectReason::kBadSchemaVersion,
                            "network format_version " + std::to_string(network.format_version()) +
                                " is not known (this build reads " +
-                               std::to_string(kNetworkFormatVersion) + ")");
+                               std::to_string(kNetworkFormatVersion) + " and " +
+                               std::to_string(kAnchoredNetworkFormatVersion) + ")");
+  }
+  const bool anchored = network.format_version() == kAnchoredNetworkFormatVersion;
+  if (anchored != (network.anchor_keep_size() > 0)) {
+    return shape(anchored ? "network format_version 2 needs anchor_keep"
+                          : "network anchor_keep needs format_version 2");
+  }
+  if (anchored) {
+    if (static_cast<std::uint32_t>(network.anchor_keep_size()) != network.input_size()) {
+      return shape("network anchor_keep has " + std::to_string(network.anchor_keep_size()) +
+                   " values, expected input_size " + std::to_string(network.input_size()));
+    }
+    for (float k : network.anchor_keep()) {
+      if (k != 0.0f && k != 1.0f) return shape("network anchor_keep values must be 0 or 1");
+    }
   }
   if (network.input_size() == 0 || network.input_size() > limits.max_layer_width) {
     return shape("network input_size " + std::to_string(network.input_size()) +

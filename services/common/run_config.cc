@@ -223,6 +223,8 @@ RunConfig LoadRunConfigFrom(const std::vector<config::Assignment>& file_values,
   c.trainer.rollout.gamma = c.trainer.learner.gamma;
   // The networks' input is the observation layout's size (env.observation).
   c.trainer.learner.obs_dim = env::ObservationSize(c.trainer.env.observation);
+  c.trainer.learner.actor_anchor_keep =
+      c.trainer.learner.actor_anchor ? env::AnchorKeep(c.trainer.env.observation) : std::vector<float>{};
   config::Validate(keys, c);
   return c;
 }

@@ -72,6 +72,7 @@ class ExportTest : public ::testing::Test {
     spec.output_activation = nn::Activation::kTanh;
     spec.output_scale = {1.0f, 0.9f, 0.8f, 1.0f, 0.7f, 1.0f};
     spec.output_bias = {0.0f, 0.05f, -0.05f, 0.0f, 0.1f, 0.0f};
+    if (Anchored()) spec.anchor_keep = {0, 0, 0, 1, 1, 0, 0, 0, 0};
     actor_ = nn::Mlp(spec);
     std::mt19937_64 rng(5);
     actor_.Initialize(rng, 1.0f);
@@ -89,6 +90,10 @@ class ExportTest : public ::testing::Test {
     ASSERT_TRUE(wire::SavePolicyFile((dir_ / "p.pb").string(), file_, &error)) << error;
   }
   void TearDown() override { fs::remove_all(dir_); }
+  // A zero-anchored actor (nn::Mlp::anchor_keep()) instead of a plain one.
+  virtual bool Anchored() const { return false; }
+  void CheckCHeader();
+  void CheckOnnx();
 
   // Plays the policy to a target and rebuilds, from the schedule, the observation the
   // policy saw at each step and its action.
@@ -147,7 +152,13 @@ class ExportTest : public ::testing::Test {
   proto::PolicyFile file_;
 };
 
-TEST_F(ExportTest, CHeaderCompilesAndActsAsTheCppActor) {
+// The same checks on a zero-anchored actor: the exporters must run its two passes.
+class AnchoredExportTest : public ExportTest {
+ protected:
+  bool Anchored() const override { return true; }
+};
+
+void ExportTest::CheckCHeader() {
   if (Sh("command -v cc").code != 0) GTEST_SKIP() << "no system C compiler (cc) on PATH";
   const std::vector<Step> steps = PlaySchedule();
   const fs::path header = dir_ / "softarm_policy.h";
@@ -216,7 +227,11 @@ int main(void) {
   double moved = 0;
   for (const Step& s : steps) moved += std::abs(s.action[0]);
   EXPECT_GT(moved, 1.0);
+  EXPECT_EQ(text.find("softarm_policy_anchor_keep") != std::string::npos, Anchored());
 }
+
+TEST_F(ExportTest, CHeaderCompilesAndActsAsTheCppActor) { CheckCHeader(); }
+TEST_F(AnchoredExportTest, CHeaderCompilesAndActsAsTheCppActor) { CheckCHeader(); }
 
 constexpr const char* kOnnxCheck = R"(import sys
 try:
@@ -248,6 +263,8 @@ for n in g.node:
         y = x[0] * x[1]
     elif n.op_type == "Add":
         y = x[0] + x[1]
+    elif n.op_type == "Sub":
+        y = x[0] - x[1]
     else:
         raise SystemExit("unexpected op " + n.op_type)
     v[n.output[0]] = y.astype(np.float32)
@@ -277,7 +294,7 @@ assert meta["softarm.observation.error_scale"] == "0.05", meta
 np.savetxt(sys.stdout, v["action"], fmt="%.9g")
 )";
 
-TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
+void ExportTest::CheckOnnx() {
   // Debian's python3 first: a python3 earlier on PATH (pyenv, a venv) may lack the modules.
   std::string python;
   for (const char* candidate : {"/usr/bin/python3", "python3"}) {
@@ -317,6 +334,9 @@ TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) {
   }
   EXPECT_LE(worst, 1e-5);
 }
+
+TEST_F(ExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) { CheckOnnx(); }
+TEST_F(AnchoredExportTest, OnnxPassesTheCheckerAndNumpyMatchesTheCppActor) { CheckOnnx(); }
 
 TEST_F(ExportTest, JsonIsThePolicyFileWithTheLayout) {
   const fs::path out = dir_ / "policy.json";

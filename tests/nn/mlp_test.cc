@@ -14,9 +14,22 @@
 namespace softarm::nn {
 namespace {
 
-// Forward pass in double over the same parameters, for finite differences.
-std::vector<double> ReferenceForward(const Mlp& mlp, const std::vector<double>& params,
-                                     const std::vector<double>& input, int batch) {
+double Activate(Activation a, double v) {
+  switch (a) {
+    case Activation::kIdentity:
+      return v;
+    case Activation::kRelu:
+      return std::max(v, 0.0);
+    case Activation::kTanh:
+      return std::tanh(v);
+  }
+  return v;
+}
+
+// The layers in double; the last one without its activation when `pre_activation`.
+std::vector<double> ReferenceLayers(const Mlp& mlp, const std::vector<double>& params,
+                                    const std::vector<double>& input, int batch,
+                                    bool pre_activation) {
   std::vector<double> x = input;
   int width = mlp.input_size();
   for (int l = 0; l < mlp.num_layers(); ++l) {
@@ -29,21 +42,34 @@ std::vector<double> ReferenceForward(const Mlp& mlp, const std::vector<double>& 
           sum += params[layer.weight_offset + static_cast<std::size_t>(i) * layer.outputs + o] *
                  x[static_cast<std::size_t>(j) * width + i];
         }
-        switch (layer.activation) {
-          case Activation::kIdentity:
-            break;
-          case Activation::kRelu:
-            sum = std::max(sum, 0.0);
-            break;
-          case Activation::kTanh:
-            sum = std::tanh(sum);
-            break;
-        }
+        if (!(pre_activation && l + 1 == mlp.num_layers())) sum = Activate(layer.activation, sum);
         z[static_cast<std::size_t>(j) * layer.outputs + o] = sum;
       }
     }
     x = std::move(z);
     width = layer.outputs;
+  }
+  return x;
+}
+
+// Forward pass in double over the same parameters, for finite differences; an anchored
+// network written out as its definition: act(z(x) - z(x * keep)).
+std::vector<double> ReferenceForward(const Mlp& mlp, const std::vector<double>& params,
+                                     const std::vector<double>& input, int batch) {
+  const int width = mlp.output_size();
+  std::vector<double> x;
+  if (!mlp.anchored()) {
+    x = ReferenceLayers(mlp, params, input, batch, false);
+  } else {
+    std::vector<double> anchor = input;
+    for (std::size_t i = 0; i < anchor.size(); ++i) {
+      anchor[i] *= mlp.anchor_keep()[i % static_cast<std::size_t>(mlp.input_size())];
+    }
+    x = ReferenceLayers(mlp, params, input, batch, true);
+    const std::vector<double> x0 = ReferenceLayers(mlp, params, anchor, batch, true);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      x[i] = Activate(mlp.layer(mlp.num_layers() - 1).activation, x[i] - x0[i]);
+    }
   }
   if (mlp.has_output_scaling()) {
     for (int j = 0; j < batch; ++j) {
@@ -147,6 +173,63 @@ TEST(MlpTest, TanhOutputWithScalingGradientMatchesFiniteDifferences) {
                   .output_scale = {1.0f, 0.5f, 2.0f},
                   .output_bias = {0.0f, 0.25f, -1.0f}},
                  5, 2);
+}
+
+TEST(MlpTest, AnchoredTanhActorGradientMatchesFiniteDifferences) {
+  CheckGradients({.input_size = 6,
+                  .hidden = {7, 5},
+                  .output_size = 3,
+                  .output_activation = Activation::kTanh,
+                  .output_scale = {1.0f, 0.5f, 2.0f},
+                  .output_bias = {0.0f, 0.0f, 0.0f},
+                  .anchor_keep = {0, 0, 1, 1, 0, 1}},
+                 4, 7);
+}
+
+TEST(MlpTest, AnchoredLinearAndSingleLayerGradientsMatchFiniteDifferences) {
+  CheckGradients({.input_size = 4, .hidden = {}, .output_size = 2, .anchor_keep = {1, 0, 0, 1}},
+                 3, 8);
+  CheckGradients({.input_size = 4,
+                  .hidden = {5},
+                  .output_size = 2,
+                  .hidden_activation = Activation::kTanh,
+                  .anchor_keep = {0, 0, 0, 0}},
+                 3, 9);
+}
+
+// The point of the anchor: at rest (every non-kept input zero) the output is exactly the
+// output bias for any weights, and it moves away from it as soon as an input does.
+TEST(MlpTest, AnchoredNetworkOutputsExactlyItsBiasAtRest) {
+  std::mt19937_64 rng(11);
+  Mlp mlp({.input_size = 5,
+           .hidden = {16, 16},
+           .output_size = 3,
+           .output_activation = Activation::kTanh,
+           .output_scale = {2.0f, 2.0f, 2.0f},
+           .output_bias = {0.0f, 0.0f, 0.0f},
+           .anchor_keep = {0, 0, 1, 1, 0}});
+  mlp.Initialize(rng, 0.0f);
+  for (float& p : mlp.mutable_params()) p += 0.3f;  // biases too: they must cancel
+  Eigen::MatrixXf rest = RandomMatrix(5, 8, rng);
+  rest.row(0).setZero();
+  rest.row(1).setZero();
+  rest.row(4).setZero();
+  MlpWorkspace ws(mlp, 8);
+  const ConstMatrixView y = mlp.Forward(View(rest), &ws);
+  for (Eigen::Index i = 0; i < y.size(); ++i) EXPECT_EQ(y.data()[i], 0.0f) << i;
+  Eigen::MatrixXf moved = rest;
+  moved(0, 3) = 0.5f;
+  const ConstMatrixView y2 = mlp.Forward(View(moved), &ws);
+  EXPECT_GT(y2.col(3).cwiseAbs().maxCoeff(), 1e-4f);
+  EXPECT_EQ(y2.col(2).cwiseAbs().maxCoeff(), 0.0f);
+
+  Mlp plain({.input_size = 5, .hidden = {16, 16}, .output_size = 3});
+  EXPECT_TRUE(mlp.anchored());
+  EXPECT_FALSE(plain.anchored());
+  EXPECT_THROW(Mlp({.input_size = 3, .output_size = 1, .anchor_keep = {1, 0}}),
+               std::invalid_argument);
+  EXPECT_THROW(Mlp({.input_size = 2, .output_size = 1, .anchor_keep = {1, 0.5f}}),
+               std::invalid_argument);
 }
 
 TEST(MlpTest, TanhHiddenGradientMatchesFiniteDifferences) {

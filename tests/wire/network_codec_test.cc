@@ -50,6 +50,45 @@ TEST(NetworkCodecTest, RoundTripIsBitExact) {
   EXPECT_EQ(net.format_version(), kNetworkFormatVersion);
 }
 
+// An anchored actor travels as version 2 with its mask; a version-1 reader would refuse
+// it rather than run it as a plain network. Plain networks stay version 1.
+TEST(NetworkCodecTest, AnchoredNetworkRoundTripsAsVersionTwo) {
+  std::mt19937_64 rng(5);
+  Mlp mlp({.input_size = 9,
+           .hidden = {8},
+           .output_size = 6,
+           .output_activation = Activation::kTanh,
+           .output_scale = std::vector<float>(6, 1.0f),
+           .output_bias = std::vector<float>(6, 0.0f),
+           .anchor_keep = {0, 0, 0, 1, 1, 1, 0, 0, 0}});
+  mlp.Initialize(rng, 3e-3f);
+  const proto::Network net = MlpToProto(mlp);
+  EXPECT_EQ(net.format_version(), kAnchoredNetworkFormatVersion);
+  Mlp back;
+  std::string error;
+  ASSERT_TRUE(MlpFromProto(net, &back, &error)) << error;
+  EXPECT_TRUE(back.anchored());
+  EXPECT_EQ(back.anchor_keep(), mlp.anchor_keep());
+  EXPECT_TRUE(back.SameArchitecture(mlp));
+  EXPECT_EQ(MlpToProto(MakeActor()).format_version(), kNetworkFormatVersion);
+
+  proto::Network no_mask = net;
+  no_mask.clear_anchor_keep();
+  EXPECT_FALSE(MlpFromProto(no_mask, &back, &error));
+  EXPECT_NE(error.find("needs anchor_keep"), std::string::npos) << error;
+  proto::Network v1_with_mask = net;
+  v1_with_mask.set_format_version(kNetworkFormatVersion);
+  EXPECT_FALSE(MlpFromProto(v1_with_mask, &back, &error));
+  proto::Network short_mask = net;
+  short_mask.mutable_anchor_keep()->RemoveLast();
+  EXPECT_FALSE(MlpFromProto(short_mask, &back, &error));
+  proto::Network odd_mask = net;
+  odd_mask.set_anchor_keep(0, 0.5f);
+  EXPECT_FALSE(MlpFromProto(odd_mask, &back, &error));
+  odd_mask.set_anchor_keep(0, std::nanf(""));
+  EXPECT_FALSE(MlpFromProto(odd_mask, &back, &error));
+}
+
 TEST(NetworkCodecTest, ValidatedBuildMatchesCheckedBuild) {
   const proto::Network net = MlpToProto(MakeActor());
   Mlp checked;
@@ -72,8 +111,8 @@ void ExpectRefused(const proto::Network& net, const std::string& fragment) {
 
 TEST(NetworkCodecTest, RefusesUnknownFormatVersion) {
   proto::Network net = MlpToProto(MakeActor());
-  net.set_format_version(2);
-  ExpectRefused(net, "invalid network: network format_version 2 is not known");
+  net.set_format_version(3);
+  ExpectRefused(net, "invalid network: network format_version 3 is not known");
 }
 
 TEST(NetworkCodecTest, RefusesInconsistentShapes) {

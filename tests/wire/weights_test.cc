@@ -32,9 +32,9 @@ TEST(WeightsTest, WrongVersionsAreRejected) {
   w.set_schema_version(2);
   ExpectRejected(w, RejectReason::kBadSchemaVersion, "schema_version 2, expected 1");
   w = good;
-  w.mutable_actor()->set_format_version(2);
+  w.mutable_actor()->set_format_version(3);
   ExpectRejected(w, RejectReason::kBadSchemaVersion,
-                 "network format_version 2 is not known (this build reads 1)");
+                 "network format_version 3 is not known (this build reads 1 and 2)");
   w = good;
   w.set_version(0);
   ExpectRejected(w, RejectReason::kBadShape, "weights version 0");

@@ -44,6 +44,7 @@ nn::MlpSpec ActorSpec(const LearnerSettings& s) {
   spec.output_activation = nn::Activation::kTanh;
   spec.output_scale.assign(static_cast<std::size_t>(s.action_dim), s.action_scale);
   spec.output_bias.assign(static_cast<std::size_t>(s.action_dim), s.action_bias);
+  if (s.actor_anchor) spec.anchor_keep = s.actor_anchor_keep;
   return spec;
 }
 
