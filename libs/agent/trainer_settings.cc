@@ -76,10 +76,14 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.learner.actor_hidden = {256, 256};
     s.learner.critic_hidden = {256, 256};
     s.rollout.hindsight.relabels_per_step = 2;
+    // The zero-anchored actor: no action at zero error with a still target, exactly, so
+    // a converged arm has no steady-state bias (docs/tuning.md, "Zero-anchored actor").
+    s.learner.actor_anchor = true;
   }
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;
   s.learner.obs_dim = env::ObservationSize(s.env.observation);
+  // Derived where obs_dim is: the anchor keeps the lengths, zeroes the rest.
   s.learner.actor_anchor_keep =
       s.learner.actor_anchor ? env::AnchorKeep(s.env.observation) : std::vector<float>{};
   return s;

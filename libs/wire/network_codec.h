@@ -2,7 +2,8 @@
 // the wire, in policy files and in checkpoints.
 //
 // Contract: MlpToProto() then MlpFromProto() reproduces the network bit for bit, and
-// MlpToProto() stamps kNetworkFormatVersion.
+// MlpToProto() stamps kNetworkFormatVersion, or kAnchoredNetworkFormatVersion with the
+// anchor mask for a zero-anchored network.
 // - MlpFromProto() is for networks that did not pass a boundary check yet (files,
 //   checkpoints): it runs ValidateNetwork() (weights.h) with default Limits and returns
 //   false with "invalid network: <detail>" on the first problem, leaving *out untouched.
