@@ -7,7 +7,7 @@ set(SOFTARM_BLAS "eigen" CACHE STRING "GEMM backend of libs/nn: openblas or eige
 set_property(CACHE SOFTARM_BLAS PROPERTY STRINGS openblas eigen)
 
 softarm_library(NAME nn
-  SOURCES gemm.cc mlp.cc adam.cc losses.cc
+  SOURCES cpu_features.cc gemm.cc packed_gemm.cc packed_gemm_bf16.cc mlp.cc adam.cc losses.cc
   DEPS Eigen3::Eigen)
 # errno from sqrt is never read here, and keeping it would stop GCC from vectorising the
 # Adam loop (measured: Adam was 7.7% of a paper update with scalar vsqrtss/vdivss).
@@ -21,3 +21,6 @@ if(SOFTARM_BLAS STREQUAL "openblas")
 elseif(NOT SOFTARM_BLAS STREQUAL "eigen")
   message(FATAL_ERROR "SOFTARM_BLAS must be openblas or eigen, not '${SOFTARM_BLAS}'")
 endif()
+# `softarm bench peak` (register-only FMA kernels): measurement code, kept out of the
+# production library like softarm::rl_bench.
+softarm_library(NAME nn_bench SOURCES fma_peak.cc DEPS softarm::nn)

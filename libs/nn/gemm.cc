@@ -1,6 +1,12 @@
 #include "libs/nn/gemm.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cassert>
+#include <cmath>
+
+#include "libs/nn/cpu_features.h"
+#include "libs/nn/packed_gemm.h"
 
 #if defined(SOFTARM_NN_USE_OPENBLAS)
 #include <cblas.h>
@@ -14,6 +20,26 @@ namespace softarm::nn {
 namespace {
 
 thread_local std::uint64_t gemm_flops = 0;
+std::atomic<GemmKernel> gemm_kernel{GemmKernel::kAuto};
+
+bool CpuHasAvx2() { return CpuFeatures().avx2 && CpuFeatures().fma; }
+
+// kAuto's choice per shape, from tests/nn/nn_gemm_peers_bench (docs/benchmarks.md): the
+// packed kernel except for matrix-vector shapes (m or n = 1: the critic's output layer)
+// and very short inner dimensions (k < 16: the first layers, obs 9 / obs+action 15),
+// where Eigen's kernels measured faster than a 16 x 6 tile that is mostly store.
+bool UsePacked(int m, int n, int k) {
+  switch (gemm_kernel.load(std::memory_order_relaxed)) {
+    case GemmKernel::kPacked:
+      return true;
+    case GemmKernel::kReference:
+      return false;
+    case GemmKernel::kAuto:
+      break;
+  }
+  if (!CpuHasAvx2()) return false;
+  return m > 1 && n > 1 && k >= 16;
+}
 
 #if !defined(SOFTARM_NN_USE_OPENBLAS)
 // Eigen's GEMM packs its operands into blocks that it allocates per product (on the
@@ -58,14 +84,9 @@ void EigenGemm(int m, int n, int k, float alpha, const float* a, int lda, const 
 }
 #endif
 
-}  // namespace
-
-void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a, int lda,
-          const float* b, int ldb, float beta, float* c, int ldc) {
-  assert(m >= 0 && n >= 0 && k >= 0);
-  gemm_flops += 2ull * static_cast<std::uint64_t>(m) * static_cast<std::uint64_t>(n) *
-                static_cast<std::uint64_t>(k);
-  if (m == 0 || n == 0) return;
+// The build-time backend (Eigen or OpenBLAS), no epilogue.
+void ReferenceGemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a,
+                   int lda, const float* b, int ldb, float beta, float* c, int ldc) {
 #if defined(SOFTARM_NN_USE_OPENBLAS)
   cblas_sgemm(CblasColMajor, trans_a == Trans::kYes ? CblasTrans : CblasNoTrans,
               trans_b == Trans::kYes ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
@@ -92,6 +113,74 @@ void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const 
     EigenGemm<kRow, kRow>(m, n, k, alpha, a, lda, b, ldb, c, ldc);
   }
 #endif
+}
+
+}  // namespace
+
+void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a, int lda,
+          const float* b, int ldb, float beta, float* c, int ldc) {
+  GemmEx(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, Epilogue{});
+}
+
+void GemmEx(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a, int lda,
+            const float* b, int ldb, float beta, float* c, int ldc, const Epilogue& epilogue,
+            Precision precision) {
+  assert(m >= 0 && n >= 0 && k >= 0);
+  gemm_flops += 2ull * static_cast<std::uint64_t>(m) * static_cast<std::uint64_t>(n) *
+                static_cast<std::uint64_t>(k);
+  if (m == 0 || n == 0) return;
+  if (precision == Precision::kBf16 || UsePacked(m, n, k)) {
+    PackedGemm(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue, precision);
+    return;
+  }
+  ReferenceGemm(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+  ApplyEpilogue(epilogue, c, ldc, m, n);
+}
+
+void ApplyEpilogue(const Epilogue& ep, float* c, int ldc, int m, int n) {
+  if (ep.op == EpilogueOp::kNone) return;
+  for (int j = 0; j < n; ++j) {
+    float* col = c + static_cast<std::ptrdiff_t>(j) * ldc;
+    const float* aux =
+        ep.aux == nullptr ? nullptr : ep.aux + static_cast<std::ptrdiff_t>(j) * ep.ld_aux;
+    switch (ep.op) {
+      case EpilogueOp::kNone:
+        break;
+      case EpilogueOp::kBias:
+        for (int i = 0; i < m; ++i) col[i] += ep.bias[i];
+        break;
+      case EpilogueOp::kBiasRelu:
+        for (int i = 0; i < m; ++i) col[i] = std::max(col[i] + ep.bias[i], 0.0f);
+        break;
+      case EpilogueOp::kBiasTanh:
+        for (int i = 0; i < m; ++i) col[i] = std::tanh(col[i] + ep.bias[i]);
+        break;
+      case EpilogueOp::kReluGrad:
+        for (int i = 0; i < m; ++i) col[i] = aux[i] > 0.0f ? col[i] : 0.0f;
+        break;
+      case EpilogueOp::kTanhGrad:
+        for (int i = 0; i < m; ++i) col[i] *= 1.0f - aux[i] * aux[i];
+        break;
+    }
+  }
+}
+
+void SetGemmKernel(GemmKernel kernel) { gemm_kernel.store(kernel, std::memory_order_relaxed); }
+
+GemmKernel GetGemmKernel() { return gemm_kernel.load(std::memory_order_relaxed); }
+
+std::string GemmKernelName() {
+  switch (gemm_kernel.load(std::memory_order_relaxed)) {
+    case GemmKernel::kPacked:
+      return PackedKernelName(Precision::kFp32);
+    case GemmKernel::kReference:
+      return BlasBackendName();
+    case GemmKernel::kAuto:
+      break;
+  }
+  if (!CpuHasAvx2()) return BlasBackendName();
+  return std::string(PackedKernelName(Precision::kFp32)) + "+" + BlasBackendName() +
+         "_for_k<16_or_gemv";
 }
 
 const char* BlasBackendName() {

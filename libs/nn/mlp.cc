@@ -19,22 +19,42 @@ float UniformSymmetric(std::mt19937_64& rng, float limit) {
   return (2.0f * u - 1.0f) * limit;
 }
 
-// z = act(z + b) column by column, in place; one pass so the matrix is read once.
-void BiasAndActivate(float* z, const float* b, int rows, int cols, Activation act) {
-  for (int j = 0; j < cols; ++j) {
-    float* col = z + static_cast<std::ptrdiff_t>(j) * rows;
-    switch (act) {
-      case Activation::kIdentity:
-        for (int i = 0; i < rows; ++i) col[i] += b[i];
-        break;
-      case Activation::kRelu:
-        for (int i = 0; i < rows; ++i) col[i] = std::max(col[i] + b[i], 0.0f);
-        break;
-      case Activation::kTanh:
-        for (int i = 0; i < rows; ++i) col[i] = std::tanh(col[i] + b[i]);
-        break;
-    }
+// z = act(W x + b), fused into the forward GEMM's store.
+Epilogue BiasAndActivation(const float* bias, Activation act) {
+  Epilogue ep;
+  ep.bias = bias;
+  switch (act) {
+    case Activation::kIdentity:
+      ep.op = EpilogueOp::kBias;
+      break;
+    case Activation::kRelu:
+      ep.op = EpilogueOp::kBiasRelu;
+      break;
+    case Activation::kTanh:
+      ep.op = EpilogueOp::kBiasTanh;
+      break;
   }
+  return ep;
+}
+
+// delta *= act'(z) in terms of the activation output a (rows x batch), fused into the
+// input-gradient GEMM's store.
+Epilogue Derivative(const float* a, int rows, Activation act) {
+  Epilogue ep;
+  ep.aux = a;
+  ep.ld_aux = rows;
+  switch (act) {
+    case Activation::kIdentity:
+      ep.op = EpilogueOp::kNone;
+      break;
+    case Activation::kRelu:
+      ep.op = EpilogueOp::kReluGrad;
+      break;
+    case Activation::kTanh:
+      ep.op = EpilogueOp::kTanhGrad;
+      break;
+  }
+  return ep;
 }
 
 // delta *= act'(z) written in terms of the activation output a, which is all we keep.
@@ -53,7 +73,8 @@ void MultiplyByDerivative(float* delta, const float* a, std::size_t n, Activatio
 
 }  // namespace
 
-MlpWorkspace::MlpWorkspace(const Mlp& mlp, int max_batch) : max_batch_(max_batch) {
+MlpWorkspace::MlpWorkspace(const Mlp& mlp, int max_batch, Precision precision)
+    : max_batch_(max_batch), precision_(precision) {
   if (max_batch <= 0) throw std::invalid_argument("MlpWorkspace: max_batch must be > 0");
   const auto cols = static_cast<std::size_t>(max_batch);
   activations_.resize(static_cast<std::size_t>(mlp.num_layers()));
@@ -150,10 +171,10 @@ ConstMatrixView Mlp::Forward(ConstMatrixView input, MlpWorkspace* ws) const {
   for (std::size_t l = 0; l < layers_.size(); ++l) {
     const LayerLayout& layer = layers_[l];
     float* z = ws->activations_[l].data();
-    Gemm(Trans::kNo, Trans::kNo, layer.outputs, batch, layer.inputs, 1.0f,
-         params_.data() + layer.weight_offset, layer.outputs, x, layer.inputs, 0.0f, z,
-         layer.outputs);
-    BiasAndActivate(z, params_.data() + layer.bias_offset, layer.outputs, batch, layer.activation);
+    GemmEx(Trans::kNo, Trans::kNo, layer.outputs, batch, layer.inputs, 1.0f,
+           params_.data() + layer.weight_offset, layer.outputs, x, layer.inputs, 0.0f, z,
+           layer.outputs, BiasAndActivation(params_.data() + layer.bias_offset, layer.activation),
+           ws->precision_);
     x = z;
   }
   const int out = output_size();
@@ -193,8 +214,9 @@ void Mlp::Backward(ConstMatrixView output_grad, MlpWorkspace* ws, float* param_g
     const LayerLayout& layer = layers_[static_cast<std::size_t>(l)];
     const float* x = l == 0 ? ws->input_ : ws->activations_[static_cast<std::size_t>(l - 1)].data();
     if (param_grads != nullptr) {
-      Gemm(Trans::kNo, Trans::kYes, layer.outputs, layer.inputs, batch, 1.0f, delta, layer.outputs,
-           x, layer.inputs, 0.0f, param_grads + layer.weight_offset, layer.outputs);
+      GemmEx(Trans::kNo, Trans::kYes, layer.outputs, layer.inputs, batch, 1.0f, delta,
+             layer.outputs, x, layer.inputs, 0.0f, param_grads + layer.weight_offset, layer.outputs,
+             Epilogue{}, ws->precision_);
       float* db = param_grads + layer.bias_offset;
       std::fill_n(db, layer.outputs, 0.0f);
       for (int j = 0; j < batch; ++j) {
@@ -204,19 +226,18 @@ void Mlp::Backward(ConstMatrixView output_grad, MlpWorkspace* ws, float* param_g
     }
     const float* w = params_.data() + layer.weight_offset;
     if (l > 0) {
-      Gemm(Trans::kYes, Trans::kNo, layer.inputs, batch, layer.outputs, 1.0f, w, layer.outputs,
-           delta, layer.outputs, 0.0f, spare, layer.inputs);
-      MultiplyByDerivative(spare, x,
-                           static_cast<std::size_t>(layer.inputs) * static_cast<std::size_t>(batch),
-                           layers_[static_cast<std::size_t>(l - 1)].activation);
+      GemmEx(Trans::kYes, Trans::kNo, layer.inputs, batch, layer.outputs, 1.0f, w, layer.outputs,
+             delta, layer.outputs, 0.0f, spare, layer.inputs,
+             Derivative(x, layer.inputs, layers_[static_cast<std::size_t>(l - 1)].activation),
+             ws->precision_);
       std::swap(delta, spare);
     } else if (input_grad.out != nullptr) {
       const int rows = input_grad.row_end - input_grad.row_begin;
       // Columns row_begin.. of W (outputs x inputs, column-major) are contiguous, so the
       // wanted rows of W^T delta are one smaller GEMM.
-      Gemm(Trans::kYes, Trans::kNo, rows, batch, layer.outputs, 1.0f,
-           w + static_cast<std::ptrdiff_t>(input_grad.row_begin) * layer.outputs, layer.outputs,
-           delta, layer.outputs, 0.0f, input_grad.out, rows);
+      GemmEx(Trans::kYes, Trans::kNo, rows, batch, layer.outputs, 1.0f,
+             w + static_cast<std::ptrdiff_t>(input_grad.row_begin) * layer.outputs, layer.outputs,
+             delta, layer.outputs, 0.0f, input_grad.out, rows, Epilogue{}, ws->precision_);
     }
   }
 }

@@ -9,6 +9,10 @@
 // then. Constructors throw std::invalid_argument on inconsistent shapes; the passes check
 // shapes with assert only (a wrong batch is a programming error). Not thread-safe per
 // workspace; one Mlp may be used by many threads read-only, each with its own workspace.
+// The passes run on nn::GemmEx() with the bias + activation of each layer (forward) and
+// each activation's derivative (backward) fused into the GEMM's epilogue; the
+// workspace's precision (fp32, or bf16 GEMM inputs with fp32 accumulation) applies to
+// every GEMM of the passes run on it. Parameters, activations and gradients stay fp32.
 #ifndef SOFTARM_LIBS_NN_MLP_H_
 #define SOFTARM_LIBS_NN_MLP_H_
 
@@ -18,6 +22,8 @@
 #include <random>
 #include <span>
 #include <vector>
+
+#include "libs/nn/gemm.h"
 
 namespace softarm::nn {
 
@@ -77,9 +83,11 @@ class Mlp;
 class MlpWorkspace {
  public:
   MlpWorkspace() = default;
-  MlpWorkspace(const Mlp& mlp, int max_batch);
+  MlpWorkspace(const Mlp& mlp, int max_batch, Precision precision = Precision::kFp32);
 
   int max_batch() const { return max_batch_; }
+  // Input precision of the GEMMs of the passes run on this workspace.
+  Precision precision() const { return precision_; }
   // Batch of the last Forward().
   int batch() const { return batch_; }
 
@@ -87,6 +95,7 @@ class MlpWorkspace {
   friend class Mlp;
   int max_batch_ = 0;
   int batch_ = 0;
+  Precision precision_ = Precision::kFp32;
   const float* input_ = nullptr;
   // Post-activation outputs of each layer (before output scaling), outputs x max_batch.
   std::vector<std::vector<float>> activations_;

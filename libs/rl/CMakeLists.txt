@@ -11,4 +11,5 @@ softarm_library(NAME rl
   PRIVATE_DEPS softarm::wire_network spdlog::spdlog ZLIB::ZLIB)
 # `softarm bench update` and its test: measurement code, kept out of the learner's
 # production library.
-softarm_library(NAME rl_bench SOURCES update_benchmark.cc DEPS softarm::rl softarm::nn)
+softarm_library(NAME rl_bench SOURCES update_benchmark.cc DEPS softarm::rl softarm::nn
+                softarm::nn_bench)

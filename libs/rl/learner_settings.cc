@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "libs/nn/cpu_features.h"
 #include "libs/rl/algorithm_registry.h"
 
 namespace softarm::rl {
@@ -117,6 +118,10 @@ std::optional<LearnerSettings> Preset(std::string_view name) {
 
 std::vector<std::string> PresetNames() { return {"default", "paper"}; }
 
+nn::Precision LearnerPrecision(const LearnerSettings& settings) {
+  return settings.precision == "bf16" ? nn::Precision::kBf16 : nn::Precision::kFp32;
+}
+
 std::string Validate(const LearnerSettings& s) {
   if (s.obs_dim <= 0 || s.action_dim <= 0) return "obs_dim and action_dim must be > 0";
   for (int w : s.actor_hidden) {
@@ -141,6 +146,7 @@ std::string Validate(const LearnerSettings& s) {
     return "learning rates must be > 0";
   }
   if (s.replay.capacity <= 0) return "replay capacity must be > 0";
+  if (s.precision != "fp32" && s.precision != "bf16") return "precision must be fp32 or bf16";
   const AlgorithmRegistration* algorithm = FindAlgorithm(s.algorithm);
   if (algorithm == nullptr) {
     return "unknown algorithm '" + s.algorithm + "' (known: " + AlgorithmNameList() + ")";
@@ -185,6 +191,17 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
       .Add(
           "prioritized", [](S& s) -> bool& { return s.replay.prioritized; }, "prioritized replay")
       .Add("seed", &S::seed, "seed of the learner's random streams")
+      .Add("precision", &S::precision,
+           "GEMM input precision: fp32, or bf16 (fp32 accumulation and master weights; "
+           "needs a CPU with AVX512_BF16)",
+           [](const std::string& p) -> std::optional<std::string> {
+             if (p == "fp32") return std::nullopt;
+             if (p != "bf16") return "must be fp32 or bf16, got '" + p + "'";
+             if (nn::CpuFeatures().avx512bf16) return std::nullopt;
+             return "bf16 needs a CPU with AVX512_BF16 (vdpbf16ps), and this one has none "
+                    "(cpu features: " +
+                    nn::CpuFeatureList() + "); use learner.precision fp32";
+           })
       .AddCheck([](const S& s) -> std::optional<std::string> {
         const std::string problem = Validate(s);
         if (problem.empty()) return std::nullopt;
@@ -217,7 +234,8 @@ std::string ToText(const LearnerSettings& s) {
       << "\ntarget_noise_clip=" << s.target_noise_clip << "\nactor_delay=" << s.actor_delay
       << "\nmax_grad_norm=" << s.max_grad_norm << "\nreplay_capacity=" << s.replay.capacity
       << "\nreplay_prioritized=" << s.replay.prioritized << "\nreplay_alpha=" << s.replay.alpha
-      << "\nreplay_beta0=" << s.replay.beta0 << "\nseed=" << s.seed << "\n";
+      << "\nreplay_beta0=" << s.replay.beta0 << "\nseed=" << s.seed << "\nprecision=" << s.precision
+      << "\n";
   return out.str();
 }
 

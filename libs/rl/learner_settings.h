@@ -17,6 +17,7 @@
 
 #include "libs/config/keys.h"
 #include "libs/nn/adam.h"
+#include "libs/nn/gemm.h"
 #include "libs/rl/replay_buffer.h"
 
 namespace softarm::rl {
@@ -71,7 +72,16 @@ struct LearnerSettings {
   bool fit_replay_to_memory = false;
   // Seed of every random stream (initialisation, sampling, target noise).
   std::uint64_t seed = 1;
+  // Input precision of the networks' GEMMs: "fp32", or "bf16" (inputs rounded to bf16,
+  // fp32 accumulation; weights, gradients and Adam state stay fp32). The configuration
+  // key accepts bf16 only where the CPU has AVX512_BF16 (nn::CpuFeatures()); a learner
+  // built in code with bf16 elsewhere runs an exact but slower fp32 emulation of the same
+  // numerics (for tests).
+  std::string precision = "fp32";
 };
+
+// The nn::Precision of settings.precision (kFp32 for anything but "bf16").
+nn::Precision LearnerPrecision(const LearnerSettings& settings);
 
 // "paper": exactly the paper's DDPG (algorithm ddpg, actor 4x400, critic 2x400, lr 1e-4 /
 // 1e-3, gamma 0.99, batch 256, tau 1e-3, replay 1e8 shrunk to fit the machine).

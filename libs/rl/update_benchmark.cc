@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "libs/config/keys.h"
+#include "libs/nn/cpu_features.h"
+#include "libs/nn/fma_peak.h"
 #include "libs/nn/gemm.h"
 #include "libs/rl/learner.h"
 
@@ -66,9 +68,30 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
     out << "error: --seconds must be > 0 and --batch >= 0\n";
     return 2;
   }
+  if (options.gemm == "auto") {
+    nn::SetGemmKernel(nn::GemmKernel::kAuto);
+  } else if (options.gemm == "packed") {
+    nn::SetGemmKernel(nn::GemmKernel::kPacked);
+  } else if (options.gemm == "reference") {
+    nn::SetGemmKernel(nn::GemmKernel::kReference);
+  } else {
+    out << "error: --gemm must be auto, packed or reference, not '" << options.gemm << "'\n";
+    return 2;
+  }
   nn::SetBlasThreads(1);
   LearnerSettings settings = *preset;
   if (options.batch > 0) settings.batch_size = options.batch;
+  if (options.precision != "fp32" && options.precision != "bf16") {
+    out << "error: learner.precision must be fp32 or bf16\n";
+    return 2;
+  }
+  if (options.precision == "bf16" && !nn::CpuFeatures().avx512bf16) {
+    out << "error: learner.precision: bf16 needs a CPU with AVX512_BF16, and this one has none "
+           "(cpu features: "
+        << nn::CpuFeatureList() << ")\n";
+    return 2;
+  }
+  settings.precision = options.precision;
   settings.seed = options.seed;
   settings.fit_replay_to_memory = false;
   settings.replay.capacity = 1 << 16;
@@ -127,6 +150,9 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
       << "algorithm=" << settings.algorithm << "\n"
       << "blas=" << nn::BlasBackendName() << "\n"
       << "openblas_core=" << nn::BlasCoreName() << "\n"
+      << "gemm_kernel=" << nn::GemmKernelName() << "\n"
+      << "precision=" << settings.precision << "\n"
+      << "cpu_features=" << nn::CpuFeatureList() << "\n"
       << "threads=1\n"
       << "batch=" << b << "\n"
       << "actor=" << Join(settings.actor_hidden) << "\n"
@@ -148,6 +174,14 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
   }
   out << "sgemm_gflops=" << best << "\n"
       << "roofline_fraction=" << (best > 0.0 ? gflops / best : 0.0) << "\n";
+  if (options.peak_seconds > 0.0) {
+    const nn::PeakResult peak = nn::MeasureFp32Peak(options.peak_seconds);
+    out << "peak_kernel=" << peak.kernel << "\n"
+        << "peak_gflops=" << peak.gflops << "\n"
+        << "peak_fraction=" << gflops / peak.gflops << "\n"
+        << "sgemm_peak_fraction=" << best / peak.gflops << "\n";
+  }
+  nn::SetGemmKernel(nn::GemmKernel::kAuto);
   return 0;
 }
 

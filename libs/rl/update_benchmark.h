@@ -9,9 +9,14 @@
 // flops_per_update (counted from the GEMMs actually issued), updates_per_s (wall clock),
 // updates_per_cpu_s (this thread's CPU time, robust to other load on a shared machine),
 // gflops (per CPU second), sgemm_<shape>_gflops at the update's big shapes (per CPU
-// second), sgemm_gflops (the best of them) and roofline_fraction = gflops / sgemm_gflops.
-// Blocks for about seconds + 3 s. Returns 0, or 2 with a message on `out` for an unknown
-// preset or a bad option.
+// second), sgemm_gflops (the best of them) and roofline_fraction = gflops / sgemm_gflops;
+// then the core's register-only fp32 FMA peak measured in the same run
+// (libs/nn/fma_peak.h): peak_gflops, peak_fraction = gflops / peak_gflops and
+// sgemm_peak_fraction = sgemm_gflops / peak_gflops; gemm_kernel names the GEMM used
+// (options.gemm: auto, packed or reference, so both can be compared in one session) and
+// precision the learner's (fp32, or bf16 where the CPU allows it).
+// Blocks for about seconds + 5 s. Returns 0, or 2 with a message on `out` for an unknown
+// preset, a bad option, or bf16 on a CPU without AVX512_BF16.
 #ifndef SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 #define SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 
@@ -30,6 +35,12 @@ struct UpdateBenchmarkOptions {
   // Seconds spent timing each sgemm shape of the roofline.
   double roofline_seconds = 0.7;
   std::uint64_t seed = 1;
+  // GEMM kernel (nn::SetGemmKernel): "auto", "packed" or "reference".
+  std::string gemm = "auto";
+  // learner.precision: "fp32", or "bf16" (refused, exit 2, without AVX512_BF16).
+  std::string precision = "fp32";
+  // Seconds of the register-only peak measurement; 0 skips it.
+  double peak_seconds = 1.0;
 };
 
 int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out);

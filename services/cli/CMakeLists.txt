@@ -16,6 +16,7 @@ add_executable(softarm
   bench_env_command.cc
   bench_transport_command.cc
   bench_update_command.cc
+  bench_peak_command.cc
   train_local_command.cc
   train_command.cc
   watch_command.cc
@@ -35,6 +36,6 @@ target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util so
                       softarm::cli_trajectory softarm::wire_codecs
                       # `softarm bench transport` only; the services never link it.
                       softarm::transport_testing)
-# `softarm bench update` (measurement code outside the production libraries).
-target_link_libraries(softarm PRIVATE softarm::rl_bench softarm::cli_monitor)
+# `softarm bench update` and `bench peak` (measurement code outside the production libraries).
+target_link_libraries(softarm PRIVATE softarm::rl_bench softarm::nn_bench softarm::cli_monitor)
 softarm_target_settings(softarm)

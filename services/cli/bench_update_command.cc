@@ -16,8 +16,10 @@ void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table) {
   CLI::App* app = AddSubcommand(
       bench, "update", "DDPG updates per second (batch 256) on one core",
       "Times DDPG updates (sample + critic step + actor step + soft target update) on one\n"
-      "thread, then single-thread sgemm at the update's shapes. Prints updates_per_s=,\n"
-      "gflops=, sgemm_gflops=, roofline_fraction=, blas=, openblas_core=");
+      "thread, then single-thread sgemm at the update's shapes and the core's register-only\n"
+      "FMA peak. Prints updates_per_s=, gflops=, sgemm_gflops=, roofline_fraction=,\n"
+      "peak_gflops=, peak_fraction=, sgemm_peak_fraction=, gemm_kernel=, blas=,\n"
+      "openblas_core=");
   app->add_option("--preset", options->preset, "learner preset: paper or default")
       ->capture_default_str()
       ->check(CLI::IsMember({"paper", "default"}));
@@ -27,6 +29,19 @@ void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table) {
   app->add_option("--learner.batch_size", options->batch, "minibatch size")
       ->capture_default_str()
       ->check(CLI::Range(1, 65536));
+  app->add_option("--gemm", options->gemm,
+                  "GEMM kernel: auto (packed where the CPU has AVX2+FMA), packed, or reference "
+                  "(the build's Eigen/OpenBLAS backend)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "packed", "reference"}));
+  app->add_option("--learner.precision", options->precision,
+                  "GEMM input precision: fp32, or bf16 (needs AVX512_BF16)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"fp32", "bf16"}));
+  app->add_option("--peak-seconds", options->peak_seconds,
+                  "seconds of the register-only FMA peak measurement (0: skip)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
   table.Bind(app, [options] { return rl::RunUpdateBenchmark(*options, std::cout); });
 }
 

@@ -37,6 +37,7 @@ CliApp::CliApp()
   bench->require_subcommand(1);
   AddBenchEnvCommand(*bench, table_);
   AddBenchUpdateCommand(*bench, table_);
+  AddBenchPeakCommand(*bench, table_);
   AddBenchTransportCommand(*bench, table_);
 }
 

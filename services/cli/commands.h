@@ -72,6 +72,7 @@ void AddExportCommand(CLI::App& root, CommandTable& table);     // export (libs/
 void AddSecurityCommands(CLI::App& root, CommandTable& table);  // security init
 void AddBenchEnvCommand(CLI::App& bench, CommandTable& table);
 void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table);
+void AddBenchPeakCommand(CLI::App& bench, CommandTable& table);
 void AddBenchTransportCommand(CLI::App& bench, CommandTable& table);
 
 }  // namespace softarm::cli

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <string>
 
+#include "libs/nn/cpu_features.h"
 #include "tests/support/shell.h"
 
 namespace {
@@ -176,6 +177,30 @@ TEST(CliConfigTest, ConfigurationsThatCannotRunAreRefusedBeforeAnythingStarts) {
   const Result learner = RunProgram(dir + "/softarm-learner --learner.actor_hidden 65536,65536");
   EXPECT_EQ(learner.code, 2) << learner.out;
   EXPECT_NE(learner.out.find("available"), std::string::npos) << learner.out;
+}
+
+// learner.precision bf16 needs AVX512_BF16: on a CPU without it, `train`, the learner
+// service and `bench update` refuse it at load (exit 2, naming the key) before anything
+// joins DDS or is written; the benchmark refuses it before it times anything.
+TEST(CliConfigTest, Bf16PrecisionIsRefusedWithoutAvx512Bf16) {
+  if (nn::CpuFeatures().avx512bf16) GTEST_SKIP() << "this CPU has AVX512_BF16";
+  const std::string root = testing::TempDir() + "/bf16_root_" + std::to_string(::getpid());
+  const Result train =
+      RunSoftarm("train --quiet --run.id bf16 --run.root " + root + " --learner.precision bf16");
+  EXPECT_EQ(train.code, 2) << train.out;
+  EXPECT_NE(train.out.find("learner.precision"), std::string::npos) << train.out;
+  EXPECT_NE(train.out.find("AVX512_BF16"), std::string::npos) << train.out;
+  EXPECT_FALSE(std::filesystem::exists(root)) << "nothing may be written";
+  const std::string dir = std::filesystem::path(SOFTARM_BIN).parent_path().string();
+  const Result learner = RunProgram(dir + "/softarm-learner --learner.precision bf16");
+  EXPECT_EQ(learner.code, 2) << learner.out;
+  EXPECT_NE(learner.out.find("learner.precision"), std::string::npos) << learner.out;
+  const Result bench = RunSoftarm("bench update --seconds 0.01 --learner.precision bf16");
+  EXPECT_EQ(bench.code, 2) << bench.out;
+  EXPECT_NE(bench.out.find("AVX512_BF16"), std::string::npos) << bench.out;
+  const Result fp32 = RunSoftarm("config --learner.precision fp32");
+  EXPECT_EQ(fp32.code, 0) << fp32.out;
+  EXPECT_NE(fp32.out.find("learner.precision = fp32"), std::string::npos) << fp32.out;
 }
 
 TEST(CliConfigTest, ServicesShareTheConventionAndExitTwoOnBadConfiguration) {

@@ -266,6 +266,72 @@ TEST(MlpTest, BackwardWithoutParamGradsGivesSameInputGradient) {
   EXPECT_EQ(with, without);
 }
 
+// The packed kernel with its fused epilogues (and bf16 inputs) against the reference
+// backend (Eigen or OpenBLAS, separate bias/activation passes) on one network with every
+// activation, widths that are not multiples of the register tile, and a batch that is
+// not either: forward output, parameter gradients and input gradient.
+struct PassResult {
+  std::vector<float> out, grads, input_grad;
+};
+
+PassResult RunPasses(const Mlp& mlp, const Eigen::MatrixXf& in, const Eigen::MatrixXf& dout,
+                     GemmKernel kernel, Precision precision) {
+  SetGemmKernel(kernel);
+  MlpWorkspace ws(mlp, static_cast<int>(in.cols()), precision);
+  PassResult r;
+  const ConstMatrixView y = mlp.Forward(View(in), &ws);
+  r.out.assign(y.data(), y.data() + y.size());
+  r.grads.resize(mlp.num_params());
+  r.input_grad.resize(static_cast<std::size_t>(3 * in.cols()));
+  mlp.Backward(View(dout), &ws, r.grads.data(), {2, 5, r.input_grad.data()});
+  SetGemmKernel(GemmKernel::kAuto);
+  return r;
+}
+
+double MaxRelativeDiff(const std::vector<float>& a, const std::vector<float>& b) {
+  double scale = 1e-12, diff = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    scale = std::max(scale, static_cast<double>(std::abs(b[i])));
+    diff = std::max(diff, static_cast<double>(std::abs(a[i] - b[i])));
+  }
+  return diff / scale;
+}
+
+// ||a - b|| / ||b||.
+double RelativeNormDiff(const std::vector<float>& a, const std::vector<float>& b) {
+  double diff = 0.0, norm = 1e-30;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff += (static_cast<double>(a[i]) - b[i]) * (static_cast<double>(a[i]) - b[i]);
+    norm += static_cast<double>(b[i]) * b[i];
+  }
+  return std::sqrt(diff / norm);
+}
+
+TEST(MlpTest, PackedKernelMatchesReferenceBackendForwardAndBackward) {
+  std::mt19937_64 rng(21);
+  Mlp mlp(15,
+          {{15, 40, Activation::kRelu},
+           {40, 37, Activation::kTanh},
+           {37, 33, Activation::kRelu},
+           {33, 6, Activation::kTanh}},
+          std::vector<float>(6, 0.5f), std::vector<float>(6, 0.1f));
+  mlp.Initialize(rng, 0.0f);
+  const Eigen::MatrixXf in = RandomMatrix(15, 45, rng);
+  const Eigen::MatrixXf dout = RandomMatrix(6, 45, rng);
+  const PassResult ref = RunPasses(mlp, in, dout, GemmKernel::kReference, Precision::kFp32);
+  const PassResult packed = RunPasses(mlp, in, dout, GemmKernel::kPacked, Precision::kFp32);
+  EXPECT_LT(MaxRelativeDiff(packed.out, ref.out), 1e-5);
+  EXPECT_LT(MaxRelativeDiff(packed.grads, ref.grads), 1e-5);
+  EXPECT_LT(MaxRelativeDiff(packed.input_grad, ref.input_grad), 1e-5);
+  // bf16 inputs (8-bit significands) move the results by about 2^-8 relative per GEMM,
+  // compounding through the 4 layers and both passes: a few percent in norm, not more.
+  const PassResult bf16 = RunPasses(mlp, in, dout, GemmKernel::kPacked, Precision::kBf16);
+  EXPECT_GT(RelativeNormDiff(bf16.grads, ref.grads), 1e-4);
+  EXPECT_LT(RelativeNormDiff(bf16.out, ref.out), 2e-2);
+  EXPECT_LT(RelativeNormDiff(bf16.grads, ref.grads), 5e-2);
+  EXPECT_LT(RelativeNormDiff(bf16.input_grad, ref.input_grad), 5e-2);
+}
+
 TEST(MlpTest, RejectsInconsistentShapes) {
   EXPECT_THROW(Mlp(0, {{0, 3, Activation::kRelu}}), std::invalid_argument);
   EXPECT_THROW(Mlp(4, {{4, 3, Activation::kRelu}, {2, 1, Activation::kIdentity}}),

@@ -5,8 +5,11 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <optional>
 
+#include "libs/nn/cpu_features.h"
+#include "libs/nn/gemm.h"
 #include "tests/rl/learner_test_util.h"
 
 namespace softarm::rl {
@@ -286,6 +289,105 @@ TEST(LearnerMemoryTest, RefusalNamesTheKeyWhosePartIsLargest) {
   big_batch.replay.capacity = 1000;
   const std::string batch = CheckLearnerMemory(big_batch, gib / 4);
   EXPECT_NE(batch.find("minibatch"), std::string::npos) << batch;
+}
+
+}  // namespace
+}  // namespace softarm::rl
+
+namespace softarm::rl {
+namespace {
+
+double MaxAbsDiff(const nn::Mlp& a, const nn::Mlp& b) {
+  double diff = 0.0;
+  for (std::size_t i = 0; i < a.num_params(); ++i) {
+    diff = std::max(diff, static_cast<double>(std::abs(a.params()[i] - b.params()[i])));
+  }
+  return diff;
+}
+
+// Forward, backward and the Adam steps through the packed kernel (fused epilogues)
+// against the reference backend: the same learner after a few updates, with widths that
+// are not multiples of the register tile.
+TEST(LearnerKernelTest, PackedKernelMatchesReferenceBackendOverUpdates) {
+  for (bool td3 : {false, true}) {
+    LearnerSettings s = SmallSettings(3);
+    s.actor_hidden = {40, 33};
+    s.critic_hidden = {37, 20};
+    s.batch_size = 45;
+    s.twin_critics = td3;
+    s.actor_delay = td3 ? 2 : 1;
+    auto run = [&](nn::GemmKernel kernel) {
+      nn::SetGemmKernel(kernel);
+      auto learner = std::make_unique<Learner>(s);
+      FillReplay(learner.get(), 300, 4);
+      Batch batch = learner->MakeBatch();
+      for (int i = 0; i < 4; ++i) EXPECT_TRUE(learner->Step(&batch));
+      nn::SetGemmKernel(nn::GemmKernel::kAuto);
+      return learner;
+    };
+    const std::unique_ptr<Learner> ref = run(nn::GemmKernel::kReference);
+    const std::unique_ptr<Learner> packed = run(nn::GemmKernel::kPacked);
+    // Adam moves each parameter by up to lr = 1e-3 per step whatever the gradient's
+    // size, so a kernel that got a gradient wrong would show as ~1e-3 here.
+    EXPECT_LT(MaxAbsDiff(packed->actor(), ref->actor()), 2e-5) << "td3=" << td3;
+    EXPECT_LT(MaxAbsDiff(packed->target_actor(), ref->target_actor()), 2e-5);
+    for (int k = 0; k < ref->num_critics(); ++k) {
+      EXPECT_LT(MaxAbsDiff(packed->critic(k), ref->critic(k)), 2e-5) << "td3=" << td3;
+    }
+    EXPECT_FALSE(SameParams(ref->actor(), ref->target_actor()));
+  }
+}
+
+// learner.precision bf16 through the portable emulation (what runs on a CPU without
+// AVX512_BF16 when a learner is built in code): the update stays finite, moves the
+// weights like fp32 does, and is not fp32.
+TEST(LearnerKernelTest, Bf16PrecisionTrainsCloseToFp32) {
+  LearnerSettings s = SmallSettings(8);
+  s.twin_critics = false;
+  s.actor_delay = 1;
+  Learner fp32(s);
+  s.precision = "bf16";
+  EXPECT_EQ(Validate(s), "");
+  Learner bf16(s);
+  FillReplay(&fp32, 300, 5);
+  FillReplay(&bf16, 300, 5);
+  Batch a = fp32.MakeBatch(), b = bf16.MakeBatch();
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_TRUE(fp32.Step(&a));
+    ASSERT_TRUE(bf16.Step(&b));
+  }
+  EXPECT_EQ(bf16.stats().skipped_updates, 0);
+  EXPECT_FALSE(SameParams(fp32.critic(0), bf16.critic(0)));
+  // 20 Adam steps of at most lr = 1e-3 each: the two may drift by some steps, not more.
+  EXPECT_LT(MaxAbsDiff(fp32.critic(0), bf16.critic(0)), 2e-2);
+  EXPECT_LT(MaxAbsDiff(fp32.actor(), bf16.actor()), 2e-2);
+  EXPECT_NEAR(fp32.stats().critic_loss, bf16.stats().critic_loss,
+              0.05 * std::abs(fp32.stats().critic_loss) + 1e-3);
+}
+
+TEST(LearnerKernelTest, PrecisionKeyAcceptsBf16OnlyWithAvx512Bf16) {
+  const config::Keys<LearnerSettings> keys = LearnerSettingsKeys();
+  const config::Key<LearnerSettings>* key = nullptr;
+  for (const auto& k : keys.keys()) {
+    if (k.name == "precision") key = &k;
+  }
+  ASSERT_NE(key, nullptr);
+  LearnerSettings s;
+  EXPECT_EQ(key->get(s), "fp32");
+  key->set(s, "fp32");
+  EXPECT_FALSE(key->check(s).has_value());
+  key->set(s, "fp16");
+  ASSERT_TRUE(key->check(s).has_value());
+  EXPECT_NE(key->check(s)->find("fp32 or bf16"), std::string::npos);
+  key->set(s, "bf16");
+  if (nn::CpuFeatures().avx512bf16) {
+    EXPECT_FALSE(key->check(s).has_value());
+  } else {
+    ASSERT_TRUE(key->check(s).has_value());
+    EXPECT_NE(key->check(s)->find("AVX512_BF16"), std::string::npos) << *key->check(s);
+  }
+  s.precision = "fp16";
+  EXPECT_NE(Validate(s).find("precision"), std::string::npos);
 }
 
 }  // namespace

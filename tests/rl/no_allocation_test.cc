@@ -70,8 +70,11 @@ namespace {
 
 TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
   if (!SOFTARM_COUNT_MALLOC) GTEST_SKIP() << "allocator is replaced by a sanitizer";
-  for (bool td3 : {false, true}) {
+  // ddpg, td3, and td3 with bf16 GEMM inputs (AVX512_BF16 or the emulation).
+  for (int variant = 0; variant < 3; ++variant) {
+    const bool td3 = variant > 0;
     LearnerSettings s = testing::SmallSettings();
+    if (variant == 2) s.precision = "bf16";
     s.twin_critics = td3;
     s.replay.prioritized = td3;
     s.max_grad_norm = 1.0f;
@@ -87,7 +90,7 @@ TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
       learner.Update(batch);
     }
     g_counting = false;
-    EXPECT_EQ(g_allocations.load(), 0) << "td3=" << td3;
+    EXPECT_EQ(g_allocations.load(), 0) << "variant " << variant;
     EXPECT_EQ(learner.stats().skipped_updates, 10);
   }
 }

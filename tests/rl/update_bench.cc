@@ -1,5 +1,6 @@
 // Google Benchmark micro-benchmarks of the learner's pieces (not a ctest test):
-//   build-rl/tests/rl/rl_update_bench --benchmark_min_time=2
+//   build/tests/rl/rl_update_bench --benchmark_min_time=2
+// (GEMM peers on the same shapes: tests/nn/gemm_peers_bench.cc.)
 #include <benchmark/benchmark.h>
 
 #include <vector>
@@ -11,8 +12,9 @@
 namespace softarm::rl {
 namespace {
 
-void BM_Update(benchmark::State& state, const char* preset) {
+void BM_Update(benchmark::State& state, const char* preset, nn::GemmKernel kernel) {
   nn::SetBlasThreads(1);
+  nn::SetGemmKernel(kernel);
   LearnerSettings s = *Preset(preset);
   s.fit_replay_to_memory = false;
   s.replay.capacity = 4096;
@@ -30,9 +32,17 @@ void BM_Update(benchmark::State& state, const char* preset) {
                          benchmark::Counter::kIsRate);
   state.counters["updates_per_s"] =
       benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+  nn::SetGemmKernel(nn::GemmKernel::kAuto);
 }
-BENCHMARK_CAPTURE(BM_Update, paper, "paper")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Update, default, "default")->Unit(benchmark::kMillisecond);
+// The packed kernel and the build's reference backend, interleaved per preset.
+BENCHMARK_CAPTURE(BM_Update, paper_packed, "paper", nn::GemmKernel::kPacked)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Update, paper_reference, "paper", nn::GemmKernel::kReference)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Update, default_packed, "default", nn::GemmKernel::kPacked)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Update, default_reference, "default", nn::GemmKernel::kReference)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_Sgemm(benchmark::State& state) {
   nn::SetBlasThreads(1);

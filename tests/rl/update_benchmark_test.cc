@@ -25,16 +25,42 @@ TEST(UpdateBenchmarkTest, PrintsTheKeysScriptsRead) {
   options.seconds = 0.05;
   options.roofline_seconds = 0.02;
   options.batch = 64;
+  options.peak_seconds = 0.02;
   std::ostringstream out;
   ASSERT_EQ(RunUpdateBenchmark(options, out), 0);
   const auto kv = ParseLines(out.str());
-  for (const char* key : {"updates_per_s", "updates_per_cpu_s", "gflops", "flops_per_update",
-                          "blas", "openblas_core", "sgemm_gflops", "roofline_fraction"}) {
+  for (const char* key :
+       {"updates_per_s", "updates_per_cpu_s", "gflops", "flops_per_update", "blas", "openblas_core",
+        "sgemm_gflops", "roofline_fraction", "gemm_kernel", "precision", "peak_gflops",
+        "peak_fraction", "sgemm_peak_fraction", "cpu_features"}) {
     EXPECT_TRUE(kv.count(key)) << key << " missing from:\n" << out.str();
   }
   EXPECT_GT(std::stod(kv.at("updates_per_s")), 0.0);
   EXPECT_GT(std::stoull(kv.at("flops_per_update")), 0u);
   EXPECT_EQ(kv.at("skipped_updates"), "0");
+  EXPECT_EQ(kv.at("precision"), "fp32");
+  EXPECT_GT(std::stod(kv.at("peak_gflops")), 0.0);
+  // The fraction is the update's GFLOPS over the peak measured in the same run.
+  EXPECT_NEAR(std::stod(kv.at("peak_fraction")),
+              std::stod(kv.at("gflops")) / std::stod(kv.at("peak_gflops")), 1e-3);
+}
+
+TEST(UpdateBenchmarkTest, ReferenceKernelIsSelectable) {
+  UpdateBenchmarkOptions options;
+  options.preset = "default";
+  options.seconds = 0.02;
+  options.roofline_seconds = 0.01;
+  options.batch = 32;
+  options.peak_seconds = 0.0;
+  options.gemm = "reference";
+  std::ostringstream out;
+  ASSERT_EQ(RunUpdateBenchmark(options, out), 0);
+  const auto kv = ParseLines(out.str());
+  EXPECT_EQ(kv.at("gemm_kernel"), kv.at("blas"));
+  EXPECT_EQ(kv.count("peak_gflops"), 0u);
+  options.gemm = "fastest";
+  std::ostringstream bad;
+  EXPECT_EQ(RunUpdateBenchmark(options, bad), 2);
 }
 
 TEST(UpdateBenchmarkTest, RefusesUnknownPreset) {

@@ -73,6 +73,9 @@ DeterministicActorCritic::DeterministicActorCritic(std::string_view name,
       target_noise_rng_(DeriveSeed(settings.seed, kTargetNoiseStream)) {
   const LearnerSettings& s = settings_;
   std::mt19937_64 init(DeriveSeed(s.seed, kInitStream));
+  // Every GEMM of the update runs at this input precision (fp32 or bf16); parameters,
+  // gradients and Adam state are fp32 either way.
+  const nn::Precision precision = LearnerPrecision(s);
   actor_ = nn::Mlp(ActorSpec(s));
   actor_.Initialize(init, s.final_layer_init);
   target_actor_ = actor_;
@@ -81,14 +84,14 @@ DeterministicActorCritic::DeterministicActorCritic(std::string_view name,
     critics_.back().Initialize(init, s.final_layer_init);
     target_critics_.push_back(critics_.back());
     critic_adam_.emplace_back(critics_.back().num_params(), s.critic_optimizer);
-    critic_ws_.emplace_back(critics_.back(), s.batch_size);
-    target_critic_ws_.emplace_back(critics_.back(), s.batch_size);
+    critic_ws_.emplace_back(critics_.back(), s.batch_size, precision);
+    target_critic_ws_.emplace_back(critics_.back(), s.batch_size, precision);
     critic_grad_.emplace_back(critics_.back().num_params(), 0.0f);
     critic_staged_.emplace_back(critics_.back().num_params(), 0.0f);
   }
   actor_adam_ = nn::Adam(actor_.num_params(), s.actor_optimizer);
-  actor_ws_ = nn::MlpWorkspace(actor_, s.batch_size);
-  target_actor_ws_ = nn::MlpWorkspace(actor_, s.batch_size);
+  actor_ws_ = nn::MlpWorkspace(actor_, s.batch_size, precision);
+  target_actor_ws_ = nn::MlpWorkspace(actor_, s.batch_size, precision);
   actor_grad_.assign(actor_.num_params(), 0.0f);
   actor_staged_.assign(actor_.num_params(), 0.0f);
 

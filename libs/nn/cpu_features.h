@@ -1,0 +1,30 @@
+// What the running CPU can execute, detected once at run time (CPUID through GCC's
+// __builtin_cpu_supports), so that one binary built for any -march baseline takes the
+// fastest kernel the host has and never executes an instruction it lacks.
+//
+// Contract: CpuFeatures() is computed on first use and cached; thread-safe; never fails
+// (a CPU that cannot be queried reports no optional feature). CpuFeatureList() renders
+// the detected flags as "avx2,fma,..." for benchmark output.
+#ifndef SOFTARM_LIBS_NN_CPU_FEATURES_H_
+#define SOFTARM_LIBS_NN_CPU_FEATURES_H_
+
+#include <string>
+
+namespace softarm::nn {
+
+struct CpuFeatureSet {
+  // 8-wide fp32 vectors and fused multiply-add: the packed GEMM's AVX2 micro-kernel.
+  bool avx2 = false;
+  bool fma = false;
+  // 16-wide vectors (not used by an fp32 kernel yet; reported for benchmarks).
+  bool avx512f = false;
+  // vdpbf16ps: bf16 pair dot products with fp32 accumulation (learner.precision bf16).
+  bool avx512bf16 = false;
+};
+
+const CpuFeatureSet& CpuFeatures();
+std::string CpuFeatureList();
+
+}  // namespace softarm::nn
+
+#endif  // SOFTARM_LIBS_NN_CPU_FEATURES_H_

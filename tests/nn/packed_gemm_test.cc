@@ -1,0 +1,263 @@
+// The packed GEMM (libs/nn/packed_gemm.h) against a double-precision triple loop, for
+// every transpose, edge shapes (m, n, k not multiples of the 16 x 6 tile, several k
+// blocks, the transposed path for few rows), alpha/beta, padded strides, each fused
+// epilogue, both micro-kernels (AVX2 where the CPU has it, and the portable one), and
+// the bf16 numerics (inputs rounded to nearest even, fp32 accumulation).
+#include "libs/nn/packed_gemm.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "libs/nn/bf16.h"
+#include "libs/nn/cpu_features.h"
+#include "libs/nn/gemm.h"
+
+namespace softarm::nn {
+namespace {
+
+struct Problem {
+  Trans ta = Trans::kNo, tb = Trans::kNo;
+  int m = 0, n = 0, k = 0;
+  int lda = 0, ldb = 0, ldc = 0;
+  std::vector<float> a, b, c;
+};
+
+Problem MakeProblem(Trans ta, Trans tb, int m, int n, int k, std::uint64_t seed) {
+  Problem p;
+  p.ta = ta;
+  p.tb = tb;
+  p.m = m;
+  p.n = n;
+  p.k = k;
+  p.lda = (ta == Trans::kNo ? m : k) + 3;
+  p.ldb = (tb == Trans::kNo ? k : n) + 1;
+  p.ldc = m + 2;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  p.a.resize(static_cast<std::size_t>(p.lda) * (ta == Trans::kNo ? k : m));
+  p.b.resize(static_cast<std::size_t>(p.ldb) * (tb == Trans::kNo ? n : k));
+  p.c.resize(static_cast<std::size_t>(p.ldc) * n);
+  for (float& x : p.a) x = u(rng);
+  for (float& x : p.b) x = u(rng);
+  for (float& x : p.c) x = u(rng);
+  return p;
+}
+
+// alpha op(A) op(B) + beta C in double, inputs optionally rounded to bf16 first.
+std::vector<double> Reference(const Problem& p, float alpha, float beta, bool bf16) {
+  auto r = [bf16](float x) { return static_cast<double>(bf16 ? RoundToBf16(x) : x); };
+  auto at = [&](int i, int l) {
+    return r(p.ta == Trans::kNo ? p.a[static_cast<std::size_t>(l) * p.lda + i]
+                                : p.a[static_cast<std::size_t>(i) * p.lda + l]);
+  };
+  auto bt = [&](int l, int j) {
+    return r(p.tb == Trans::kNo ? p.b[static_cast<std::size_t>(j) * p.ldb + l]
+                                : p.b[static_cast<std::size_t>(l) * p.ldb + j]);
+  };
+  std::vector<double> out(p.c.size());
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = p.c[i];
+  for (int j = 0; j < p.n; ++j) {
+    for (int i = 0; i < p.m; ++i) {
+      double sum = 0.0;
+      for (int l = 0; l < p.k; ++l) sum += at(i, l) * bt(l, j);
+      double& c = out[static_cast<std::size_t>(j) * p.ldc + i];
+      c = alpha * sum + (beta == 0.0f ? 0.0 : beta * c);
+    }
+  }
+  return out;
+}
+
+// Tolerance of an fp32 dot product of length k over values in [-1, 1].
+double Tolerance(int k) { return 2e-6 * std::max(k, 1) + 1e-6; }
+
+void ExpectNear(const Problem& p, const std::vector<float>& got, const std::vector<double>& want,
+                double tol, const char* what) {
+  for (int j = 0; j < p.n; ++j) {
+    for (int i = 0; i < p.ldc; ++i) {
+      const std::size_t idx = static_cast<std::size_t>(j) * p.ldc + i;
+      if (i >= p.m) {
+        // Padding rows of C are never written.
+        ASSERT_EQ(got[idx], p.c[idx]) << what << " wrote outside C at row " << i;
+        continue;
+      }
+      ASSERT_NEAR(got[idx], want[idx], tol)
+          << what << " m=" << p.m << " n=" << p.n << " k=" << p.k << " at (" << i << "," << j
+          << ") ta=" << (p.ta == Trans::kYes) << " tb=" << (p.tb == Trans::kYes);
+    }
+  }
+}
+
+class PackedGemmTest : public ::testing::TestWithParam<bool> {
+ protected:
+  void SetUp() override { ForcePortablePackedKernel(GetParam()); }
+  void TearDown() override { ForcePortablePackedKernel(false); }
+};
+
+TEST_P(PackedGemmTest, MatchesDoubleReferenceOnEdgeShapes) {
+  const int shapes[][3] = {{1, 1, 1},    {16, 6, 8},  {17, 7, 9},     {33, 13, 15}, {6, 256, 40},
+                           {1, 200, 33}, {40, 1, 21}, {129, 31, 300}, {50, 20, 600}};
+  std::uint64_t seed = 1;
+  for (const auto& s : shapes) {
+    for (Trans ta : {Trans::kNo, Trans::kYes}) {
+      for (Trans tb : {Trans::kNo, Trans::kYes}) {
+        for (const auto& [alpha, beta] : {std::pair{1.0f, 0.0f}, std::pair{0.5f, 0.25f}}) {
+          Problem p = MakeProblem(ta, tb, s[0], s[1], s[2], seed++);
+          const std::vector<double> want = Reference(p, alpha, beta, false);
+          std::vector<float> c = p.c;
+          PackedGemm(ta, tb, p.m, p.n, p.k, alpha, p.a.data(), p.lda, p.b.data(), p.ldb, beta,
+                     c.data(), p.ldc, Epilogue{}, Precision::kFp32);
+          ExpectNear(p, c, want, Tolerance(p.k), "fp32");
+        }
+      }
+    }
+  }
+}
+
+TEST_P(PackedGemmTest, BetaZeroIgnoresWhatCHeld) {
+  Problem p = MakeProblem(Trans::kNo, Trans::kNo, 20, 9, 7, 3);
+  std::fill(p.c.begin(), p.c.end(), std::numeric_limits<float>::quiet_NaN());
+  PackedGemm(p.ta, p.tb, p.m, p.n, p.k, 1.0f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.0f,
+             p.c.data(), p.ldc, Epilogue{}, Precision::kFp32);
+  for (int j = 0; j < p.n; ++j) {
+    for (int i = 0; i < p.m; ++i) EXPECT_TRUE(std::isfinite(p.c[j * p.ldc + i]));
+  }
+}
+
+// Each fused epilogue equals the product followed by ApplyEpilogue (the reference path's
+// separate pass), on full tiles, edge tiles and the transposed path (m = 6).
+TEST_P(PackedGemmTest, FusedEpiloguesEqualTheSeparatePass) {
+  const EpilogueOp ops[] = {EpilogueOp::kBias, EpilogueOp::kBiasRelu, EpilogueOp::kBiasTanh,
+                            EpilogueOp::kReluGrad, EpilogueOp::kTanhGrad};
+  const int shapes[][3] = {{64, 48, 40}, {37, 11, 19}, {6, 96, 30}, {400, 36, 400}};
+  std::uint64_t seed = 100;
+  for (const auto& s : shapes) {
+    for (EpilogueOp op : ops) {
+      Problem p = MakeProblem(Trans::kYes, Trans::kNo, s[0], s[1], s[2], seed++);
+      std::mt19937_64 rng(seed);
+      std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+      std::vector<float> bias(static_cast<std::size_t>(p.m)), aux(p.c.size());
+      for (float& x : bias) x = u(rng);
+      for (float& x : aux) x = op == EpilogueOp::kReluGrad ? std::max(u(rng), 0.0f) : u(rng);
+      Epilogue ep;
+      ep.op = op;
+      ep.bias = bias.data();
+      ep.aux = aux.data();
+      ep.ld_aux = p.ldc;
+      const std::vector<double> product = Reference(p, 1.0f, 0.0f, false);
+      std::vector<float> want(p.c.size());
+      for (std::size_t i = 0; i < want.size(); ++i) want[i] = static_cast<float>(product[i]);
+      ApplyEpilogue(ep, want.data(), p.ldc, p.m, p.n);
+      std::vector<float> c = p.c;
+      PackedGemm(p.ta, p.tb, p.m, p.n, p.k, 1.0f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.0f,
+                 c.data(), p.ldc, ep, Precision::kFp32);
+      for (int j = 0; j < p.n; ++j) {
+        for (int i = 0; i < p.m; ++i) {
+          const std::size_t idx = static_cast<std::size_t>(j) * p.ldc + i;
+          ASSERT_NEAR(c[idx], want[idx], Tolerance(p.k))
+              << "op " << static_cast<int>(op) << " m=" << p.m << " at (" << i << "," << j << ")";
+        }
+      }
+    }
+  }
+}
+
+TEST_P(PackedGemmTest, Bf16RoundsInputsAndAccumulatesInFp32) {
+  if (CpuFeatures().avx512bf16 && !GetParam()) {
+    GTEST_SKIP() << "covered by Avx512Bf16KernelMatchesTheReferenceNumerics";
+  }
+  std::uint64_t seed = 7;
+  for (const auto& s : {std::array{33, 13, 15}, std::array{64, 256, 400}, std::array{6, 40, 70}}) {
+    for (Trans ta : {Trans::kNo, Trans::kYes}) {
+      Problem p = MakeProblem(ta, Trans::kYes, s[0], s[1], s[2], seed++);
+      const std::vector<double> want = Reference(p, 1.0f, 0.0f, true);
+      const std::vector<double> fp32 = Reference(p, 1.0f, 0.0f, false);
+      std::vector<float> c = p.c;
+      PackedGemm(p.ta, p.tb, p.m, p.n, p.k, 1.0f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.0f,
+                 c.data(), p.ldc, Epilogue{}, Precision::kBf16);
+      ExpectNear(p, c, want, Tolerance(p.k), "bf16");
+      // And it really is not fp32: bf16 rounding moves results by ~2^-9 relative.
+      double max_diff = 0.0;
+      for (int j = 0; j < p.n; ++j) {
+        for (int i = 0; i < p.m; ++i) {
+          const std::size_t idx = static_cast<std::size_t>(j) * p.ldc + i;
+          max_diff = std::max(max_diff, std::abs(c[idx] - fp32[idx]));
+        }
+      }
+      EXPECT_GT(max_diff, 10 * Tolerance(p.k));
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Kernels, PackedGemmTest, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? "Portable" : "Detected";
+                         });
+
+// The vdpbf16ps kernel may add in a different order and flushes bf16 denormals; on these
+// inputs (no denormals) it must agree with the reference to fp32 rounding. Runs only
+// where the CPU has AVX512_BF16.
+TEST(PackedGemmBf16Test, Avx512Bf16KernelMatchesTheReferenceNumerics) {
+  if (!CpuFeatures().avx512bf16) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  EXPECT_STREQ(PackedKernelName(Precision::kBf16), "avx512bf16_32x8");
+  std::uint64_t seed = 11;
+  for (const auto& s : {std::array{33, 13, 15}, std::array{64, 256, 401}, std::array{6, 40, 70}}) {
+    for (Trans ta : {Trans::kNo, Trans::kYes}) {
+      for (Trans tb : {Trans::kNo, Trans::kYes}) {
+        Problem p = MakeProblem(ta, tb, s[0], s[1], s[2], seed++);
+        const std::vector<double> want = Reference(p, 0.5f, 0.25f, true);
+        std::vector<float> c = p.c;
+        PackedGemm(p.ta, p.tb, p.m, p.n, p.k, 0.5f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.25f,
+                   c.data(), p.ldc, Epilogue{}, Precision::kBf16);
+        ExpectNear(p, c, want, Tolerance(p.k), "avx512bf16");
+      }
+    }
+  }
+}
+
+TEST(Bf16Test, RoundsToNearestEven) {
+  EXPECT_EQ(RoundToBf16(1.0f), 1.0f);
+  // 1 + 2^-8 lies halfway between 1 and 1 + 2^-7: ties go to the even mantissa (1).
+  EXPECT_EQ(RoundToBf16(1.0f + std::ldexp(1.0f, -8)), 1.0f);
+  // 1 + 3 * 2^-8 lies halfway between 1 + 2^-7 (odd) and 1 + 2^-6 (even).
+  EXPECT_EQ(RoundToBf16(1.0f + 3 * std::ldexp(1.0f, -8)), 1.0f + std::ldexp(1.0f, -6));
+  // Just above the tie rounds up.
+  EXPECT_EQ(RoundToBf16(std::nextafter(1.0f + std::ldexp(1.0f, -8), 2.0f)),
+            1.0f + std::ldexp(1.0f, -7));
+  EXPECT_EQ(RoundToBf16(-1.0f - std::ldexp(1.0f, -8)), -1.0f);
+  EXPECT_EQ(RoundToBf16(0.0f), 0.0f);
+  EXPECT_TRUE(std::signbit(RoundToBf16(-0.0f)));
+  EXPECT_EQ(RoundToBf16(std::numeric_limits<float>::infinity()),
+            std::numeric_limits<float>::infinity());
+  EXPECT_EQ(RoundToBf16(std::numeric_limits<float>::max()), std::numeric_limits<float>::infinity());
+  EXPECT_TRUE(std::isnan(RoundToBf16(std::numeric_limits<float>::quiet_NaN())));
+  EXPECT_TRUE(std::isnan(RoundToBf16(std::numeric_limits<float>::signaling_NaN())));
+  // Every result has its low 16 bits clear and is within half a bf16 ulp (2^-8 relative).
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<float> u(-1000.0f, 1000.0f);
+  for (int i = 0; i < 10000; ++i) {
+    const float x = u(rng);
+    const float r = RoundToBf16(x);
+    EXPECT_EQ(std::bit_cast<std::uint32_t>(r) & 0xffffu, 0u);
+    EXPECT_LE(std::abs(r - x), std::abs(x) * std::ldexp(1.0f, -8));
+  }
+}
+
+TEST(GemmKernelTest, AutoPicksPackedWhereTheCpuHasAvx2) {
+  SetGemmKernel(GemmKernel::kAuto);
+  const bool avx2 = CpuFeatures().avx2 && CpuFeatures().fma;
+  EXPECT_EQ(GemmKernelName().rfind(avx2 ? "packed_avx2_16x6+" : BlasBackendName(), 0), 0u)
+      << GemmKernelName();
+  SetGemmKernel(GemmKernel::kPacked);
+  EXPECT_EQ(GemmKernelName(), avx2 ? "packed_avx2_16x6" : "packed_generic_16x6");
+  SetGemmKernel(GemmKernel::kReference);
+  EXPECT_EQ(GemmKernelName(), BlasBackendName());
+  SetGemmKernel(GemmKernel::kAuto);
+}
+
+}  // namespace
+}  // namespace softarm::nn
