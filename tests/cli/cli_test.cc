@@ -183,7 +183,7 @@ TEST(CliConfigTest, ConfigurationsThatCannotRunAreRefusedBeforeAnythingStarts) {
 // service and `bench update` refuse it at load (exit 2, naming the key) before anything
 // joins DDS or is written; the benchmark refuses it before it times anything.
 TEST(CliConfigTest, Bf16PrecisionIsRefusedWithoutAvx512Bf16) {
-  if (nn::CpuFeatures().avx512bf16) GTEST_SKIP() << "this CPU has AVX512_BF16";
+  if (softarm::nn::CpuFeatures().avx512bf16) GTEST_SKIP() << "this CPU has AVX512_BF16";
   const std::string root = testing::TempDir() + "/bf16_root_" + std::to_string(::getpid());
   const Result train =
       RunSoftarm("train --quiet --run.id bf16 --run.root " + root + " --learner.precision bf16");
