@@ -434,7 +434,10 @@ void Driver(Kernel kernel, Trans ta, Trans tb, int m, int n, int k, float alpha,
         const int mc = std::min(kMc, m - ic);
         // A column-major A needs no packing for its whole 16-row panels: the kernel reads
         // each k step's 16 rows in place (lda apart); only a partial last panel is packed.
-        const bool direct = !kBf16 && ta == Trans::kNo;
+        // Not when lda is an even number of 64-byte lines (256, 128, ...): then the k steps
+        // of one panel fall into a few L1 sets and evict each other (measured: the
+        // 256-wide default networks ran at ~45 GFLOPS in place, packed ~60).
+        const bool direct = !kBf16 && ta == Trans::kNo && (lda % 16 != 0 || (lda / 16) % 2 == 1);
         const int direct_rows = direct ? mc / kMr * kMr : 0;
         if (direct_rows < mc) {
           PackA<kBf16>(ta, a, lda, ic + direct_rows, mc - direct_rows, pc, kc, a_pack, avx2);
