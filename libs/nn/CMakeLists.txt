@@ -1,8 +1,9 @@
-# Dense networks, backprop and Adam. SOFTARM_BLAS picks the GEMM behind nn::Gemm().
-# Measured on this 2-core build machine (docs/benchmarks_ddpg.md): Eigen matches
-# OpenBLAS 0.3.21 at the paper's 400-wide layers and is 3x faster at 256-wide ones,
-# where OpenBLAS's Zen kernel drops to ~11 GFLOPS; hence eigen by default. openblas
-# stays selectable for machines where it wins.
+# Dense networks, backprop and Adam. The update's GEMMs run on the packed AVX2 kernel of
+# packed_gemm.cc where the CPU has AVX2+FMA (chosen at run time, nn::GemmKernel::kAuto);
+# SOFTARM_BLAS picks the reference backend behind it (small shapes, CPUs without AVX2,
+# `bench update --gemm reference`). Measured (docs/benchmarks.md): Eigen matches
+# OpenBLAS 0.3.21 at the paper's 400-wide layers and was 3x faster at 256-wide ones on
+# the Zen 1 machine, hence eigen by default; openblas stays selectable.
 set(SOFTARM_BLAS "eigen" CACHE STRING "GEMM backend of libs/nn: openblas or eigen")
 set_property(CACHE SOFTARM_BLAS PROPERTY STRINGS openblas eigen)
 
