@@ -68,19 +68,6 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
     out << "error: --seconds must be > 0 and --batch >= 0\n";
     return 2;
   }
-  if (options.gemm == "auto") {
-    nn::SetGemmKernel(nn::GemmKernel::kAuto);
-  } else if (options.gemm == "packed") {
-    nn::SetGemmKernel(nn::GemmKernel::kPacked);
-  } else if (options.gemm == "reference") {
-    nn::SetGemmKernel(nn::GemmKernel::kReference);
-  } else {
-    out << "error: --gemm must be auto, packed or reference, not '" << options.gemm << "'\n";
-    return 2;
-  }
-  nn::SetBlasThreads(1);
-  LearnerSettings settings = *preset;
-  if (options.batch > 0) settings.batch_size = options.batch;
   if (options.precision != "fp32" && options.precision != "bf16") {
     out << "error: learner.precision must be fp32 or bf16\n";
     return 2;
@@ -91,6 +78,20 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
         << nn::CpuFeatureList() << ")\n";
     return 2;
   }
+  // Every refusal is above: the kernel choice is process-wide and reset to kAuto at the end.
+  if (options.gemm == "auto") {
+    nn::SetGemmKernel(nn::GemmKernel::kAuto);
+  } else if (options.gemm == "packed") {
+    nn::SetGemmKernel(nn::GemmKernel::kPacked);
+  } else if (options.gemm == "reference") {
+    nn::SetGemmKernel(nn::GemmKernel::kReference);
+  } else {
+    out << "error: --gemm must be auto, packed or reference, not '" << options.gemm << "'\n";
+    return 2;  // nothing was set
+  }
+  nn::SetBlasThreads(1);
+  LearnerSettings settings = *preset;
+  if (options.batch > 0) settings.batch_size = options.batch;
   settings.precision = options.precision;
   settings.seed = options.seed;
   settings.fit_replay_to_memory = false;

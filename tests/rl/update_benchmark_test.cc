@@ -5,6 +5,9 @@
 #include <map>
 #include <sstream>
 
+#include "libs/nn/cpu_features.h"
+#include "libs/nn/gemm.h"
+
 namespace softarm::rl {
 namespace {
 
@@ -61,6 +64,16 @@ TEST(UpdateBenchmarkTest, ReferenceKernelIsSelectable) {
   options.gemm = "fastest";
   std::ostringstream bad;
   EXPECT_EQ(RunUpdateBenchmark(options, bad), 2);
+}
+
+TEST(UpdateBenchmarkTest, Bf16NeedsAvx512Bf16) {
+  if (nn::CpuFeatures().avx512bf16) GTEST_SKIP() << "this CPU has AVX512_BF16";
+  UpdateBenchmarkOptions options;
+  options.precision = "bf16";
+  std::ostringstream out;
+  EXPECT_EQ(RunUpdateBenchmark(options, out), 2);
+  EXPECT_NE(out.str().find("AVX512_BF16"), std::string::npos) << out.str();
+  EXPECT_EQ(nn::GetGemmKernel(), nn::GemmKernel::kAuto);
 }
 
 TEST(UpdateBenchmarkTest, RefusesUnknownPreset) {
