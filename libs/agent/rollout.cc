@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 #include "libs/env/reward.h"
 
@@ -20,7 +21,8 @@ std::optional<std::string> RolloutSettings::Validate() const {
   return std::nullopt;
 }
 
-nn::Mlp MakeActor(int obs_dim, int action_dim, const std::vector<int>& hidden) {
+nn::Mlp MakeActor(int obs_dim, int action_dim, const std::vector<int>& hidden,
+                  std::vector<float> anchor_keep) {
   nn::MlpSpec spec;
   spec.input_size = obs_dim;
   spec.hidden = hidden;
@@ -28,6 +30,7 @@ nn::Mlp MakeActor(int obs_dim, int action_dim, const std::vector<int>& hidden) {
   spec.output_activation = nn::Activation::kTanh;
   spec.output_scale.assign(action_dim, 1.0f);
   spec.output_bias.assign(action_dim, 0.0f);
+  spec.anchor_keep = std::move(anchor_keep);
   return nn::Mlp(spec);
 }
 

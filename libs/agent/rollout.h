@@ -123,8 +123,10 @@ class RolloutActor {
   std::uint64_t policy_version_ = 0;
 };
 
-// Builds the actor network of a learner preset's shape (for workers and tests).
-nn::Mlp MakeActor(int obs_dim, int action_dim, const std::vector<int>& hidden);
+// Builds the actor network of a learner preset's shape (for workers and tests); a
+// non-empty anchor_keep makes it zero-anchored (rl::LearnerSettings::actor_anchor_keep).
+nn::Mlp MakeActor(int obs_dim, int action_dim, const std::vector<int>& hidden,
+                  std::vector<float> anchor_keep = {});
 
 }  // namespace softarm::agent
 

@@ -284,9 +284,8 @@ static void softarm_policy_act(const float *obs, float *action) {
     return calls;
   };
   const std::string scale_line =
-      net.has_output_scaling()
-          ? "softarm_policy_out_scale[k] * y + softarm_policy_out_bias[k];\n"
-          : "y;\n";
+      net.has_output_scaling() ? "softarm_policy_out_scale[k] * y + softarm_policy_out_bias[k];\n"
+                               : "y;\n";
   if (!net.anchored()) {
     h += body + dense_calls(false);
     h.append("  for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) {\n    const float y = in[k];\n")
@@ -299,10 +298,9 @@ static void softarm_policy_act(const float *obs, float *action) {
   // Zero-anchored: the last layer's pre-activation for the observation and for its
   // anchor (obs * keep), then the activation of their difference.
   array("softarm_policy_anchor_keep", net.anchor_keep().data(), net.anchor_keep().size());
-  const int last_act = net.layer(net.num_layers() - 1).activation == nn::Activation::kRelu ? 1
-                       : net.layer(net.num_layers() - 1).activation == nn::Activation::kTanh
-                           ? 2
-                           : 0;
+  const int last_act = net.layer(net.num_layers() - 1).activation == nn::Activation::kRelu   ? 1
+                       : net.layer(net.num_layers() - 1).activation == nn::Activation::kTanh ? 2
+                                                                                             : 0;
   std::string anchored = body;
   // The layers become one pass returning the last pre-activation.
   const std::string act_head = "/* The policy: obs[";
@@ -312,7 +310,8 @@ static void softarm_policy_act(const float *obs, float *action) {
                    "/* One pass of the layers, the last without its activation. */\n"
                    "static void softarm_policy_pre_(const float *obs, float *pre) {");
   anchored += dense_calls(true);
-  anchored += "  for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) pre[k] = in[k];\n  (void)out;\n}\n\n";
+  anchored +=
+      "  for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) pre[k] = in[k];\n  (void)out;\n}\n\n";
   anchored +=
       "/* Zero-anchored: action = scale * act(z(obs) - z(obs * keep)) + bias, so the action is\n"
       " * exactly the bias at rest (no error, no previous action, a still target). */\n"
@@ -320,7 +319,8 @@ static void softarm_policy_act(const float *obs, float *action) {
       "  float anchor[SOFTARM_POLICY_OBS_DIM], z[SOFTARM_POLICY_ACTION_DIM],\n"
       "      z0[SOFTARM_POLICY_ACTION_DIM];\n"
       "  int k;\n"
-      "  for (k = 0; k < SOFTARM_POLICY_OBS_DIM; ++k) anchor[k] = obs[k] * softarm_policy_anchor_keep[k];\n"
+      "  for (k = 0; k < SOFTARM_POLICY_OBS_DIM; ++k) anchor[k] = obs[k] * "
+      "softarm_policy_anchor_keep[k];\n"
       "  softarm_policy_pre_(obs, z);\n"
       "  softarm_policy_pre_(anchor, z0);\n"
       "  for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) {\n"

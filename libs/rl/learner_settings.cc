@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "libs/nn/cpu_features.h"
 #include "libs/rl/algorithm_registry.h"
 
 namespace softarm::rl {
@@ -117,6 +118,10 @@ std::optional<LearnerSettings> Preset(std::string_view name) {
 
 std::vector<std::string> PresetNames() { return {"default", "paper"}; }
 
+nn::Precision LearnerPrecision(const LearnerSettings& settings) {
+  return settings.precision == "bf16" ? nn::Precision::kBf16 : nn::Precision::kFp32;
+}
+
 std::string Validate(const LearnerSettings& s) {
   if (s.obs_dim <= 0 || s.action_dim <= 0) return "obs_dim and action_dim must be > 0";
   if (s.actor_anchor && s.actor_anchor_keep.size() != static_cast<std::size_t>(s.obs_dim)) {
@@ -144,6 +149,7 @@ std::string Validate(const LearnerSettings& s) {
     return "learning rates must be > 0";
   }
   if (s.replay.capacity <= 0) return "replay capacity must be > 0";
+  if (s.precision != "fp32" && s.precision != "bf16") return "precision must be fp32 or bf16";
   const AlgorithmRegistration* algorithm = FindAlgorithm(s.algorithm);
   if (algorithm == nullptr) {
     return "unknown algorithm '" + s.algorithm + "' (known: " + AlgorithmNameList() + ")";
@@ -190,6 +196,17 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
       .Add(
           "prioritized", [](S& s) -> bool& { return s.replay.prioritized; }, "prioritized replay")
       .Add("seed", &S::seed, "seed of the learner's random streams")
+      .Add("precision", &S::precision,
+           "GEMM input precision: fp32, or bf16 (fp32 accumulation and master weights; "
+           "needs a CPU with AVX512_BF16)",
+           [](const std::string& p) -> std::optional<std::string> {
+             if (p == "fp32") return std::nullopt;
+             if (p != "bf16") return "must be fp32 or bf16, got '" + p + "'";
+             if (nn::CpuFeatures().avx512bf16) return std::nullopt;
+             return "bf16 needs a CPU with AVX512_BF16 (vdpbf16ps), and this one has none "
+                    "(cpu features: " +
+                    nn::CpuFeatureList() + "); use learner.precision fp32";
+           })
       .AddCheck([](const S& s) -> std::optional<std::string> {
         const std::string problem = Validate(s);
         if (problem.empty()) return std::nullopt;
@@ -211,9 +228,8 @@ std::string ToText(const LearnerSettings& s) {
   std::ostringstream out;
   out << "algorithm=" << s.algorithm << "\nobs_dim=" << s.obs_dim << "\naction_dim=" << s.action_dim
       << "\nactor_hidden=" << Join(s.actor_hidden) << "\nactor_anchor=" << s.actor_anchor
-      << "\ncritic_hidden=" << Join(s.critic_hidden)
-      << "\naction_scale=" << s.action_scale << "\naction_bias=" << s.action_bias
-      << "\nfinal_layer_init=" << s.final_layer_init
+      << "\ncritic_hidden=" << Join(s.critic_hidden) << "\naction_scale=" << s.action_scale
+      << "\naction_bias=" << s.action_bias << "\nfinal_layer_init=" << s.final_layer_init
       << "\nactor_lr=" << s.actor_optimizer.learning_rate
       << "\nactor_weight_decay=" << s.actor_optimizer.weight_decay
       << "\ncritic_lr=" << s.critic_optimizer.learning_rate
@@ -223,7 +239,8 @@ std::string ToText(const LearnerSettings& s) {
       << "\ntarget_noise_clip=" << s.target_noise_clip << "\nactor_delay=" << s.actor_delay
       << "\nmax_grad_norm=" << s.max_grad_norm << "\nreplay_capacity=" << s.replay.capacity
       << "\nreplay_prioritized=" << s.replay.prioritized << "\nreplay_alpha=" << s.replay.alpha
-      << "\nreplay_beta0=" << s.replay.beta0 << "\nseed=" << s.seed << "\n";
+      << "\nreplay_beta0=" << s.replay.beta0 << "\nseed=" << s.seed << "\nprecision=" << s.precision
+      << "\n";
   return out.str();
 }
 

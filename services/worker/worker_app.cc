@@ -14,7 +14,7 @@ namespace {
 nn::Mlp ConfiguredActor(const RunConfig& config) {
   const agent::TrainerSettings& t = config.trainer;
   nn::Mlp actor = agent::MakeActor(env::ObservationSize(t.env.observation), env::kActionDim,
-                                   t.learner.actor_hidden);
+                                   t.learner.actor_hidden, t.learner.actor_anchor_keep);
   std::mt19937_64 rng(rl::DeriveSeed(t.rollout.seed, 7919u * config.worker.index + 1));
   actor.Initialize(rng, t.learner.final_layer_init);
   return actor;

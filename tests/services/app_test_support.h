@@ -102,7 +102,7 @@ class SmallRun {
   proto::ActorWeights Weights(std::uint64_t version, std::uint64_t seed = 1) const {
     const agent::TrainerSettings& t = config_.trainer;
     nn::Mlp actor = agent::MakeActor(env::ObservationSize(t.env.observation), env::kActionDim,
-                                     t.learner.actor_hidden);
+                                     t.learner.actor_hidden, t.learner.actor_anchor_keep);
     std::mt19937_64 rng(seed);
     actor.Initialize(rng, t.learner.final_layer_init);
     proto::ActorWeights w;
