@@ -16,6 +16,13 @@ add_subdirectory(report)
 add_subdirectory(cli)
 add_subdirectory(services)
 add_subdirectory(rl)
+# The system tests (e2e, net) learn in the paper's task box with the paper's suite (fast
+# and well-measured); the default preset's whole-workspace learning is measured in
+# docs/tuning.md, not here.
+set(E2E_TASK_BOX --env.task.whole_arm false --evaluator.heldout_count 20
+    --evaluator.sequence_count 0 --evaluator.tracking_speeds 0.5 --evaluator.workspace_curves 0
+    --train.stop_at_precision_goal false)
 add_subdirectory(e2e)
+add_subdirectory(net)
 add_subdirectory(deploy)
 add_subdirectory(fuzz)

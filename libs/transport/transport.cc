@@ -92,6 +92,22 @@ std::optional<Backend> ParseBackend(std::string_view name) {
   return std::nullopt;
 }
 
+bool ParseDiscoveryServer(std::string_view text, std::string* ip, std::uint16_t* port) {
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string_view::npos || !IsIpv4(text.substr(0, colon))) return false;
+  const std::string_view digits = text.substr(colon + 1);
+  if (digits.empty() || digits.size() > 5) return false;
+  unsigned value = 0;
+  for (char c : digits) {
+    if (c < '0' || c > '9') return false;
+    value = value * 10 + static_cast<unsigned>(c - '0');
+  }
+  if (value == 0 || value > 65535) return false;
+  if (ip != nullptr) *ip = std::string(text.substr(0, colon));
+  if (port != nullptr) *port = static_cast<std::uint16_t>(value);
+  return true;
+}
+
 void CheckSettings(const TransportSettings& settings) {
   // RTPS well-known ports are 7400 + 250 * domain (+ offsets): above 232 they overflow.
   if (settings.domain_id > 232) {
@@ -112,6 +128,23 @@ void CheckSettings(const TransportSettings& settings) {
   }
   for (const std::string& peer : settings.peers) {
     if (!IsIpv4(peer)) throw TransportError("peer '" + peer + "' is not an IPv4 address");
+  }
+  if (!settings.discovery_servers.empty()) {
+    for (const std::string& server : settings.discovery_servers) {
+      if (!ParseDiscoveryServer(server, nullptr, nullptr)) {
+        throw TransportError("discovery server '" + server +
+                             "' is not IPv4:port (e.g. 10.0.0.1:11811)");
+      }
+    }
+    if (settings.backend == Backend::kCycloneDds) {
+      throw TransportError(
+          "a discovery server is Fast DDS only: Cyclone DDS does not speak the Fast DDS "
+          "Discovery Server protocol (use transport.dds fastdds on every host of the run, or "
+          "multicast or peers)");
+    }
+    if (!settings.peers.empty()) {
+      throw TransportError("discovery servers and peers exclude each other (clear transport.peers)");
+    }
   }
   // Names go into XML configuration; refuse anything that could break out of it.
   for (char c : settings.interface_address) {
@@ -143,6 +176,9 @@ config::Keys<TransportSettings> TransportSettingsKeys() {
       .Add("multicast", &S::multicast, "multicast discovery")
       .Add("interface", &S::interface_address, "IPv4 address of the network interface to use")
       .Add("peers", &S::peers, "unicast discovery peers, comma-separated IPv4 addresses")
+      .Add("discovery_server", &S::discovery_servers,
+           "Fast DDS only: discovery servers (fastdds discovery -i N), comma-separated "
+           "IPv4:port, the N-th entry is server id N; empty: multicast or peers")
       .Add("vendor_config", &S::vendor_config_file,
            "vendor XML replacing the embedded tuning (deploy/dds/)")
       .AddCheck([](const S& s) -> std::optional<std::string> {
@@ -153,7 +189,10 @@ config::Keys<TransportSettings> TransportSettingsKeys() {
           checked.run_id.assign(1, 'x');
           CheckSettings(checked);
         } catch (const std::exception& e) {
-          return std::string("transport: ") + e.what();
+          // Name the key a discovery-server problem comes from.
+          const bool ds = std::string_view(e.what()).find("discovery server") !=
+                          std::string_view::npos;
+          return std::string(ds ? "transport.discovery_server: " : "transport: ") + e.what();
         }
         return std::nullopt;
       })

@@ -97,6 +97,13 @@ struct TransportSettings {
   bool multicast = true;
   // Unicast discovery peers (IPv4 addresses) for networks without multicast.
   std::vector<std::string> peers;
+  // Fast DDS Discovery Server (`fastdds discovery`), as "IPv4:port" entries; the
+  // position in the list is the server id (`fastdds discovery -i <position>`), from which
+  // the server's GUID prefix follows. Non-empty: this participant is a discovery CLIENT
+  // of these servers (no multicast, no peers; every participant of the run must use
+  // them). Fast DDS only: Cyclone DDS does not speak the protocol, so CheckSettings()
+  // refuses it with backend kCycloneDds.
+  std::vector<std::string> discovery_servers;
   // Per-topic payload ceilings in bytes (index: static_cast<size_t>(Topic)); a received
   // payload above it is dropped unparsed (wire::RejectReason::kOversized). 0: the QoS table's
   // default (DefaultQos(topic).max_payload_bytes).
@@ -110,7 +117,12 @@ struct TransportSettings {
   SecurityFiles security;
 };
 
-// Throws TransportError when a setting is out of range (run id, domain id, addresses).
+// One TransportSettings::discovery_servers entry, "IPv4:port" (port 1..65535): true and
+// the parts (either pointer may be null) when it is well formed.
+bool ParseDiscoveryServer(std::string_view text, std::string* ip, std::uint16_t* port);
+
+// Throws TransportError when a setting is out of range (run id, domain id, addresses,
+// a discovery server with a vendor other than Fast DDS).
 void CheckSettings(const TransportSettings& settings);
 
 // The configuration keys of TransportSettings (mounted as "transport.*"); run_id is the

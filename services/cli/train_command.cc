@@ -230,6 +230,12 @@ int RunTrain(const TrainOptions& options) {
   const bool quiet = options.quiet;
   const bool plots = !options.no_plots;
 
+  try {
+    services::CheckLocalRunRoot(config);
+  } catch (const services::ConfigError& e) {
+    std::cerr << "softarm train: configuration error: " << e.what() << "\n";
+    return kExitUsage;
+  }
   const fs::path run_dir = config.RunDir();
   // One learner and one evaluator per run: refuse before anything is started or written.
   for (const char* role : {"learner", "evaluator"}) {

@@ -41,6 +41,10 @@ inline constexpr char kLiveWorkers[] = "live_workers";
 inline constexpr char kPendingBatches[] = "pending_batches";
 inline constexpr char kTransitionsGaps[] = "transitions_gaps";
 inline constexpr char kTransitionsMissing[] = "transitions_missing";
+// Followed by a worker id ("batches_taken.worker-1"): batches of that worker taken from
+// the transitions topic by this learner process (inserted or dropped), to compare with
+// the worker's own batches_published (tests/net).
+inline constexpr char kBatchesTakenPrefix[] = "batches_taken.";
 // Followed by wire::RejectReasonName(reason), one counter per reason.
 inline constexpr char kRejectedPrefix[] = "rejected_";
 
@@ -49,6 +53,8 @@ inline constexpr char kEnvSteps[] = "env_steps";
 inline constexpr char kEpisodes[] = "episodes";
 inline constexpr char kSuccesses[] = "successes";
 inline constexpr char kTransitionsPublished[] = "transitions_published";
+// Transition batches this worker process handed to DDS (its envelope seq 1..N).
+inline constexpr char kBatchesPublished[] = "batches_published";
 inline constexpr char kPublishRetries[] = "publish_retries";
 inline constexpr char kCreditWaits[] = "credit_waits";
 inline constexpr char kCreditTimeouts[] = "credit_timeouts";

@@ -31,6 +31,9 @@ config::Keys<RunConfig> BuildKeys() {
            config::Identifier(64))
       .Add("run.root", &RunConfig::run_root, "folder holding the runs' files",
            config::Length(1, 4096))
+      .Add("run.allow_network_root", &RunConfig::allow_network_root,
+           "accept a run.root on a network or FUSE filesystem (only if no other host "
+           "writes to it)")
       .Add("log.level", &RunConfig::log_level,
            "log level: trace, debug, info, warn, error, critical, off (default from "
            "SPDLOG_LEVEL)",
@@ -74,6 +77,12 @@ config::Keys<RunConfig> BuildKeys() {
         if (c.trainer.learner.obs_dim != env::ObservationSize(c.trainer.env.observation) ||
             c.trainer.learner.action_dim != env::kActionDim) {
           return "learner: obs_dim/action_dim must match the environment's observation layout";
+        }
+        if (!c.transport.discovery_servers.empty() &&
+            c.train.worker_dds == transport::BackendName(transport::Backend::kCycloneDds)) {
+          return "transport.discovery_server: a mixed run (train.worker_dds cyclonedds) cannot "
+                 "use a discovery server: Cyclone DDS does not speak the Fast DDS Discovery "
+                 "Server protocol; use fastdds everywhere, or multicast or peers";
         }
         if (c.security.enabled && c.transport.backend == transport::Backend::kInProcess) {
           return "security.enabled: transport.dds inprocess has no DDS Security";

@@ -98,6 +98,8 @@ struct RunConfig {
   std::string run_id = "default";
   // Folder holding every run's files (checkpoints, best policy, metrics, plots).
   std::string run_root = "runs";
+  // Accept a run.root on a network or FUSE filesystem (services/common/run_lock.h).
+  bool allow_network_root = false;
   // Seconds between metrics snapshots of every process.
   double metrics_period_s = 1.0;
   // spdlog level of every process: trace, debug, info, warn, error, critical or off.

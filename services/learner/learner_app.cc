@@ -107,7 +107,12 @@ int LearnerApp::Run() {
   next_metrics_ = Clock::now();
   MaybePublishMetrics();  // the final counts, checkpoint failures included
   broadcaster_->Drain(std::chrono::milliseconds(2000));
-  spdlog::info("learner: stopped at {} updates", learner_.stats().updates);
+  std::string taken;
+  for (const auto& [worker, count] : taken_count_) {
+    taken += " " + worker + "=" + std::to_string(count);
+  }
+  spdlog::info("learner: stopped at {} updates; batches taken:{}", learner_.stats().updates,
+               taken.empty() ? " none" : taken);
   if (!saved) {
     spdlog::error(
         "learner: the final checkpoint could not be written ({} failed writes); "
@@ -170,7 +175,10 @@ bool LearnerApp::InsertPending() {
                     b.worker_id(), n, b.policy_version());
     }
     // Dropped batches are acknowledged too: the worker must not wait for them.
-    if (!b.worker_id().empty()) taken_seq_[b.worker_id()] = b.seq();
+    if (!b.worker_id().empty()) {
+      taken_seq_[b.worker_id()] = b.seq();
+      ++taken_count_[b.worker_id()];
+    }
     taken_since_offer_ = true;
     pending_.pop_front();
     worked = true;
@@ -290,6 +298,9 @@ void LearnerApp::MaybePublishMetrics() {
       .Gauge(m::kHealthy, "bool", 1.0);
   metrics_.Counter(m::kTransitionsGaps, "batches", rejects.gaps)
       .Counter(m::kTransitionsMissing, "batches", rejects.missing);
+  for (const auto& [worker, count] : taken_count_) {
+    metrics_.Counter(m::kBatchesTakenPrefix + worker, "batches", count);
+  }
   for (std::size_t r = 0; r < wire::kRejectReasonCount; ++r) {
     const auto reason = static_cast<wire::RejectReason>(r);
     metrics_.Counter(m::kRejectedPrefix + std::string(wire::RejectReasonName(reason)), "samples",

@@ -98,6 +98,8 @@ class LearnerApp {
   std::deque<proto::TransitionBatch> pending_;
   // Highest batch seq taken per worker, sent back with the weights (credit window).
   std::map<std::string, std::uint64_t> taken_seq_;
+  // Batches taken per worker id by this process (metric batches_taken.<id>).
+  std::map<std::string, std::uint64_t> taken_count_;
   bool taken_since_offer_ = false;
   Clock::time_point last_offer_;
   std::int64_t updates_since_publish_ = 0;

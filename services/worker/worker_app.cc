@@ -51,8 +51,9 @@ int WorkerApp::Run() {
   }
   FlushBatch();
   transitions_.WaitForAcknowledgments(std::chrono::milliseconds(2000));
-  spdlog::info("{}: stopped after {} env steps, {} transitions published", id_,
-               rollout_->env_steps(), published_);
+  // tests/net compares the batch count with the learner's batches_taken.<id>.
+  spdlog::info("{}: stopped after {} env steps, {} transitions published in {} batches", id_,
+               rollout_->env_steps(), published_, published_seq_);
   return 0;
 }
 
@@ -135,9 +136,11 @@ void WorkerApp::FlushBatch() {
   if (builder_.size() == 0) return;
   const proto::TransitionBatch& msg = builder_.Finish(++seq_, rollout_->policy_version());
   WaitForCredit(seq_);
-  PublishBatch(msg);
-  published_ += builder_.size();
-  published_seq_ = seq_;
+  // Stopped while the learner pushed back: the batch was not sent and is not counted.
+  if (PublishBatch(msg)) {
+    published_ += builder_.size();
+    published_seq_ = seq_;
+  }
   builder_.Clear();
 }
 
@@ -152,14 +155,15 @@ void WorkerApp::WaitForCredit(std::uint64_t seq) {
   }
 }
 
-void WorkerApp::PublishBatch(const proto::TransitionBatch& msg) {
+bool WorkerApp::PublishBatch(const proto::TransitionBatch& msg) {
   // Back-pressure from the learner: retry until it takes the batch or we stop.
   while (!transitions_.Publish(msg)) {
     ++publish_retries_;
     spdlog::debug("{}: batch {} publish timed out, retrying", id_, msg.seq());
     MaybePublishMetrics();
-    if (stop_.stop_requested()) break;
+    if (stop_.stop_requested()) return false;
   }
+  return true;
 }
 
 void WorkerApp::MaybePublishMetrics() {
@@ -177,6 +181,7 @@ void WorkerApp::MaybePublishMetrics() {
       .Counter(m::kEpisodes, "episodes", episodes_)
       .Counter(m::kSuccesses, "episodes", successes_)
       .Counter(m::kTransitionsPublished, "transitions", published_)
+      .Counter(m::kBatchesPublished, "batches", published_seq_)
       .Counter(m::kPublishRetries, "calls", publish_retries_)
       .Counter(m::kCreditWaits, "batches", credit_waits_)
       .Counter(m::kCreditTimeouts, "batches", credit_.timeouts())

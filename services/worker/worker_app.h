@@ -55,7 +55,8 @@ class WorkerApp {
   void StepEnvs();
   void FlushBatch();  // credit, then publish with retries
   void WaitForCredit(std::uint64_t seq);
-  void PublishBatch(const proto::TransitionBatch& msg);
+  // True when sent; false when stopped while the learner pushed back (not sent).
+  bool PublishBatch(const proto::TransitionBatch& msg);
   // Also called while a publish waits for credit or back-pressure, so a blocked worker
   // still shows up as alive on the metrics topic.
   void MaybePublishMetrics();

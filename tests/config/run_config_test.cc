@@ -83,6 +83,31 @@ TEST(RunConfigTest, ValuesThatCannotRunAreRefusedWithTheKey) {
   EXPECT_NE(cross.find("env.task.min_length_mm"), std::string::npos) << cross;
 }
 
+// Fast DDS Discovery Server (docs/operations.md "Several hosts"): Fast DDS only, so a
+// Cyclone process or a mixed run given one is a configuration error naming the key.
+TEST(RunConfigTest, DiscoveryServerIsFastDdsOnly) {
+  const std::string server = "10.0.0.1:11811";
+  EXPECT_EQ(LoadError({{"transport.dds", "fastdds"}, {"transport.discovery_server", server}}), "");
+  const std::string cyclone =
+      LoadError({{"transport.dds", "cyclonedds"}, {"transport.discovery_server", server}});
+  EXPECT_EQ(cyclone.rfind("transport.discovery_server: ", 0), 0u) << cyclone;
+  EXPECT_NE(cyclone.find("Cyclone DDS does not speak"), std::string::npos) << cyclone;
+  const std::string mixed = LoadError({{"transport.dds", "fastdds"},
+                                       {"train.worker_dds", "cyclonedds"},
+                                       {"transport.discovery_server", server}});
+  EXPECT_EQ(mixed.rfind("transport.discovery_server: ", 0), 0u) << mixed;
+  EXPECT_NE(mixed.find("train.worker_dds"), std::string::npos) << mixed;
+  for (const char* bad : {"10.0.0.1", "10.0.0.1:0", "10.0.0.1:65536", "host:11811", ":11811"}) {
+    const std::string e =
+        LoadError({{"transport.dds", "fastdds"}, {"transport.discovery_server", bad}});
+    EXPECT_EQ(e.rfind("transport.discovery_server: ", 0), 0u) << bad << ": " << e;
+  }
+  const std::string both = LoadError({{"transport.dds", "fastdds"},
+                                      {"transport.discovery_server", server},
+                                      {"transport.peers", "10.0.0.2"}});
+  EXPECT_EQ(both.rfind("transport.discovery_server: ", 0), 0u) << both;
+}
+
 TEST(RunConfigTest, UnknownKeysNameAKeyThatExists) {
   const std::string e = LoadError({{"learner.batchsize", "4"}});
   EXPECT_NE(e.find("did you mean 'learner.batch_size'"), std::string::npos) << e;

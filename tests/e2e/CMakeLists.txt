@@ -5,12 +5,7 @@ set(E2E_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(BIN_DIR ${PROJECT_BINARY_DIR}/bin)
 set(E2E_DEPS softarm softarm-learner softarm-worker softarm-evaluator)
 
-# The system tests learn in the paper's task box with the paper's suite (fast and
-# well-measured); the default preset's whole-workspace learning is measured in
-# docs/tuning.md, not here.
-set(E2E_TASK_BOX --env.task.whole_arm false --evaluator.heldout_count 20
-    --evaluator.sequence_count 0 --evaluator.tracking_speeds 0.5 --evaluator.workspace_curves 0
-    --train.stop_at_precision_goal false)
+# E2E_TASK_BOX (tests/CMakeLists.txt): the learning task of every system test.
 # name, then softarm train flags.
 function(softarm_e2e_train name)
   add_test(NAME e2e.train_${name}

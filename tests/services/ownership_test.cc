@@ -3,11 +3,16 @@
 // (the probe: one resumed from a forged checkpoint claiming 1e9 updates), and
 // every message carries its sender's identity.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <ctime>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
 #include <string>
+#include <thread>
 
 #include "libs/rl/checkpoint.h"
 #include "libs/rl/checkpoint_rotation.h"
@@ -57,6 +62,78 @@ TEST(RunLockTest, SecondHolderIsRefusedAndTheNextOneNamesThePrevious) {
   std::optional<RunLock> next = RunLock::Acquire(run.dir().string(), "learner", second, &error);
   ASSERT_TRUE(next) << error;
   EXPECT_EQ(next->previous_incarnation(), first.incarnation());
+}
+
+// Writes a lock record as a holder elsewhere would have left it (without holding the
+// flock: its lock does not reach this process, as across hosts on a shared folder).
+void WriteRecord(const std::filesystem::path& run_dir, const std::string& host, long long pid,
+                 long long alive) {
+  std::filesystem::create_directories(run_dir);
+  std::ofstream out(run_dir / "learner.lock", std::ios::trunc);
+  out << "role=learner\nname=learner\nhost=" << host << "\npid=" << pid
+      << "\nincarnation=0123456789abcdef\nstarted=elsewhere\nalive=" << alive << "\n";
+}
+
+TEST(RunLockTest, RefusesAFreeLockWhoseRecordIsAliveElsewhere) {
+  SmallRun run;
+  const proto::ProcessIdentity me = MakeProcessIdentity("learner", "learner");
+  const long long now = static_cast<long long>(std::time(nullptr));
+  std::string error;
+  // Another host, heartbeat 1 s old, never released: refused, naming that host.
+  WriteRecord(run.dir(), "other-host", 4242, now - 1);
+  EXPECT_FALSE(RunLock::Acquire(run.dir().string(), "learner", me, &error));
+  EXPECT_NE(error.find("may be running elsewhere"), std::string::npos) << error;
+  EXPECT_NE(error.find("host other-host"), std::string::npos) << error;
+  // This host, a pid that runs (our parent), fresh: refused too (a second path to the
+  // folder whose locks are separate).
+  WriteRecord(run.dir(), me.host(), static_cast<long long>(::getppid()), now);
+  EXPECT_FALSE(RunLock::Acquire(run.dir().string(), "learner", me, &error));
+  EXPECT_NE(error.find("which is running"), std::string::npos) << error;
+  // Stale, released, or a dead pid of this host: taken over.
+  WriteRecord(run.dir(), "other-host", 4242, now - RunLock::kStaleAfter.count() - 1);
+  EXPECT_TRUE(RunLock::Acquire(run.dir().string(), "learner", me, &error)) << error;
+  WriteRecord(run.dir(), "other-host", 4242, 0);
+  EXPECT_TRUE(RunLock::Acquire(run.dir().string(), "learner", me, &error)) << error;
+  WriteRecord(run.dir(), me.host(), 999999999, now);
+  EXPECT_TRUE(RunLock::Acquire(run.dir().string(), "learner", me, &error)) << error;
+}
+
+TEST(RunLockTest, TheRecordBeatsWhileHeldAndIsReleasedAtTheEnd) {
+  SmallRun run;
+  const proto::ProcessIdentity me = MakeProcessIdentity("learner", "learner");
+  auto alive = [&] {
+    std::ifstream in(run.dir() / "learner.lock");
+    std::string line;
+    long long value = -1;
+    while (std::getline(in, line)) {
+      if (line.rfind("alive=", 0) == 0) value = std::stoll(line.substr(6));
+    }
+    return value;
+  };
+  std::string error;
+  {
+    std::optional<RunLock> held = RunLock::Acquire(run.dir().string(), "learner", me, &error);
+    ASSERT_TRUE(held) << error;
+    const long long first = alive();
+    EXPECT_GE(first, static_cast<long long>(std::time(nullptr)) - 1);
+    std::this_thread::sleep_for(RunLock::kHeartbeatPeriod + std::chrono::milliseconds(1100));
+    EXPECT_GT(alive(), first) << "the heartbeat did not rewrite alive=";
+  }
+  EXPECT_EQ(alive(), 0) << "a released lock's record is marked alive=0";
+}
+
+TEST(RunLockTest, NetworkAndFuseFilesystemsAreNotLocal) {
+  EXPECT_EQ(NetworkFilesystemName(0x6969), "nfs");
+  EXPECT_EQ(NetworkFilesystemName(0xFF534D42), "cifs");
+  EXPECT_EQ(NetworkFilesystemName(0xFE534D42), "smb2");
+  EXPECT_NE(NetworkFilesystemName(0x65735546), std::nullopt);  // fuse
+  EXPECT_EQ(NetworkFilesystemName(0xEF53), std::nullopt);      // ext2/3/4
+  EXPECT_EQ(NetworkFilesystemName(0x01021994), std::nullopt);  // tmpfs
+  EXPECT_EQ(NetworkFilesystemName(0x58465342), std::nullopt);  // xfs
+  SmallRun run;
+  RunConfig config = run.config();
+  config.run_root = (run.dir() / "not" / "yet" / "there").string();  // its ancestor decides
+  EXPECT_NO_THROW(CheckLocalRunRoot(config));  // /tmp is local here
 }
 
 proto::ActorWeights From(const proto::ProcessIdentity& learner, std::uint64_t updates,

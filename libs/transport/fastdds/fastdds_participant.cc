@@ -1,5 +1,6 @@
 #include "libs/transport/fastdds/fastdds_participant.h"
 
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
@@ -119,7 +120,34 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
     for (const std::string& peer : settings.peers)
       builtin.initialPeersList.push_back(Udpv4Locator(peer));
   }
-  if (!settings.multicast || settings.loopback_only) {
+  if (!settings.discovery_servers.empty()) {
+    // Discovery Server: this participant is a CLIENT that meets the others only through
+    // the servers (`fastdds discovery -i <index>`), whose GUID prefix follows from its
+    // index in the list; no multicast, no initial peers.
+    auto& discovery = builtin.discovery_config;
+    discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+    builtin.initialPeersList.clear();
+    builtin.metatrafficMulticastLocatorList.clear();
+    builtin.avoid_builtin_multicast = true;
+    for (std::size_t i = 0; i < settings.discovery_servers.size(); ++i) {
+      std::string ip;
+      std::uint16_t port = 0;
+      if (!ParseDiscoveryServer(settings.discovery_servers[i], &ip, &port)) {
+        throw TransportError("fastdds: bad discovery server '" + settings.discovery_servers[i] +
+                             "'");
+      }
+      eprosima::fastdds::rtps::RemoteServerAttributes server;
+      if (!eprosima::fastdds::rtps::get_server_client_default_guidPrefix(static_cast<int>(i),
+                                                                          server.guidPrefix)) {
+        throw TransportError("fastdds: no default GUID prefix for discovery server id " +
+                             std::to_string(i));
+      }
+      Locator_t locator = Udpv4Locator(ip);
+      IPLocator::setPhysicalPort(locator, port);
+      server.metatrafficUnicastLocatorList.push_back(locator);
+      discovery.m_DiscoveryServers.push_back(server);
+    }
+  } else if (!settings.multicast || settings.loopback_only) {
     // Unicast-only discovery: announce on a unicast metatraffic locator and listen on
     // no multicast group.
     builtin.metatrafficMulticastLocatorList.clear();
