@@ -4,6 +4,7 @@
 #include <ifaddrs.h>
 #include <netinet/in.h>
 
+#include <charconv>
 #include <thread>
 
 #include "libs/transport/cyclonedds/cyclone_participant.h"
@@ -179,6 +180,22 @@ config::Keys<TransportSettings> TransportSettingsKeys() {
       .Add("discovery_server", &S::discovery_servers,
            "Fast DDS only: discovery servers (fastdds discovery -i N), comma-separated "
            "IPv4:port, the N-th entry is server id N; empty: multicast or peers")
+      .AddCustom(
+          "max_message_bytes",
+          "largest UDP datagram, bytes (1024..65500; 0: the tuned 65500; on lossy networks "
+          "the path MTU's payload, e.g. 1472)",
+          "BYTES",
+          [](S& s, std::string_view v) {
+            std::uint32_t n = 0;
+            const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
+            if (ec != std::errc() || end != v.data() + v.size() ||
+                (n != 0 && (n < kMinMessageBytes || n > 65500))) {
+              throw std::invalid_argument("must be 0 or " + std::to_string(kMinMessageBytes) +
+                                          "..65500, got '" + std::string(v) + "'");
+            }
+            s.max_message_bytes = n;
+          },
+          [](const S& s) { return std::to_string(s.max_message_bytes); })
       .Add("vendor_config", &S::vendor_config_file,
            "vendor XML replacing the embedded tuning (deploy/dds/)")
       .AddCheck([](const S& s) -> std::optional<std::string> {

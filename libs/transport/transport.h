@@ -78,6 +78,11 @@ struct SecurityFiles {
   std::string cyclone_plugin_dir;
 };
 
+// Smallest TransportSettings::max_message_bytes, and what RTPS headers take of a
+// datagram besides one fragment's data (Cyclone's FragmentSize = max - this).
+inline constexpr std::uint32_t kMinMessageBytes = 1024;
+inline constexpr std::uint32_t kRtpsFragmentOverheadBytes = 128;
+
 struct TransportSettings {
   // Vendor implementation; both speak standard RTPS over UDPv4 and interoperate.
   Backend backend = Backend::kCycloneDds;
@@ -104,6 +109,12 @@ struct TransportSettings {
   // them). Fast DDS only: Cyclone DDS does not speak the protocol, so CheckSettings()
   // refuses it with backend kCycloneDds.
   std::vector<std::string> discovery_servers;
+  // Largest UDP datagram either vendor sends, in bytes (kMinMessageBytes..65500); 0: the
+  // tuned 65500 of deploy/dds/ (fastest on loopback and clean networks). On a lossy
+  // network use the path MTU's payload (1472 for MTU 1500, or less): a 64 KB datagram
+  // is ~45 IP fragments and one lost fragment loses all of it (docs/operations.md
+  // "Several hosts", measured by tests/net).
+  std::uint32_t max_message_bytes = 0;
   // Per-topic payload ceilings in bytes (index: static_cast<size_t>(Topic)); a received
   // payload above it is dropped unparsed (wire::RejectReason::kOversized). 0: the QoS table's
   // default (DefaultQos(topic).max_payload_bytes).

@@ -17,6 +17,8 @@ text logs ("[YYYY-mm-dd HH:MM:SS.mmm] [name] [level] message", local time).
   net_check.py goal STREAM T0                  seconds from unix time T0 to the first report
                                                meeting the precision goal (eval::
                                                MeetsPrecisionGoal), with its env steps
+  net_check.py reached STREAM T0 RATE          seconds from T0 to the first report with
+                                               position success >= RATE
   net_check.py mean STREAM SOURCE GAUGE T0 T1  mean of a gauge over snapshots in [T0, T1],
                                                from the first nonzero one
 Exit 0 with the answer on stdout; 1 when the answer does not exist.
@@ -122,6 +124,13 @@ def main(argv):
                 answer = "time_s=%.1f env_steps=%d updates=%d version=%d" % (
                     r["time_ns"] / 1e9 - float(argv[3]), r["env_steps"], r["updates"],
                     r["policy_version"])
+                break
+    elif cmd == "reached":
+        answer = None
+        for r in stream(argv[2]):
+            if (r.get("type") == "eval_report" and not r.get("baseline") and
+                    r["position_success_rate"] >= float(argv[4])):
+                answer = "%.1f" % (r["time_ns"] / 1e9 - float(argv[3]))
                 break
     elif cmd == "mean":
         t0, t1 = float(argv[5]), float(argv[6])

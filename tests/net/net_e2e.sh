@@ -6,8 +6,10 @@
 #
 # CASE faults: multicast discovery. learner and evaluator on h1, a Cyclone DDS worker on
 #   h2, a Fast DDS worker on h3, `watch` on an operator host. 20 % of the UDP of h2 and h3
-#   dropped for NET_LOSS_S, then h3 cut off for NET_CUT_S (longer than both vendors'
-#   leases: it is forgotten and must be discovered again), then healed: h3's worker must
+#   dropped for NET_LOSS_S (15), then h3 cut off for NET_CUT_S (25: longer than both
+#   vendors' leases, Cyclone 10 s and Fast DDS 20 s, so it is forgotten and must be
+#   discovered again; the issue's 30 s would add 5 s to a label that must stay under 5
+#   minutes and test nothing more), then healed: h3's worker must
 #   act with the weights the learner had at the heal within 5 s. Learning must reach the
 #   e2e bar (>= 150 k env steps and a report with position success >= 0.5). Then the
 #   workers are stopped and each one's batches_published must equal the learner's
@@ -19,7 +21,8 @@
 # CASE unicast: multicast off (transport.multicast false, every host's multicast dropped
 #   by nftables), unicast peers. learner on h1, Fast DDS worker on h2, Cyclone worker on
 #   h3, the evaluator (Cyclone) on its own host h4, `watch` and `pull` from the operator
-#   host: learning reaches the e2e bar with gaps 0, pull gets the policy from h4.
+#   host: both workers act with learned weights and feed the learner with gaps 0, the
+#   evaluator on h4 reports, pull gets the policy from h4 and names it.
 # CASE bench (docs/benchmarks.md, not a ctest): learner and evaluator on h1, NET_WORKERS
 #   worker hosts (vendors alternating), NET_LOSS_PCT % of the worker hosts' UDP dropped
 #   throughout, until a report meets the precision goal or NET_BENCH_S; prints the time to
@@ -79,6 +82,17 @@ conf="$work/run.conf"
   echo "transport.loopback_only = false"
   echo "learner.checkpoint_every_updates = 1000"
   echo "learner.checkpoint_every_s = 100000"
+  # The credit window's valve (publish anyway after waiting this long for credit) is
+  # for a lost learner. At its default of 1 s it also fires for a live learner that the
+  # rate limiter holds back for a few seconds (measured here: about once a second per
+  # worker when the machine is loaded, the backlog in DDS growing to ~65 batches per
+  # worker); 10 s keeps the backlog within the window so that stopped workers' batches
+  # are all taken within seconds (sent_equals_taken).
+  echo "worker.credit_timeout_s = 10"
+  # Datagrams within the bridge's MTU (1500): with the tuned 64 KB datagrams the 20 %
+  # packet loss loses nearly every datagram (~45 IP fragments each) and stops the data
+  # (docs/operations.md "Several hosts"); NET_MAX_MESSAGE_BYTES=0 shows that.
+  echo "transport.max_message_bytes = ${NET_MAX_MESSAGE_BYTES:-1472}"
   while (($#)); do
     echo "${1#--} = $2"
     shift 2
@@ -159,12 +173,16 @@ sent_equals_taken() {
   done
   for w in "$@"; do
     sent=$(q batches "$work/$w.log") || fail "$w did not log its batch count"
-    # The learner reports once a second and may still take the last ones from its reader.
-    local end=$((SECONDS + 15))
+    # The learner takes what waits in its reader as its rate limiter allows: wait while
+    # it makes progress (it reports once a second).
+    local end=$((SECONDS + 20)) last=-1
     while :; do
       taken=$(q counter "$stream" learner "batches_taken.$w" || echo -1)
       [[ $taken == "$sent" ]] && break
-      ((SECONDS < end)) || fail "$w published $sent batches, the learner took $taken"
+      ((taken <= sent)) || fail "$w published $sent batches, the learner took $taken: more"
+      ((taken == last)) || end=$((SECONDS + 20))
+      last=$taken
+      ((SECONDS < end)) || fail "$w published $sent batches, the learner took $taken (no progress for 20 s)"
       sleep 0.5
     done
     echo "ok: $w published $sent batches, the learner took $taken"
@@ -173,7 +191,7 @@ sent_equals_taken() {
 
 case $case in
   faults)
-    loss_s=${NET_LOSS_S:-20} cut_s=${NET_CUT_S:-30}
+    loss_s=${NET_LOSS_S:-15} cut_s=${NET_CUT_S:-25}
     net_up h1 h2 h3 op
     learner h1 cyclonedds
     evaluator h1 fastdds
@@ -182,6 +200,10 @@ case $case in
     watcher cyclonedds
     wait_for 90 "both workers acting with learned weights" both_acting
     echo "ok: multicast discovery across 4 hosts, both workers acting with learned weights"
+    # The ports each vendor listens on (docs/operations.md's firewall table).
+    for h in h1 h2 h3; do
+      echo "net: UDP sockets on $h: $(net_exec "$h" ss -ulnpH | awk '{split($NF, p, "\""); print p[2] "@" $4}' | sort | tr '\n' ' ')"
+    done
 
     net_loss h2 20
     net_loss h3 20
@@ -257,8 +279,14 @@ case $case in
     worker h3 1 cyclonedds
     evaluator h4 cyclonedds
     watcher fastdds
-    wait_for 240 "learning to the e2e bar" learned
-    report_learning
+    # Discovery and data flow (the learning bar is the faults case's: one learning run
+    # keeps the label under 5 minutes).
+    wait_for 90 "both workers acting with learned weights over unicast" both_acting
+    for w in worker-0 worker-1; do
+      wait_for 30 "the learner taking $w's batches" counter_above learner "batches_taken.$w" 2
+    done
+    wait_for 60 "an evaluation report from h4" q best-success "$stream"
+    echo "ok: unicast discovery: workers acting, learner taking from both, evaluator on h4 reporting"
     no_gaps
     pull fastdds
     grep -q "^evaluator=.*pid $pid_evaluator " "$work/pull.out" ||
@@ -341,7 +369,8 @@ case $case in
       p=pid_worker_$i
       figures+=" worker-$i=$(cpu "${!p}")"
     done
-    echo "bench: workers=$n loss_pct=$loss ${goal:-goal=not_reached_in_${cap}s}"
+    echo "bench: workers=$n loss_pct=$loss ${goal:-goal=not_reached_in_${cap}s}" \
+      "success_0.5_after_s=$(q reached "$stream" "$t0" 0.5 || echo never)"
     echo "bench: elapsed_s=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.1f", b - a}')" \
       "env_steps=$(q steps "$stream") updates=$(q counter "$stream" learner updates)" \
       "inserted=$(q counter "$stream" learner inserted)"

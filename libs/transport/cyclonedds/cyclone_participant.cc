@@ -353,6 +353,13 @@ std::string CycloneConfig(const TransportSettings& settings) {
   }
   const bool multicast = settings.multicast && !settings.loopback_only;
   net << "<AllowMulticast>" << (multicast ? "default" : "false") << "</AllowMulticast>";
+  if (settings.max_message_bytes != 0) {
+    // Datagrams within the path MTU: RTPS fragments and repairs them, instead of IP
+    // fragmenting 64 KB datagrams of which one lost packet loses all.
+    net << "<MaxMessageSize>" << settings.max_message_bytes << "B</MaxMessageSize>"
+        << "<FragmentSize>" << settings.max_message_bytes - kRtpsFragmentOverheadBytes
+        << "B</FragmentSize>";
+  }
   net << "</General><Discovery><Peers>";
   if (settings.loopback_only) {
     net << "<Peer address=\"127.0.0.1\"/>";

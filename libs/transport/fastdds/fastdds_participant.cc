@@ -104,6 +104,9 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
     // A copy: the profile's descriptor is shared by every participant of the process.
     auto copy = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(*udp);
     if (!address.empty()) copy->interfaceWhiteList = {address};
+    // Datagrams within the path MTU (TransportSettings::max_message_bytes): RTPS
+    // fragments and repairs the samples instead of IP fragmenting 64 KB datagrams.
+    if (settings.max_message_bytes != 0) copy->maxMessageSize = settings.max_message_bytes;
     transport = copy;
     have_udp = true;
   }
