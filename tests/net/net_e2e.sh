@@ -76,9 +76,13 @@ at_least() { awk -v a="$1" -v b="$2" 'BEGIN{exit !(a >= b)}'; }
 # The shared configuration: the same file on every host (docs/operations.md "Several
 # hosts"); per host only its address, its vendor, its worker id and its runs folder.
 conf="$work/run.conf"
+domain=$(($$ % 200 + 20))
+# `fastdds discovery` serves domain 0 only (2.9 has no option for another; its clients on
+# another domain are never answered: measured), so a discovery-server run is on domain 0.
+[[ $case != discovery_server ]] || domain=0
 {
   echo "run.id = $run_id"
-  echo "transport.domain_id = $(($$ % 200 + 20))"
+  echo "transport.domain_id = $domain"
   echo "transport.loopback_only = false"
   echo "learner.checkpoint_every_updates = 1000"
   echo "learner.checkpoint_every_s = 100000"
@@ -224,7 +228,8 @@ case $case in
     at_least 5 "$latency" || fail "the cut-off worker took ${latency}s (> 5 s) to act with current weights"
     echo "ok: the cut-off worker acts with current weights ${latency}s after the heal"
 
-    wait_for 180 "learning to the e2e bar" learned
+    # A hang guard only: under foreign load this machine's learner ran at ~55 updates/s.
+    wait_for 240 "learning to the e2e bar" learned
     report_learning
     sent_equals_taken worker-0 worker-1
     no_gaps

@@ -48,17 +48,25 @@ fs=$(stat -f -c %T "$work/fuse")
 echo "shared: $work/fuse is a $fs view of $work/disk"
 
 common=(--run.id "$run_id" --transport.loopback_only true --transport.domain_id $(($$ % 200 + 20)))
-# on_host NAME CMD...: CMD with host name NAME (a UTS namespace of its own).
+# on_host NAME CMD...: CMD with host name NAME (a UTS namespace of its own), in the
+# foreground. start_on_host NAME LOG CMD...: the same in the background, its pid (CMD's:
+# unshare and sh exec it) in started_pid and in pids.
 on_host() {
   local name=$1
   shift
   unshare --uts -- sh -c 'hostname "$0" && exec "$@"' "$name" "$@"
 }
+start_on_host() {
+  local name=$1 log=$2
+  shift 2
+  unshare --uts -- sh -c 'hostname "$0" && exec "$@"' "$name" "$@" >"$log" 2>&1 &
+  started_pid=$!
+  pids+=("$started_pid")
+}
 
-on_host host-a "$bin/softarm-learner" "${common[@]}" --run.root "$work/disk/runs" \
-  >"$work/learner_a.log" 2>&1 &
-pids+=($!)
-pid_a=$!
+start_on_host host-a "$work/learner_a.log" "$bin/softarm-learner" "${common[@]}" \
+  --run.root "$work/disk/runs"
+pid_a=$started_pid
 for _ in $(seq 100); do
   grep -q "holds .*learner.lock" "$work/learner_a.log" 2>/dev/null && break
   sleep 0.1
@@ -95,10 +103,9 @@ kill -0 "$pid_a" || fail "the first learner died"
 kill -TERM "$pid_a"
 wait "$pid_a" || fail "the first learner exited $? on SIGTERM"
 grep -q "^alive=0*$" "$work/disk/runs/$run_id/learner.lock" || fail "the stopped learner's record is not released"
-on_host host-b "$bin/softarm-learner" "${common[@]}" --run.root "$work/fuse/runs" \
-  --run.allow_network_root true >"$work/learner_b_after.log" 2>&1 &
-pids+=($!)
-pid_b=$!
+start_on_host host-b "$work/learner_b_after.log" "$bin/softarm-learner" "${common[@]}" \
+  --run.root "$work/fuse/runs" --run.allow_network_root true
+pid_b=$started_pid
 for _ in $(seq 100); do
   grep -q "holds .*learner.lock" "$work/learner_b_after.log" 2>/dev/null && break
   sleep 0.1

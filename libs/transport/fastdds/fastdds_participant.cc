@@ -103,7 +103,12 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
     if (!udp) continue;
     // A copy: the profile's descriptor is shared by every participant of the process.
     auto copy = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(*udp);
-    if (!address.empty()) copy->interfaceWhiteList = {address};
+    // Not with a discovery server: Fast DDS 2.9 clients with an interface whitelist never
+    // met the server (measured in tests/net: no discovery at all; without it, at once),
+    // so a client listens on every interface and the server tells its peers where.
+    if (!address.empty() && settings.discovery_servers.empty()) {
+      copy->interfaceWhiteList = {address};
+    }
     // Datagrams within the path MTU (TransportSettings::max_message_bytes): RTPS
     // fragments and repairs the samples instead of IP fragmenting 64 KB datagrams.
     if (settings.max_message_bytes != 0) copy->maxMessageSize = settings.max_message_bytes;
