@@ -154,9 +154,10 @@ no_gaps() {
   echo "ok: learner transitions_gaps=0 transitions_missing=0"
 }
 saw_everyone() {
-  local who
+  local who seen
+  seen=$(q sources "$stream" || true)  # not piped into grep -q: pipefail and SIGPIPE
   for who in "$@"; do
-    q sources "$stream" | grep -qx "$who" || fail "watch on the operator host never showed $who"
+    grep -qx "$who" <<<"$seen" || fail "watch on the operator host never showed $who"
   done
   echo "ok: watch on the operator host showed $*"
 }
