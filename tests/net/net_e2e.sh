@@ -77,9 +77,6 @@ at_least() { awk -v a="$1" -v b="$2" 'BEGIN{exit !(a >= b)}'; }
 # hosts"); per host only its address, its vendor, its worker id and its runs folder.
 conf="$work/run.conf"
 domain=$(($$ % 200 + 20))
-# `fastdds discovery` serves domain 0 only (2.9 has no option for another; its clients on
-# another domain are never answered: measured), so a discovery-server run is on domain 0.
-[[ $case != discovery_server ]] || domain=0
 {
   echo "run.id = $run_id"
   echo "transport.domain_id = $domain"
