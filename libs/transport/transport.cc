@@ -144,7 +144,8 @@ void CheckSettings(const TransportSettings& settings) {
           "multicast or peers)");
     }
     if (!settings.peers.empty()) {
-      throw TransportError("discovery servers and peers exclude each other (clear transport.peers)");
+      throw TransportError(
+          "discovery servers and peers exclude each other (clear transport.peers)");
     }
   }
   // Names go into XML configuration; refuse anything that could break out of it.
@@ -207,8 +208,8 @@ config::Keys<TransportSettings> TransportSettingsKeys() {
           CheckSettings(checked);
         } catch (const std::exception& e) {
           // Name the key a discovery-server problem comes from.
-          const bool ds = std::string_view(e.what()).find("discovery server") !=
-                          std::string_view::npos;
+          const bool ds =
+              std::string_view(e.what()).find("discovery server") != std::string_view::npos;
           return std::string(ds ? "transport.discovery_server: " : "transport: ") + e.what();
         }
         return std::nullopt;

@@ -73,8 +73,8 @@ std::string LiveHolder(const std::string& record, const proto::ProcessIdentity& 
   if (std::sscanf(alive.c_str(), "%lld", &when) != 1 || when == 0) return "";  // released
   const long long age = NowSeconds() - when;
   if (age >= RunLock::kStaleAfter.count()) return "";
-  const std::string beat = "its heartbeat is " + std::to_string(age < 0 ? 0 : age) +
-                           " s old and it was never released";
+  const std::string beat =
+      "its heartbeat is " + std::to_string(age < 0 ? 0 : age) + " s old and it was never released";
   if (host != me.host()) return "written by a holder on host " + host + "; " + beat;
   long long pid = 0;
   if (std::sscanf(Field(record, "pid").c_str(), "%lld", &pid) != 1 || pid <= 0 ||
@@ -232,7 +232,7 @@ void RunLock::Heartbeat::Write(long long value) const {
 }
 
 void RunLock::Release() {
-  heartbeat_.reset();  // before the fd closes: it writes through it
+  heartbeat_.reset();          // before the fd closes: it writes through it
   if (fd_ >= 0) ::close(fd_);  // releases the flock
   fd_ = -1;
 }

@@ -133,7 +133,7 @@ TEST(RunLockTest, NetworkAndFuseFilesystemsAreNotLocal) {
   SmallRun run;
   RunConfig config = run.config();
   config.run_root = (run.dir() / "not" / "yet" / "there").string();  // its ancestor decides
-  EXPECT_NO_THROW(CheckLocalRunRoot(config));  // /tmp is local here
+  EXPECT_NO_THROW(CheckLocalRunRoot(config));                        // /tmp is local here
 }
 
 proto::ActorWeights From(const proto::ProcessIdentity& learner, std::uint64_t updates,

@@ -208,6 +208,28 @@ class CycloneReader final : public RawReader {
   }
   ~CycloneReader() override { Cleanup(); }
 
+  // The sending writer's GUID as hex: stable across rediscovery (the publication handle
+  // is not: a writer forgotten after its lease, e.g. in a partition, and discovered
+  // again gets a new one, and its retained history would then pass the sequence
+  // tracker again). Falls back to the handle when the writer is already gone.
+  std::string_view SenderId(dds_instance_handle_t handle, char* fallback, std::size_t size) {
+    auto it = senders_.find(handle);
+    if (it != senders_.end()) return it->second;
+    dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader_, handle);
+    if (ep == nullptr) {
+      std::snprintf(fallback, size, "c%016" PRIx64, static_cast<std::uint64_t>(handle));
+      return fallback;
+    }
+    std::string id = "g";
+    char hex[3];
+    for (unsigned char b : ep->key.v) {
+      std::snprintf(hex, sizeof hex, "%02x", b);
+      id += hex;
+    }
+    dds_builtintopic_free_endpoint(ep);
+    return senders_.emplace(handle, std::move(id)).first->second;
+  }
+
   Topic topic() const override { return topic_; }
 
   std::size_t Take(std::size_t max, const std::function<void(const RawSample&)>& fn) override {
@@ -232,10 +254,8 @@ class CycloneReader final : public RawReader {
       for (dds_return_t i = 0; i < n; ++i) {
         if (!infos[i].valid_data) continue;
         const auto* env = static_cast<const softarm_wire_Envelope*>(samples[i]);
-        std::snprintf(sender, sizeof sender, "c%016" PRIx64,
-                      static_cast<std::uint64_t>(infos[i].publication_handle));
         RawSample s;
-        s.sender = sender;
+        s.sender = SenderId(infos[i].publication_handle, sender, sizeof sender);
         s.seq = env->seq;
         s.kind = env->kind ? std::string_view(env->kind) : std::string_view();
         s.payload = {env->payload._buffer, env->payload._length};
@@ -278,6 +298,8 @@ class CycloneReader final : public RawReader {
   Topic topic_;
   dds_entity_t topic_entity_ = 0;
   dds_entity_t reader_ = 0;
+  // Sender ids by publication handle (SenderId); used by the draining thread only.
+  std::map<dds_instance_handle_t, std::string> senders_;
   dds_entity_t waitset_ = 0;
   dds_entity_t readcond_ = 0;
   dds_entity_t guard_ = 0;

@@ -146,7 +146,7 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
       }
       eprosima::fastdds::rtps::RemoteServerAttributes server;
       if (!eprosima::fastdds::rtps::get_server_client_default_guidPrefix(static_cast<int>(i),
-                                                                          server.guidPrefix)) {
+                                                                         server.guidPrefix)) {
         throw TransportError("fastdds: no default GUID prefix for discovery server id " +
                              std::to_string(i));
       }
