@@ -78,6 +78,11 @@ struct SecurityFiles {
   std::string cyclone_plugin_dir;
 };
 
+// Smallest TransportSettings::max_message_bytes, and what RTPS headers take of a
+// datagram besides one fragment's data (Cyclone's FragmentSize = max - this).
+inline constexpr std::uint32_t kMinMessageBytes = 1024;
+inline constexpr std::uint32_t kRtpsFragmentOverheadBytes = 128;
+
 struct TransportSettings {
   // Vendor implementation; both speak standard RTPS over UDPv4 and interoperate.
   Backend backend = Backend::kCycloneDds;
@@ -97,6 +102,19 @@ struct TransportSettings {
   bool multicast = true;
   // Unicast discovery peers (IPv4 addresses) for networks without multicast.
   std::vector<std::string> peers;
+  // Fast DDS Discovery Server (`fastdds discovery`), as "IPv4:port" entries; the
+  // position in the list is the server id (`fastdds discovery -i <position>`), from which
+  // the server's GUID prefix follows. Non-empty: this participant is a discovery CLIENT
+  // of these servers (no multicast, no peers; every participant of the run must use
+  // them). Fast DDS only: Cyclone DDS does not speak the protocol, so CheckSettings()
+  // refuses it with backend kCycloneDds.
+  std::vector<std::string> discovery_servers;
+  // Largest UDP datagram either vendor sends, in bytes (kMinMessageBytes..65500); 0: the
+  // tuned 65500 of deploy/dds/ (fastest on loopback and clean networks). On a lossy
+  // network use the path MTU's payload (1472 for MTU 1500, or less): a 64 KB datagram
+  // is ~45 IP fragments and one lost fragment loses all of it (docs/operations.md
+  // "Several hosts", measured by tests/net).
+  std::uint32_t max_message_bytes = 0;
   // Per-topic payload ceilings in bytes (index: static_cast<size_t>(Topic)); a received
   // payload above it is dropped unparsed (wire::RejectReason::kOversized). 0: the QoS table's
   // default (DefaultQos(topic).max_payload_bytes).
@@ -110,7 +128,12 @@ struct TransportSettings {
   SecurityFiles security;
 };
 
-// Throws TransportError when a setting is out of range (run id, domain id, addresses).
+// One TransportSettings::discovery_servers entry, "IPv4:port" (port 1..65535): true and
+// the parts (either pointer may be null) when it is well formed.
+bool ParseDiscoveryServer(std::string_view text, std::string* ip, std::uint16_t* port);
+
+// Throws TransportError when a setting is out of range (run id, domain id, addresses,
+// a discovery server with a vendor other than Fast DDS).
 void CheckSettings(const TransportSettings& settings);
 
 // The configuration keys of TransportSettings (mounted as "transport.*"); run_id is the

@@ -1,5 +1,6 @@
 #include "libs/transport/fastdds/fastdds_participant.h"
 
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
@@ -102,7 +103,15 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
     if (!udp) continue;
     // A copy: the profile's descriptor is shared by every participant of the process.
     auto copy = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(*udp);
-    if (!address.empty()) copy->interfaceWhiteList = {address};
+    // Not with a discovery server: Fast DDS 2.9 clients with an interface whitelist never
+    // met the server (measured in tests/net: no discovery at all; without it, at once),
+    // so a client listens on every interface and the server tells its peers where.
+    if (!address.empty() && settings.discovery_servers.empty()) {
+      copy->interfaceWhiteList = {address};
+    }
+    // Datagrams within the path MTU (TransportSettings::max_message_bytes): RTPS
+    // fragments and repairs the samples instead of IP fragmenting 64 KB datagrams.
+    if (settings.max_message_bytes != 0) copy->maxMessageSize = settings.max_message_bytes;
     transport = copy;
     have_udp = true;
   }
@@ -119,7 +128,34 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
     for (const std::string& peer : settings.peers)
       builtin.initialPeersList.push_back(Udpv4Locator(peer));
   }
-  if (!settings.multicast || settings.loopback_only) {
+  if (!settings.discovery_servers.empty()) {
+    // Discovery Server: this participant is a CLIENT that meets the others only through
+    // the servers (`fastdds discovery -i <index>`), whose GUID prefix follows from its
+    // index in the list; no multicast, no initial peers.
+    auto& discovery = builtin.discovery_config;
+    discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+    builtin.initialPeersList.clear();
+    builtin.metatrafficMulticastLocatorList.clear();
+    builtin.avoid_builtin_multicast = true;
+    for (std::size_t i = 0; i < settings.discovery_servers.size(); ++i) {
+      std::string ip;
+      std::uint16_t port = 0;
+      if (!ParseDiscoveryServer(settings.discovery_servers[i], &ip, &port)) {
+        throw TransportError("fastdds: bad discovery server '" + settings.discovery_servers[i] +
+                             "'");
+      }
+      eprosima::fastdds::rtps::RemoteServerAttributes server;
+      if (!eprosima::fastdds::rtps::get_server_client_default_guidPrefix(static_cast<int>(i),
+                                                                         server.guidPrefix)) {
+        throw TransportError("fastdds: no default GUID prefix for discovery server id " +
+                             std::to_string(i));
+      }
+      Locator_t locator = Udpv4Locator(ip);
+      IPLocator::setPhysicalPort(locator, port);
+      server.metatrafficUnicastLocatorList.push_back(locator);
+      discovery.m_DiscoveryServers.push_back(server);
+    }
+  } else if (!settings.multicast || settings.loopback_only) {
     // Unicast-only discovery: announce on a unicast metatraffic locator and listen on
     // no multicast group.
     builtin.metatrafficMulticastLocatorList.clear();
