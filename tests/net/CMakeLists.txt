@@ -13,7 +13,7 @@ function(softarm_net_test name timeout)
                        SKIP_RETURN_CODE 77)
 endfunction()
 
-softarm_net_test(faults_multicast_mixed 480 ${NET_DIR}/net_e2e.sh ${BIN_DIR} faults ${E2E_TASK_BOX})
+softarm_net_test(faults_multicast_mixed 720 ${NET_DIR}/net_e2e.sh ${BIN_DIR} faults ${E2E_TASK_BOX})
 softarm_net_test(unicast_evaluator_host 300 ${NET_DIR}/net_e2e.sh ${BIN_DIR} unicast ${E2E_TASK_BOX})
 softarm_net_test(discovery_server_fastdds 200 ${NET_DIR}/net_e2e.sh ${BIN_DIR} discovery_server
                  ${E2E_TASK_BOX})

@@ -227,7 +227,7 @@ case $case in
     echo "ok: the cut-off worker acts with current weights ${latency}s after the heal"
 
     # A hang guard only: under foreign load this machine's learner ran at ~55 updates/s.
-    wait_for 240 "learning to the e2e bar" learned
+    wait_for 400 "learning to the e2e bar" learned
     report_learning
     sent_equals_taken worker-0 worker-1
     no_gaps
