@@ -4,9 +4,9 @@
 //
 // Contract: pure functions, never throw (except std::bad_alloc); the first problem
 // found is the Verdict.
-// - ValidateNetwork(): format_version 1 (plain) or 2 (anchor_keep of 0/1 per input), 1..max_layers layers,
-//   input_size and every layer's outputs in 1..max_layer_width, each layer's inputs equal
-//   to the previous width, inputs x outputs weights and outputs biases, a known
+// - ValidateNetwork(): format_version 1 (plain) or 2 (anchor_keep, one 0/1 per input),
+//   1..max_layers layers, input_size and every layer's outputs in 1..max_layer_width,
+//   each layer's inputs equal to the previous width, inputs x outputs weights and outputs biases, a known
 //   activation, output_scale and output_bias both absent or both one per output, every
 //   value finite. A network that passes can be built into an nn::Mlp without further
 //   checks (MlpFromValidatedProto).
