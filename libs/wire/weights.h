@@ -8,8 +8,8 @@
 //   1..max_layers layers, input_size and every layer's outputs in 1..max_layer_width,
 //   each layer's inputs equal to the previous width, inputs x outputs weights and
 //   outputs biases, a known activation, output_scale and output_bias both absent or both
-//   one per output, every value finite. A network that passes can be built into an nn::Mlp without further
-//   checks (MlpFromValidatedProto).
+//   one per output, every value finite. A network that passes can be built into an
+//   nn::Mlp without further checks (MlpFromValidatedProto).
 // - ValidateActorWeights(): schema_version, version > 0, an actor that passes
 //   ValidateNetwork, at most max_acks acks each with a worker id.
 #ifndef SOFTARM_LIBS_WIRE_WEIGHTS_H_
