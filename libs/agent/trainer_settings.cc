@@ -76,9 +76,10 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.learner.actor_hidden = {256, 256};
     s.learner.critic_hidden = {256, 256};
     s.rollout.hindsight.relabels_per_step = 2;
-    // The zero-anchored actor: no action at zero error with a still target, exactly, so
-    // a converged arm has no steady-state bias (docs/tuning.md, "Zero-anchored actor").
-    s.learner.actor_anchor = true;
+    // The zero-anchored actor (learner.actor_anchor) is opt-in for now: it wins on the
+    // whole workspace in train-local (docs/tuning.md, "Zero-anchored actor"), but the
+    // distributed e2e run in the task box did not learn with it (one run, not yet
+    // understood), so the preset keeps the plain actor until that is explained.
   }
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;
