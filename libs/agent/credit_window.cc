@@ -13,6 +13,9 @@ std::uint64_t CreditWindow::InFlight(std::uint64_t seq) const {
 }
 
 bool CreditWindow::MayPublish(std::uint64_t seq, Clock::time_point now) {
+  if (release_.exchange(false, std::memory_order_relaxed) && seq > acked() + 1) {
+    acked_.store(seq - 1, std::memory_order_relaxed);
+  }
   if (max_in_flight_ <= 0 || InFlight(seq) < static_cast<std::uint64_t>(max_in_flight_)) {
     waiting_seq_ = 0;
     return true;

@@ -7,7 +7,11 @@
 // Contract: Ack() may be called from any thread (the weights callback); MayPublish() from
 // the worker's loop. MayPublish(seq) is true when fewer than max_in_flight batches before
 // `seq` are unacknowledged, or when it has been refusing `seq` for stall_timeout (a lost
-// or restarted learner must never deadlock a worker: it then behaves as without credits).
+// learner must never deadlock a worker: it then behaves as without credits). A successor
+// learner never took the batches its predecessor did not ack, so Release() (called when
+// the worker switches to a new learner incarnation) writes them off at once instead of
+// waiting out stall_timeout; the timeout is then only for a learner that is gone, and
+// can be long enough that a live learner the rate limiter holds back never trips it.
 // A seq at or below the last ack (a restarted worker counting from 1 again) is always
 // allowed. max_in_flight <= 0 disables the window. Never blocks, never throws.
 #ifndef SOFTARM_LIBS_AGENT_CREDIT_WINDOW_H_
@@ -30,6 +34,11 @@ class CreditWindow {
   void Ack(std::uint64_t seq) { acked_.store(seq, std::memory_order_relaxed); }
   std::uint64_t acked() const { return acked_.load(std::memory_order_relaxed); }
 
+  // A new learner incarnation took over: every batch published so far counts as
+  // acknowledged (the successor will not ack what its predecessor held), so the next
+  // MayPublish() is true. Any thread.
+  void Release() { release_.store(true, std::memory_order_relaxed); }
+
   // Batches published before `seq` that the learner has not taken yet.
   std::uint64_t InFlight(std::uint64_t seq) const;
 
@@ -41,6 +50,7 @@ class CreditWindow {
   int max_in_flight_;
   std::chrono::milliseconds stall_timeout_;
   std::atomic<std::uint64_t> acked_{0};
+  std::atomic<bool> release_{false};
   std::uint64_t waiting_seq_ = 0;  // the seq being refused, 0 when none
   Clock::time_point waiting_since_;
   std::uint64_t timeouts_ = 0;

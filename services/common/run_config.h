@@ -55,8 +55,11 @@ struct WorkerServiceSettings {
   // Credit window: most batches published but not yet taken by the learner (0: no
   // window, only DDS back-pressure). Bounds the data waiting in DDS and the policy lag.
   int max_batches_in_flight = 8;
-  // A worker refused credit this long publishes anyway (a restarted or lost learner).
-  double credit_timeout_s = 1.0;
+  // A worker refused credit this long publishes anyway (a lost learner; a successor
+  // releases the window at once). Long enough that a live learner the rate limiter
+  // holds back for seconds on a loaded machine does not trip it: at 1 s it fired about
+  // once a second per worker there, and the backlog in DDS grew past the window.
+  double credit_timeout_s = 10.0;
   // Stop after this many env steps (0: run until stopped).
   std::int64_t max_env_steps = 0;
 };

@@ -67,6 +67,9 @@ void WorkerApp::OnWeights(proto::ActorWeights&& w) {
     }
   }
   if (!d.accept) return;  // neither its weights nor its acks
+  // A successor will never ack what its predecessor held: write that credit off now
+  // rather than after worker.credit_timeout_s.
+  if (d.switched) credit_.Release();
   for (const proto::WorkerAck& a : w.acks()) {
     if (a.worker_id() == id_) credit_.Ack(a.seq());
   }

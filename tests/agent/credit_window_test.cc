@@ -31,6 +31,21 @@ TEST(CreditWindowTest, ASilentLearnerCannotDeadlockTheWorker) {
   EXPECT_FALSE(w.MayPublish(4, kT0 + milliseconds(101)));
 }
 
+TEST(CreditWindowTest, ASuccessorLearnerReleasesTheWindowWithoutTheTimeout) {
+  CreditWindow w(2, milliseconds(10'000));
+  w.Ack(10);
+  EXPECT_TRUE(w.MayPublish(12, kT0));
+  EXPECT_FALSE(w.MayPublish(13, kT0));
+  w.Release();  // the worker switched to a new learner incarnation
+  EXPECT_TRUE(w.MayPublish(13, kT0 + milliseconds(1)));
+  EXPECT_EQ(w.timeouts(), 0u);
+  // The window applies again from there, against the successor's acks.
+  EXPECT_TRUE(w.MayPublish(14, kT0 + milliseconds(2)));
+  EXPECT_FALSE(w.MayPublish(15, kT0 + milliseconds(3)));
+  w.Ack(14);
+  EXPECT_TRUE(w.MayPublish(15, kT0 + milliseconds(4)));
+}
+
 TEST(CreditWindowTest, ARestartedWorkerIsNotHeldByItsPreviousLifesAcks) {
   CreditWindow w(2, milliseconds(1000));
   w.Ack(5000);  // the learner still remembers this worker id's old sequence

@@ -83,13 +83,6 @@ domain=$(($$ % 200 + 20))
   echo "transport.loopback_only = false"
   echo "learner.checkpoint_every_updates = 1000"
   echo "learner.checkpoint_every_s = 100000"
-  # The credit window's valve (publish anyway after waiting this long for credit) is
-  # for a lost learner. At its default of 1 s it also fires for a live learner that the
-  # rate limiter holds back for a few seconds (measured here: about once a second per
-  # worker when the machine is loaded, the backlog in DDS growing to ~65 batches per
-  # worker); 10 s keeps the backlog within the window so that stopped workers' batches
-  # are all taken within seconds (sent_equals_taken).
-  echo "worker.credit_timeout_s = 10"
   # Datagrams within the bridge's MTU (1500): with the tuned 64 KB datagrams the 20 %
   # packet loss loses nearly every datagram (~45 IP fragments each) and stops the data
   # (docs/operations.md "Several hosts"); NET_MAX_MESSAGE_BYTES=0 shows that.
