@@ -1,6 +1,7 @@
 #include "libs/agent/rollout.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <utility>
 
@@ -162,6 +163,8 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
   const size_t dim = env_.obs_dim();
   const int error_at = env::BlockOffset(layout, env::ObsBlock::kError);
   const int velocity_at = env::BlockOffset(layout, env::ObsBlock::kTargetVelocity);
+  const int fine_at = env::BlockOffset(layout, env::ObsBlock::kErrorFine);
+  const double fine_mm = layout.error_fine_mm;
   for (int t = 0; t < length; ++t) {
     const size_t row = base + t;
     const float* obs = &ep_obs_[row * dim];
@@ -176,8 +179,8 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
       const double* goal = &ep_tip_after_[(base + future) * 3];
       const double* before = &ep_tip_before_[row * 3];
       const double* after = &ep_tip_after_[row * 3];
-      // Only the error and the target velocity depend on the goal (a relabelled goal is
-      // a fixed point); every other block is the observation as it was.
+      // Only the error blocks and the target velocity depend on the goal (a relabelled
+      // goal is a fixed point); every other block is the observation as it was.
       std::copy_n(obs, dim, relabel_obs_.begin());
       std::copy_n(next_obs, dim, relabel_next_.begin());
       double err[3];
@@ -185,6 +188,10 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
         relabel_obs_[error_at + k] = static_cast<float>((goal[k] - before[k]) * scale);
         err[k] = goal[k] - after[k];
         relabel_next_[error_at + k] = static_cast<float>(err[k] * scale);
+        if (fine_at >= 0) {
+          relabel_obs_[fine_at + k] = static_cast<float>(std::tanh((goal[k] - before[k]) / fine_mm));
+          relabel_next_[fine_at + k] = static_cast<float>(std::tanh(err[k] / fine_mm));
+        }
         if (velocity_at >= 0) relabel_obs_[velocity_at + k] = relabel_next_[velocity_at + k] = 0;
       }
       const env::RewardResult reward =

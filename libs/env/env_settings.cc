@@ -130,10 +130,13 @@ config::Keys<EnvSettings> EnvSettingsKeys() {
       .Add(
           "velocity_scale", [](EnvSettings& s) -> double& { return s.observation.velocity_scale; },
           "observation scale of the target velocity, steps/mm", config::Positive<double>())
+      .Add(
+          "error_fine_mm", [](EnvSettings& s) -> double& { return s.observation.error_fine_mm; },
+          "the error_fine block is tanh(error / this), mm", config::Positive<double>())
       .AddCustom(
           "observation",
           "observation blocks in order: error, previous_action, lengths, "
-          "target_velocity (paper: error,previous_action)",
+          "target_velocity, error_fine (paper: error,previous_action)",
           "LIST",
           [](EnvSettings& s, std::string_view v) {
             s.observation.blocks = ParseObservationBlocks(v);

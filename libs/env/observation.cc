@@ -9,7 +9,7 @@ namespace softarm::env {
 namespace {
 
 constexpr ObsBlock kAll[] = {ObsBlock::kError, ObsBlock::kPreviousAction, ObsBlock::kLengths,
-                             ObsBlock::kTargetVelocity};
+                             ObsBlock::kTargetVelocity, ObsBlock::kErrorFine};
 
 }  // namespace
 
@@ -17,6 +17,7 @@ int BlockSize(ObsBlock block) {
   switch (block) {
     case ObsBlock::kError:
     case ObsBlock::kTargetVelocity:
+    case ObsBlock::kErrorFine:
       return 3;
     case ObsBlock::kPreviousAction:
     case ObsBlock::kLengths:
@@ -35,6 +36,8 @@ const char* BlockName(ObsBlock block) {
       return "lengths";
     case ObsBlock::kTargetVelocity:
       return "target_velocity";
+    case ObsBlock::kErrorFine:
+      return "error_fine";
   }
   return "?";
 }
@@ -80,6 +83,11 @@ void BuildObservation(const ObservationLayout& layout, const ObservationInputs& 
           *out++ = static_cast<float>(in.target_velocity[k] * layout.velocity_scale);
         }
         break;
+      case ObsBlock::kErrorFine:
+        for (int k = 0; k < 3; ++k) {
+          *out++ = static_cast<float>(std::tanh(in.error_mm[k] / layout.error_fine_mm));
+        }
+        break;
     }
   }
 }
@@ -99,7 +107,7 @@ std::vector<ObsBlock> ParseObservationBlocks(std::string_view text) {
     }
     if (!found) {
       throw std::invalid_argument("unknown observation block '" + name +
-                                  "' (known: error, previous_action, lengths, target_velocity)");
+                                  "' (known: error, previous_action, lengths, target_velocity, error_fine)");
     }
   }
   return blocks;
@@ -131,6 +139,9 @@ std::optional<std::string> ValidateLayout(const ObservationLayout& layout) {
   }
   if (!(layout.velocity_scale > 0) || !std::isfinite(layout.velocity_scale)) {
     return "observation: velocity_scale must be > 0";
+  }
+  if (!(layout.error_fine_mm > 0) || !std::isfinite(layout.error_fine_mm)) {
+    return "observation: error_fine_mm must be > 0";
   }
   return std::nullopt;
 }

@@ -14,6 +14,8 @@
 // |                  |      |   2 (l - arm.min_length_mm) / (max - min) - 1              |
 // | target_velocity  |    3 | target(t) - target(t-1), mm per step, times velocity_scale |
 // |                  |      |   (0 for a fixed target and right after a reset)           |
+// | error_fine       |    3 | tanh((target - tip) / error_fine_mm): the error again, at   |
+// |                  |      |   millimetre resolution near the target, bounded far away   |
 //
 // The paper's layout (kPaperLayout) is error, previous_action: 9 floats. A policy file
 // without a layout means the paper's layout. Open loop, every block is known to the
@@ -37,9 +39,10 @@ enum class ObsBlock : int {
   kPreviousAction = 2,
   kLengths = 3,
   kTargetVelocity = 4,
+  kErrorFine = 5,
 };
 
-inline constexpr int kMaxObsDim = 3 + 6 + 6 + 3;
+inline constexpr int kMaxObsDim = 3 + 6 + 6 + 3 + 3;
 
 struct ObservationLayout {
   // The blocks in order; each at most once. Must hold kError.
@@ -49,6 +52,9 @@ struct ObservationLayout {
   double error_scale = 0.05;
   // Target velocity (mm per step) is multiplied by this (3 mm/step -> 1.5).
   double velocity_scale = 0.5;
+  // The error_fine block is tanh(error / this): 1 mm -> 0.46 at 2 mm, where error_scale
+  // 0.05 gives 0.05, so that the last millimetres stay visible to the networks.
+  double error_fine_mm = 2.0;
 };
 
 // The inputs of one observation; pointers to 3 or 6 values.
@@ -77,7 +83,7 @@ std::vector<float> AnchorKeep(const ObservationLayout& layout);
 // Writes ObservationSize(layout) floats to `out`.
 void BuildObservation(const ObservationLayout& layout, const ObservationInputs& in, float* out);
 
-// "error,previous_action,lengths,target_velocity" <-> blocks.
+// "error,previous_action,lengths,target_velocity,error_fine" <-> blocks.
 std::vector<ObsBlock> ParseObservationBlocks(std::string_view text);
 std::string FormatObservationBlocks(const std::vector<ObsBlock>& blocks);
 // The first problem of a layout (no error block, a repeat, bad scales), or nullopt.

@@ -80,6 +80,7 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
   d.max_length_mm = env.arm.max_length_mm;
   d.initial_length_mm = env.arm.initial_length_mm;
   d.velocity_scale = env.observation.velocity_scale;
+  d.error_fine_mm = env.observation.error_fine_mm;
   d.blocks = env.observation.blocks;
   const std::string scale = Num(d.error_scale);
   const char* axes[3] = {"x", "y", "z"};
@@ -119,6 +120,14 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
                                    std::string("(target_") + axes[k] + "(t) - target_" + axes[k] +
                                        "(t-1)) * " + Num(d.velocity_scale) +
                                        ", mm per step (0 for a fixed target and at the start)",
+                                   "1"});
+        }
+        break;
+      case env::ObsBlock::kErrorFine:
+        for (int k = 0; k < 3; ++k) {
+          d.observation.push_back({index++, std::string("err_fine_") + axes[k],
+                                   std::string("tanh((target_") + axes[k] + " - tip_" + axes[k] +
+                                       ") / " + Num(d.error_fine_mm) + "), positions in mm",
                                    "1"});
         }
         break;
@@ -171,6 +180,7 @@ std::string ExportC(const wire::LoadedPolicy& policy) {
   h += "#define SOFTARM_POLICY_ERROR_SCALE " + FloatLiteral(static_cast<float>(d.error_scale)) +
        "\n";
   h += "#define SOFTARM_POLICY_VELOCITY_SCALE " + Num(d.velocity_scale) + "\n";
+  h += "#define SOFTARM_POLICY_ERROR_FINE_MM " + Num(d.error_fine_mm) + "\n";
   h += "#define SOFTARM_POLICY_MAX_INCREMENT_MM " + Num(d.max_increment_mm) + "\n";
   h += "#define SOFTARM_POLICY_MIN_LENGTH_MM " + Num(d.min_length_mm) + "\n";
   h += "#define SOFTARM_POLICY_MAX_LENGTH_MM " + Num(d.max_length_mm) + "\n";
@@ -233,6 +243,10 @@ std::string ExportC(const wire::LoadedPolicy& policy) {
       case env::ObsBlock::kTargetVelocity:
         builder += "  for (k = 0; k < 3; ++k) obs[" + o +
                    " + k] = (float)(target_velocity[k] * SOFTARM_POLICY_VELOCITY_SCALE);\n";
+        break;
+      case env::ObsBlock::kErrorFine:
+        builder += "  for (k = 0; k < 3; ++k) obs[" + o +
+                   " + k] = tanhf((target[k] - tip[k]) / (float)SOFTARM_POLICY_ERROR_FINE_MM);\n";
         break;
     }
     offset += env::BlockSize(block);
@@ -356,6 +370,7 @@ std::string ExportOnnx(const wire::LoadedPolicy& policy) {
   meta("softarm.observation.error_scale", Num(d.error_scale));
   meta("softarm.observation.layout", env::FormatObservationBlocks(d.blocks));
   meta("softarm.observation.velocity_scale", Num(d.velocity_scale));
+  meta("softarm.observation.error_fine_mm", Num(d.error_fine_mm));
   for (const InterfaceField& f : d.observation) {
     meta("softarm.observation." + std::to_string(f.index), f.name + " = " + f.definition);
   }
@@ -487,6 +502,7 @@ std::string ExportJson(const wire::LoadedPolicy& policy) {
   j["error_scale"] = d.error_scale;
   j["observation_layout"] = env::FormatObservationBlocks(d.blocks);
   j["velocity_scale"] = d.velocity_scale;
+  j["error_fine_mm"] = d.error_fine_mm;
   j["max_increment_mm"] = d.max_increment_mm;
   // The network in policy_file.actor is zero-anchored (anchor_keep; see the C header).
   j["actor_anchored"] = policy.actor.anchored();

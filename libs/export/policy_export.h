@@ -31,6 +31,7 @@ struct ObservationDescription {
   std::vector<InterfaceField> observation;  // env::ObservationSize(layout) entries, in order
   std::vector<env::ObsBlock> blocks;        // the layout, in order
   double velocity_scale = 0;                // target velocity multiplier (per mm per step)
+  double error_fine_mm = 0;                 // error_fine block: tanh(error / this)
   std::vector<InterfaceField> action;       // env::kActionDim entries
   double error_scale = 0;                   // 1/mm
   double max_increment_mm = 0;              // mm per action unit

@@ -140,6 +140,9 @@ proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
       p.add_observation(static_cast<proto::ObservationBlock>(static_cast<int>(b)));
     }
     p.set_velocity_scale(env.observation.velocity_scale);
+    if (env::BlockOffset(env.observation, env::ObsBlock::kErrorFine) >= 0) {
+      p.set_error_fine_mm(env.observation.error_fine_mm);
+    }
   }
   return p;
 }
@@ -169,6 +172,10 @@ env::EnvSettings FromProto(const proto::PolicyEnvironment& p, env::EnvSettings b
     base.observation.blocks.clear();
     for (int b : p.observation()) base.observation.blocks.push_back(static_cast<env::ObsBlock>(b));
     base.observation.velocity_scale = p.velocity_scale();
+    // Absent (0) without the block; with it, 0 is refused by ValidateLayout().
+    if (env::BlockOffset(base.observation, env::ObsBlock::kErrorFine) >= 0) {
+      base.observation.error_fine_mm = p.error_fine_mm();
+    }
   }
   // The file's task region may not fit a different arm; clamp it into the bounds.
   base.task_region.min_length_mm = std::max(base.task_region.min_length_mm, base.arm.min_length_mm);

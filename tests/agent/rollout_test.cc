@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -82,6 +83,31 @@ TEST(RolloutTest, HindsightCopiesCarryRewardsOfTheEnvironmentsRewardFunction) {
   }
   // The "future" strategy picks the step's own outcome sometimes: successes must appear.
   EXPECT_GT(relabelled_successes, 0);
+}
+
+TEST(RolloutTest, HindsightRecomputesTheFineErrorBlockForTheNewGoal) {
+  env::EnvSettings env_settings;
+  env_settings.max_steps = 10;
+  env_settings.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kErrorFine};
+  RolloutSettings settings;
+  settings.num_envs = 2;
+  settings.hindsight.relabels_per_step = 2;
+  nn::Mlp net = MakeActor(6, 6, {16});
+  std::mt19937_64 rng(3);
+  net.Initialize(rng, 0.5f);
+  RolloutActor actor(env_settings, std::move(net), settings);
+  CollectingSink sink;
+  for (int i = 0; i < 10; ++i) actor.Step(&sink);
+  ASSERT_EQ(sink.all.size(), 2u * 10u * 3u);
+  const double scale = env_settings.observation.error_scale;
+  const double fine = env_settings.observation.error_fine_mm;
+  for (const Collected& c : sink.all) {
+    for (int k = 0; k < 3; ++k) {
+      // Both blocks describe one error, for the real goal and for a relabelled one.
+      EXPECT_NEAR(c.obs[3 + k], std::tanh(c.obs[k] / scale / fine), 1e-5);
+      EXPECT_NEAR(c.next_obs[3 + k], std::tanh(c.next_obs[k] / scale / fine), 1e-5);
+    }
+  }
 }
 
 TEST(RolloutTest, SameSeedSameTransitionsBitForBit) {

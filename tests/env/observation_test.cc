@@ -46,6 +46,32 @@ TEST(ObservationTest, BuildsEachBlockInLayoutOrder) {
   EXPECT_FLOAT_EQ(out[11], 2.0f);
 }
 
+TEST(ObservationTest, ErrorFineIsTheErrorAtMillimetreResolutionAndBounded) {
+  const double error[3] = {1, -0.5, 400};
+  const float action[6] = {};
+  const double lengths[6] = {160, 160, 160, 160, 160, 160};
+  const double velocity[3] = {};
+  ObservationLayout layout;
+  layout.blocks = ParseObservationBlocks("error,error_fine");
+  layout.error_fine_mm = 2.0;
+  ASSERT_EQ(ObservationSize(layout), 6);
+  EXPECT_EQ(BlockOffset(layout, ObsBlock::kErrorFine), 3);
+  float out[kMaxObsDim];
+  BuildObservation(layout, {error, action, lengths, velocity, 120, 200}, out);
+  EXPECT_FLOAT_EQ(out[0], 0.05f);               // 1 mm in the coarse block
+  EXPECT_FLOAT_EQ(out[3], std::tanh(0.5f));     // and 0.46 in the fine one
+  EXPECT_FLOAT_EQ(out[4], std::tanh(-0.25f));
+  EXPECT_FLOAT_EQ(out[5], 1.0f);                // far away it saturates, never grows
+  // An error block: the zero-anchored actor's anchor zeroes it.
+  EXPECT_EQ(AnchorKeep(layout), std::vector<float>(6, 0.0f));
+  EXPECT_FALSE(ValidateLayout(layout).has_value());
+  for (double bad : {0.0, -1.0, std::nan("")}) {
+    layout.error_fine_mm = bad;
+    ASSERT_TRUE(ValidateLayout(layout).has_value());
+    EXPECT_NE(ValidateLayout(layout)->find("error_fine_mm"), std::string::npos);
+  }
+}
+
 TEST(ObservationTest, ParsesFormatsAndRejectsBadLayouts) {
   const auto blocks = ParseObservationBlocks("error,lengths");
   EXPECT_EQ(FormatObservationBlocks(blocks), "error,lengths");

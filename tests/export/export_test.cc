@@ -19,6 +19,7 @@
 
 #include "libs/arm/pcc_model.h"
 #include "libs/env/env_settings.h"
+#include "libs/env/observation.h"
 #include "libs/export/policy_export.h"
 #include "libs/nn/mlp.h"
 #include "libs/wire/network_codec.h"
@@ -377,6 +378,68 @@ TEST_F(ExportTest, BadInputIsRefusedAndNothingWritten) {
   std::string error;
   EXPECT_FALSE(wire::CheckPolicyFile(damaged, &error));
   EXPECT_NE(error.find("base_position_mm"), std::string::npos) << error;
+}
+
+// Every observation block, in a layout unlike the paper's: the generated
+// softarm_policy_observation() must build what env::BuildObservation() builds.
+TEST(ExportObservationTest, CHeaderBuildsEveryBlockAsTheCppBuilder) {
+  if (Sh("command -v cc").code != 0) GTEST_SKIP() << "no system C compiler (cc) on PATH";
+  const fs::path dir = fs::temp_directory_path() /
+                       ("softarm_export_blocks_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  env::EnvSettings env;
+  env.observation.blocks = env::ParseObservationBlocks(
+      "error_fine,lengths,error,target_velocity,previous_action");
+  env.observation.error_fine_mm = 1.5;
+  env.observation.velocity_scale = 0.25;
+  const int dim = env::ObservationSize(env.observation);
+  ASSERT_EQ(dim, 21);
+  nn::Mlp actor({.input_size = dim, .hidden = {8}, .output_size = env::kActionDim});
+  const proto::PolicyFile file =
+      wire::MakePolicyFile(wire::MlpToProto(actor), wire::ToProto(env), wire::PolicyOrigin{});
+  std::string error;
+  ASSERT_TRUE(wire::SavePolicyFile((dir / "p.pb").string(), file, &error)) << error;
+  const fs::path header = dir / "softarm_policy.h";
+  const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir / "p.pb").string() +
+                        " --format c --out " + header.string());
+  ASSERT_EQ(exp.code, 0) << exp.out;
+  EXPECT_NE(Slurp(header).find("err_fine_x = tanh((target_x - tip_x) / 1.5)"), std::string::npos);
+  Spit(dir / "main.c", R"(#include <stdio.h>
+#include "softarm_policy.h"
+int main(void) {
+  const float target[3] = {10.5f, -3.25f, 300.0f}, tip[3] = {9.0f, -2.0f, 290.0f};
+  const float prev[6] = {0.5f, -0.25f, 1.0f, 0.0f, -1.0f, 0.125f};
+  const float lengths[6] = {120.0f, 200.0f, 160.0f, 140.0f, 180.0f, 155.5f};
+  const float velocity[3] = {1.0f, -2.0f, 0.5f};
+  float obs[SOFTARM_POLICY_OBS_DIM];
+  float action[SOFTARM_POLICY_ACTION_DIM];
+  int k;
+  softarm_policy_observation(target, tip, prev, lengths, velocity, obs);
+  softarm_policy_act(obs, action);
+  for (k = 0; k < SOFTARM_POLICY_OBS_DIM; ++k) printf("%.9g\n", obs[k]);
+  return 0;
+}
+)");
+  const Result cc = Sh("cc -std=c99 -Wall -Wextra -pedantic -Werror -O2 -o " +
+                       (dir / "obs").string() + " " + (dir / "main.c").string() + " -lm");
+  ASSERT_EQ(cc.code, 0) << cc.out;
+  const Result run = Sh((dir / "obs").string());
+  ASSERT_EQ(run.code, 0) << run.out;
+  const double err[3] = {1.5, -1.25, 10.0};
+  const float prev[6] = {0.5f, -0.25f, 1.0f, 0.0f, -1.0f, 0.125f};
+  const double lengths[6] = {120.0, 200.0, 160.0, 140.0, 180.0, 155.5};
+  const double velocity[3] = {1.0, -2.0, 0.5};
+  float want[env::kMaxObsDim];
+  env::BuildObservation(env.observation,
+                        {err, prev, lengths, velocity, env.arm.min_length_mm, env.arm.max_length_mm},
+                        want);
+  std::istringstream got(run.out);
+  for (int k = 0; k < dim; ++k) {
+    double v = 0;
+    ASSERT_TRUE(got >> v) << "obs " << k << " missing: " << run.out;
+    EXPECT_NEAR(v, want[k], 1e-6) << "obs " << k;
+  }
+  fs::remove_all(dir);
 }
 
 TEST(ExportDescriptionTest, OneDescriptionForEveryFormat) {

@@ -246,6 +246,28 @@ TEST(PolicyFileLayoutTest, TheObservationLayoutTravelsInTheFile) {
   EXPECT_TRUE(env::IsPaperLayout(FromProto(ToProto(env::EnvSettings{}), wide).observation));
 }
 
+TEST(PolicyFileLayoutTest, TheErrorFineScaleTravelsWithItsBlockAndZeroIsRefused) {
+  env::EnvSettings s;
+  s.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kErrorFine};
+  s.observation.error_fine_mm = 1.5;
+  proto::PolicyFile file;
+  file.set_format_version(kPolicyFileFormatVersion);
+  nn::Mlp six({.input_size = 6, .hidden = {4}, .output_size = env::kActionDim});
+  *file.mutable_actor() = MlpToProto(six);
+  *file.mutable_environment() = ToProto(s);
+  EXPECT_EQ(file.environment().error_fine_mm(), 1.5);
+  EXPECT_EQ(FromProto(file.environment()).observation.error_fine_mm, 1.5);
+  std::string error;
+  EXPECT_TRUE(CheckPolicyFile(file, &error).has_value()) << error;
+  // A file that has the block but not its scale would feed the policy inf/NaN.
+  file.mutable_environment()->clear_error_fine_mm();
+  EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
+  EXPECT_NE(error.find("error_fine_mm"), std::string::npos) << error;
+  // Without the block the field stays unset.
+  s.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kLengths};
+  EXPECT_EQ(ToProto(s).error_fine_mm(), 0.0);
+}
+
 TEST(PolicyFileLayoutTest, AnActorMustMatchItsLayoutAndUnknownBlocksAreRefused) {
   env::EnvSettings s;
   s.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kLengths,
