@@ -76,8 +76,10 @@ struct TrainServiceSettings {
   int workers = 2;
   // Stop after this many env steps over all workers (0: no limit).
   std::int64_t budget_env_steps = 3'000'000;
-  // Stop after this many seconds (0: no limit).
-  double budget_seconds = 600;
+  // Stop after this many seconds (0: no limit). 15 minutes: the default preset met the
+  // whole-workspace precision goal after 671 s in deploy/reproduce (docs/reproduction.md),
+  // so a run with no flags ends at the goal, not at the budget, on 2 cores.
+  double budget_seconds = 900;
   // Stop as soon as an evaluation report meets the paper's bars.
   bool stop_at_paper_bars = true;
   // Stop at the precision goal (eval::MeetsPrecisionGoal) instead; overrides the above.
