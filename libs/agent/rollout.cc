@@ -189,7 +189,8 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
         err[k] = goal[k] - after[k];
         relabel_next_[error_at + k] = static_cast<float>(err[k] * scale);
         if (fine_at >= 0) {
-          relabel_obs_[fine_at + k] = static_cast<float>(std::tanh((goal[k] - before[k]) / fine_mm));
+          relabel_obs_[fine_at + k] =
+              static_cast<float>(std::tanh((goal[k] - before[k]) / fine_mm));
           relabel_next_[fine_at + k] = static_cast<float>(std::tanh(err[k] / fine_mm));
         }
         if (velocity_at >= 0) relabel_obs_[velocity_at + k] = relabel_next_[velocity_at + k] = 0;

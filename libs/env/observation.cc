@@ -106,8 +106,9 @@ std::vector<ObsBlock> ParseObservationBlocks(std::string_view text) {
       }
     }
     if (!found) {
-      throw std::invalid_argument("unknown observation block '" + name +
-                                  "' (known: error, previous_action, lengths, target_velocity, error_fine)");
+      throw std::invalid_argument(
+          "unknown observation block '" + name +
+          "' (known: error, previous_action, lengths, target_velocity, error_fine)");
     }
   }
   return blocks;

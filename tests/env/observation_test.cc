@@ -58,10 +58,10 @@ TEST(ObservationTest, ErrorFineIsTheErrorAtMillimetreResolutionAndBounded) {
   EXPECT_EQ(BlockOffset(layout, ObsBlock::kErrorFine), 3);
   float out[kMaxObsDim];
   BuildObservation(layout, {error, action, lengths, velocity, 120, 200}, out);
-  EXPECT_FLOAT_EQ(out[0], 0.05f);               // 1 mm in the coarse block
-  EXPECT_FLOAT_EQ(out[3], std::tanh(0.5f));     // and 0.46 in the fine one
+  EXPECT_FLOAT_EQ(out[0], 0.05f);            // 1 mm in the coarse block
+  EXPECT_FLOAT_EQ(out[3], std::tanh(0.5f));  // and 0.46 in the fine one
   EXPECT_FLOAT_EQ(out[4], std::tanh(-0.25f));
-  EXPECT_FLOAT_EQ(out[5], 1.0f);                // far away it saturates, never grows
+  EXPECT_FLOAT_EQ(out[5], 1.0f);  // far away it saturates, never grows
   // An error block: the zero-anchored actor's anchor zeroes it.
   EXPECT_EQ(AnchorKeep(layout), std::vector<float>(6, 0.0f));
   EXPECT_FALSE(ValidateLayout(layout).has_value());

@@ -384,12 +384,12 @@ TEST_F(ExportTest, BadInputIsRefusedAndNothingWritten) {
 // softarm_policy_observation() must build what env::BuildObservation() builds.
 TEST(ExportObservationTest, CHeaderBuildsEveryBlockAsTheCppBuilder) {
   if (Sh("command -v cc").code != 0) GTEST_SKIP() << "no system C compiler (cc) on PATH";
-  const fs::path dir = fs::temp_directory_path() /
-                       ("softarm_export_blocks_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("softarm_export_blocks_" + std::to_string(getpid()));
   fs::create_directories(dir);
   env::EnvSettings env;
-  env.observation.blocks = env::ParseObservationBlocks(
-      "error_fine,lengths,error,target_velocity,previous_action");
+  env.observation.blocks =
+      env::ParseObservationBlocks("error_fine,lengths,error,target_velocity,previous_action");
   env.observation.error_fine_mm = 1.5;
   env.observation.velocity_scale = 0.25;
   const int dim = env::ObservationSize(env.observation);
@@ -430,9 +430,9 @@ int main(void) {
   const double lengths[6] = {120.0, 200.0, 160.0, 140.0, 180.0, 155.5};
   const double velocity[3] = {1.0, -2.0, 0.5};
   float want[env::kMaxObsDim];
-  env::BuildObservation(env.observation,
-                        {err, prev, lengths, velocity, env.arm.min_length_mm, env.arm.max_length_mm},
-                        want);
+  env::BuildObservation(
+      env.observation, {err, prev, lengths, velocity, env.arm.min_length_mm, env.arm.max_length_mm},
+      want);
   std::istringstream got(run.out);
   for (int k = 0; k < dim; ++k) {
     double v = 0;
