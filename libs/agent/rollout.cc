@@ -1,7 +1,6 @@
 #include "libs/agent/rollout.h"
 
 #include <algorithm>
-#include <cmath>
 #include <stdexcept>
 #include <utility>
 
@@ -158,13 +157,8 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
 void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
   const size_t base = static_cast<size_t>(e) * env_settings_.max_steps;
   const env::ObservationLayout& layout = env_settings_.observation;
-  const double scale = layout.error_scale;
   const double inc = env_settings_.max_increment_mm;
   const size_t dim = env_.obs_dim();
-  const int error_at = env::BlockOffset(layout, env::ObsBlock::kError);
-  const int velocity_at = env::BlockOffset(layout, env::ObsBlock::kTargetVelocity);
-  const int fine_at = env::BlockOffset(layout, env::ObsBlock::kErrorFine);
-  const double fine_mm = layout.error_fine_mm;
   for (int t = 0; t < length; ++t) {
     const size_t row = base + t;
     const float* obs = &ep_obs_[row * dim];
@@ -183,18 +177,14 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
       // goal is a fixed point); every other block is the observation as it was.
       std::copy_n(obs, dim, relabel_obs_.begin());
       std::copy_n(next_obs, dim, relabel_next_.begin());
+      double err_before[3];
       double err[3];
       for (int k = 0; k < 3; ++k) {
-        relabel_obs_[error_at + k] = static_cast<float>((goal[k] - before[k]) * scale);
+        err_before[k] = goal[k] - before[k];
         err[k] = goal[k] - after[k];
-        relabel_next_[error_at + k] = static_cast<float>(err[k] * scale);
-        if (fine_at >= 0) {
-          relabel_obs_[fine_at + k] =
-              static_cast<float>(std::tanh((goal[k] - before[k]) / fine_mm));
-          relabel_next_[fine_at + k] = static_cast<float>(std::tanh(err[k] / fine_mm));
-        }
-        if (velocity_at >= 0) relabel_obs_[velocity_at + k] = relabel_next_[velocity_at + k] = 0;
       }
+      env::RewriteGoalBlocks(layout, err_before, relabel_obs_.data());
+      env::RewriteGoalBlocks(layout, err, relabel_next_.data());
       const env::RewardResult reward =
           env::ComputeReward(env_settings_.reward, err[0], err[1], err[2], action_mm);
       rl::TransitionView view;

@@ -61,34 +61,53 @@ bool IsPaperLayout(const ObservationLayout& layout) {
   return layout.blocks == std::vector<ObsBlock>{ObsBlock::kError, ObsBlock::kPreviousAction};
 }
 
-void BuildObservation(const ObservationLayout& layout, const ObservationInputs& in, float* out) {
-  for (ObsBlock b : layout.blocks) {
-    switch (b) {
-      case ObsBlock::kError:
-        for (int k = 0; k < 3; ++k)
-          *out++ = static_cast<float>(in.error_mm[k] * layout.error_scale);
-        break;
-      case ObsBlock::kPreviousAction:
-        for (int k = 0; k < 6; ++k) *out++ = in.previous_action[k];
-        break;
-      case ObsBlock::kLengths: {
-        const double span = in.max_length_mm - in.min_length_mm;
-        for (int k = 0; k < 6; ++k) {
-          *out++ = static_cast<float>(2.0 * (in.lengths_mm[k] - in.min_length_mm) / span - 1.0);
-        }
-        break;
+namespace {
+
+// Writes `block` at `out` and returns the end: the one encoding of every block.
+float* WriteBlock(const ObservationLayout& layout, ObsBlock block, const ObservationInputs& in,
+                  float* out) {
+  switch (block) {
+    case ObsBlock::kError:
+      for (int k = 0; k < 3; ++k) *out++ = static_cast<float>(in.error_mm[k] * layout.error_scale);
+      break;
+    case ObsBlock::kPreviousAction:
+      for (int k = 0; k < 6; ++k) *out++ = in.previous_action[k];
+      break;
+    case ObsBlock::kLengths: {
+      const double span = in.max_length_mm - in.min_length_mm;
+      for (int k = 0; k < 6; ++k) {
+        *out++ = static_cast<float>(2.0 * (in.lengths_mm[k] - in.min_length_mm) / span - 1.0);
       }
-      case ObsBlock::kTargetVelocity:
-        for (int k = 0; k < 3; ++k) {
-          *out++ = static_cast<float>(in.target_velocity[k] * layout.velocity_scale);
-        }
-        break;
-      case ObsBlock::kErrorFine:
-        for (int k = 0; k < 3; ++k) {
-          *out++ = static_cast<float>(std::tanh(in.error_mm[k] / layout.error_fine_mm));
-        }
-        break;
+      break;
     }
+    case ObsBlock::kTargetVelocity:
+      for (int k = 0; k < 3; ++k) {
+        *out++ = static_cast<float>(in.target_velocity[k] * layout.velocity_scale);
+      }
+      break;
+    case ObsBlock::kErrorFine:
+      for (int k = 0; k < 3; ++k) {
+        *out++ = static_cast<float>(std::tanh(in.error_mm[k] / layout.error_fine_mm));
+      }
+      break;
+  }
+  return out;
+}
+
+}  // namespace
+
+void BuildObservation(const ObservationLayout& layout, const ObservationInputs& in, float* out) {
+  for (ObsBlock b : layout.blocks) out = WriteBlock(layout, b, in, out);
+}
+
+void RewriteGoalBlocks(const ObservationLayout& layout, const double* error_mm, float* obs) {
+  static constexpr double kStill[3] = {0.0, 0.0, 0.0};
+  const ObservationInputs in{error_mm, nullptr, nullptr, kStill, 0.0, 0.0};
+  for (ObsBlock b : layout.blocks) {
+    if (b == ObsBlock::kError || b == ObsBlock::kErrorFine || b == ObsBlock::kTargetVelocity) {
+      WriteBlock(layout, b, in, obs);
+    }
+    obs += BlockSize(b);
   }
 }
 

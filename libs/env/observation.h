@@ -83,6 +83,11 @@ std::vector<float> AnchorKeep(const ObservationLayout& layout);
 // Writes ObservationSize(layout) floats to `out`.
 void BuildObservation(const ObservationLayout& layout, const ObservationInputs& in, float* out);
 
+// Rewrites, in an observation of `layout`, the blocks that depend on the goal for a new
+// goal held still (hindsight relabelling): error and error_fine from `error_mm`, the
+// target velocity to 0. The other blocks are left as they are.
+void RewriteGoalBlocks(const ObservationLayout& layout, const double* error_mm, float* obs);
+
 // "error,previous_action,lengths,target_velocity,error_fine" <-> blocks.
 std::vector<ObsBlock> ParseObservationBlocks(std::string_view text);
 std::string FormatObservationBlocks(const std::vector<ObsBlock>& blocks);
