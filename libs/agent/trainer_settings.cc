@@ -50,7 +50,8 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.env.reward.axis_coeff = 0.0;
     s.rollout.num_envs = 64;
     s.rollout.noise = {0.0f, 0.15f, 0.1f, 0.0f, 0.0f, 1.0f, 0.0f};
-    s.rate_limiter.samples_per_insert = 8.0;
+    // With batch_size 128 below: one minibatch per 32 inserts, as 256 at 8 was.
+    s.rate_limiter.samples_per_insert = 4.0;
     // The whole workspace (issue 10): targets from the arm's whole length range,
     // episodes from where the last one ended, a share of moving targets, and the
     // observation blocks the ablation in docs/tuning.md kept.
@@ -85,6 +86,11 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     // The zero-anchored actor: no action at zero error with a still target, exactly, so
     // a converged arm has no steady-state bias (docs/tuning.md, "Zero-anchored actor").
     s.learner.actor_anchor = true;
+    // Half the minibatch at half the samples per insert (above): the same env steps per update,
+    // half the learner's work per update. The learner bounds `softarm train` on 2 cores,
+    // and the goal took about as many updates at 128 as at 256, so about half the time
+    // (docs/tuning.md, "Batch 128").
+    s.learner.batch_size = 128;
   }
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;

@@ -59,7 +59,8 @@ double TimeSgemm(nn::Trans ta, nn::Trans tb, int m, int n, int k, double seconds
 }  // namespace
 
 int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out) {
-  std::optional<LearnerSettings> preset = Preset(options.preset);
+  std::optional<LearnerSettings> preset =
+      options.learner ? options.learner : Preset(options.preset);
   if (!preset) {
     out << "error: unknown preset '" << options.preset << "' (paper, default)\n";
     return 2;
@@ -156,6 +157,8 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
       << "cpu_features=" << nn::CpuFeatureList() << "\n"
       << "threads=1\n"
       << "batch=" << b << "\n"
+      << "obs_dim=" << settings.obs_dim << "\n"
+      << "actor_anchor=" << (settings.actor_anchor ? 1 : 0) << "\n"
       << "actor=" << Join(settings.actor_hidden) << "\n"
       << "critic=" << Join(settings.critic_hidden) << "\n"
       << "twin_critics=" << (settings.twin_critics ? 1 : 0) << "\n"

@@ -5,7 +5,8 @@
 // Contract: RunUpdateBenchmark() pins BLAS to one thread, builds a learner from the
 // preset (replay shrunk to a small ring of random transitions: only the update is
 // timed), warms up, then runs Step() (sample + update) for `seconds` and prints
-// key=value lines to `out`: preset, algorithm, blas, openblas_core, batch,
+// key=value lines to `out`: preset, algorithm, blas, openblas_core, batch, obs_dim,
+// actor_anchor,
 // flops_per_update (counted from the GEMMs actually issued), updates_per_s (wall clock),
 // updates_per_cpu_s (this thread's CPU time, robust to other load on a shared machine),
 // gflops (per CPU second), sgemm_<shape>_gflops at the update's big shapes (per CPU
@@ -20,14 +21,22 @@
 #ifndef SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 #define SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 
+#include <optional>
 #include <ostream>
 #include <string>
+
+#include "libs/rl/learner_settings.h"
 
 namespace softarm::rl {
 
 struct UpdateBenchmarkOptions {
   // Learner preset: "paper" or "default".
   std::string preset = "paper";
+  // The learner to time, when set: e.g. a trainer preset's (agent::TrainerPreset), which
+  // adds what rl::Preset() does not know, the observation size of the preset's layout,
+  // the zero-anchored actor and gamma, so the figure is the update `softarm train` runs.
+  // Unset: rl::Preset(preset). batch and precision below still apply.
+  std::optional<LearnerSettings> learner;
   // Seconds of timed updates (after warm-up).
   double seconds = 10.0;
   // Minibatch size; 0 keeps the preset's.

@@ -7,8 +7,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
+#include "libs/agent/trainer_settings.h"
 #include "libs/nn/cpu_features.h"
 #include "tests/support/shell.h"
 
@@ -201,6 +203,22 @@ TEST(CliConfigTest, Bf16PrecisionIsRefusedWithoutAvx512Bf16) {
   const Result fp32 = RunSoftarm("config --learner.precision fp32");
   EXPECT_EQ(fp32.code, 0) << fp32.out;
   EXPECT_NE(fp32.out.find("learner.precision = fp32"), std::string::npos) << fp32.out;
+}
+
+// The benchmark times the update `softarm train --preset default` runs: that preset's
+// observation size and anchored actor, which the learner's own preset does not carry.
+TEST(CliBenchTest, BenchUpdateTimesTheLearnerThatTrainBuilds) {
+  const std::optional<softarm::agent::TrainerSettings> trainer =
+      softarm::agent::TrainerPreset("default");
+  ASSERT_TRUE(trainer.has_value());
+  const Result bench = RunSoftarm(
+      "bench update --preset default --seconds 0.05 --learner.batch_size 32 --peak-seconds 0");
+  ASSERT_EQ(bench.code, 0) << bench.out;
+  EXPECT_NE(bench.out.find("\nobs_dim=" + std::to_string(trainer->learner.obs_dim) + "\n"),
+            std::string::npos)
+      << bench.out;
+  EXPECT_NE(bench.out.find("\nactor_anchor=1\n"), std::string::npos) << bench.out;
+  EXPECT_NE(bench.out.find("\nbatch=32\n"), std::string::npos) << bench.out;
 }
 
 TEST(CliConfigTest, ServicesShareTheConventionAndExitTwoOnBadConfiguration) {

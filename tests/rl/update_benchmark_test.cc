@@ -35,7 +35,7 @@ TEST(UpdateBenchmarkTest, PrintsTheKeysScriptsRead) {
   for (const char* key :
        {"updates_per_s", "updates_per_cpu_s", "gflops", "flops_per_update", "blas", "openblas_core",
         "sgemm_gflops", "roofline_fraction", "gemm_kernel", "precision", "peak_gflops",
-        "peak_fraction", "sgemm_peak_fraction", "cpu_features"}) {
+        "peak_fraction", "sgemm_peak_fraction", "cpu_features", "obs_dim", "actor_anchor"}) {
     EXPECT_TRUE(kv.count(key)) << key << " missing from:\n" << out.str();
   }
   EXPECT_GT(std::stod(kv.at("updates_per_s")), 0.0);
@@ -74,6 +74,35 @@ TEST(UpdateBenchmarkTest, Bf16NeedsAvx512Bf16) {
   EXPECT_EQ(RunUpdateBenchmark(options, out), 2);
   EXPECT_NE(out.str().find("AVX512_BF16"), std::string::npos) << out.str();
   EXPECT_EQ(nn::GetGemmKernel(), nn::GemmKernel::kAuto);
+}
+
+// `softarm bench update --preset default` passes the trainer preset's learner: the
+// benchmark must time that one (observation size, anchored actor), not rl::Preset()'s.
+TEST(UpdateBenchmarkTest, TimesTheLearnerItIsGivenRatherThanThePresetsBareSettings) {
+  UpdateBenchmarkOptions options;
+  options.preset = "default";
+  options.seconds = 0.02;
+  options.roofline_seconds = 0.01;
+  options.batch = 32;
+  options.peak_seconds = 0.0;
+  std::ostringstream bare;
+  ASSERT_EQ(RunUpdateBenchmark(options, bare), 0);
+  const auto bare_kv = ParseLines(bare.str());
+  EXPECT_EQ(bare_kv.at("actor_anchor"), "0");
+
+  LearnerSettings learner = *Preset("default");
+  learner.obs_dim = 21;
+  learner.actor_anchor = true;
+  learner.actor_anchor_keep.assign(21, 0.0f);
+  options.learner = learner;
+  std::ostringstream out;
+  ASSERT_EQ(RunUpdateBenchmark(options, out), 0);
+  const auto kv = ParseLines(out.str());
+  EXPECT_EQ(kv.at("obs_dim"), "21");
+  EXPECT_EQ(kv.at("actor_anchor"), "1");
+  EXPECT_EQ(kv.at("batch"), "32");
+  // The anchored actor runs 2 x batch columns: more work per update than the bare preset.
+  EXPECT_GT(std::stoull(kv.at("flops_per_update")), std::stoull(bare_kv.at("flops_per_update")));
 }
 
 TEST(UpdateBenchmarkTest, RefusesUnknownPreset) {
