@@ -86,10 +86,10 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     // The zero-anchored actor: no action at zero error with a still target, exactly, so
     // a converged arm has no steady-state bias (docs/tuning.md, "Zero-anchored actor").
     s.learner.actor_anchor = true;
-    // Half the minibatch at half the samples per insert (above): the same env steps per update,
-    // half the learner's work per update. The learner bounds `softarm train` on 2 cores,
-    // and the goal took about as many updates at 128 as at 256, so about half the time
-    // (docs/tuning.md, "Batch 128").
+    // Half the minibatch at half the samples per insert (above): the same env steps per
+    // update at half the learner's work, and the learner bounds `softarm train` on 2
+    // cores. Time to the precision goal did not separate from 256 within the spread of
+    // 6 runs (docs/tuning.md, "Batch 128").
     s.learner.batch_size = 128;
   }
   s.rollout.n_step = s.learner.n_step;

@@ -77,8 +77,8 @@ struct TrainServiceSettings {
   // Stop after this many env steps over all workers (0: no limit).
   std::int64_t budget_env_steps = 3'000'000;
   // Stop after this many seconds (0: no limit). 15 minutes: the default preset met the
-  // whole-workspace precision goal after 671 s in deploy/reproduce (docs/reproduction.md),
-  // so a run with no flags ends at the goal, not at the budget, on 2 cores.
+  // whole-workspace precision goal after 395-836 s in 3 of 6 runs on 2 cores
+  // (docs/tuning.md, "Batch 128"); the others ended here with the best policy kept.
   double budget_seconds = 900;
   // Stop as soon as an evaluation report meets the paper's bars.
   bool stop_at_paper_bars = true;

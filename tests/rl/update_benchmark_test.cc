@@ -22,12 +22,21 @@ std::map<std::string, std::string> ParseLines(const std::string& text) {
   return out;
 }
 
-TEST(UpdateBenchmarkTest, PrintsTheKeysScriptsRead) {
+// A short run of the default preset: long enough to print every key, not to measure.
+UpdateBenchmarkOptions ShortRun(int batch) {
   UpdateBenchmarkOptions options;
   options.preset = "default";
+  options.seconds = 0.02;
+  options.roofline_seconds = 0.01;
+  options.batch = batch;
+  options.peak_seconds = 0.0;
+  return options;
+}
+
+TEST(UpdateBenchmarkTest, PrintsTheKeysScriptsRead) {
+  UpdateBenchmarkOptions options = ShortRun(64);
   options.seconds = 0.05;
   options.roofline_seconds = 0.02;
-  options.batch = 64;
   options.peak_seconds = 0.02;
   std::ostringstream out;
   ASSERT_EQ(RunUpdateBenchmark(options, out), 0);
@@ -49,12 +58,7 @@ TEST(UpdateBenchmarkTest, PrintsTheKeysScriptsRead) {
 }
 
 TEST(UpdateBenchmarkTest, ReferenceKernelIsSelectable) {
-  UpdateBenchmarkOptions options;
-  options.preset = "default";
-  options.seconds = 0.02;
-  options.roofline_seconds = 0.01;
-  options.batch = 32;
-  options.peak_seconds = 0.0;
+  UpdateBenchmarkOptions options = ShortRun(32);
   options.gemm = "reference";
   std::ostringstream out;
   ASSERT_EQ(RunUpdateBenchmark(options, out), 0);
@@ -79,12 +83,7 @@ TEST(UpdateBenchmarkTest, Bf16NeedsAvx512Bf16) {
 // `softarm bench update --preset default` passes the trainer preset's learner: the
 // benchmark must time that one (observation size, anchored actor), not rl::Preset()'s.
 TEST(UpdateBenchmarkTest, TimesTheLearnerItIsGivenRatherThanThePresetsBareSettings) {
-  UpdateBenchmarkOptions options;
-  options.preset = "default";
-  options.seconds = 0.02;
-  options.roofline_seconds = 0.01;
-  options.batch = 32;
-  options.peak_seconds = 0.0;
+  UpdateBenchmarkOptions options = ShortRun(32);
   std::ostringstream bare;
   ASSERT_EQ(RunUpdateBenchmark(options, bare), 0);
   const auto bare_kv = ParseLines(bare.str());
