@@ -69,6 +69,7 @@ RolloutActor::RolloutActor(const env::EnvSettings& env_settings, const nn::Mlp& 
     ep_action_.resize(rows * env::kActionDim);
     ep_tip_before_.resize(rows * 3);
     ep_tip_after_.resize(rows * 3);
+    ep_bound_penalty_.resize(rows);
     relabel_obs_.resize(env_.obs_dim());
     relabel_next_.resize(env_.obs_dim());
   }
@@ -137,6 +138,10 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
       std::copy_n(&next[static_cast<size_t>(e) * dim], dim, &ep_next_obs_[row * dim]);
       const Eigen::Vector3d tip = env_.tip(e);
       std::copy_n(tip.data(), 3, &ep_tip_after_[row * 3]);
+      const arm::Lengths lengths = env_.lengths(e);
+      ep_bound_penalty_[row] =
+          env::BoundPenalty(env_settings_.reward, lengths.data(), env_settings_.arm.min_length_mm,
+                            env_settings_.arm.max_length_mm);
     }
     if (terminated || truncated) {
       ++stats_.episodes;
@@ -190,7 +195,7 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
       rl::TransitionView view;
       view.obs = relabel_obs_;
       view.action = std::span(action, env::kActionDim);
-      view.reward = static_cast<float>(reward.reward);
+      view.reward = static_cast<float>(reward.reward - ep_bound_penalty_[row]);
       view.next_obs = relabel_next_;
       view.terminal = reward.success && env_settings_.terminate_on_success;
       view.steps = 1;

@@ -116,6 +116,7 @@ class RolloutActor {
   // Hindsight episode memory, per env: max_steps rows of obs, action, tip before/after.
   std::vector<float> ep_obs_, ep_next_obs_, ep_action_;
   std::vector<double> ep_tip_before_, ep_tip_after_;
+  std::vector<double> ep_bound_penalty_;  // env::BoundPenalty after each step
   std::vector<float> relabel_obs_, relabel_next_;
   EpisodeStats stats_;
   std::int64_t env_steps_ = 0;

@@ -27,6 +27,8 @@ std::optional<std::string> EnvSettings::Validate() const {
                 {"reward.action_coeff", reward.action_coeff},
                 {"reward.axis_coeff", reward.axis_coeff},
                 {"reward.inside_distance_coeff", reward.inside_distance_coeff},
+                {"reward.bound_coeff", reward.bound_coeff},
+                {"reward.bound_margin_mm", reward.bound_margin_mm},
                 {"task_region.min_length_mm", task_region.min_length_mm},
                 {"task_region.max_length_mm", task_region.max_length_mm},
                 {"task_region.min_start_distance_mm", task_region.min_start_distance_mm},
@@ -100,7 +102,14 @@ config::Keys<EnvSettings> EnvSettingsKeys() {
       .Add("inside", &RewardSettings::inside_distance_coeff,
            "weight of the distance inside (paper 0)")
       .Add("action", &RewardSettings::action_coeff, "weight of the action L1 norm (paper 0.05)")
-      .Add("axis", &RewardSettings::axis_coeff, "weight of the per-axis errors (paper 0.0003)");
+      .Add("axis", &RewardSettings::axis_coeff, "weight of the per-axis errors (paper 0.0003)")
+      .Add("bound_coeff", &RewardSettings::bound_coeff,
+           "penalty per chamber at its length bound, falling quadratically to 0 at "
+           "bound_margin_mm from it (paper 0: off)",
+           config::AtLeast(0.0))
+      .Add("bound_margin_mm", &RewardSettings::bound_margin_mm,
+           "distance from a length bound where the bound penalty starts, mm (0: off)",
+           config::AtLeast(0.0));
   config::Keys<TaskRegion> task;
   task.Add("min_length_mm", &TaskRegion::min_length_mm,
            "training targets: lower end of the chamber-length box, mm")

@@ -38,6 +38,13 @@ struct RewardSettings {
   double axis_coeff = 0.0003;
   // Weight of the Euclidean error inside the threshold (paper: 0).
   double inside_distance_coeff = 0.0;
+  // Penalty for chamber lengths near their bounds (paper: none). Each chamber within
+  // bound_margin_mm of arm.min/max_length_mm costs bound_coeff * (1 - gap / margin)^2 per
+  // step. The arm is redundant (six lengths, three tip coordinates): without it a policy
+  // can drift along the redundancy into a bound, where the pinned chamber leaves the tip
+  // short of one direction of control. 0 for either turns it off.
+  double bound_coeff = 0.0;
+  double bound_margin_mm = 0.0;
 };
 
 // Where training targets come from: the tip of the arm with every chamber length drawn

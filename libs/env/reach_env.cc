@@ -53,6 +53,8 @@ struct KernelConstants {
   double max_increment_mm;
   int max_steps;
   bool terminate_on_success;
+  double min_length_mm;
+  double max_length_mm;
 };
 
 // The arithmetic of one step for every env, over contiguous structure-of-arrays rows.
@@ -66,6 +68,10 @@ void StepKernel(size_t n, const double* __restrict len, const float* __restrict 
   const RewardSettings& rs = k.reward;
   const double eps2 = rs.success_threshold_mm * rs.success_threshold_mm;
   const double action_coeff_mm = rs.action_coeff * k.max_increment_mm;
+  // BoundPenalty() without its branch: a zero coefficient when the term is off.
+  const bool bound_on = rs.bound_coeff > 0 && rs.bound_margin_mm > 0;
+  const double bound_coeff = bound_on ? rs.bound_coeff : 0.0;
+  const double inv_margin = bound_on ? 1.0 / rs.bound_margin_mm : 0.0;
   const uint8_t stop_on_success = k.terminate_on_success;
   for (size_t i = 0; i < n; ++i) {
     const double l[arm::kNumChambers] = {len[i],         len[n + i],     len[2 * n + i],
@@ -89,7 +95,14 @@ void StepKernel(size_t n, const double* __restrict len, const float* __restrict 
         -rs.distance_coeff * dist - rs.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
     dist_out[i] = dist;
     const double hit = rs.success_reward - rs.inside_distance_coeff * dist;
-    reward_out[i] = static_cast<float>((success ? hit : miss) - action_coeff_mm * action_l1);
+    double bound = 0.0;
+    for (int c = 0; c < arm::kNumChambers; ++c) {
+      const double gap = std::min(l[c] - k.min_length_mm, k.max_length_mm - l[c]);
+      const double depth = std::max(0.0, 1.0 - gap * inv_margin);
+      bound += depth * depth;
+    }
+    reward_out[i] = static_cast<float>((success ? hit : miss) - action_coeff_mm * action_l1 -
+                                       bound_coeff * bound);
     const int count = steps[i] + 1;
     steps[i] = count;
     // Bitwise, not short-circuit, operators keep the loop free of branches.
@@ -302,7 +315,7 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
   StepKernel(n, lengths_.data(), prev_action_.data(), target_.data(), tip_.data(), distance_.data(),
              reward_.data(), terminated_.data(), truncated_.data(), steps_.data(),
              KernelConstants{model_.constants(), settings_.reward, settings_.max_increment_mm,
-                             settings_.max_steps, settings_.terminate_on_success});
+                             settings_.max_steps, settings_.terminate_on_success, lo, hi});
 
   // Moving targets advance after the reward (measured against the target the action was
   // chosen for), so the next state shows the next target and its velocity.

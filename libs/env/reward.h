@@ -6,6 +6,7 @@
 #ifndef SOFTARM_LIBS_ENV_REWARD_H_
 #define SOFTARM_LIBS_ENV_REWARD_H_
 
+#include <algorithm>
 #include <cmath>
 
 #include "libs/env/env_settings.h"
@@ -28,6 +29,20 @@ inline RewardResult ComputeReward(const RewardSettings& s, double ex, double ey,
       -s.distance_coeff * dist - s.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
   const double hit = s.success_reward - s.inside_distance_coeff * dist;
   return {(success ? hit : miss) - s.action_coeff * action_l1, success};
+}
+
+// The bound term of RewardSettings (subtracted from ComputeReward's reward); it depends on
+// the lengths after the action only, not on the goal, so hindsight keeps it as it was.
+inline double BoundPenalty(const RewardSettings& s, const double* lengths_mm, double min_mm,
+                           double max_mm) {
+  if (!(s.bound_coeff > 0) || !(s.bound_margin_mm > 0)) return 0.0;
+  double sum = 0.0;
+  for (int k = 0; k < kActionDim; ++k) {
+    const double gap = std::min(lengths_mm[k] - min_mm, max_mm - lengths_mm[k]);
+    const double depth = std::max(0.0, 1.0 - gap / s.bound_margin_mm);
+    sum += depth * depth;
+  }
+  return s.bound_coeff * sum;
 }
 
 }  // namespace softarm::env

@@ -132,7 +132,10 @@ TaskResult TrackingResult(const env::Trajectory& trajectory, const std::vector<d
   int count = 0;
   for (size_t s = trajectory.settle_steps(); s < err.size(); ++s) {
     sum += err[s];
-    worst = std::max(worst, err[s]);
+    if (err[s] > worst || r.max_error_step < 0) {
+      worst = err[s];
+      r.max_error_step = static_cast<int>(s);
+    }
     ++count;
   }
   r.mean_error_mm = count ? sum / count : 0;

@@ -112,6 +112,7 @@ struct TaskResult {
   double steady_state_error_mm = 0;  // position: mean over the final window
   double mean_error_mm = 0;          // tracking: after the settle period
   double max_error_mm = 0;           // tracking: after the settle period
+  int max_error_step = -1;           // tracking: the step of max_error_mm (0 = first step)
   std::vector<StepTrace> trace;      // when keep_traces
 };
 

@@ -54,6 +54,50 @@ std::string Held(int held, int count) {
          (count > 0 ? " (" + Percent(static_cast<double>(held) / count) + ")" : "");
 }
 
+// The trajectories behind each controller's tracking maximum: the precision goal is a
+// worst case, so a reader needs to see which trajectory, speed and step it came from.
+std::string WorstTrackingTable(const std::vector<NamedController>& controllers,
+                               const std::vector<eval::EvalReport>& reports,
+                               const eval::EvalSuite& suite, std::string* kv) {
+  constexpr size_t kRows = 5;
+  std::string md =
+      "\nThe largest tracking errors of each controller (reachable trajectories, every speed; "
+      "the step counts from the end of the trajectory's settle period):\n\n| controller | "
+      "trajectory | speed (mm/step) | mean (mm) | max (mm) | step of the max | steps tracked "
+      "|\n|---|---|---:|---:|---:|---:|---:|\n";
+  for (size_t c = 0; c < controllers.size(); ++c) {
+    std::vector<const eval::TaskResult*> tracked;
+    for (const eval::TaskResult& r : reports[c].tasks) {
+      if (r.tracking && !r.unreachable) tracked.push_back(&r);
+    }
+    const size_t n = std::min(kRows, tracked.size());
+    std::partial_sort(tracked.begin(), tracked.begin() + n, tracked.end(),
+                      [](const eval::TaskResult* a, const eval::TaskResult* b) {
+                        return a->max_error_mm > b->max_error_mm;
+                      });
+    for (size_t i = 0; i < n; ++i) {
+      const eval::TaskResult& r = *tracked[i];
+      int settle = 0, steps = 0;
+      for (const env::Trajectory& t : suite.trajectories) {
+        if (t.name() == r.name) {
+          settle = t.settle_steps();
+          steps = t.num_steps() - settle;
+          break;
+        }
+      }
+      md += "| " + controllers[c].name + " | " + r.name + " | " + Fixed(r.speed_mm_per_step, 1) +
+            " | " + Fixed(r.mean_error_mm) + " | " + Fixed(r.max_error_mm) + " | " +
+            std::to_string(r.max_error_step - settle) + " | " + std::to_string(steps) + " |\n";
+      if (i == 0) {
+        const std::string k = KeyName(controllers[c].name) + ".workspace_worst_tracking_";
+        *kv += k + "task=" + r.name + "\n" + k + "max_mm=" + Fixed(r.max_error_mm, 3) + "\n" + k +
+               "step=" + std::to_string(r.max_error_step - settle) + "\n";
+      }
+    }
+  }
+  return md + "\n";
+}
+
 }  // namespace
 
 std::string WorkspaceSection(const std::vector<NamedController>& controllers,
@@ -64,12 +108,14 @@ std::string WorkspaceSection(const std::vector<NamedController>& controllers,
   eval::EvalSuite suite = eval::BuildSuite(whole, settings);
   eval::MarkUnreachable(whole, settings, &suite);
   std::vector<WorkspaceSummary> rows;
+  std::vector<eval::EvalReport> reports;
   for (const NamedController& c : controllers) {
     env::EnvSettings own = c.env;
     own.arm = whole.arm;
     own.task_region = whole.task_region;
     own.reward.success_threshold_mm = whole.reward.success_threshold_mm;
-    rows.push_back(SummarizeWorkspace(eval::Evaluate(own, settings, suite, c.controller)));
+    reports.push_back(eval::Evaluate(own, settings, suite, c.controller));
+    rows.push_back(SummarizeWorkspace(reports.back()));
   }
   std::string md = "## The whole workspace\n\n";
   md += std::to_string(settings.heldout_count) +
@@ -120,7 +166,7 @@ std::string WorkspaceSection(const std::vector<NamedController>& controllers,
           k + "_mean_mm=" + Fixed(s.mean_mm, 3) + "\n" + k + "_max_mm=" + Fixed(s.max_mm, 3) + "\n";
     }
   }
-  md += "\n";
+  md += WorstTrackingTable(controllers, reports, suite, kv);
   return md;
 }
 

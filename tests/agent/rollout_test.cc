@@ -31,8 +31,8 @@ class CollectingSink : public rl::TransitionSink {
   std::vector<Collected> all;
 };
 
-nn::Mlp RandomActor(uint64_t seed) {
-  nn::Mlp actor = MakeActor(9, 6, {16});
+nn::Mlp RandomActor(uint64_t seed, int obs_dim = 9) {
+  nn::Mlp actor = MakeActor(obs_dim, 6, {16});
   std::mt19937_64 rng(seed);
   actor.Initialize(rng, 0.5f);
   return actor;
@@ -83,6 +83,40 @@ TEST(RolloutTest, HindsightCopiesCarryRewardsOfTheEnvironmentsRewardFunction) {
   }
   // The "future" strategy picks the step's own outcome sometimes: successes must appear.
   EXPECT_GT(relabelled_successes, 0);
+}
+
+TEST(RolloutTest, HindsightCopiesKeepTheBoundPenaltyOfTheLengthsTheStepReached) {
+  env::EnvSettings env_settings;
+  env_settings.max_steps = 60;
+  env_settings.terminate_on_success = false;
+  env_settings.reward.bound_coeff = 0.5;
+  env_settings.reward.bound_margin_mm = 10.0;
+  env_settings.start = env::StartMode::kRandom;  // some chambers start near a bound
+  // The lengths block (normalised to [-1, 1] over the arm's range) follows error and
+  // previous action, so the test can read the lengths each step reached.
+  env_settings.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kPreviousAction,
+                                     env::ObsBlock::kLengths};
+  RolloutSettings settings;
+  settings.num_envs = 2;
+  settings.hindsight.relabels_per_step = 2;
+  RolloutActor actor(env_settings, RandomActor(7, 15), settings);
+  CollectingSink sink;
+  for (int i = 0; i < 60; ++i) actor.Step(&sink);
+  ASSERT_EQ(sink.all.size(), 2u * 60u * 3u);
+  const double lo = env_settings.arm.min_length_mm, hi = env_settings.arm.max_length_mm;
+  int penalised = 0;
+  for (const Collected& c : sink.all) {
+    const double scale = env_settings.observation.error_scale;
+    double lengths[6];
+    for (int k = 0; k < 6; ++k) lengths[k] = lo + (c.next_obs[9 + k] + 1.0) * 0.5 * (hi - lo);
+    const double bound = env::BoundPenalty(env_settings.reward, lengths, lo, hi);
+    const env::RewardResult r =
+        env::ComputeReward(env_settings.reward, c.next_obs[0] / scale, c.next_obs[1] / scale,
+                           c.next_obs[2] / scale, c.action.data());
+    EXPECT_NEAR(c.reward, r.reward - bound, 2e-3);
+    penalised += bound > 0.01;
+  }
+  EXPECT_GT(penalised, 0);
 }
 
 TEST(RolloutTest, HindsightRecomputesTheFineErrorBlockForTheNewGoal) {

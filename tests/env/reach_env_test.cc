@@ -33,6 +33,47 @@ TEST(RewardTest, SuccessBranchMatchesHandComputedValue) {
   EXPECT_LT(just_out.reward, 0.0);
 }
 
+TEST(RewardTest, BoundPenaltyIsZeroInsideTheMarginAndRisesQuadraticallyToTheBound) {
+  RewardSettings s;
+  const double interior[6] = {160, 130, 190, 125, 195, 150};  // every gap >= 5 mm
+  EXPECT_EQ(BoundPenalty(s, interior, 120, 200), 0.0);        // off by default
+  s.bound_coeff = 0.1;
+  s.bound_margin_mm = 5.0;
+  EXPECT_EQ(BoundPenalty(s, interior, 120, 200), 0.0);
+  // 200 (gap 0: depth 1), 120 (depth 1), 197.5 (depth 0.5), 121 (depth 0.8), two inside.
+  const double near[6] = {200, 120, 197.5, 121, 160, 180};
+  EXPECT_NEAR(BoundPenalty(s, near, 120, 200), 0.1 * (1 + 1 + 0.25 + 0.64), 1e-12);
+  s.bound_margin_mm = 0.0;  // either setting at 0 turns it off
+  EXPECT_EQ(BoundPenalty(s, near, 120, 200), 0.0);
+}
+
+TEST(ReachEnvTest, BatchedRewardSubtractsTheBoundPenaltyOfTheLengthsReached) {
+  EnvSettings settings;
+  settings.reward.bound_coeff = 0.3;
+  settings.reward.bound_margin_mm = 6.0;
+  BatchedReachEnv env(settings, 8, 4);
+  std::vector<float> actions(8 * 6);
+  int penalised = 0;
+  for (int step = 0; step < 60; ++step) {
+    // Every chamber driven to its upper bound and held there, from straight (160 mm).
+    std::fill(actions.begin(), actions.end(), 1.0f);
+    env.Step(actions);
+    for (int e = 0; e < 8; ++e) {
+      const Eigen::Vector3d err = env.target(e) - env.tip(e);
+      double act_mm[6];
+      std::fill_n(act_mm, 6, settings.max_increment_mm);
+      const arm::Lengths l = env.lengths(e);
+      const double bound = BoundPenalty(settings.reward, l.data(), settings.arm.min_length_mm,
+                                        settings.arm.max_length_mm);
+      const RewardResult r = ComputeReward(settings.reward, err.x(), err.y(), err.z(), act_mm);
+      EXPECT_NEAR(env.rewards()[e], r.reward - bound, 1e-4 * std::max(1.0, std::abs(r.reward)));
+      penalised += bound > 0;
+    }
+    env.ResetFinished();
+  }
+  EXPECT_GT(penalised, 0);  // the lengths reached the margin
+}
+
 TEST(ReachEnvTest, BatchedRewardEqualsTheRewardFunction) {
   EnvSettings settings;
   settings.max_increment_mm = 0.7;  // so that the mm scaling of the action term shows

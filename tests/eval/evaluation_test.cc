@@ -68,6 +68,24 @@ TEST(EvaluationTest, TrackingErrorIsMeasuredAfterTheSettlePeriod) {
   EXPECT_GT(r.trace[0].error_mm, 5.0);
 }
 
+TEST(EvaluationTest, TrackingNamesTheStepOfItsLargestErrorAfterTheSettlePeriod) {
+  // A still arm: the error is largest in the settle period (the arm never leaves the
+  // straight pose), which does not count, and after it grows as the target moves away.
+  const env::Trajectory line = env::Trajectory::Line("l", {0, 0, 300}, {40, 0, 300}, 1.0, 30);
+  const TaskResult r = RunTrajectory(
+      env::EnvSettings(), line,
+      [](const env::BatchedReachEnv&, std::span<float> a) { std::fill(a.begin(), a.end(), 0.0f); });
+  ASSERT_EQ(static_cast<int>(r.trace.size()), line.num_steps());
+  EXPECT_EQ(r.max_error_step, line.num_steps() - 1);
+  EXPECT_DOUBLE_EQ(r.max_error_mm, r.trace.back().error_mm);
+  // The way back: the largest error of the tracked part is at its first step.
+  const env::Trajectory back = env::Trajectory::Line("b", {40, 0, 330}, {0, 0, 330}, 1.0, 30);
+  const TaskResult b = RunTrajectory(
+      env::EnvSettings(), back,
+      [](const env::BatchedReachEnv&, std::span<float> a) { std::fill(a.begin(), a.end(), 0.0f); });
+  EXPECT_EQ(b.max_error_step, back.settle_steps());
+}
+
 TEST(EvaluationTest, PlantEqualToTheTrainingArmChangesNothing) {
   EvalSettings settings;
   settings.heldout_count = 4;
