@@ -91,6 +91,12 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     // cores. Time to the precision goal did not separate from 256 within the spread of
     // 6 runs (docs/tuning.md, "Batch 128").
     s.learner.batch_size = 128;
+    // Lengths kept off their bounds: the worst tracking errors came from a policy
+    // pinned at a bound, where a redundant arm loses a direction of control. With it, 3
+    // of 3 runs met the precision goal within the budget (405-527 s), against 2 of 4
+    // without (docs/tuning.md, "Where the tracking maximum comes from").
+    s.env.reward.bound_coeff = 0.1;
+    s.env.reward.bound_margin_mm = 5.0;
   }
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;

@@ -8,7 +8,7 @@ set(SOFTARM_BLAS "eigen" CACHE STRING "GEMM backend of libs/nn: openblas or eige
 set_property(CACHE SOFTARM_BLAS PROPERTY STRINGS openblas eigen)
 
 softarm_library(NAME nn
-  SOURCES cpu_features.cc gemm.cc packed_gemm.cc packed_gemm_bf16.cc mlp.cc adam.cc losses.cc
+  SOURCES cpu_features.cc gemm.cc split_pool.cc packed_gemm.cc packed_gemm_bf16.cc mlp.cc adam.cc losses.cc
   DEPS Eigen3::Eigen)
 # errno from sqrt is never read here, and keeping it would stop GCC from vectorising the
 # Adam loop (measured: Adam was 7.7% of a paper update with scalar vsqrtss/vdivss).

@@ -4,9 +4,11 @@
 #include <atomic>
 #include <cassert>
 #include <cmath>
+#include <memory>
 
 #include "libs/nn/cpu_features.h"
 #include "libs/nn/packed_gemm.h"
+#include "libs/nn/split_pool.h"
 
 #if defined(SOFTARM_NN_USE_OPENBLAS)
 #include <cblas.h>
@@ -20,6 +22,44 @@ namespace softarm::nn {
 namespace {
 
 thread_local std::uint64_t gemm_flops = 0;
+thread_local std::unique_ptr<SplitPool> gemm_pool;  // null: 1 thread
+thread_local std::uint64_t gemm_splits = 0;
+
+// One column block of C per part, as its own packed product.
+struct SplitJob {
+  Trans trans_a, trans_b;
+  int m, n, k;
+  float alpha;
+  const float* a;
+  int lda;
+  const float* b;
+  int ldb;
+  float beta;
+  float* c;
+  int ldc;
+  const Epilogue* epilogue;
+  Precision precision;
+  int parts;
+};
+
+void RunSplitPart(void* ctx, int part) {
+  const SplitJob& j = *static_cast<const SplitJob*>(ctx);
+  // Blocks of whole 6-column panels (the packed kernel's width), so no part pays for a
+  // padded panel that one thread would not have had.
+  constexpr int kPanel = 6;
+  const int panels = (j.n + kPanel - 1) / kPanel;
+  const int begin = panels * part / j.parts * kPanel;
+  const int end = std::min(j.n, panels * (part + 1) / j.parts * kPanel);
+  if (begin >= end) return;
+  const std::ptrdiff_t col = begin;
+  // Column `col` of op(B) is column col of B, or row col of B when B is transposed.
+  const float* b = j.trans_b == Trans::kNo ? j.b + col * j.ldb : j.b + col;
+  Epilogue ep = *j.epilogue;
+  if (ep.aux != nullptr) ep.aux += col * ep.ld_aux;
+  PackedGemm(j.trans_a, j.trans_b, j.m, end - begin, j.k, j.alpha, j.a, j.lda, b, j.ldb, j.beta,
+             j.c + col * j.ldc, j.ldc, ep, j.precision);
+}
+
 std::atomic<GemmKernel> gemm_kernel{GemmKernel::kAuto};
 
 bool CpuHasAvx2() { return CpuFeatures().avx2 && CpuFeatures().fma; }
@@ -126,10 +166,21 @@ void GemmEx(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, cons
             const float* b, int ldb, float beta, float* c, int ldc, const Epilogue& epilogue,
             Precision precision) {
   assert(m >= 0 && n >= 0 && k >= 0);
-  gemm_flops += 2ull * static_cast<std::uint64_t>(m) * static_cast<std::uint64_t>(n) *
-                static_cast<std::uint64_t>(k);
+  const std::uint64_t flops = 2ull * static_cast<std::uint64_t>(m) * static_cast<std::uint64_t>(n) *
+                              static_cast<std::uint64_t>(k);
+  gemm_flops += flops;
   if (m == 0 || n == 0) return;
   if (precision == Precision::kBf16 || UsePacked(m, n, k)) {
+    // Column blocks keep the kernel's choice of operand roles (it swaps A and B only for
+    // m <= 8 with n > m, and every block is at least 2 panels, 12 columns, wide), hence
+    // the same arithmetic.
+    if (gemm_pool != nullptr && flops >= kMinSplitFlops && n >= 12 * gemm_pool->threads()) {
+      SplitJob job{trans_a, trans_b, m,    n, k,   alpha,     a,         lda,
+                   b,       ldb,     beta, c, ldc, &epilogue, precision, gemm_pool->threads()};
+      gemm_pool->Run(job.parts, &RunSplitPart, &job);
+      ++gemm_splits;
+      return;
+    }
     PackedGemm(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue, precision);
     return;
   }
@@ -209,5 +260,16 @@ void SetBlasThreads(int threads) {
 }
 
 std::uint64_t GemmFlopsThisThread() { return gemm_flops; }
+
+void SetGemmThreads(int threads) {
+  assert(threads >= 1 && threads <= kMaxGemmThreads);
+  threads = std::clamp(threads, 1, kMaxGemmThreads);
+  gemm_pool.reset();
+  if (threads > 1) gemm_pool = std::make_unique<SplitPool>(threads);
+}
+
+int GemmThreads() { return gemm_pool == nullptr ? 1 : gemm_pool->threads(); }
+
+std::uint64_t GemmSplitsThisThread() { return gemm_splits; }
 
 }  // namespace softarm::nn

@@ -84,6 +84,21 @@ std::string BlasCoreName();
 // callers usually pin this to 1. No-op on the eigen backend.
 void SetBlasThreads(int threads);
 
+// Threads the packed GEMMs issued by the calling thread may use (1 by default). With
+// more than 1, a packed product of at least kMinSplitFlops is split into column blocks
+// of C that run at once on a SplitPool (libs/nn/split_pool.h) owned by this thread; each
+// element of C is computed exactly as with 1 thread (same k blocking and order), so the
+// results are bit-identical. Small and reference-kernel products stay on the caller.
+// Setting it (re)creates the helpers, so call it once, before the update loop; threads
+// must be in [1, kMaxGemmThreads]. The helpers spin briefly between products and then
+// block (an idle learner costs nothing).
+inline constexpr int kMaxGemmThreads = 16;
+inline constexpr std::uint64_t kMinSplitFlops = 1'000'000;
+void SetGemmThreads(int threads);
+int GemmThreads();
+// Products this thread has split over its GEMM threads since it started.
+std::uint64_t GemmSplitsThisThread();
+
 // Floating-point operations (2*m*n*k per call, unpadded) issued by Gemm() and GemmEx()
 // on this thread since it started; lets benchmarks count the work of an update.
 std::uint64_t GemmFlopsThisThread();

@@ -15,7 +15,8 @@
 // weights on the same build. Checkpoints hold everything needed to resume bit for bit and
 // record the algorithm; loading validates the whole file first (a checkpoint of another
 // algorithm is refused, naming both) and changes nothing on failure.
-// Single-threaded; the GEMMs may use OpenBLAS threads (see nn::SetBlasThreads()).
+// Single-threaded as seen by the caller; the GEMMs may use settings().threads helper
+// threads of the calling thread (nn::SetGemmThreads()) or OpenBLAS threads.
 #ifndef SOFTARM_LIBS_RL_LEARNER_H_
 #define SOFTARM_LIBS_RL_LEARNER_H_
 
@@ -26,6 +27,7 @@
 #include <string_view>
 
 #include "libs/nn/adam.h"
+#include "libs/nn/gemm.h"
 #include "libs/nn/mlp.h"
 #include "libs/rl/algorithm.h"
 #include "libs/rl/learner_settings.h"
@@ -56,7 +58,12 @@ class Learner {
   // Draws settings().batch_size transitions from the replay; false when it is empty.
   bool Sample(Batch* batch);
   // One update of the algorithm on the batch's first batch->size columns (<= batch_size).
-  const UpdateStats& Update(const Batch& batch) { return algorithm_->Update(batch); }
+  // The GEMM threads (settings().threads) belong to the calling thread: set up by its
+  // first update.
+  const UpdateStats& Update(const Batch& batch) {
+    if (nn::GemmThreads() != settings_.threads) nn::SetGemmThreads(settings_.threads);
+    return algorithm_->Update(batch);
+  }
   // Sample(), Update(), then prioritized replay's priority update. False when the
   // replay is empty.
   bool Step(Batch* batch);

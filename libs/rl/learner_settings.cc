@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "libs/nn/cpu_features.h"
+#include "libs/nn/gemm.h"
 #include "libs/rl/algorithm_registry.h"
 
 namespace softarm::rl {
@@ -150,6 +151,9 @@ std::string Validate(const LearnerSettings& s) {
   }
   if (s.replay.capacity <= 0) return "replay capacity must be > 0";
   if (s.precision != "fp32" && s.precision != "bf16") return "precision must be fp32 or bf16";
+  if (s.threads < 1 || s.threads > nn::kMaxGemmThreads) {
+    return "threads must be in [1, " + std::to_string(nn::kMaxGemmThreads) + "]";
+  }
   const AlgorithmRegistration* algorithm = FindAlgorithm(s.algorithm);
   if (algorithm == nullptr) {
     return "unknown algorithm '" + s.algorithm + "' (known: " + AlgorithmNameList() + ")";
@@ -196,6 +200,9 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
       .Add(
           "prioritized", [](S& s) -> bool& { return s.replay.prioritized; }, "prioritized replay")
       .Add("seed", &S::seed, "seed of the learner's random streams")
+      .Add("threads", &S::threads,
+           "threads of the update's GEMMs (bit-identical results for any value)",
+           config::InRange(1, nn::kMaxGemmThreads))
       .Add("precision", &S::precision,
            "GEMM input precision: fp32, or bf16 (fp32 accumulation and master weights; "
            "needs a CPU with AVX512_BF16)",

@@ -85,6 +85,11 @@ struct LearnerSettings {
   // built in code with bf16 elsewhere runs an exact but slower fp32 emulation of the same
   // numerics (for tests).
   std::string precision = "fp32";
+  // Threads of the update's GEMMs (column blocks of each product, nn::SetGemmThreads()).
+  // The weights are bit-identical for any value, so it is not part of a checkpoint's
+  // settings. More than 1 pays only where that many cores are free beside the workers
+  // and the evaluator.
+  int threads = 1;
 };
 
 // The nn::Precision of settings.precision (kFp32 for anything but "bf16").

@@ -28,11 +28,13 @@ std::string Join(const std::vector<int>& v) {
 
 // CPU time of this thread: on a shared machine it shows how much of the wall-clock rate
 // was lost to other processes.
-double ThreadCpuSeconds() {
+double CpuSeconds(clockid_t clock) {
   timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  clock_gettime(clock, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
+
+double ThreadCpuSeconds() { return CpuSeconds(CLOCK_THREAD_CPUTIME_ID); }
 
 // GFLOPS of repeated C = op(A) op(B) at one shape on this thread, per second of this
 // thread's CPU time (like the update rate it is compared with).
@@ -95,6 +97,7 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
   if (options.batch > 0) settings.batch_size = options.batch;
   settings.precision = options.precision;
   settings.seed = options.seed;
+  settings.threads = options.threads;
   settings.fit_replay_to_memory = false;
   settings.replay.capacity = 1 << 16;
   Learner learner(settings);
@@ -119,7 +122,10 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
   for (int i = 0; i < 10; ++i) learner.Step(&batch);
 
   std::int64_t updates = 0;
-  const double cpu_start = ThreadCpuSeconds();
+  // With helper threads their CPU time counts too: the process's clock.
+  const clockid_t cpu_clock =
+      settings.threads > 1 ? CLOCK_PROCESS_CPUTIME_ID : CLOCK_THREAD_CPUTIME_ID;
+  const double cpu_start = CpuSeconds(cpu_clock);
   const Clock::time_point start = Clock::now();
   double elapsed = 0.0;
   do {
@@ -127,7 +133,9 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
     updates += settings.actor_delay;
     elapsed = Seconds(start);
   } while (elapsed < options.seconds);
-  const double cpu_seconds = ThreadCpuSeconds() - cpu_start;
+  const double cpu_seconds = CpuSeconds(cpu_clock) - cpu_start;
+  // The roofline and the peak below are single-thread figures.
+  nn::SetGemmThreads(1);
   const double updates_per_s = static_cast<double>(updates) / elapsed;
   const double updates_per_cpu_s = static_cast<double>(updates) / cpu_seconds;
   // Both GFLOPS figures and the roofline use CPU time: on a shared machine the wall clock
@@ -155,7 +163,7 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
       << "gemm_kernel=" << nn::GemmKernelName() << "\n"
       << "precision=" << settings.precision << "\n"
       << "cpu_features=" << nn::CpuFeatureList() << "\n"
-      << "threads=1\n"
+      << "threads=" << settings.threads << "\n"
       << "batch=" << b << "\n"
       << "obs_dim=" << settings.obs_dim << "\n"
       << "actor_anchor=" << (settings.actor_anchor ? 1 : 0) << "\n"

@@ -50,6 +50,9 @@ struct UpdateBenchmarkOptions {
   std::string precision = "fp32";
   // Seconds of the register-only peak measurement; 0 skips it.
   double peak_seconds = 1.0;
+  // learner.threads: GEMM threads of the update. Above 1 the CPU seconds (and the GFLOPS
+  // per CPU second) are the whole process's, so they include the helpers' spinning.
+  int threads = 1;
 };
 
 int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out);

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "libs/agent/trainer_settings.h"
+#include "libs/nn/gemm.h"
 #include "libs/rl/update_benchmark.h"
 #include "services/cli/commands.h"
 
@@ -40,6 +41,10 @@ void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table) {
                   "GEMM input precision: fp32, or bf16 (needs AVX512_BF16)")
       ->capture_default_str()
       ->check(CLI::IsMember({"fp32", "bf16"}));
+  app->add_option("--learner.threads", options->threads,
+                  "GEMM threads of the update (bit-identical results for any value)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, nn::kMaxGemmThreads));
   app->add_option("--peak-seconds", options->peak_seconds,
                   "seconds of the register-only FMA peak measurement (0: skip)")
       ->capture_default_str()

@@ -135,7 +135,14 @@ config::Keys<EvaluatorServiceSettings> EvaluatorServiceKeys() {
   config::Keys<S> keys;
   keys.Add("every_kth", &S::every_kth, "evaluate every k-th weights version",
            config::InRange(1, 1'000'000))
-      .Add("baseline", &S::baseline, "score the IK baseline once");
+      .Add("baseline", &S::baseline, "score the IK baseline once")
+      .Add("max_duty", &S::max_duty,
+           "most of the wall time spent scoring, (0, 1]: after an evaluation of t s the "
+           "evaluator rests t (1 / max_duty - 1) s (1: back to back)",
+           [](double d) -> std::optional<std::string> {
+             if (d > 0.0 && d <= 1.0) return std::nullopt;
+             return "must be in (0, 1], got " + std::to_string(d);
+           });
   return keys;
 }
 

@@ -69,6 +69,11 @@ struct EvaluatorServiceSettings {
   int every_kth = 1;
   // Also score the IK baseline once at start.
   bool baseline = true;
+  // Most of the wall time spent scoring, in (0, 1]: after an evaluation of t seconds the
+  // evaluator rests t (1 / max_duty - 1) before it takes the newest weights. 1 scores
+  // back to back (a whole core); less leaves CPU to a learner with learner.threads > 1
+  // on a small machine, at the cost of scoring fewer versions.
+  double max_duty = 1.0;
 };
 
 struct TrainServiceSettings {

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <thread>
 
 #include "libs/agent/trainer.h"
 #include "libs/eval/ranking.h"
@@ -80,9 +81,22 @@ int EvaluatorApp::Run() {
   ScoreBaseline();
   AnnounceKeptBest();
   next_metrics_ = Clock::now();
+  const double duty = config_.evaluator.max_duty;
   while (!stop_.stop_requested()) {
-    if (std::optional<proto::ActorWeights> w = mailbox_.WaitTake(std::chrono::milliseconds(200))) {
+    const Clock::time_point now = Clock::now();
+    if (now < rest_until_) {
+      // In slices, so that Stop(), metrics and save retries stay prompt.
+      std::this_thread::sleep_for(
+          std::min<Clock::duration>(rest_until_ - now, std::chrono::milliseconds(200)));
+    } else if (std::optional<proto::ActorWeights> w =
+                   mailbox_.WaitTake(std::chrono::milliseconds(200))) {
+      const std::uint64_t before = evaluated_;
       Consider(*w);
+      if (evaluated_ != before && duty < 1.0) {
+        rest_until_ =
+            Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(last_eval_s_ * (1.0 / duty - 1.0)));
+      }
     }
     if (unsaved_best_ && Clock::now() >= retry_save_at_) RetrySave();
     MaybePublishMetrics();

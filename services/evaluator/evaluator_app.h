@@ -19,10 +19,12 @@
 // returns 0, or 1 when the best policy it found could not be written (a failed write is
 // retried after a backoff of 1 s doubling to 60 s, and once more at the end; reports say
 // is_best only for a policy that is on disk). Stop() may be called from any thread; Run() notices
-// it within 200 ms or after the evaluation in progress. Evaluation runs on Run()'s thread; weights
-// arriving meanwhile replace each other (only the newest waits). Best-policy requests are answered
-// from the request subscriber's thread with the persisted best, never a half-written one.
-// The constructor and Run() throw TransportError when the transport fails.
+// it within 200 ms or after the evaluation in progress. With evaluator.max_duty < 1 it rests
+// between evaluations (weights arriving meanwhile replace each other as below). Evaluation runs on
+// Run()'s thread; weights arriving meanwhile replace each other (only the newest waits).
+// Best-policy requests are answered from the request subscriber's thread with the persisted best,
+// never a half-written one. The constructor and Run() throw TransportError when the transport
+// fails.
 #ifndef SOFTARM_SERVICES_EVALUATOR_EVALUATOR_APP_H_
 #define SOFTARM_SERVICES_EVALUATOR_EVALUATOR_APP_H_
 
@@ -93,6 +95,7 @@ class EvaluatorApp {
   std::uint64_t bad_weights_ = 0;
   std::uint64_t considered_ = 0;
   double last_eval_s_ = 0;
+  Clock::time_point rest_until_{};  // evaluator.max_duty: no new evaluation before
   Clock::time_point next_metrics_;
 
   // Last: their threads call into the state above, so they stop before it goes.

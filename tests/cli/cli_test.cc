@@ -236,4 +236,27 @@ TEST(CliConfigTest, ServicesShareTheConventionAndExitTwoOnBadConfiguration) {
   }
 }
 
+TEST(CliConfigTest, LearnerThreadsAndEvaluatorDutyOutOfRangeExitTwoNamingTheKey) {
+  const std::string dir = std::filesystem::path(SOFTARM_BIN).parent_path().string();
+  const struct {
+    const char* flag;
+    const char* key;
+  } bad[] = {{"--learner.threads 0", "learner.threads"},
+             {"--learner.threads 17", "learner.threads"},
+             {"--evaluator.max_duty 0", "evaluator.max_duty"},
+             {"--evaluator.max_duty 1.5", "evaluator.max_duty"},
+             {"--env.reward.bound_margin_mm -1", "env.reward.bound_margin_mm"}};
+  for (const auto& b : bad) {
+    const Result r = RunProgram(dir + "/softarm-learner " + b.flag);
+    EXPECT_EQ(r.code, 2) << b.flag << ": " << r.out;
+    EXPECT_NE(r.out.find(b.key), std::string::npos) << r.out;
+  }
+  // In range: the keys exist and print back.
+  const Result ok =
+      RunProgram(std::string(SOFTARM_BIN) + " config --learner.threads 2 --evaluator.max_duty 0.5");
+  ASSERT_EQ(ok.code, 0) << ok.out;
+  EXPECT_NE(ok.out.find("learner.threads = 2"), std::string::npos) << ok.out;
+  EXPECT_NE(ok.out.find("evaluator.max_duty = 0.5"), std::string::npos) << ok.out;
+}
+
 }  // namespace

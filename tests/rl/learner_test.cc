@@ -49,6 +49,30 @@ TEST(LearnerTest, SameSeedGivesBitIdenticalWeights) {
   }
 }
 
+TEST(LearnerTest, TwoGemmThreadsGiveTheWeightsOfOne) {
+  // Wide enough that the hidden layers' products are split (nn::kMinSplitFlops).
+  LearnerSettings s = SmallSettings(3);
+  s.actor_hidden = {128, 128};
+  s.critic_hidden = {128, 128};
+  s.batch_size = 64;
+  Learner one(s);
+  s.threads = 2;
+  Learner two(s);
+  FillReplay(&one, 300, 4);
+  FillReplay(&two, 300, 4);
+  Batch b1 = one.MakeBatch(), b2 = two.MakeBatch();
+  const std::uint64_t splits = nn::GemmSplitsThisThread();
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_TRUE(one.Step(&b1));
+    ASSERT_TRUE(two.Step(&b2));
+    EXPECT_EQ(nn::GemmThreads(), 2);  // the last update set this thread's GEMMs up
+  }
+  EXPECT_GT(nn::GemmSplitsThisThread() - splits, 20u * 4u);  // the hidden layers split
+  EXPECT_TRUE(SameLearnerWeights(one, two));
+  EXPECT_FALSE(SameParams(one.actor(), one.target_actor()));  // the updates did something
+  nn::SetGemmThreads(1);
+}
+
 TEST(LearnerTest, TargetsStartEqualAndTrailByTau) {
   LearnerSettings s = SmallSettings();
   s.twin_critics = false;

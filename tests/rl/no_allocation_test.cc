@@ -70,11 +70,18 @@ namespace {
 
 TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
   if (!SOFTARM_COUNT_MALLOC) GTEST_SKIP() << "allocator is replaced by a sanitizer";
-  // ddpg, td3, and td3 with bf16 GEMM inputs (AVX512_BF16 or the emulation).
-  for (int variant = 0; variant < 3; ++variant) {
+  // ddpg, td3, td3 with bf16 GEMM inputs (AVX512_BF16 or the emulation), and td3 with
+  // 2 GEMM threads (widths whose products are split, so the helper's buffers count too).
+  for (int variant = 0; variant < 4; ++variant) {
     const bool td3 = variant > 0;
     LearnerSettings s = testing::SmallSettings();
     if (variant == 2) s.precision = "bf16";
+    if (variant == 3) {
+      s.threads = 2;
+      s.actor_hidden = {128, 128};
+      s.critic_hidden = {128, 128};
+      s.batch_size = 64;
+    }
     s.twin_critics = td3;
     s.replay.prioritized = td3;
     s.max_grad_norm = 1.0f;
@@ -93,6 +100,7 @@ TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
     EXPECT_EQ(g_allocations.load(), 0) << "variant " << variant;
     EXPECT_EQ(learner.stats().skipped_updates, 10);
   }
+  nn::SetGemmThreads(1);
 }
 
 TEST(NoAllocationTest, CounterSeesAllocations) {

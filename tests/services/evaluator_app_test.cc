@@ -122,5 +122,27 @@ TEST(EvaluatorAppTest, EvaluatorCountsBadWeightsAndEvaluatesEveryKth) {
   EXPECT_EQ(evaluator.Join(), 0);
 }
 
+TEST(EvaluatorAppTest, EvaluatorRestsBetweenEvaluationsAtItsMaxDuty) {
+  SmallRun run;
+  // Rest 99 times as long as an evaluation: the weights published meanwhile wait.
+  run.config().evaluator.max_duty = 0.01;
+  auto side = run.Join();
+  transport::Publisher<proto::ActorWeights> weights(*side);
+  transport::Subscriber<proto::EvaluationReport> reports(*side);
+  auto evaluator_side = run.Join();
+  RunningApp<EvaluatorApp> evaluator(run.config(), *evaluator_side);
+  ASSERT_TRUE(weights.Publish(run.Weights(1)));
+  auto first = reports.WaitFor(20s);
+  ASSERT_TRUE(first.has_value());
+  ASSERT_EQ(first->policy_version(), 1u);
+  // Both arrive while it rests; only the newest is scored when the rest ends.
+  ASSERT_TRUE(weights.Publish(run.Weights(2)));
+  ASSERT_TRUE(weights.Publish(run.Weights(3)));
+  auto next = reports.WaitFor(60s);
+  ASSERT_TRUE(next.has_value());
+  EXPECT_EQ(next->policy_version(), 3u) << "v2 was scored: the evaluator did not rest";
+  EXPECT_EQ(evaluator.Join(), 0);
+}
+
 }  // namespace
 }  // namespace softarm::services
