@@ -93,8 +93,9 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.learner.batch_size = 128;
     // Lengths kept off their bounds: the worst tracking errors came from a policy
     // pinned at a bound, where a redundant arm loses a direction of control. With it, 3
-    // of 3 runs met the precision goal within the budget (405-527 s), against 2 of 4
-    // without (docs/tuning.md, "Where the tracking maximum comes from").
+    // of 4 runs met the precision goal within the budget (405-527 s), against 2 of 4
+    // without: weak evidence, and a policy can still hold a target at a bound
+    // (docs/tuning.md, "Where the tracking maximum comes from").
     s.env.reward.bound_coeff = 0.1;
     s.env.reward.bound_margin_mm = 5.0;
   }

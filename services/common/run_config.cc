@@ -1,5 +1,6 @@
 #include "services/common/run_config.h"
 
+#include <cstdio>
 #include <cstdlib>
 
 #include "libs/agent/rate_limiter.h"
@@ -137,11 +138,15 @@ config::Keys<EvaluatorServiceSettings> EvaluatorServiceKeys() {
            config::InRange(1, 1'000'000))
       .Add("baseline", &S::baseline, "score the IK baseline once")
       .Add("max_duty", &S::max_duty,
-           "most of the wall time spent scoring, (0, 1]: after an evaluation of t s the "
+           "most of the wall time spent scoring, [0.01, 1]: after an evaluation of t s the "
            "evaluator rests t (1 / max_duty - 1) s (1: back to back)",
            [](double d) -> std::optional<std::string> {
-             if (d > 0.0 && d <= 1.0) return std::nullopt;
-             return "must be in (0, 1], got " + std::to_string(d);
+             // The floor bounds the rest at 99 evaluations: a tiny value would stop
+             // the evaluator for good, with nobody told.
+             if (d >= 0.01 && d <= 1.0) return std::nullopt;
+             char got[32];
+             std::snprintf(got, sizeof(got), "%g", d);
+             return std::string("must be in [0.01, 1], got ") + got;
            });
   return keys;
 }

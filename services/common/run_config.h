@@ -69,7 +69,7 @@ struct EvaluatorServiceSettings {
   int every_kth = 1;
   // Also score the IK baseline once at start.
   bool baseline = true;
-  // Most of the wall time spent scoring, in (0, 1]: after an evaluation of t seconds the
+  // Most of the wall time spent scoring, in [0.01, 1]: after an evaluation of t seconds the
   // evaluator rests t (1 / max_duty - 1) before it takes the newest weights. 1 scores
   // back to back (a whole core); less leaves CPU to a learner with learner.threads > 1
   // on a small machine, at the cost of scoring fewer versions.
@@ -82,8 +82,9 @@ struct TrainServiceSettings {
   // Stop after this many env steps over all workers (0: no limit).
   std::int64_t budget_env_steps = 3'000'000;
   // Stop after this many seconds (0: no limit). 15 minutes: the default preset met the
-  // whole-workspace precision goal after 395-836 s in 3 of 6 runs on 2 cores
-  // (docs/tuning.md, "Batch 128"); the others ended here with the best policy kept.
+  // whole-workspace precision goal after 405-527 s in 3 of 4 runs on 2 cores
+  // (docs/tuning.md, "Where the tracking maximum comes from"); the other ended here with
+  // the best policy kept.
   double budget_seconds = 900;
   // Stop as soon as an evaluation report meets the paper's bars.
   bool stop_at_paper_bars = true;

@@ -244,6 +244,7 @@ TEST(CliConfigTest, LearnerThreadsAndEvaluatorDutyOutOfRangeExitTwoNamingTheKey)
   } bad[] = {{"--learner.threads 0", "learner.threads"},
              {"--learner.threads 17", "learner.threads"},
              {"--evaluator.max_duty 0", "evaluator.max_duty"},
+             {"--evaluator.max_duty 1e-300", "evaluator.max_duty"},
              {"--evaluator.max_duty 1.5", "evaluator.max_duty"},
              {"--env.reward.bound_margin_mm -1", "env.reward.bound_margin_mm"}};
   for (const auto& b : bad) {
