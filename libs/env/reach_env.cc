@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "libs/arm/pcc_kernel.h"
+#include "libs/env/reward.h"
 
 namespace softarm::env {
 
@@ -95,12 +96,7 @@ void StepKernel(size_t n, const double* __restrict len, const float* __restrict 
         -rs.distance_coeff * dist - rs.axis_coeff * (std::abs(ex) + std::abs(ey) + std::abs(ez));
     dist_out[i] = dist;
     const double hit = rs.success_reward - rs.inside_distance_coeff * dist;
-    double bound = 0.0;
-    for (int c = 0; c < arm::kNumChambers; ++c) {
-      const double gap = std::min(l[c] - k.min_length_mm, k.max_length_mm - l[c]);
-      const double depth = std::max(0.0, 1.0 - gap * inv_margin);
-      bound += depth * depth;
-    }
+    const double bound = BoundDepthSquares(l, k.min_length_mm, k.max_length_mm, inv_margin);
     reward_out[i] = static_cast<float>((success ? hit : miss) - action_coeff_mm * action_l1 -
                                        bound_coeff * bound);
     const int count = steps[i] + 1;

@@ -31,18 +31,25 @@ inline RewardResult ComputeReward(const RewardSettings& s, double ex, double ey,
   return {(success ? hit : miss) - s.action_coeff * action_l1, success};
 }
 
+// Sum over the six chambers of (1 - gap / margin)^2 inside the margin, given 1 / margin:
+// branch-free, so the environment's vectorised step kernel calls it too.
+inline double BoundDepthSquares(const double* lengths_mm, double min_mm, double max_mm,
+                                double inv_margin) {
+  double sum = 0.0;
+  for (int k = 0; k < kActionDim; ++k) {
+    const double gap = std::min(lengths_mm[k] - min_mm, max_mm - lengths_mm[k]);
+    const double depth = std::max(0.0, 1.0 - gap * inv_margin);
+    sum += depth * depth;
+  }
+  return sum;
+}
+
 // The bound term of RewardSettings (subtracted from ComputeReward's reward); it depends on
 // the lengths after the action only, not on the goal, so hindsight keeps it as it was.
 inline double BoundPenalty(const RewardSettings& s, const double* lengths_mm, double min_mm,
                            double max_mm) {
   if (!(s.bound_coeff > 0) || !(s.bound_margin_mm > 0)) return 0.0;
-  double sum = 0.0;
-  for (int k = 0; k < kActionDim; ++k) {
-    const double gap = std::min(lengths_mm[k] - min_mm, max_mm - lengths_mm[k]);
-    const double depth = std::max(0.0, 1.0 - gap / s.bound_margin_mm);
-    sum += depth * depth;
-  }
-  return s.bound_coeff * sum;
+  return s.bound_coeff * BoundDepthSquares(lengths_mm, min_mm, max_mm, 1.0 / s.bound_margin_mm);
 }
 
 }  // namespace softarm::env

@@ -19,9 +19,9 @@
 // returns 0, or 1 when the best policy it found could not be written (a failed write is
 // retried after a backoff of 1 s doubling to 60 s, and once more at the end; reports say
 // is_best only for a policy that is on disk). Stop() may be called from any thread; Run() notices
-// it within 200 ms or after the evaluation in progress. With evaluator.max_duty < 1 it rests
-// between evaluations (weights arriving meanwhile replace each other as below). Evaluation runs on
-// Run()'s thread; weights arriving meanwhile replace each other (only the newest waits).
+// it within 200 ms or after the evaluation in progress. Evaluation runs on Run()'s thread, and
+// with evaluator.max_duty < 1 it rests between evaluations; weights arriving meanwhile replace
+// each other (only the newest waits).
 // Best-policy requests are answered from the request subscriber's thread with the persisted best,
 // never a half-written one. The constructor and Run() throw TransportError when the transport
 // fails.
