@@ -72,6 +72,20 @@ RolloutActor::RolloutActor(const env::EnvSettings& env_settings, const nn::Mlp& 
     ep_bound_penalty_.resize(rows);
     relabel_obs_.resize(env_.obs_dim());
     relabel_next_.resize(env_.obs_dim());
+    if (settings_.teacher_actions) ep_lengths_.resize(rows * env::kActionDim);
+  }
+  if (settings_.teacher_actions) {
+    teacher_.emplace(env_.model(), env_settings.max_increment_mm);
+    teacher_actions_.resize(static_cast<size_t>(settings.num_envs) * env::kActionDim);
+  }
+}
+
+void RolloutActor::TeacherAction(const arm::Lengths& lengths, const Eigen::Vector3d& goal,
+                                 float* out) const {
+  const arm::Lengths inc = teacher_->Act(lengths, goal);
+  const double scale = env_settings_.max_increment_mm;
+  for (int k = 0; k < env::kActionDim; ++k) {
+    out[k] = std::clamp(static_cast<float>(inc[k] / scale), -1.0f, 1.0f);
   }
 }
 
@@ -104,6 +118,12 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
     }
   }
   ++steps_taken_;
+  if (teacher_) {
+    for (int e = 0; e < n; ++e) {
+      TeacherAction(env_.lengths(e), env_.target(e),
+                    &teacher_actions_[static_cast<size_t>(e) * env::kActionDim]);
+    }
+  }
 
   const int max_steps = env_settings_.max_steps;
   if (hindsight) {
@@ -114,6 +134,10 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
                   &ep_action_[row * env::kActionDim]);
       const Eigen::Vector3d tip = env_.tip(e);
       std::copy_n(tip.data(), 3, &ep_tip_before_[row * 3]);
+      if (teacher_) {
+        const arm::Lengths lengths = env_.lengths(e);
+        std::copy_n(lengths.data(), env::kActionDim, &ep_lengths_[row * env::kActionDim]);
+      }
     }
   }
   // Step() overwrites the observations; the adder needs s_t afterwards.
@@ -129,10 +153,14 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
     const bool terminated = env_.terminated()[e];
     const bool truncated = env_.truncated()[e];
     returns_[e] += env_.rewards()[e];
-    adder_.Add(e, std::span(&obs_before_[static_cast<size_t>(e) * dim], dim),
-               std::span(&actions_[static_cast<size_t>(e) * env::kActionDim], env::kActionDim),
-               env_.rewards()[e], next.subspan(static_cast<size_t>(e) * dim, dim), terminated,
-               truncated, &counter);
+    adder_.Add(
+        e, std::span(&obs_before_[static_cast<size_t>(e) * dim], dim),
+        std::span(&actions_[static_cast<size_t>(e) * env::kActionDim], env::kActionDim),
+        env_.rewards()[e], next.subspan(static_cast<size_t>(e) * dim, dim), terminated, truncated,
+        &counter,
+        teacher_ ? std::span<const float>(
+                       &teacher_actions_[static_cast<size_t>(e) * env::kActionDim], env::kActionDim)
+                 : std::span<const float>());
     if (hindsight) {
       const size_t row = static_cast<size_t>(e) * max_steps + env_.step_count(e) - 1;
       std::copy_n(&next[static_cast<size_t>(e) * dim], dim, &ep_next_obs_[row * dim]);
@@ -199,6 +227,12 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
       view.next_obs = relabel_next_;
       view.terminal = reward.success && env_settings_.terminate_on_success;
       view.steps = 1;
+      if (teacher_) {
+        const arm::Lengths lengths =
+            Eigen::Map<const arm::Lengths>(&ep_lengths_[row * env::kActionDim]);
+        TeacherAction(lengths, Eigen::Vector3d(goal[0], goal[1], goal[2]), relabel_teacher_);
+        view.teacher_action = std::span<const float>(relabel_teacher_, env::kActionDim);
+      }
       sink->Add(view);
     }
   }
@@ -232,6 +266,8 @@ config::Keys<RolloutSettings> RolloutSettingsKeys() {
       .Add(
           "her", [](S& s) -> int& { return s.hindsight.relabels_per_step; },
           "hindsight relabels per step (0: off)", config::InRange(0, 16))
+      .Add("teacher_actions", &S::teacher_actions,
+           "label every transition with the IK baseline's action (learner.teacher_coeff)")
       .AddCheck([](const S& s) { return s.Validate(); });
   return keys;
 }

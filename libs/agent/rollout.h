@@ -3,6 +3,9 @@
 // optional hindsight goal relabelling. A rollout worker publishes what this emits; the
 // single-process trainer puts it straight into the replay.
 //
+// Teacher actions (RolloutSettings::teacher_actions): each transition also carries what
+// the IK baseline (libs/arm/ik.h) would do in its state, from the lengths and the goal.
+//
 // Hindsight ("future" strategy, Andrychowicz et al. 2017): when an episode ends, each of
 // its steps is also emitted `relabels_per_step` times with the goal replaced by the tip
 // position actually reached at a later step of the same episode; the observation's error
@@ -20,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "libs/arm/ik.h"
 #include "libs/config/keys.h"
 #include "libs/env/reach_env.h"
 #include "libs/nn/mlp.h"
@@ -49,6 +53,10 @@ struct RolloutSettings {
   int n_step = 1;
   float gamma = 0.99f;
   HindsightSettings hindsight;
+  // Label every transition (hindsight copies too) with the IK baseline's action for its
+  // observation, the model-based teacher that learner.teacher_coeff pulls the actor
+  // towards. Costs one damped-least-squares solve per transition, on the worker.
+  bool teacher_actions = false;
 
   std::optional<std::string> Validate() const;
 };
@@ -101,6 +109,8 @@ class RolloutActor {
   };
 
   void Relabel(int env, int length, rl::TransitionSink* sink);
+  // The teacher's action at `lengths` towards `goal`, into out[0..6).
+  void TeacherAction(const arm::Lengths& lengths, const Eigen::Vector3d& goal, float* out) const;
 
   env::EnvSettings env_settings_;
   RolloutSettings settings_;
@@ -117,6 +127,10 @@ class RolloutActor {
   std::vector<float> ep_obs_, ep_next_obs_, ep_action_;
   std::vector<double> ep_tip_before_, ep_tip_after_;
   std::vector<double> ep_bound_penalty_;  // env::BoundPenalty after each step
+  std::vector<double> ep_lengths_;        // lengths before each step (teacher actions)
+  std::optional<arm::IkController> teacher_;
+  std::vector<float> teacher_actions_;  // num_envs x 6, this step's labels
+  float relabel_teacher_[6] = {};
   std::vector<float> relabel_obs_, relabel_next_;
   EpisodeStats stats_;
   std::int64_t env_steps_ = 0;

@@ -12,9 +12,20 @@ std::optional<std::string> TrainerSettings::Validate() const {
     return "learner.obs_dim/action_dim must match the environment's observation layout (" +
            std::to_string(env::ObservationSize(env.observation)) + ", 6)";
   }
+  if (auto e = TeacherMismatch(learner, rollout)) return e;
   if (policy_sync_updates < 1) return "policy_sync_updates must be >= 1";
   if (env_step_budget < 1) return "env_step_budget must be >= 1";
   if (eval_every_env_steps < 0) return "eval_every_env_steps must be >= 0";
+  return std::nullopt;
+}
+
+std::optional<std::string> TeacherMismatch(const rl::LearnerSettings& learner,
+                                           const RolloutSettings& rollout) {
+  if (learner.teacher_coeff > 0.0f && !rollout.teacher_actions) {
+    return "learner.teacher_coeff " + std::to_string(learner.teacher_coeff) +
+           " needs rollout.teacher_actions true (the workers label the transitions; set "
+           "learner.teacher_coeff 0 to train without a teacher)";
+  }
   return std::nullopt;
 }
 
@@ -92,12 +103,20 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     // 6 runs (docs/tuning.md, "Batch 128").
     s.learner.batch_size = 128;
     // Lengths kept off their bounds: the worst tracking errors came from a policy
-    // pinned at a bound, where a redundant arm loses a direction of control. With it, 3
-    // of 4 runs met the precision goal within the budget (405-527 s), against 2 of 4
+    // pinned at a bound, where a redundant arm loses a direction of control. With it, 4
+    // of 5 runs met the precision goal within the budget (405-527 s), against 3 of 5
     // without: weak evidence, and a policy can still hold a target at a bound
     // (docs/tuning.md, "Where the tracking maximum comes from").
     s.env.reward.bound_coeff = 0.1;
     s.env.reward.bound_margin_mm = 5.0;
+    // The model-based teacher: every transition carries the IK baseline's action for
+    // its state, and the actor loss adds |mu(s) - a_ik|^2 (DDPG from demonstrations).
+    // With a dense target the actor can learn 20x faster (lr 1e-3): 6 of 6 runs met
+    // the precision goal, in 74-122 s, against 4 of 5 in 405-527 s without the teacher
+    // (docs/tuning.md, "A model-based teacher").
+    s.rollout.teacher_actions = true;
+    s.learner.teacher_coeff = 1.0f;
+    s.learner.actor_optimizer.learning_rate = 1e-3f;
   }
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;

@@ -43,6 +43,11 @@ struct TrainerSettings {
   std::optional<std::string> Validate() const;
 };
 
+// The problem when the learner wants teacher actions (learner.teacher_coeff > 0) that
+// the rollout does not produce (rollout.teacher_actions off), else nullopt.
+std::optional<std::string> TeacherMismatch(const rl::LearnerSettings& learner,
+                                           const RolloutSettings& rollout);
+
 // Settings for a named preset ("default" or "paper"), with env, rollout and limiter
 // chosen to match; nullopt for an unknown name.
 std::optional<TrainerSettings> TrainerPreset(const std::string& name);

@@ -40,6 +40,9 @@ struct UpdateStats {
   float critic_loss = 0.0f;
   // -mean Q(s, mu(s)) of the last actor step (kept across delayed steps).
   float actor_loss = 0.0f;
+  // Mean |mu(s) - teacher action|^2 over the labelled samples of the last actor step
+  // (0 without LearnerSettings::teacher_coeff).
+  float teacher_loss = 0.0f;
   // Mean Q1(s, a) of the batch before the step.
   float mean_q = 0.0f;
   // Mean bootstrap target y.

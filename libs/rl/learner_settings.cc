@@ -47,6 +47,7 @@ LearnerMemory EstimateLearnerMemory(const LearnerSettings& s) {
     ReplaySettings replay = s.replay;
     replay.obs_dim = s.obs_dim;
     replay.action_dim = s.action_dim;
+    replay.teacher_actions = s.teacher_coeff > 0.0f;
     m.replay = ReplayBytesNeeded(replay);
   }
   const auto obs = static_cast<std::uint64_t>(std::max(s.obs_dim, 0));
@@ -146,6 +147,9 @@ std::string Validate(const LearnerSettings& s) {
     return "target noise std and clip must be >= 0";
   }
   if (!(s.max_grad_norm >= 0.0f)) return "max_grad_norm must be >= 0";
+  if (!(s.teacher_coeff >= 0.0f && s.teacher_coeff <= 1e6f)) {
+    return "teacher_coeff must be in [0, 1e6]";
+  }
   if (!(s.actor_optimizer.learning_rate > 0.0f) || !(s.critic_optimizer.learning_rate > 0.0f)) {
     return "learning rates must be > 0";
   }
@@ -194,6 +198,10 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
       .Add("actor_delay", &S::actor_delay, "TD3 delayed actor updates", config::InRange(1, 1000))
       .Add("max_grad_norm", &S::max_grad_norm, "global gradient-norm clip (0: off)",
            config::AtLeast(0.0f))
+      .Add("teacher_coeff", &S::teacher_coeff,
+           "weight of |mu(s) - teacher action|^2 in the actor loss (0: off; needs "
+           "rollout.teacher_actions)",
+           config::InRange(0.0f, 1e6f))
       .Add(
           "replay_capacity", [](S& s) -> std::int64_t& { return s.replay.capacity; },
           "replay transitions", config::InRange<std::int64_t>(1, 4'000'000'000))
@@ -248,6 +256,8 @@ std::string ToText(const LearnerSettings& s) {
       << "\nreplay_prioritized=" << s.replay.prioritized << "\nreplay_alpha=" << s.replay.alpha
       << "\nreplay_beta0=" << s.replay.beta0 << "\nseed=" << s.seed << "\nprecision=" << s.precision
       << "\n";
+  // Only when on, so that the text of a learner without it reads as before.
+  if (s.teacher_coeff > 0.0f) out << "teacher_coeff=" << s.teacher_coeff << "\n";
   return out.str();
 }
 

@@ -70,6 +70,11 @@ struct LearnerSettings {
   float target_noise_clip = 0.5f;
   // Update the actor and the targets every actor_delay critic updates (TD3: 2).
   int actor_delay = 1;
+  // Weight of the teacher term in the actor loss: the loss is -mean Q(s, mu(s)) +
+  // teacher_coeff * mean over samples with a teacher action of |mu(s) - a_teacher|^2
+  // (DDPG from demonstrations, with the model-based IK baseline as the demonstrator:
+  // rollout.teacher_actions). 0: off, and the replay stores no teacher actions.
+  float teacher_coeff = 0.0f;
   // Rescale each network's gradient to this global L2 norm when above it; 0: off.
   float max_grad_norm = 0.0f;
   // Replay ring; its obs/action dims are overwritten from the fields above.

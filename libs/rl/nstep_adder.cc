@@ -15,23 +15,30 @@ NStepAdder::NStepAdder(int num_envs, int n, float gamma, int obs_dim, int action
     s.obs.assign(static_cast<std::size_t>(n * obs_dim), 0.0f);
     s.action.assign(static_cast<std::size_t>(n * action_dim), 0.0f);
     s.reward.assign(static_cast<std::size_t>(n), 0.0f);
+    s.teacher.assign(static_cast<std::size_t>(n * action_dim), 0.0f);
+    s.has_teacher.assign(static_cast<std::size_t>(n), 0);
     s.last_next_obs.assign(static_cast<std::size_t>(obs_dim), 0.0f);
   }
 }
 
 void NStepAdder::Add(int env, std::span<const float> obs, std::span<const float> action,
                      float reward, std::span<const float> next_obs, bool terminal, bool truncated,
-                     TransitionSink* sink) {
+                     TransitionSink* sink, std::span<const float> teacher_action) {
   Stream& s = streams_.at(static_cast<std::size_t>(env));
   if (obs.size() != static_cast<std::size_t>(obs_dim_) ||
       next_obs.size() != static_cast<std::size_t>(obs_dim_) ||
-      action.size() != static_cast<std::size_t>(action_dim_)) {
+      action.size() != static_cast<std::size_t>(action_dim_) ||
+      (!teacher_action.empty() && teacher_action.size() != static_cast<std::size_t>(action_dim_))) {
     throw std::invalid_argument("NStepAdder: step has the wrong shape");
   }
   const int slot = (s.start + s.count) % n_;
   std::copy(obs.begin(), obs.end(), s.obs.begin() + slot * obs_dim_);
   std::copy(action.begin(), action.end(), s.action.begin() + slot * action_dim_);
   s.reward[static_cast<std::size_t>(slot)] = reward;
+  s.has_teacher[static_cast<std::size_t>(slot)] = teacher_action.empty() ? 0 : 1;
+  if (!teacher_action.empty()) {
+    std::copy(teacher_action.begin(), teacher_action.end(), s.teacher.begin() + slot * action_dim_);
+  }
   std::copy(next_obs.begin(), next_obs.end(), s.last_next_obs.begin());
   ++s.count;
   if (terminal || truncated) {
@@ -58,6 +65,10 @@ void NStepAdder::EmitOldest(Stream* s, bool terminal, TransitionSink* sink) {
   t.next_obs = s->last_next_obs;
   t.terminal = terminal;
   t.steps = s->count;
+  if (s->has_teacher[static_cast<std::size_t>(s->start)]) {
+    t.teacher_action = std::span<const float>(&*(s->teacher.begin() + s->start * action_dim_),
+                                              static_cast<std::size_t>(action_dim_));
+  }
   sink->Add(t);
   s->start = (s->start + 1) % n_;
   --s->count;

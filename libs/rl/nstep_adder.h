@@ -10,6 +10,7 @@
 #ifndef SOFTARM_LIBS_RL_NSTEP_ADDER_H_
 #define SOFTARM_LIBS_RL_NSTEP_ADDER_H_
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -22,8 +23,11 @@ class NStepAdder {
   // Throws std::invalid_argument unless 1 <= n <= 255 and the sizes are positive.
   NStepAdder(int num_envs, int n, float gamma, int obs_dim, int action_dim);
 
+  // `teacher_action` (empty or action_dim values) travels with obs to the transition
+  // that starts at this step.
   void Add(int env, std::span<const float> obs, std::span<const float> action, float reward,
-           std::span<const float> next_obs, bool terminal, bool truncated, TransitionSink* sink);
+           std::span<const float> next_obs, bool terminal, bool truncated, TransitionSink* sink,
+           std::span<const float> teacher_action = {});
   // Drops a stream's pending steps (e.g. when a worker abandons an episode).
   void Clear(int env);
   int pending(int env) const { return streams_[static_cast<std::size_t>(env)].count; }
@@ -32,7 +36,8 @@ class NStepAdder {
   struct Stream {
     int start = 0;  // ring position of the oldest held step
     int count = 0;
-    std::vector<float> obs, action, reward;  // n slots each
+    std::vector<float> obs, action, reward, teacher;  // n slots each
+    std::vector<std::uint8_t> has_teacher;            // n slots
     std::vector<float> last_next_obs;
   };
   // Emits the oldest held step with a horizon reaching the newest one.

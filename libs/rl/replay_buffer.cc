@@ -41,6 +41,7 @@ std::uint64_t ReplayBytesPerTransition(const ReplaySettings& s) {
   const auto floats = static_cast<std::uint64_t>(2 * s.obs_dim + s.action_dim + 1);
   std::uint64_t bytes = floats * sizeof(float) + 2;  // + terminal flag + step count
   if (s.prioritized) bytes += 2 * sizeof(double);    // sum tree, amortised (<= 2x leaves)
+  if (s.teacher_actions) bytes += static_cast<std::uint64_t>(s.action_dim) * sizeof(float) + 1;
   return bytes;
 }
 
@@ -49,6 +50,9 @@ std::uint64_t ReplayBytesNeeded(const ReplaySettings& s) {
   const auto floats = static_cast<std::uint64_t>(2 * s.obs_dim + s.action_dim + 1);
   std::uint64_t bytes = capacity * (floats * sizeof(float) + 2);
   if (s.prioritized) bytes += SumTree::BytesFor(static_cast<std::size_t>(capacity));
+  if (s.teacher_actions) {
+    bytes += capacity * (static_cast<std::uint64_t>(s.action_dim) * sizeof(float) + 1);
+  }
   return bytes;
 }
 
@@ -115,6 +119,10 @@ ReplayBuffer::ReplayBuffer(const ReplaySettings& settings, std::uint64_t seed)
   reward_.reset(new float[n]);
   terminal_.reset(new std::uint8_t[n]);
   steps_.reset(new std::uint8_t[n]);
+  if (settings.teacher_actions) {
+    teacher_.reset(new float[n * static_cast<std::size_t>(settings.action_dim)]);
+    has_teacher_.reset(new std::uint8_t[n]);
+  }
   if (settings.prioritized) tree_ = SumTree(n);
 }
 
@@ -122,7 +130,7 @@ void ReplayBuffer::Add(const TransitionView& t) {
   const auto od = static_cast<std::size_t>(settings_.obs_dim);
   const auto ad = static_cast<std::size_t>(settings_.action_dim);
   if (t.obs.size() != od || t.next_obs.size() != od || t.action.size() != ad || t.steps < 1 ||
-      t.steps > 255) {
+      t.steps > 255 || (!t.teacher_action.empty() && t.teacher_action.size() != ad)) {
     throw std::invalid_argument("replay: transition has the wrong shape or steps");
   }
   const auto slot = static_cast<std::size_t>(next_);
@@ -132,6 +140,14 @@ void ReplayBuffer::Add(const TransitionView& t) {
   reward_[slot] = t.reward;
   terminal_[slot] = t.terminal ? 1 : 0;
   steps_[slot] = static_cast<std::uint8_t>(t.steps);
+  if (settings_.teacher_actions) {
+    has_teacher_[slot] = t.teacher_action.empty() ? 0 : 1;
+    if (t.teacher_action.empty()) {
+      std::fill_n(teacher_.get() + slot * ad, ad, 0.0f);
+    } else {
+      std::copy(t.teacher_action.begin(), t.teacher_action.end(), teacher_.get() + slot * ad);
+    }
+  }
   // New transitions get the largest priority seen so they are replayed at least once.
   if (settings_.prioritized) tree_.Set(slot, max_priority_);
   next_ = (next_ + 1) % settings_.capacity;
@@ -176,6 +192,10 @@ bool ReplayBuffer::Sample(int batch_size, Batch* batch) {
     batch->reward[j] = reward_[slot];
     batch->terminal[j] = terminal_[slot] ? 1.0f : 0.0f;
     batch->steps[j] = static_cast<float>(steps_[slot]);
+    if (settings_.teacher_actions) {
+      std::copy_n(teacher_.get() + slot * ad, ad, batch->teacher_action.col(j).data());
+      batch->has_teacher[j] = has_teacher_[slot] ? 1.0f : 0.0f;
+    }
   }
   if (settings_.prioritized && max_weight > 0.0) {
     const auto scale = static_cast<float>(1.0 / max_weight);
@@ -202,14 +222,19 @@ void ReplayBuffer::UpdatePriorities(std::span<const std::int64_t> index,
 
 // Raw layout for `size` filled slots: obs, next_obs (size*obs_dim floats each), action
 // (size*action_dim floats), reward (size floats), terminal, steps (size bytes each), then
-// for prioritized replay the leaf priorities (size doubles).
-std::size_t ReplayBuffer::RawBytes(std::int64_t size) const {
+// for prioritized replay the leaf priorities (size doubles), then with teacher actions
+// the teacher actions (size*action_dim floats) and their flags (size bytes). The
+// teacher arrays come last so that a ring without them keeps the older layout.
+std::size_t ReplayBuffer::RawBytesFor(std::int64_t size, bool teacher_actions) const {
   const auto n = static_cast<std::size_t>(size);
   std::size_t bytes =
       n *
       (static_cast<std::size_t>(2 * settings_.obs_dim + settings_.action_dim + 1) * sizeof(float) +
        2);
   if (settings_.prioritized) bytes += n * sizeof(double);
+  if (teacher_actions) {
+    bytes += n * (static_cast<std::size_t>(settings_.action_dim) * sizeof(float) + 1);
+  }
   return bytes;
 }
 
@@ -225,6 +250,7 @@ void ReplayBuffer::SaveState(proto::ReplayState* state) const {
   state->set_sample_calls(static_cast<std::uint64_t>(sample_calls_));
   state->mutable_rng()->set_mt19937_64(rng_.SaveState());
   state->set_raw_bytes(RawBytes(size_));
+  state->set_teacher_actions(settings_.teacher_actions);
 }
 
 void ReplayBuffer::AppendRaw(std::string* raw) const {
@@ -243,6 +269,10 @@ void ReplayBuffer::AppendRaw(std::string* raw) const {
       const double p = tree_.Get(i);
       PutArray(raw, &p, 1);
     }
+  }
+  if (settings_.teacher_actions) {
+    PutArray(raw, teacher_.get(), n * ad);
+    PutArray(raw, has_teacher_.get(), n);
   }
 }
 
@@ -263,7 +293,8 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
     return fail("capacity " + std::to_string(state.capacity()) + " out of range (1.." +
                 std::to_string(wire::kMaxReplayCapacity) + ")");
   }
-  if (state.size() > raw.size() / std::max<std::size_t>(RawBytes(1), 1)) {
+  const bool saved_teacher = state.teacher_actions();
+  if (state.size() > raw.size() / std::max<std::size_t>(RawBytesFor(1, saved_teacher), 1)) {
     return fail("size " + std::to_string(state.size()) + " does not fit the " +
                 std::to_string(raw.size()) + "-byte raw section");
   }
@@ -271,7 +302,7 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
       (state.size() < state.capacity() && state.next_index() != state.size())) {
     return fail("size/next_index inconsistent");
   }
-  const std::size_t expected = RawBytes(static_cast<std::int64_t>(state.size()));
+  const std::size_t expected = RawBytesFor(static_cast<std::int64_t>(state.size()), saved_teacher);
   if (state.raw_bytes() != expected || raw.size() != expected) {
     return fail("raw section has " + std::to_string(raw.size()) + " bytes, expected " +
                 std::to_string(expected));
@@ -294,6 +325,18 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
       double value;
       std::memcpy(&value, p + i * sizeof(double), sizeof(double));
       if (!std::isfinite(value) || value < 0.0) return fail("a priority is not finite");
+    }
+  }
+  if (saved_teacher) {
+    const char* teacher = steps + n + (settings_.prioritized ? n * sizeof(double) : 0);
+    for (std::size_t i = 0; i < n * ad; ++i) {
+      float value;
+      std::memcpy(&value, teacher + i * sizeof(float), sizeof(float));
+      if (!(value >= -1.0f && value <= 1.0f)) return fail("a teacher action is outside [-1, 1]");
+    }
+    const char* flags = teacher + n * ad * sizeof(float);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (flags[i] != 0 && flags[i] != 1) return fail("a teacher flag is not 0 or 1");
     }
   }
   return true;
@@ -326,6 +369,7 @@ void ReplayBuffer::ApplyState(const proto::ReplayState& state, std::string_view 
         tree_.Set(i, p);
       }
     }
+    ApplyTeacher(state.teacher_actions(), raw, n, 0, n, n);
     return;
   }
   // A ring of another capacity (e.g. the paper preset sized to a different machine's
@@ -341,6 +385,8 @@ void ReplayBuffer::ApplyState(const proto::ReplayState& state, std::string_view 
   const char* terminal = reward + n * sizeof(float);
   const char* steps = terminal + n;
   const char* priority = steps + n;
+  const std::size_t tail = static_cast<std::size_t>(priority - raw.data()) +
+                           (settings_.prioritized ? n * sizeof(double) : 0);
   if (settings_.prioritized) tree_ = SumTree(static_cast<std::size_t>(settings_.capacity));
   for (std::size_t j = 0; j < keep; ++j) {
     const std::size_t src = (oldest + skip + j) % saved_capacity;
@@ -356,8 +402,29 @@ void ReplayBuffer::ApplyState(const proto::ReplayState& state, std::string_view 
       tree_.Set(j, p);
     }
   }
+  ApplyTeacher(state.teacher_actions(), raw.substr(tail), n, (oldest + skip) % saved_capacity, keep,
+               saved_capacity);
   size_ = static_cast<std::int64_t>(keep);
   next_ = static_cast<std::int64_t>(keep) % settings_.capacity;
+}
+
+void ReplayBuffer::ApplyTeacher(bool saved, std::string_view raw, std::size_t n, std::size_t first,
+                                std::size_t keep, std::size_t ring) {
+  if (!settings_.teacher_actions) return;  // saved ones are dropped
+  const auto ad = static_cast<std::size_t>(settings_.action_dim);
+  if (!saved) {
+    // A ring saved without teacher actions: every transition has none.
+    std::fill_n(has_teacher_.get(), keep, std::uint8_t{0});
+    std::fill_n(teacher_.get(), keep * ad, 0.0f);
+    return;
+  }
+  const char* teacher = raw.data();
+  const char* flags = teacher + n * ad * sizeof(float);
+  for (std::size_t j = 0; j < keep; ++j) {
+    const std::size_t src = (first + j) % ring;
+    std::memcpy(teacher_.get() + j * ad, teacher + src * ad * sizeof(float), ad * sizeof(float));
+    has_teacher_[j] = static_cast<std::uint8_t>(flags[src]);
+  }
 }
 
 }  // namespace softarm::rl

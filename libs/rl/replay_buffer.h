@@ -46,6 +46,9 @@ struct ReplaySettings {
   std::int64_t beta_anneal_samples = 100'000;
   // Added to |TD error| so that no transition becomes unsampleable.
   double priority_epsilon = 1e-6;
+  // Also store each transition's teacher action (TransitionView::teacher_action) and
+  // fill Batch::teacher_action / has_teacher from it.
+  bool teacher_actions = false;
   // Largest share of MemAvailable the ring may take; larger capacities are refused.
   double max_memory_fraction = 0.8;
 };
@@ -102,7 +105,15 @@ class ReplayBuffer : public TransitionSink {
   void ApplyState(const proto::ReplayState& state, std::string_view raw);
 
  private:
-  std::size_t RawBytes(std::int64_t size) const;
+  std::size_t RawBytes(std::int64_t size) const {
+    return RawBytesFor(size, settings_.teacher_actions);
+  }
+  // ApplyState()'s teacher arrays: `keep` slots from `first` on, of a saved ring of
+  // `ring` slots whose raw teacher section (n slots) starts `raw`.
+  void ApplyTeacher(bool saved, std::string_view raw, std::size_t n, std::size_t first,
+                    std::size_t keep, std::size_t ring);
+  // The raw section of `size` slots, with or without the teacher arrays.
+  std::size_t RawBytesFor(std::int64_t size, bool teacher_actions) const;
 
   ReplaySettings settings_;
   Rng rng_;
@@ -113,6 +124,8 @@ class ReplayBuffer : public TransitionSink {
   double max_priority_ = 1.0;
   std::unique_ptr<float[]> obs_, action_, reward_, next_obs_;
   std::unique_ptr<std::uint8_t[]> terminal_, steps_;
+  std::unique_ptr<float[]> teacher_;  // with settings_.teacher_actions
+  std::unique_ptr<std::uint8_t[]> has_teacher_;
   SumTree tree_;
 };
 

@@ -28,6 +28,9 @@ struct TransitionView {
   // n, the number of environment steps the transition spans; the target discounts its
   // bootstrap by gamma^steps. 1..255.
   int steps = 1;
+  // The model-based teacher's action for `obs` (the IK baseline's, in [-1, 1]), which
+  // the actor loss may pull towards (LearnerSettings::teacher_coeff); empty: none.
+  std::span<const float> teacher_action;
 };
 
 // Where finished transitions go (the replay buffer, or a publisher in a worker).
@@ -56,6 +59,11 @@ struct Batch {
   // Importance-sampling weights of prioritized replay, normalised to max 1; all 1 for
   // uniform sampling.
   Eigen::VectorXf weight;
+  // The teacher's action per sample (action_dim x max_batch) and 1 where the sample
+  // has one, else 0 (its column of teacher_action is then zero). Filled only by a
+  // replay that stores teacher actions; all 0 otherwise.
+  Eigen::MatrixXf teacher_action;
+  Eigen::VectorXf has_teacher;
   // Ring slots the samples came from, for UpdatePriorities().
   std::vector<std::int64_t> index;
 

@@ -47,6 +47,7 @@ Verdict ValidateTransitionBatch(const proto::TransitionBatch& batch, const Limit
       {"episode_id", static_cast<std::size_t>(batch.episode_id_size()), n},
       {"step", static_cast<std::size_t>(batch.step_size()), n},
       {"horizon", batch.horizon().size(), n},
+      {"teacher_action", static_cast<std::size_t>(batch.teacher_action_size()), act},
   };
   for (const Expect& e : optional_sizes) {
     if (e.got != 0 && e.got != e.want) {
@@ -60,13 +61,20 @@ Verdict ValidateTransitionBatch(const proto::TransitionBatch& batch, const Limit
     }
   }
   if (!AllFinite(batch.obs()) || !AllFinite(batch.next_obs()) || !AllFinite(batch.action()) ||
-      !AllFinite(batch.reward()) || !AllFinite(batch.goal())) {
+      !AllFinite(batch.reward()) || !AllFinite(batch.goal()) ||
+      !AllFinite(batch.teacher_action())) {
     return Verdict::Reject(RejectReason::kNonFinite, "non-finite value in a transition");
   }
   for (float a : batch.action()) {
     if (a < -1.0f || a > 1.0f) {
       return Verdict::Reject(RejectReason::kOutOfBounds,
                              "action " + std::to_string(a) + " outside [-1, 1]");
+    }
+  }
+  for (float a : batch.teacher_action()) {
+    if (a < -1.0f || a > 1.0f) {
+      return Verdict::Reject(RejectReason::kOutOfBounds,
+                             "teacher action " + std::to_string(a) + " outside [-1, 1]");
     }
   }
   for (float r : batch.reward()) {

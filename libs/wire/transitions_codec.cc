@@ -22,6 +22,9 @@ void BatchBuilder::Add(const rl::TransitionView& t) {
   batch_.mutable_terminal()->push_back(static_cast<char>(t.terminal ? 1 : 0));
   batch_.mutable_truncated()->push_back(0);
   batch_.mutable_horizon()->push_back(static_cast<char>(static_cast<unsigned char>(t.steps)));
+  // A batch carries teacher actions for all its transitions or for none (the worker's
+  // rollout labels every one or none).
+  for (float v : t.teacher_action) batch_.add_teacher_action(v);
   batch_.set_count(batch_.count() + 1);
 }
 
@@ -41,6 +44,7 @@ void BatchBuilder::Clear() {
   batch_.clear_terminal();
   batch_.clear_truncated();
   batch_.clear_horizon();
+  batch_.clear_teacher_action();
   batch_.set_count(0);
 }
 
@@ -57,6 +61,8 @@ void InsertBatch(const proto::TransitionBatch& b, rl::TransitionSink* sink) {
     t.terminal = b.terminal()[i] != 0;
     // A batch without horizons holds one-step transitions.
     t.steps = b.horizon().empty() ? 1 : static_cast<unsigned char>(b.horizon()[i]);
+    if (!b.teacher_action().empty())
+      t.teacher_action = std::span(b.teacher_action().data() + i * ad, ad);
     sink->Add(t);
   }
 }

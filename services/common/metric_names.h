@@ -35,6 +35,7 @@ inline constexpr char kSamplesPerInsert[] = "samples_per_insert";
 inline constexpr char kSamplesPerInsertTarget[] = "samples_per_insert_target";
 inline constexpr char kCriticLoss[] = "critic_loss";
 inline constexpr char kActorLoss[] = "actor_loss";
+inline constexpr char kTeacherLoss[] = "teacher_loss";
 inline constexpr char kMeanQ[] = "mean_q";
 inline constexpr char kPolicyLag[] = "policy_lag";
 inline constexpr char kLiveWorkers[] = "live_workers";

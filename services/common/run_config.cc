@@ -79,6 +79,7 @@ config::Keys<RunConfig> BuildKeys() {
             c.trainer.learner.action_dim != env::kActionDim) {
           return "learner: obs_dim/action_dim must match the environment's observation layout";
         }
+        if (auto e = agent::TeacherMismatch(c.trainer.learner, c.trainer.rollout)) return e;
         if (!c.transport.discovery_servers.empty() &&
             c.train.worker_dds == transport::BackendName(transport::Backend::kCycloneDds)) {
           return "transport.discovery_server: a mixed run (train.worker_dds cyclonedds) cannot "

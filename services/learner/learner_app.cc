@@ -291,6 +291,7 @@ void LearnerApp::MaybePublishMetrics() {
       .Gauge(m::kSamplesPerInsertTarget, "ratio", rl_settings.samples_per_insert)
       .Gauge(m::kCriticLoss, "loss", us.critic_loss)
       .Gauge(m::kActorLoss, "loss", us.actor_loss)
+      .Gauge(m::kTeacherLoss, "loss", us.teacher_loss)
       .Gauge(m::kMeanQ, "return", us.mean_q)
       .Gauge(m::kPolicyLag, "versions", lag_count_ ? lag_sum_ / lag_count_ : 0)
       .Gauge(m::kLiveWorkers, "workers", live)

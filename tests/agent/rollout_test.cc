@@ -6,6 +6,8 @@
 #include <random>
 #include <vector>
 
+#include "libs/arm/ik.h"
+#include "libs/arm/pcc_model.h"
 #include "libs/env/reward.h"
 
 namespace softarm::agent {
@@ -16,6 +18,7 @@ struct Collected {
   float reward;
   bool terminal;
   int steps;
+  std::vector<float> teacher;
 };
 
 class CollectingSink : public rl::TransitionSink {
@@ -26,7 +29,8 @@ class CollectingSink : public rl::TransitionSink {
                    {t.next_obs.begin(), t.next_obs.end()},
                    t.reward,
                    t.terminal,
-                   t.steps});
+                   t.steps,
+                   {t.teacher_action.begin(), t.teacher_action.end()}});
   }
   std::vector<Collected> all;
 };
@@ -142,6 +146,49 @@ TEST(RolloutTest, HindsightRecomputesTheFineErrorBlockForTheNewGoal) {
       EXPECT_NEAR(c.next_obs[3 + k], std::tanh(c.next_obs[k] / scale / fine), 1e-5);
     }
   }
+}
+
+TEST(RolloutTest, TeacherActionsAreTheIkBaselinesActionTowardsEachTransitionsGoal) {
+  env::EnvSettings env_settings;
+  env_settings.max_steps = 30;
+  env_settings.start = env::StartMode::kRandom;
+  env_settings.motion.moving_fraction = 0.5;
+  // Error then lengths: each observation says where the arm is and where its goal is.
+  env_settings.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kLengths};
+  RolloutSettings settings;
+  settings.num_envs = 3;
+  settings.n_step = 3;
+  settings.hindsight.relabels_per_step = 2;
+  settings.teacher_actions = true;
+  RolloutActor actor(env_settings, RandomActor(5, 9), settings);
+  CollectingSink sink;
+  for (int i = 0; i < 30; ++i) actor.Step(&sink);
+  ASSERT_EQ(sink.all.size(), 3u * 30u * 3u);
+  const arm::PccModel model(env_settings.arm);
+  const double inc = env_settings.max_increment_mm;
+  const arm::IkController ik(model, inc);
+  const double lo = env_settings.arm.min_length_mm, hi = env_settings.arm.max_length_mm;
+  const double scale = env_settings.observation.error_scale;
+  int moving = 0;
+  for (const Collected& c : sink.all) {
+    ASSERT_EQ(c.teacher.size(), 6u);
+    arm::Lengths lengths;
+    for (int k = 0; k < 6; ++k) lengths[k] = lo + (c.obs[3 + k] + 1.0) * 0.5 * (hi - lo);
+    const Eigen::Vector3d goal =
+        model.Tip(lengths) + Eigen::Vector3d(c.obs[0], c.obs[1], c.obs[2]) / scale;
+    const arm::Lengths want = ik.Act(lengths, goal) / inc;
+    for (int k = 0; k < 6; ++k) {
+      EXPECT_NEAR(c.teacher[k], want[k], 2e-3) << "chamber " << k;
+      moving += std::abs(c.teacher[k]) > 0.5f;
+    }
+  }
+  EXPECT_GT(moving, 0);  // not a trivially zero teacher
+  // Without the setting no transition carries one.
+  settings.teacher_actions = false;
+  RolloutActor plain(env_settings, RandomActor(5, 9), settings);
+  CollectingSink plain_sink;
+  for (int i = 0; i < 30; ++i) plain.Step(&plain_sink);
+  for (const Collected& c : plain_sink.all) EXPECT_TRUE(c.teacher.empty());
 }
 
 TEST(RolloutTest, SameSeedSameTransitionsBitForBit) {

@@ -260,4 +260,34 @@ TEST(CliConfigTest, LearnerThreadsAndEvaluatorDutyOutOfRangeExitTwoNamingTheKey)
   EXPECT_NE(ok.out.find("evaluator.max_duty = 0.5"), std::string::npos) << ok.out;
 }
 
+// A careless operator: the teacher term without the workers' labels, or out of range.
+// Every service refuses before it joins DDS; the default preset has both on.
+TEST(CliConfigTest, TeacherCoeffWithoutTeacherActionsOrOutOfRangeExitsTwoNamingTheKey) {
+  const std::string dir = std::filesystem::path(SOFTARM_BIN).parent_path().string();
+  for (const char* program : {"/softarm-learner", "/softarm-worker", "/softarm-evaluator"}) {
+    const Result r = RunProgram(dir + program + " --rollout.teacher_actions false");
+    EXPECT_EQ(r.code, 2) << program << ": " << r.out;
+    EXPECT_NE(r.out.find("learner.teacher_coeff"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("rollout.teacher_actions"), std::string::npos) << r.out;
+  }
+  for (const char* flag : {"--learner.teacher_coeff -1", "--learner.teacher_coeff 1e9",
+                           "--learner.teacher_coeff nan"}) {
+    const Result r = RunProgram(dir + "/softarm-learner " + flag);
+    EXPECT_EQ(r.code, 2) << flag << ": " << r.out;
+    EXPECT_NE(r.out.find("learner.teacher_coeff"), std::string::npos) << r.out;
+  }
+  const Result off =
+      RunProgram(std::string(SOFTARM_BIN) +
+                 " config --rollout.teacher_actions false --learner.teacher_coeff 0");
+  ASSERT_EQ(off.code, 0) << off.out;
+  EXPECT_NE(off.out.find("learner.teacher_coeff = 0"), std::string::npos) << off.out;
+  const Result preset = RunProgram(std::string(SOFTARM_BIN) + " config");
+  ASSERT_EQ(preset.code, 0) << preset.out;
+  EXPECT_NE(preset.out.find("rollout.teacher_actions = true"), std::string::npos) << preset.out;
+  EXPECT_NE(preset.out.find("learner.teacher_coeff = 1"), std::string::npos) << preset.out;
+  const Result paper = RunProgram(std::string(SOFTARM_BIN) + " config --preset paper");
+  ASSERT_EQ(paper.code, 0) << paper.out;
+  EXPECT_NE(paper.out.find("rollout.teacher_actions = false"), std::string::npos) << paper.out;
+}
+
 }  // namespace

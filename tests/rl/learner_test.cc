@@ -7,6 +7,8 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "libs/nn/cpu_features.h"
 #include "libs/nn/gemm.h"
@@ -216,6 +218,86 @@ TEST(LearnerTest, LearnsOneStepBandit) {
   EXPECT_NEAR(action(0, 0), 0.5f, 0.1f);
   EXPECT_NEAR(action(1, 0), 0.5f, 0.1f);
   EXPECT_LT(learner.stats().critic_loss, 0.05f);
+}
+
+// Fills the replay with random transitions whose teacher action is 0.6 tanh(obs_0) on
+// every chamber (or none when `labelled` is false); returns the teacher's function.
+void FillTaughtReplay(Learner* learner, int count, bool labelled) {
+  Rng rng(9);
+  const LearnerSettings& s = learner->settings();
+  std::vector<float> obs(static_cast<std::size_t>(s.obs_dim)),
+      action(static_cast<std::size_t>(s.action_dim)), teacher(action.size());
+  for (int i = 0; i < count; ++i) {
+    for (float& x : obs) x = static_cast<float>(rng.Normal());
+    for (float& x : action) x = static_cast<float>(2 * rng.Uniform01() - 1);
+    for (float& x : teacher) x = 0.6f * std::tanh(obs[0]);
+    TransitionView t{obs, action, static_cast<float>(rng.Normal()), obs, i % 7 == 0, 1};
+    if (labelled) t.teacher_action = teacher;
+    learner->replay().Add(t);
+  }
+}
+
+// Mean |mu(s) - 0.6 tanh(s_0)| over a fresh batch of states.
+double DistanceToTeacher(const Learner& learner) {
+  Rng rng(77);
+  const int n = 256, od = learner.settings().obs_dim;
+  Eigen::MatrixXf obs(od, n);
+  for (int j = 0; j < n; ++j) {
+    for (int r = 0; r < od; ++r) obs(r, j) = static_cast<float>(rng.Normal());
+  }
+  nn::MlpWorkspace ws(learner.actor(), n);
+  const nn::ConstMatrixView mu = learner.actor().Forward(nn::View(obs), &ws);
+  double sum = 0;
+  for (int j = 0; j < n; ++j) {
+    for (int k = 0; k < mu.rows(); ++k) sum += std::abs(mu(k, j) - 0.6f * std::tanh(obs(0, j)));
+  }
+  return sum / (n * mu.rows());
+}
+
+TEST(LearnerTest, TeacherTermPullsTheActorTowardsTheTeachersActions) {
+  LearnerSettings s = SmallSettings(4);
+  s.replay.capacity = 2000;
+  s.actor_optimizer.learning_rate = 1e-3f;
+  auto run = [&](float coeff) {
+    LearnerSettings with = s;
+    with.teacher_coeff = coeff;
+    Learner learner(with);
+    FillTaughtReplay(&learner, 2000, true);
+    Batch batch = learner.MakeBatch();
+    for (int i = 0; i < 1200; ++i) learner.Step(&batch);
+    return std::make_pair(DistanceToTeacher(learner), learner.stats().teacher_loss);
+  };
+  const auto [taught, taught_loss] = run(10.0f);
+  const auto [untaught, untaught_loss] = run(0.0f);
+  EXPECT_LT(taught, 0.08) << "the teacher term did not pull the actor";
+  EXPECT_GT(untaught, 2 * taught) << "without the term the actor should not find the teacher";
+  EXPECT_GT(taught_loss, 0.0f);
+  EXPECT_LT(taught_loss, 0.02f);
+  EXPECT_EQ(untaught_loss, 0.0f);
+}
+
+TEST(LearnerTest, SamplesWithoutATeacherActionUpdateAsWithoutTheTerm) {
+  LearnerSettings s = SmallSettings(5);
+  LearnerSettings with = s;
+  with.teacher_coeff = 3.0f;
+  Learner plain(s), taught(with);
+  FillTaughtReplay(&plain, 300, false);
+  FillTaughtReplay(&taught, 300, false);
+  Batch a = plain.MakeBatch(), b = taught.MakeBatch();
+  for (int i = 0; i < 20; ++i) {
+    plain.Step(&a);
+    taught.Step(&b);
+  }
+  EXPECT_TRUE(SameLearnerWeights(plain, taught));
+  EXPECT_EQ(taught.stats().teacher_loss, 0.0f);
+}
+
+TEST(LearnerTest, RejectsANegativeOrNonFiniteTeacherCoeff) {
+  LearnerSettings s = SmallSettings();
+  for (float bad : {-1.0f, std::numeric_limits<float>::quiet_NaN(), 1e7f}) {
+    s.teacher_coeff = bad;
+    EXPECT_THROW(Learner{s}, std::invalid_argument) << bad;
+  }
 }
 
 TEST(LearnerTest, GradientClippingBoundsTheStep) {

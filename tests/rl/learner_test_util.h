@@ -18,18 +18,21 @@ inline LearnerSettings SmallSettings(std::uint64_t seed = 1) {
   return s;
 }
 
-// Fills the replay with random but seeded transitions.
-inline void FillReplay(Learner* learner, int count, std::uint64_t seed) {
+// Fills the replay with random but seeded transitions; with `teacher`, each carries a
+// teacher action (half its action).
+inline void FillReplay(Learner* learner, int count, std::uint64_t seed, bool teacher = false) {
   Rng rng(seed);
   const LearnerSettings& s = learner->settings();
   std::vector<float> obs(static_cast<std::size_t>(s.obs_dim)), next(obs.size()),
-      action(static_cast<std::size_t>(s.action_dim));
+      action(static_cast<std::size_t>(s.action_dim)), taught(action.size());
   for (int i = 0; i < count; ++i) {
     for (float& x : obs) x = static_cast<float>(rng.Normal());
     for (float& x : next) x = static_cast<float>(rng.Normal());
     for (float& x : action) x = static_cast<float>(2 * rng.Uniform01() - 1);
-    learner->replay().Add(
-        {obs, action, static_cast<float>(rng.Normal()), next, i % 7 == 0, 1 + i % 3});
+    for (std::size_t k = 0; k < action.size(); ++k) taught[k] = 0.5f * action[k];
+    TransitionView t{obs, action, static_cast<float>(rng.Normal()), next, i % 7 == 0, 1 + i % 3};
+    if (teacher) t.teacher_action = taught;
+    learner->replay().Add(t);
   }
 }
 

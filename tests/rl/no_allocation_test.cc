@@ -71,8 +71,9 @@ namespace {
 TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
   if (!SOFTARM_COUNT_MALLOC) GTEST_SKIP() << "allocator is replaced by a sanitizer";
   // ddpg, td3, td3 with bf16 GEMM inputs (AVX512_BF16 or the emulation), and td3 with
-  // 2 GEMM threads (widths whose products are split, so the helper's buffers count too).
-  for (int variant = 0; variant < 4; ++variant) {
+  // 2 GEMM threads (widths whose products are split, so the helper's buffers count too),
+  // and td3 with the teacher term on labelled transitions.
+  for (int variant = 0; variant < 5; ++variant) {
     const bool td3 = variant > 0;
     LearnerSettings s = testing::SmallSettings();
     if (variant == 2) s.precision = "bf16";
@@ -82,11 +83,12 @@ TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
       s.critic_hidden = {128, 128};
       s.batch_size = 64;
     }
+    if (variant == 4) s.teacher_coeff = 2.0f;
     s.twin_critics = td3;
     s.replay.prioritized = td3;
     s.max_grad_norm = 1.0f;
     Learner learner(s);
-    testing::FillReplay(&learner, 200, 1);
+    testing::FillReplay(&learner, 200, 1, /*teacher=*/variant == 4);
     Batch batch = learner.MakeBatch();
     for (int i = 0; i < 3; ++i) learner.Step(&batch);  // warm-up (lazy BLAS buffers)
     g_allocations = 0;
@@ -99,6 +101,9 @@ TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
     g_counting = false;
     EXPECT_EQ(g_allocations.load(), 0) << "variant " << variant;
     EXPECT_EQ(learner.stats().skipped_updates, 10);
+    if (variant == 4) {
+      EXPECT_GT(learner.stats().teacher_loss, 0.0f);
+    }
   }
   nn::SetGemmThreads(1);
 }

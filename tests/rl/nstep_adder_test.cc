@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <span>
+#include <stdexcept>
 #include <vector>
 
 namespace softarm::rl {
@@ -84,6 +87,45 @@ TEST(NStepAdderTest, StreamsAreIndependentAndOneStepPassesThrough) {
   EXPECT_EQ(sink.out[0].steps, 1);
   EXPECT_FLOAT_EQ(sink.out[1].reward, 6.0f);
   EXPECT_TRUE(sink.out[1].terminal);
+}
+
+TEST(NStepAdderTest, TeacherActionTravelsWithTheStateItWasGivenFor) {
+  NStepAdder adder(1, 3, 0.5f, 1, 1);
+  struct Seen {
+    float obs;
+    float teacher;  // NaN when the transition has none
+  };
+  class TeacherRecorder : public TransitionSink {
+   public:
+    void Add(const TransitionView& t) override {
+      out.push_back({t.obs[0], t.teacher_action.empty() ? std::nanf("") : t.teacher_action[0]});
+    }
+    std::vector<Seen> out;
+  } sink;
+  // Steps 0..4; step 2 has no teacher action. Step 4 ends the episode (flush).
+  for (int i = 0; i < 5; ++i) {
+    const float obs[1] = {static_cast<float>(i)}, action[1] = {0.0f},
+                next[1] = {static_cast<float>(i + 1)}, teacher[1] = {-0.1f * i};
+    adder.Add(0, obs, action, 1.0f, next, i == 4, false, &sink,
+              i == 2 ? std::span<const float>() : std::span<const float>(teacher));
+  }
+  ASSERT_EQ(sink.out.size(), 5u);
+  for (const Seen& s : sink.out) {
+    const int i = static_cast<int>(s.obs);
+    if (i == 2) {
+      EXPECT_TRUE(std::isnan(s.teacher)) << "step 2 had no teacher action";
+    } else {
+      EXPECT_FLOAT_EQ(s.teacher, -0.1f * i) << "step " << i;
+    }
+  }
+}
+
+TEST(NStepAdderTest, RefusesATeacherActionOfTheWrongSize) {
+  NStepAdder adder(1, 1, 0.5f, 1, 2);
+  Recorder sink;
+  const float obs[1] = {0}, action[2] = {0, 0}, teacher[3] = {0, 0, 0};
+  EXPECT_THROW(adder.Add(0, obs, action, 0.0f, obs, false, false, &sink, teacher),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <set>
+#include <string>
 
 #include "libs/rl/sum_tree.h"
+#include "proto/checkpoint.pb.h"
 
 namespace softarm::rl {
 namespace {
@@ -150,6 +153,112 @@ TEST(ReplayBufferTest, NewTransitionsGetMaxPriority) {
   const float bad[1] = {NAN};
   buffer.UpdatePriorities(index, bad);  // ignored
   EXPECT_DOUBLE_EQ(buffer.priority(1), buffer.priority(0));
+}
+
+ReplaySettings WithTeacher(std::int64_t capacity) {
+  ReplaySettings s = Small(capacity);
+  s.teacher_actions = true;
+  return s;
+}
+
+// Transition i has teacher action -i / 10 when i is even, none when odd.
+void AddTaught(ReplayBuffer* buffer, int i) {
+  const float obs[2] = {static_cast<float>(i), 0.5f};
+  const float action[1] = {0.0f};
+  const float teacher[1] = {-0.1f * static_cast<float>(i)};
+  TransitionView t{obs, action, 0.0f, obs, false, 1};
+  if (i % 2 == 0) t.teacher_action = teacher;
+  buffer->Add(t);
+}
+
+void ExpectTeacherOf(const Batch& batch) {
+  for (int j = 0; j < batch.size; ++j) {
+    const int i = static_cast<int>(batch.obs(0, j));
+    EXPECT_EQ(batch.has_teacher[j], i % 2 == 0 ? 1.0f : 0.0f) << "transition " << i;
+    EXPECT_FLOAT_EQ(batch.teacher_action(0, j), i % 2 == 0 ? -0.1f * i : 0.0f) << i;
+  }
+}
+
+TEST(ReplayBufferTest, SamplesTheTeacherActionStoredWithEachTransition) {
+  ReplayBuffer buffer(WithTeacher(8), 3);
+  for (int i = 0; i < 11; ++i) AddTaught(&buffer, i);
+  Batch batch(32, 2, 1);
+  ASSERT_TRUE(buffer.Sample(32, &batch));
+  ExpectTeacherOf(batch);
+  // Without the setting nothing is stored, and the batch says so.
+  ReplayBuffer plain(Small(8), 3);
+  for (int i = 0; i < 4; ++i) AddTaught(&plain, i);
+  Batch other(8, 2, 1);
+  ASSERT_TRUE(plain.Sample(8, &other));
+  EXPECT_EQ(other.has_teacher.head(8).sum(), 0.0f);
+  EXPECT_GT(ReplayBytesPerTransition(WithTeacher(8)), ReplayBytesPerTransition(Small(8)));
+}
+
+// Saves `from` and loads it into `to` (CheckState first), as a checkpoint does.
+bool RoundTrip(const ReplayBuffer& from, ReplayBuffer* to, std::string* error) {
+  proto::ReplayState state;
+  from.SaveState(&state);
+  std::string raw;
+  from.AppendRaw(&raw);
+  if (!to->CheckState(state, raw, error)) return false;
+  to->ApplyState(state, raw);
+  return true;
+}
+
+TEST(ReplayBufferTest, CheckpointKeepsTeacherActionsAcrossCapacitiesAndLayouts) {
+  ReplayBuffer saved(WithTeacher(8), 3);
+  for (int i = 0; i < 11; ++i) AddTaught(&saved, i);  // wrapped: holds 3..10
+  std::string error;
+  for (std::int64_t capacity : {8, 5}) {
+    ReplayBuffer loaded(WithTeacher(capacity), 4);
+    ASSERT_TRUE(RoundTrip(saved, &loaded, &error)) << error;
+    Batch batch(64, 2, 1);
+    ASSERT_TRUE(loaded.Sample(64, &batch));
+    ExpectTeacherOf(batch);
+  }
+  // A ring saved without teacher actions loads into one that stores them: none has one.
+  ReplayBuffer old_layout(Small(8), 3);
+  for (int i = 0; i < 6; ++i) AddTaught(&old_layout, i);
+  ReplayBuffer taught(WithTeacher(8), 4);
+  ASSERT_TRUE(RoundTrip(old_layout, &taught, &error)) << error;
+  Batch batch(16, 2, 1);
+  ASSERT_TRUE(taught.Sample(16, &batch));
+  EXPECT_EQ(batch.has_teacher.head(16).sum(), 0.0f);
+  // And the other way: the teacher arrays are dropped, the transitions kept.
+  ReplayBuffer plain(Small(8), 4);
+  ASSERT_TRUE(RoundTrip(saved, &plain, &error)) << error;
+  EXPECT_EQ(plain.size(), 8);
+}
+
+TEST(ReplayBufferTest, RefusesACraftedCheckpointWithATeacherActionOutOfRange) {
+  ReplayBuffer saved(WithTeacher(4), 3);
+  for (int i = 0; i < 4; ++i) AddTaught(&saved, i);
+  proto::ReplayState state;
+  saved.SaveState(&state);
+  std::string raw;
+  saved.AppendRaw(&raw);
+  // The teacher floats sit after obs, next_obs, action, reward (4 * 6 floats) and the
+  // two flag bytes per slot.
+  const std::size_t teacher_at = 4 * (2 + 2 + 1 + 1) * sizeof(float) + 4 * 2;
+  const float bad = 7.0f;
+  std::string crafted = raw;
+  std::memcpy(crafted.data() + teacher_at, &bad, sizeof(bad));
+  ReplayBuffer target(WithTeacher(4), 4);
+  std::string error;
+  EXPECT_FALSE(target.CheckState(state, crafted, &error));
+  EXPECT_NE(error.find("teacher action"), std::string::npos) << error;
+  crafted = raw;
+  crafted[teacher_at + 4 * sizeof(float)] = 2;  // the first flag byte
+  EXPECT_FALSE(target.CheckState(state, crafted, &error));
+  EXPECT_NE(error.find("teacher flag"), std::string::npos) << error;
+  // A state that claims teacher arrays its raw section lacks is refused too.
+  proto::ReplayState claims = state;
+  ReplayBuffer plain(Small(4), 3);
+  for (int i = 0; i < 4; ++i) AddTaught(&plain, i);
+  std::string plain_raw;
+  plain.AppendRaw(&plain_raw);
+  claims.set_raw_bytes(plain_raw.size());
+  EXPECT_FALSE(target.CheckState(claims, plain_raw, &error));
 }
 
 TEST(SumTreeTest, FindsLeafByPrefixSum) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "libs/wire/decode.h"
+#include "libs/wire/transitions.h"
 
 namespace softarm::wire {
 namespace {
@@ -89,6 +90,51 @@ TEST(TransitionsCodecTest, BatchWithoutHorizonsHoldsOneStepTransitions) {
   InsertBatch(batch, &sink);
   ASSERT_EQ(sink.got.size(), 1u);
   EXPECT_EQ(sink.got[0].steps, 1);
+}
+
+TEST(TransitionsCodecTest, TeacherActionsRoundTripAndAnUnlabelledBatchHasNone) {
+  BatchBuilder builder("w", 1, 2);
+  const float obs[1] = {0.5f}, act[2] = {0.1f, -0.2f},
+              teacher[2][2] = {{0.3f, -1.0f}, {1.0f, 0.0f}};
+  for (int i = 0; i < 2; ++i) {
+    rl::TransitionView t;
+    t.obs = obs;
+    t.action = act;
+    t.next_obs = obs;
+    t.teacher_action = std::span<const float>(teacher[i], 2);
+    builder.Add(t);
+  }
+  const proto::TransitionBatch& batch = builder.Finish(1, 1);
+  ASSERT_EQ(batch.teacher_action_size(), 4);
+  ASSERT_TRUE(ValidateTransitionBatch(batch, Limits{}).ok);
+  std::vector<std::vector<float>> got;
+  class TeacherSink : public rl::TransitionSink {
+   public:
+    explicit TeacherSink(std::vector<std::vector<float>>* out) : out_(out) {}
+    void Add(const rl::TransitionView& t) override {
+      out_->emplace_back(t.teacher_action.begin(), t.teacher_action.end());
+    }
+
+   private:
+    std::vector<std::vector<float>>* out_;
+  } sink(&got);
+  InsertBatch(batch, &sink);
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0], (std::vector<float>{0.3f, -1.0f}));
+  EXPECT_EQ(got[1], (std::vector<float>{1.0f, 0.0f}));
+  // Cleared for the next batch; transitions without labels leave the field empty.
+  builder.Clear();
+  rl::TransitionView plain;
+  plain.obs = obs;
+  plain.action = act;
+  plain.next_obs = obs;
+  builder.Add(plain);
+  const proto::TransitionBatch& unlabelled = builder.Finish(2, 1);
+  EXPECT_EQ(unlabelled.teacher_action_size(), 0);
+  got.clear();
+  InsertBatch(unlabelled, &sink);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_TRUE(got[0].empty());
 }
 
 }  // namespace

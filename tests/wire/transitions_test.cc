@@ -120,5 +120,26 @@ TEST(TransitionsTest, OutOfBoundsActionsRewardsAndFlagsAreRejected) {
   ExpectRejected(b, RejectReason::kOutOfBounds, "flag byte not 0/1");
 }
 
+// A hostile or broken worker's teacher actions: the wrong count, outside the action
+// range or non-finite. The actor loss pulls towards them, so they are checked like
+// the actions themselves.
+TEST(TransitionsTest, TeacherActionsOfTheWrongCountOutOfRangeOrNonFiniteAreRejected) {
+  auto good = SampleTransitionBatch("w", 1, 4);
+  for (int i = 0; i < 4 * static_cast<int>(good.action_dim()); ++i) good.add_teacher_action(0.5f);
+  EXPECT_TRUE(ValidateTransitionBatch(good, kLimits).ok);
+  auto b = good;
+  b.add_teacher_action(0.0f);
+  ExpectRejected(b, RejectReason::kBadShape, "teacher_action");
+  b = good;
+  b.set_teacher_action(2, 1.5f);
+  ExpectRejected(b, RejectReason::kOutOfBounds, "teacher action 1.5");
+  b = good;
+  b.set_teacher_action(0, std::numeric_limits<float>::quiet_NaN());
+  ExpectRejected(b, RejectReason::kNonFinite, "non-finite");
+  b = good;
+  b.set_teacher_action(1, -std::numeric_limits<float>::infinity());
+  ExpectRejected(b, RejectReason::kNonFinite, "non-finite");
+}
+
 }  // namespace
 }  // namespace softarm::wire

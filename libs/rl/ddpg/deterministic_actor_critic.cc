@@ -211,6 +211,7 @@ bool DeterministicActorCritic::ActorStep(const Batch& batch, int b) {
   const float loss = nn::NegativeMeanLoss(q.data(), b, dq_.data());
   critics_[0].Backward(nn::ConstMatrixView(dq_.data(), 1, b), &critic_ws_[0], nullptr,
                        nn::InputGradient{od, od + ad, da_.data()});
+  const float teacher_loss = AddTeacherGradient(batch, action, b);
   actor_.Backward(nn::ConstMatrixView(da_.data(), ad, b), &actor_ws_, actor_grad_.data());
   const double norm = std::sqrt(SquaredNorm(actor_grad_));
   if (!std::isfinite(loss) || !std::isfinite(norm)) return false;
@@ -219,8 +220,31 @@ bool DeterministicActorCritic::ActorStep(const Batch& batch, int b) {
     return false;
   }
   stats_.actor_loss = loss;
+  stats_.teacher_loss = teacher_loss;
   stats_.actor_grad_norm = static_cast<float>(norm);
   return true;
+}
+
+// d/da of teacher_coeff * mean_{labelled j} |a_j - teacher_j|^2, added to da_; returns
+// that mean (0 when the batch has no labelled sample or the term is off).
+float DeterministicActorCritic::AddTeacherGradient(const Batch& batch,
+                                                   const nn::ConstMatrixView& action, int b) {
+  if (!(settings_.teacher_coeff > 0.0f)) return 0.0f;
+  const int ad = settings_.action_dim;
+  float labelled = 0.0f;
+  for (int j = 0; j < b; ++j) labelled += batch.has_teacher[j];
+  if (labelled <= 0.0f) return 0.0f;
+  const float scale = 2.0f * settings_.teacher_coeff / labelled;
+  double sum = 0.0;
+  for (int j = 0; j < b; ++j) {
+    if (batch.has_teacher[j] == 0.0f) continue;
+    for (int k = 0; k < ad; ++k) {
+      const float d = action(k, j) - batch.teacher_action(k, j);
+      da_[static_cast<std::size_t>(j) * ad + k] += scale * d;
+      sum += static_cast<double>(d) * d;
+    }
+  }
+  return static_cast<float>(sum / labelled);
 }
 
 const UpdateStats& DeterministicActorCritic::Update(const Batch& batch) {

@@ -73,6 +73,7 @@ class DeterministicActorCritic : public Algorithm {
   void SoftUpdate(const nn::Mlp& online, nn::Mlp* target) const;
   bool StageCritics(const Batch& batch, int b);
   bool ActorStep(const Batch& batch, int b);
+  float AddTeacherGradient(const Batch& batch, const nn::ConstMatrixView& action, int b);
 
   std::string_view name_;
   LearnerSettings settings_;
