@@ -48,7 +48,8 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.learner.actor_hidden = {128, 128};
     s.learner.critic_hidden = {128, 128};
     // A slow actor and slow targets: the only setting whose every seed (5 of 5) met
-    // the paper's bars within 300k env steps in the sweeps (docs/tuning.md).
+    // the paper's bars within 300k env steps in the sweeps (docs/tuning.md). The
+    // teacher below raises the actor's rate again.
     s.learner.actor_optimizer.learning_rate = 5e-5f;
     s.learner.critic_optimizer.learning_rate = 1e-3f;
     s.learner.tau = 0.002f;
