@@ -82,11 +82,8 @@ RolloutActor::RolloutActor(const env::EnvSettings& env_settings, const nn::Mlp& 
 
 void RolloutActor::TeacherAction(const arm::Lengths& lengths, const Eigen::Vector3d& goal,
                                  float* out) const {
-  const arm::Lengths inc = teacher_->Act(lengths, goal);
-  const double scale = env_settings_.max_increment_mm;
-  for (int k = 0; k < env::kActionDim; ++k) {
-    out[k] = std::clamp(static_cast<float>(inc[k] / scale), -1.0f, 1.0f);
-  }
+  const arm::Lengths action = teacher_->Action(lengths, goal);
+  for (int k = 0; k < env::kActionDim; ++k) out[k] = static_cast<float>(action[k]);
 }
 
 void RolloutActor::SetPolicy(const nn::Mlp& policy, std::uint64_t version) {

@@ -58,6 +58,11 @@ class IkController {
   // Chamber increments for this step, each within [-max_increment_mm, max_increment_mm].
   // Unreachable targets move the arm toward the closest reachable point.
   Lengths Act(const Lengths& current, const Eigen::Vector3d& target) const;
+  // Act() in action units (increments / max_increment_mm, each in [-1, 1]): the IK
+  // baseline's action, as a policy would output it.
+  Lengths Action(const Lengths& current, const Eigen::Vector3d& target) const {
+    return Act(current, target) / max_increment_mm_;
+  }
 
   // Runs Act() from `start` until the tip is within `tolerance_mm` of a fixed target or
   // `max_steps` pass; returns the increments applied, one entry per step.

@@ -440,14 +440,12 @@ double PeakChamberRate(const arm::PccModel& model, const env::Trajectory& trajec
 
 Controller IkBaselineController(const arm::PccModel& model, double max_increment_mm) {
   auto owned = std::make_shared<arm::PccModel>(model);
-  // The controller outputs mm; actions are in units of max_increment_mm.
   return [owned, max_increment_mm](const env::BatchedReachEnv& env, std::span<float> actions) {
     const arm::IkController controller(*owned, max_increment_mm);
     for (int e = 0; e < env.num_envs(); ++e) {
-      const arm::Lengths inc = controller.Act(env.lengths(e), env.target(e));
+      const arm::Lengths action = controller.Action(env.lengths(e), env.target(e));
       for (int k = 0; k < env::kActionDim; ++k) {
-        actions[static_cast<size_t>(e) * env::kActionDim + k] =
-            static_cast<float>(inc[k] / max_increment_mm);
+        actions[static_cast<size_t>(e) * env::kActionDim + k] = static_cast<float>(action[k]);
       }
     }
   };

@@ -35,24 +35,27 @@ void GetArray(std::string_view* raw, T* data, std::size_t n) {
   raw->remove_prefix(n * sizeof(T));
 }
 
+// The arrays of one slot: obs, next_obs, action and reward floats, the terminal flag
+// and the step count, and with teacher actions the teacher's action and its flag.
+std::uint64_t SlotBytes(int obs_dim, int action_dim, bool teacher_actions) {
+  const auto floats = static_cast<std::uint64_t>(2 * obs_dim + action_dim + 1);
+  std::uint64_t bytes = floats * sizeof(float) + 2;
+  if (teacher_actions) bytes += static_cast<std::uint64_t>(action_dim) * sizeof(float) + 1;
+  return bytes;
+}
+
 }  // namespace
 
 std::uint64_t ReplayBytesPerTransition(const ReplaySettings& s) {
-  const auto floats = static_cast<std::uint64_t>(2 * s.obs_dim + s.action_dim + 1);
-  std::uint64_t bytes = floats * sizeof(float) + 2;  // + terminal flag + step count
-  if (s.prioritized) bytes += 2 * sizeof(double);    // sum tree, amortised (<= 2x leaves)
-  if (s.teacher_actions) bytes += static_cast<std::uint64_t>(s.action_dim) * sizeof(float) + 1;
+  std::uint64_t bytes = SlotBytes(s.obs_dim, s.action_dim, s.teacher_actions);
+  if (s.prioritized) bytes += 2 * sizeof(double);  // sum tree, amortised (<= 2x leaves)
   return bytes;
 }
 
 std::uint64_t ReplayBytesNeeded(const ReplaySettings& s) {
   const auto capacity = static_cast<std::uint64_t>(std::max<std::int64_t>(s.capacity, 0));
-  const auto floats = static_cast<std::uint64_t>(2 * s.obs_dim + s.action_dim + 1);
-  std::uint64_t bytes = capacity * (floats * sizeof(float) + 2);
+  std::uint64_t bytes = capacity * SlotBytes(s.obs_dim, s.action_dim, s.teacher_actions);
   if (s.prioritized) bytes += SumTree::BytesFor(static_cast<std::size_t>(capacity));
-  if (s.teacher_actions) {
-    bytes += capacity * (static_cast<std::uint64_t>(s.action_dim) * sizeof(float) + 1);
-  }
   return bytes;
 }
 
@@ -227,14 +230,8 @@ void ReplayBuffer::UpdatePriorities(std::span<const std::int64_t> index,
 // teacher arrays come last so that a ring without them keeps the older layout.
 std::size_t ReplayBuffer::RawBytesFor(std::int64_t size, bool teacher_actions) const {
   const auto n = static_cast<std::size_t>(size);
-  std::size_t bytes =
-      n *
-      (static_cast<std::size_t>(2 * settings_.obs_dim + settings_.action_dim + 1) * sizeof(float) +
-       2);
+  std::size_t bytes = n * SlotBytes(settings_.obs_dim, settings_.action_dim, teacher_actions);
   if (settings_.prioritized) bytes += n * sizeof(double);
-  if (teacher_actions) {
-    bytes += n * (static_cast<std::size_t>(settings_.action_dim) * sizeof(float) + 1);
-  }
   return bytes;
 }
 

@@ -2,6 +2,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 
 #include "libs/wire/checks.h"
 
@@ -65,16 +66,14 @@ Verdict ValidateTransitionBatch(const proto::TransitionBatch& batch, const Limit
       !AllFinite(batch.teacher_action())) {
     return Verdict::Reject(RejectReason::kNonFinite, "non-finite value in a transition");
   }
-  for (float a : batch.action()) {
-    if (a < -1.0f || a > 1.0f) {
-      return Verdict::Reject(RejectReason::kOutOfBounds,
-                             "action " + std::to_string(a) + " outside [-1, 1]");
-    }
-  }
-  for (float a : batch.teacher_action()) {
-    if (a < -1.0f || a > 1.0f) {
-      return Verdict::Reject(RejectReason::kOutOfBounds,
-                             "teacher action " + std::to_string(a) + " outside [-1, 1]");
+  // The teacher's actions are what the actor loss pulls towards: bounded like the actions.
+  for (const auto& [values, what] : {std::pair{&batch.action(), "action "},
+                                     std::pair{&batch.teacher_action(), "teacher action "}}) {
+    for (float a : *values) {
+      if (a < -1.0f || a > 1.0f) {
+        return Verdict::Reject(RejectReason::kOutOfBounds,
+                               what + std::to_string(a) + " outside [-1, 1]");
+      }
     }
   }
   for (float r : batch.reward()) {

@@ -220,21 +220,9 @@ TEST(LearnerTest, LearnsOneStepBandit) {
   EXPECT_LT(learner.stats().critic_loss, 0.05f);
 }
 
-// Fills the replay with random transitions whose teacher action is 0.6 tanh(obs_0) on
-// every chamber (or none when `labelled` is false); returns the teacher's function.
-void FillTaughtReplay(Learner* learner, int count, bool labelled) {
-  Rng rng(9);
-  const LearnerSettings& s = learner->settings();
-  std::vector<float> obs(static_cast<std::size_t>(s.obs_dim)),
-      action(static_cast<std::size_t>(s.action_dim)), teacher(action.size());
-  for (int i = 0; i < count; ++i) {
-    for (float& x : obs) x = static_cast<float>(rng.Normal());
-    for (float& x : action) x = static_cast<float>(2 * rng.Uniform01() - 1);
-    for (float& x : teacher) x = 0.6f * std::tanh(obs[0]);
-    TransitionView t{obs, action, static_cast<float>(rng.Normal()), obs, i % 7 == 0, 1};
-    if (labelled) t.teacher_action = teacher;
-    learner->replay().Add(t);
-  }
+// The teacher of the tests below: 0.6 tanh(obs_0) on every chamber.
+float TeacherOfObs0(const std::vector<float>& obs, const std::vector<float>&, std::size_t) {
+  return 0.6f * std::tanh(obs[0]);
 }
 
 // Mean |mu(s) - 0.6 tanh(s_0)| over a fresh batch of states.
@@ -262,7 +250,7 @@ TEST(LearnerTest, TeacherTermPullsTheActorTowardsTheTeachersActions) {
     LearnerSettings with = s;
     with.teacher_coeff = coeff;
     Learner learner(with);
-    FillTaughtReplay(&learner, 2000, true);
+    FillReplay(&learner, 2000, 9, TeacherOfObs0);
     Batch batch = learner.MakeBatch();
     for (int i = 0; i < 1200; ++i) learner.Step(&batch);
     return std::make_pair(DistanceToTeacher(learner), learner.stats().teacher_loss);
@@ -281,8 +269,8 @@ TEST(LearnerTest, SamplesWithoutATeacherActionUpdateAsWithoutTheTerm) {
   LearnerSettings with = s;
   with.teacher_coeff = 3.0f;
   Learner plain(s), taught(with);
-  FillTaughtReplay(&plain, 300, false);
-  FillTaughtReplay(&taught, 300, false);
+  FillReplay(&plain, 300, 9);
+  FillReplay(&taught, 300, 9);
   Batch a = plain.MakeBatch(), b = taught.MakeBatch();
   for (int i = 0; i < 20; ++i) {
     plain.Step(&a);

@@ -2,6 +2,7 @@
 #ifndef SOFTARM_TESTS_RL_LEARNER_TEST_UTIL_H_
 #define SOFTARM_TESTS_RL_LEARNER_TEST_UTIL_H_
 
+#include <functional>
 #include <vector>
 
 #include "libs/rl/learner.h"
@@ -18,9 +19,14 @@ inline LearnerSettings SmallSettings(std::uint64_t seed = 1) {
   return s;
 }
 
-// Fills the replay with random but seeded transitions; with `teacher`, each carries a
-// teacher action (half its action).
-inline void FillReplay(Learner* learner, int count, std::uint64_t seed, bool teacher = false) {
+// The teacher action of chamber k for a transition's obs and action (test replays).
+using TeacherLabel = std::function<float(const std::vector<float>& obs,
+                                         const std::vector<float>& action, std::size_t k)>;
+
+// Fills the replay with random but seeded transitions; with `teacher`, each carries the
+// teacher action it gives.
+inline void FillReplay(Learner* learner, int count, std::uint64_t seed,
+                       const TeacherLabel& teacher = {}) {
   Rng rng(seed);
   const LearnerSettings& s = learner->settings();
   std::vector<float> obs(static_cast<std::size_t>(s.obs_dim)), next(obs.size()),
@@ -29,7 +35,7 @@ inline void FillReplay(Learner* learner, int count, std::uint64_t seed, bool tea
     for (float& x : obs) x = static_cast<float>(rng.Normal());
     for (float& x : next) x = static_cast<float>(rng.Normal());
     for (float& x : action) x = static_cast<float>(2 * rng.Uniform01() - 1);
-    for (std::size_t k = 0; k < action.size(); ++k) taught[k] = 0.5f * action[k];
+    for (std::size_t k = 0; teacher && k < action.size(); ++k) taught[k] = teacher(obs, action, k);
     TransitionView t{obs, action, static_cast<float>(rng.Normal()), next, i % 7 == 0, 1 + i % 3};
     if (teacher) t.teacher_action = taught;
     learner->replay().Add(t);

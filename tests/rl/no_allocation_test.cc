@@ -88,7 +88,12 @@ TEST(NoAllocationTest, SampleAndUpdateDoNotAllocate) {
     s.replay.prioritized = td3;
     s.max_grad_norm = 1.0f;
     Learner learner(s);
-    testing::FillReplay(&learner, 200, 1, /*teacher=*/variant == 4);
+    testing::TeacherLabel half_the_action;
+    if (variant == 4) {
+      half_the_action = [](const std::vector<float>&, const std::vector<float>& action,
+                           std::size_t k) { return 0.5f * action[k]; };
+    }
+    testing::FillReplay(&learner, 200, 1, half_the_action);
     Batch batch = learner.MakeBatch();
     for (int i = 0; i < 3; ++i) learner.Step(&batch);  // warm-up (lazy BLAS buffers)
     g_allocations = 0;
