@@ -12,9 +12,20 @@ std::uint64_t CreditWindow::InFlight(std::uint64_t seq) const {
   return seq > acked + 1 ? seq - 1 - acked : 0;
 }
 
+bool CreditWindow::ObserveMatchedReaders(std::size_t count) {
+  if (count == 0) {
+    readers_lost_ = true;
+    return false;
+  }
+  if (!readers_lost_) return false;
+  readers_lost_ = false;
+  Release();
+  return true;
+}
+
 bool CreditWindow::MayPublish(std::uint64_t seq, Clock::time_point now) {
   if (release_.exchange(false, std::memory_order_relaxed) && seq > acked() + 1) {
-    acked_.store(seq - 1, std::memory_order_relaxed);
+    written_off_.store(seq - 1, std::memory_order_relaxed);
   }
   if (max_in_flight_ <= 0 || InFlight(seq) < static_cast<std::uint64_t>(max_in_flight_)) {
     waiting_seq_ = 0;

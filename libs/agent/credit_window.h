@@ -10,15 +10,19 @@
 // learner must never deadlock a worker: it then behaves as without credits). A successor
 // learner never took the batches its predecessor did not ack, so Release() (called when
 // the worker switches to a new learner incarnation) writes them off at once instead of
-// waiting out stall_timeout; the timeout is then only for a learner that is gone, and
-// can be long enough that a live learner the rate limiter holds back never trips it.
+// waiting out stall_timeout, and so does a learner's reader matched again after none was
+// (ObserveMatchedReaders: a healed partition). The timeout is then only for a learner
+// that is gone, and can be long enough that a live learner the rate limiter holds back
+// never trips it.
 // A seq at or below the last ack (a restarted worker counting from 1 again) is always
 // allowed. max_in_flight <= 0 disables the window. Never blocks, never throws.
 #ifndef SOFTARM_LIBS_AGENT_CREDIT_WINDOW_H_
 #define SOFTARM_LIBS_AGENT_CREDIT_WINDOW_H_
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 
@@ -32,12 +36,25 @@ class CreditWindow {
 
   // The learner's latest ack for this worker: the highest seq it has taken.
   void Ack(std::uint64_t seq) { acked_.store(seq, std::memory_order_relaxed); }
-  std::uint64_t acked() const { return acked_.load(std::memory_order_relaxed); }
+  // The learner's latest ack, or what the last write-off counted as acknowledged where
+  // that is higher: the learner goes on acking what it took before the write-off (what
+  // followed is lost), and that must not close the window again.
+  std::uint64_t acked() const {
+    return std::max(acked_.load(std::memory_order_relaxed),
+                    written_off_.load(std::memory_order_relaxed));
+  }
 
   // A new learner incarnation took over: every batch published so far counts as
   // acknowledged (the successor will not ack what its predecessor held), so the next
   // MayPublish() is true. Any thread.
   void Release() { release_.store(true, std::memory_order_relaxed); }
+
+  // The transitions writer's matched-reader count, polled from the worker's loop. While
+  // none is matched, what is published reaches nobody (the topic is volatile), and the
+  // learner's reader, matched again after a partition, never acks what it never took:
+  // so when a reader is matched after none was, the window is written off as by
+  // Release(), instead of after stall_timeout. Returns true then. Worker's loop only.
+  bool ObserveMatchedReaders(std::size_t count);
 
   // Batches published before `seq` that the learner has not taken yet.
   std::uint64_t InFlight(std::uint64_t seq) const;
@@ -51,9 +68,11 @@ class CreditWindow {
   std::chrono::milliseconds stall_timeout_;
   std::atomic<std::uint64_t> acked_{0};
   std::atomic<bool> release_{false};
-  std::uint64_t waiting_seq_ = 0;  // the seq being refused, 0 when none
+  std::atomic<std::uint64_t> written_off_{0};  // acked up to here by the last write-off
+  std::uint64_t waiting_seq_ = 0;              // the seq being refused, 0 when none
   Clock::time_point waiting_since_;
   std::uint64_t timeouts_ = 0;
+  bool readers_lost_ = false;  // none matched at the last ObserveMatchedReaders()
 };
 
 }  // namespace softarm::agent

@@ -138,6 +138,7 @@ void WorkerApp::StepEnvs() {
 void WorkerApp::FlushBatch() {
   if (builder_.size() == 0) return;
   const proto::TransitionBatch& msg = builder_.Finish(++seq_, rollout_->policy_version());
+  WatchLearnersReader();
   WaitForCredit(seq_);
   // Stopped while the learner pushed back: the batch was not sent and is not counted.
   if (PublishBatch(msg)) {
@@ -152,10 +153,35 @@ void WorkerApp::WaitForCredit(std::uint64_t seq) {
   if (credit_.MayPublish(seq, Clock::now())) return;
   ++credit_waits_;
   spdlog::debug("{}: batch {} waits for credit ({} in flight)", id_, seq, credit_.InFlight(seq));
+  const std::uint64_t timeouts = credit_.timeouts();
   while (!credit_.MayPublish(seq, Clock::now()) && !stop_.stop_requested()) {
+    WatchLearnersReader();
     MaybePublishMetrics();
     stop_.WaitFor(std::chrono::milliseconds(1));
   }
+  if (credit_.timeouts() != timeouts) {
+    spdlog::info("{}: batch {} published without credit after {} s with no ack from the learner",
+                 id_, seq, config_.worker.credit_timeout_s);
+  }
+}
+
+void WorkerApp::WatchLearnersReader() {
+  const std::size_t matched = transitions_.MatchedReaders();
+  const bool lost = matched == 0;
+  const std::uint64_t in_flight = credit_.InFlight(seq_);
+  if (credit_.ObserveMatchedReaders(matched)) {
+    spdlog::info(
+        "{}: the learner's transitions reader is matched again after {:.1f} s: writing off "
+        "{} batches in flight",
+        id_, std::chrono::duration<double>(Clock::now() - reader_lost_since_).count(), in_flight);
+  } else if (lost && !reader_lost_) {
+    reader_lost_since_ = Clock::now();
+    spdlog::warn(
+        "{}: no transitions reader matched (the learner is not up, gone or cut off): {} batches "
+        "in flight",
+        id_, in_flight);
+  }
+  reader_lost_ = lost;
 }
 
 bool WorkerApp::PublishBatch(const proto::TransitionBatch& msg) {

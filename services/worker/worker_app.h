@@ -10,7 +10,8 @@
 // worker.max_env_steps, flushes the pending batch and returns 0; stopped while waiting
 // for weights it returns 0 at once. Stop() may be called from any thread. Publishing
 // waits for credit (worker.max_batches_in_flight unacknowledged batches, with the
-// credit_timeout_s valve) and then blocks under the learner's back-pressure; a publish
+// credit_timeout_s valve; written off when the learner's reader is matched again after
+// none was, as after a partition) and then blocks under the learner's back-pressure; a publish
 // that times out is retried, never dropped. Weights (validated once, by the subscriber)
 // whose architecture differs from the configured actor are counted and skipped. Run()
 // throws TransportError when the transport fails.
@@ -55,6 +56,9 @@ class WorkerApp {
   void StepEnvs();
   void FlushBatch();  // credit, then publish with retries
   void WaitForCredit(std::uint64_t seq);
+  // Feeds the transitions writer's matched readers to the credit window (a healed
+  // partition writes the window off) and logs when the learner's reader goes and comes.
+  void WatchLearnersReader();
   // True when sent; false when stopped while the learner pushed back (not sent).
   bool PublishBatch(const proto::TransitionBatch& msg);
   // Also called while a publish waits for credit or back-pressure, so a blocked worker
@@ -83,6 +87,8 @@ class WorkerApp {
   std::uint64_t published_seq_ = 0;
   std::uint64_t publish_retries_ = 0;
   std::uint64_t credit_waits_ = 0;
+  bool reader_lost_ = false;  // no transitions reader matched at the last look
+  Clock::time_point reader_lost_since_;
   std::uint64_t bad_weights_ = 0;
   std::uint64_t episodes_ = 0;
   std::uint64_t successes_ = 0;

@@ -46,6 +46,40 @@ TEST(CreditWindowTest, ASuccessorLearnerReleasesTheWindowWithoutTheTimeout) {
   EXPECT_TRUE(w.MayPublish(15, kT0 + milliseconds(4)));
 }
 
+TEST(CreditWindowTest, AReaderMatchedAgainAfterNoneWasWritesOffTheWindow) {
+  CreditWindow w(2, milliseconds(10'000));
+  w.Ack(10);
+  EXPECT_FALSE(w.ObserveMatchedReaders(1));
+  EXPECT_TRUE(w.MayPublish(12, kT0));
+  EXPECT_FALSE(w.MayPublish(13, kT0));
+  // Cut off: the learner's reader is forgotten, the batches in flight will never be acked.
+  EXPECT_FALSE(w.ObserveMatchedReaders(0));
+  EXPECT_FALSE(w.ObserveMatchedReaders(0));
+  EXPECT_FALSE(w.MayPublish(13, kT0 + milliseconds(1)));
+  // Healed: matched again, so the worker goes on at once, not after the timeout.
+  EXPECT_TRUE(w.ObserveMatchedReaders(1));
+  EXPECT_TRUE(w.MayPublish(13, kT0 + milliseconds(2)));
+  EXPECT_EQ(w.timeouts(), 0u);
+  // The learner still acks what it took before the cut: that does not close the window.
+  w.Ack(10);
+  EXPECT_EQ(w.InFlight(14), 1u);
+  EXPECT_TRUE(w.MayPublish(14, kT0 + milliseconds(3)));
+  EXPECT_FALSE(w.MayPublish(15, kT0 + milliseconds(4)));
+  w.Ack(14);
+  EXPECT_TRUE(w.MayPublish(15, kT0 + milliseconds(5)));
+}
+
+TEST(CreditWindowTest, AReaderThatStaysMatchedKeepsTheWindow) {
+  CreditWindow w(2, milliseconds(10'000));
+  EXPECT_TRUE(w.MayPublish(2, kT0));
+  EXPECT_FALSE(w.MayPublish(3, kT0));
+  // A second reader (say a standby learner) matching is no reason to write anything off.
+  EXPECT_FALSE(w.ObserveMatchedReaders(1));
+  EXPECT_FALSE(w.ObserveMatchedReaders(2));
+  EXPECT_FALSE(w.ObserveMatchedReaders(1));
+  EXPECT_FALSE(w.MayPublish(3, kT0 + milliseconds(1)));
+}
+
 TEST(CreditWindowTest, ARestartedWorkerIsNotHeldByItsPreviousLifesAcks) {
   CreditWindow w(2, milliseconds(1000));
   w.Ack(5000);  // the learner still remembers this worker id's old sequence

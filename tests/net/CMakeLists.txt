@@ -13,7 +13,11 @@ function(softarm_net_test name timeout)
                        SKIP_RETURN_CODE 77)
 endfunction()
 
-softarm_net_test(faults_multicast_mixed 720 ${NET_DIR}/net_e2e.sh ${BIN_DIR} faults ${E2E_TASK_BOX})
+# A credit timeout longer than the partition: the cut-off worker must go on after the heal
+# because its writer matched the learner's reader again (CreditWindow's write-off), not
+# because the timeout happened to fall soon after the heal (0-10 s with the default).
+softarm_net_test(faults_multicast_mixed 720 ${NET_DIR}/net_e2e.sh ${BIN_DIR} faults ${E2E_TASK_BOX}
+                 --worker.credit_timeout_s 60)
 softarm_net_test(unicast_evaluator_host 300 ${NET_DIR}/net_e2e.sh ${BIN_DIR} unicast ${E2E_TASK_BOX})
 softarm_net_test(discovery_server_fastdds 200 ${NET_DIR}/net_e2e.sh ${BIN_DIR} discovery_server
                  ${E2E_TASK_BOX})

@@ -10,7 +10,9 @@
 #   vendors' leases, Cyclone 10 s and Fast DDS 20 s, so it is forgotten and must be
 #   discovered again; the issue's 30 s would add 5 s to a label that must stay under 5
 #   minutes and test nothing more), then healed: h3's worker must
-#   act with the weights the learner had at the heal within 5 s. Learning must reach the
+#   act with the weights the learner had at the heal within 5 s (ctest runs it with a
+#   60 s worker.credit_timeout_s, so that only the write-off of the batches lost in the
+#   cut, when the learner's reader is matched again, lets it act in time). Learning must reach the
 #   e2e bar (>= 150 k env steps and a report with position success >= 0.5). Then the
 #   workers are stopped and each one's batches_published must equal the learner's
 #   batches_taken.<worker> with transitions_gaps and _missing 0 (nothing the learner
@@ -226,6 +228,9 @@ case $case in
     no_gaps
 
     # SIGKILL of a worker: restarted on its host, it acts with the current weights.
+    # Their first lives' logs stay for a failure's tails (the heal above).
+    mv "$work/worker-0.log" "$work/worker-0.first.log"
+    mv "$work/worker-1.log" "$work/worker-1.first.log"
     worker h2 0 cyclonedds
     worker h3 1 fastdds
     wait_for 30 "the restarted workers acting" grep -q 'acting with' "$work/worker-0.log"

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <optional>
 #include <vector>
 
@@ -74,6 +75,39 @@ TEST(WorkerAppTest, WorkerWaitsForWeightsThenHoldsAtCreditWindow) {
   EXPECT_EQ(batches.CountAfter(300ms), 4u);
   EXPECT_EQ(batches.at(3).seq(), 4u);
   EXPECT_EQ(batches.at(3).policy_version(), 2u);
+  EXPECT_EQ(worker.Join(), 0);
+}
+
+TEST(WorkerAppTest, AReaderMatchedAgainAfterAPartitionFreesTheWindowWithoutTheTimeout) {
+  SmallRun run;
+  run.config().worker.max_batches_in_flight = 2;
+  run.config().worker.credit_timeout_s = 600;  // far beyond the test: only the write-off helps
+  auto side = run.Join();
+  auto worker_side = run.Join();
+  auto batches = std::make_optional<BatchLog>(*side);
+  transport::Publisher<proto::ActorWeights> weights(*side);
+  RunningApp<WorkerApp> worker(run.config(), *worker_side);
+
+  ASSERT_TRUE(weights.Publish(run.Weights(1)));
+  ASSERT_TRUE(Eventually([&] { return batches->Count() >= 2; }));
+  EXPECT_EQ(batches->CountAfter(300ms), 2u) << "held at the window, as without a partition";
+
+  // The learner's reader is forgotten (a cut longer than the lease), then found again: the
+  // two batches in flight will never be acked by it.
+  batches.reset();
+  std::this_thread::sleep_for(200ms);
+  EXPECT_EQ(worker_side->CreateRawWriter(transport::Topic::kTransitions)->MatchedReaders(), 0u);
+  batches.emplace(*side);
+  // (This transport hands a new reader the topic's history too: batches 1 and 2 again.)
+  auto max_seq = [&] {
+    std::uint64_t max = 0;
+    for (std::size_t i = 0; i < batches->Count(); ++i) max = std::max(max, batches->at(i).seq());
+    return max;
+  };
+  ASSERT_TRUE(Eventually([&] { return max_seq() >= 4; }))
+      << "the window was written off when the reader came back";
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(max_seq(), 4u) << "and applies again against the new reader";
   EXPECT_EQ(worker.Join(), 0);
 }
 
