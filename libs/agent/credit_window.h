@@ -11,9 +11,9 @@
 // learner never took the batches its predecessor did not ack, so Release() (called when
 // the worker switches to a new learner incarnation) writes them off at once instead of
 // waiting out stall_timeout, and so does a learner's reader matched again after none was
-// (ObserveMatchedReaders: a healed partition). The timeout is then only for a learner
-// that is gone, and can be long enough that a live learner the rate limiter holds back
-// never trips it.
+// (ObserveMatchedReaders: a healed partition, whose acks come late). The timeout is then
+// only for a learner that is gone, and can be long enough that a live learner the rate
+// limiter holds back never trips it.
 // A seq at or below the last ack (a restarted worker counting from 1 again) is always
 // allowed. max_in_flight <= 0 disables the window. Never blocks, never throws.
 #ifndef SOFTARM_LIBS_AGENT_CREDIT_WINDOW_H_
@@ -37,8 +37,8 @@ class CreditWindow {
   // The learner's latest ack for this worker: the highest seq it has taken.
   void Ack(std::uint64_t seq) { acked_.store(seq, std::memory_order_relaxed); }
   // The learner's latest ack, or what the last write-off counted as acknowledged where
-  // that is higher: the learner goes on acking what it took before the write-off (what
-  // followed is lost), and that must not close the window again.
+  // that is higher: until it has fetched the rest, the learner goes on acking what it
+  // took before the cut, and that must not close the window again.
   std::uint64_t acked() const {
     return std::max(acked_.load(std::memory_order_relaxed),
                     written_off_.load(std::memory_order_relaxed));
@@ -49,11 +49,13 @@ class CreditWindow {
   // MayPublish() is true. Any thread.
   void Release() { release_.store(true, std::memory_order_relaxed); }
 
-  // The transitions writer's matched-reader count, polled from the worker's loop. While
-  // none is matched, what is published reaches nobody (the topic is volatile), and the
-  // learner's reader, matched again after a partition, never acks what it never took:
-  // so when a reader is matched after none was, the window is written off as by
-  // Release(), instead of after stall_timeout. Returns true then. Worker's loop only.
+  // The transitions writer's matched-reader count, polled from the worker's loop. After
+  // a partition the writer finds the learner's reader again, but the learner acks
+  // nothing until it has discovered the writer in turn and fetched what the writer kept
+  // (the topic is transient-local, keep-all), seconds later. So when a reader is matched
+  // after none was, the window is written off as by Release() instead of waiting for
+  // those acks or stall_timeout: the kept batches still arrive, and at most one more
+  // window is in flight meanwhile. Returns true then. Worker's loop only.
   bool ObserveMatchedReaders(std::size_t count);
 
   // Batches published before `seq` that the learner has not taken yet.

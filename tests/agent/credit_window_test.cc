@@ -52,7 +52,7 @@ TEST(CreditWindowTest, AReaderMatchedAgainAfterNoneWasWritesOffTheWindow) {
   EXPECT_FALSE(w.ObserveMatchedReaders(1));
   EXPECT_TRUE(w.MayPublish(12, kT0));
   EXPECT_FALSE(w.MayPublish(13, kT0));
-  // Cut off: the learner's reader is forgotten, the batches in flight will never be acked.
+  // Cut off: the learner's reader is forgotten; the acks of the batches in flight come late.
   EXPECT_FALSE(w.ObserveMatchedReaders(0));
   EXPECT_FALSE(w.ObserveMatchedReaders(0));
   EXPECT_FALSE(w.MayPublish(13, kT0 + milliseconds(1)));

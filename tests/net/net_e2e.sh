@@ -11,8 +11,8 @@
 #   discovered again; the issue's 30 s would add 5 s to a label that must stay under 5
 #   minutes and test nothing more), then healed: h3's worker must
 #   act with the weights the learner had at the heal within 5 s (ctest runs it with a
-#   60 s worker.credit_timeout_s, so that only the write-off of the batches lost in the
-#   cut, when the learner's reader is matched again, lets it act in time). Learning must reach the
+#   60 s worker.credit_timeout_s, so that only the write-off of its credit window when
+#   the learner's reader is matched again lets it act in time). Learning must reach the
 #   e2e bar (>= 150 k env steps and a report with position success >= 0.5). Then the
 #   workers are stopped and each one's batches_published must equal the learner's
 #   batches_taken.<worker> with transitions_gaps and _missing 0 (nothing the learner

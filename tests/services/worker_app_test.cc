@@ -93,7 +93,8 @@ TEST(WorkerAppTest, AReaderMatchedAgainAfterAPartitionFreesTheWindowWithoutTheTi
   EXPECT_EQ(batches->CountAfter(300ms), 2u) << "held at the window, as without a partition";
 
   // The learner's reader is forgotten (a cut longer than the lease), then found again: the
-  // two batches in flight will never be acked by it.
+  // learner acks nothing before it has fetched what it missed, which the worker need not
+  // wait for.
   batches.reset();
   std::this_thread::sleep_for(200ms);
   EXPECT_EQ(worker_side->CreateRawWriter(transport::Topic::kTransitions)->MatchedReaders(), 0u);
