@@ -59,6 +59,7 @@ inline constexpr char kBatchesPublished[] = "batches_published";
 inline constexpr char kPublishRetries[] = "publish_retries";
 inline constexpr char kCreditWaits[] = "credit_waits";
 inline constexpr char kCreditTimeouts[] = "credit_timeouts";
+inline constexpr char kCreditWriteOffs[] = "credit_write_offs";
 inline constexpr char kBatchesInFlight[] = "batches_in_flight";
 inline constexpr char kBadWeights[] = "bad_weights";  // also the evaluator's
 inline constexpr char kEnvStepsPerS[] = "env_steps_per_s";

@@ -69,7 +69,10 @@ void WorkerApp::OnWeights(proto::ActorWeights&& w) {
   if (!d.accept) return;  // neither its weights nor its acks
   // A successor will never ack what its predecessor held: write that credit off now
   // rather than after worker.credit_timeout_s.
-  if (d.switched) credit_.Release();
+  if (d.switched) {
+    credit_.Release();
+    ++credit_write_offs_;
+  }
   for (const proto::WorkerAck& a : w.acks()) {
     if (a.worker_id() == id_) credit_.Ack(a.seq());
   }
@@ -170,6 +173,7 @@ void WorkerApp::WatchLearnersReader() {
   const bool lost = matched == 0;
   const std::uint64_t in_flight = credit_.InFlight(seq_);
   if (credit_.ObserveMatchedReaders(matched)) {
+    ++credit_write_offs_;
     spdlog::info(
         "{}: the learner's transitions reader is matched again after {:.1f} s: writing off "
         "{} batches in flight",
@@ -214,6 +218,7 @@ void WorkerApp::MaybePublishMetrics() {
       .Counter(m::kPublishRetries, "calls", publish_retries_)
       .Counter(m::kCreditWaits, "batches", credit_waits_)
       .Counter(m::kCreditTimeouts, "batches", credit_.timeouts())
+      .Counter(m::kCreditWriteOffs, "events", credit_write_offs_.load())
       .Gauge(m::kBatchesInFlight, "batches",
              static_cast<double>(credit_.InFlight(published_seq_ + 1)))
       .Counter(m::kBadWeights, "messages", bad_weights_)

@@ -86,11 +86,18 @@ TEST(WorkerAppTest, AReaderMatchedAgainAfterAPartitionFreesTheWindowWithoutTheTi
   auto worker_side = run.Join();
   auto batches = std::make_optional<BatchLog>(*side);
   transport::Publisher<proto::ActorWeights> weights(*side);
+  transport::Subscriber<proto::Metrics> metrics(*side);
   RunningApp<WorkerApp> worker(run.config(), *worker_side);
+  auto write_offs = [&] {
+    double last = -1;
+    for (auto& m : metrics.Take()) last = MetricValue(m, metric::kCreditWriteOffs);
+    return last;
+  };
 
   ASSERT_TRUE(weights.Publish(run.Weights(1)));
   ASSERT_TRUE(Eventually([&] { return batches->Count() >= 2; }));
   EXPECT_EQ(batches->CountAfter(300ms), 2u) << "held at the window, as without a partition";
+  ASSERT_TRUE(Eventually([&] { return write_offs() == 0; }));
 
   // The learner's reader is forgotten (a cut longer than the lease), then found again: the
   // learner acks nothing before it has fetched what it missed, which the worker need not
@@ -109,6 +116,7 @@ TEST(WorkerAppTest, AReaderMatchedAgainAfterAPartitionFreesTheWindowWithoutTheTi
       << "the window was written off when the reader came back";
   std::this_thread::sleep_for(300ms);
   EXPECT_EQ(max_seq(), 4u) << "and applies again against the new reader";
+  EXPECT_TRUE(Eventually([&] { return write_offs() == 1; })) << "counted for the operator";
   EXPECT_EQ(worker.Join(), 0);
 }
 
