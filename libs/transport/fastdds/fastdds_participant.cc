@@ -34,6 +34,9 @@ using eprosima::fastrtps::rtps::Locator_t;
 using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 
 constexpr char kParticipantProfile[] = "softarm_participant";
+// Participant announcement period unless a profile sets one (Fast DDS's default: 3 s).
+constexpr std::int32_t kAnnouncementPeriodS = 1;
+constexpr std::int32_t kFastDdsDefaultAnnouncementPeriodS = 3;
 
 Duration_t ToDuration(std::chrono::nanoseconds d) {
   const auto ns = std::max<std::int64_t>(0, d.count());
@@ -155,11 +158,22 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
       server.metatrafficUnicastLocatorList.push_back(locator);
       discovery.m_DiscoveryServers.push_back(server);
     }
-  } else if (!settings.multicast || settings.loopback_only) {
-    // Unicast-only discovery: announce on a unicast metatraffic locator and listen on
-    // no multicast group.
-    builtin.metatrafficMulticastLocatorList.clear();
-    builtin.avoid_builtin_multicast = true;
+  } else {
+    // Peers that lost this participant (a partition longer than the lease) find it
+    // again at its next announcement. Fast DDS's default period is 3 s: a cut-off
+    // worker then acted with current weights 2.7-3.0 s after the heal (tests/net); at
+    // 1 s, 1.0-1.2 s. It costs one small datagram per participant per second. A
+    // profile's own period is kept.
+    Duration_t& period = builtin.discovery_config.leaseDuration_announcementperiod;
+    if (period == Duration_t(kFastDdsDefaultAnnouncementPeriodS, 0)) {
+      period = Duration_t(kAnnouncementPeriodS, 0);
+    }
+    if (!settings.multicast || settings.loopback_only) {
+      // Unicast-only discovery: announce on a unicast metatraffic locator and listen on
+      // no multicast group.
+      builtin.metatrafficMulticastLocatorList.clear();
+      builtin.avoid_builtin_multicast = true;
+    }
   }
   if (settings.security.enabled) AddSecurityProperties(settings.security, &qos);
   return qos;
