@@ -14,6 +14,10 @@ softarm_test(NAME transport_boundary_test SOURCES boundary_test.cc
 softarm_test(NAME transport_test SOURCES transport_test.cc
              DEPS softarm::transport softarm::wire_testing TIMEOUT 60 LABELS transport)
 target_compile_definitions(transport_test PRIVATE SOFTARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+softarm_test(NAME transport_fastdds_qos_test SOURCES fastdds_qos_test.cc
+             DEPS softarm::transport TIMEOUT 30 LABELS transport)
+target_compile_definitions(transport_fastdds_qos_test PRIVATE
+                           SOFTARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 softarm_test(NAME transport_interop_test SOURCES interop_test.cc
              DEPS softarm::transport TIMEOUT 60 LABELS transport)
 target_compile_definitions(transport_interop_test PRIVATE

@@ -163,7 +163,7 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
     // again at its next announcement. Fast DDS's default period is 3 s: a cut-off
     // worker then acted with current weights 2.7-3.0 s after the heal (tests/net); at
     // 1 s, 1.0-1.2 s. It costs one small datagram per participant per second. A
-    // profile's own period is kept.
+    // profile's own period is kept (one of exactly 3 s looks like the default).
     Duration_t& period = builtin.discovery_config.leaseDuration_announcementperiod;
     if (period == Duration_t(kFastDdsDefaultAnnouncementPeriodS, 0)) {
       period = Duration_t(kAnnouncementPeriodS, 0);
@@ -178,6 +178,18 @@ dds::DomainParticipantQos ParticipantQos(const TransportSettings& settings) {
   if (settings.security.enabled) AddSecurityProperties(settings.security, &qos);
   return qos;
 }
+
+}  // namespace
+
+std::chrono::milliseconds AnnouncementPeriod(const TransportSettings& settings) {
+  const Duration_t period = ParticipantQos(settings)
+                                .wire_protocol()
+                                .builtin.discovery_config.leaseDuration_announcementperiod;
+  return std::chrono::milliseconds(std::int64_t{period.seconds} * 1000 +
+                                   period.nanosec / 1'000'000);
+}
+
+namespace {
 
 // Owns the Fast DDS participant and everything created in it; shared by the Participant
 // handle and every reader/writer, so the participant is deleted last.

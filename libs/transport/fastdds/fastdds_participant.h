@@ -10,6 +10,7 @@
 #ifndef SOFTARM_LIBS_TRANSPORT_FASTDDS_FASTDDS_PARTICIPANT_H_
 #define SOFTARM_LIBS_TRANSPORT_FASTDDS_FASTDDS_PARTICIPANT_H_
 
+#include <chrono>
 #include <memory>
 
 #include "libs/transport/transport.h"
@@ -17,6 +18,12 @@
 namespace softarm::transport::fastdds {
 
 std::unique_ptr<Participant> CreateFastDdsParticipant(const TransportSettings& settings);
+
+// The participant announcement period CreateFastDdsParticipant() would use for
+// `settings` (loads the profiles, creates nothing): 1 s where the profile leaves Fast
+// DDS's default of 3 s, the profile's own otherwise, Fast DDS's own for a discovery
+// server client. For tests. Throws TransportError as CreateFastDdsParticipant().
+std::chrono::milliseconds AnnouncementPeriod(const TransportSettings& settings);
 
 }  // namespace softarm::transport::fastdds
 
