@@ -57,6 +57,8 @@ class CreditWindow {
   // those acks or stall_timeout: the kept batches still arrive, and at most one more
   // window is in flight meanwhile. Returns true then. Worker's loop only.
   bool ObserveMatchedReaders(std::size_t count);
+  // No reader was matched at the last ObserveMatchedReaders().
+  bool readers_lost() const { return readers_lost_; }
 
   // Batches published before `seq` that the learner has not taken yet.
   std::uint64_t InFlight(std::uint64_t seq) const;

@@ -115,14 +115,20 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
     }
   }
   ++steps_taken_;
+  const int max_steps = env_settings_.max_steps;
   if (teacher_) {
     for (int e = 0; e < n; ++e) {
-      TeacherAction(env_.lengths(e), env_.target(e),
+      const arm::Lengths lengths = env_.lengths(e);
+      TeacherAction(lengths, env_.target(e),
                     &teacher_actions_[static_cast<size_t>(e) * env::kActionDim]);
+      // Hindsight labels its copies later, from the lengths of each step.
+      if (hindsight) {
+        const size_t row = static_cast<size_t>(e) * max_steps + env_.step_count(e);
+        std::copy_n(lengths.data(), env::kActionDim, &ep_lengths_[row * env::kActionDim]);
+      }
     }
   }
 
-  const int max_steps = env_settings_.max_steps;
   if (hindsight) {
     for (int e = 0; e < n; ++e) {
       const size_t row = static_cast<size_t>(e) * max_steps + env_.step_count(e);
@@ -131,10 +137,6 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
                   &ep_action_[row * env::kActionDim]);
       const Eigen::Vector3d tip = env_.tip(e);
       std::copy_n(tip.data(), 3, &ep_tip_before_[row * 3]);
-      if (teacher_) {
-        const arm::Lengths lengths = env_.lengths(e);
-        std::copy_n(lengths.data(), env::kActionDim, &ep_lengths_[row * env::kActionDim]);
-      }
     }
   }
   // Step() overwrites the observations; the adder needs s_t afterwards.

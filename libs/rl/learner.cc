@@ -22,9 +22,7 @@ LearnerSettings Prepare(LearnerSettings s) {
   if (std::string error = Validate(s); !error.empty()) {
     throw std::invalid_argument("learner settings: " + error);
   }
-  s.replay.obs_dim = s.obs_dim;
-  s.replay.teacher_actions = s.teacher_coeff > 0.0f;
-  s.replay.action_dim = s.action_dim;
+  s.replay = LearnerReplaySettings(s);
   if (s.fit_replay_to_memory) {
     if (std::optional<std::uint64_t> available = MemAvailableBytes()) {
       const std::int64_t fitting = LargestFittingCapacity(s.replay, *available);

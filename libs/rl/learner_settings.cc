@@ -41,15 +41,17 @@ std::string GiB(std::uint64_t bytes) {
 
 }  // namespace
 
+ReplaySettings LearnerReplaySettings(const LearnerSettings& s) {
+  ReplaySettings replay = s.replay;
+  replay.obs_dim = s.obs_dim;
+  replay.action_dim = s.action_dim;
+  replay.teacher_actions = s.teacher_coeff > 0.0f;
+  return replay;
+}
+
 LearnerMemory EstimateLearnerMemory(const LearnerSettings& s) {
   LearnerMemory m;
-  if (!s.fit_replay_to_memory) {
-    ReplaySettings replay = s.replay;
-    replay.obs_dim = s.obs_dim;
-    replay.action_dim = s.action_dim;
-    replay.teacher_actions = s.teacher_coeff > 0.0f;
-    m.replay = ReplayBytesNeeded(replay);
-  }
+  if (!s.fit_replay_to_memory) m.replay = ReplayBytesNeeded(LearnerReplaySettings(s));
   const auto obs = static_cast<std::uint64_t>(std::max(s.obs_dim, 0));
   const auto act = static_cast<std::uint64_t>(std::max(s.action_dim, 0));
   const std::uint64_t critics = s.twin_critics ? 2 : 1;

@@ -109,6 +109,10 @@ std::vector<std::string> PresetNames();
 
 std::string Validate(const LearnerSettings& settings);
 
+// The replay's settings as a learner builds its ring: settings.replay with the learner's
+// observation and action sizes, storing teacher actions when teacher_coeff > 0.
+ReplaySettings LearnerReplaySettings(const LearnerSettings& settings);
+
 // What a learner with these settings will allocate, estimated from the sizes alone
 // (bytes): the replay ring (0 when fit_replay_to_memory: it is shrunk to fit), the
 // networks (weights, targets, gradients and Adam's two moments of the actor and every

@@ -325,7 +325,8 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
     }
   }
   if (saved_teacher) {
-    const char* teacher = steps + n + (settings_.prioritized ? n * sizeof(double) : 0);
+    // The teacher arrays follow the section a ring without them has.
+    const char* teacher = raw.data() + RawBytesFor(state.size(), false);
     for (std::size_t i = 0; i < n * ad; ++i) {
       float value;
       std::memcpy(&value, teacher + i * sizeof(float), sizeof(float));
@@ -382,8 +383,6 @@ void ReplayBuffer::ApplyState(const proto::ReplayState& state, std::string_view 
   const char* terminal = reward + n * sizeof(float);
   const char* steps = terminal + n;
   const char* priority = steps + n;
-  const std::size_t tail = static_cast<std::size_t>(priority - raw.data()) +
-                           (settings_.prioritized ? n * sizeof(double) : 0);
   if (settings_.prioritized) tree_ = SumTree(static_cast<std::size_t>(settings_.capacity));
   for (std::size_t j = 0; j < keep; ++j) {
     const std::size_t src = (oldest + skip + j) % saved_capacity;
@@ -399,8 +398,8 @@ void ReplayBuffer::ApplyState(const proto::ReplayState& state, std::string_view 
       tree_.Set(j, p);
     }
   }
-  ApplyTeacher(state.teacher_actions(), raw.substr(tail), n, (oldest + skip) % saved_capacity, keep,
-               saved_capacity);
+  ApplyTeacher(state.teacher_actions(), raw.substr(RawBytesFor(state.size(), false)), n,
+               (oldest + skip) % saved_capacity, keep, saved_capacity);
   size_ = static_cast<std::int64_t>(keep);
   next_ = static_cast<std::int64_t>(keep) % settings_.capacity;
 }

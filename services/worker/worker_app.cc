@@ -169,23 +169,22 @@ void WorkerApp::WaitForCredit(std::uint64_t seq) {
 }
 
 void WorkerApp::WatchLearnersReader() {
-  const std::size_t matched = transitions_.MatchedReaders();
-  const bool lost = matched == 0;
+  const bool was_lost = credit_.readers_lost();
+  // Before the write-off, which empties the window.
   const std::uint64_t in_flight = credit_.InFlight(seq_);
-  if (credit_.ObserveMatchedReaders(matched)) {
+  if (credit_.ObserveMatchedReaders(transitions_.MatchedReaders())) {
     ++credit_write_offs_;
     spdlog::info(
         "{}: the learner's transitions reader is matched again after {:.1f} s: writing off "
         "{} batches in flight",
         id_, std::chrono::duration<double>(Clock::now() - reader_lost_since_).count(), in_flight);
-  } else if (lost && !reader_lost_) {
+  } else if (!was_lost && credit_.readers_lost()) {
     reader_lost_since_ = Clock::now();
     spdlog::warn(
         "{}: no transitions reader matched (the learner is not up, gone or cut off): {} batches "
         "in flight",
         id_, in_flight);
   }
-  reader_lost_ = lost;
 }
 
 bool WorkerApp::PublishBatch(const proto::TransitionBatch& msg) {

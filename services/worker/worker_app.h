@@ -89,8 +89,7 @@ class WorkerApp {
   std::uint64_t credit_waits_ = 0;
   // Windows written off: a successor learner, or the learner's reader matched again.
   std::atomic<std::uint64_t> credit_write_offs_{0};
-  bool reader_lost_ = false;  // no transitions reader matched at the last look
-  Clock::time_point reader_lost_since_;
+  Clock::time_point reader_lost_since_;  // when credit_ last saw the reader go
   std::uint64_t bad_weights_ = 0;
   std::uint64_t episodes_ = 0;
   std::uint64_t successes_ = 0;
