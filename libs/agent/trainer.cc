@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "libs/eval/ranking.h"
+#include "libs/nn/gemm.h"
 
 namespace softarm::agent {
 
@@ -37,6 +38,8 @@ Trainer::Trainer(const TrainerSettings& settings)
       learner_(std::make_unique<rl::Learner>(settings.learner)),
       limiter_(settings.rate_limiter),
       batch_(learner_->MakeBatch()) {
+  // Process-wide: the in-process evaluation below runs on the same kernel.
+  nn::SetGemmKernel(rl::LearnerGemmKernel(settings_.learner));
   rollout_ = std::make_unique<RolloutActor>(settings_.env, learner_->actor(), settings_.rollout);
   best_actor_ = learner_->actor();
   suite_ = eval::BuildSuite(settings_.env, settings_.eval);

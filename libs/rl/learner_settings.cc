@@ -126,6 +126,12 @@ nn::Precision LearnerPrecision(const LearnerSettings& settings) {
   return settings.precision == "bf16" ? nn::Precision::kBf16 : nn::Precision::kFp32;
 }
 
+nn::GemmKernel LearnerGemmKernel(const LearnerSettings& settings) {
+  if (settings.gemm == "packed") return nn::GemmKernel::kPacked;
+  if (settings.gemm == "reference") return nn::GemmKernel::kReference;
+  return nn::GemmKernel::kAuto;
+}
+
 std::string Validate(const LearnerSettings& s) {
   if (s.obs_dim <= 0 || s.action_dim <= 0) return "obs_dim and action_dim must be > 0";
   if (s.actor_anchor && s.actor_anchor_keep.size() != static_cast<std::size_t>(s.obs_dim)) {
@@ -159,6 +165,9 @@ std::string Validate(const LearnerSettings& s) {
   if (s.precision != "fp32" && s.precision != "bf16") return "precision must be fp32 or bf16";
   if (s.threads < 1 || s.threads > nn::kMaxGemmThreads) {
     return "threads must be in [1, " + std::to_string(nn::kMaxGemmThreads) + "]";
+  }
+  if (s.gemm != "auto" && s.gemm != "packed" && s.gemm != "reference") {
+    return "gemm must be auto, packed or reference";
   }
   const AlgorithmRegistration* algorithm = FindAlgorithm(s.algorithm);
   if (algorithm == nullptr) {
@@ -213,6 +222,13 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
       .Add("threads", &S::threads,
            "threads of the update's GEMMs (bit-identical results for any value)",
            config::InRange(1, nn::kMaxGemmThreads))
+      .Add("gemm", &S::gemm,
+           "GEMM kernel: auto (packed, Eigen for small shapes), packed, or reference (the "
+           "build's Eigen/OpenBLAS, as before the packed kernel)",
+           [](const std::string& g) -> std::optional<std::string> {
+             if (g == "auto" || g == "packed" || g == "reference") return std::nullopt;
+             return "must be auto, packed or reference, got '" + g + "'";
+           })
       .Add("precision", &S::precision,
            "GEMM input precision: fp32, or bf16 (fp32 accumulation and master weights; "
            "needs a CPU with AVX512_BF16)",

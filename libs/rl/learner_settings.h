@@ -95,10 +95,18 @@ struct LearnerSettings {
   // settings. More than 1 pays only where that many cores are free beside the workers
   // and the evaluator.
   int threads = 1;
+  // GEMM kernel of the process that runs this learner (nn::SetGemmKernel(), process-wide):
+  // "auto" (the packed kernel, Eigen for the few shapes where it is faster), "packed", or
+  // "reference" (the build's Eigen/OpenBLAS backend, as before the packed kernel: for
+  // comparisons and as a fallback). Results agree up to float rounding, so like threads it
+  // is not part of a checkpoint's settings.
+  std::string gemm = "auto";
 };
 
 // The nn::Precision of settings.precision (kFp32 for anything but "bf16").
 nn::Precision LearnerPrecision(const LearnerSettings& settings);
+// The nn::GemmKernel of settings.gemm (kAuto for anything but "packed" and "reference").
+nn::GemmKernel LearnerGemmKernel(const LearnerSettings& settings);
 
 // "paper": exactly the paper's DDPG (algorithm ddpg, actor 4x400, critic 2x400, lr 1e-4 /
 // 1e-3, gamma 0.99, batch 256, tau 1e-3, replay 1e8 shrunk to fit the machine).

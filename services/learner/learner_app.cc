@@ -64,11 +64,14 @@ LearnerApp::LearnerApp(const RunConfig& config, transport::Participant& particip
       batch_(learner_.MakeBatch()),
       metrics_("learner", metric::kRoleLearner) {
   nn::SetBlasThreads(1);
+  nn::SetGemmKernel(rl::LearnerGemmKernel(config_.trainer.learner));
   metrics_.SetSender(identity_);
   spdlog::info("learner: {} holds {}{}", Describe(identity_), lock_.path(),
                lock_.previous_incarnation().empty()
                    ? std::string()
                    : ", after incarnation " + lock_.previous_incarnation().substr(0, 8));
+  spdlog::info("learner: GEMM kernel {} ({} thread(s), {})", nn::GemmKernelName(),
+               config_.trainer.learner.threads, config_.trainer.learner.precision);
   spdlog::info("learner: replay capacity {} ({:.3f} GiB)", learner_.replay().capacity(),
                rl::ReplayBytesNeeded(learner_.replay().settings()) / double(1ull << 30));
 }

@@ -162,6 +162,7 @@ TEST(CliConfigTest, ConfigurationsThatCannotRunAreRefusedBeforeAnythingStarts) {
       {"--learner.replay_capacity 4000000000", "learner.replay_capacity"},
       {"--learner.actor_hidden 65536,65536", "learner.actor_hidden"},
       {"--learner.lr_actor 1e300", "learner.lr_actor"},
+      {"--learner.gemm mkl", "learner.gemm"},
       {"--train.budget_seconds -1", "train.budget_seconds"},
       {"--transport.interface not_an_ip", "transport.interface"},
       {"--transport.interface 203.0.113.77", "transport.interface"},

@@ -484,5 +484,33 @@ TEST(LearnerKernelTest, PrecisionKeyAcceptsBf16OnlyWithAvx512Bf16) {
   EXPECT_NE(Validate(s).find("precision"), std::string::npos);
 }
 
+// learner.gemm picks the process's kernel (the learner service and the trainer set it):
+// the three names map to their kernels and anything else is refused, naming the choices.
+TEST(LearnerKernelTest, GemmKeyMapsTheThreeKernelsAndRefusesOthers) {
+  const config::Keys<LearnerSettings> keys = LearnerSettingsKeys();
+  const config::Key<LearnerSettings>* key = nullptr;
+  for (const auto& k : keys.keys()) {
+    if (k.name == "gemm") key = &k;
+  }
+  ASSERT_NE(key, nullptr);
+  LearnerSettings s;
+  EXPECT_EQ(key->get(s), "auto");
+  EXPECT_EQ(LearnerGemmKernel(s), nn::GemmKernel::kAuto);
+  const std::pair<const char*, nn::GemmKernel> kernels[] = {
+      {"auto", nn::GemmKernel::kAuto},
+      {"packed", nn::GemmKernel::kPacked},
+      {"reference", nn::GemmKernel::kReference}};
+  for (const auto& [name, kernel] : kernels) {
+    key->set(s, name);
+    EXPECT_FALSE(key->check(s).has_value()) << name;
+    EXPECT_EQ(LearnerGemmKernel(s), kernel) << name;
+    EXPECT_EQ(Validate(s), "") << name;
+  }
+  key->set(s, "openblas");
+  ASSERT_TRUE(key->check(s).has_value());
+  EXPECT_NE(key->check(s)->find("auto, packed or reference"), std::string::npos);
+  EXPECT_NE(Validate(s).find("gemm"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace softarm::rl

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "libs/nn/gemm.h"
 #include "libs/rl/checkpoint_rotation.h"
 #include "services/common/metric_names.h"
 #include "tests/services/app_test_support.h"
@@ -74,6 +75,24 @@ TEST(LearnerAppTest, LearnerPublishesWeightsAfterMinReplay) {
   EXPECT_EQ(newest.version(), newest.updates() + 1);
   EXPECT_GE(newest.inserted_transitions(), 64u);
   EXPECT_EQ(learner.Join(), 0);
+}
+
+// learner.gemm reaches the process: a learner configured for the reference kernel
+// multiplies on it (the before/after comparison of `softarm train` relies on this).
+TEST(LearnerAppTest, LearnerRunsOnTheConfiguredGemmKernel) {
+  SmallRun run;
+  run.config().trainer.learner.gemm = "reference";
+  auto learner_side = run.Join();
+  {
+    LearnerApp app(run.config(), *learner_side);
+    EXPECT_EQ(nn::GetGemmKernel(), nn::GemmKernel::kReference);
+  }
+  run.config().trainer.learner.gemm = "packed";
+  {
+    LearnerApp app(run.config(), *learner_side);
+    EXPECT_EQ(nn::GetGemmKernel(), nn::GemmKernel::kPacked);
+  }
+  nn::SetGemmKernel(nn::GemmKernel::kAuto);
 }
 
 TEST(LearnerAppTest, LearnerDropsBatchOfAnotherWidthAndStillAcksIt) {
