@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "libs/nn/cpu_features.h"
+#include "libs/nn/one_row_gemm.h"
 #include "libs/nn/packed_gemm.h"
 #include "libs/nn/split_pool.h"
 
@@ -64,10 +65,16 @@ std::atomic<GemmKernel> gemm_kernel{GemmKernel::kAuto};
 
 bool CpuHasAvx2() { return CpuFeatures().avx2 && CpuFeatures().fma; }
 
-// kAuto's choice per shape, from tests/nn/nn_gemm_peers_bench (docs/benchmarks.md): the
-// packed kernel except for matrix-vector shapes (m or n = 1: the critic's output layer)
-// and very short inner dimensions (k < 16: the first layers, obs 9 / obs+action 15),
-// where Eigen's kernels measured faster than a 16 x 6 tile that is mostly store.
+// kAuto's choice per shape, from tests/nn/nn_gemm_peers_bench and the per-shape timings
+// in docs/benchmarks.md: the one-row kernel for m = 1 (the critic's output layer), the
+// packed kernel for the rest except matrix-vector products (n = 1) and very short inner
+// dimensions (k < 16: the first layers, obs 9 / obs+action 15, and back-propagation
+// through an output layer), where Eigen's kernels measured faster than a 16 x 6 tile
+// that is mostly store (and than a short-k AVX2 kernel tried on 2026-12-18).
+bool UseOneRow(int m) {
+  return m == 1 && gemm_kernel.load(std::memory_order_relaxed) == GemmKernel::kAuto && CpuHasAvx2();
+}
+
 bool UsePacked(int m, int n, int k) {
   switch (gemm_kernel.load(std::memory_order_relaxed)) {
     case GemmKernel::kPacked:
@@ -170,6 +177,10 @@ void GemmEx(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, cons
                               static_cast<std::uint64_t>(k);
   gemm_flops += flops;
   if (m == 0 || n == 0) return;
+  if (precision == Precision::kFp32 && UseOneRow(m)) {
+    OneRowGemm(trans_a, trans_b, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue);
+    return;
+  }
   if (precision == Precision::kBf16 || UsePacked(m, n, k)) {
     // Column blocks keep the kernel's choice of operand roles (it swaps A and B only for
     // m <= 8 with n > m, and every block is at least 2 panels, 12 columns, wide), hence
@@ -230,8 +241,8 @@ std::string GemmKernelName() {
       break;
   }
   if (!CpuHasAvx2()) return BlasBackendName();
-  return std::string(PackedKernelName(Precision::kFp32)) + "+" + BlasBackendName() +
-         "_for_k<16_or_gemv";
+  return std::string(PackedKernelName(Precision::kFp32)) + "+one_row_avx2_for_m=1+" +
+         BlasBackendName() + "_for_k<16_or_n=1";
 }
 
 const char* BlasBackendName() {

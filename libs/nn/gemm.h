@@ -12,9 +12,10 @@
 //    portable C++ tile elsewhere), so a binary built for any baseline runs everywhere.
 //  - kReference: the build-time backend (CMake SOFTARM_BLAS=eigen|openblas), with the
 //    epilogue as a separate pass; what the project used before the packed kernel.
-//  - kAuto: per shape: kPacked where the CPU has AVX2+FMA, except matrix-vector shapes
-//    (m or n = 1) and k < 16, which measured faster on kReference (Eigen); kReference
-//    everywhere on a CPU without AVX2+FMA.
+//  - kAuto: per shape, where the CPU has AVX2+FMA: libs/nn/one_row_gemm.h for one row
+//    of C (m = 1), kReference (Eigen) for matrix-vector products (n = 1) and k < 16,
+//    which measured faster there, kPacked for the rest; kReference everywhere on a CPU
+//    without AVX2+FMA.
 // Precision::kBf16 rounds op(A) and op(B) to bf16 (libs/nn/bf16.h) and accumulates in
 // fp32; it always runs on the packed path (the AVX512_BF16 kernel where the CPU has it,
 // else an exact fp32 emulation of the same numerics, which is slower than fp32).
@@ -72,7 +73,7 @@ void ApplyEpilogue(const Epilogue& epilogue, float* c, int ldc, int m, int n);
 void SetGemmKernel(GemmKernel kernel);
 GemmKernel GetGemmKernel();
 // The fp32 kernel(s) Gemm() uses now, e.g. "packed_avx2_16x6", "eigen", or for kAuto
-// "packed_avx2_16x6+eigen_for_k<16_or_gemv".
+// "packed_avx2_16x6+one_row_avx2_for_m=1+eigen_for_k<16_or_n=1".
 std::string GemmKernelName();
 
 // "openblas" or "eigen": the reference backend of this build.

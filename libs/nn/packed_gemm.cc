@@ -10,6 +10,7 @@
 
 #include "libs/nn/bf16.h"
 #include "libs/nn/cpu_features.h"
+#include "libs/nn/epilogue_store.h"
 #include "libs/nn/packed_gemm_bf16.h"
 
 #if defined(__x86_64__)
@@ -50,26 +51,6 @@ struct TileStore {
   bool transposed = false;
 };
 
-inline float EpilogueScalar(const Epilogue& ep, float v, int row, int col) {
-  switch (ep.op) {
-    case EpilogueOp::kNone:
-      return v;
-    case EpilogueOp::kBias:
-      return v + ep.bias[row];
-    case EpilogueOp::kBiasRelu:
-      return std::max(v + ep.bias[row], 0.0f);
-    case EpilogueOp::kBiasTanh:
-      return std::tanh(v + ep.bias[row]);
-    case EpilogueOp::kReluGrad:
-      return ep.aux[static_cast<std::ptrdiff_t>(col) * ep.ld_aux + row] > 0.0f ? v : 0.0f;
-    case EpilogueOp::kTanhGrad: {
-      const float a = ep.aux[static_cast<std::ptrdiff_t>(col) * ep.ld_aux + row];
-      return v * (1.0f - a * a);
-    }
-  }
-  return v;
-}
-
 // Writes the valid mr x nr part of a 16 x 6 accumulator tile (column stride kMr).
 void StoreTile(const float* acc, float* c, int ldc, int mr, int nr, const TileStore& st) {
   if (st.transposed) {
@@ -78,7 +59,7 @@ void StoreTile(const float* acc, float* c, int ldc, int mr, int nr, const TileSt
       for (int j = 0; j < nr; ++j) {
         float v = st.alpha * acc[j * kMr + i];
         if (st.beta != 0.0f) v += st.beta * row[j];
-        if (st.ep != nullptr) v = EpilogueScalar(*st.ep, v, st.col0 + j, st.row0 + i);
+        if (st.ep != nullptr) v = internal::EpilogueScalar(*st.ep, v, st.col0 + j, st.row0 + i);
         row[j] = v;
       }
     }
@@ -89,7 +70,7 @@ void StoreTile(const float* acc, float* c, int ldc, int mr, int nr, const TileSt
     for (int i = 0; i < mr; ++i) {
       float v = st.alpha * acc[j * kMr + i];
       if (st.beta != 0.0f) v += st.beta * col[i];
-      if (st.ep != nullptr) v = EpilogueScalar(*st.ep, v, st.row0 + i, st.col0 + j);
+      if (st.ep != nullptr) v = internal::EpilogueScalar(*st.ep, v, st.row0 + i, st.col0 + j);
       col[i] = v;
     }
   }
@@ -117,36 +98,8 @@ void KernelPortable(int kc, const float* __restrict a, int a_stride, const float
 // One 8-row half column of a full tile: scale, add beta * C, epilogue in registers, store.
 SOFTARM_AVX2_INLINE void StoreHalf(__m256 acc, float* dst, int row, int col, const TileStore& st,
                                    bool scale) {
-  __m256 v = scale ? _mm256_mul_ps(acc, _mm256_set1_ps(st.alpha)) : acc;
-  if (st.beta != 0.0f) v = _mm256_fmadd_ps(_mm256_set1_ps(st.beta), _mm256_loadu_ps(dst), v);
-  if (st.ep != nullptr) {
-    const Epilogue& ep = *st.ep;
-    switch (ep.op) {
-      case EpilogueOp::kNone:
-        break;
-      case EpilogueOp::kBias:
-        v = _mm256_add_ps(v, _mm256_loadu_ps(ep.bias + row));
-        break;
-      case EpilogueOp::kBiasRelu:
-        v = _mm256_max_ps(_mm256_add_ps(v, _mm256_loadu_ps(ep.bias + row)), _mm256_setzero_ps());
-        break;
-      case EpilogueOp::kReluGrad: {
-        const __m256 a =
-            _mm256_loadu_ps(ep.aux + static_cast<std::ptrdiff_t>(col) * ep.ld_aux + row);
-        v = _mm256_and_ps(v, _mm256_cmp_ps(a, _mm256_setzero_ps(), _CMP_GT_OQ));
-        break;
-      }
-      case EpilogueOp::kTanhGrad: {
-        const __m256 a =
-            _mm256_loadu_ps(ep.aux + static_cast<std::ptrdiff_t>(col) * ep.ld_aux + row);
-        v = _mm256_mul_ps(v, _mm256_sub_ps(_mm256_set1_ps(1.0f), _mm256_mul_ps(a, a)));
-        break;
-      }
-      case EpilogueOp::kBiasTanh:
-        break;  // never here: such tiles take the scalar store
-    }
-  }
-  _mm256_storeu_ps(dst, v);
+  const __m256 v = scale ? _mm256_mul_ps(acc, _mm256_set1_ps(st.alpha)) : acc;
+  internal::StoreEpilogue8(v, dst, row, col, st.beta, st.ep);
 }
 
 SOFTARM_AVX2 void KernelAvx2(int kc, const float* __restrict a, int a_stride,

@@ -2,7 +2,8 @@
 // every transpose, edge shapes (m, n, k not multiples of the 16 x 6 tile, several k
 // blocks, the transposed path for few rows), alpha/beta, padded strides, each fused
 // epilogue, both micro-kernels (AVX2 where the CPU has it, and the portable one), and
-// the bf16 numerics (inputs rounded to nearest even, fp32 accumulation).
+// the bf16 numerics (inputs rounded to nearest even, fp32 accumulation); and the one-row
+// kernel of libs/nn/one_row_gemm.h.
 #include "libs/nn/packed_gemm.h"
 
 #include <gtest/gtest.h>
@@ -16,6 +17,7 @@
 #include "libs/nn/bf16.h"
 #include "libs/nn/cpu_features.h"
 #include "libs/nn/gemm.h"
+#include "libs/nn/one_row_gemm.h"
 
 namespace softarm::nn {
 namespace {
@@ -92,6 +94,32 @@ void ExpectNear(const Problem& p, const std::vector<float>& got, const std::vect
   }
 }
 
+// An epilogue with random bias and aux for p, and what C should hold after the product
+// and that epilogue, from the double reference and the separate pass (ApplyEpilogue).
+struct EpilogueCase {
+  std::vector<float> bias, aux, want;
+  Epilogue ep;
+};
+
+EpilogueCase MakeEpilogueCase(const Problem& p, EpilogueOp op, std::uint64_t seed) {
+  EpilogueCase e;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  e.bias.resize(static_cast<std::size_t>(p.m));
+  e.aux.resize(p.c.size());
+  for (float& x : e.bias) x = u(rng);
+  for (float& x : e.aux) x = op == EpilogueOp::kReluGrad ? std::max(u(rng), 0.0f) : u(rng);
+  e.ep.op = op;
+  e.ep.bias = e.bias.data();
+  e.ep.aux = e.aux.data();
+  e.ep.ld_aux = p.ldc;
+  const std::vector<double> product = Reference(p, 1.0f, 0.0f, false);
+  e.want.resize(p.c.size());
+  for (std::size_t i = 0; i < e.want.size(); ++i) e.want[i] = static_cast<float>(product[i]);
+  ApplyEpilogue(e.ep, e.want.data(), p.ldc, p.m, p.n);
+  return e;
+}
+
 class PackedGemmTest : public ::testing::TestWithParam<bool> {
  protected:
   void SetUp() override { ForcePortablePackedKernel(GetParam()); }
@@ -138,23 +166,11 @@ TEST_P(PackedGemmTest, FusedEpiloguesEqualTheSeparatePass) {
   for (const auto& s : shapes) {
     for (EpilogueOp op : ops) {
       Problem p = MakeProblem(Trans::kYes, Trans::kNo, s[0], s[1], s[2], seed++);
-      std::mt19937_64 rng(seed);
-      std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-      std::vector<float> bias(static_cast<std::size_t>(p.m)), aux(p.c.size());
-      for (float& x : bias) x = u(rng);
-      for (float& x : aux) x = op == EpilogueOp::kReluGrad ? std::max(u(rng), 0.0f) : u(rng);
-      Epilogue ep;
-      ep.op = op;
-      ep.bias = bias.data();
-      ep.aux = aux.data();
-      ep.ld_aux = p.ldc;
-      const std::vector<double> product = Reference(p, 1.0f, 0.0f, false);
-      std::vector<float> want(p.c.size());
-      for (std::size_t i = 0; i < want.size(); ++i) want[i] = static_cast<float>(product[i]);
-      ApplyEpilogue(ep, want.data(), p.ldc, p.m, p.n);
+      const EpilogueCase e = MakeEpilogueCase(p, op, seed);
+      const std::vector<float>& want = e.want;
       std::vector<float> c = p.c;
       PackedGemm(p.ta, p.tb, p.m, p.n, p.k, 1.0f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.0f,
-                 c.data(), p.ldc, ep, Precision::kFp32);
+                 c.data(), p.ldc, e.ep, Precision::kFp32);
       for (int j = 0; j < p.n; ++j) {
         for (int i = 0; i < p.m; ++i) {
           const std::size_t idx = static_cast<std::size_t>(j) * p.ldc + i;
@@ -244,6 +260,107 @@ TEST(Bf16Test, RoundsToNearestEven) {
     const float r = RoundToBf16(x);
     EXPECT_EQ(std::bit_cast<std::uint32_t>(r) & 0xffffu, 0u);
     EXPECT_LE(std::abs(r - x), std::abs(x) * std::ldexp(1.0f, -8));
+  }
+}
+
+// The one-row kernel (libs/nn/one_row_gemm.h), m = 1: every transpose, n around its
+// 4-column and 32-column blocks, k around the vector width, alpha/beta, padded and unit
+// strides, each epilogue; rows of C past the first are never written.
+class OneRowGemmTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!(CpuFeatures().avx2 && CpuFeatures().fma)) {
+      GTEST_SKIP() << "the one-row kernel needs AVX2+FMA, which this CPU lacks";
+    }
+  }
+  static void Run(const Problem& p, float alpha, float beta, std::vector<float>& c,
+                  const Epilogue& ep = {}) {
+    OneRowGemm(p.ta, p.tb, p.n, p.k, alpha, p.a.data(), p.lda, p.b.data(), p.ldb, beta, c.data(),
+               p.ldc, ep);
+  }
+};
+
+TEST_F(OneRowGemmTest, MatchesDoubleReference) {
+  std::uint64_t seed = 500;
+  for (int n : {1, 3, 4, 5, 8, 9, 31, 32, 33, 77}) {
+    for (int k : {0, 1, 7, 8, 9, 33, 256}) {
+      for (Trans ta : {Trans::kNo, Trans::kYes}) {
+        for (Trans tb : {Trans::kNo, Trans::kYes}) {
+          for (const auto& [alpha, beta] : {std::pair{1.0f, 0.0f}, std::pair{0.5f, 0.25f}}) {
+            Problem p = MakeProblem(ta, tb, 1, n, k, seed++);
+            const std::vector<double> want = Reference(p, alpha, beta, false);
+            std::vector<float> c = p.c;
+            Run(p, alpha, beta, c);
+            ExpectNear(p, c, want, Tolerance(p.k), "one row");
+          }
+        }
+      }
+    }
+  }
+  // Unit strides, as the networks call it (the weight row and C read in place).
+  for (Trans tb : {Trans::kNo, Trans::kYes}) {
+    Problem p = MakeProblem(Trans::kNo, tb, 1, 40, 64, 7);
+    p.lda = 1;
+    p.ldc = 1;
+    p.c.resize(40);
+    const std::vector<double> want = Reference(p, 1.0f, 0.0f, false);
+    std::vector<float> c = p.c;
+    Run(p, 1.0f, 0.0f, c);
+    ExpectNear(p, c, want, Tolerance(p.k), "one row, unit strides");
+  }
+}
+
+TEST_F(OneRowGemmTest, FusedEpiloguesEqualTheSeparatePass) {
+  const EpilogueOp ops[] = {EpilogueOp::kBias, EpilogueOp::kBiasRelu, EpilogueOp::kBiasTanh,
+                            EpilogueOp::kReluGrad, EpilogueOp::kTanhGrad};
+  std::uint64_t seed = 900;
+  for (int n : {45, 128}) {
+    for (Trans tb : {Trans::kNo, Trans::kYes}) {
+      for (EpilogueOp op : ops) {
+        Problem p = MakeProblem(Trans::kNo, tb, 1, n, 100, seed++);
+        const EpilogueCase e = MakeEpilogueCase(p, op, seed);
+        const std::vector<float>& want = e.want;
+        std::vector<float> c = p.c;
+        Run(p, 1.0f, 0.0f, c, e.ep);
+        for (int j = 0; j < p.n; ++j) {
+          const std::size_t idx = static_cast<std::size_t>(j) * p.ldc;
+          ASSERT_NEAR(c[idx], want[idx], Tolerance(p.k))
+              << "op " << static_cast<int>(op) << " n=" << n << " at column " << j;
+        }
+      }
+    }
+  }
+}
+
+TEST_F(OneRowGemmTest, BetaZeroIgnoresWhatCHeld) {
+  for (Trans tb : {Trans::kNo, Trans::kYes}) {
+    Problem p = MakeProblem(Trans::kYes, tb, 1, 40, 100, 3);
+    std::fill(p.c.begin(), p.c.end(), std::numeric_limits<float>::quiet_NaN());
+    Run(p, 1.0f, 0.0f, p.c);
+    for (int j = 0; j < p.n; ++j) EXPECT_TRUE(std::isfinite(p.c[j * p.ldc]));
+  }
+}
+
+// kAuto sends one-row products to this kernel and agrees with the reference backend on
+// the critic's output-layer shapes.
+TEST_F(OneRowGemmTest, AutoKernelAgreesWithTheReferenceBackend) {
+  const int shapes[][2] = {{128, 256}, {256, 128}, {256, 400}, {400, 256}};
+  std::uint64_t seed = 40;
+  for (const auto& s : shapes) {
+    for (Trans tb : {Trans::kNo, Trans::kYes}) {
+      Problem p = MakeProblem(Trans::kNo, tb, 1, s[0], s[1], seed++);
+      std::vector<float> one_row = p.c, reference = p.c;
+      SetGemmKernel(GemmKernel::kAuto);
+      Gemm(p.ta, p.tb, p.m, p.n, p.k, 1.0f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.0f,
+           one_row.data(), p.ldc);
+      SetGemmKernel(GemmKernel::kReference);
+      Gemm(p.ta, p.tb, p.m, p.n, p.k, 1.0f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.0f,
+           reference.data(), p.ldc);
+      SetGemmKernel(GemmKernel::kAuto);
+      for (std::size_t i = 0; i < one_row.size(); ++i) {
+        ASSERT_NEAR(one_row[i], reference[i], Tolerance(p.k)) << "n=" << p.n << " k=" << p.k;
+      }
+    }
   }
 }
 
