@@ -102,6 +102,17 @@ SOFTARM_AVX2_INLINE void StoreHalf(__m256 acc, float* dst, int row, int col, con
   internal::StoreEpilogue8(v, dst, row, col, st.beta, st.ep);
 }
 
+// The first `cols` columns of a tile with all 16 rows valid, stored in place.
+SOFTARM_AVX2_INLINE void StoreColumns(const __m256 (*acc)[2], int cols, float* c, int ldc,
+                                      const TileStore& st) {
+  const bool scale = st.alpha != 1.0f;
+  for (int j = 0; j < cols; ++j) {
+    float* col = c + static_cast<std::ptrdiff_t>(j) * ldc;
+    StoreHalf(acc[j][0], col, st.row0, st.col0 + j, st, scale);
+    StoreHalf(acc[j][1], col + 8, st.row0 + 8, st.col0 + j, st, scale);
+  }
+}
+
 SOFTARM_AVX2 void KernelAvx2(int kc, const float* __restrict a, int a_stride,
                              const float* __restrict b, float* c, int ldc, int mr, int nr,
                              const TileStore& st) {
@@ -139,14 +150,9 @@ SOFTARM_AVX2 void KernelAvx2(int kc, const float* __restrict a, int a_stride,
   const bool full = mr == kMr && nr == kNr && !st.transposed &&
                     (st.ep == nullptr || st.ep->op != EpilogueOp::kBiasTanh);
   if (full) {
-    const bool scale = st.alpha != 1.0f;
     const __m256 acc[kNr][2] = {{c00, c01}, {c10, c11}, {c20, c21},
                                 {c30, c31}, {c40, c41}, {c50, c51}};
-    for (int j = 0; j < kNr; ++j) {
-      float* col = c + static_cast<std::ptrdiff_t>(j) * ldc;
-      StoreHalf(acc[j][0], col, st.row0, st.col0 + j, st, scale);
-      StoreHalf(acc[j][1], col + 8, st.row0 + 8, st.col0 + j, st, scale);
-    }
+    StoreColumns(acc, kNr, c, ldc, st);
     return;
   }
   alignas(32) float tile[kMr * kNr];
@@ -162,6 +168,42 @@ SOFTARM_AVX2 void KernelAvx2(int kc, const float* __restrict a, int a_stride,
   _mm256_store_ps(tile + 72, c41);
   _mm256_store_ps(tile + 80, c50);
   _mm256_store_ps(tile + 88, c51);
+  StoreTile(tile, c, ldc, mr, nr, st);
+}
+
+// The same tile for a last, partial B panel of at most kCols (2 or 4) valid columns:
+// the 6-column kernel would spend 6 columns of FMAs on it (at n = 128, the 22nd panel
+// holds 2 columns: 3 % of the product's FMAs). Reads the same zero-padded 6-wide panel;
+// each element of C sees the same sequence of FMAs as in KernelAvx2, so results are
+// bit-identical to it.
+template <int kCols>
+SOFTARM_AVX2 void KernelAvx2Narrow(int kc, const float* __restrict a, int a_stride,
+                                   const float* __restrict b, float* c, int ldc, int mr, int nr,
+                                   const TileStore& st) {
+  static_assert(kCols == 2 || kCols == 4);
+  __m256 acc[kCols][2];
+  for (int j = 0; j < kCols; ++j) acc[j][0] = acc[j][1] = _mm256_setzero_ps();
+#pragma GCC unroll 4
+  for (int p = 0; p < kc; ++p) {
+    const __m256 a0 = _mm256_loadu_ps(a);
+    const __m256 a1 = _mm256_loadu_ps(a + 8);
+    for (int j = 0; j < kCols; ++j) {
+      const __m256 bv = _mm256_broadcast_ss(b + j);
+      acc[j][0] = _mm256_fmadd_ps(a0, bv, acc[j][0]);
+      acc[j][1] = _mm256_fmadd_ps(a1, bv, acc[j][1]);
+    }
+    a += a_stride;
+    b += kNr;
+  }
+  if (mr == kMr && !st.transposed && (st.ep == nullptr || st.ep->op != EpilogueOp::kBiasTanh)) {
+    StoreColumns(acc, nr, c, ldc, st);
+    return;
+  }
+  alignas(32) float tile[kMr * kNr];
+  for (int j = 0; j < kCols; ++j) {
+    _mm256_store_ps(tile + j * kMr, acc[j][0]);
+    _mm256_store_ps(tile + j * kMr + 8, acc[j][1]);
+  }
   StoreTile(tile, c, ldc, mr, nr, st);
 }
 
@@ -408,8 +450,13 @@ void Driver(Kernel kernel, Trans ta, Trans tb, int m, int n, int k, float alpha,
             st.col0 = jc + jr;
             float* tile = transposed ? c + static_cast<std::ptrdiff_t>(ic + ir) * ldc + jc + jr
                                      : c + static_cast<std::ptrdiff_t>(jc + jr) * ldc + ic + ir;
-            kernel(kc, ap, a_stride, bp, tile, ldc, std::min(kMr, mc - ir), std::min(kNr, nc - jr),
-                   st);
+            const int nr = std::min(kNr, nc - jr);
+            Kernel tile_kernel = kernel;
+#if SOFTARM_NN_X86
+            if (avx2 && nr <= 4)
+              tile_kernel = nr <= 2 ? &KernelAvx2Narrow<2> : &KernelAvx2Narrow<4>;
+#endif
+            tile_kernel(kc, ap, a_stride, bp, tile, ldc, std::min(kMr, mc - ir), nr, st);
           }
         }
       }

@@ -127,8 +127,11 @@ class PackedGemmTest : public ::testing::TestWithParam<bool> {
 };
 
 TEST_P(PackedGemmTest, MatchesDoubleReferenceOnEdgeShapes) {
-  const int shapes[][3] = {{1, 1, 1},    {16, 6, 8},  {17, 7, 9},     {33, 13, 15}, {6, 256, 40},
-                           {1, 200, 33}, {40, 1, 21}, {129, 31, 300}, {50, 20, 600}};
+  // n % 6 from 0 to 5: the last B panel takes the 2- or 4-column kernel when it holds at
+  // most 4 columns, with whole (m % 16 = 0) and partial row tiles.
+  const int shapes[][3] = {{1, 1, 1},    {16, 6, 8},  {17, 7, 9},     {33, 13, 15},  {6, 256, 40},
+                           {1, 200, 33}, {40, 1, 21}, {129, 31, 300}, {50, 20, 600}, {48, 10, 20},
+                           {20, 9, 17},  {64, 4, 32}, {32, 128, 256}, {31, 2, 40},   {16, 3, 600}};
   std::uint64_t seed = 1;
   for (const auto& s : shapes) {
     for (Trans ta : {Trans::kNo, Trans::kYes}) {
@@ -141,6 +144,27 @@ TEST_P(PackedGemmTest, MatchesDoubleReferenceOnEdgeShapes) {
                      c.data(), p.ldc, Epilogue{}, Precision::kFp32);
           ExpectNear(p, c, want, Tolerance(p.k), "fp32");
         }
+      }
+    }
+  }
+}
+
+// The last panel's narrow kernel runs the same FMAs per element as the 6-column one:
+// the first 128 columns of a 132-column product (22 full panels) equal the 128-column
+// product (21 full panels and one of 2 columns) bit for bit, with an epilogue.
+TEST_P(PackedGemmTest, NarrowLastPanelIsBitIdenticalToTheFullKernel) {
+  for (int narrow : {128, 124}) {
+    Problem wide = MakeProblem(Trans::kNo, Trans::kNo, 48, 132, 300, 77);
+    const EpilogueCase e = MakeEpilogueCase(wide, EpilogueOp::kBiasRelu, 78);
+    std::vector<float> full = wide.c, part = wide.c;
+    PackedGemm(wide.ta, wide.tb, wide.m, 132, wide.k, 1.0f, wide.a.data(), wide.lda, wide.b.data(),
+               wide.ldb, 0.0f, full.data(), wide.ldc, e.ep, Precision::kFp32);
+    PackedGemm(wide.ta, wide.tb, wide.m, narrow, wide.k, 1.0f, wide.a.data(), wide.lda,
+               wide.b.data(), wide.ldb, 0.0f, part.data(), wide.ldc, e.ep, Precision::kFp32);
+    for (int j = 0; j < narrow; ++j) {
+      for (int i = 0; i < wide.m; ++i) {
+        const std::size_t idx = static_cast<std::size_t>(j) * wide.ldc + i;
+        ASSERT_EQ(part[idx], full[idx]) << "n=" << narrow << " at (" << i << "," << j << ")";
       }
     }
   }
@@ -161,7 +185,8 @@ TEST_P(PackedGemmTest, BetaZeroIgnoresWhatCHeld) {
 TEST_P(PackedGemmTest, FusedEpiloguesEqualTheSeparatePass) {
   const EpilogueOp ops[] = {EpilogueOp::kBias, EpilogueOp::kBiasRelu, EpilogueOp::kBiasTanh,
                             EpilogueOp::kReluGrad, EpilogueOp::kTanhGrad};
-  const int shapes[][3] = {{64, 48, 40}, {37, 11, 19}, {6, 96, 30}, {400, 36, 400}};
+  const int shapes[][3] = {{64, 48, 40},   {37, 11, 19},  {6, 96, 30},
+                           {400, 36, 400}, {64, 130, 40}, {32, 128, 20}};
   std::uint64_t seed = 100;
   for (const auto& s : shapes) {
     for (EpilogueOp op : ops) {
