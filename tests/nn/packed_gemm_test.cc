@@ -170,6 +170,38 @@ TEST_P(PackedGemmTest, NarrowLastPanelIsBitIdenticalToTheFullKernel) {
   }
 }
 
+// A column-major A is read in place (lda an odd number of cache lines, or not whole
+// lines) or packed first (lda 256 or 512, whose k steps alias in L1; partial panels).
+// Both run the same FMAs per element: the same A stored at each stride gives the same
+// bits, and matches the double reference.
+TEST_P(PackedGemmTest, ColumnMajorAGivesTheSameBitsAtEveryStride) {
+  std::uint64_t seed = 300;
+  for (int m : {256, 250, 40}) {
+    for (int n : {6, 7, 128}) {
+      const int k = 300;  // two k blocks
+      Problem p = MakeProblem(Trans::kNo, Trans::kNo, m, n, k, seed++);
+      const std::vector<double> want = Reference(p, 1.0f, 0.0f, false);
+      std::vector<std::vector<float>> results;
+      for (int lda : {256, 272, 263, m, 512}) {
+        std::vector<float> a(static_cast<std::size_t>(lda) * k);
+        for (int l = 0; l < k; ++l) {
+          for (int i = 0; i < m; ++i) {
+            a[static_cast<std::size_t>(l) * lda + i] = p.a[static_cast<std::size_t>(l) * p.lda + i];
+          }
+        }
+        std::vector<float> c = p.c;
+        PackedGemm(p.ta, p.tb, m, n, k, 1.0f, a.data(), lda, p.b.data(), p.ldb, 0.0f, c.data(),
+                   p.ldc, Epilogue{}, Precision::kFp32);
+        ExpectNear(p, c, want, Tolerance(k), "column-major A");
+        results.push_back(std::move(c));
+      }
+      for (std::size_t r = 1; r < results.size(); ++r) {
+        ASSERT_EQ(results[r], results[0]) << "m=" << m << " n=" << n << " stride #" << r;
+      }
+    }
+  }
+}
+
 TEST_P(PackedGemmTest, BetaZeroIgnoresWhatCHeld) {
   Problem p = MakeProblem(Trans::kNo, Trans::kNo, 20, 9, 7, 3);
   std::fill(p.c.begin(), p.c.end(), std::numeric_limits<float>::quiet_NaN());
