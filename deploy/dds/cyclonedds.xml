@@ -19,8 +19,8 @@
     hold keep-all writers (a worker's transitions) at WhcHigh, until its lease ends; a
     Cyclone worker went on with a restarted learner after ~9.9 s with 10 s, a median
     2.3 s with 3 s. Cyclone announces a participant at 80 % of its lease below 10 s
-    (every 2.4 s here; 8 s with the default) and renews a peer's lease on its data and
-    heartbeats too, so only a silent or stopped process runs out.
+    (every 2.4 s here; 8 s with the default) and also renews a peer's lease on the
+    acknowledgements its readers send, so a live reader does not run out between two.
 -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain id="any">
