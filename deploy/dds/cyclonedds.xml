@@ -15,12 +15,6 @@
     traffic is standard RTPS over UDPv4.
   - WhcHigh: lets a writer keep several MB unacknowledged before throttling, so bursts
     of transition batches stream instead of stop-and-wait.
-  - LeaseDuration 3 s (default 10 s): a SIGKILLed process's readers stay matched, and
-    hold keep-all writers (a worker's transitions) at WhcHigh, until its lease ends; a
-    Cyclone worker went on with a restarted learner after ~9.9 s with 10 s, a median
-    2.3 s with 3 s. Cyclone announces a participant at 80 % of its lease below 10 s
-    (every 2.4 s here; 8 s with the default) and also renews a peer's lease on the
-    acknowledgements its readers send, so a live reader does not run out between two.
 -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain id="any">
@@ -43,7 +37,6 @@
       <!-- Unicast discovery probes the ports of indices 0..N on every peer; several
            services and test processes share one host. -->
       <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
-      <LeaseDuration>3s</LeaseDuration>
     </Discovery>
     <Tracing>
       <Verbosity>warning</Verbosity>
