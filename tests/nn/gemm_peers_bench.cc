@@ -1,6 +1,7 @@
 // Google Benchmark (not a ctest test) of single-thread sgemm on the learner's shapes:
-// the project's packed kernel, Eigen (this build's reference backend), OpenBLAS, BLIS and
-// oneDNN, in one run, so that the fastest per shape can be chosen (docs/benchmarks.md):
+// the project's per-shape choice (auto) and packed kernel, Eigen (this build's reference
+// backend), OpenBLAS, BLIS and oneDNN, in one run, so that the fastest per shape can be chosen
+// (docs/benchmarks.md):
 //   OMP_NUM_THREADS=1 build/tests/nn/nn_gemm_peers_bench --benchmark_min_time=0.5
 // GFLOPS are per second of process CPU time (MeasureProcessCPUTime: a library that
 // started threads of its own could not hide their work).
@@ -19,6 +20,13 @@ namespace {
 void ProjectPacked(Trans ta, Trans tb, int m, int n, int k, float alpha, const float* a, int lda,
                    const float* b, int ldb, float beta, float* c, int ldc) {
   SetGemmKernel(GemmKernel::kPacked);
+  Gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+}
+
+// The learner's default: the kernel chosen per shape (packed, one-row, Eigen).
+void ProjectAuto(Trans ta, Trans tb, int m, int n, int k, float alpha, const float* a, int lda,
+                 const float* b, int ldb, float beta, float* c, int ldc) {
+  SetGemmKernel(GemmKernel::kAuto);
   Gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
 }
 
@@ -45,10 +53,13 @@ const Shape kShapes[] = {
     {"paper_in_dw_nt", Trans::kNo, Trans::kYes, 400, 15, 256},
     {"paper_out6_fwd_nn", Trans::kNo, Trans::kNo, 6, 256, 400},
     {"paper_out1_fwd_nn", Trans::kNo, Trans::kNo, 1, 256, 400},
+    {"paper_out1_dw_nt", Trans::kNo, Trans::kYes, 1, 400, 256},
     {"paper_out6_dx_tn", Trans::kYes, Trans::kNo, 400, 256, 6},
     {"default_fwd_nn", Trans::kNo, Trans::kNo, 256, 256, 256},
     {"default_dx_tn", Trans::kYes, Trans::kNo, 256, 256, 256},
     {"default_dw_nt", Trans::kNo, Trans::kYes, 256, 256, 256},
+    {"default_out1_fwd_nn", Trans::kNo, Trans::kNo, 1, 256, 256},
+    {"default_out1_dw_nt", Trans::kNo, Trans::kYes, 1, 256, 256},
 };
 
 void BM_Gemm(benchmark::State& state, peers::GemmFn fn, Shape s) {
@@ -78,7 +89,8 @@ void Register() {
     std::string name;
     peers::GemmFn fn;
   };
-  std::vector<Peer> list = {{"packed", ProjectPacked},
+  std::vector<Peer> list = {{"auto", ProjectAuto},
+                            {"packed", ProjectPacked},
                             {std::string("reference_") + BlasBackendName(), ProjectReference},
                             {"openblas", peers::OpenBlasGemm},
                             {"onednn", peers::OneDnnGemm}};
