@@ -231,6 +231,13 @@ void SetGemmKernel(GemmKernel kernel) { gemm_kernel.store(kernel, std::memory_or
 
 GemmKernel GetGemmKernel() { return gemm_kernel.load(std::memory_order_relaxed); }
 
+std::optional<GemmKernel> ParseGemmKernel(std::string_view name) {
+  if (name == "auto") return GemmKernel::kAuto;
+  if (name == "packed") return GemmKernel::kPacked;
+  if (name == "reference") return GemmKernel::kReference;
+  return std::nullopt;
+}
+
 std::string GemmKernelName() {
   switch (gemm_kernel.load(std::memory_order_relaxed)) {
     case GemmKernel::kPacked:

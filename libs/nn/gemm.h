@@ -28,7 +28,9 @@
 #define SOFTARM_LIBS_NN_GEMM_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 
 namespace softarm::nn {
 
@@ -72,6 +74,9 @@ void ApplyEpilogue(const Epilogue& epilogue, float* c, int ldc, int m, int n);
 // meant to be switched while another thread multiplies.
 void SetGemmKernel(GemmKernel kernel);
 GemmKernel GetGemmKernel();
+// The kernel named "auto", "packed" or "reference" (learner.gemm, `bench update --gemm`);
+// nullopt for any other name.
+std::optional<GemmKernel> ParseGemmKernel(std::string_view name);
 // The fp32 kernel(s) Gemm() uses now, e.g. "packed_avx2_16x6", "eigen", or for kAuto
 // "packed_avx2_16x6+one_row_avx2_for_m=1+eigen_for_k<16_or_n=1".
 std::string GemmKernelName();

@@ -127,9 +127,7 @@ nn::Precision LearnerPrecision(const LearnerSettings& settings) {
 }
 
 nn::GemmKernel LearnerGemmKernel(const LearnerSettings& settings) {
-  if (settings.gemm == "packed") return nn::GemmKernel::kPacked;
-  if (settings.gemm == "reference") return nn::GemmKernel::kReference;
-  return nn::GemmKernel::kAuto;
+  return nn::ParseGemmKernel(settings.gemm).value_or(nn::GemmKernel::kAuto);
 }
 
 std::string Validate(const LearnerSettings& s) {
@@ -166,9 +164,7 @@ std::string Validate(const LearnerSettings& s) {
   if (s.threads < 1 || s.threads > nn::kMaxGemmThreads) {
     return "threads must be in [1, " + std::to_string(nn::kMaxGemmThreads) + "]";
   }
-  if (s.gemm != "auto" && s.gemm != "packed" && s.gemm != "reference") {
-    return "gemm must be auto, packed or reference";
-  }
+  if (!nn::ParseGemmKernel(s.gemm)) return "gemm must be auto, packed or reference";
   const AlgorithmRegistration* algorithm = FindAlgorithm(s.algorithm);
   if (algorithm == nullptr) {
     return "unknown algorithm '" + s.algorithm + "' (known: " + AlgorithmNameList() + ")";
@@ -226,7 +222,7 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
            "GEMM kernel: auto (packed, Eigen for small shapes), packed, or reference (the "
            "build's Eigen/OpenBLAS, as before the packed kernel)",
            [](const std::string& g) -> std::optional<std::string> {
-             if (g == "auto" || g == "packed" || g == "reference") return std::nullopt;
+             if (nn::ParseGemmKernel(g)) return std::nullopt;
              return "must be auto, packed or reference, got '" + g + "'";
            })
       .Add("precision", &S::precision,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "libs/config/keys.h"
@@ -81,17 +82,13 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
         << nn::CpuFeatureList() << ")\n";
     return 2;
   }
-  // Every refusal is above: the kernel choice is process-wide and reset to kAuto at the end.
-  if (options.gemm == "auto") {
-    nn::SetGemmKernel(nn::GemmKernel::kAuto);
-  } else if (options.gemm == "packed") {
-    nn::SetGemmKernel(nn::GemmKernel::kPacked);
-  } else if (options.gemm == "reference") {
-    nn::SetGemmKernel(nn::GemmKernel::kReference);
-  } else {
+  const std::optional<nn::GemmKernel> kernel = nn::ParseGemmKernel(options.gemm);
+  if (!kernel) {
     out << "error: --gemm must be auto, packed or reference, not '" << options.gemm << "'\n";
     return 2;  // nothing was set
   }
+  // Every refusal is above: the kernel choice is process-wide and reset to kAuto at the end.
+  nn::SetGemmKernel(*kernel);
   nn::SetBlasThreads(1);
   LearnerSettings settings = *preset;
   if (options.batch > 0) settings.batch_size = options.batch;

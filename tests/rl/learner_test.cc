@@ -461,10 +461,7 @@ TEST(LearnerKernelTest, Bf16PrecisionTrainsCloseToFp32) {
 
 TEST(LearnerKernelTest, PrecisionKeyAcceptsBf16OnlyWithAvx512Bf16) {
   const config::Keys<LearnerSettings> keys = LearnerSettingsKeys();
-  const config::Key<LearnerSettings>* key = nullptr;
-  for (const auto& k : keys.keys()) {
-    if (k.name == "precision") key = &k;
-  }
+  const config::Key<LearnerSettings>* key = keys.Find("precision");
   ASSERT_NE(key, nullptr);
   LearnerSettings s;
   EXPECT_EQ(key->get(s), "fp32");
@@ -488,10 +485,7 @@ TEST(LearnerKernelTest, PrecisionKeyAcceptsBf16OnlyWithAvx512Bf16) {
 // the three names map to their kernels and anything else is refused, naming the choices.
 TEST(LearnerKernelTest, GemmKeyMapsTheThreeKernelsAndRefusesOthers) {
   const config::Keys<LearnerSettings> keys = LearnerSettingsKeys();
-  const config::Key<LearnerSettings>* key = nullptr;
-  for (const auto& k : keys.keys()) {
-    if (k.name == "gemm") key = &k;
-  }
+  const config::Key<LearnerSettings>* key = keys.Find("gemm");
   ASSERT_NE(key, nullptr);
   LearnerSettings s;
   EXPECT_EQ(key->get(s), "auto");
