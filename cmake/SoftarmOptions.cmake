@@ -27,6 +27,13 @@ function(softarm_target_settings target)
                          # Nor FP exception flags: lets branches over FP math if-convert.
                          # Neither option changes any computed value.
                          -fno-trapping-math)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12's AVX-512 intrinsics seed their pass-through operand with a self-initialised
+    # variable (_mm512_undefined_ps), which -Wmaybe-uninitialized reports at every inlined
+    # use: in our kernels, and in Eigen's wherever -march=native has AVX-512 (137 such
+    # warnings on a Zen 5 build, none elsewhere). GCC bug 105593, fixed in GCC 13.
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
   if(SOFTARM_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -1,6 +1,6 @@
-# Dense networks, backprop and Adam. The update's GEMMs run on the packed AVX2 kernel of
-# packed_gemm.cc where the CPU has AVX2+FMA (chosen at run time, nn::GemmKernel::kAuto),
-# one-row products (a critic's output layer) on one_row_gemm.cc;
+# Dense networks, backprop and Adam. The update's GEMMs run on the kernel measured
+# fastest per shape (nn::GemmKernel::kAuto with tuning: the packed AVX-512 or AVX2 kernels
+# of packed_gemm.cc, one_row_gemm.cc, or the reference backend);
 # SOFTARM_BLAS picks the reference backend behind it (small shapes, CPUs without AVX2,
 # `bench update --gemm reference`). Measured (docs/benchmarks.md): Eigen matches
 # OpenBLAS 0.3.21 at the paper's 400-wide layers and was 3x faster at 256-wide ones on
@@ -9,7 +9,7 @@ set(SOFTARM_BLAS "eigen" CACHE STRING "GEMM backend of libs/nn: openblas or eige
 set_property(CACHE SOFTARM_BLAS PROPERTY STRINGS openblas eigen)
 
 softarm_library(NAME nn
-  SOURCES cpu_features.cc gemm.cc split_pool.cc packed_gemm.cc one_row_gemm.cc packed_gemm_bf16.cc mlp.cc adam.cc losses.cc
+  SOURCES cpu_features.cc gemm.cc kernel_selector.cc split_pool.cc packed_gemm.cc one_row_gemm.cc packed_gemm_bf16.cc mlp.cc adam.cc losses.cc
   DEPS Eigen3::Eigen)
 # errno from sqrt is never read here, and keeping it would stop GCC from vectorising the
 # Adam loop (measured: Adam was 7.7% of a paper update with scalar vsqrtss/vdivss).

@@ -4,7 +4,8 @@
 //
 // Contract: CpuFeatures() is computed on first use and cached; thread-safe; never fails
 // (a CPU that cannot be queried reports no optional feature). CpuFeatureList() renders
-// the detected flags as "avx2,fma,..." for benchmark output.
+// the detected flags as "avx2,fma,..." for benchmark output. CpuModel() names the CPU
+// (CPUID brand string, family, model, stepping) for caches keyed by the CPU.
 #ifndef SOFTARM_LIBS_NN_CPU_FEATURES_H_
 #define SOFTARM_LIBS_NN_CPU_FEATURES_H_
 
@@ -16,14 +17,17 @@ struct CpuFeatureSet {
   // 8-wide fp32 vectors and fused multiply-add: the packed GEMM's AVX2 micro-kernel.
   bool avx2 = false;
   bool fma = false;
-  // 16-wide vectors (not used by an fp32 kernel yet; reported for benchmarks).
+  // 16-wide vectors with masks: the packed GEMM's AVX-512 micro-kernel (needs all three).
   bool avx512f = false;
+  bool avx512dq = false;
+  bool avx512vl = false;
   // vdpbf16ps: bf16 pair dot products with fp32 accumulation (learner.precision bf16).
   bool avx512bf16 = false;
 };
 
 const CpuFeatureSet& CpuFeatures();
 std::string CpuFeatureList();
+std::string CpuModel();
 
 }  // namespace softarm::nn
 

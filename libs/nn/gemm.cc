@@ -3,10 +3,17 @@
 #include <algorithm>
 #include <atomic>
 #include <cassert>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "libs/nn/cpu_features.h"
+#include "libs/nn/kernel_selector.h"
 #include "libs/nn/one_row_gemm.h"
 #include "libs/nn/packed_gemm.h"
 #include "libs/nn/split_pool.h"
@@ -40,52 +47,93 @@ struct SplitJob {
   int ldc;
   const Epilogue* epilogue;
   Precision precision;
+  PackedIsa isa;
+  int panel;
   int parts;
 };
 
 void RunSplitPart(void* ctx, int part) {
   const SplitJob& j = *static_cast<const SplitJob*>(ctx);
-  // Blocks of whole 6-column panels (the packed kernel's width), so no part pays for a
-  // padded panel that one thread would not have had.
-  constexpr int kPanel = 6;
-  const int panels = (j.n + kPanel - 1) / kPanel;
-  const int begin = panels * part / j.parts * kPanel;
-  const int end = std::min(j.n, panels * (part + 1) / j.parts * kPanel);
+  // Blocks of whole panels (the packed kernel's width), so no part pays for a padded
+  // panel that one thread would not have had.
+  const int panels = (j.n + j.panel - 1) / j.panel;
+  const int begin = panels * part / j.parts * j.panel;
+  const int end = std::min(j.n, panels * (part + 1) / j.parts * j.panel);
   if (begin >= end) return;
   const std::ptrdiff_t col = begin;
   // Column `col` of op(B) is column col of B, or row col of B when B is transposed.
   const float* b = j.trans_b == Trans::kNo ? j.b + col * j.ldb : j.b + col;
   Epilogue ep = *j.epilogue;
   if (ep.aux != nullptr) ep.aux += col * ep.ld_aux;
-  PackedGemm(j.trans_a, j.trans_b, j.m, end - begin, j.k, j.alpha, j.a, j.lda, b, j.ldb, j.beta,
-             j.c + col * j.ldc, j.ldc, ep, j.precision);
+  if (j.precision == Precision::kBf16) {
+    PackedGemm(j.trans_a, j.trans_b, j.m, end - begin, j.k, j.alpha, j.a, j.lda, b, j.ldb, j.beta,
+               j.c + col * j.ldc, j.ldc, ep, j.precision);
+  } else {
+    PackedGemmOn(j.isa, j.trans_a, j.trans_b, j.m, end - begin, j.k, j.alpha, j.a, j.lda, b, j.ldb,
+                 j.beta, j.c + col * j.ldc, j.ldc, ep);
+  }
 }
 
 std::atomic<GemmKernel> gemm_kernel{GemmKernel::kAuto};
 
 bool CpuHasAvx2() { return CpuFeatures().avx2 && CpuFeatures().fma; }
 
-// kAuto's choice per shape, from tests/nn/nn_gemm_peers_bench and the per-shape timings
-// in docs/benchmarks.md: the one-row kernel for m = 1 (the critic's output layer), the
-// packed kernel for the rest except matrix-vector products (n = 1) and very short inner
-// dimensions (k < 16: the first layers, obs 9 / obs+action 15, and back-propagation
-// through an output layer), where Eigen's kernels measured faster than a 16 x 6 tile
-// that is mostly store (and than a short-k AVX2 kernel tried on 2026-12-18).
-bool UseOneRow(int m) {
-  return m == 1 && gemm_kernel.load(std::memory_order_relaxed) == GemmKernel::kAuto && CpuHasAvx2();
+PackedIsa IsaOf(GemmChoice choice) {
+  switch (choice) {
+    case GemmChoice::kPackedAvx512:
+      return PackedIsa::kAvx512;
+    case GemmChoice::kPackedAvx2:
+      return PackedIsa::kAvx2;
+    default:
+      return PackedIsa::kPortable;
+  }
 }
 
-bool UsePacked(int m, int n, int k) {
-  switch (gemm_kernel.load(std::memory_order_relaxed)) {
-    case GemmKernel::kPacked:
-      return true;
-    case GemmKernel::kReference:
-      return false;
-    case GemmKernel::kAuto:
+GemmChoice ChoiceOf(PackedIsa isa) {
+  switch (isa) {
+    case PackedIsa::kAvx512:
+      return GemmChoice::kPackedAvx512;
+    case PackedIsa::kAvx2:
+      return GemmChoice::kPackedAvx2;
+    case PackedIsa::kPortable:
       break;
   }
-  if (!CpuHasAvx2()) return false;
-  return m > 1 && n > 1 && k >= 16;
+  return GemmChoice::kPackedGeneric;
+}
+
+// The fixed rule (kAuto without tuning), from tests/nn/nn_gemm_peers_bench and the
+// per-shape timings in docs/benchmarks.md (Zen 2): the one-row kernel for m = 1 (the
+// critic's output layer), Eigen for matrix-vector products (n = 1) and very short inner
+// dimensions (k < 16: the first layers, and back-propagation through an output layer),
+// where a tile that is mostly store measured slower, the widest packed family for the
+// rest.
+GemmChoice FixedChoice(int m, int n, int k) {
+  if (!CpuHasAvx2()) return GemmChoice::kReference;
+  if (m == 1) return GemmChoice::kOneRow;
+  if (n == 1 || k < 16) return GemmChoice::kReference;
+  return ChoiceOf(DefaultPackedIsa());
+}
+
+// The measured plan (kAuto with tuning).
+struct Plan {
+  std::mutex mu;
+  GemmTuning tuning;
+  std::vector<GemmPlanEntry> entries;
+  double seconds_spent = 0.0;
+};
+
+Plan& ThePlan() {
+  static Plan* plan = new Plan();  // never destroyed: GEMMs may run during exit
+  return *plan;
+}
+
+std::atomic<bool> tuning_enabled{false};
+
+const GemmPlanEntry* Find(const std::vector<GemmPlanEntry>& entries, const GemmShape& shape) {
+  for (const GemmPlanEntry& e : entries) {
+    if (e.shape == shape) return &e;
+  }
+  return nullptr;
 }
 
 #if !defined(SOFTARM_NN_USE_OPENBLAS)
@@ -169,6 +217,140 @@ void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const 
   GemmEx(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, Epilogue{});
 }
 
+namespace {
+
+// One fp32 (or, for the packed choices, bf16) product on `choice`, split over this
+// thread's GEMM threads where that pays.
+void RunChoice(GemmChoice choice, Trans trans_a, Trans trans_b, int m, int n, int k, float alpha,
+               const float* a, int lda, const float* b, int ldb, float beta, float* c, int ldc,
+               const Epilogue& epilogue, Precision precision, std::uint64_t flops) {
+  switch (choice) {
+    case GemmChoice::kOneRow:
+      OneRowGemm(trans_a, trans_b, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue);
+      return;
+    case GemmChoice::kReference:
+      ReferenceGemm(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+      ApplyEpilogue(epilogue, c, ldc, m, n);
+      return;
+    case GemmChoice::kPackedGeneric:
+    case GemmChoice::kPackedAvx2:
+    case GemmChoice::kPackedAvx512:
+      break;
+  }
+  const PackedIsa isa = IsaOf(choice);
+  // Column blocks of at least 2 whole panels keep the kernel's choice of operand roles
+  // (it swaps A and B only for m <= 8 with n > m), hence the same arithmetic.
+  const int panel = precision == Precision::kBf16 ? 12 : PackedPanelColumns(isa);
+  if (gemm_pool != nullptr && flops >= kMinSplitFlops && n >= 2 * panel * gemm_pool->threads()) {
+    SplitJob job{trans_a, trans_b, m,         n,         k,   alpha, a,     lda,
+                 b,       ldb,     beta,      c,         ldc, &epilogue, precision, isa,
+                 panel,   gemm_pool->threads()};
+    gemm_pool->Run(job.parts, &RunSplitPart, &job);
+    ++gemm_splits;
+    return;
+  }
+  if (precision == Precision::kBf16) {
+    PackedGemm(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue, precision);
+  } else {
+    PackedGemmOn(isa, trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue);
+  }
+}
+
+// Every choice this CPU can run for the shape, the fixed rule's first.
+std::vector<GemmChoice> Candidates(int m, int n, int k) {
+  std::vector<GemmChoice> out{FixedChoice(m, n, k)};
+  for (GemmChoice c : {GemmChoice::kPackedAvx512, GemmChoice::kPackedAvx2, GemmChoice::kOneRow,
+                       GemmChoice::kReference}) {
+    if (c != out.front() && GemmChoiceAvailable(c, m)) out.push_back(c);
+  }
+  return out;
+}
+
+// Times the candidates on this product's operands into a scratch copy of C; the caller
+// then runs the winner on C itself.
+GemmPlanEntry Tune(const GemmShape& shape, float alpha, const float* a, const float* b, float beta,
+                   const float* c, const Epilogue& epilogue, std::uint64_t flops,
+                   double shape_seconds) {
+  GemmPlanEntry entry;
+  entry.shape = shape;
+  entry.measured = true;
+  const std::vector<GemmChoice> candidates = Candidates(shape.m, shape.n, shape.k);
+  thread_local std::vector<float> scratch;
+  const std::size_t c_floats =
+      static_cast<std::size_t>(shape.ldc) * static_cast<std::size_t>(shape.n - 1) +
+      static_cast<std::size_t>(shape.m);
+  if (scratch.size() < c_floats) scratch.resize(c_floats);
+  SelectOptions options;
+  options.max_seconds = shape_seconds;
+  const Selection s = SelectFastest(
+      static_cast<int>(candidates.size()),
+      [&](int) {
+        if (beta != 0.0f) std::copy(c, c + c_floats, scratch.begin());
+      },
+      [&](int i) {
+        RunChoice(candidates[static_cast<std::size_t>(i)], shape.trans_a, shape.trans_b, shape.m,
+                  shape.n, shape.k, alpha, a, shape.lda, b, shape.ldb, beta, scratch.data(),
+                  shape.ldc, epilogue, Precision::kFp32, flops);
+      },
+      options);
+  entry.choice = candidates[static_cast<std::size_t>(s.winner)];
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    entry.seconds.emplace_back(candidates[i], s.best_seconds[i]);
+  }
+  return entry;
+}
+
+// The plan's choice for a kAuto fp32 product, tuning it first if it is new and the
+// budget allows.
+GemmChoice PlannedChoice(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha,
+                         const float* a, int lda, const float* b, int ldb, float beta,
+                         const float* c, int ldc, const Epilogue& epilogue, std::uint64_t flops) {
+  const GemmShape shape{trans_a, trans_b, m, n, k, lda, ldb, ldc};
+  Plan& plan = ThePlan();
+  double shape_seconds = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(plan.mu);
+    if (const GemmPlanEntry* e = Find(plan.entries, shape)) return e->choice;
+    if (plan.seconds_spent >= plan.tuning.budget_seconds) {
+      GemmPlanEntry fixed;
+      fixed.shape = shape;
+      fixed.choice = FixedChoice(m, n, k);
+      plan.entries.push_back(fixed);
+      return fixed.choice;
+    }
+    shape_seconds = std::min(plan.tuning.shape_seconds,
+                             plan.tuning.budget_seconds - plan.seconds_spent);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  GemmPlanEntry entry = Tune(shape, alpha, a, b, beta, c, epilogue, flops, shape_seconds);
+  const double spent =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::lock_guard<std::mutex> lock(plan.mu);
+  plan.seconds_spent += spent;
+  // Another thread may have decided the same shape meanwhile: one choice per shape.
+  if (const GemmPlanEntry* e = Find(plan.entries, shape)) return e->choice;
+  plan.entries.push_back(std::move(entry));
+  return plan.entries.back().choice;
+}
+
+GemmChoice ChoiceFor(int m, int n, int k) {
+  switch (gemm_kernel.load(std::memory_order_relaxed)) {
+    case GemmKernel::kPacked:
+      return ChoiceOf(DefaultPackedIsa());
+    case GemmKernel::kPackedAvx2:
+      return GemmChoice::kPackedAvx2;
+    case GemmKernel::kPackedAvx512:
+      return GemmChoice::kPackedAvx512;
+    case GemmKernel::kReference:
+      return GemmChoice::kReference;
+    case GemmKernel::kAuto:
+      break;
+  }
+  return FixedChoice(m, n, k);
+}
+
+}  // namespace
+
 void GemmEx(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a, int lda,
             const float* b, int ldb, float beta, float* c, int ldc, const Epilogue& epilogue,
             Precision precision) {
@@ -177,26 +359,22 @@ void GemmEx(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, cons
                               static_cast<std::uint64_t>(k);
   gemm_flops += flops;
   if (m == 0 || n == 0) return;
-  if (precision == Precision::kFp32 && UseOneRow(m)) {
-    OneRowGemm(trans_a, trans_b, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue);
+  if (precision == Precision::kBf16) {
+    RunChoice(ChoiceOf(DefaultPackedIsa()), trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta,
+              c, ldc, epilogue, precision, flops);
     return;
   }
-  if (precision == Precision::kBf16 || UsePacked(m, n, k)) {
-    // Column blocks keep the kernel's choice of operand roles (it swaps A and B only for
-    // m <= 8 with n > m, and every block is at least 2 panels, 12 columns, wide), hence
-    // the same arithmetic.
-    if (gemm_pool != nullptr && flops >= kMinSplitFlops && n >= 12 * gemm_pool->threads()) {
-      SplitJob job{trans_a, trans_b, m,    n, k,   alpha,     a,         lda,
-                   b,       ldb,     beta, c, ldc, &epilogue, precision, gemm_pool->threads()};
-      gemm_pool->Run(job.parts, &RunSplitPart, &job);
-      ++gemm_splits;
-      return;
-    }
-    PackedGemm(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue, precision);
-    return;
+  GemmChoice choice;
+  if (gemm_kernel.load(std::memory_order_relaxed) == GemmKernel::kAuto &&
+      tuning_enabled.load(std::memory_order_relaxed) && k > 0) {
+    choice = PlannedChoice(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue,
+                           flops);
+  } else {
+    choice = ChoiceFor(m, n, k);
   }
-  ReferenceGemm(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
-  ApplyEpilogue(epilogue, c, ldc, m, n);
+  if (!GemmChoiceAvailable(choice, m)) choice = GemmChoice::kReference;
+  RunChoice(choice, trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, epilogue,
+            precision, flops);
 }
 
 void ApplyEpilogue(const Epilogue& ep, float* c, int ldc, int m, int n) {
@@ -234,22 +412,133 @@ GemmKernel GetGemmKernel() { return gemm_kernel.load(std::memory_order_relaxed);
 std::optional<GemmKernel> ParseGemmKernel(std::string_view name) {
   if (name == "auto") return GemmKernel::kAuto;
   if (name == "packed") return GemmKernel::kPacked;
+  if (name == "packed_avx2") return GemmKernel::kPackedAvx2;
+  if (name == "packed_avx512") return GemmKernel::kPackedAvx512;
   if (name == "reference") return GemmKernel::kReference;
   return std::nullopt;
+}
+
+bool GemmKernelAvailable(GemmKernel kernel) {
+  switch (kernel) {
+    case GemmKernel::kPackedAvx2:
+      return PackedIsaAvailable(PackedIsa::kAvx2);
+    case GemmKernel::kPackedAvx512:
+      return PackedIsaAvailable(PackedIsa::kAvx512);
+    default:
+      return true;
+  }
 }
 
 std::string GemmKernelName() {
   switch (gemm_kernel.load(std::memory_order_relaxed)) {
     case GemmKernel::kPacked:
       return PackedKernelName(Precision::kFp32);
+    case GemmKernel::kPackedAvx2:
+      return PackedIsaName(PackedIsa::kAvx2);
+    case GemmKernel::kPackedAvx512:
+      return PackedIsaName(PackedIsa::kAvx512);
     case GemmKernel::kReference:
       return BlasBackendName();
     case GemmKernel::kAuto:
       break;
   }
+  if (tuning_enabled.load(std::memory_order_relaxed)) return "measured_per_shape";
   if (!CpuHasAvx2()) return BlasBackendName();
   return std::string(PackedKernelName(Precision::kFp32)) + "+one_row_avx2_for_m=1+" +
          BlasBackendName() + "_for_k<16_or_n=1";
+}
+
+const char* GemmChoiceName(GemmChoice choice) {
+  switch (choice) {
+    case GemmChoice::kReference:
+      return "reference";
+    case GemmChoice::kOneRow:
+      return "one_row_avx2";
+    case GemmChoice::kPackedGeneric:
+      return PackedIsaName(PackedIsa::kPortable);
+    case GemmChoice::kPackedAvx2:
+      return PackedIsaName(PackedIsa::kAvx2);
+    case GemmChoice::kPackedAvx512:
+      return PackedIsaName(PackedIsa::kAvx512);
+  }
+  return "reference";
+}
+
+std::optional<GemmChoice> ParseGemmChoice(std::string_view name) {
+  for (GemmChoice c : {GemmChoice::kReference, GemmChoice::kOneRow, GemmChoice::kPackedGeneric,
+                       GemmChoice::kPackedAvx2, GemmChoice::kPackedAvx512}) {
+    if (name == GemmChoiceName(c)) return c;
+  }
+  return std::nullopt;
+}
+
+bool GemmChoiceAvailable(GemmChoice choice, int m) {
+  switch (choice) {
+    case GemmChoice::kReference:
+    case GemmChoice::kPackedGeneric:
+      return true;
+    case GemmChoice::kOneRow:
+      return m == 1 && CpuHasAvx2();
+    case GemmChoice::kPackedAvx2:
+      return PackedIsaAvailable(PackedIsa::kAvx2);
+    case GemmChoice::kPackedAvx512:
+      return PackedIsaAvailable(PackedIsa::kAvx512);
+  }
+  return false;
+}
+
+std::string GemmShapeName(const GemmShape& shape) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%c%c_%dx%dx%d", shape.trans_a == Trans::kYes ? 't' : 'n',
+                shape.trans_b == Trans::kYes ? 't' : 'n', shape.m, shape.n, shape.k);
+  return buf;
+}
+
+void SetGemmTuning(const GemmTuning& tuning) {
+  Plan& plan = ThePlan();
+  std::lock_guard<std::mutex> lock(plan.mu);
+  plan.tuning = tuning;
+  tuning_enabled.store(tuning.enabled, std::memory_order_relaxed);
+}
+
+GemmTuning GetGemmTuning() {
+  Plan& plan = ThePlan();
+  std::lock_guard<std::mutex> lock(plan.mu);
+  return plan.tuning;
+}
+
+std::vector<GemmPlanEntry> GemmPlan() {
+  Plan& plan = ThePlan();
+  std::lock_guard<std::mutex> lock(plan.mu);
+  return plan.entries;
+}
+
+int LoadGemmPlan(const std::vector<GemmPlanEntry>& entries) {
+  Plan& plan = ThePlan();
+  std::lock_guard<std::mutex> lock(plan.mu);
+  int taken = 0;
+  for (const GemmPlanEntry& e : entries) {
+    const GemmShape& s = e.shape;
+    if (s.m <= 0 || s.n <= 0 || s.k <= 0 || s.lda <= 0 || s.ldb <= 0 || s.ldc < s.m) continue;
+    if (!GemmChoiceAvailable(e.choice, s.m)) continue;
+    if (Find(plan.entries, s) != nullptr) continue;
+    plan.entries.push_back(e);
+    ++taken;
+  }
+  return taken;
+}
+
+void ClearGemmPlan() {
+  Plan& plan = ThePlan();
+  std::lock_guard<std::mutex> lock(plan.mu);
+  plan.entries.clear();
+  plan.seconds_spent = 0.0;
+}
+
+double GemmTuningSeconds() {
+  Plan& plan = ThePlan();
+  std::lock_guard<std::mutex> lock(plan.mu);
+  return plan.seconds_spent;
 }
 
 const char* BlasBackendName() {

@@ -164,7 +164,9 @@ std::string Validate(const LearnerSettings& s) {
   if (s.threads < 1 || s.threads > nn::kMaxGemmThreads) {
     return "threads must be in [1, " + std::to_string(nn::kMaxGemmThreads) + "]";
   }
-  if (!nn::ParseGemmKernel(s.gemm)) return "gemm must be auto, packed or reference";
+  if (!nn::ParseGemmKernel(s.gemm)) {
+    return "gemm must be auto, packed, packed_avx2, packed_avx512 or reference";
+  }
   const AlgorithmRegistration* algorithm = FindAlgorithm(s.algorithm);
   if (algorithm == nullptr) {
     return "unknown algorithm '" + s.algorithm + "' (known: " + AlgorithmNameList() + ")";
@@ -219,11 +221,18 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
            "threads of the update's GEMMs (bit-identical results for any value)",
            config::InRange(1, nn::kMaxGemmThreads))
       .Add("gemm", &S::gemm,
-           "GEMM kernel: auto (packed, Eigen for small shapes), packed, or reference (the "
-           "build's Eigen/OpenBLAS, as before the packed kernel)",
+           "GEMM kernel: auto (the fastest per shape, measured at start and kept in the run "
+           "folder), packed (the widest packed family), packed_avx2, packed_avx512, or "
+           "reference (the build's Eigen/OpenBLAS, as before the packed kernel)",
            [](const std::string& g) -> std::optional<std::string> {
-             if (nn::ParseGemmKernel(g)) return std::nullopt;
-             return "must be auto, packed or reference, got '" + g + "'";
+             const std::optional<nn::GemmKernel> kernel = nn::ParseGemmKernel(g);
+             if (!kernel) {
+               return "must be auto, packed, packed_avx2, packed_avx512 or reference, got '" +
+                      g + "'";
+             }
+             if (nn::GemmKernelAvailable(*kernel)) return std::nullopt;
+             return g + " needs an instruction set this CPU lacks (cpu features: " +
+                    nn::CpuFeatureList() + "); use learner.gemm auto";
            })
       .Add("precision", &S::precision,
            "GEMM input precision: fp32, or bf16 (fp32 accumulation and master weights; "

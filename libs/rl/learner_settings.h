@@ -96,9 +96,10 @@ struct LearnerSettings {
   // and the evaluator.
   int threads = 1;
   // GEMM kernel of the process that runs this learner (nn::SetGemmKernel(), process-wide):
-  // "auto" (the packed kernel, Eigen for the few shapes where it is faster), "packed", or
-  // "reference" (the build's Eigen/OpenBLAS backend, as before the packed kernel: for
-  // comparisons and as a fallback). Results agree up to float rounding, so like threads it
+  // "auto" (per shape, the kernel measured fastest on this CPU: nn::SetGemmTuning), "packed"
+  // (the widest packed family), "packed_avx2", "packed_avx512" (refused where the CPU
+  // lacks it), or "reference" (the build's Eigen/OpenBLAS backend, as before the packed
+  // kernel: for comparisons and as a fallback). Results agree up to float rounding, so like threads it
   // is not part of a checkpoint's settings.
   std::string gemm = "auto";
 };

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "libs/config/keys.h"
@@ -59,6 +61,49 @@ double TimeSgemm(nn::Trans ta, nn::Trans tb, int m, int n, int k, double seconds
   return 2.0 * m * n * k * static_cast<double>(calls) / elapsed * 1e-9;
 }
 
+struct KernelRate {
+  std::string name;
+  double updates_per_s = 0.0;  // median over the rounds
+};
+
+// `--gemm all`: the same learner's updates on auto (its plan made in the warm-up) and on
+// each kernel the CPU can run, in interleaved rounds of equal slices of `seconds`, so
+// that drifts in the machine's speed fall on every kernel alike; medians per kernel.
+std::vector<KernelRate> CompareKernels(Learner& learner, Batch& batch, int actor_delay,
+                                       double seconds) {
+  std::vector<std::pair<std::string, nn::GemmKernel>> kernels{{"auto", nn::GemmKernel::kAuto}};
+  for (const auto& [name, k] : {std::pair{"packed_avx512", nn::GemmKernel::kPackedAvx512},
+                                std::pair{"packed_avx2", nn::GemmKernel::kPackedAvx2},
+                                std::pair{"reference", nn::GemmKernel::kReference}}) {
+    if (nn::GemmKernelAvailable(k)) kernels.emplace_back(name, k);
+  }
+  constexpr int kRounds = 5;
+  const double slice = seconds / (kRounds * static_cast<double>(kernels.size()));
+  std::vector<std::vector<double>> samples(kernels.size());
+  for (int round = 0; round < kRounds; ++round) {
+    for (std::size_t i = 0; i < kernels.size(); ++i) {
+      nn::SetGemmKernel(kernels[i].second);
+      for (int w = 0; w < actor_delay; ++w) learner.Step(&batch);  // caches of this kernel
+      std::int64_t updates = 0;
+      const Clock::time_point start = Clock::now();
+      double elapsed = 0.0;
+      do {
+        for (int w = 0; w < actor_delay; ++w) learner.Step(&batch);
+        updates += actor_delay;
+        elapsed = Seconds(start);
+      } while (elapsed < slice);
+      samples[i].push_back(static_cast<double>(updates) / elapsed);
+    }
+  }
+  std::vector<KernelRate> rates;
+  for (std::size_t i = 0; i < kernels.size(); ++i) {
+    std::vector<double>& v = samples[i];
+    std::sort(v.begin(), v.end());
+    rates.push_back({kernels[i].first, v[v.size() / 2]});
+  }
+  return rates;
+}
+
 }  // namespace
 
 int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out) {
@@ -82,13 +127,28 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
         << nn::CpuFeatureList() << ")\n";
     return 2;
   }
-  const std::optional<nn::GemmKernel> kernel = nn::ParseGemmKernel(options.gemm);
+  const bool compare = options.gemm == "all";
+  const std::optional<nn::GemmKernel> kernel =
+      compare ? nn::GemmKernel::kAuto : nn::ParseGemmKernel(options.gemm);
   if (!kernel) {
-    out << "error: --gemm must be auto, packed or reference, not '" << options.gemm << "'\n";
+    out << "error: --gemm must be auto, packed, packed_avx2, packed_avx512, reference or all, "
+           "not '"
+        << options.gemm << "'\n";
     return 2;  // nothing was set
   }
-  // Every refusal is above: the kernel choice is process-wide and reset to kAuto at the end.
+  if (!nn::GemmKernelAvailable(*kernel)) {
+    out << "error: --gemm " << options.gemm
+        << " needs an instruction set this CPU lacks (cpu features: " << nn::CpuFeatureList()
+        << ")\n";
+    return 2;
+  }
+  // Every refusal is above: the kernel choice and the tuning are process-wide and reset
+  // at the end.
   nn::SetGemmKernel(*kernel);
+  nn::GemmTuning tuning;
+  tuning.enabled = *kernel == nn::GemmKernel::kAuto;
+  nn::ClearGemmPlan();
+  nn::SetGemmTuning(tuning);
   nn::SetBlasThreads(1);
   LearnerSettings settings = *preset;
   if (options.batch > 0) settings.batch_size = options.batch;
@@ -117,6 +177,13 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
   const double flops_per_update =
       static_cast<double>(nn::GemmFlopsThisThread() - flops_before) / settings.actor_delay;
   for (int i = 0; i < 10; ++i) learner.Step(&batch);
+  // The plan auto made in the warm-up (tuning ran in its first steps).
+  const std::vector<nn::GemmPlanEntry> plan = nn::GemmPlan();
+  const double tuning_seconds = nn::GemmTuningSeconds();
+  const std::vector<KernelRate> rates =
+      compare ? CompareKernels(learner, batch, settings.actor_delay, options.seconds)
+              : std::vector<KernelRate>{};
+  nn::SetGemmKernel(*kernel);
 
   std::int64_t updates = 0;
   // With helper threads their CPU time counts too: the process's clock.
@@ -176,6 +243,34 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
       << "updates_per_cpu_s=" << updates_per_cpu_s << "\n"
       << "gflops=" << gflops << "\n"
       << "skipped_updates=" << learner.stats().skipped_updates << "\n";
+  if (tuning.enabled) {
+    int measured = 0;
+    for (const nn::GemmPlanEntry& e : plan) measured += e.measured ? 1 : 0;
+    out << "gemm_tuning_seconds=" << tuning_seconds << "\n"
+        << "gemm_plan_shapes=" << plan.size() << "\n"
+        << "gemm_plan_measured=" << measured << "\n";
+    for (const nn::GemmPlanEntry& e : plan) {
+      out << "gemm_plan_" << nn::GemmShapeName(e.shape) << "=" << nn::GemmChoiceName(e.choice)
+          << "\n";
+    }
+  }
+  if (compare) {
+    double best_single = 0.0;
+    double auto_rate = 0.0;
+    std::string best_name;
+    for (const KernelRate& r : rates) {
+      out << "updates_per_s_" << r.name << "=" << r.updates_per_s << "\n";
+      if (r.name == "auto") {
+        auto_rate = r.updates_per_s;
+      } else if (r.updates_per_s > best_single) {
+        best_single = r.updates_per_s;
+        best_name = r.name;
+      }
+    }
+    out << "best_single_kernel=" << best_name << "\n"
+        << "auto_over_best_single=" << (best_single > 0.0 ? auto_rate / best_single : 0.0)
+        << "\n";
+  }
   for (const Shape& s : shapes) {
     const double g = TimeSgemm(s.ta, s.tb, s.m, s.n, s.k, options.roofline_seconds);
     best = std::max(best, g);
@@ -191,6 +286,8 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
         << "sgemm_peak_fraction=" << best / peak.gflops << "\n";
   }
   nn::SetGemmKernel(nn::GemmKernel::kAuto);
+  nn::SetGemmTuning(nn::GemmTuning{});
+  nn::ClearGemmPlan();
   return 0;
 }
 

@@ -14,10 +14,15 @@
 // then the core's register-only fp32 FMA peak measured in the same run
 // (libs/nn/fma_peak.h): peak_gflops, peak_fraction = gflops / peak_gflops and
 // sgemm_peak_fraction = sgemm_gflops / peak_gflops; gemm_kernel names the GEMM used
-// (options.gemm: auto, packed or reference, so both can be compared in one session) and
-// precision the learner's (fp32, or bf16 where the CPU allows it).
+// (options.gemm: auto, packed, packed_avx2, packed_avx512 or reference) and precision the
+// learner's (fp32, or bf16 where the CPU allows it). With auto, the warm-up measures the
+// kernel of every shape (nn::SetGemmTuning) and gemm_tuning_seconds, gemm_plan_shapes and
+// one gemm_plan_<shape>=<kernel> line per shape say what it chose. options.gemm "all"
+// times auto against every kernel the CPU can run, in 5 interleaved rounds within
+// `seconds`, and adds updates_per_s_<kernel> (medians), best_single_kernel and
+// auto_over_best_single; the other figures are then auto's.
 // Blocks for about seconds + 5 s. Returns 0, or 2 with a message on `out` for an unknown
-// preset, a bad option, or bf16 on a CPU without AVX512_BF16.
+// preset, a bad option, a kernel or bf16 the CPU cannot run.
 #ifndef SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 #define SOFTARM_LIBS_RL_UPDATE_BENCHMARK_H_
 
@@ -44,7 +49,8 @@ struct UpdateBenchmarkOptions {
   // Seconds spent timing each sgemm shape of the roofline.
   double roofline_seconds = 0.7;
   std::uint64_t seed = 1;
-  // GEMM kernel (nn::SetGemmKernel): "auto", "packed" or "reference".
+  // GEMM kernel (nn::SetGemmKernel): "auto", "packed", "packed_avx2", "packed_avx512",
+  // "reference", or "all" (auto against each).
   std::string gemm = "auto";
   // learner.precision: "fp32", or "bf16" (refused, exit 2, without AVX512_BF16).
   std::string precision = "fp32";

@@ -33,10 +33,12 @@ void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table) {
   app->add_option("--learner.batch_size", options->batch, "minibatch size (default: the preset's)")
       ->check(CLI::Range(1, 65536));
   app->add_option("--gemm", options->gemm,
-                  "GEMM kernel: auto (packed where the CPU has AVX2+FMA), packed, or reference "
-                  "(the build's Eigen/OpenBLAS backend)")
+                  "GEMM kernel: auto (the fastest per shape, measured first), packed (the "
+                  "widest packed family), packed_avx2, packed_avx512, reference (the build's "
+                  "Eigen/OpenBLAS backend), or all (auto against each kernel the CPU can run, "
+                  "interleaved in one run)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "packed", "reference"}));
+      ->check(CLI::IsMember({"auto", "packed", "packed_avx2", "packed_avx512", "reference", "all"}));
   app->add_option("--learner.precision", options->precision,
                   "GEMM input precision: fp32, or bf16 (needs AVX512_BF16)")
       ->capture_default_str()

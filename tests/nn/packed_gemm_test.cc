@@ -1,7 +1,8 @@
 // The packed GEMM (libs/nn/packed_gemm.h) against a double-precision triple loop, for
-// every transpose, edge shapes (m, n, k not multiples of the 16 x 6 tile, several k
-// blocks, the transposed path for few rows), alpha/beta, padded strides, each fused
-// epilogue, both micro-kernels (AVX2 where the CPU has it, and the portable one), and
+// every transpose, edge shapes (m, n, k not multiples of the 16 x 6 and 32 x 12 tiles,
+// several k blocks, the transposed path for few rows), alpha/beta, padded strides, each
+// fused epilogue, every micro-kernel family (AVX-512 and AVX2 where the CPU has them,
+// skipped with the reason where not, and the portable one), and
 // the bf16 numerics (inputs rounded to nearest even, fp32 accumulation); and the one-row
 // kernel of libs/nn/one_row_gemm.h.
 #include "libs/nn/packed_gemm.h"
@@ -120,10 +121,16 @@ EpilogueCase MakeEpilogueCase(const Problem& p, EpilogueOp op, std::uint64_t see
   return e;
 }
 
-class PackedGemmTest : public ::testing::TestWithParam<bool> {
+class PackedGemmTest : public ::testing::TestWithParam<PackedIsa> {
  protected:
-  void SetUp() override { ForcePortablePackedKernel(GetParam()); }
-  void TearDown() override { ForcePortablePackedKernel(false); }
+  void SetUp() override {
+    if (!PackedIsaAvailable(GetParam())) {
+      GTEST_SKIP() << PackedIsaName(GetParam()) << " needs an instruction set this CPU lacks ("
+                   << CpuFeatureList() << ")";
+    }
+    ForcePackedIsa(GetParam());
+  }
+  void TearDown() override { ForcePackedIsa(std::nullopt); }
 };
 
 TEST_P(PackedGemmTest, MatchesDoubleReferenceOnEdgeShapes) {
@@ -131,7 +138,8 @@ TEST_P(PackedGemmTest, MatchesDoubleReferenceOnEdgeShapes) {
   // most 4 columns, with whole (m % 16 = 0) and partial row tiles.
   const int shapes[][3] = {{1, 1, 1},    {16, 6, 8},  {17, 7, 9},     {33, 13, 15},  {6, 256, 40},
                            {1, 200, 33}, {40, 1, 21}, {129, 31, 300}, {50, 20, 600}, {48, 10, 20},
-                           {20, 9, 17},  {64, 4, 32}, {32, 128, 256}, {31, 2, 40},   {16, 3, 600}};
+                           {20, 9, 17},  {64, 4, 32}, {32, 128, 256}, {31, 2, 40},   {16, 3, 600},
+                           {400, 25, 33}, {96, 12, 16}, {48, 36, 7}};
   std::uint64_t seed = 1;
   for (const auto& s : shapes) {
     for (Trans ta : {Trans::kNo, Trans::kYes}) {
@@ -240,7 +248,7 @@ TEST_P(PackedGemmTest, FusedEpiloguesEqualTheSeparatePass) {
 }
 
 TEST_P(PackedGemmTest, Bf16RoundsInputsAndAccumulatesInFp32) {
-  if (CpuFeatures().avx512bf16 && !GetParam()) {
+  if (CpuFeatures().avx512bf16 && GetParam() == PackedIsa::kAvx512) {
     GTEST_SKIP() << "covered by Avx512Bf16KernelMatchesTheReferenceNumerics";
   }
   std::uint64_t seed = 7;
@@ -266,9 +274,19 @@ TEST_P(PackedGemmTest, Bf16RoundsInputsAndAccumulatesInFp32) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Kernels, PackedGemmTest, ::testing::Values(false, true),
-                         [](const ::testing::TestParamInfo<bool>& info) {
-                           return info.param ? "Portable" : "Detected";
+INSTANTIATE_TEST_SUITE_P(Kernels, PackedGemmTest,
+                         ::testing::Values(PackedIsa::kAvx512, PackedIsa::kAvx2,
+                                           PackedIsa::kPortable),
+                         [](const ::testing::TestParamInfo<PackedIsa>& info) {
+                           switch (info.param) {
+                             case PackedIsa::kAvx512:
+                               return "Avx512";
+                             case PackedIsa::kAvx2:
+                               return "Avx2";
+                             case PackedIsa::kPortable:
+                               break;
+                           }
+                           return "Portable";
                          });
 
 // The vdpbf16ps kernel may add in a different order and flushes bf16 denormals; on these
@@ -276,7 +294,7 @@ INSTANTIATE_TEST_SUITE_P(Kernels, PackedGemmTest, ::testing::Values(false, true)
 // where the CPU has AVX512_BF16.
 TEST(PackedGemmBf16Test, Avx512Bf16KernelMatchesTheReferenceNumerics) {
   if (!CpuFeatures().avx512bf16) GTEST_SKIP() << "this CPU has no AVX512_BF16";
-  EXPECT_STREQ(PackedKernelName(Precision::kBf16), "avx512bf16_32x8");
+  EXPECT_STREQ(PackedKernelName(Precision::kBf16), "avx512bf16_32x12");
   std::uint64_t seed = 11;
   for (const auto& s : {std::array{33, 13, 15}, std::array{64, 256, 401}, std::array{6, 40, 70}}) {
     for (Trans ta : {Trans::kNo, Trans::kYes}) {
@@ -287,6 +305,36 @@ TEST(PackedGemmBf16Test, Avx512Bf16KernelMatchesTheReferenceNumerics) {
         PackedGemm(p.ta, p.tb, p.m, p.n, p.k, 0.5f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.25f,
                    c.data(), p.ldc, Epilogue{}, Precision::kBf16);
         ExpectNear(p, c, want, Tolerance(p.k), "avx512bf16");
+      }
+    }
+  }
+}
+
+// The vdpbf16ps kernel fuses each epilogue into its store: the bf16 product followed by
+// the separate pass, on full and edge tiles (m = 48: a 16-row last panel; n % 12 = 4, 8)
+// and the transposed path for few rows (m = 6).
+TEST(PackedGemmBf16Test, Avx512Bf16KernelFusesEveryEpilogue) {
+  if (!CpuFeatures().avx512bf16) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  const EpilogueOp ops[] = {EpilogueOp::kBias, EpilogueOp::kBiasRelu, EpilogueOp::kBiasTanh,
+                            EpilogueOp::kReluGrad, EpilogueOp::kTanhGrad};
+  std::uint64_t seed = 60;
+  for (const auto& s : {std::array{64, 48, 40}, std::array{48, 44, 19}, std::array{6, 96, 30},
+                        std::array{400, 32, 400}}) {
+    for (EpilogueOp op : ops) {
+      Problem p = MakeProblem(Trans::kNo, Trans::kNo, s[0], s[1], s[2], seed++);
+      EpilogueCase e = MakeEpilogueCase(p, op, seed);
+      const std::vector<double> product = Reference(p, 1.0f, 0.0f, true);
+      for (std::size_t i = 0; i < e.want.size(); ++i) e.want[i] = static_cast<float>(product[i]);
+      ApplyEpilogue(e.ep, e.want.data(), p.ldc, p.m, p.n);
+      std::vector<float> c = p.c;
+      PackedGemm(p.ta, p.tb, p.m, p.n, p.k, 1.0f, p.a.data(), p.lda, p.b.data(), p.ldb, 0.0f,
+                 c.data(), p.ldc, e.ep, Precision::kBf16);
+      for (int j = 0; j < p.n; ++j) {
+        for (int i = 0; i < p.m; ++i) {
+          const std::size_t idx = static_cast<std::size_t>(j) * p.ldc + i;
+          ASSERT_NEAR(c[idx], e.want[idx], Tolerance(p.k))
+              << "op " << static_cast<int>(op) << " m=" << p.m << " at (" << i << "," << j << ")";
+        }
       }
     }
   }
@@ -421,13 +469,17 @@ TEST_F(OneRowGemmTest, AutoKernelAgreesWithTheReferenceBackend) {
   }
 }
 
-TEST(GemmKernelTest, AutoPicksPackedWhereTheCpuHasAvx2) {
+// Without tuning, kAuto's fixed rule runs the widest packed family the CPU has.
+TEST(GemmKernelTest, AutoPicksTheWidestPackedFamilyWhereTheCpuHasAvx2) {
   SetGemmKernel(GemmKernel::kAuto);
   const bool avx2 = CpuFeatures().avx2 && CpuFeatures().fma;
-  EXPECT_EQ(GemmKernelName().rfind(avx2 ? "packed_avx2_16x6+" : BlasBackendName(), 0), 0u)
+  const std::string widest = PackedIsaAvailable(PackedIsa::kAvx512) ? "packed_avx512_32x12"
+                             : avx2                                 ? "packed_avx2_16x6"
+                                                                    : "packed_generic_16x6";
+  EXPECT_EQ(GemmKernelName().rfind(avx2 ? widest + "+" : BlasBackendName(), 0), 0u)
       << GemmKernelName();
   SetGemmKernel(GemmKernel::kPacked);
-  EXPECT_EQ(GemmKernelName(), avx2 ? "packed_avx2_16x6" : "packed_generic_16x6");
+  EXPECT_EQ(GemmKernelName(), widest);
   SetGemmKernel(GemmKernel::kReference);
   EXPECT_EQ(GemmKernelName(), BlasBackendName());
   SetGemmKernel(GemmKernel::kAuto);
