@@ -40,6 +40,11 @@ Trainer::Trainer(const TrainerSettings& settings)
       batch_(learner_->MakeBatch()) {
   // Process-wide: the in-process evaluation below runs on the same kernel.
   nn::SetGemmKernel(rl::LearnerGemmKernel(settings_.learner));
+  // learner.gemm auto: the first product of each shape measures its kernel (no plan file
+  // here: the reference trainer keeps no run folder of its own).
+  nn::GemmTuning tuning;
+  tuning.enabled = rl::LearnerGemmKernel(settings_.learner) == nn::GemmKernel::kAuto;
+  nn::SetGemmTuning(tuning);
   rollout_ = std::make_unique<RolloutActor>(settings_.env, learner_->actor(), settings_.rollout);
   best_actor_ = learner_->actor();
   suite_ = eval::BuildSuite(settings_.env, settings_.eval);

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "libs/nn/gemm.h"
+#include "libs/rl/gemm_plan_file.h"
 #include "libs/wire/limits.h"
 #include "libs/wire/transitions_codec.h"
 #include "libs/wire/verdict.h"
@@ -65,6 +66,7 @@ LearnerApp::LearnerApp(const RunConfig& config, transport::Participant& particip
       metrics_("learner", metric::kRoleLearner) {
   nn::SetBlasThreads(1);
   nn::SetGemmKernel(rl::LearnerGemmKernel(config_.trainer.learner));
+  SetUpGemmPlan();
   metrics_.SetSender(identity_);
   spdlog::info("learner: {} holds {}{}", Describe(identity_), lock_.path(),
                lock_.previous_incarnation().empty()
@@ -146,6 +148,49 @@ void LearnerApp::Resume() {
   last_ckpt_time_ = Clock::now();
 }
 
+void LearnerApp::SetUpGemmPlan() {
+  if (rl::LearnerGemmKernel(config_.trainer.learner) != nn::GemmKernel::kAuto) return;
+  nn::GemmTuning tuning;
+  tuning.enabled = true;
+  nn::SetGemmTuning(tuning);
+  gemm_plan_path_ = (fs::path(config_.RunDir()) / "gemm_plan.pb").string();
+  std::error_code ec;
+  if (!fs::exists(gemm_plan_path_, ec)) {
+    spdlog::info("learner: measuring the GEMM kernels of each shape (no {} yet)", gemm_plan_path_);
+    return;
+  }
+  std::string why;
+  const std::optional<std::vector<nn::GemmPlanEntry>> plan = rl::ReadGemmPlan(gemm_plan_path_, &why);
+  if (!plan) {
+    spdlog::warn("learner: measuring the GEMM kernels anew: {}", why);
+    return;
+  }
+  const int taken = nn::LoadGemmPlan(*plan);
+  gemm_plan_saved_ = nn::GemmPlan().size();
+  spdlog::info("learner: GEMM plan from {}: {} ({} of {} entries taken)", gemm_plan_path_,
+               rl::DescribeGemmPlan(nn::GemmPlan()), taken, plan->size());
+}
+
+void LearnerApp::MaybeSaveGemmPlan() {
+  if (gemm_plan_path_.empty() || learner_.stats().updates < next_plan_check_) return;
+  // Every shape of an update shows in its first actor_delay updates; a doubling check
+  // catches the rare later one (a changed batch) at no cost in a steady loop.
+  next_plan_check_ = std::max<std::int64_t>(2 * learner_.stats().updates, 2);
+  const std::vector<nn::GemmPlanEntry> plan = nn::GemmPlan();
+  if (plan.size() == gemm_plan_saved_) return;
+  std::string error;
+  if (!rl::SaveGemmPlan(gemm_plan_path_, plan, &error)) {
+    spdlog::warn("learner: GEMM plan not saved (a restart measures again): {}", error);
+    return;
+  }
+  for (std::size_t i = gemm_plan_saved_; i < plan.size(); ++i) {
+    spdlog::info("learner: GEMM {}", rl::DescribeGemmPlanEntry(plan[i]));
+  }
+  gemm_plan_saved_ = plan.size();
+  spdlog::info("learner: GEMM kernels measured in {:.0f} ms: {}; saved to {}",
+               1e3 * nn::GemmTuningSeconds(), rl::DescribeGemmPlan(plan), gemm_plan_path_);
+}
+
 void LearnerApp::TakeBatches() {
   if (pending_.size() >= kMaxPending) return;
   for (proto::TransitionBatch& b : transitions_->Take(kTakeAtOnce)) {
@@ -203,6 +248,7 @@ bool LearnerApp::Update() {
     }
     if (ReachedMaxUpdates()) break;
   }
+  if (worked) MaybeSaveGemmPlan();
   return worked;
 }
 

@@ -25,6 +25,10 @@
 // dropped. Checkpoints are written every learner.checkpoint_every_updates updates or
 // learner.checkpoint_every_s seconds, atomically; a SIGKILL loses at most that period.
 // Run() throws TransportError when the transport fails.
+// With learner.gemm auto, the first update measures the GEMM kernel of each shape (at
+// most ~0.3 s, nn::SetGemmTuning) and the plan is saved to <run>/gemm_plan.pb; a
+// restart on the same CPU and build loads it instead (another CPU's or build's plan, or
+// a damaged file, is ignored with a warning and measured anew).
 #ifndef SOFTARM_SERVICES_LEARNER_LEARNER_APP_H_
 #define SOFTARM_SERVICES_LEARNER_LEARNER_APP_H_
 
@@ -67,6 +71,8 @@ class LearnerApp {
   using Clock = std::chrono::steady_clock;
 
   // The steps of Run(), in loop order.
+  void SetUpGemmPlan();   // learner.gemm auto: measure per shape, or reuse <run>/gemm_plan.pb
+  void MaybeSaveGemmPlan();  // the plan grew: save it for a restart
   void Resume();          // newest valid checkpoint, limiter counters
   void TakeBatches();     // transport -> pending_, while pending_ is short
   bool InsertPending();   // pending_ -> replay, as the limiter allows
@@ -105,6 +111,9 @@ class LearnerApp {
   std::int64_t updates_since_publish_ = 0;
   std::int64_t last_ckpt_updates_ = 0;
   std::int64_t resumed_updates_ = 0;
+  std::string gemm_plan_path_;  // empty: learner.gemm names a fixed kernel
+  std::size_t gemm_plan_saved_ = 0;
+  std::int64_t next_plan_check_ = 1;
   Clock::time_point last_ckpt_time_;
   std::uint64_t checkpoint_failures_ = 0;
   Clock::time_point retry_checkpoint_at_{};

@@ -1,5 +1,5 @@
 // Google Benchmark (not a ctest test) of single-thread sgemm on the learner's shapes:
-// the project's per-shape choice (auto) and packed kernel, Eigen (this build's reference
+// the project's per-shape choice (auto, measured) and packed kernels, Eigen (this build's reference
 // backend), OpenBLAS, BLIS and oneDNN, in one run, so that the fastest per shape can be chosen
 // (docs/benchmarks.md):
 //   OMP_NUM_THREADS=1 build/tests/nn/nn_gemm_peers_bench --benchmark_min_time=0.5
@@ -23,11 +23,21 @@ void ProjectPacked(Trans ta, Trans tb, int m, int n, int k, float alpha, const f
   Gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
 }
 
-// The learner's default: the kernel chosen per shape (packed, one-row, Eigen).
+void ProjectPackedAvx2(Trans ta, Trans tb, int m, int n, int k, float alpha, const float* a,
+                       int lda, const float* b, int ldb, float beta, float* c, int ldc) {
+  SetGemmKernel(GemmKernel::kPackedAvx2);
+  Gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+}
+
+// The learner's default: the kernel measured fastest per shape (its first call measures).
 void ProjectAuto(Trans ta, Trans tb, int m, int n, int k, float alpha, const float* a, int lda,
                  const float* b, int ldb, float beta, float* c, int ldc) {
   SetGemmKernel(GemmKernel::kAuto);
+  GemmTuning tuning;
+  tuning.enabled = true;
+  SetGemmTuning(tuning);
   Gemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+  SetGemmTuning(GemmTuning{});
 }
 
 void ProjectReference(Trans ta, Trans tb, int m, int n, int k, float alpha, const float* a, int lda,
@@ -95,6 +105,10 @@ void Register() {
                             {"openblas", peers::OpenBlasGemm},
                             {"onednn", peers::OneDnnGemm}};
   if (peers::BlisAvailable()) list.push_back({"blis", peers::BlisGemm});
+  // "packed" is the widest family; on an AVX-512 CPU the AVX2 one runs as well.
+  if (GemmKernelAvailable(GemmKernel::kPackedAvx512)) {
+    list.push_back({"packed_avx2", ProjectPackedAvx2});
+  }
   // Shape-major, so each shape's peers run back to back (the fairest comparison on a
   // machine shared with other work).
   for (const Shape& s : kShapes) {

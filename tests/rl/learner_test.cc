@@ -502,8 +502,31 @@ TEST(LearnerKernelTest, GemmKeyMapsTheThreeKernelsAndRefusesOthers) {
   }
   key->set(s, "openblas");
   ASSERT_TRUE(key->check(s).has_value());
-  EXPECT_NE(key->check(s)->find("auto, packed or reference"), std::string::npos);
+  EXPECT_NE(key->check(s)->find("auto, packed, packed_avx2, packed_avx512 or reference"),
+            std::string::npos);
   EXPECT_NE(Validate(s).find("gemm"), std::string::npos);
+}
+
+// A packed family is accepted where the CPU has it and refused, naming the CPU's
+// features, where it does not (never a SIGILL at the first update).
+TEST(LearnerKernelTest, GemmKeyRefusesAFamilyTheCpuLacks) {
+  const config::Keys<LearnerSettings> keys = LearnerSettingsKeys();
+  const config::Key<LearnerSettings>* key = keys.Find("gemm");
+  ASSERT_NE(key, nullptr);
+  const std::pair<const char*, nn::GemmKernel> families[] = {
+      {"packed_avx2", nn::GemmKernel::kPackedAvx2},
+      {"packed_avx512", nn::GemmKernel::kPackedAvx512}};
+  for (const auto& [name, kernel] : families) {
+    LearnerSettings s;
+    key->set(s, name);
+    if (nn::GemmKernelAvailable(kernel)) {
+      EXPECT_FALSE(key->check(s).has_value()) << name;
+      EXPECT_EQ(LearnerGemmKernel(s), kernel) << name;
+    } else {
+      ASSERT_TRUE(key->check(s).has_value()) << name;
+      EXPECT_NE(key->check(s)->find("this CPU lacks"), std::string::npos) << *key->check(s);
+    }
+  }
 }
 
 }  // namespace

@@ -104,6 +104,41 @@ TEST(UpdateBenchmarkTest, TimesTheLearnerItIsGivenRatherThanThePresetsBareSettin
   EXPECT_GT(std::stoull(kv.at("flops_per_update")), std::stoull(bare_kv.at("flops_per_update")));
 }
 
+// auto measures its kernels in the warm-up and says what it chose for every shape;
+// "all" times auto against each kernel the CPU can run in the same run. Afterwards the
+// process is back to untuned kAuto.
+TEST(UpdateBenchmarkTest, AllTimesAutoAgainstEveryKernelAndPrintsThePlan) {
+  UpdateBenchmarkOptions options = ShortRun(32);
+  options.gemm = "all";
+  options.seconds = 0.1;
+  std::ostringstream out;
+  ASSERT_EQ(RunUpdateBenchmark(options, out), 0);
+  const auto kv = ParseLines(out.str());
+  EXPECT_EQ(kv.at("gemm_kernel"), "measured_per_shape");
+  const int shapes = std::stoi(kv.at("gemm_plan_shapes"));
+  EXPECT_GT(shapes, 3);
+  EXPECT_EQ(std::stoi(kv.at("gemm_plan_measured")), shapes);
+  int plan_lines = 0;
+  for (const auto& [key, value] : kv) {
+    if (key.rfind("gemm_plan_", 0) != 0 || key == "gemm_plan_shapes" ||
+        key == "gemm_plan_measured") {
+      continue;
+    }
+    ++plan_lines;
+    EXPECT_TRUE(nn::ParseGemmChoice(value).has_value()) << key << "=" << value;
+  }
+  EXPECT_EQ(plan_lines, shapes);
+  for (const char* kernel : {"auto", "reference"}) {
+    EXPECT_GT(std::stod(kv.at(std::string("updates_per_s_") + kernel)), 0.0) << kernel;
+  }
+  EXPECT_EQ(kv.count("updates_per_s_packed_avx512"),
+            nn::GemmKernelAvailable(nn::GemmKernel::kPackedAvx512) ? 1u : 0u);
+  EXPECT_GT(std::stod(kv.at("auto_over_best_single")), 0.0);
+  EXPECT_FALSE(nn::GetGemmTuning().enabled);
+  EXPECT_TRUE(nn::GemmPlan().empty());
+  EXPECT_EQ(nn::GetGemmKernel(), nn::GemmKernel::kAuto);
+}
+
 TEST(UpdateBenchmarkTest, RefusesUnknownPreset) {
   UpdateBenchmarkOptions options;
   options.preset = "nope";

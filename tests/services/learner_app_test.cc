@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <optional>
 
 #include "libs/nn/gemm.h"
@@ -93,6 +94,54 @@ TEST(LearnerAppTest, LearnerRunsOnTheConfiguredGemmKernel) {
     EXPECT_EQ(nn::GetGemmKernel(), nn::GemmKernel::kPacked);
   }
   nn::SetGemmKernel(nn::GemmKernel::kAuto);
+}
+
+// learner.gemm auto: the first updates measure the kernel of each shape and save the
+// plan in the run folder; a restart loads it (no measuring), a damaged plan is ignored.
+TEST(LearnerAppTest, LearnerSavesItsGemmPlanAndARestartReusesIt) {
+  SmallRun run;
+  const std::filesystem::path plan_path =
+      std::filesystem::path(run.config().RunDir()) / "gemm_plan.pb";
+  nn::ClearGemmPlan();
+  {
+    auto side = run.Join();
+    auto learner_side = run.Join();
+    WeightsLog weights(*side);
+    transport::Publisher<proto::TransitionBatch> batches(*side);
+    RunningApp<LearnerApp> learner(run.config(), *learner_side);
+    for (std::uint64_t seq = 1; seq <= 6; ++seq)
+      ASSERT_TRUE(batches.Publish(run.Batch("w", seq, 16)));
+    ASSERT_TRUE(Eventually([&] { return weights.NewestUpdates() > 2; }));
+    ASSERT_TRUE(Eventually([&] { return std::filesystem::exists(plan_path); }));
+    EXPECT_EQ(learner.Join(), 0);
+  }
+  const std::vector<nn::GemmPlanEntry> measured = nn::GemmPlan();
+  ASSERT_FALSE(measured.empty());
+  EXPECT_TRUE(nn::GetGemmTuning().enabled);
+
+  nn::ClearGemmPlan();
+  auto learner_side = run.Join();
+  {
+    LearnerApp restarted(run.config(), *learner_side);
+    const std::vector<nn::GemmPlanEntry> loaded = nn::GemmPlan();
+    ASSERT_EQ(loaded.size(), measured.size());
+    for (std::size_t i = 0; i < loaded.size(); ++i) {
+      EXPECT_EQ(loaded[i].shape, measured[i].shape);
+      EXPECT_EQ(loaded[i].choice, measured[i].choice);
+    }
+    EXPECT_EQ(nn::GemmTuningSeconds(), 0.0);
+  }
+  nn::ClearGemmPlan();
+  {
+    std::ofstream f(plan_path, std::ios::binary | std::ios::trunc);
+    f << "not a plan";
+  }
+  {
+    LearnerApp restarted(run.config(), *learner_side);
+    EXPECT_TRUE(nn::GemmPlan().empty());
+  }
+  nn::SetGemmTuning(nn::GemmTuning{});
+  nn::ClearGemmPlan();
 }
 
 TEST(LearnerAppTest, LearnerDropsBatchOfAnotherWidthAndStillAcksIt) {
