@@ -118,6 +118,11 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     s.rollout.teacher_actions = true;
     s.learner.teacher_coeff = 1.0f;
     s.learner.actor_optimizer.learning_rate = 1e-3f;
+    // bf16 GEMM inputs where the CPU has AVX512_BF16 (fp32 elsewhere): on a Zen 5 the
+    // precision goal came after a median 39.5 s against 49.5 s in fp32, every one of 5
+    // seeds sooner than every fp32 one, with as many updates (docs/benchmarks.md, "The
+    // learner on an AVX-512 CPU").
+    s.learner.precision = "auto";
   }
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;

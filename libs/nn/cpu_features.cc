@@ -63,9 +63,9 @@ std::string CpuModel() {
   if (__get_cpuid(1u, &eax, &ebx, &ecx, &edx) != 0) {
     const unsigned base_family = (eax >> 8) & 0xfu;
     const unsigned family = base_family == 0xfu ? base_family + ((eax >> 20) & 0xffu) : base_family;
-    const unsigned model = ((eax >> 4) & 0xfu) |
-                           (base_family == 0x6u || base_family == 0xfu ? ((eax >> 16) & 0xfu) << 4
-                                                                       : 0u);
+    const unsigned model =
+        ((eax >> 4) & 0xfu) |
+        (base_family == 0x6u || base_family == 0xfu ? ((eax >> 16) & 0xfu) << 4 : 0u);
     char buf[64];
     std::snprintf(buf, sizeof buf, " (family %u model %u stepping %u)", family, model, eax & 0xfu);
     name += buf;

@@ -134,8 +134,9 @@ SOFTARM_NN_AVX512_INLINE void StoreEpilogue16(__m512 v, float* dst, int row, int
   if (alpha != 1.0f) v = _mm512_mul_ps(v, _mm512_set1_ps(alpha));
   if (beta != 0.0f) v = _mm512_fmadd_ps(_mm512_set1_ps(beta), _mm512_maskz_loadu_ps(mask, dst), v);
   if (ep != nullptr) {
-    const float* aux =
-        ep->aux == nullptr ? nullptr : ep->aux + static_cast<std::ptrdiff_t>(col) * ep->ld_aux + row;
+    const float* aux = ep->aux == nullptr
+                           ? nullptr
+                           : ep->aux + static_cast<std::ptrdiff_t>(col) * ep->ld_aux + row;
     switch (ep->op) {
       case EpilogueOp::kNone:
         break;

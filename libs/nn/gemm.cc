@@ -242,9 +242,8 @@ void RunChoice(GemmChoice choice, Trans trans_a, Trans trans_b, int m, int n, in
   // (it swaps A and B only for m <= 8 with n > m), hence the same arithmetic.
   const int panel = precision == Precision::kBf16 ? 12 : PackedPanelColumns(isa);
   if (gemm_pool != nullptr && flops >= kMinSplitFlops && n >= 2 * panel * gemm_pool->threads()) {
-    SplitJob job{trans_a, trans_b, m,         n,         k,   alpha, a,     lda,
-                 b,       ldb,     beta,      c,         ldc, &epilogue, precision, isa,
-                 panel,   gemm_pool->threads()};
+    SplitJob job{trans_a, trans_b, m, n,   k,         alpha,     a,   lda,   b,
+                 ldb,     beta,    c, ldc, &epilogue, precision, isa, panel, gemm_pool->threads()};
     gemm_pool->Run(job.parts, &RunSplitPart, &job);
     ++gemm_splits;
     return;
@@ -318,13 +317,12 @@ GemmChoice PlannedChoice(Trans trans_a, Trans trans_b, int m, int n, int k, floa
       plan.entries.push_back(fixed);
       return fixed.choice;
     }
-    shape_seconds = std::min(plan.tuning.shape_seconds,
-                             plan.tuning.budget_seconds - plan.seconds_spent);
+    shape_seconds =
+        std::min(plan.tuning.shape_seconds, plan.tuning.budget_seconds - plan.seconds_spent);
   }
   const auto t0 = std::chrono::steady_clock::now();
   GemmPlanEntry entry = Tune(shape, alpha, a, b, beta, c, epilogue, flops, shape_seconds);
-  const double spent =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::lock_guard<std::mutex> lock(plan.mu);
   plan.seconds_spent += spent;
   // Another thread may have decided the same shape meanwhile: one choice per shape.

@@ -26,19 +26,19 @@
 // else an exact fp32 emulation of the same numerics, which is slower than fp32).
 // All kernels give results equal up to float rounding, not bit for bit: determinism
 // holds per build, CPU and kernel, and a shape's choice never changes within a process
-// once made, so its products are bit-reproducible within a run. Buffers are thread-local and grow only when a larger
-// shape first appears: nothing allocates in a steady update loop. Blocks the calling
-// thread (and, with OpenBLAS threads > 1, its pool; tuning a new shape blocks it for
-// up to GemmTuning::shape_seconds). Nothing here fails: shape errors are the caller's bug
-// (assert in debug builds).
+// once made, so its products are bit-reproducible within a run. Buffers are thread-local and grow
+// only when a larger shape first appears: nothing allocates in a steady update loop. Blocks the
+// calling thread (and, with OpenBLAS threads > 1, its pool; tuning a new shape blocks it for up to
+// GemmTuning::shape_seconds). Nothing here fails: shape errors are the caller's bug (assert in
+// debug builds).
 #ifndef SOFTARM_LIBS_NN_GEMM_H_
 #define SOFTARM_LIBS_NN_GEMM_H_
 
 #include <cstdint>
-#include <vector>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace softarm::nn {
 

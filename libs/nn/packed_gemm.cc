@@ -23,11 +23,15 @@
 namespace softarm::nn {
 namespace {
 
-// Cache blocking: a packed A panel (mr x kc floats, <= 32 KiB) stays in L1 while the
+// Cache blocking: a packed A panel (mr x kc floats) stays in L1 while the
 // B panels of the kc x nc B block (<= 256 KiB at n = 256) stream from L2; the mc x kc A
 // block is packed once per k block and reused across all of B. Measured on the shapes
 // of the learner's networks (docs/benchmarks.md).
 constexpr int kKc = 256;
+// The AVX-512 family's k block: the paper's k = 400 in one block (no second pass over
+// C). Its 32 x 400 A panel (51 KiB) overflows a 48 KiB L1 a little, yet measured 3-4 %
+// more updates/s on the paper preset than 2 x 200 (Zen 5, docs/benchmarks.md).
+constexpr int kKcAvx512 = 512;
 constexpr int kMc = 128;
 constexpr int kNc = 1536;
 
@@ -277,6 +281,7 @@ struct Family {
   int mr;
   int nr;
   bool vector_pack;
+  int kc_max;
   // The kernel for a tile with mr valid rows and nr valid columns.
   Kernel (*tile_kernel)(int mr, int nr);
 };
@@ -306,9 +311,9 @@ Family FamilyOf(PackedIsa isa) {
   switch (isa) {
 #if SOFTARM_NN_X86
     case PackedIsa::kAvx512:
-      return {32, 12, true, &Avx512Tile};
+      return {32, 12, true, kKcAvx512, &Avx512Tile};
     case PackedIsa::kAvx2:
-      return {16, 6, true, &Avx2Tile};
+      return {16, 6, true, kKc, &Avx2Tile};
 #else
     case PackedIsa::kAvx512:
     case PackedIsa::kAvx2:
@@ -316,7 +321,7 @@ Family FamilyOf(PackedIsa isa) {
     case PackedIsa::kPortable:
       break;
   }
-  return {16, 6, false, &PortableTile};
+  return {16, 6, false, kKc, &PortableTile};
 }
 
 // op(A) rows [i0, i0 + mc), k [l0, l0 + kc) into kMr-row panels: panel q holds
@@ -416,8 +421,8 @@ void Driver(const Family& f, Trans ta, Trans tb, int m, int n, int k, float alph
             int lda, const float* b, int ldb, float beta, float* c, int ldc, const Epilogue& ep,
             bool transposed) {
   thread_local std::vector<float> a_buffer, b_buffer;
-  // Equal k blocks of at most kKc (400 -> 2 x 200 rather than 256 + 144).
-  const int k_blocks = (k + kKc - 1) / kKc;
+  // Equal k blocks of at most kc_max (400 -> 2 x 200 rather than 256 + 144).
+  const int k_blocks = (k + f.kc_max - 1) / f.kc_max;
   const int kcb = (k + k_blocks - 1) / k_blocks;
   const int ncb = std::min(kNc, n);
   float* a_pack = Scratch(a_buffer, static_cast<std::size_t>(kMc) * kcb);
@@ -450,21 +455,22 @@ void Driver(const Family& f, Trans ta, Trans tb, int m, int n, int k, float alph
         }
         // One A panel (kMr x kc, vector loads) stays in L1 while the kNr-column B panels
         // (broadcast loads) stream from L2.
-        for (int ir = 0; ir < mc; ir += kMr) {
+        auto tile_at = [&](int ir, int jr) {
           const bool in_place = ir < direct_rows;
           const float* ap = in_place ? a + static_cast<std::ptrdiff_t>(pc) * lda + ic + ir
                                      : a_pack + static_cast<std::ptrdiff_t>(ir - direct_rows) * kc;
           const int a_stride = in_place ? lda : kMr;
           const int mr = std::min(kMr, mc - ir);
-          for (int jr = 0; jr < nc; jr += kNr) {
-            const float* bp = b_pack + static_cast<std::ptrdiff_t>(jr) * kc;
-            st.row0 = ic + ir;
-            st.col0 = jc + jr;
-            float* tile = transposed ? c + static_cast<std::ptrdiff_t>(ic + ir) * ldc + jc + jr
-                                     : c + static_cast<std::ptrdiff_t>(jc + jr) * ldc + ic + ir;
-            const int nr = std::min(kNr, nc - jr);
-            f.tile_kernel(mr, nr)(kc, ap, a_stride, bp, tile, ldc, mr, nr, st);
-          }
+          const float* bp = b_pack + static_cast<std::ptrdiff_t>(jr) * kc;
+          st.row0 = ic + ir;
+          st.col0 = jc + jr;
+          float* tile = transposed ? c + static_cast<std::ptrdiff_t>(ic + ir) * ldc + jc + jr
+                                   : c + static_cast<std::ptrdiff_t>(jc + jr) * ldc + ic + ir;
+          const int nr = std::min(kNr, nc - jr);
+          f.tile_kernel(mr, nr)(kc, ap, a_stride, bp, tile, ldc, mr, nr, st);
+        };
+        for (int ir = 0; ir < mc; ir += kMr) {
+          for (int jr = 0; jr < nc; jr += kNr) tile_at(ir, jr);
         }
       }
     }
@@ -481,8 +487,8 @@ void RunFamily(const Family& f, Trans ta, Trans tb, int m, int n, int k, float a
   // 16 rows of every tile; its transpose C^T = op(B)^T op(A)^T fills them all. Decided
   // on 16 rows for every family, so that the AVX-512 family transposes the same shapes.
   if (m <= 8 && n > m) {
-    Driver<kBf16, kMr, kNr>(f, Flip(tb), Flip(ta), n, m, k, alpha, b, ldb, a, lda, beta, c, ldc,
-                            ep, true);
+    Driver<kBf16, kMr, kNr>(f, Flip(tb), Flip(ta), n, m, k, alpha, b, ldb, a, lda, beta, c, ldc, ep,
+                            true);
   } else {
     Driver<kBf16, kMr, kNr>(f, ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc, ep, false);
   }
@@ -532,8 +538,8 @@ PackedIsa DefaultPackedIsa() {
   const int forced = forced_isa.load(std::memory_order_relaxed);
   if (forced >= 0) return static_cast<PackedIsa>(forced);
   static const PackedIsa widest = PackedIsaAvailable(PackedIsa::kAvx512) ? PackedIsa::kAvx512
-                                  : PackedIsaAvailable(PackedIsa::kAvx2)  ? PackedIsa::kAvx2
-                                                                          : PackedIsa::kPortable;
+                                  : PackedIsaAvailable(PackedIsa::kAvx2) ? PackedIsa::kAvx2
+                                                                         : PackedIsa::kPortable;
   return widest;
 }
 
@@ -566,8 +572,8 @@ void PackedGemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, 
                 int lda, const float* b, int ldb, float beta, float* c, int ldc,
                 const Epilogue& epilogue, Precision precision) {
   if (precision == Precision::kFp32) {
-    PackedGemmOn(DefaultPackedIsa(), trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c,
-                 ldc, epilogue);
+    PackedGemmOn(DefaultPackedIsa(), trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc,
+                 epilogue);
     return;
   }
   if (m <= 0 || n <= 0) return;

@@ -31,8 +31,8 @@ constexpr int kMc = 128;
 
 #define SOFTARM_BF16 \
   __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx512bf16,avx2,fma")))
-#define SOFTARM_BF16_INLINE                                                              \
-  __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx512bf16,avx2,fma"),        \
+#define SOFTARM_BF16_INLINE                                                        \
+  __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx512bf16,avx2,fma"), \
                  always_inline)) inline
 
 // 16 pairs (lo[i], hi[i]) as 16 words, each rounded to bf16 (nearest even).
@@ -46,7 +46,8 @@ SOFTARM_BF16_INLINE __m512i Pairs16(__m512 lo, __m512 hi) {
 SOFTARM_BF16_INLINE __m512i RunOfPairs(const float* x, int n) {
   const auto lo_mask = static_cast<__mmask16>(n >= 16 ? 0xffffu : (1u << std::max(n, 0)) - 1u);
   const int rest = n - 16;
-  const auto hi_mask = static_cast<__mmask16>(rest >= 16 ? 0xffffu : (1u << std::max(rest, 0)) - 1u);
+  const auto hi_mask =
+      static_cast<__mmask16>(rest >= 16 ? 0xffffu : (1u << std::max(rest, 0)) - 1u);
   const __m512 lo = _mm512_maskz_loadu_ps(lo_mask, x);
   const __m512 hi = _mm512_maskz_loadu_ps(hi_mask, x + 16);
   return reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo));
@@ -60,9 +61,9 @@ __mmask16 FirstLanes(int n) {
 // values of one row of A (or one column of B) that runs along k, contiguous in memory,
 // go to word `lane` of pairs 0..(count+1)/2. Scatters 16 pairs at a time.
 SOFTARM_BF16 void ScatterRun(const float* src, int count, int lanes, int lane, std::uint32_t* out) {
-  const __m512i index = _mm512_mullo_epi32(
-      _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
-      _mm512_set1_epi32(lanes));
+  const __m512i index =
+      _mm512_mullo_epi32(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+                         _mm512_set1_epi32(lanes));
   const int pairs = (count + 1) / 2;
   for (int p = 0; p < pairs; p += 16) {
     const __m512i words = RunOfPairs(src + 2 * p, count - 2 * p);
@@ -87,8 +88,8 @@ SOFTARM_BF16 void PackA(Trans ta, const float* a, int lda, int i0, int mc, int l
         for (int v = 0; v < kMr / 16; ++v) {
           const __mmask16 mask = FirstLanes(rows - 16 * v);
           const __m512 x0 = _mm512_maskz_loadu_ps(mask, lo + 16 * v);
-          const __m512 x1 = has_hi ? _mm512_maskz_loadu_ps(mask, lo + lda + 16 * v)
-                                   : _mm512_setzero_ps();
+          const __m512 x1 =
+              has_hi ? _mm512_maskz_loadu_ps(mask, lo + lda + 16 * v) : _mm512_setzero_ps();
           _mm512_store_si512(dst + p * kMr + 16 * v, Pairs16(x0, x1));
         }
       }
@@ -116,7 +117,8 @@ SOFTARM_BF16 void PackB(Trans tb, const float* b, int ldb, int l0, int kc, int n
       for (int p = 0; p < kp; ++p) {
         const float* lo = b + static_cast<std::ptrdiff_t>(l0 + 2 * p) * ldb + jp;
         const __m512 x0 = _mm512_maskz_loadu_ps(mask, lo);
-        const __m512 x1 = 2 * p + 1 < kc ? _mm512_maskz_loadu_ps(mask, lo + ldb) : _mm512_setzero_ps();
+        const __m512 x1 =
+            2 * p + 1 < kc ? _mm512_maskz_loadu_ps(mask, lo + ldb) : _mm512_setzero_ps();
         _mm512_mask_storeu_epi32(dst + p * kNr, FirstLanes(kNr), Pairs16(x0, x1));
       }
       continue;
@@ -235,8 +237,8 @@ void Driver(Trans ta, Trans tb, int m, int n, int k, float alpha, const float* a
           st.col0 = jr;
           float* tile = transposed ? c + static_cast<std::ptrdiff_t>(ic + ir) * ldc + jr
                                    : c + static_cast<std::ptrdiff_t>(jr) * ldc + ic + ir;
-          KernelFor(mr, nr)(kp, ap, b_pack + static_cast<std::ptrdiff_t>(jr / kNr) * kp * kNr,
-                            tile, ldc, mr, nr, st);
+          KernelFor(mr, nr)(kp, ap, b_pack + static_cast<std::ptrdiff_t>(jr / kNr) * kp * kNr, tile,
+                            ldc, mr, nr, st);
         }
       }
     }

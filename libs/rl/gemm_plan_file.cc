@@ -13,8 +13,7 @@ namespace softarm::rl {
 std::string GemmPlanCpu() { return nn::CpuModel() + " [" + nn::CpuFeatureList() + "]"; }
 
 std::string GemmPlanBuild() {
-  return std::string(util::Version()) + " " + std::string(util::GitCommit()) +
-         " " __VERSION__;
+  return std::string(util::Version()) + " " + std::string(util::GitCommit()) + " " __VERSION__;
 }
 
 bool SaveGemmPlan(const std::string& path, const std::vector<nn::GemmPlanEntry>& entries,
@@ -69,11 +68,11 @@ std::optional<std::vector<nn::GemmPlanEntry>> ReadGemmPlan(const std::string& pa
     const proto::GemmPlanShape& s = plan.shapes(i);
     const std::optional<nn::GemmChoice> choice = nn::ParseGemmChoice(s.kernel());
     if (!choice) {
-      *why = path + ": shape " + std::to_string(i) + " names an unknown kernel '" + s.kernel() + "'";
+      *why =
+          path + ": shape " + std::to_string(i) + " names an unknown kernel '" + s.kernel() + "'";
       return std::nullopt;
     }
-    if (s.m() <= 0 || s.n() <= 0 || s.k() <= 0 || s.lda() <= 0 || s.ldb() <= 0 ||
-        s.ldc() < s.m()) {
+    if (s.m() <= 0 || s.n() <= 0 || s.k() <= 0 || s.lda() <= 0 || s.ldb() <= 0 || s.ldc() < s.m()) {
       *why = path + ": shape " + std::to_string(i) + " is not a valid product";
       return std::nullopt;
     }

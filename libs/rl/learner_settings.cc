@@ -123,6 +123,9 @@ std::optional<LearnerSettings> Preset(std::string_view name) {
 std::vector<std::string> PresetNames() { return {"default", "paper"}; }
 
 nn::Precision LearnerPrecision(const LearnerSettings& settings) {
+  if (settings.precision == "auto") {
+    return nn::CpuFeatures().avx512bf16 ? nn::Precision::kBf16 : nn::Precision::kFp32;
+  }
   return settings.precision == "bf16" ? nn::Precision::kBf16 : nn::Precision::kFp32;
 }
 
@@ -160,7 +163,9 @@ std::string Validate(const LearnerSettings& s) {
     return "learning rates must be > 0";
   }
   if (s.replay.capacity <= 0) return "replay capacity must be > 0";
-  if (s.precision != "fp32" && s.precision != "bf16") return "precision must be fp32 or bf16";
+  if (s.precision != "fp32" && s.precision != "bf16" && s.precision != "auto") {
+    return "precision must be fp32 or bf16 (or auto)";
+  }
   if (s.threads < 1 || s.threads > nn::kMaxGemmThreads) {
     return "threads must be in [1, " + std::to_string(nn::kMaxGemmThreads) + "]";
   }
@@ -227,19 +232,23 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
            [](const std::string& g) -> std::optional<std::string> {
              const std::optional<nn::GemmKernel> kernel = nn::ParseGemmKernel(g);
              if (!kernel) {
-               return "must be auto, packed, packed_avx2, packed_avx512 or reference, got '" +
-                      g + "'";
+               return "must be auto, packed, packed_avx2, packed_avx512 or reference, got '" + g +
+                      "'";
              }
              if (nn::GemmKernelAvailable(*kernel)) return std::nullopt;
              return g + " needs an instruction set this CPU lacks (cpu features: " +
                     nn::CpuFeatureList() + "); use learner.gemm auto";
            })
       .Add("precision", &S::precision,
-           "GEMM input precision: fp32, or bf16 (fp32 accumulation and master weights; "
-           "needs a CPU with AVX512_BF16)",
+           "GEMM input precision: fp32, bf16 (fp32 accumulation and master weights; "
+           "needs a CPU with AVX512_BF16), or auto (bf16 where the CPU has AVX512_BF16, "
+           "else fp32)",
            [](const std::string& p) -> std::optional<std::string> {
-             if (p == "fp32") return std::nullopt;
-             if (p != "bf16") return "must be fp32 or bf16, got '" + p + "'";
+             if (p == "fp32" || p == "auto") return std::nullopt;
+             if (p != "bf16") {
+               return "must be fp32 or bf16 (or auto: bf16 where the CPU has AVX512_BF16), got '" +
+                      p + "'";
+             }
              if (nn::CpuFeatures().avx512bf16) return std::nullopt;
              return "bf16 needs a CPU with AVX512_BF16 (vdpbf16ps), and this one has none "
                     "(cpu features: " +

@@ -84,11 +84,11 @@ struct LearnerSettings {
   bool fit_replay_to_memory = false;
   // Seed of every random stream (initialisation, sampling, target noise).
   std::uint64_t seed = 1;
-  // Input precision of the networks' GEMMs: "fp32", or "bf16" (inputs rounded to bf16,
-  // fp32 accumulation; weights, gradients and Adam state stay fp32). The configuration
-  // key accepts bf16 only where the CPU has AVX512_BF16 (nn::CpuFeatures()); a learner
-  // built in code with bf16 elsewhere runs an exact but slower fp32 emulation of the same
-  // numerics (for tests).
+  // Input precision of the networks' GEMMs: "fp32", "bf16" (inputs rounded to bf16,
+  // fp32 accumulation; weights, gradients and Adam state stay fp32), or "auto" (bf16
+  // where the CPU has AVX512_BF16, else fp32). The configuration key accepts bf16 only
+  // where the CPU has AVX512_BF16 (nn::CpuFeatures()); a learner built in code with bf16
+  // elsewhere runs an exact but slower fp32 emulation of the same numerics (for tests).
   std::string precision = "fp32";
   // Threads of the update's GEMMs (column blocks of each product, nn::SetGemmThreads()).
   // The weights are bit-identical for any value, so it is not part of a checkpoint's
@@ -99,12 +99,13 @@ struct LearnerSettings {
   // "auto" (per shape, the kernel measured fastest on this CPU: nn::SetGemmTuning), "packed"
   // (the widest packed family), "packed_avx2", "packed_avx512" (refused where the CPU
   // lacks it), or "reference" (the build's Eigen/OpenBLAS backend, as before the packed
-  // kernel: for comparisons and as a fallback). Results agree up to float rounding, so like threads it
-  // is not part of a checkpoint's settings.
+  // kernel: for comparisons and as a fallback). Results agree up to float rounding, so like threads
+  // it is not part of a checkpoint's settings.
   std::string gemm = "auto";
 };
 
-// The nn::Precision of settings.precision (kFp32 for anything but "bf16").
+// The nn::Precision of settings.precision: kBf16 for "bf16", and for "auto" on a CPU
+// with AVX512_BF16; kFp32 otherwise.
 nn::Precision LearnerPrecision(const LearnerSettings& settings);
 // The nn::GemmKernel of settings.gemm (kAuto for anything but "packed" and "reference").
 nn::GemmKernel LearnerGemmKernel(const LearnerSettings& settings);

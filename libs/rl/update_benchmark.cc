@@ -117,8 +117,8 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
     out << "error: --seconds must be > 0 and --batch >= 0\n";
     return 2;
   }
-  if (options.precision != "fp32" && options.precision != "bf16") {
-    out << "error: learner.precision must be fp32 or bf16\n";
+  if (options.precision != "fp32" && options.precision != "bf16" && options.precision != "auto") {
+    out << "error: learner.precision must be fp32, bf16 or auto\n";
     return 2;
   }
   if (options.precision == "bf16" && !nn::CpuFeatures().avx512bf16) {
@@ -153,6 +153,10 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
   LearnerSettings settings = *preset;
   if (options.batch > 0) settings.batch_size = options.batch;
   settings.precision = options.precision;
+  // "auto" is timed, and reported, as what it resolves to on this CPU.
+  if (settings.precision == "auto") {
+    settings.precision = LearnerPrecision(settings) == nn::Precision::kBf16 ? "bf16" : "fp32";
+  }
   settings.seed = options.seed;
   settings.threads = options.threads;
   settings.fit_replay_to_memory = false;
@@ -268,8 +272,7 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
       }
     }
     out << "best_single_kernel=" << best_name << "\n"
-        << "auto_over_best_single=" << (best_single > 0.0 ? auto_rate / best_single : 0.0)
-        << "\n";
+        << "auto_over_best_single=" << (best_single > 0.0 ? auto_rate / best_single : 0.0) << "\n";
   }
   for (const Shape& s : shapes) {
     const double g = TimeSgemm(s.ta, s.tb, s.m, s.n, s.k, options.roofline_seconds);

@@ -52,7 +52,8 @@ struct UpdateBenchmarkOptions {
   // GEMM kernel (nn::SetGemmKernel): "auto", "packed", "packed_avx2", "packed_avx512",
   // "reference", or "all" (auto against each).
   std::string gemm = "auto";
-  // learner.precision: "fp32", or "bf16" (refused, exit 2, without AVX512_BF16).
+  // learner.precision: "fp32", "bf16" (refused, exit 2, without AVX512_BF16), or "auto"
+  // (bf16 where the CPU has it, else fp32; printed as what it resolved to).
   std::string precision = "fp32";
   // Seconds of the register-only peak measurement; 0 skips it.
   double peak_seconds = 1.0;

@@ -38,11 +38,13 @@ void AddBenchUpdateCommand(CLI::App& bench, CommandTable& table) {
                   "Eigen/OpenBLAS backend), or all (auto against each kernel the CPU can run, "
                   "interleaved in one run)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "packed", "packed_avx2", "packed_avx512", "reference", "all"}));
+      ->check(
+          CLI::IsMember({"auto", "packed", "packed_avx2", "packed_avx512", "reference", "all"}));
   app->add_option("--learner.precision", options->precision,
-                  "GEMM input precision: fp32, or bf16 (needs AVX512_BF16)")
+                  "GEMM input precision: fp32, bf16 (needs AVX512_BF16), or auto (bf16 where "
+                  "the CPU has it)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"fp32", "bf16"}));
+      ->check(CLI::IsMember({"fp32", "bf16", "auto"}));
   app->add_option("--learner.threads", options->threads,
                   "GEMM threads of the update (bit-identical results for any value)")
       ->capture_default_str()

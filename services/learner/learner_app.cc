@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "libs/nn/gemm.h"
+#include "libs/nn/packed_gemm.h"
 #include "libs/rl/gemm_plan_file.h"
 #include "libs/wire/limits.h"
 #include "libs/wire/transitions_codec.h"
@@ -72,8 +73,11 @@ LearnerApp::LearnerApp(const RunConfig& config, transport::Participant& particip
                lock_.previous_incarnation().empty()
                    ? std::string()
                    : ", after incarnation " + lock_.previous_incarnation().substr(0, 8));
-  spdlog::info("learner: GEMM kernel {} ({} thread(s), {})", nn::GemmKernelName(),
-               config_.trainer.learner.threads, config_.trainer.learner.precision);
+  const bool bf16 = rl::LearnerPrecision(config_.trainer.learner) == nn::Precision::kBf16;
+  spdlog::info("learner: GEMM kernel {} ({} thread(s), learner.precision {}: {})",
+               bf16 ? nn::PackedKernelName(nn::Precision::kBf16) : nn::GemmKernelName(),
+               config_.trainer.learner.threads, config_.trainer.learner.precision,
+               bf16 ? "bf16" : "fp32");
   spdlog::info("learner: replay capacity {} ({:.3f} GiB)", learner_.replay().capacity(),
                rl::ReplayBytesNeeded(learner_.replay().settings()) / double(1ull << 30));
 }
@@ -149,7 +153,12 @@ void LearnerApp::Resume() {
 }
 
 void LearnerApp::SetUpGemmPlan() {
-  if (rl::LearnerGemmKernel(config_.trainer.learner) != nn::GemmKernel::kAuto) return;
+  // A fixed kernel, or bf16 (every product of the update on the AVX512_BF16 kernel):
+  // nothing to choose.
+  if (rl::LearnerGemmKernel(config_.trainer.learner) != nn::GemmKernel::kAuto ||
+      rl::LearnerPrecision(config_.trainer.learner) != nn::Precision::kFp32) {
+    return;
+  }
   nn::GemmTuning tuning;
   tuning.enabled = true;
   nn::SetGemmTuning(tuning);
@@ -160,7 +169,8 @@ void LearnerApp::SetUpGemmPlan() {
     return;
   }
   std::string why;
-  const std::optional<std::vector<nn::GemmPlanEntry>> plan = rl::ReadGemmPlan(gemm_plan_path_, &why);
+  const std::optional<std::vector<nn::GemmPlanEntry>> plan =
+      rl::ReadGemmPlan(gemm_plan_path_, &why);
   if (!plan) {
     spdlog::warn("learner: measuring the GEMM kernels anew: {}", why);
     return;

@@ -25,7 +25,7 @@
 // dropped. Checkpoints are written every learner.checkpoint_every_updates updates or
 // learner.checkpoint_every_s seconds, atomically; a SIGKILL loses at most that period.
 // Run() throws TransportError when the transport fails.
-// With learner.gemm auto, the first update measures the GEMM kernel of each shape (at
+// With learner.gemm auto and fp32 GEMMs, the first update measures the kernel of each shape (at
 // most ~0.3 s, nn::SetGemmTuning) and the plan is saved to <run>/gemm_plan.pb; a
 // restart on the same CPU and build loads it instead (another CPU's or build's plan, or
 // a damaged file, is ignored with a warning and measured anew).
@@ -71,14 +71,14 @@ class LearnerApp {
   using Clock = std::chrono::steady_clock;
 
   // The steps of Run(), in loop order.
-  void SetUpGemmPlan();   // learner.gemm auto: measure per shape, or reuse <run>/gemm_plan.pb
+  void SetUpGemmPlan();      // learner.gemm auto: measure per shape, or reuse <run>/gemm_plan.pb
   void MaybeSaveGemmPlan();  // the plan grew: save it for a restart
-  void Resume();          // newest valid checkpoint, limiter counters
-  void TakeBatches();     // transport -> pending_, while pending_ is short
-  bool InsertPending();   // pending_ -> replay, as the limiter allows
-  bool Update();          // a bounded burst of updates, publishing every N
-  void PublishWeights();  // actor + acks -> broadcaster
-  bool AcksDue() const;   // taken batches not yet acknowledged for a while
+  void Resume();             // newest valid checkpoint, limiter counters
+  void TakeBatches();        // transport -> pending_, while pending_ is short
+  bool InsertPending();      // pending_ -> replay, as the limiter allows
+  bool Update();             // a bounded burst of updates, publishing every N
+  void PublishWeights();     // actor + acks -> broadcaster
+  bool AcksDue() const;      // taken batches not yet acknowledged for a while
   bool CheckpointDue() const;
   bool WriteCheckpoint();  // save, then rotate; false (counted, backoff set) on failure
   void MaybePublishMetrics();

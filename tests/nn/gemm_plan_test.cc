@@ -88,8 +88,9 @@ TEST_F(GemmPlanTest, FirstProductMeasuresEveryAvailableKernelAndKeepsOneChoice) 
     available += GemmChoiceAvailable(c, 96) ? 1 : 0;
   }
   ASSERT_EQ(static_cast<int>(e.seconds.size()), available);
-  const auto fastest = std::min_element(e.seconds.begin(), e.seconds.end(),
-                                        [](const auto& x, const auto& y) { return x.second < y.second; });
+  const auto fastest =
+      std::min_element(e.seconds.begin(), e.seconds.end(),
+                       [](const auto& x, const auto& y) { return x.second < y.second; });
   EXPECT_EQ(fastest->first, e.choice);
   EXPECT_GT(GemmTuningSeconds(), 0.0);
 
@@ -101,7 +102,7 @@ TEST_F(GemmPlanTest, FirstProductMeasuresEveryAvailableKernelAndKeepsOneChoice) 
   for (int r = 0; r < 3; ++r) EXPECT_EQ(Multiply(o), first);
   EXPECT_EQ(GemmPlan().size(), 1u);
   // And those bits are the chosen kernel's own.
-  const GemmKernel forced = e.choice == GemmChoice::kReference     ? GemmKernel::kReference
+  const GemmKernel forced = e.choice == GemmChoice::kReference      ? GemmKernel::kReference
                             : e.choice == GemmChoice::kPackedAvx2   ? GemmKernel::kPackedAvx2
                             : e.choice == GemmChoice::kPackedAvx512 ? GemmKernel::kPackedAvx512
                                                                     : GemmKernel::kAuto;

@@ -136,9 +136,9 @@ class PackedGemmTest : public ::testing::TestWithParam<PackedIsa> {
 TEST_P(PackedGemmTest, MatchesDoubleReferenceOnEdgeShapes) {
   // n % 6 from 0 to 5: the last B panel takes the 2- or 4-column kernel when it holds at
   // most 4 columns, with whole (m % 16 = 0) and partial row tiles.
-  const int shapes[][3] = {{1, 1, 1},    {16, 6, 8},  {17, 7, 9},     {33, 13, 15},  {6, 256, 40},
-                           {1, 200, 33}, {40, 1, 21}, {129, 31, 300}, {50, 20, 600}, {48, 10, 20},
-                           {20, 9, 17},  {64, 4, 32}, {32, 128, 256}, {31, 2, 40},   {16, 3, 600},
+  const int shapes[][3] = {{1, 1, 1},     {16, 6, 8},   {17, 7, 9},     {33, 13, 15},  {6, 256, 40},
+                           {1, 200, 33},  {40, 1, 21},  {129, 31, 300}, {50, 20, 600}, {48, 10, 20},
+                           {20, 9, 17},   {64, 4, 32},  {32, 128, 256}, {31, 2, 40},   {16, 3, 600},
                            {400, 25, 33}, {96, 12, 16}, {48, 36, 7}};
   std::uint64_t seed = 1;
   for (const auto& s : shapes) {

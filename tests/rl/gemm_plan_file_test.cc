@@ -66,7 +66,8 @@ TEST_F(GemmPlanFileTest, SavedPlanReadsBackWhole) {
     EXPECT_EQ((*read)[i].measured, want[i].measured);
     EXPECT_EQ((*read)[i].seconds, want[i].seconds);
   }
-  EXPECT_EQ(DescribeGemmPlan(*read), "2 shapes: 1 one_row_avx2 1 reference (1 by the fixed rule, unmeasured)");
+  EXPECT_EQ(DescribeGemmPlan(*read),
+            "2 shapes: 1 one_row_avx2 1 reference (1 by the fixed rule, unmeasured)");
 }
 
 TEST_F(GemmPlanFileTest, PlanOfAnotherCpuOrBuildIsRefused) {

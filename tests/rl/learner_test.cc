@@ -481,6 +481,21 @@ TEST(LearnerKernelTest, PrecisionKeyAcceptsBf16OnlyWithAvx512Bf16) {
   EXPECT_NE(Validate(s).find("precision"), std::string::npos);
 }
 
+// auto is accepted everywhere and is bf16 exactly where the CPU has AVX512_BF16.
+TEST(LearnerKernelTest, PrecisionAutoIsBf16WhereTheCpuHasIt) {
+  const config::Keys<LearnerSettings> keys = LearnerSettingsKeys();
+  const config::Key<LearnerSettings>* key = keys.Find("precision");
+  ASSERT_NE(key, nullptr);
+  LearnerSettings s;
+  key->set(s, "auto");
+  EXPECT_FALSE(key->check(s).has_value());
+  EXPECT_EQ(Validate(s), "");
+  EXPECT_EQ(LearnerPrecision(s),
+            nn::CpuFeatures().avx512bf16 ? nn::Precision::kBf16 : nn::Precision::kFp32);
+  s.precision = "fp32";
+  EXPECT_EQ(LearnerPrecision(s), nn::Precision::kFp32);
+}
+
 // learner.gemm picks the process's kernel (the learner service and the trainer set it):
 // the three names map to their kernels and anything else is refused, naming the choices.
 TEST(LearnerKernelTest, GemmKeyMapsTheThreeKernelsAndRefusesOthers) {

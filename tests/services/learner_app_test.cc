@@ -100,6 +100,7 @@ TEST(LearnerAppTest, LearnerRunsOnTheConfiguredGemmKernel) {
 // plan in the run folder; a restart loads it (no measuring), a damaged plan is ignored.
 TEST(LearnerAppTest, LearnerSavesItsGemmPlanAndARestartReusesIt) {
   SmallRun run;
+  run.config().trainer.learner.precision = "fp32";  // bf16 runs on one kernel: no plan
   const std::filesystem::path plan_path =
       std::filesystem::path(run.config().RunDir()) / "gemm_plan.pb";
   nn::ClearGemmPlan();
