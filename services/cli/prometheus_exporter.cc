@@ -2,10 +2,13 @@
 
 #include <prometheus/text_serializer.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
 #include <utility>
+
+#include "services/common/metric_names.h"
 
 namespace softarm::cli {
 namespace {
@@ -49,6 +52,34 @@ class FamilySet {
  private:
   std::map<std::string, MetricFamily> families_;
 };
+
+// The metrics-topic names that carry a value after a fixed prefix, and the label it becomes.
+struct LabelledName {
+  std::string_view prefix;
+  std::string_view family;
+  std::string_view label;
+};
+constexpr LabelledName kLabelledNames[] = {
+    {services::metric::kBatchesTakenPrefix, "batches_taken", "worker"},
+    {services::metric::kRejectedPrefix, "rejected", "reason"},
+};
+
+std::vector<ClientMetric::Label> WithLabel(std::vector<ClientMetric::Label> labels,
+                                           const PrometheusSeriesName& series) {
+  if (series.label.empty()) return labels;
+  labels.push_back({series.label, series.value});
+  std::sort(
+      labels.begin(), labels.end(),
+      [](const ClientMetric::Label& a, const ClientMetric::Label& b) { return a.name < b.name; });
+  return labels;
+}
+
+// The HELP of a family: a labelled one is named by its pattern ("batches_taken.<worker>"),
+// not by whichever series came first.
+std::string HelpName(const std::string& name, const PrometheusSeriesName& series) {
+  if (series.label.empty()) return name;
+  return name.substr(0, name.size() - series.value.size()) + "<" + series.label + ">";
+}
 
 std::string UnitHelp(const std::string& name, const std::string& unit, const std::string& role) {
   std::string help = name;
@@ -103,6 +134,16 @@ std::string PrometheusMetricName(std::string_view name) {
   return out;
 }
 
+PrometheusSeriesName SplitMetricName(std::string_view name) {
+  for (const LabelledName& l : kLabelledNames) {
+    if (name.size() > l.prefix.size() && name.starts_with(l.prefix)) {
+      return {std::string(l.family), std::string(l.label),
+              std::string(name.substr(l.prefix.size()))};
+    }
+  }
+  return {std::string(name), "", ""};
+}
+
 std::vector<MetricFamily> RunFamilies(const RunView& view, const std::string& run_id,
                                       std::chrono::steady_clock::time_point now) {
   FamilySet set;
@@ -111,12 +152,16 @@ std::vector<MetricFamily> RunFamilies(const RunView& view, const std::string& ru
     const std::vector<ClientMetric::Label> labels = {
         {"process", source}, {"role", role}, {"run", run_id}};
     for (const proto::Counter& c : p.metrics.counters()) {
-      set.Add("softarm_" + PrometheusMetricName(c.name()) + "_total", MetricType::Counter,
-              UnitHelp(c.name(), c.unit(), role), labels, c.value());
+      const PrometheusSeriesName series = SplitMetricName(c.name());
+      set.Add("softarm_" + PrometheusMetricName(series.family) + "_total", MetricType::Counter,
+              UnitHelp(HelpName(c.name(), series), c.unit(), role), WithLabel(labels, series),
+              c.value());
     }
     for (const proto::Gauge& g : p.metrics.gauges()) {
-      set.Add("softarm_" + PrometheusMetricName(g.name()), MetricType::Gauge,
-              UnitHelp(g.name(), g.unit(), role), labels, g.value());
+      const PrometheusSeriesName series = SplitMetricName(g.name());
+      set.Add("softarm_" + PrometheusMetricName(series.family), MetricType::Gauge,
+              UnitHelp(HelpName(g.name(), series), g.unit(), role), WithLabel(labels, series),
+              g.value());
     }
     const double age = std::chrono::duration<double>(now - p.received).count();
     set.Add("softarm_last_seen_seconds", MetricType::Gauge,

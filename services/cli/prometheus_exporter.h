@@ -5,8 +5,12 @@
 // updates_per_s is softarm_updates_per_second; counters with the conventional _total suffix),
 // labelled run, role and process (the sender's source name); per process softarm_up (1 while its
 // metrics are fresh) and softarm_last_seen_seconds; per kind of evaluation report (latest, best,
-// baseline) softarm_eval_* gauges, and softarm_eval_reports_total. Names are sanitised to
-// [a-zA-Z0-9_]; values are the ones last reported (counter resets after a process
+// baseline) softarm_eval_* gauges labelled kind, and softarm_eval_reports_total. What a name
+// on the metrics topic carries after a fixed prefix is a label, not part of the Prometheus
+// name, so one family holds every worker's or reason's series: batches_taken.<worker> is
+// softarm_batches_taken_total{worker="<worker>"}, rejected_<reason> is
+// softarm_rejected_total{reason="<reason>"}. Labels are in name order. Names are sanitised
+// to [a-zA-Z0-9_]; values are the ones last reported (counter resets after a process
 // restart show as resets, as Prometheus expects).
 //
 // Contract: RunFamilies() is a pure function of the view. PrometheusEndpoint starts an
@@ -39,6 +43,17 @@ std::string PrometheusName(std::string_view name);
 // A softarm metric's name as Prometheus spells it: PrometheusName() with the units spelled
 // out (updates_per_s -> updates_per_second, uptime_s -> uptime_seconds).
 std::string PrometheusMetricName(std::string_view name);
+
+// A metrics-topic name split into the Prometheus family it belongs to and, for a name that
+// carries a worker or a reject reason after its prefix (services/common/metric_names.h),
+// that value as a label: "batches_taken.worker-0" is {"batches_taken", "worker",
+// "worker-0"}; any other name is {name, "", ""}.
+struct PrometheusSeriesName {
+  std::string family;
+  std::string label;  // empty when the name carries no label
+  std::string value;
+};
+PrometheusSeriesName SplitMetricName(std::string_view name);
 
 std::vector<prometheus::MetricFamily> RunFamilies(const RunView& view, const std::string& run_id,
                                                   std::chrono::steady_clock::time_point now);

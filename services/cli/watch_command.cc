@@ -210,9 +210,9 @@ void AddWatchCommand(CLI::App& root, CommandTable& table) {
       "snapshot; --json: print JSON (one object per message live, or one snapshot with\n"
       "--once). Two learners or two evaluators heard on one run are shown as an ERROR\n"
       "(\"conflicts\" in JSON; --once then exits 1). --prometheus HOST:PORT: serve the run's\n"
-      "metrics for Prometheus at http://HOST:PORT/metrics (labels run, role, process) until\n"
-      "SIGINT/SIGTERM. Use the same transport settings as the run (softarm train uses\n"
-      "loopback).");
+      "metrics for Prometheus at http://HOST:PORT/metrics (labels run, role, process, and\n"
+      "worker, reason or kind where a series has one) until SIGINT/SIGTERM. Use the same\n"
+      "transport settings as the run (softarm train uses loopback).");
   app->add_option("seconds", options->seconds, "with --once: how long to collect")
       ->capture_default_str()
       ->check(CLI::Range(1e-3, 1e6));

@@ -10,10 +10,15 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 
 #include "libs/transport/transport.h"
+#include "libs/wire/verdict.h"
+#include "services/common/metric_names.h"
+#include "tests/support/shell.h"
 
 namespace softarm::cli {
 namespace {
@@ -139,6 +144,113 @@ TEST(PrometheusExporterTest, HostileNamesAreSanitisedAndNonFiniteValuesDropped) 
   EXPECT_TRUE(Has(text, "softarm_both_total{process=\"w\\\"1\\n\",role=\"worker\",run=\"r1\"} 1"))
       << text;
   EXPECT_EQ(text.find("} 2\nsoftarm_both"), std::string::npos);
+}
+
+size_t Count(const std::string& text, const std::string& part) {
+  size_t n = 0;
+  for (size_t at = text.find(part); at != std::string::npos; at = text.find(part, at + 1)) ++n;
+  return n;
+}
+
+// A learner that took batches of two workers and dropped samples for two reasons, as the
+// learner names them on the metrics topic.
+RunView LearnerWithPerWorkerAndPerReasonCounters(Clock::time_point now) {
+  namespace m = services::metric;
+  RunView view;
+  ProcessView learner = Process("learner", "learner", now);
+  AddCounter(learner, m::kUpdates, 10);
+  AddCounter(learner, std::string(m::kBatchesTakenPrefix) + "worker-0", 12);
+  AddCounter(learner, std::string(m::kBatchesTakenPrefix) + "worker-1", 7);
+  AddCounter(
+      learner,
+      m::kRejectedPrefix + std::string(wire::RejectReasonName(wire::RejectReason::kOversized)), 3);
+  AddCounter(
+      learner,
+      m::kRejectedPrefix + std::string(wire::RejectReasonName(wire::RejectReason::kCallbackError)),
+      0);
+  view.processes["learner"] = learner;
+  ProcessView worker = Process("worker-0", "worker", now);
+  AddCounter(worker, m::kBatchesPublished, 12);
+  view.processes["worker-0"] = worker;
+  return view;
+}
+
+TEST(PrometheusExporterTest, WorkerAndRejectReasonAreLabelsOfOneFamily) {
+  const Clock::time_point now = Clock::now();
+  const std::string text =
+      RenderPrometheusText(RunFamilies(LearnerWithPerWorkerAndPerReasonCounters(now), "r1", now));
+  EXPECT_TRUE(Has(text,
+                  "softarm_batches_taken_total{process=\"learner\",role=\"learner\",run=\"r1\","
+                  "worker=\"worker-0\"} 12"))
+      << text;
+  EXPECT_TRUE(Has(text,
+                  "softarm_batches_taken_total{process=\"learner\",role=\"learner\",run=\"r1\","
+                  "worker=\"worker-1\"} 7"))
+      << text;
+  EXPECT_TRUE(Has(text,
+                  "softarm_rejected_total{process=\"learner\",reason=\"oversized\","
+                  "role=\"learner\",run=\"r1\"} 3"))
+      << text;
+  EXPECT_TRUE(Has(text,
+                  "softarm_rejected_total{process=\"learner\",reason=\"callback_error\","
+                  "role=\"learner\",run=\"r1\"} 0"))
+      << text;
+  // One family each, described by its pattern rather than by its first series.
+  EXPECT_EQ(Count(text, "# TYPE softarm_batches_taken_total counter\n"), 1u) << text;
+  EXPECT_EQ(Count(text, "# TYPE softarm_rejected_total counter\n"), 1u) << text;
+  EXPECT_TRUE(Has(text,
+                  "# HELP softarm_batches_taken_total batches_taken.<worker>, as reported by the "
+                  "learner"))
+      << text;
+  // Neither the worker nor the reason is left in a name.
+  EXPECT_EQ(text.find("softarm_batches_taken_worker"), std::string::npos) << text;
+  EXPECT_EQ(text.find("softarm_rejected_oversized"), std::string::npos) << text;
+  // Names without a prefix that carries a value are left as they were.
+  EXPECT_TRUE(Has(text,
+                  "softarm_batches_published_total{process=\"worker-0\",role=\"worker\","
+                  "run=\"r1\"} 12"))
+      << text;
+}
+
+TEST(PrometheusExporterTest, SplitMetricNameTakesTheValueAfterAKnownPrefix) {
+  const PrometheusSeriesName taken = SplitMetricName("batches_taken.worker-3");
+  EXPECT_EQ(taken.family, "batches_taken");
+  EXPECT_EQ(taken.label, "worker");
+  EXPECT_EQ(taken.value, "worker-3");
+  const PrometheusSeriesName rejected = SplitMetricName("rejected_bad_version");
+  EXPECT_EQ(rejected.family, "rejected");
+  EXPECT_EQ(rejected.label, "reason");
+  EXPECT_EQ(rejected.value, "bad_version");
+  // A bare prefix or another name carries no label.
+  EXPECT_EQ(SplitMetricName("batches_taken.").label, "");
+  EXPECT_EQ(SplitMetricName("batches_taken.").family, "batches_taken.");
+  EXPECT_EQ(SplitMetricName("updates_per_s").family, "updates_per_s");
+  EXPECT_EQ(SplitMetricName("updates_per_s").label, "");
+}
+
+// promtool (Debian's prometheus package) lints the exposition: names, suffixes, one TYPE
+// and HELP per family. Skipped where it is not installed.
+TEST(PrometheusExporterTest, PromtoolAcceptsTheExposition) {
+  if (softarm::testing_support::RunShell("command -v promtool").code != 0) {
+    GTEST_SKIP() << "promtool is not installed";
+  }
+  const Clock::time_point now = Clock::now();
+  RunView view = LearnerWithPerWorkerAndPerReasonCounters(now);
+  AddGauge(view.processes["learner"], services::metric::kUpdatesPerS, "1/s", 80);
+  proto::EvaluationReport report;
+  report.set_policy_version(3);
+  report.set_score(1.5);
+  view.reports.push_back(report);
+  view.best = report;
+  const std::string text = RenderPrometheusText(RunFamilies(view, "r1", now));
+  const std::string path =
+      ::testing::TempDir() + "/prometheus_exposition_" + std::to_string(::getpid()) + ".txt";
+  std::ofstream(path) << text;
+  const softarm::testing_support::ShellResult lint =
+      softarm::testing_support::RunShell("promtool check metrics < " + path);
+  std::filesystem::remove(path);
+  EXPECT_EQ(lint.code, 0) << lint.out << "\n" << text;
+  EXPECT_EQ(lint.out, "") << text;
 }
 
 std::string HttpGet(int port, const std::string& path) {
