@@ -11,6 +11,7 @@ softarm_library(NAME cli_trajectory SOURCES trajectory_file.cc DEPS softarm::env
 add_executable(softarm
   main.cc
   cli_app.cc
+  arm_options.cc
   config_command.cc
   arm_commands.cc
   bench_env_command.cc

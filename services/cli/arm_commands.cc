@@ -6,6 +6,7 @@
 
 #include "libs/arm/ik.h"
 #include "libs/arm/pcc_model.h"
+#include "services/cli/arm_options.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -15,13 +16,12 @@ struct ArmCommandOptions {
   std::vector<std::string> numbers;
   double tolerance_mm = 1e-4;
   bool plan = false;
-  std::unique_ptr<services::ConfigOptions> config;
+  std::unique_ptr<ArmOptions> arm;
 };
 
 // The model of the configured arm; nullopt (after printing the error) when invalid.
 std::optional<arm::PccModel> Model(const ArmCommandOptions& o, const char* command) {
-  const std::optional<services::RunConfig> config =
-      o.config->LoadOrReport(std::string("softarm ") + command);
+  const std::optional<services::RunConfig> config = o.arm->Load(command);
   if (!config) return std::nullopt;
   return arm::PccModel(config->trainer.env.arm);
 }
@@ -100,7 +100,7 @@ void AddArmCommands(CLI::App& root, CommandTable& table) {
       ->expected(6)
       ->required()
       ->type_name("MM");
-  fk->config = std::make_unique<services::ConfigOptions>(*fk_app, std::vector<std::string>{"arm."});
+  fk->arm = std::make_unique<ArmOptions>(*fk_app);
   table.Bind(fk_app, [fk] { return RunFk(*fk); });
 
   auto ik = std::make_shared<ArmCommandOptions>();
@@ -115,7 +115,7 @@ void AddArmCommands(CLI::App& root, CommandTable& table) {
       ->check(CLI::PositiveNumber);
   ik_app->add_flag("--plan", ik->plan,
                    "also print the +-1 mm increment schedule from the start pose");
-  ik->config = std::make_unique<services::ConfigOptions>(*ik_app, std::vector<std::string>{"arm."});
+  ik->arm = std::make_unique<ArmOptions>(*ik_app);
   table.Bind(ik_app, [ik] { return RunIk(*ik); });
 }
 

@@ -5,9 +5,11 @@
 #include <chrono>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "libs/env/reach_env.h"
+#include "services/cli/arm_options.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -19,19 +21,27 @@ struct BenchEnvOptions {
   double seconds = 3;
   std::uint64_t seed = 1;
   bool no_pin = false;
+  std::unique_ptr<ArmOptions> arm;
 };
 
 int RunBenchEnv(const BenchEnvOptions& options) {
   const long long envs = options.envs;
   const double seconds = options.seconds;
   const std::uint64_t seed = options.seed;
+  // A calibrated arm (offsets, base pose) is stepped as the workers would step it.
+  env::EnvSettings env_settings;
+  if (options.arm->Given()) {
+    const std::optional<services::RunConfig> config = options.arm->Load("bench env");
+    if (!config) return kExitUsage;
+    env_settings = config->trainer.env;
+  }
   if (!options.no_pin) {
     cpu_set_t set;
     CPU_ZERO(&set);
     CPU_SET(sched_getcpu(), &set);
     sched_setaffinity(0, sizeof(set), &set);
   }
-  env::BatchedReachEnv batch(env::EnvSettings(), static_cast<int>(envs), seed);
+  env::BatchedReachEnv batch(env_settings, static_cast<int>(envs), seed);
   // A few pre-drawn action sets, cycled, so the RNG is not what is measured.
   constexpr int kActionSets = 8;
   std::vector<std::vector<float>> actions(kActionSets, std::vector<float>(envs * env::kActionDim));
@@ -67,7 +77,8 @@ void AddBenchEnvCommand(CLI::App& bench, CommandTable& table) {
   auto options = std::make_shared<BenchEnvOptions>();
   CLI::App* app = AddSubcommand(bench, "env", "batched environment steps per second on one core",
                                 "Times BatchedReachEnv::Step + ResetFinished with random actions "
-                                "on one core.\nPrints env_steps_per_s=...");
+                                "on one core, on the default arm or the one --config FILE or\n"
+                                "--arm.* flags give.\nPrints env_steps_per_s=...");
   app->add_option("--rollout.num_envs", options->envs, "environments stepped together")
       ->capture_default_str()
       ->check(CLI::Range(1LL, 1LL << 24));
@@ -76,6 +87,7 @@ void AddBenchEnvCommand(CLI::App& bench, CommandTable& table) {
       ->check(CLI::Range(1e-3, 3600.0));
   app->add_option("--rollout.seed", options->seed, "environment seed")->capture_default_str();
   app->add_flag("--no-pin", options->no_pin, "do not pin the process to one CPU");
+  options->arm = std::make_unique<ArmOptions>(*app);
   table.Bind(app, [options] { return RunBenchEnv(*options); });
 }
 

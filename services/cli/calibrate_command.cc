@@ -16,6 +16,7 @@
 #include "libs/eval/evaluation.h"
 #include "libs/util/atomic_file.h"
 #include "libs/wire/policy_file.h"
+#include "services/cli/arm_options.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -37,7 +38,7 @@ struct CalibrateOptions {
   int max_iterations = 100;
   double noise_mm = 0.2;
   int heldout = 20;
-  std::unique_ptr<services::ConfigOptions> config;
+  std::unique_ptr<ArmOptions> arm;
 };
 
 std::string Fmt(const char* format, double v) {
@@ -164,16 +165,21 @@ std::string Summary(const eval::EvalReport& r) {
          " steady_state_max_mm=" + Fmt("%.3f", r.steady_state_max_mm);
 }
 
-int RunEvaluate(const CalibrateOptions& o, const arm::ArmParams& config_arm) {
+int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
   if (o.plant.empty()) throw calib::InputError("--evaluate needs --plant ARM.conf (the true arm)");
   const arm::ArmParams plant = ReadArmFile(o.plant);
   env::EnvSettings env;
-  env.arm = config_arm;
+  env.arm = config.trainer.env.arm;
   std::optional<wire::LoadedPolicy> policy;
   if (!o.policy.empty()) {
     std::string error;
     policy = wire::LoadPolicyFile(o.policy, &error);
     if (!policy) throw std::runtime_error("--policy: " + error);
+    // The policy is drawn on its own arm; a --config arm must be that one.
+    if (const std::optional<std::string> conflict =
+            o.arm->PolicyArmConflict(config, policy->env.arm)) {
+      throw calib::InputError(*conflict);
+    }
     env = policy->env;
   }
   eval::EvalSettings es;
@@ -223,7 +229,7 @@ int RunSimulate(const CalibrateOptions& o, const arm::ArmParams& config_arm) {
 }
 
 int Run(const CalibrateOptions& o) {
-  const std::optional<services::RunConfig> config = o.config->LoadOrReport("softarm calibrate");
+  const std::optional<services::RunConfig> config = o.arm->Load("calibrate");
   if (!config) return kExitUsage;
   const arm::ArmParams& arm = config->trainer.env.arm;
   const int modes = (o.plan > 0) + o.check + o.evaluate + o.simulate;
@@ -234,7 +240,7 @@ int Run(const CalibrateOptions& o) {
     if (o.simulate) return RunSimulate(o, arm);
     if (o.plan > 0) return RunPlan(o, arm);
     if (o.check) return RunCheck(o, arm);
-    if (o.evaluate) return RunEvaluate(o, arm);
+    if (o.evaluate) return RunEvaluate(o, *config);
     return RunFit(o, arm);
   } catch (const calib::InputError& e) {
     std::cerr << "softarm calibrate: " << e.what() << "\n";
@@ -305,7 +311,7 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   app->add_option("--max-iterations", o->max_iterations, "fit: Levenberg-Marquardt iterations")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
-  o->config = std::make_unique<services::ConfigOptions>(*app, std::vector<std::string>{"arm."});
+  o->arm = std::make_unique<ArmOptions>(*app);
   table.Bind(app, [o] { return Run(*o); });
 }
 

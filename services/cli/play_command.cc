@@ -1,6 +1,8 @@
 // `softarm play`: runs a trained policy (or the IK baseline) open loop on the arm model
 // for one target or trajectory and prints the chamber-length schedule a physical arm
 // would be sent, as CSV, with a summary on stderr and optionally a Fig. 2/3-style plot.
+// The arm is the policy's; --config FILE (or arm.* flags) gives the baseline's arm and,
+// with a policy, must be the policy's arm (services/cli/arm_options.h).
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdio>
@@ -25,6 +27,7 @@
 #include "libs/util/numbers.h"
 #include "libs/wire/limits.h"
 #include "libs/wire/policy_file.h"
+#include "services/cli/arm_options.h"
 #include "services/cli/commands.h"
 #include "services/cli/trajectory_file.h"
 
@@ -57,6 +60,7 @@ struct PlayOptions {
   std::string plot;
   std::string out;
   std::vector<double> start;
+  std::unique_ptr<ArmOptions> arm;
   // To tell a flag given from its default.
   CLI::Option* target_option = nullptr;
   CLI::Option* steps_option = nullptr;
@@ -118,9 +122,14 @@ constexpr const char* kDescription =
     "--start L1 .. L6: start from these chamber lengths (mm, within the arm's bounds)\n"
     "  instead of the straight arm.\n"
     "--baseline: run the damped-least-squares IK baseline instead (on the policy's arm\n"
-    "  when --policy is given, else on the default arm), to compare.\n\n"
+    "  when --policy is given, else on the --config arm, else on the default arm), to\n"
+    "  compare.\n"
+    "--config FILE (e.g. the arm.conf `softarm calibrate` writes) and --arm.* flags: the\n"
+    "  arm (and environment) of --baseline. A policy runs on the arm it was trained for:\n"
+    "  with --policy, an arm given this way must be that arm, else nothing runs (exit 2).\n\n"
     "Exit codes: 0 ok, 1 unreadable/invalid policy file or unwritable output,\n"
-    "2 usage error (including a bad trajectory file).";
+    "2 usage or configuration error (a bad trajectory file, a bad --config file or key,\n"
+    "an arm other than the policy's).";
 
 }  // namespace
 
@@ -169,9 +178,16 @@ int RunPlay(const PlayOptions& o) {
     return kExitUsage;
   }
 
+  // Read before the policy: a bad file or key is a usage error, whatever the policy.
+  std::optional<services::RunConfig> config;
+  if (o.arm->Given()) {
+    config = o.arm->Load("play");
+    if (!config) return kExitUsage;
+  }
   // The policy's environment defines its observation scaling and action size; the
-  // baseline without a policy runs on the default arm.
+  // baseline without a policy runs on the configured arm, or the default one.
   env::EnvSettings env_settings;
+  if (config) env_settings = config->trainer.env;
   std::optional<wire::LoadedPolicy> loaded;
   if (!o.policy.empty()) {
     std::string error;
@@ -179,6 +195,13 @@ int RunPlay(const PlayOptions& o) {
     if (!loaded) {
       std::cerr << "softarm play: --policy: " << error << "\n";
       return kExitFailure;
+    }
+    if (config) {
+      if (const std::optional<std::string> conflict =
+              o.arm->PolicyArmConflict(*config, loaded->env.arm)) {
+        std::cerr << "softarm play: " << *conflict << "\n";
+        return kExitUsage;
+      }
     }
     env_settings = loaded->env;
   }
@@ -298,6 +321,7 @@ void AddPlayCommand(CLI::App& root, CommandTable& table) {
   app->add_option("--plot", o->plot, "also write tip vs target and error over time as SVG")
       ->type_name("FILE.svg");
   app->add_option("--out", o->out, "write the CSV here instead of stdout")->type_name("FILE.csv");
+  o->arm = std::make_unique<ArmOptions>(*app);
   table.Bind(app, [o] { return RunPlay(*o); });
 }
 

@@ -74,6 +74,21 @@ TEST(CliTest, BenchEnvPrintsMachineReadableFigures) {
   EXPECT_NE(r.out.find("env_steps_per_s="), std::string::npos) << r.out;
 }
 
+TEST(CliTest, BenchEnvStepsTheConfiguredArm) {
+  const std::string conf = testing::TempDir() + "/bench_arm_" + std::to_string(::getpid());
+  std::ofstream(conf) << "arm.base_rotation_deg = 2,-1.5,3\n";
+  const Result r =
+      RunSoftarm("bench env --seconds 0.05 --rollout.num_envs 16 --no-pin --config " + conf);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("env_steps_per_s="), std::string::npos) << r.out;
+  std::ofstream(conf) << "arm.base_rotation_deg = 2,-1.5\n";  // three values expected
+  const Result bad = RunSoftarm("bench env --seconds 0.05 --config " + conf);
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("arm.base_rotation_deg"), std::string::npos) << bad.out;
+  EXPECT_EQ(bad.out.find("env_steps_per_s="), std::string::npos) << bad.out;
+  std::filesystem::remove(conf);
+}
+
 // Every command answers -h and --help with its usage and exit 0, and does no work: the
 // run root given to train must not appear.
 TEST(CliConventionTest, EveryCommandAnswersHelpWithoutStartingWork) {

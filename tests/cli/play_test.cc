@@ -317,6 +317,117 @@ TEST_F(PlayTest, UsageErrorsExitTwo) {
   EXPECT_EQ(Run("play --baseline --target 162 72 307 --frobnicate").code, 2);
 }
 
+// The last row's lengths as fk arguments, and its tip.
+std::string LastLengths(const std::string& csv, std::vector<double>* tip) {
+  const std::vector<double> last = Fields(Lines(csv).back());
+  std::string lengths;
+  for (int k = 1; k <= 6; ++k) {
+    lengths += ' ';
+    lengths += std::to_string(last[k]);
+  }
+  *tip = {last[7], last[8], last[9]};
+  return lengths;
+}
+
+double Distance(const std::string& fk_out, const std::vector<double>& tip) {
+  double x = 0, y = 0, z = 0;
+  if (std::sscanf(fk_out.c_str(), "tip_mm=%lf %lf %lf", &x, &y, &z) != 3) return -1;
+  return std::sqrt((x - tip[0]) * (x - tip[0]) + (y - tip[1]) * (y - tip[1]) +
+                   (z - tip[2]) * (z - tip[2]));
+}
+
+// A calibrated arm (what `softarm calibrate --out` writes): the baseline runs on it, so
+// its schedule differs from the default arm's and fk on the same arm reproduces its tips.
+TEST_F(PlayTest, BaselineRunsOnTheConfiguredArm) {
+  const fs::path conf = dir_ / "arm.conf";
+  WriteAll(conf,
+           "# fitted\n"
+           "arm.chamber_radius_mm = 21\n"
+           "arm.connector_mm = 19\n"
+           "arm.length_offset_mm = 0.4,-0.3,0.5,-0.5,0.2,-0.1\n"
+           "arm.base_position_mm = 3,-2.5,4\n");
+  const std::string task = "play --baseline --target 162 72 307 --steps 40";
+  const Result nominal = Run(task);
+  ASSERT_EQ(nominal.code, 0) << nominal.err;
+  const Result calibrated = Run(task + " --config " + conf.string());
+  ASSERT_EQ(calibrated.code, 0) << calibrated.err;
+  ASSERT_EQ(Lines(calibrated.out).size(), 41u);
+  EXPECT_NE(calibrated.out, nominal.out);
+  std::vector<double> tip;
+  const std::string lengths = LastLengths(calibrated.out, &tip);
+  const Result on_conf = Run("fk" + lengths + " --config " + conf.string());
+  ASSERT_EQ(on_conf.code, 0) << on_conf.err;
+  ASSERT_EQ(on_conf.out.rfind("tip_mm=", 0), 0u) << on_conf.out;
+  EXPECT_LT(Distance(on_conf.out, tip), 0.01) << on_conf.out;
+  // The same lengths on the default arm put the tip elsewhere: the rows are the config's.
+  const Result on_default = Run("fk" + lengths);
+  ASSERT_EQ(on_default.code, 0) << on_default.err;
+  ASSERT_EQ(on_default.out.rfind("tip_mm=", 0), 0u) << on_default.out;
+  EXPECT_GT(Distance(on_default.out, tip), 1.0) << on_default.out;
+  // An arm.* flag is the same arm as the file's key.
+  WriteAll(dir_ / "connector.conf", "arm.connector_mm = 19\n");
+  const Result flag = Run(task + " --arm.connector_mm 19");
+  ASSERT_EQ(flag.code, 0) << flag.err;
+  EXPECT_NE(flag.out, nominal.out);
+  EXPECT_EQ(flag.out, Run(task + " --config " + (dir_ / "connector.conf").string()).out);
+}
+
+TEST_F(PlayTest, BadConfigFilesAreUsageErrorsNamingTheKey) {
+  const std::string task = "play --baseline --target 162 72 307 --steps 3 --config ";
+  WriteAll(dir_ / "negative.conf", "arm.chamber_radius_mm = -1\n");
+  const Result negative = Run(task + (dir_ / "negative.conf").string());
+  EXPECT_EQ(negative.code, 2);
+  EXPECT_NE(negative.err.find("arm.chamber_radius_mm"), std::string::npos) << negative.err;
+  EXPECT_EQ(negative.out, "");
+  WriteAll(dir_ / "typo.conf", "arm.conector_mm = 19\n");
+  const Result typo = Run(task + (dir_ / "typo.conf").string());
+  EXPECT_EQ(typo.code, 2);
+  EXPECT_NE(typo.err.find("arm.conector_mm"), std::string::npos) << typo.err;
+  const Result missing = Run(task + (dir_ / "none.conf").string());
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("none.conf"), std::string::npos) << missing.err;
+  EXPECT_EQ(Run("play --baseline --target 162 72 307 --steps 3 --arm.connector_mm -5").code, 2);
+}
+
+// A policy runs on the arm it was trained for: --config naming that arm is accepted,
+// another arm is refused (exit 2, naming the key) by every command that runs a policy.
+TEST_F(PlayTest, APolicyRunsOnlyOnItsOwnArm) {
+  WriteAll(dir_ / "same.conf", "arm.connector_mm = 20\n");  // the policy's (default) arm
+  const Result same = Run("play --policy " + policy_ + " --target 162 72 307 --steps 5 --config " +
+                          (dir_ / "same.conf").string());
+  EXPECT_EQ(same.code, 0) << same.err;
+  EXPECT_EQ(same.out, Run("play --policy " + policy_ + " --target 162 72 307 --steps 5").out);
+
+  const fs::path other = dir_ / "other.conf";
+  WriteAll(other, "arm.connector_mm = 19\n");
+  for (const std::string& args :
+       {"play --policy " + policy_ + " --target 162 72 307 --steps 5 --config " + other.string(),
+        "play --policy " + policy_ + " --baseline --target 162 72 307 --config " + other.string(),
+        "play --policy " + policy_ + " --target 162 72 307 --arm.connector_mm 19",
+        "plot-eval --policy " + policy_ + " --out-dir " + (dir_ / "eval").string() + " --config " +
+            other.string(),
+        "calibrate --evaluate --plant " + other.string() + " --policy " + policy_ + " --config " +
+            other.string()}) {
+    const Result r = Run(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.err;
+    EXPECT_NE(r.err.find("arm.connector_mm = 19 vs 20"), std::string::npos)
+        << args << ": " << r.err;
+    EXPECT_EQ(r.out, "") << args;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "eval" / "summary.md"));
+  const fs::path run = dir_ / "run";
+  fs::create_directories(run);
+  fs::copy_file(policy_, run / "best_policy.pb");
+  const Result report = Run("report --run r=" + run.string() + " --out-dir " +
+                            (dir_ / "report").string() + " --config " + other.string());
+  EXPECT_EQ(report.code, 2) << report.err;
+  EXPECT_NE(report.err.find("--run r: the arm given by --config " + other.string()),
+            std::string::npos)
+      << report.err;
+  EXPECT_NE(report.err.find("arm.connector_mm = 19 vs 20"), std::string::npos) << report.err;
+  EXPECT_FALSE(fs::exists(dir_ / "report" / "results.md"));
+}
+
 TEST_F(PlayTest, PlotEvalWritesFiguresAndSummary) {
   const fs::path out = dir_ / "eval";
   const Result r = Run("plot-eval --policy " + policy_ + " --out-dir " + out.string());
