@@ -8,35 +8,39 @@ softarm_library(NAME cli_monitor SOURCES run_monitor.cc prometheus_exporter.cc
                      softarm::service_common prometheus-cpp::pull)
 # The trajectory CSV reader of `play`, apart so that tests/fuzz can fuzz it.
 softarm_library(NAME cli_trajectory SOURCES trajectory_file.cc DEPS softarm::env softarm::util)
-add_executable(softarm
-  main.cc
-  cli_app.cc
-  arm_options.cc
-  config_command.cc
-  arm_commands.cc
-  bench_env_command.cc
-  bench_transport_command.cc
-  bench_update_command.cc
-  bench_peak_command.cc
-  train_local_command.cc
-  train_command.cc
-  watch_command.cc
-  pull_command.cc
-  supervisor.cc
-  play_command.cc
-  plot_eval_command.cc
-  command_text.cc
-  report_command.cc
-  calibrate_command.cc
-  export_command.cc
-  security_command.cc
-)
-target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval softarm::report
-                      softarm::calib softarm::export
-                      softarm::service_common softarm::security softarm::cli_progress
-                      softarm::cli_trajectory softarm::wire_codecs
-                      # `softarm bench transport` only; the services never link it.
-                      softarm::transport_testing)
-# `softarm bench update` and `bench peak` (measurement code outside the production libraries).
-target_link_libraries(softarm PRIVATE softarm::rl_bench softarm::nn_bench softarm::cli_monitor)
+# Every command of `softarm` and the app that dispatches them: a library so that tests/cli
+# can walk the command table itself (every command answers --help).
+softarm_library(NAME cli_app
+  SOURCES
+    cli_app.cc
+    arm_options.cc
+    config_command.cc
+    arm_commands.cc
+    bench_env_command.cc
+    bench_transport_command.cc
+    bench_update_command.cc
+    bench_peak_command.cc
+    train_local_command.cc
+    train_command.cc
+    watch_command.cc
+    pull_command.cc
+    supervisor.cc
+    play_command.cc
+    plot_eval_command.cc
+    command_text.cc
+    report_command.cc
+    calibrate_command.cc
+    export_command.cc
+    security_command.cc
+  DEPS softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot
+       softarm::plot_eval softarm::report softarm::calib softarm::export
+       softarm::service_common softarm::security softarm::cli_progress
+       softarm::cli_trajectory softarm::wire_codecs
+       # `softarm bench transport` only; the services never link it.
+       softarm::transport_testing
+       # `softarm bench update` and `bench peak` (measurement code outside the production
+       # libraries).
+       softarm::rl_bench softarm::nn_bench softarm::cli_monitor)
+add_executable(softarm main.cc)
+target_link_libraries(softarm PRIVATE softarm::cli_app)
 softarm_target_settings(softarm)

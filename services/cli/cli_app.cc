@@ -4,6 +4,18 @@
 #include <iostream>
 
 namespace softarm::cli {
+namespace {
+
+void CollectCommandPaths(const CLI::App& app, const std::string& prefix,
+                         std::vector<std::string>* out) {
+  for (const CLI::App* sub : app.get_subcommands({})) {
+    const std::string path = prefix.empty() ? sub->get_name() : prefix + " " + sub->get_name();
+    out->push_back(path);
+    CollectCommandPaths(*sub, path, out);
+  }
+}
+
+}  // namespace
 
 CLI::App* AddSubcommand(CLI::App& parent, const std::string& name, const std::string& summary,
                         const std::string& description) {
@@ -39,6 +51,12 @@ CliApp::CliApp()
   AddBenchUpdateCommand(*bench, table_);
   AddBenchPeakCommand(*bench, table_);
   AddBenchTransportCommand(*bench, table_);
+}
+
+std::vector<std::string> CliApp::CommandPaths() const {
+  std::vector<std::string> paths;
+  CollectCommandPaths(app_, "", &paths);
+  return paths;
 }
 
 int CliApp::Run(int argc, char** argv) {

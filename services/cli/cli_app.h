@@ -8,6 +8,8 @@
 #define SOFTARM_SERVICES_CLI_CLI_APP_H_
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 #include "services/cli/commands.h"
 
@@ -17,6 +19,9 @@ class CliApp {
  public:
   CliApp();
   int Run(int argc, char** argv);
+  // Every command as typed after `softarm` ("train", "bench", "bench env"), walked from the
+  // command tree in --help order, so that tests cover each command without a list of them.
+  std::vector<std::string> CommandPaths() const;
 
  private:
   CLI::App app_;

@@ -1,5 +1,6 @@
 # Black-box tests of the `softarm` binary.
-softarm_test(NAME cli_test SOURCES cli_test.cc DEPS softarm::nn softarm::agent)
+# Links the CLI itself to walk its command table (the --help test).
+softarm_test(NAME cli_test SOURCES cli_test.cc DEPS softarm::nn softarm::agent softarm::cli_app)
 target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cli_test PRIVATE SOFTARM_BIN="$<TARGET_FILE:softarm>")
 add_dependencies(cli_test softarm softarm-learner softarm-worker softarm-evaluator)

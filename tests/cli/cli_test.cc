@@ -3,15 +3,18 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "libs/agent/trainer_settings.h"
 #include "libs/nn/cpu_features.h"
+#include "services/cli/cli_app.h"
 #include "tests/support/shell.h"
 
 namespace {
@@ -90,16 +93,21 @@ TEST(CliTest, BenchEnvStepsTheConfiguredArm) {
 }
 
 // Every command answers -h and --help with its usage and exit 0, and does no work: the
-// run root given to train must not appear.
+// run root given to train must not appear. The commands are the CLI's own command tree,
+// so a new command is covered without being listed here.
 TEST(CliConventionTest, EveryCommandAnswersHelpWithoutStartingWork) {
   const std::string root = testing::TempDir() + "/help_root_" + std::to_string(::getpid());
-  for (const char* command :
-       {"train", "watch", "pull", "config", "fk", "ik", "train-local", "play", "plot-eval",
-        "report", "bench", "bench env", "bench update", "bench transport"}) {
+  const std::vector<std::string> commands = softarm::cli::CliApp().CommandPaths();
+  // The walk reaches nested commands and the ones the old hand-kept list missed.
+  for (const char* expected : {"train", "calibrate", "export", "security init", "bench peak"}) {
+    EXPECT_NE(std::find(commands.begin(), commands.end(), expected), commands.end()) << expected;
+  }
+  for (const std::string& command : commands) {
     for (const char* flag : {"-h", "--help"}) {
-      const Result r = RunSoftarm(std::string(command) + " " + flag);
+      const Result r = RunSoftarm(command + " " + flag);
       EXPECT_EQ(r.code, 0) << command << " " << flag << ": " << r.out;
-      EXPECT_NE(r.out.find("sage"), std::string::npos) << command << " " << flag << ": " << r.out;
+      EXPECT_NE(r.out.find("Usage: softarm " + command + " "), std::string::npos)
+          << command << " " << flag << ": " << r.out;
     }
   }
   EXPECT_EQ(RunSoftarm("train --train.budget_seconds 5 -h --run.root " + root).code, 0);
