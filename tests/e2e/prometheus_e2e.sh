@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `softarm watch --prometheus` scraped with a real HTTP client (curl) during a real run:
-# the names carry the softarm_ prefix and the run/role/process labels, the learner's and
+# the names carry the softarm_ prefix and the run/role/process labels (and worker and
+# reason labels, not names, for the per-worker and per-reason counters), the learner's and
 # workers' counters grow between two scrapes, every metric the Grafana example dashboard
 # (deploy/grafana) plots is served, and promtool accepts the format.
 #
@@ -68,6 +69,18 @@ for role in learner worker evaluator; do
     fail "no live $role in the scrape"
 done
 grep -q "^softarm_up{process=\"worker-1\"" "$work/second.txt" || fail "second worker missing"
+# A worker or a reject reason is a label of one family, never part of a metric's name.
+for w in worker-0 worker-1; do
+  grep -q "^softarm_batches_taken_total{.*worker=\"$w\"}" "$work/second.txt" ||
+    fail "no softarm_batches_taken_total{worker=\"$w\"}"
+done
+grep -q '^softarm_rejected_total{.*reason="oversized"' "$work/second.txt" ||
+  fail 'no softarm_rejected_total{reason="oversized"}'
+grep -Eq '^softarm_(batches_taken|rejected)_[a-z0-9_]*_total' "$work/second.txt" &&
+  fail "a worker or reason in a metric name: $(grep -E '^softarm_(batches_taken|rejected)_[a-z0-9_]*_total' "$work/second.txt" | head -3)"
+for family in softarm_batches_taken_total softarm_rejected_total; do
+  [[ $(grep -c "^# TYPE $family counter" "$work/second.txt") == 1 ]] || fail "not one TYPE line for $family"
+done
 # The dashboard plots only what is served (evaluation gauges appear with the first report).
 for _ in $(seq 30); do
   grep -q '^softarm_eval_score{' "$work/second.txt" && break
