@@ -1,7 +1,7 @@
 // --config FILE and the arm.* flags of every `softarm` command that runs the arm model
-// (fk, ik, play, plot-eval, report, calibrate), loaded the way `softarm train` loads its
-// configuration (services/common/command_line.h): the preset, then the file (which may set
-// any key, such as the arm.conf `softarm calibrate` writes), then the flags.
+// (fk, ik, play, plot-eval, report, calibrate, bench env), loaded the way `softarm train`
+// loads its configuration (services/common/command_line.h): the preset, then the file
+// (which may set any key, such as the arm.conf `softarm calibrate` writes), then the flags.
 //
 // A policy file records the arm it was trained for, and a policy runs on that arm. So a
 // command that runs a policy and is also given an arm (--config or an arm.* flag) runs

@@ -108,10 +108,11 @@ int RunReport(const ReportOptions& options) {
     }
     run_args.emplace_back(value.substr(0, eq), fs::path(value.substr(eq + 1)));
   }
-  std::optional<services::RunConfig> config;
+  // Only when an arm was given; named apart from the config:: helpers used below.
+  std::optional<services::RunConfig> arm_config;
   if (options.arm->Given()) {
-    config = options.arm->Load("report");
-    if (!config) return kExitUsage;
+    arm_config = options.arm->Load("report");
+    if (!arm_config) return kExitUsage;
   }
   std::vector<double> speeds = options.speeds;
   if (speeds.empty()) {
@@ -134,9 +135,9 @@ int RunReport(const ReportOptions& options) {
       std::cerr << "softarm report: --run " << name << ": " << error << "\n";
       return kExitFailure;
     }
-    if (config) {
+    if (arm_config) {
       if (const std::optional<std::string> conflict =
-              options.arm->PolicyArmConflict(*config, run->env.arm)) {
+              options.arm->PolicyArmConflict(*arm_config, run->env.arm)) {
         std::cerr << "softarm report: --run " << name << ": " << *conflict << "\n";
         return kExitUsage;
       }
