@@ -3,15 +3,18 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "libs/agent/trainer_settings.h"
 #include "libs/nn/cpu_features.h"
+#include "services/cli/cli_app.h"
 #include "tests/support/shell.h"
 
 namespace {
@@ -74,17 +77,37 @@ TEST(CliTest, BenchEnvPrintsMachineReadableFigures) {
   EXPECT_NE(r.out.find("env_steps_per_s="), std::string::npos) << r.out;
 }
 
+TEST(CliTest, BenchEnvStepsTheConfiguredArm) {
+  const std::string conf = testing::TempDir() + "/bench_arm_" + std::to_string(::getpid());
+  std::ofstream(conf) << "arm.base_rotation_deg = 2,-1.5,3\n";
+  const Result r =
+      RunSoftarm("bench env --seconds 0.05 --rollout.num_envs 16 --no-pin --config " + conf);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("env_steps_per_s="), std::string::npos) << r.out;
+  std::ofstream(conf) << "arm.base_rotation_deg = 2,-1.5\n";  // three values expected
+  const Result bad = RunSoftarm("bench env --seconds 0.05 --config " + conf);
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("arm.base_rotation_deg"), std::string::npos) << bad.out;
+  EXPECT_EQ(bad.out.find("env_steps_per_s="), std::string::npos) << bad.out;
+  std::filesystem::remove(conf);
+}
+
 // Every command answers -h and --help with its usage and exit 0, and does no work: the
-// run root given to train must not appear.
+// run root given to train must not appear. The commands are the CLI's own command tree,
+// so a new command is covered without being listed here.
 TEST(CliConventionTest, EveryCommandAnswersHelpWithoutStartingWork) {
   const std::string root = testing::TempDir() + "/help_root_" + std::to_string(::getpid());
-  for (const char* command :
-       {"train", "watch", "pull", "config", "fk", "ik", "train-local", "play", "plot-eval",
-        "report", "bench", "bench env", "bench update", "bench transport"}) {
+  const std::vector<std::string> commands = softarm::cli::CliApp().CommandPaths();
+  // The walk reaches nested commands and the ones the old hand-kept list missed.
+  for (const char* expected : {"train", "calibrate", "export", "security init", "bench peak"}) {
+    EXPECT_NE(std::find(commands.begin(), commands.end(), expected), commands.end()) << expected;
+  }
+  for (const std::string& command : commands) {
     for (const char* flag : {"-h", "--help"}) {
-      const Result r = RunSoftarm(std::string(command) + " " + flag);
+      const Result r = RunSoftarm(command + " " + flag);
       EXPECT_EQ(r.code, 0) << command << " " << flag << ": " << r.out;
-      EXPECT_NE(r.out.find("sage"), std::string::npos) << command << " " << flag << ": " << r.out;
+      EXPECT_NE(r.out.find("Usage: softarm " + command + " "), std::string::npos)
+          << command << " " << flag << ": " << r.out;
     }
   }
   EXPECT_EQ(RunSoftarm("train --train.budget_seconds 5 -h --run.root " + root).code, 0);
