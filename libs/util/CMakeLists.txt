@@ -1,4 +1,5 @@
-softarm_library(NAME util SOURCES numbers.cc atomic_file.cc)
+find_package(ZLIB REQUIRED)
+softarm_library(NAME util SOURCES numbers.cc atomic_file.cc frame.cc PRIVATE_DEPS ZLIB::ZLIB)
 
 # The build's version and git commit, regenerated at every build (cmake/version.cmake).
 set(_version_cc ${CMAKE_CURRENT_BINARY_DIR}/version.cc)
