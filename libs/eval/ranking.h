@@ -1,7 +1,7 @@
 // How "the best policy" is chosen, by every keeper of one (trainer, evaluator, monitors),
 // on the in-process EvalReport and on the evaluation report message
 // (proto/evaluation.proto) alike; the conversion of an EvalReport into that message is
-// libs/wire/reports_codec.h.
+// libs/eval/reports_codec.h.
 //
 // Contract: pure functions of the reports; never block, never fail. A report that meets
 // a stricter goal outranks one that does not (the precision goal, tier 2, then the

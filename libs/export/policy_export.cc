@@ -72,7 +72,7 @@ std::string DescriptionText(const ObservationDescription& d) {
 }  // namespace
 
 ObservationDescription DescribeObservation(const proto::PolicyEnvironment& environment) {
-  const env::EnvSettings env = wire::FromProto(environment);
+  const env::EnvSettings env = policy::FromProto(environment);
   ObservationDescription d;
   d.error_scale = env.observation.error_scale;
   d.max_increment_mm = env.max_increment_mm;
@@ -158,7 +158,7 @@ std::string ObservationTable(const ObservationDescription& d) {
   return md;
 }
 
-std::string ExportC(const wire::LoadedPolicy& policy) {
+std::string ExportC(const policy::LoadedPolicy& policy) {
   const ObservationDescription d = DescribeObservation(policy.file.environment());
   const nn::Mlp& net = policy.actor;
   std::string h;
@@ -348,7 +348,7 @@ static void softarm_policy_act(const float *obs, float *action) {
   return h;
 }
 
-std::string ExportOnnx(const wire::LoadedPolicy& policy) {
+std::string ExportOnnx(const policy::LoadedPolicy& policy) {
   const ObservationDescription d = DescribeObservation(policy.file.environment());
   const nn::Mlp& net = policy.actor;
   onnx::ModelProto model;
@@ -478,7 +478,7 @@ std::string ExportOnnx(const wire::LoadedPolicy& policy) {
   return bytes;
 }
 
-std::string ExportJson(const wire::LoadedPolicy& policy) {
+std::string ExportJson(const policy::LoadedPolicy& policy) {
   const ObservationDescription d = DescribeObservation(policy.file.environment());
   std::string file_json;
   google::protobuf::util::JsonPrintOptions options;

@@ -3,7 +3,7 @@
 // the action scaling and the arm the policy was trained on, all from ONE description
 // (DescribeObservation()), so the formats cannot disagree about what the inputs mean.
 //
-// Contract: pure functions of a checked policy (wire::CheckPolicyFile() / LoadPolicyFile());
+// Contract: pure functions of a checked policy (policy::CheckPolicyFile() / LoadPolicyFile());
 // they allocate their output and never throw for such a policy, except ExportOnnx() and
 // ExportJson(), which throw std::runtime_error if protobuf cannot serialise. No I/O.
 #ifndef SOFTARM_LIBS_EXPORT_POLICY_EXPORT_H_
@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "libs/env/observation.h"
-#include "libs/wire/policy_file.h"
+#include "libs/policy/policy_file.h"
 #include "proto/policy_file.pb.h"
 
 namespace softarm::exporter {
@@ -55,14 +55,14 @@ std::string ObservationTable(const ObservationDescription& d);
 // C99 header: static const weight arrays, softarm_policy_act(obs, action) and
 // softarm_policy_observation(target, tip, prev_action, lengths, target_velocity, obs),
 // generated for the policy's layout. Needs only <math.h> (tanhf).
-std::string ExportC(const wire::LoadedPolicy& policy);
+std::string ExportC(const policy::LoadedPolicy& policy);
 // ONNX (opset 13, IR 7): input "observation" [batch, ObservationSize] float32, output "action"
 // [batch, 6]; Gemm + Relu/Tanh (+ Mul/Add for the output scaling); the description in
 // doc_string and metadata_props. Returns the serialised ModelProto.
-std::string ExportOnnx(const wire::LoadedPolicy& policy);
+std::string ExportOnnx(const policy::LoadedPolicy& policy);
 // {"format": "softarm-policy-json-1", "observation": [...], "action": [...], "arm": {...},
 //  "policy_file": <the PolicyFile as protobuf JSON, proto field names>}.
-std::string ExportJson(const wire::LoadedPolicy& policy);
+std::string ExportJson(const policy::LoadedPolicy& policy);
 
 }  // namespace softarm::exporter
 

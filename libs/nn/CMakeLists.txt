@@ -26,3 +26,7 @@ endif()
 # `softarm bench peak` (register-only FMA kernels): measurement code, kept out of the
 # production library like softarm::rl_bench.
 softarm_library(NAME nn_bench SOURCES fma_peak.cc DEPS softarm::nn)
+# nn::Mlp <-> proto::Network (checkpoints, weights, policy files), kept out of the
+# network code so that it links no protobuf; validates through libs/wire.
+softarm_library(NAME nn_codec SOURCES network_codec.cc
+                DEPS softarm::nn softarm::wire softarm::proto)

@@ -1,4 +1,4 @@
-# Floor 4 (no DDS, no networks): the studies behind `softarm report`, `softarm plot-eval`
+# Floor 5 (no DDS, no networks): the studies behind `softarm report`, `softarm plot-eval`
 # and `softarm train`'s end-of-run figures, and the metrics log's one writer and reader.
 # Controllers come in as eval::Controller callbacks; the CLI reads files and flags.
 softarm_library(NAME report

@@ -1,17 +1,16 @@
-// Framing of checkpoint files: one serialized proto::Checkpoint plus a raw section,
-// guarded by a CRC32.
-//
-// Layout (little-endian):
-//   bytes 0..7    magic "SACKPT\r\n" (the CR/LF pair exposes text-mode mangling)
+// Framing of checkpoint files: one serialized proto::Checkpoint plus a raw section, in
+// the project's one file frame (libs/util/frame.h) with the magic "SACKPT\r\n" and
+// version wire::kCheckpointFormatVersion:
+//   bytes 0..7    magic "SACKPT\r\n"
 //   bytes 8..11   uint32 file format version (wire::kCheckpointFormatVersion)
 //   bytes 12..15  uint32 CRC32 (zlib polynomial) of every byte from 16 to the end
 //   bytes 16..23  uint64 length of the serialized proto::Checkpoint
-//   then the message, then the raw section (whatever follows the message).
+//   then the message, then the raw section (the frame's trailer).
 // Contract: FrameCheckpoint() builds the whole file image in memory (the caller writes
-// it with util::WriteFileAtomically). UnframeCheckpoint() refuses, with a message, any
-// image that is too short, has a foreign magic, an unknown version, an inconsistent
-// length or a CRC mismatch (so truncation and flipped bits are caught before parsing);
-// on success it returns views into `contents`. No I/O here.
+// it with util::WriteFileAtomically). UnframeCheckpoint() refuses, with a message, what
+// util::Unframe() refuses (too short, foreign magic, unknown version, inconsistent
+// length, CRC mismatch, in that order), so truncation and flipped bits are caught
+// before parsing; on success it returns views into `contents`. No I/O here.
 #ifndef SOFTARM_LIBS_RL_CHECKPOINT_H_
 #define SOFTARM_LIBS_RL_CHECKPOINT_H_
 
@@ -20,13 +19,12 @@
 #include <string>
 #include <string_view>
 
+#include "libs/util/frame.h"
 #include "libs/wire/limits.h"
 
 namespace softarm::rl {
 
-inline constexpr std::size_t kCheckpointHeaderBytes = 24;
-
-std::uint32_t Crc32(std::string_view data);
+inline constexpr std::size_t kCheckpointHeaderBytes = util::kFrameHeaderBytes;
 
 // `append_raw` must append exactly raw_bytes bytes.
 std::string FrameCheckpoint(std::string_view message, std::size_t raw_bytes,

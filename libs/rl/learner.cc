@@ -8,11 +8,11 @@
 #include <string_view>
 #include <utility>
 
+#include "libs/nn/network_codec.h"
 #include "libs/rl/algorithm_registry.h"
 #include "libs/rl/checkpoint.h"
 #include "libs/util/atomic_file.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/network_codec.h"
 #include "proto/checkpoint.pb.h"
 
 namespace softarm::rl {
@@ -96,7 +96,7 @@ bool Learner::Step(Batch* batch) {
   return true;
 }
 
-proto::Network Learner::ActorProto() const { return wire::MlpToProto(actor()); }
+proto::Network Learner::ActorProto() const { return nn::MlpToProto(actor()); }
 
 bool Learner::SaveCheckpoint(const std::string& path, std::string* error,
                              std::span<const OuNoise* const> exploration) const {

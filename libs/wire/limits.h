@@ -23,10 +23,11 @@ inline constexpr std::uint32_t kNetworkFormatVersion = 1;
 inline constexpr std::uint32_t kAnchoredNetworkFormatVersion = 2;
 // proto::PolicyFile::format_version (best_policy.pb, `softarm pull` output).
 inline constexpr std::uint32_t kPolicyFileFormatVersion = 1;
-// The frame around a policy file (libs/wire/policy_file.h): magic, this version, CRC32.
+// The frame around a policy file (libs/policy/policy_file.h, libs/util/frame.h): magic,
+// this version, length, CRC32.
 inline constexpr std::uint32_t kPolicyFrameVersion = 1;
-// Checkpoint files: the framing header's version and proto::Checkpoint::format_version
-// (libs/rl/checkpoint.h).
+// Checkpoint files: the frame's version (libs/util/frame.h) and
+// proto::Checkpoint::format_version (libs/rl/checkpoint.h).
 inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
 
 // Bounds on the content of received messages and loaded files; the defaults are what

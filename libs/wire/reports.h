@@ -1,5 +1,5 @@
 // The evaluation report (proto/evaluation.proto): what an EvaluationReport must look
-// like. Conversion from eval::EvalReport is reports_codec.h.
+// like. Conversion from eval::EvalReport is libs/eval/reports_codec.h.
 //
 // Contract: ValidateEvaluationReport() is pure and never throws (except
 // std::bad_alloc): schema_version, finite score and success_rate, success_rate in

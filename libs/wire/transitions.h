@@ -1,6 +1,6 @@
 // The transitions message (proto/transitions.proto): what a TransitionBatch must look
 // like for a learner to accept it. The codec (transitions <-> batch) is
-// transitions_codec.h.
+// libs/rl/transitions_codec.h.
 //
 // Contract: ValidateTransitionBatch() is pure and never throws (except
 // std::bad_alloc). It checks, in this order: schema_version == kSchemaVersion, a

@@ -1,6 +1,6 @@
 // Networks (proto/network.proto) and the weights broadcast (proto/weights.proto): what a
 // proto::Network and an ActorWeights must look like to be used. Conversion to and from
-// nn::Mlp is network_codec.h.
+// nn::Mlp is libs/nn/network_codec.h.
 //
 // Contract: pure functions, never throw (except std::bad_alloc); the first problem
 // found is the Verdict.

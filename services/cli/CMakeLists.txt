@@ -1,10 +1,10 @@
-# Floor 5: the `softarm` CLI (launch, supervise, watch, pull, play, bench). Holds no
+# Floor 6: the `softarm` CLI (launch, supervise, watch, pull, play, bench). Holds no
 # training logic of its own: every command is a thin layer over the libraries.
 # The progress line's formatting, apart so that tests/cli can test it directly.
 softarm_library(NAME cli_progress SOURCES progress_line.cc)
 # Following a run from outside (train's monitor, watch) and its Prometheus endpoint.
 softarm_library(NAME cli_monitor SOURCES run_monitor.cc prometheus_exporter.cc
-                DEPS softarm::report softarm::eval softarm::transport softarm::wire_codecs
+                DEPS softarm::report softarm::eval softarm::transport softarm::policy
                      softarm::service_common prometheus-cpp::pull)
 # The trajectory CSV reader of `play`, apart so that tests/fuzz can fuzz it.
 softarm_library(NAME cli_trajectory SOURCES trajectory_file.cc DEPS softarm::env softarm::util)
@@ -33,7 +33,7 @@ add_executable(softarm
 target_link_libraries(softarm PRIVATE softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot softarm::plot_eval softarm::report
                       softarm::calib softarm::export
                       softarm::service_common softarm::security softarm::cli_progress
-                      softarm::cli_trajectory softarm::wire_codecs
+                      softarm::cli_trajectory softarm::policy
                       # `softarm bench transport` only; the services never link it.
                       softarm::transport_testing)
 # `softarm bench update` and `bench peak` (measurement code outside the production libraries).

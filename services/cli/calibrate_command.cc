@@ -14,8 +14,8 @@
 #include "libs/calib/calibration.h"
 #include "libs/config/loader.h"
 #include "libs/eval/evaluation.h"
+#include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -169,10 +169,10 @@ int RunEvaluate(const CalibrateOptions& o, const arm::ArmParams& config_arm) {
   const arm::ArmParams plant = ReadArmFile(o.plant);
   env::EnvSettings env;
   env.arm = config_arm;
-  std::optional<wire::LoadedPolicy> policy;
+  std::optional<policy::LoadedPolicy> policy;
   if (!o.policy.empty()) {
     std::string error;
-    policy = wire::LoadPolicyFile(o.policy, &error);
+    policy = policy::LoadPolicyFile(o.policy, &error);
     if (!policy) throw std::runtime_error("--policy: " + error);
     env = policy->env;
   }

@@ -5,8 +5,8 @@
 #include <string>
 
 #include "libs/export/policy_export.h"
+#include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -20,7 +20,7 @@ struct ExportOptions {
 
 int Run(const ExportOptions& o) {
   std::string error;
-  const std::optional<wire::LoadedPolicy> policy = wire::LoadPolicyFile(o.policy, &error);
+  const std::optional<policy::LoadedPolicy> policy = policy::LoadPolicyFile(o.policy, &error);
   if (!policy) {
     std::cerr << "softarm export: --policy: " << error << "\n";
     return kExitFailure;

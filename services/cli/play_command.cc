@@ -21,10 +21,10 @@
 #include "libs/eval/evaluation.h"
 #include "libs/plot/eval_figures.h"
 #include "libs/plot/svg_chart.h"
+#include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
 #include "libs/util/numbers.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 #include "services/cli/trajectory_file.h"
 
@@ -172,10 +172,10 @@ int RunPlay(const PlayOptions& o) {
   // The policy's environment defines its observation scaling and action size; the
   // baseline without a policy runs on the default arm.
   env::EnvSettings env_settings;
-  std::optional<wire::LoadedPolicy> loaded;
+  std::optional<policy::LoadedPolicy> loaded;
   if (!o.policy.empty()) {
     std::string error;
-    loaded = wire::LoadPolicyFile(o.policy, &error);
+    loaded = policy::LoadPolicyFile(o.policy, &error);
     if (!loaded) {
       std::cerr << "softarm play: --policy: " << error << "\n";
       return kExitFailure;

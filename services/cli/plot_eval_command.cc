@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "libs/agent/trainer.h"
+#include "libs/policy/policy_file.h"
 #include "libs/report/policy_evaluation.h"
 #include "libs/report/tables.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/command_text.h"
 #include "services/cli/commands.h"
 
@@ -42,7 +42,7 @@ int RunPlotEval(const PlotEvalOptions& options) {
   const std::optional<std::string> policy_path = options.policy;
   const std::optional<std::string> out_dir = options.out_dir;
   std::string error;
-  const std::optional<wire::LoadedPolicy> loaded = wire::LoadPolicyFile(*policy_path, &error);
+  const std::optional<policy::LoadedPolicy> loaded = policy::LoadPolicyFile(*policy_path, &error);
   if (!loaded) {
     std::cerr << "softarm plot-eval: --policy: " << error << "\n";
     return kExitFailure;

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "libs/policy/policy_file.h"
 #include "libs/transport/request_reply.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 #include "services/common/process_identity.h"
 #include "services/common/run_config.h"
@@ -62,18 +62,19 @@ int RunPull(const PullOptions& options) {
     std::cerr << "softarm pull: the evaluator has no policy yet: " << reply->error() << "\n";
     return kExitFailure;
   }
-  const proto::PolicyFile file = wire::MakePolicyFile(reply->policy().actor(), reply->environment(),
-                                                      {.policy_version = reply->policy().version(),
-                                                       .updates = reply->policy().updates(),
-                                                       .report = reply->report(),
-                                                       .run_id = config.run_id,
-                                                       .saved_time_ns = services::NowNs()});
+  const proto::PolicyFile file =
+      policy::MakePolicyFile(reply->policy().actor(), reply->environment(),
+                             {.policy_version = reply->policy().version(),
+                              .updates = reply->policy().updates(),
+                              .report = reply->report(),
+                              .run_id = config.run_id,
+                              .saved_time_ns = services::NowNs()});
   std::string error;
-  if (!wire::CheckPolicyFile(file, &error)) {
+  if (!policy::CheckPolicyFile(file, &error)) {
     std::cerr << "softarm pull: the evaluator's reply is not a usable policy: " << error << "\n";
     return kExitFailure;
   }
-  if (!wire::SavePolicyFile(out, file, &error)) {
+  if (!policy::SavePolicyFile(out, file, &error)) {
     std::cerr << "softarm pull: " << error << "\n";
     return kExitFailure;
   }

@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "libs/agent/trainer.h"
+#include "libs/policy/policy_file.h"
 #include "libs/report/comparison.h"
 #include "libs/report/metrics_log.h"
 #include "libs/report/training_history.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/command_text.h"
 #include "services/cli/commands.h"
 #include "services/common/run_config.h"
@@ -49,7 +49,7 @@ RunConfigValues ReadRunConfigValues(const fs::path& config) {
 // Reads DIR/best_policy.pb (required), DIR/metrics.jsonl and DIR/config.txt (optional).
 std::optional<report::ComparedRun> ReadRun(const std::string& name, const fs::path& dir,
                                            std::string* error) {
-  auto policy = wire::LoadPolicyFile((dir / "best_policy.pb").string(), error);
+  auto policy = policy::LoadPolicyFile((dir / "best_policy.pb").string(), error);
   if (!policy) return std::nullopt;
   report::ComparedRun run;
   run.name = name;

@@ -20,10 +20,10 @@
 #include "libs/eval/evaluation.h"
 #include "libs/eval/ranking.h"
 #include "libs/plot/svg_chart.h"
+#include "libs/policy/policy_file.h"
 #include "libs/report/paper_figures.h"
 #include "libs/report/training_history.h"
 #include "libs/util/atomic_file.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 #include "services/cli/progress_line.h"
 #include "services/cli/run_monitor.h"
@@ -87,7 +87,7 @@ void WriteTrainingCurves(const RunView& v, std::int64_t start_ns, const std::str
 // plots/position_*.svg and tracking_*.svg: the best policy on the paper's tasks.
 void WritePolicyFigures(const std::string& policy_path, const std::string& dir) {
   std::string error;
-  auto loaded = wire::LoadPolicyFile(policy_path, &error);
+  auto loaded = policy::LoadPolicyFile(policy_path, &error);
   if (!loaded) return;
   if (!report::WriteEndOfRunFigures(loaded->env, agent::PolicyController(loaded->actor), dir,
                                     &error)) {
@@ -393,10 +393,10 @@ int RunTrain(const TrainOptions& options) {
 
   // The best policy is what is on disk, not what was reported.
   const std::string best_path = (run_dir / "best_policy.pb").string();
-  std::optional<wire::LoadedPolicy> on_disk;
+  std::optional<policy::LoadedPolicy> on_disk;
   if (fs::exists(best_path)) {
     std::string load_error;
-    on_disk = wire::LoadPolicyFile(best_path, &load_error);
+    on_disk = policy::LoadPolicyFile(best_path, &load_error);
     if (!on_disk) failures.push_back("the best policy on disk does not load: " + load_error);
   } else if (result != Result::kStopped) {
     // Stopped early, a run may simply not have one yet; finished, it must.

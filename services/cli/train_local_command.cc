@@ -9,9 +9,9 @@
 #include "libs/agent/trainer.h"
 #include "libs/eval/ranking.h"
 #include "libs/nn/gemm.h"
+#include "libs/nn/network_codec.h"
+#include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
-#include "libs/wire/network_codec.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/commands.h"
 
 namespace softarm::cli {
@@ -70,10 +70,10 @@ int RunTrainLocal(const TrainLocalOptions& options) {
     std::cout << " critic_loss=" << p.update->critic_loss << " q=" << p.update->mean_q << std::endl;
   });
   if (!options.out.empty()) {
-    const proto::PolicyFile file = wire::MakePolicyFile(
-        wire::MlpToProto(trainer.best_actor()), wire::ToProto(s.env), {.run_id = "train-local"});
+    const proto::PolicyFile file = policy::MakePolicyFile(
+        nn::MlpToProto(trainer.best_actor()), policy::ToProto(s.env), {.run_id = "train-local"});
     std::string error;
-    if (!wire::SavePolicyFile(options.out, file, &error)) {
+    if (!policy::SavePolicyFile(options.out, file, &error)) {
       std::cerr << "softarm train-local: " << error << "\n";
       return kExitFailure;
     }

@@ -7,11 +7,11 @@
 
 #include "libs/agent/trainer.h"
 #include "libs/eval/ranking.h"
+#include "libs/eval/reports_codec.h"
 #include "libs/nn/gemm.h"
+#include "libs/nn/network_codec.h"
+#include "libs/policy/policy_file.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/network_codec.h"
-#include "libs/wire/policy_file.h"
-#include "libs/wire/reports_codec.h"
 #include "services/common/metric_names.h"
 #include "services/common/process_identity.h"
 
@@ -24,7 +24,7 @@ std::optional<proto::PolicyFile> LoadKeptBest(const RunConfig& config,
   std::filesystem::create_directories(config.RunDir());
   if (!std::filesystem::exists(path)) return std::nullopt;
   std::string error;
-  auto loaded = wire::LoadPolicyFile(path.string(), &error);
+  auto loaded = policy::LoadPolicyFile(path.string(), &error);
   if (!loaded) {
     spdlog::warn("evaluator: ignoring {}: {}", path.string(), error);
     return std::nullopt;
@@ -138,7 +138,7 @@ void EvaluatorApp::ScoreBaseline() {
       b.score, b.position_success_rate, b.steady_state_mean_mm, b.tracking_mean_mm,
       b.unreachable_count, std::chrono::duration<double>(Clock::now() - start).count());
   if (!config_.evaluator.baseline) return;
-  proto::EvaluationReport r = wire::ToProto(b);
+  proto::EvaluationReport r = eval::ToProto(b);
   r.set_baseline(true);
   PublishReport(r);
 }
@@ -161,7 +161,7 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
                   config_.evaluator.every_kth);
     return;
   }
-  const nn::Mlp actor = wire::MlpFromValidatedProto(w.actor());  // the subscriber validated it
+  const nn::Mlp actor = nn::MlpFromValidatedProto(w.actor());  // the subscriber validated it
   if (actor.input_size() != env::ObservationSize(config_.trainer.env.observation) ||
       actor.output_size() != env::kActionDim) {
     ++bad_weights_;
@@ -174,7 +174,7 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
   const eval::EvalReport e = eval::Evaluate(t.env, t.eval, suite_, agent::PolicyController(actor));
   last_eval_s_ = std::chrono::duration<double>(Clock::now() - start).count();
   ++evaluated_;
-  proto::EvaluationReport r = wire::ToProto(e);
+  proto::EvaluationReport r = eval::ToProto(e);
   r.set_policy_version(w.version());
   r.set_updates(w.updates());
   r.set_env_steps(w.inserted_transitions());
@@ -188,12 +188,12 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
   if (is_best) {
     r.set_is_best(true);
     // A report says is_best only for a policy that is on disk (and served).
-    r.set_is_best(KeepBest(wire::MakePolicyFile(w.actor(), wire::ToProto(t.env),
-                                                {.policy_version = w.version(),
-                                                 .updates = w.updates(),
-                                                 .report = r,
-                                                 .run_id = config_.run_id,
-                                                 .saved_time_ns = NowNs()})));
+    r.set_is_best(KeepBest(policy::MakePolicyFile(w.actor(), policy::ToProto(t.env),
+                                                  {.policy_version = w.version(),
+                                                   .updates = w.updates(),
+                                                   .report = r,
+                                                   .run_id = config_.run_id,
+                                                   .saved_time_ns = NowNs()})));
   }
   PublishReport(r);
   spdlog::info(
@@ -206,7 +206,7 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
 bool EvaluatorApp::KeepBest(proto::PolicyFile file) {
   std::string error;
   // Written before it is served: a reply never carries a policy that is not on disk.
-  if (!wire::SavePolicyFile(best_path_.string(), file, &error)) {
+  if (!policy::SavePolicyFile(best_path_.string(), file, &error)) {
     ++best_write_failures_;
     // 1 s, 2 s, 4 s, ... up to 60 s between tries; the newest best replaces an older
     // unsaved one.

@@ -8,8 +8,8 @@
 
 #include "libs/nn/gemm.h"
 #include "libs/rl/gemm_plan_file.h"
+#include "libs/rl/transitions_codec.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/transitions_codec.h"
 #include "libs/wire/verdict.h"
 #include "services/common/metric_names.h"
 #include "services/common/process_identity.h"
@@ -160,7 +160,8 @@ void LearnerApp::SetUpGemmPlan() {
     return;
   }
   std::string why;
-  const std::optional<std::vector<nn::GemmPlanEntry>> plan = rl::ReadGemmPlan(gemm_plan_path_, &why);
+  const std::optional<std::vector<nn::GemmPlanEntry>> plan =
+      rl::ReadGemmPlan(gemm_plan_path_, &why);
   if (!plan) {
     spdlog::warn("learner: measuring the GEMM kernels anew: {}", why);
     return;
@@ -211,7 +212,7 @@ bool LearnerApp::InsertPending() {
       spdlog::warn("learner: dropping batch {} of {}: {}", b.seq(), b.worker_id(), error);
     } else {
       // The transitions subscriber validated the batch (libs/wire/transitions.h).
-      wire::InsertBatch(b, &learner_.replay());
+      rl::InsertBatch(b, &learner_.replay());
       const std::int64_t n = learner_.replay().total_added() - before;
       limiter_.Inserted(n);
       window_inserts_ += n;

@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "libs/wire/network_codec.h"
+#include "libs/nn/network_codec.h"
 #include "services/common/metric_names.h"
 #include "services/common/process_identity.h"
 
@@ -122,7 +122,7 @@ void WorkerApp::ApplyNewestWeights() {
 }
 
 bool WorkerApp::LoadWeights(const proto::ActorWeights& w, nn::Mlp* out) {
-  *out = wire::MlpFromValidatedProto(w.actor());  // the subscriber validated it
+  *out = nn::MlpFromValidatedProto(w.actor());  // the subscriber validated it
   if (!out->SameArchitecture(actor_)) {
     ++bad_weights_;
     spdlog::warn("{}: ignoring weights v{}: architecture differs from the configured actor", id_,

@@ -25,8 +25,8 @@
 
 #include "libs/agent/credit_window.h"
 #include "libs/agent/rollout.h"
+#include "libs/rl/transitions_codec.h"
 #include "libs/transport/pubsub.h"
-#include "libs/wire/transitions_codec.h"
 #include "services/common/incarnation.h"
 #include "services/common/latest_mailbox.h"
 #include "services/common/run_config.h"
@@ -80,7 +80,7 @@ class WorkerApp {
   nn::Mlp actor_;              // the configured actor until weights arrive
   std::uint64_t version_ = 0;  // of actor_ before acting
   std::optional<agent::RolloutActor> rollout_;
-  wire::BatchBuilder builder_;
+  rl::BatchBuilder builder_;
 
   std::uint64_t seq_ = 0;
   std::uint64_t published_ = 0;

@@ -16,8 +16,8 @@
 
 #include "libs/agent/rollout.h"
 #include "libs/env/env_settings.h"
-#include "libs/wire/network_codec.h"
-#include "libs/wire/policy_file.h"
+#include "libs/nn/network_codec.h"
+#include "libs/policy/policy_file.h"
 
 namespace softarm {
 namespace {
@@ -73,11 +73,11 @@ class PlayTest : public ::testing::Test {
     actor.Initialize(rng, 0.003f);
     proto::PolicyFile file;
     file.set_format_version(wire::kPolicyFileFormatVersion);
-    *file.mutable_actor() = wire::MlpToProto(actor);
-    *file.mutable_environment() = wire::ToProto(env::EnvSettings{});
+    *file.mutable_actor() = nn::MlpToProto(actor);
+    *file.mutable_environment() = policy::ToProto(env::EnvSettings{});
     file.set_run_id("play-test");
     std::string error;
-    ASSERT_TRUE(wire::SavePolicyFile(policy_, file, &error)) << error;
+    ASSERT_TRUE(policy::SavePolicyFile(policy_, file, &error)) << error;
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -160,12 +160,12 @@ TEST_F(PlayTest, RejectsDevicesAndAbsurdGeometryWithAClearError) {
   EXPECT_NE(traj.err.find("not a regular file"), std::string::npos) << traj.err;
 
   std::string error;
-  auto loaded = wire::LoadPolicyFile(policy_, &error);
+  auto loaded = policy::LoadPolicyFile(policy_, &error);
   ASSERT_TRUE(loaded) << error;
   proto::PolicyFile file = loaded->file;
   file.mutable_environment()->mutable_arm()->set_connector_mm(1e308);
   const std::string huge = (dir_ / "huge_connector.pb").string();
-  ASSERT_TRUE(wire::SavePolicyFile(huge, file, &error)) << error;
+  ASSERT_TRUE(policy::SavePolicyFile(huge, file, &error)) << error;
   const Result g = Run("play --policy " + huge + " --target 162 72 307");
   EXPECT_EQ(g.code, 1);
   EXPECT_NE(g.err.find("arm.connector_mm"), std::string::npos) << g.err;

@@ -1,1 +1,1 @@
-softarm_test(NAME eval_test SOURCES evaluation_test.cc DEPS softarm::eval)
+softarm_test(NAME eval_test SOURCES evaluation_test.cc reports_codec_test.cc DEPS softarm::eval)

@@ -22,8 +22,8 @@
 #include "libs/env/observation.h"
 #include "libs/export/policy_export.h"
 #include "libs/nn/mlp.h"
-#include "libs/wire/network_codec.h"
-#include "libs/wire/policy_file.h"
+#include "libs/nn/network_codec.h"
+#include "libs/policy/policy_file.h"
 #include "tests/support/shell.h"
 
 namespace softarm::exporter {
@@ -83,12 +83,12 @@ class ExportTest : public ::testing::Test {
     env.arm.base_position_mm = {3.0, -2.5, 4.0};
     env.arm.base_rotation_deg = {2.0, -1.5, 3.0};
     env_ = env;
-    wire::PolicyOrigin origin;
+    policy::PolicyOrigin origin;
     origin.policy_version = 7;
     origin.run_id = "export_test";
-    file_ = wire::MakePolicyFile(wire::MlpToProto(actor_), wire::ToProto(env), origin);
+    file_ = policy::MakePolicyFile(nn::MlpToProto(actor_), policy::ToProto(env), origin);
     std::string error;
-    ASSERT_TRUE(wire::SavePolicyFile((dir_ / "p.pb").string(), file_, &error)) << error;
+    ASSERT_TRUE(policy::SavePolicyFile((dir_ / "p.pb").string(), file_, &error)) << error;
   }
   void TearDown() override { fs::remove_all(dir_); }
   // A zero-anchored actor (nn::Mlp::anchor_keep()) instead of a plain one.
@@ -353,7 +353,7 @@ TEST_F(ExportTest, JsonIsThePolicyFileWithTheLayout) {
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(j["policy_file"].dump(), &back).ok());
   EXPECT_EQ(back.SerializeAsString(), file_.SerializeAsString());
   std::string error;
-  const auto loaded = wire::CheckPolicyFile(back, &error);
+  const auto loaded = policy::CheckPolicyFile(back, &error);
   ASSERT_TRUE(loaded) << error;
   EXPECT_EQ(loaded->env.arm, env_.arm);
 }
@@ -376,7 +376,7 @@ TEST_F(ExportTest, BadInputIsRefusedAndNothingWritten) {
   proto::PolicyFile damaged = file_;
   damaged.mutable_environment()->mutable_arm()->add_base_position_mm(1.0);
   std::string error;
-  EXPECT_FALSE(wire::CheckPolicyFile(damaged, &error));
+  EXPECT_FALSE(policy::CheckPolicyFile(damaged, &error));
   EXPECT_NE(error.find("base_position_mm"), std::string::npos) << error;
 }
 
@@ -396,9 +396,9 @@ TEST(ExportObservationTest, CHeaderBuildsEveryBlockAsTheCppBuilder) {
   ASSERT_EQ(dim, 21);
   nn::Mlp actor({.input_size = dim, .hidden = {8}, .output_size = env::kActionDim});
   const proto::PolicyFile file =
-      wire::MakePolicyFile(wire::MlpToProto(actor), wire::ToProto(env), wire::PolicyOrigin{});
+      policy::MakePolicyFile(nn::MlpToProto(actor), policy::ToProto(env), policy::PolicyOrigin{});
   std::string error;
-  ASSERT_TRUE(wire::SavePolicyFile((dir / "p.pb").string(), file, &error)) << error;
+  ASSERT_TRUE(policy::SavePolicyFile((dir / "p.pb").string(), file, &error)) << error;
   const fs::path header = dir / "softarm_policy.h";
   const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir / "p.pb").string() +
                         " --format c --out " + header.string());
@@ -446,7 +446,7 @@ TEST(ExportDescriptionTest, OneDescriptionForEveryFormat) {
   env::EnvSettings env;
   env.observation.error_scale = 0.1;
   env.max_increment_mm = 0.5;
-  const ObservationDescription d = DescribeObservation(wire::ToProto(env));
+  const ObservationDescription d = DescribeObservation(policy::ToProto(env));
   ASSERT_EQ(d.observation.size(), 9u);
   ASSERT_EQ(d.action.size(), 6u);
   EXPECT_EQ(d.observation[2].definition.find("(target_z - tip_z) * 0.1"), 0u);

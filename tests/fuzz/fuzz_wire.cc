@@ -8,11 +8,11 @@
 #include <cstdint>
 #include <span>
 
+#include "libs/nn/network_codec.h"
 #include "libs/rl/replay_buffer.h"
+#include "libs/rl/transitions_codec.h"
 #include "libs/wire/decode.h"
-#include "libs/wire/network_codec.h"
 #include "libs/wire/sample_messages.h"
-#include "libs/wire/transitions_codec.h"
 #include "tests/fuzz/fuzz_support.h"
 
 namespace {
@@ -86,13 +86,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       s.action_dim = 6;
       return new rl::ReplayBuffer(s, /*seed=*/1);
     }();
-    wire::InsertBatch(msg, replay);
+    rl::InsertBatch(msg, replay);
   }
 #elif SOFTARM_FUZZ_MESSAGE == 2
-  const nn::Mlp actor = wire::MlpFromValidatedProto(msg.actor());
+  const nn::Mlp actor = nn::MlpFromValidatedProto(msg.actor());
   (void)actor.input_size();
 #elif SOFTARM_FUZZ_MESSAGE == 6
-  if (msg.found()) (void)wire::MlpFromValidatedProto(msg.policy().actor());
+  if (msg.found()) (void)nn::MlpFromValidatedProto(msg.policy().actor());
 #endif
   return 0;
 }

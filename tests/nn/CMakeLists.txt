@@ -1,7 +1,7 @@
 softarm_test(NAME nn_test
   SOURCES mlp_test.cc adam_test.cc gemm_test.cc packed_gemm_test.cc split_gemm_test.cc
-          kernel_selector_test.cc gemm_plan_test.cc
-  DEPS softarm::nn)
+          kernel_selector_test.cc gemm_plan_test.cc network_codec_test.cc
+  DEPS softarm::nn softarm::nn_codec)
 softarm_test(NAME nn_bench_test SOURCES fma_peak_test.cc DEPS softarm::nn_bench)
 # sgemm of the project's kernels against the GEMM libraries Debian ships (OpenBLAS, BLIS,
 # oneDNN) on the learner's shapes: a benchmark, not a ctest test (docs/benchmarks.md).

@@ -12,6 +12,7 @@
 
 #include "libs/rl/learner.h"
 #include "libs/util/atomic_file.h"
+#include "libs/util/frame.h"
 #include "proto/checkpoint.pb.h"
 #include "tests/rl/learner_test_util.h"
 
@@ -145,6 +146,48 @@ TEST_F(CheckpointTest, RefusesWrongVersion) {
   future.set_format_version(wire::kCheckpointFormatVersion + 1);
   WriteAll(FrameCheckpoint(future.SerializeAsString(), 0, [](std::string*) {}));
   ExpectRefusedAndUntouched("format_version");
+}
+
+TEST_F(CheckpointTest, RefusesForeignMagic) {
+  Learner learner(Settings());
+  OuNoise noise({}, 2, 6, 5);
+  SaveTrained(&learner, &noise);
+  std::string full = ReadAll();
+  std::memcpy(full.data(), "SAPOLI\r\n", 8);  // a policy file's magic
+  WriteAll(full);
+  ExpectRefusedAndUntouched("not a framed softarm checkpoint");
+}
+
+// The layout of checkpoint.h, written out field by field: what the writer writes, and
+// what the reader reads (files from before the frame was shared with policy files).
+TEST_F(CheckpointTest, AFileOfTheDocumentedLayoutLoadsAndIsWhatTheWriterWrites) {
+  Learner learner(Settings());
+  OuNoise noise({}, 2, 6, 5);
+  SaveTrained(&learner, &noise);
+  const std::string written = ReadAll();
+  ASSERT_GT(written.size(), kCheckpointHeaderBytes);
+  std::uint64_t length = 0;
+  std::memcpy(&length, written.data() + 16, sizeof(length));
+  ASSERT_LE(length, written.size() - 24);
+  std::string rest(reinterpret_cast<const char*>(&length), sizeof(length));
+  rest += written.substr(24, length);   // the message
+  rest += written.substr(24 + length);  // the raw section
+  const std::uint32_t version = 1, crc = util::Crc32(rest);
+  std::string by_hand = "SACKPT\r\n";
+  by_hand.append(reinterpret_cast<const char*>(&version), sizeof(version));
+  by_hand.append(reinterpret_cast<const char*>(&crc), sizeof(crc));
+  by_hand += rest;
+  EXPECT_EQ(written, by_hand);
+
+  WriteAll(by_hand);
+  Learner resumed(Settings());
+  OuNoise resumed_noise({}, 2, 6, 999);
+  std::string error;
+  OuNoise* exploration[1] = {&resumed_noise};
+  ASSERT_TRUE(resumed.LoadCheckpoint(path_, &error, exploration)) << error;
+  EXPECT_TRUE(SameLearnerWeights(learner, resumed));
+  EXPECT_EQ(resumed.stats().updates, 7);
+  EXPECT_EQ(resumed.replay().size(), 512);
 }
 
 TEST_F(CheckpointTest, RefusesIncompatibleLearner) {

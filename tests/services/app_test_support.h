@@ -26,13 +26,13 @@
 
 #include "libs/agent/rollout.h"
 #include "libs/agent/trainer.h"
+#include "libs/nn/network_codec.h"
 #include "libs/rl/checkpoint.h"
 #include "libs/rl/checkpoint_rotation.h"
 #include "libs/rl/learner.h"
 #include "libs/transport/pubsub.h"
 #include "libs/util/atomic_file.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/network_codec.h"
 #include "libs/wire/sample_messages.h"
 #include "proto/checkpoint.pb.h"
 #include "services/common/run_config.h"
@@ -109,7 +109,7 @@ class SmallRun {
     w.set_schema_version(wire::kSchemaVersion);
     w.set_version(version);
     w.set_learner_id("test");
-    *w.mutable_actor() = wire::MlpToProto(actor);
+    *w.mutable_actor() = nn::MlpToProto(actor);
     return w;
   }
 

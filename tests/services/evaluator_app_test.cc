@@ -6,8 +6,8 @@
 
 #include <filesystem>
 
+#include "libs/policy/policy_file.h"
 #include "libs/transport/request_reply.h"
-#include "libs/wire/policy_file.h"
 #include "services/common/metric_names.h"
 #include "tests/services/app_test_support.h"
 
@@ -42,7 +42,7 @@ TEST(EvaluatorAppTest, EvaluatorKeepsBestPolicyAndServesIt) {
     EXPECT_TRUE(first->is_best());
     best_score = first->score();
     std::string error;
-    auto file = wire::LoadPolicyFile((run.dir() / "best_policy.pb").string(), &error);
+    auto file = policy::LoadPolicyFile((run.dir() / "best_policy.pb").string(), &error);
     ASSERT_TRUE(file.has_value()) << error;
     EXPECT_EQ(file->file.policy_version(), 1u);
     EXPECT_EQ(file->file.run_id(), run.config().run_id);

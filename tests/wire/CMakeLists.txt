@@ -2,7 +2,6 @@
 # on received samples is tested in tests/transport/boundary_test.cc.)
 softarm_test(NAME wire_test
   SOURCES verdict_test.cc transitions_test.cc weights_test.cc metrics_test.cc reports_test.cc
-          policy_test.cc decode_test.cc network_codec_test.cc transitions_codec_test.cc
-          reports_codec_test.cc policy_file_test.cc
-  DEPS softarm::wire softarm::wire_network softarm::wire_codecs softarm::wire_testing
+          policy_test.cc decode_test.cc
+  DEPS softarm::wire softarm::wire_testing
   TIMEOUT 30 LABELS wire)

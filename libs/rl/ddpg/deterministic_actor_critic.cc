@@ -7,7 +7,7 @@
 #include <utility>
 
 #include "libs/nn/losses.h"
-#include "libs/wire/network_codec.h"
+#include "libs/nn/network_codec.h"
 #include "proto/checkpoint.pb.h"
 
 namespace softarm::rl {
@@ -290,11 +290,11 @@ const UpdateStats& DeterministicActorCritic::Update(const Batch& batch) {
   return stats_;
 }
 void DeterministicActorCritic::SaveState(proto::LearnerState* state) const {
-  *state->mutable_actor() = wire::MlpToProto(actor_);
-  *state->mutable_target_actor() = wire::MlpToProto(target_actor_);
+  *state->mutable_actor() = nn::MlpToProto(actor_);
+  *state->mutable_target_actor() = nn::MlpToProto(target_actor_);
   for (std::size_t k = 0; k < critics_.size(); ++k) {
-    *state->add_critics() = wire::MlpToProto(critics_[k]);
-    *state->add_target_critics() = wire::MlpToProto(target_critics_[k]);
+    *state->add_critics() = nn::MlpToProto(critics_[k]);
+    *state->add_target_critics() = nn::MlpToProto(target_critics_[k]);
     SaveAdam(critic_adam_[k], state->add_critic_adam());
   }
   SaveAdam(actor_adam_, state->mutable_actor_adam());
@@ -314,7 +314,7 @@ bool DeterministicActorCritic::LoadState(const proto::LearnerState& state, std::
   // Build every piece on the side; members change only after all of them validated.
   auto load_net = [&](const proto::Network& net, const nn::Mlp& like, nn::Mlp* out,
                       const char* name) {
-    if (!wire::MlpFromProto(net, out, error)) {
+    if (!nn::MlpFromProto(net, out, error)) {
       *error = std::string(name) + ": " + *error;
       return false;
     }

@@ -1,13 +1,13 @@
 // Transitions (libs/rl/transition.h) to and from the transitions message
-// (proto/transitions.proto); what a batch must look like is transitions.h.
+// (proto/transitions.proto); what a batch must look like is libs/wire/transitions.h.
 //
 // Contract: BatchBuilder is a TransitionSink that appends to a TransitionBatch (no
 // allocation once the repeated fields reached their working size) and stamps
-// kSchemaVersion. InsertBatch() feeds a batch into a sink; the batch must have passed
-// ValidateTransitionBatch() (transport's Subscriber runs it on arrival), which is not
-// repeated here. Single-threaded.
-#ifndef SOFTARM_LIBS_WIRE_TRANSITIONS_CODEC_H_
-#define SOFTARM_LIBS_WIRE_TRANSITIONS_CODEC_H_
+// wire::kSchemaVersion. InsertBatch() feeds a batch into a sink; the batch must have
+// passed wire::ValidateTransitionBatch() (transport's Subscriber runs it on arrival),
+// which is not repeated here. Single-threaded.
+#ifndef SOFTARM_LIBS_RL_TRANSITIONS_CODEC_H_
+#define SOFTARM_LIBS_RL_TRANSITIONS_CODEC_H_
 
 #include <cstdint>
 #include <string>
@@ -15,12 +15,12 @@
 #include "libs/rl/transition.h"
 #include "proto/transitions.pb.h"
 
-namespace softarm::wire {
+namespace softarm::rl {
 
-class BatchBuilder : public rl::TransitionSink {
+class BatchBuilder : public TransitionSink {
  public:
   BatchBuilder(std::string worker_id, int obs_dim, int action_dim);
-  void Add(const rl::TransitionView& t) override;
+  void Add(const TransitionView& t) override;
   int size() const { return static_cast<int>(batch_.count()); }
   // Sets the header (seq, policy version) and returns the message to publish.
   const proto::TransitionBatch& Finish(std::uint64_t seq, std::uint64_t policy_version);
@@ -31,8 +31,8 @@ class BatchBuilder : public rl::TransitionSink {
 };
 
 // Adds every transition of a validated batch to `sink`, in order.
-void InsertBatch(const proto::TransitionBatch& batch, rl::TransitionSink* sink);
+void InsertBatch(const proto::TransitionBatch& batch, TransitionSink* sink);
 
-}  // namespace softarm::wire
+}  // namespace softarm::rl
 
-#endif  // SOFTARM_LIBS_WIRE_TRANSITIONS_CODEC_H_
+#endif  // SOFTARM_LIBS_RL_TRANSITIONS_CODEC_H_

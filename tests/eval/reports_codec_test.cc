@@ -1,13 +1,13 @@
 // eval::EvalReport -> proto::EvaluationReport: every field lands, the result passes the
 // report validator that receivers run, and it ranks as the EvalReport does.
-#include "libs/wire/reports_codec.h"
+#include "libs/eval/reports_codec.h"
 
 #include <gtest/gtest.h>
 
 #include "libs/eval/ranking.h"
 #include "libs/wire/reports.h"
 
-namespace softarm::wire {
+namespace softarm::eval {
 namespace {
 
 TEST(ReportsCodecTest, ConvertedReportIsValidAndComplete) {
@@ -31,8 +31,8 @@ TEST(ReportsCodecTest, ConvertedReportIsValidAndComplete) {
   e.meets_paper_bars = true;
 
   const proto::EvaluationReport p = ToProto(e);
-  EXPECT_TRUE(ValidateEvaluationReport(p, Limits{}).ok);
-  EXPECT_EQ(p.schema_version(), kSchemaVersion);
+  EXPECT_TRUE(wire::ValidateEvaluationReport(p, wire::Limits{}).ok);
+  EXPECT_EQ(p.schema_version(), wire::kSchemaVersion);
   ASSERT_EQ(p.tasks_size(), 2);
   EXPECT_EQ(p.tasks(0).kind(), proto::TASK_KIND_POSITION);
   EXPECT_EQ(p.tasks(0).steps_to_reach(), 12);
@@ -79,4 +79,4 @@ TEST(ReportsCodecTest, ConvertedReportsRankAsTheEvalReports) {
 }
 
 }  // namespace
-}  // namespace softarm::wire
+}  // namespace softarm::eval

@@ -1,5 +1,5 @@
-// BatchBuilder -> bytes -> Decode -> InsertBatch reproduces the transitions exactly.
-#include "libs/wire/transitions_codec.h"
+// BatchBuilder -> bytes -> wire::Decode -> InsertBatch reproduces the transitions exactly.
+#include "libs/rl/transitions_codec.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include "libs/wire/decode.h"
 #include "libs/wire/transitions.h"
 
-namespace softarm::wire {
+namespace softarm::rl {
 namespace {
 
 struct Recorded {
@@ -51,14 +51,15 @@ TEST(TransitionsCodecTest, BuiltBatchValidatesAndRoundTrips) {
   }
   EXPECT_EQ(builder.size(), 2);
   const proto::TransitionBatch& batch = builder.Finish(7, 11);
-  EXPECT_EQ(batch.schema_version(), kSchemaVersion);
+  EXPECT_EQ(batch.schema_version(), wire::kSchemaVersion);
   EXPECT_EQ(batch.seq(), 7u);
   EXPECT_EQ(batch.policy_version(), 11u);
 
   const std::string bytes = batch.SerializeAsString();
   proto::TransitionBatch received;
-  const Verdict v = Decode({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()},
-                           Limits{}, &received);
+  const wire::Verdict v =
+      wire::Decode({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()},
+                   wire::Limits{}, &received);
   ASSERT_TRUE(v.ok) << v.detail;
   RecordingSink sink;
   InsertBatch(received, &sink);
@@ -85,7 +86,7 @@ TEST(TransitionsCodecTest, BatchWithoutHorizonsHoldsOneStepTransitions) {
   builder.Add(t);
   proto::TransitionBatch batch = builder.Finish(1, 1);
   batch.clear_horizon();
-  ASSERT_TRUE(ValidateTransitionBatch(batch, Limits{}).ok);
+  ASSERT_TRUE(wire::ValidateTransitionBatch(batch, wire::Limits{}).ok);
   RecordingSink sink;
   InsertBatch(batch, &sink);
   ASSERT_EQ(sink.got.size(), 1u);
@@ -106,7 +107,7 @@ TEST(TransitionsCodecTest, TeacherActionsRoundTripAndAnUnlabelledBatchHasNone) {
   }
   const proto::TransitionBatch& batch = builder.Finish(1, 1);
   ASSERT_EQ(batch.teacher_action_size(), 4);
-  ASSERT_TRUE(ValidateTransitionBatch(batch, Limits{}).ok);
+  ASSERT_TRUE(wire::ValidateTransitionBatch(batch, wire::Limits{}).ok);
   std::vector<std::vector<float>> got;
   class TeacherSink : public rl::TransitionSink {
    public:
@@ -138,4 +139,4 @@ TEST(TransitionsCodecTest, TeacherActionsRoundTripAndAnUnlabelledBatchHasNone) {
 }
 
 }  // namespace
-}  // namespace softarm::wire
+}  // namespace softarm::rl

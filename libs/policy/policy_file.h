@@ -1,33 +1,38 @@
 // Policy files (proto/policy_file.proto): a trained actor together with the environment
 // settings that give its inputs and outputs their meaning; written by the evaluator and
-// `softarm train-local`/`pull`, read by `play`, `report`, `plot-eval` and `train`.
+// `softarm train-local`/`pull`, read by `play`, `report`, `plot-eval`, `export` and
+// `train`. Its own library (softarm::policy, floor 3) because it builds the types of
+// two floors below it: nn::Mlp and env::EnvSettings.
 //
 // Contract
 // - MakePolicyFile() is the one place that assembles a PolicyFile (the evaluator's best
 //   policy, `softarm pull`, `softarm train-local --out`), so every writer fills the same
 //   fields the same way; it validates nothing (CheckPolicyFile() does).
-// - On disk a policy file is framed like a checkpoint (libs/rl/checkpoint.h), so that a
-//   flipped bit or a truncation is caught before the message is parsed:
+// - On disk a policy file is in the project's one file frame (libs/util/frame.h, the
+//   checkpoint's too), so that a flipped bit or a truncation is caught before the
+//   message is parsed:
 //     bytes 0..7   magic "SAPOLI\r\n"
-//     bytes 8..11  uint32 frame version (kPolicyFrameVersion)
+//     bytes 8..11  uint32 frame version (wire::kPolicyFrameVersion)
 //     bytes 12..15 uint32 CRC32 (zlib) of every byte from 16 to the end
 //     bytes 16..23 uint64 length of the serialized PolicyFile (exactly the rest)
-//   Unframed files (written before the frame) are refused with a message saying so.
+//   Unframed files (written before the frame) are refused with a message saying so;
+//   the order of the checks and their messages are util::Unframe()'s.
 // - SavePolicyFile() writes atomically (util::WriteFileAtomically); false with `error`
 //   set when serialization or the write fails.
 // - CheckPolicyFile() is the boundary check of a PolicyFile, whether read from disk or
-//   assembled from a PolicyReply: format_version == kPolicyFileFormatVersion, an actor
-//   that passes ValidateNetwork() mapping ObservationSize(layout) observations to
-//   env::kActionDim actions with at most kMaxPolicyNetworkParams parameters, environment
-//   settings present, finite and within kMaxGeometryMm / kMaxErrorScale, and valid. The
-//   layout is the file's PolicyEnvironment.observation (empty: the paper's); an unknown
-//   block fails. It returns nullopt with `error`
-//   naming the first problem; a damaged file is never half-loaded.
-// - LoadPolicyFile() = read (a regular file of at most kMaxPolicyFileBytes) + unframe +
-//   parse + CheckPolicyFile(); errors are prefixed with the path. Blocks on the file read
-//   only.
-#ifndef SOFTARM_LIBS_WIRE_POLICY_FILE_H_
-#define SOFTARM_LIBS_WIRE_POLICY_FILE_H_
+//   assembled from a PolicyReply: format_version == wire::kPolicyFileFormatVersion, an
+//   actor that passes wire::ValidateNetwork() mapping ObservationSize(layout) observations
+//   to env::kActionDim actions with at most wire::kMaxPolicyNetworkParams parameters,
+//   environment settings present, finite and within wire::kMaxGeometryMm /
+//   wire::kMaxErrorScale, and valid. The layout is the file's
+//   PolicyEnvironment.observation (empty: the paper's); an unknown block fails. It
+//   returns nullopt with `error` naming the first problem; a damaged file is never
+//   half-loaded.
+// - LoadPolicyFile() = read (a regular file of at most wire::kMaxPolicyFileBytes) +
+//   unframe + parse + CheckPolicyFile(); errors are prefixed with the path. Blocks on the
+//   file read only.
+#ifndef SOFTARM_LIBS_POLICY_POLICY_FILE_H_
+#define SOFTARM_LIBS_POLICY_POLICY_FILE_H_
 
 #include <cstdint>
 #include <optional>
@@ -36,10 +41,11 @@
 
 #include "libs/env/env_settings.h"
 #include "libs/nn/mlp.h"
-#include "libs/wire/limits.h"  // kPolicyFileFormatVersion, for writers of PolicyFile
+#include "libs/util/frame.h"
+#include "libs/wire/limits.h"  // wire::kPolicyFileFormatVersion, for writers of PolicyFile
 #include "proto/policy_file.pb.h"
 
-namespace softarm::wire {
+namespace softarm::policy {
 
 struct LoadedPolicy {
   nn::Mlp actor;
@@ -61,13 +67,13 @@ struct PolicyOrigin {
   std::int64_t saved_time_ns = 0;
 };
 
-// A PolicyFile (format kPolicyFileFormatVersion) of `actor` acting in `environment`.
+// A PolicyFile (format wire::kPolicyFileFormatVersion) of `actor` acting in `environment`.
 proto::PolicyFile MakePolicyFile(const proto::Network& actor,
                                  const proto::PolicyEnvironment& environment, PolicyOrigin origin);
 
 std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error);
 
-inline constexpr std::size_t kPolicyFrameHeaderBytes = 24;
+inline constexpr std::size_t kPolicyFrameHeaderBytes = util::kFrameHeaderBytes;
 // The file image of a serialized PolicyFile, and back (views into `contents`).
 std::string FramePolicyFile(std::string_view message);
 bool UnframePolicyFile(std::string_view contents, std::string_view* message, std::string* error);
@@ -75,6 +81,6 @@ bool UnframePolicyFile(std::string_view contents, std::string_view* message, std
 bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std::string* error);
 std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error);
 
-}  // namespace softarm::wire
+}  // namespace softarm::policy
 
-#endif  // SOFTARM_LIBS_WIRE_POLICY_FILE_H_
+#endif  // SOFTARM_LIBS_POLICY_POLICY_FILE_H_

@@ -1,22 +1,24 @@
-#include "libs/wire/policy_file.h"
+#include "libs/policy/policy_file.h"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
-#include <cstring>
 #include <utility>
 
-#include "libs/rl/checkpoint.h"  // Crc32
+#include "libs/nn/network_codec.h"
 #include "libs/util/atomic_file.h"
+#include "libs/util/frame.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/network_codec.h"
 
-namespace softarm::wire {
+namespace softarm::policy {
 namespace {
 
-static_assert(std::endian::native == std::endian::little, "header fields are native-endian");
-
-constexpr char kPolicyMagic[8] = {'S', 'A', 'P', 'O', 'L', 'I', '\r', '\n'};
+constexpr util::FrameFormat kPolicyFrame{
+    .magic = std::string_view("SAPOLI\r\n", 8),
+    .version = wire::kPolicyFrameVersion,
+    .name = "policy file",
+    .foreign_hint =
+        "files written before the frame was introduced are refused: pull or export "
+        "the policy again"};
 
 // Finite and in (0, max] ((lo_inclusive: [0, max])): geometry and scales of a policy.
 bool Within(double v, double max, bool zero_ok) {
@@ -31,15 +33,15 @@ std::optional<std::string> CheckEnvironmentBounds(const proto::PolicyEnvironment
     double max;
     bool zero_ok;
   } fields[] = {
-      {"arm.chamber_radius_mm", a.chamber_radius_mm(), kMaxGeometryMm, false},
-      {"arm.chamber_radius2_mm", a.chamber_radius2_mm(), kMaxGeometryMm, true},
-      {"arm.min_length_mm", a.min_length_mm(), kMaxGeometryMm, false},
-      {"arm.max_length_mm", a.max_length_mm(), kMaxGeometryMm, false},
-      {"arm.connector_mm", a.connector_mm(), kMaxGeometryMm, true},
-      {"arm.initial_length_mm", a.initial_length_mm(), kMaxGeometryMm, false},
-      {"error_scale", e.error_scale(), kMaxErrorScale, false},
-      {"max_increment_mm", e.max_increment_mm(), kMaxGeometryMm, false},
-      {"success_threshold_mm", e.success_threshold_mm(), kMaxGeometryMm, false},
+      {"arm.chamber_radius_mm", a.chamber_radius_mm(), wire::kMaxGeometryMm, false},
+      {"arm.chamber_radius2_mm", a.chamber_radius2_mm(), wire::kMaxGeometryMm, true},
+      {"arm.min_length_mm", a.min_length_mm(), wire::kMaxGeometryMm, false},
+      {"arm.max_length_mm", a.max_length_mm(), wire::kMaxGeometryMm, false},
+      {"arm.connector_mm", a.connector_mm(), wire::kMaxGeometryMm, true},
+      {"arm.initial_length_mm", a.initial_length_mm(), wire::kMaxGeometryMm, false},
+      {"error_scale", e.error_scale(), wire::kMaxErrorScale, false},
+      {"max_increment_mm", e.max_increment_mm(), wire::kMaxGeometryMm, false},
+      {"success_threshold_mm", e.success_threshold_mm(), wire::kMaxGeometryMm, false},
   };
   for (const auto& f : fields) {
     if (!Within(f.value, f.max, f.zero_ok)) {
@@ -54,12 +56,13 @@ std::optional<std::string> CheckEnvironmentBounds(const proto::PolicyEnvironment
     }
     return true;
   };
-  if (!bounded(a.length_offset_mm(), kMaxGeometryMm) ||
-      !bounded(a.base_position_mm(), kMaxGeometryMm) || !bounded(a.base_rotation_deg(), 360.0)) {
+  if (!bounded(a.length_offset_mm(), wire::kMaxGeometryMm) ||
+      !bounded(a.base_position_mm(), wire::kMaxGeometryMm) ||
+      !bounded(a.base_rotation_deg(), 360.0)) {
     return std::string(
                "environment arm calibration (length_offset_mm, base_position_mm, "
                "base_rotation_deg) must be finite and within +-") +
-           std::to_string(kMaxGeometryMm) + " mm / +-360 deg";
+           std::to_string(wire::kMaxGeometryMm) + " mm / +-360 deg";
   }
   return std::nullopt;
 }
@@ -74,48 +77,12 @@ std::uint64_t Params(const proto::Network& n) {
 
 }  // namespace
 
-std::string FramePolicyFile(std::string_view message) {
-  std::string out(kPolicyMagic, sizeof(kPolicyMagic));
-  const std::uint32_t version = kPolicyFrameVersion;
-  const std::uint64_t length = message.size();
-  out.append(reinterpret_cast<const char*>(&version), sizeof(version));
-  out.append(4, '\0');  // CRC, patched below
-  out.append(reinterpret_cast<const char*>(&length), sizeof(length));
-  out.append(message);
-  const std::uint32_t crc = rl::Crc32(std::string_view(out).substr(16));
-  std::memcpy(out.data() + 12, &crc, sizeof(crc));
-  return out;
-}
+std::string FramePolicyFile(std::string_view message) { return util::Frame(kPolicyFrame, message); }
 
 bool UnframePolicyFile(std::string_view contents, std::string_view* message, std::string* error) {
-  if (contents.size() < kPolicyFrameHeaderBytes ||
-      std::memcmp(contents.data(), kPolicyMagic, sizeof(kPolicyMagic)) != 0) {
-    *error =
-        "not a framed softarm policy file (no SAPOLI header; files written before the frame "
-        "was introduced are refused: pull or export the policy again)";
-    return false;
-  }
-  std::uint32_t version, stored_crc;
-  std::uint64_t length;
-  std::memcpy(&version, contents.data() + 8, 4);
-  std::memcpy(&stored_crc, contents.data() + 12, 4);
-  std::memcpy(&length, contents.data() + 16, 8);
-  if (version != kPolicyFrameVersion) {
-    *error = "policy file frame version " + std::to_string(version) +
-             " is not known (this build reads " + std::to_string(kPolicyFrameVersion) + ")";
-    return false;
-  }
-  if (length != contents.size() - kPolicyFrameHeaderBytes) {
-    *error = "policy file is truncated or has trailing bytes (message length " +
-             std::to_string(length) + ", " +
-             std::to_string(contents.size() - kPolicyFrameHeaderBytes) + " bytes present)";
-    return false;
-  }
-  if (rl::Crc32(contents.substr(16)) != stored_crc) {
-    *error = "policy file is damaged (CRC32 mismatch)";
-    return false;
-  }
-  *message = contents.substr(kPolicyFrameHeaderBytes);
+  const std::optional<util::Unframed> unframed = util::Unframe(kPolicyFrame, contents, error);
+  if (!unframed) return false;
+  *message = unframed->message;
   return true;
 }
 
@@ -189,7 +156,7 @@ env::EnvSettings FromProto(const proto::PolicyEnvironment& p, env::EnvSettings b
 proto::PolicyFile MakePolicyFile(const proto::Network& actor,
                                  const proto::PolicyEnvironment& environment, PolicyOrigin origin) {
   proto::PolicyFile file;
-  file.set_format_version(kPolicyFileFormatVersion);
+  file.set_format_version(wire::kPolicyFileFormatVersion);
   *file.mutable_actor() = actor;
   file.set_policy_version(origin.policy_version);
   file.set_updates(origin.updates);
@@ -202,19 +169,19 @@ proto::PolicyFile MakePolicyFile(const proto::Network& actor,
 }
 
 std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error) {
-  if (file.format_version() != kPolicyFileFormatVersion) {
+  if (file.format_version() != wire::kPolicyFileFormatVersion) {
     *error = "policy file format_version " + std::to_string(file.format_version()) +
-             " is not supported (expected " + std::to_string(kPolicyFileFormatVersion) + ")";
+             " is not supported (expected " + std::to_string(wire::kPolicyFileFormatVersion) + ")";
     return std::nullopt;
   }
   LoadedPolicy out;
-  if (!MlpFromProto(file.actor(), &out.actor, error)) {
+  if (!nn::MlpFromProto(file.actor(), &out.actor, error)) {
     *error = "policy file actor: " + *error;
     return std::nullopt;
   }
-  if (Params(file.actor()) > kMaxPolicyNetworkParams) {
+  if (Params(file.actor()) > wire::kMaxPolicyNetworkParams) {
     *error = "policy file actor has " + std::to_string(Params(file.actor())) +
-             " parameters, more than " + std::to_string(kMaxPolicyNetworkParams);
+             " parameters, more than " + std::to_string(wire::kMaxPolicyNetworkParams);
     return std::nullopt;
   }
   if (!file.has_environment()) {
@@ -259,7 +226,7 @@ bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std:
 }
 
 std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error) {
-  auto bytes = util::ReadFile(path, error, kMaxPolicyFileBytes);
+  auto bytes = util::ReadFile(path, error, wire::kMaxPolicyFileBytes);
   if (!bytes) return std::nullopt;
   std::string_view message;
   if (!UnframePolicyFile(*bytes, &message, error)) {
@@ -276,4 +243,4 @@ std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string*
   return loaded;
 }
 
-}  // namespace softarm::wire
+}  // namespace softarm::policy

@@ -1,22 +1,24 @@
 // Policy files: MakePolicyFile's fields, save/load round trip, and every refusal of
 // CheckPolicyFile.
-#include "libs/wire/policy_file.h"
+#include "libs/policy/policy_file.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <random>
 #include <string>
 
+#include "libs/nn/network_codec.h"
+#include "libs/util/frame.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/network_codec.h"
 
-namespace softarm::wire {
+namespace softarm::policy {
 namespace {
 
 proto::Network SmallActor(std::uint64_t seed) {
@@ -26,12 +28,12 @@ proto::Network SmallActor(std::uint64_t seed) {
                  .output_size = env::kActionDim,
                  .output_activation = nn::Activation::kTanh});
   actor.Initialize(rng, 3e-3f);
-  return MlpToProto(actor);
+  return nn::MlpToProto(actor);
 }
 
 proto::PolicyFile GoodFile() {
   proto::PolicyFile file;
-  file.set_format_version(kPolicyFileFormatVersion);
+  file.set_format_version(wire::kPolicyFileFormatVersion);
   *file.mutable_actor() = SmallActor(5);
   *file.mutable_environment() = ToProto(env::EnvSettings{});
   file.set_policy_version(4);
@@ -50,7 +52,7 @@ TEST(PolicyFileTest, RawExportHasNoReportAndMatchesTheFieldsSetByHand) {
   const proto::PolicyFile file = MakePolicyFile(actor, environment, {.run_id = "export"});
   EXPECT_FALSE(file.has_report());
   proto::PolicyFile by_hand;
-  by_hand.set_format_version(kPolicyFileFormatVersion);
+  by_hand.set_format_version(wire::kPolicyFileFormatVersion);
   *by_hand.mutable_actor() = actor;
   *by_hand.mutable_environment() = environment;
   by_hand.set_run_id("export");
@@ -101,10 +103,10 @@ TEST(PolicyFileTest, SaveThenLoadRoundTrips) {
 
 TEST(PolicyFileTest, WrongVersionIsRefused) {
   auto file = GoodFile();
-  file.set_format_version(kPolicyFileFormatVersion + 1);
+  file.set_format_version(wire::kPolicyFileFormatVersion + 1);
   ExpectRefused(file, "policy file format_version 2 is not supported (expected 1)");
   file = GoodFile();
-  file.mutable_actor()->set_format_version(kNetworkFormatVersion + 1);
+  file.mutable_actor()->set_format_version(wire::kNetworkFormatVersion + 1);
   ExpectRefused(file, "policy file actor: invalid network: network format_version 2");
 }
 
@@ -119,7 +121,7 @@ TEST(PolicyFileTest, WrongWidthsAndNonFiniteActorsAreRefused) {
   nn::Mlp wide({.input_size = env::kObsDim + 1, .hidden = {4}, .output_size = env::kActionDim});
   wide.Initialize(rng, 3e-3f);
   file = GoodFile();
-  *file.mutable_actor() = MlpToProto(wide);
+  *file.mutable_actor() = nn::MlpToProto(wide);
   ExpectRefused(file, "must map 9 observations (layout error,previous_action) to 6 actions");
 }
 
@@ -190,6 +192,46 @@ TEST(PolicyFileTest, UnframedFileOfTheOldFormatIsRefusedWithAClearMessage) {
   std::filesystem::remove(path);
 }
 
+// The layout of policy_file.h, written out field by field: the reader reads it and the
+// writer writes exactly it.
+TEST(PolicyFileTest, AFileOfTheDocumentedLayoutLoadsAndIsWhatTheWriterWrites) {
+  const std::string message = GoodFile().SerializeAsString();
+  const std::uint64_t length = message.size();
+  std::string rest(reinterpret_cast<const char*>(&length), sizeof(length));
+  rest += message;
+  const std::uint32_t version = 1, crc = util::Crc32(rest);
+  std::string by_hand = "SAPOLI\r\n";
+  by_hand.append(reinterpret_cast<const char*>(&version), sizeof(version));
+  by_hand.append(reinterpret_cast<const char*>(&crc), sizeof(crc));
+  by_hand += rest;
+
+  const std::string path = TempPath("policy_by_hand");
+  WriteBytes(path, by_hand);
+  std::string error;
+  const auto loaded = LoadPolicyFile(path, &error);
+  ASSERT_TRUE(loaded.has_value()) << error;
+  EXPECT_EQ(loaded->file.policy_version(), 4u);
+  ASSERT_TRUE(SavePolicyFile(path, GoodFile(), &error)) << error;
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()),
+            by_hand);
+  std::filesystem::remove(path);
+}
+
+TEST(PolicyFileTest, ACheckpointIsRefusedAsForeign) {
+  const std::string path = TempPath("policy_checkpoint_magic");
+  std::string bytes = FramePolicyFile(GoodFile().SerializeAsString());
+  std::memcpy(bytes.data(), "SACKPT\r\n", 8);
+  WriteBytes(path, bytes);
+  std::string error;
+  EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
+  EXPECT_EQ(error, path +
+                       ": not a framed softarm policy file (it does not start with the SAPOLI "
+                       "magic; files written before the frame was introduced are refused: "
+                       "pull or export the policy again)");
+  std::filesystem::remove(path);
+}
+
 TEST(PolicyFileTest, GeometryOutOfBoundsIsRefused) {
   auto file = GoodFile();
   file.mutable_environment()->mutable_arm()->set_connector_mm(1e308);
@@ -214,7 +256,7 @@ TEST(PolicyFileTest, DevicesFoldersAndHugeFilesAreRefusedBeforeReading) {
   const std::string path = TempPath("wire_policy_huge");
   {
     std::ofstream out(path, std::ios::binary);
-    out.seekp(static_cast<std::streamoff>(kMaxPolicyFileBytes));
+    out.seekp(static_cast<std::streamoff>(wire::kMaxPolicyFileBytes));
     out << 'x';  // sparse: one byte past the cap
   }
   EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
@@ -223,9 +265,9 @@ TEST(PolicyFileTest, DevicesFoldersAndHugeFilesAreRefusedBeforeReading) {
 }
 
 }  // namespace
-}  // namespace softarm::wire
+}  // namespace softarm::policy
 
-namespace softarm::wire {
+namespace softarm::policy {
 namespace {
 
 TEST(PolicyFileLayoutTest, TheObservationLayoutTravelsInTheFile) {
@@ -251,9 +293,9 @@ TEST(PolicyFileLayoutTest, TheErrorFineScaleTravelsWithItsBlockAndZeroIsRefused)
   s.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kErrorFine};
   s.observation.error_fine_mm = 1.5;
   proto::PolicyFile file;
-  file.set_format_version(kPolicyFileFormatVersion);
+  file.set_format_version(wire::kPolicyFileFormatVersion);
   nn::Mlp six({.input_size = 6, .hidden = {4}, .output_size = env::kActionDim});
-  *file.mutable_actor() = MlpToProto(six);
+  *file.mutable_actor() = nn::MlpToProto(six);
   *file.mutable_environment() = ToProto(s);
   EXPECT_EQ(file.environment().error_fine_mm(), 1.5);
   EXPECT_EQ(FromProto(file.environment()).observation.error_fine_mm, 1.5);
@@ -273,9 +315,9 @@ TEST(PolicyFileLayoutTest, AnActorMustMatchItsLayoutAndUnknownBlocksAreRefused) 
   s.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kLengths,
                           env::ObsBlock::kTargetVelocity};
   proto::PolicyFile file;
-  file.set_format_version(kPolicyFileFormatVersion);
+  file.set_format_version(wire::kPolicyFileFormatVersion);
   nn::Mlp nine({.input_size = 9, .hidden = {4}, .output_size = env::kActionDim});
-  *file.mutable_actor() = MlpToProto(nine);
+  *file.mutable_actor() = nn::MlpToProto(nine);
   *file.mutable_environment() = ToProto(s);
   std::string error;
   EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
@@ -283,7 +325,7 @@ TEST(PolicyFileLayoutTest, AnActorMustMatchItsLayoutAndUnknownBlocksAreRefused) 
             std::string::npos)
       << error;
   nn::Mlp twelve({.input_size = 12, .hidden = {4}, .output_size = env::kActionDim});
-  *file.mutable_actor() = MlpToProto(twelve);
+  *file.mutable_actor() = nn::MlpToProto(twelve);
   EXPECT_TRUE(CheckPolicyFile(file, &error).has_value()) << error;
   file.mutable_environment()->add_observation(static_cast<proto::ObservationBlock>(42));
   EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
@@ -291,4 +333,4 @@ TEST(PolicyFileLayoutTest, AnActorMustMatchItsLayoutAndUnknownBlocksAreRefused) 
 }
 
 }  // namespace
-}  // namespace softarm::wire
+}  // namespace softarm::policy

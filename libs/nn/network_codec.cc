@@ -1,4 +1,4 @@
-#include "libs/wire/network_codec.h"
+#include "libs/nn/network_codec.h"
 
 #include <algorithm>
 #include <cstddef>
@@ -8,41 +8,41 @@
 #include "libs/wire/limits.h"
 #include "libs/wire/weights.h"
 
-namespace softarm::wire {
+namespace softarm::nn {
 namespace {
 
-proto::Activation ToProto(nn::Activation a) {
+proto::Activation ToProto(Activation a) {
   switch (a) {
-    case nn::Activation::kIdentity:
+    case Activation::kIdentity:
       return proto::ACTIVATION_IDENTITY;
-    case nn::Activation::kRelu:
+    case Activation::kRelu:
       return proto::ACTIVATION_RELU;
-    case nn::Activation::kTanh:
+    case Activation::kTanh:
       return proto::ACTIVATION_TANH;
   }
   return proto::ACTIVATION_UNSPECIFIED;
 }
 
 // Only called on validated networks, whose activations are known.
-nn::Activation FromProto(proto::Activation a) {
+Activation FromProto(proto::Activation a) {
   switch (a) {
     case proto::ACTIVATION_RELU:
-      return nn::Activation::kRelu;
+      return Activation::kRelu;
     case proto::ACTIVATION_TANH:
-      return nn::Activation::kTanh;
+      return Activation::kTanh;
     default:
-      return nn::Activation::kIdentity;
+      return Activation::kIdentity;
   }
 }
 
 }  // namespace
 
-proto::Network MlpToProto(const nn::Mlp& mlp) {
+proto::Network MlpToProto(const Mlp& mlp) {
   proto::Network network;
-  network.set_format_version(kNetworkFormatVersion);
+  network.set_format_version(wire::kNetworkFormatVersion);
   network.set_input_size(static_cast<unsigned>(mlp.input_size()));
   for (int i = 0; i < mlp.num_layers(); ++i) {
-    const nn::LayerLayout& layout = mlp.layer(i);
+    const LayerLayout& layout = mlp.layer(i);
     proto::DenseLayer* layer = network.add_layers();
     layer->set_inputs(static_cast<unsigned>(layout.inputs));
     layer->set_outputs(static_cast<unsigned>(layout.outputs));
@@ -56,14 +56,14 @@ proto::Network MlpToProto(const nn::Mlp& mlp) {
   network.mutable_output_scale()->Add(mlp.output_scale().begin(), mlp.output_scale().end());
   network.mutable_output_bias()->Add(mlp.output_bias().begin(), mlp.output_bias().end());
   if (mlp.anchored()) {
-    network.set_format_version(kAnchoredNetworkFormatVersion);
+    network.set_format_version(wire::kAnchoredNetworkFormatVersion);
     network.mutable_anchor_keep()->Add(mlp.anchor_keep().begin(), mlp.anchor_keep().end());
   }
   return network;
 }
 
-bool MlpFromProto(const proto::Network& network, nn::Mlp* out, std::string* error) {
-  if (Verdict v = ValidateNetwork(network); !v.ok) {
+bool MlpFromProto(const proto::Network& network, Mlp* out, std::string* error) {
+  if (wire::Verdict v = wire::ValidateNetwork(network); !v.ok) {
     *error = "invalid network: " + v.detail;
     return false;
   }
@@ -71,17 +71,17 @@ bool MlpFromProto(const proto::Network& network, nn::Mlp* out, std::string* erro
   return true;
 }
 
-nn::Mlp MlpFromValidatedProto(const proto::Network& network) {
-  std::vector<nn::LayerDef> defs;
+Mlp MlpFromValidatedProto(const proto::Network& network) {
+  std::vector<LayerDef> defs;
   defs.reserve(static_cast<std::size_t>(network.layers_size()));
   for (const proto::DenseLayer& layer : network.layers()) {
     defs.push_back({static_cast<int>(layer.inputs()), static_cast<int>(layer.outputs()),
                     FromProto(layer.activation())});
   }
-  nn::Mlp mlp(static_cast<int>(network.input_size()), std::move(defs),
-              std::vector<float>(network.output_scale().begin(), network.output_scale().end()),
-              std::vector<float>(network.output_bias().begin(), network.output_bias().end()),
-              std::vector<float>(network.anchor_keep().begin(), network.anchor_keep().end()));
+  Mlp mlp(static_cast<int>(network.input_size()), std::move(defs),
+          std::vector<float>(network.output_scale().begin(), network.output_scale().end()),
+          std::vector<float>(network.output_bias().begin(), network.output_bias().end()),
+          std::vector<float>(network.anchor_keep().begin(), network.anchor_keep().end()));
   std::span<float> params = mlp.mutable_params();
   for (int i = 0; i < network.layers_size(); ++i) {
     const proto::DenseLayer& layer = network.layers(i);
@@ -93,4 +93,4 @@ nn::Mlp MlpFromValidatedProto(const proto::Network& network) {
   return mlp;
 }
 
-}  // namespace softarm::wire
+}  // namespace softarm::nn

@@ -1,15 +1,15 @@
-#include "libs/wire/reports_codec.h"
+#include "libs/eval/reports_codec.h"
 
 #include <cstdint>
 
 #include "libs/wire/limits.h"
 
-namespace softarm::wire {
+namespace softarm::eval {
 
-proto::EvaluationReport ToProto(const eval::EvalReport& r) {
+proto::EvaluationReport ToProto(const EvalReport& r) {
   proto::EvaluationReport p;
-  p.set_schema_version(kSchemaVersion);
-  for (const eval::TaskResult& t : r.tasks) {
+  p.set_schema_version(wire::kSchemaVersion);
+  for (const TaskResult& t : r.tasks) {
     proto::TaskResult* q = p.add_tasks();
     q->set_task_name(t.name);
     q->set_kind(t.tracking ? proto::TASK_KIND_TRACKING : proto::TASK_KIND_POSITION);
@@ -22,7 +22,7 @@ proto::EvaluationReport ToProto(const eval::EvalReport& r) {
     q->set_unreachable(t.unreachable);
     q->set_speed_mm_per_step(t.speed_mm_per_step);
   }
-  for (const eval::SpeedResult& s : r.by_speed) {
+  for (const SpeedResult& s : r.by_speed) {
     proto::TrackingSpeed* q = p.add_tracking_by_speed();
     q->set_speed_mm_per_step(s.speed_mm_per_step);
     q->set_count(static_cast<std::uint32_t>(s.count));
@@ -44,4 +44,4 @@ proto::EvaluationReport ToProto(const eval::EvalReport& r) {
   return p;
 }
 
-}  // namespace softarm::wire
+}  // namespace softarm::eval

@@ -1,4 +1,4 @@
-#include "libs/wire/transitions_codec.h"
+#include "libs/rl/transitions_codec.h"
 
 #include <cstddef>
 #include <span>
@@ -6,7 +6,7 @@
 
 #include "libs/wire/limits.h"
 
-namespace softarm::wire {
+namespace softarm::rl {
 
 BatchBuilder::BatchBuilder(std::string worker_id, int obs_dim, int action_dim) {
   batch_.set_worker_id(std::move(worker_id));
@@ -14,7 +14,7 @@ BatchBuilder::BatchBuilder(std::string worker_id, int obs_dim, int action_dim) {
   batch_.set_action_dim(action_dim);
 }
 
-void BatchBuilder::Add(const rl::TransitionView& t) {
+void BatchBuilder::Add(const TransitionView& t) {
   for (float v : t.obs) batch_.add_obs(v);
   for (float v : t.action) batch_.add_action(v);
   batch_.add_reward(t.reward);
@@ -30,7 +30,7 @@ void BatchBuilder::Add(const rl::TransitionView& t) {
 
 const proto::TransitionBatch& BatchBuilder::Finish(std::uint64_t seq,
                                                    std::uint64_t policy_version) {
-  batch_.set_schema_version(kSchemaVersion);
+  batch_.set_schema_version(wire::kSchemaVersion);
   batch_.set_seq(seq);
   batch_.set_policy_version(policy_version);
   return batch_;
@@ -48,12 +48,12 @@ void BatchBuilder::Clear() {
   batch_.set_count(0);
 }
 
-void InsertBatch(const proto::TransitionBatch& b, rl::TransitionSink* sink) {
+void InsertBatch(const proto::TransitionBatch& b, TransitionSink* sink) {
   const std::size_t n = b.count();
   const std::size_t od = b.obs_dim();
   const std::size_t ad = b.action_dim();
   for (std::size_t i = 0; i < n; ++i) {
-    rl::TransitionView t;
+    TransitionView t;
     t.obs = std::span(b.obs().data() + i * od, od);
     t.action = std::span(b.action().data() + i * ad, ad);
     t.reward = b.reward(static_cast<int>(i));
@@ -67,4 +67,4 @@ void InsertBatch(const proto::TransitionBatch& b, rl::TransitionSink* sink) {
   }
 }
 
-}  // namespace softarm::wire
+}  // namespace softarm::rl

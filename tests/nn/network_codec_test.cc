@@ -1,6 +1,6 @@
 // nn::Mlp <-> proto::Network: bit-exact round trips, and MlpFromProto refusing what
-// ValidateNetwork refuses (files and checkpoints come through it).
-#include "libs/wire/network_codec.h"
+// wire::ValidateNetwork refuses (files and checkpoints come through it).
+#include "libs/nn/network_codec.h"
 
 #include <gtest/gtest.h>
 
@@ -10,12 +10,9 @@
 
 #include "libs/wire/limits.h"
 
-namespace softarm::wire {
+namespace softarm::nn {
 
 namespace {
-
-using nn::Activation;
-using nn::Mlp;
 
 Mlp MakeActor() {
   std::mt19937_64 rng(3);
@@ -47,7 +44,7 @@ TEST(NetworkCodecTest, RoundTripIsBitExact) {
   EXPECT_EQ(back.output_scale(), mlp.output_scale());
   EXPECT_EQ(back.output_bias(), mlp.output_bias());
   EXPECT_EQ(back.layer(2).activation, Activation::kTanh);
-  EXPECT_EQ(net.format_version(), kNetworkFormatVersion);
+  EXPECT_EQ(net.format_version(), wire::kNetworkFormatVersion);
 }
 
 // An anchored actor travels as version 2 with its mask; a version-1 reader would refuse
@@ -63,21 +60,21 @@ TEST(NetworkCodecTest, AnchoredNetworkRoundTripsAsVersionTwo) {
            .anchor_keep = {0, 0, 0, 1, 1, 1, 0, 0, 0}});
   mlp.Initialize(rng, 3e-3f);
   const proto::Network net = MlpToProto(mlp);
-  EXPECT_EQ(net.format_version(), kAnchoredNetworkFormatVersion);
+  EXPECT_EQ(net.format_version(), wire::kAnchoredNetworkFormatVersion);
   Mlp back;
   std::string error;
   ASSERT_TRUE(MlpFromProto(net, &back, &error)) << error;
   EXPECT_TRUE(back.anchored());
   EXPECT_EQ(back.anchor_keep(), mlp.anchor_keep());
   EXPECT_TRUE(back.SameArchitecture(mlp));
-  EXPECT_EQ(MlpToProto(MakeActor()).format_version(), kNetworkFormatVersion);
+  EXPECT_EQ(MlpToProto(MakeActor()).format_version(), wire::kNetworkFormatVersion);
 
   proto::Network no_mask = net;
   no_mask.clear_anchor_keep();
   EXPECT_FALSE(MlpFromProto(no_mask, &back, &error));
   EXPECT_NE(error.find("needs anchor_keep"), std::string::npos) << error;
   proto::Network v1_with_mask = net;
-  v1_with_mask.set_format_version(kNetworkFormatVersion);
+  v1_with_mask.set_format_version(wire::kNetworkFormatVersion);
   EXPECT_FALSE(MlpFromProto(v1_with_mask, &back, &error));
   proto::Network short_mask = net;
   short_mask.mutable_anchor_keep()->RemoveLast();
@@ -146,4 +143,4 @@ TEST(NetworkCodecTest, RefusesNonFiniteValues) {
 }
 
 }  // namespace
-}  // namespace softarm::wire
+}  // namespace softarm::nn
