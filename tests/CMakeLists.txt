@@ -1,4 +1,5 @@
 # Tests mirror libs/: tests/<lib>/ holds the tests of libs/<lib>/.
+add_subdirectory(layering)
 add_subdirectory(util)
 add_subdirectory(config)
 add_subdirectory(wire)
