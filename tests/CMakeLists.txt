@@ -1,4 +1,5 @@
 # Tests mirror libs/: tests/<lib>/ holds the tests of libs/<lib>/.
+add_subdirectory(layering)
 add_subdirectory(util)
 add_subdirectory(config)
 add_subdirectory(wire)
@@ -9,6 +10,7 @@ add_subdirectory(calib)
 add_subdirectory(export)
 add_subdirectory(env)
 add_subdirectory(eval)
+add_subdirectory(policy)
 add_subdirectory(agent)
 add_subdirectory(transport)
 add_subdirectory(security)

@@ -14,8 +14,8 @@
 #include "libs/calib/calibration.h"
 #include "libs/config/loader.h"
 #include "libs/eval/evaluation.h"
+#include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/arm_options.h"
 #include "services/cli/commands.h"
 
@@ -170,10 +170,10 @@ int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
   const arm::ArmParams plant = ReadArmFile(o.plant);
   env::EnvSettings env;
   env.arm = config.trainer.env.arm;
-  std::optional<wire::LoadedPolicy> policy;
+  std::optional<policy::LoadedPolicy> policy;
   if (!o.policy.empty()) {
     std::string error;
-    policy = wire::LoadPolicyFile(o.policy, &error);
+    policy = policy::LoadPolicyFile(o.policy, &error);
     if (!policy) throw std::runtime_error("--policy: " + error);
     // The policy is drawn on its own arm; a --config arm must be that one.
     if (const std::optional<std::string> conflict =

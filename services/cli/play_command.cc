@@ -23,10 +23,10 @@
 #include "libs/eval/evaluation.h"
 #include "libs/plot/eval_figures.h"
 #include "libs/plot/svg_chart.h"
+#include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
 #include "libs/util/numbers.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/arm_options.h"
 #include "services/cli/commands.h"
 #include "services/cli/trajectory_file.h"
@@ -188,10 +188,10 @@ int RunPlay(const PlayOptions& o) {
   // baseline without a policy runs on the configured arm, or the default one.
   env::EnvSettings env_settings;
   if (config) env_settings = config->trainer.env;
-  std::optional<wire::LoadedPolicy> loaded;
+  std::optional<policy::LoadedPolicy> loaded;
   if (!o.policy.empty()) {
     std::string error;
-    loaded = wire::LoadPolicyFile(o.policy, &error);
+    loaded = policy::LoadPolicyFile(o.policy, &error);
     if (!loaded) {
       std::cerr << "softarm play: --policy: " << error << "\n";
       return kExitFailure;

@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "libs/agent/trainer.h"
+#include "libs/policy/policy_file.h"
 #include "libs/report/policy_evaluation.h"
 #include "libs/report/tables.h"
-#include "libs/wire/policy_file.h"
 #include "services/cli/arm_options.h"
 #include "services/cli/command_text.h"
 #include "services/cli/commands.h"
@@ -54,7 +54,7 @@ int RunPlotEval(const PlotEvalOptions& options) {
     if (!config) return kExitUsage;
   }
   std::string error;
-  const std::optional<wire::LoadedPolicy> loaded = wire::LoadPolicyFile(*policy_path, &error);
+  const std::optional<policy::LoadedPolicy> loaded = policy::LoadPolicyFile(*policy_path, &error);
   if (!loaded) {
     std::cerr << "softarm plot-eval: --policy: " << error << "\n";
     return kExitFailure;

@@ -9,8 +9,8 @@
 #include "libs/nn/gemm.h"
 #include "libs/nn/packed_gemm.h"
 #include "libs/rl/gemm_plan_file.h"
+#include "libs/rl/transitions_codec.h"
 #include "libs/wire/limits.h"
-#include "libs/wire/transitions_codec.h"
 #include "libs/wire/verdict.h"
 #include "services/common/metric_names.h"
 #include "services/common/process_identity.h"
@@ -221,7 +221,7 @@ bool LearnerApp::InsertPending() {
       spdlog::warn("learner: dropping batch {} of {}: {}", b.seq(), b.worker_id(), error);
     } else {
       // The transitions subscriber validated the batch (libs/wire/transitions.h).
-      wire::InsertBatch(b, &learner_.replay());
+      rl::InsertBatch(b, &learner_.replay());
       const std::int64_t n = learner_.replay().total_added() - before;
       limiter_.Inserted(n);
       window_inserts_ += n;

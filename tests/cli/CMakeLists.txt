@@ -4,7 +4,7 @@ softarm_test(NAME cli_test SOURCES cli_test.cc DEPS softarm::nn softarm::agent s
 target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cli_test PRIVATE SOFTARM_BIN="$<TARGET_FILE:softarm>")
 add_dependencies(cli_test softarm softarm-learner softarm-worker softarm-evaluator)
-softarm_test(NAME play_test SOURCES play_test.cc DEPS softarm::agent softarm::wire_codecs TIMEOUT 300)
+softarm_test(NAME play_test SOURCES play_test.cc DEPS softarm::agent softarm::policy softarm::nn_codec TIMEOUT 300)
 target_compile_definitions(play_test PRIVATE SOFTARM_BIN="$<TARGET_FILE:softarm>")
 add_dependencies(play_test softarm)
 softarm_test(NAME progress_line_test SOURCES progress_line_test.cc DEPS softarm::cli_progress)
