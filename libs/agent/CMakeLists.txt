@@ -3,4 +3,4 @@
 softarm_library(NAME agent
   SOURCES rate_limiter.cc rollout.cc trainer_settings.cc trainer.cc credit_window.cc
   DEPS softarm::rl softarm::env softarm::eval softarm::nn softarm::proto
-  PRIVATE_DEPS softarm::util)
+  PRIVATE_DEPS softarm::policy softarm::util)

@@ -5,24 +5,9 @@
 
 #include "libs/eval/ranking.h"
 #include "libs/nn/gemm.h"
+#include "libs/policy/policy_controller.h"
 
 namespace softarm::agent {
-
-eval::Controller PolicyController(const nn::Mlp& actor) {
-  auto net = std::make_shared<nn::Mlp>(actor);
-  auto ws = std::make_shared<nn::MlpWorkspace>();
-  return [net, ws](const env::BatchedReachEnv& env, std::span<float> actions) {
-    const int n = env.num_envs();
-    if (ws->max_batch() < n) *ws = nn::MlpWorkspace(*net, n);
-    const nn::ConstMatrixView out =
-        net->Forward(nn::ConstMatrixView(env.observations().data(), env.obs_dim(), n), ws.get());
-    for (int e = 0; e < n; ++e) {
-      for (int k = 0; k < env::kActionDim; ++k) {
-        actions[static_cast<size_t>(e) * env::kActionDim + k] = out(k, e);
-      }
-    }
-  };
-}
 
 namespace {
 
@@ -52,7 +37,8 @@ Trainer::Trainer(const TrainerSettings& settings)
 }
 
 eval::EvalReport Trainer::Evaluate() const {
-  return eval::Evaluate(settings_.env, settings_.eval, suite_, PolicyController(learner_->actor()));
+  return eval::Evaluate(settings_.env, settings_.eval, suite_,
+                        policy::PolicyController(learner_->actor()));
 }
 
 eval::EvalReport Trainer::Train(const std::function<void(const TrainerProgress&)>& progress) {

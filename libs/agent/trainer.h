@@ -86,9 +86,6 @@ class Trainer {
   bool have_best_ = false;
 };
 
-// The evaluation suite's controller for an actor network (deterministic, no noise).
-eval::Controller PolicyController(const nn::Mlp& actor);
-
 }  // namespace softarm::agent
 
 #endif  // SOFTARM_LIBS_AGENT_TRAINER_H_

@@ -48,15 +48,16 @@
 
 #include "libs/arm/pcc_model.h"
 #include "libs/config/keys.h"
+#include "libs/env/controller.h"
 #include "libs/env/env_settings.h"
 #include "libs/env/reach_env.h"
 #include "libs/env/tasks.h"
 
 namespace softarm::eval {
 
-// Fills `actions` (num_envs x 6, row-major, in [-1, 1]) for the envs' current state. An RL
-// policy reads env.observations(); the IK baseline reads lengths and targets.
-using Controller = std::function<void(const env::BatchedReachEnv& env, std::span<float> actions)>;
+// Fills `actions` (num_envs x 6, row-major, in [-1, 1]) for the envs' current state
+// (libs/env/controller.h).
+using Controller = env::Controller;
 
 struct EvalSettings {
   // Steps each position task runs (the policy keeps running after reaching).

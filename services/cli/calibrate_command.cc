@@ -10,10 +10,10 @@
 #include <optional>
 #include <string>
 
-#include "libs/agent/trainer.h"
 #include "libs/calib/calibration.h"
 #include "libs/config/loader.h"
 #include "libs/eval/evaluation.h"
+#include "libs/policy/policy_controller.h"
 #include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
 #include "services/cli/arm_options.h"
@@ -193,7 +193,7 @@ int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
             << (policy ? "policy's" : "configured") << " arm\n";
   if (policy) {
     std::cout << "policy " << o.policy << ": "
-              << Summary(eval::Evaluate(env, es, agent::PolicyController(policy->actor))) << "\n";
+              << Summary(eval::Evaluate(env, es, policy::PolicyController(policy->actor))) << "\n";
   }
   std::cout << "ik_baseline on the " << (policy ? "policy's" : "configured") << " model: "
             << Summary(eval::Evaluate(

@@ -15,7 +15,6 @@
 #include <utility>
 #include <vector>
 
-#include "libs/agent/trainer.h"
 #include "libs/arm/ik.h"
 #include "libs/arm/pcc_model.h"
 #include "libs/env/env_settings.h"
@@ -23,6 +22,7 @@
 #include "libs/eval/evaluation.h"
 #include "libs/plot/eval_figures.h"
 #include "libs/plot/svg_chart.h"
+#include "libs/policy/policy_controller.h"
 #include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
 #include "libs/util/numbers.h"
@@ -222,7 +222,7 @@ int RunPlay(const PlayOptions& o) {
   }
   const eval::Controller controller =
       baseline ? eval::IkBaselineController(model, env_settings.max_increment_mm)
-               : agent::PolicyController(loaded->actor);
+               : policy::PolicyController(loaded->actor);
   const std::string controller_name = baseline ? "IK baseline" : "policy";
 
   eval::TaskResult result;

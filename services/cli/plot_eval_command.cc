@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "libs/agent/trainer.h"
+#include "libs/policy/policy_controller.h"
 #include "libs/policy/policy_file.h"
 #include "libs/report/policy_evaluation.h"
 #include "libs/report/tables.h"
@@ -80,7 +80,7 @@ int RunPlotEval(const PlotEvalOptions& options) {
   evaluated.policy_version = loaded->file.policy_version();
   evaluated.updates = loaded->file.updates();
   evaluated.env = loaded->env;
-  evaluated.policy = agent::PolicyController(loaded->actor);
+  evaluated.policy = policy::PolicyController(loaded->actor);
   report::PolicyEvaluationSettings settings;
   settings.command = CommandLine("plot-eval", options.args);
   settings.robustness = options.robustness;

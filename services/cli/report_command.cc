@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "libs/agent/trainer.h"
+#include "libs/policy/policy_controller.h"
 #include "libs/policy/policy_file.h"
 #include "libs/report/comparison.h"
 #include "libs/report/metrics_log.h"
@@ -60,7 +60,7 @@ std::optional<report::ComparedRun> ReadRun(const std::string& name, const fs::pa
   run.hold = config.hold;
   run.policy_version = policy->file.policy_version();
   run.env = policy->env;
-  run.policy = agent::PolicyController(policy->actor);
+  run.policy = policy::PolicyController(policy->actor);
   const report::MetricsLog log = report::ReadMetricsLog(dir / "metrics.jsonl");
   if (log.malformed_lines > 0) {
     std::cerr << "softarm report: --run " << name << ": skipped " << log.malformed_lines

@@ -20,6 +20,7 @@
 #include "libs/eval/evaluation.h"
 #include "libs/eval/ranking.h"
 #include "libs/plot/svg_chart.h"
+#include "libs/policy/policy_controller.h"
 #include "libs/policy/policy_file.h"
 #include "libs/report/paper_figures.h"
 #include "libs/report/training_history.h"
@@ -89,7 +90,7 @@ void WritePolicyFigures(const std::string& policy_path, const std::string& dir) 
   std::string error;
   auto loaded = policy::LoadPolicyFile(policy_path, &error);
   if (!loaded) return;
-  if (!report::WriteEndOfRunFigures(loaded->env, agent::PolicyController(loaded->actor), dir,
+  if (!report::WriteEndOfRunFigures(loaded->env, policy::PolicyController(loaded->actor), dir,
                                     &error)) {
     std::cerr << "softarm train: " << error << "\n";
   }

@@ -10,6 +10,7 @@
 #include "libs/eval/reports_codec.h"
 #include "libs/nn/gemm.h"
 #include "libs/nn/network_codec.h"
+#include "libs/policy/policy_controller.h"
 #include "libs/policy/policy_file.h"
 #include "libs/wire/limits.h"
 #include "services/common/metric_names.h"
@@ -171,7 +172,7 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
   }
   const agent::TrainerSettings& t = config_.trainer;
   const auto start = Clock::now();
-  const eval::EvalReport e = eval::Evaluate(t.env, t.eval, suite_, agent::PolicyController(actor));
+  const eval::EvalReport e = eval::Evaluate(t.env, t.eval, suite_, policy::PolicyController(actor));
   last_eval_s_ = std::chrono::duration<double>(Clock::now() - start).count();
   ++evaluated_;
   proto::EvaluationReport r = eval::ToProto(e);
