@@ -1,8 +1,9 @@
-# Floors 4-5: one process per folder, wired from the libraries. All binaries land in
+# Floors 5-7: one process per folder, wired from the libraries. All binaries land in
 # <build>/bin so that `softarm train` finds its siblings.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 add_subdirectory(common)
 add_subdirectory(worker)
 add_subdirectory(learner)
 add_subdirectory(evaluator)
+add_subdirectory(train)
 add_subdirectory(cli)

@@ -17,6 +17,7 @@ add_subdirectory(security)
 add_subdirectory(report)
 add_subdirectory(cli)
 add_subdirectory(services)
+add_subdirectory(train)
 add_subdirectory(rl)
 # The system tests (e2e, net) learn in the paper's task box with the paper's suite (fast
 # and well-measured); the default preset's whole-workspace learning is measured in

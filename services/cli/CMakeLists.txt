@@ -1,11 +1,8 @@
-# Floor 6: the `softarm` CLI (launch, supervise, watch, pull, play, bench). Holds no
+# Floor 7: the `softarm` CLI (launch, supervise, watch, pull, play, bench). Holds no
 # training logic of its own: every command is a thin layer over the libraries.
-# The progress line's formatting, apart so that tests/cli can test it directly.
-softarm_library(NAME cli_progress SOURCES progress_line.cc)
-# Following a run from outside (train's monitor, watch) and its Prometheus endpoint.
-softarm_library(NAME cli_monitor SOURCES run_monitor.cc prometheus_exporter.cc
-                DEPS softarm::report softarm::eval softarm::transport softarm::policy
-                     softarm::service_common prometheus-cpp::pull)
+# `softarm watch --prometheus`'s endpoint over the run monitor (services/train).
+softarm_library(NAME cli_monitor SOURCES prometheus_exporter.cc
+                DEPS softarm::train_monitor prometheus-cpp::pull)
 # The trajectory CSV reader of `play`, apart so that tests/fuzz can fuzz it.
 softarm_library(NAME cli_trajectory SOURCES trajectory_file.cc DEPS softarm::env softarm::util)
 # Every command of `softarm` and the app that dispatches them: a library so that tests/cli
@@ -24,7 +21,6 @@ softarm_library(NAME cli_app
     train_command.cc
     watch_command.cc
     pull_command.cc
-    supervisor.cc
     play_command.cc
     plot_eval_command.cc
     command_text.cc
@@ -34,7 +30,7 @@ softarm_library(NAME cli_app
     security_command.cc
   DEPS softarm::arm softarm::env softarm::util softarm::agent softarm::transport softarm::plot
        softarm::plot_eval softarm::report softarm::calib softarm::export
-       softarm::service_common softarm::security softarm::cli_progress
+       softarm::service_common softarm::security softarm::train_app
        softarm::cli_trajectory softarm::policy
        # `softarm bench transport` only; the services never link it.
        softarm::transport_testing

@@ -30,9 +30,14 @@
 #include <string_view>
 #include <vector>
 
-#include "services/cli/run_monitor.h"
+#include "services/train/run_monitor.h"
 
 namespace softarm::cli {
+
+// The run monitor is train's (services/train/run_monitor.h); watch and this endpoint read it.
+using train::ProcessView;
+using train::RunMonitor;
+using train::RunView;
 
 // Metrics older than this mark a process down (softarm_up 0).
 inline constexpr std::chrono::seconds kPrometheusStaleAfter{10};

@@ -14,15 +14,16 @@
 
 #include "services/cli/commands.h"
 #include "services/cli/prometheus_exporter.h"
-#include "services/cli/run_monitor.h"
 #include "services/common/metric_names.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
+#include "services/train/run_monitor.h"
 
 namespace softarm::cli {
 namespace {
 
 namespace m = services::metric;
+using report::ToJson;  // the metrics log's one-line JSON (services/train/run_monitor.h)
 
 // Senders heard within this window count for conflicts.
 constexpr std::chrono::seconds kConflictWindow(5);

@@ -7,7 +7,6 @@ add_dependencies(cli_test softarm softarm-learner softarm-worker softarm-evaluat
 softarm_test(NAME play_test SOURCES play_test.cc DEPS softarm::agent softarm::policy softarm::nn_codec TIMEOUT 300)
 target_compile_definitions(play_test PRIVATE SOFTARM_BIN="$<TARGET_FILE:softarm>")
 add_dependencies(play_test softarm)
-softarm_test(NAME progress_line_test SOURCES progress_line_test.cc DEPS softarm::cli_progress)
 # `softarm train` for a few seconds under a pseudo-terminal (about 25 s in all).
 softarm_test(NAME train_pty_test SOURCES train_pty_test.cc DEPS util TIMEOUT 120 LABELS pty)
 target_compile_definitions(train_pty_test PRIVATE SOFTARM_BIN="$<TARGET_FILE:softarm>")

@@ -11,8 +11,8 @@
 // to be killed is listed by StopFailures(). Children run in their own process group and
 // get SIGTERM when the supervisor dies (PR_SET_PDEATHSIG). Not thread-safe: one
 // supervising thread.
-#ifndef SOFTARM_SERVICES_CLI_SUPERVISOR_H_
-#define SOFTARM_SERVICES_CLI_SUPERVISOR_H_
+#ifndef SOFTARM_SERVICES_TRAIN_SUPERVISOR_H_
+#define SOFTARM_SERVICES_TRAIN_SUPERVISOR_H_
 
 #include <sys/types.h>
 
@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-namespace softarm::cli {
+namespace softarm::train {
 
 struct ChildSpec {
   std::string name;               // e.g. "worker-1"
@@ -66,6 +66,6 @@ class Supervisor {
   std::vector<std::string> stop_failures_;
 };
 
-}  // namespace softarm::cli
+}  // namespace softarm::train
 
-#endif  // SOFTARM_SERVICES_CLI_SUPERVISOR_H_
+#endif  // SOFTARM_SERVICES_TRAIN_SUPERVISOR_H_

@@ -9,14 +9,14 @@
 // line (every field at its longest) is what a log or a pipe gets every 10 s.
 // TerminalColumns reads the width of a terminal with TIOCGWINSZ and re-reads it after a
 // SIGWINCH; its handler only sets an async-signal-safe flag. Nothing here blocks.
-#ifndef SOFTARM_SERVICES_CLI_PROGRESS_LINE_H_
-#define SOFTARM_SERVICES_CLI_PROGRESS_LINE_H_
+#ifndef SOFTARM_SERVICES_TRAIN_PROGRESS_LINE_H_
+#define SOFTARM_SERVICES_TRAIN_PROGRESS_LINE_H_
 
 #include <cstdint>
 #include <optional>
 #include <string>
 
-namespace softarm::cli {
+namespace softarm::train {
 
 // The best policy's evaluation, as the progress line shows it.
 struct BestEvalFields {
@@ -88,6 +88,6 @@ class TerminalColumns {
   int columns_ = 0;
 };
 
-}  // namespace softarm::cli
+}  // namespace softarm::train
 
-#endif  // SOFTARM_SERVICES_CLI_PROGRESS_LINE_H_
+#endif  // SOFTARM_SERVICES_TRAIN_PROGRESS_LINE_H_

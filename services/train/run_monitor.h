@@ -13,8 +13,8 @@
 // processes under one worker name) whose lifetimes overlap, which a healthy run never
 // has (the run locks and restarts are sequential). When `accept` is set, only messages
 // it accepts reach the view and the log (`softarm train` accepts its own children).
-#ifndef SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
-#define SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
+#ifndef SOFTARM_SERVICES_TRAIN_RUN_MONITOR_H_
+#define SOFTARM_SERVICES_TRAIN_RUN_MONITOR_H_
 
 #include <chrono>
 #include <functional>
@@ -30,7 +30,7 @@
 #include "proto/evaluation.pb.h"
 #include "proto/metrics.pb.h"
 
-namespace softarm::cli {
+namespace softarm::train {
 
 struct ProcessView {
   proto::Metrics metrics;
@@ -87,6 +87,6 @@ class RunMonitor {
 // One-line JSON renderings (for --json and the metrics log): the metrics log's own.
 using report::ToJson;
 
-}  // namespace softarm::cli
+}  // namespace softarm::train
 
-#endif  // SOFTARM_SERVICES_CLI_RUN_MONITOR_H_
+#endif  // SOFTARM_SERVICES_TRAIN_RUN_MONITOR_H_

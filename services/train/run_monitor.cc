@@ -1,4 +1,4 @@
-#include "services/cli/run_monitor.h"
+#include "services/train/run_monitor.h"
 
 #include <algorithm>
 
@@ -6,7 +6,7 @@
 #include "services/common/metric_names.h"
 #include "services/common/process_identity.h"
 
-namespace softarm::cli {
+namespace softarm::train {
 double ProcessView::Gauge(const std::string& name, double fallback) const {
   for (const auto& g : metrics.gauges()) {
     if (g.name() == name) return g.value();
@@ -156,4 +156,4 @@ void RunMonitor::OnReport(proto::EvaluationReport&& r) {
   view_.reports.push_back(std::move(r));
 }
 
-}  // namespace softarm::cli
+}  // namespace softarm::train

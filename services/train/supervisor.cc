@@ -1,4 +1,4 @@
-#include "services/cli/supervisor.h"
+#include "services/train/supervisor.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -10,7 +10,7 @@
 #include <cstring>
 #include <thread>
 
-namespace softarm::cli {
+namespace softarm::train {
 namespace {
 
 // The convention's exit code for bad flags or configuration (command_line.h kExitUsage).
@@ -167,4 +167,4 @@ pid_t Supervisor::pid(const std::string& name) const {
   return -1;
 }
 
-}  // namespace softarm::cli
+}  // namespace softarm::train

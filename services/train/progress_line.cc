@@ -1,4 +1,4 @@
-#include "services/cli/progress_line.h"
+#include "services/train/progress_line.h"
 
 #include <signal.h>
 #include <sys/ioctl.h>
@@ -11,7 +11,7 @@
 #include <cstdlib>
 #include <vector>
 
-namespace softarm::cli {
+namespace softarm::train {
 namespace {
 
 // Raised by SIGWINCH; a lock-free atomic is async-signal-safe.
@@ -234,4 +234,4 @@ int TerminalColumns::Read() const {
   return 80;
 }
 
-}  // namespace softarm::cli
+}  // namespace softarm::train

@@ -1,11 +1,11 @@
 // The progress line's formatting: fitted to any width, most important fields kept.
-#include "services/cli/progress_line.h"
+#include "services/train/progress_line.h"
 
 #include <gtest/gtest.h>
 
 #include <string>
 
-namespace softarm::cli {
+namespace softarm::train {
 namespace {
 
 ProgressFields Busy() {
@@ -124,4 +124,4 @@ TEST(ProgressLineTest, WrapsMessagesAtSpaces) {
 }
 
 }  // namespace
-}  // namespace softarm::cli
+}  // namespace softarm::train
