@@ -26,51 +26,50 @@ Summary Paths(Result result) {
   return s;
 }
 
+// The lines every summary of Paths() ends with, after `head`.
+Lines EndingWithPaths(Lines head) {
+  for (const char* line :
+       {"checkpoint_failures=0", "best_policy_write_failures=0", "restarts=1",
+        "best_policy=/runs/r/best_policy.pb", "checkpoints=/runs/r/checkpoints",
+        "metrics_log=/runs/r/metrics.jsonl", "logs=/runs/r/logs", "plots=/runs/r/plots"}) {
+    head.push_back(line);
+  }
+  return head;
+}
+
 TEST(TrainSummaryTest, GoalPrintsTheBestPolicyAndTimesAndExitsZero) {
   Summary s = Paths(Result::kGoal);
   s.time_to_paper_bars_s = 40.25;
   s.time_to_precision_goal_s = 400;
   s.best = BestPolicy{7, 0.875, 0.995, 0.4, 1.5, 0.6, 1.75};
   s.best_policy = "/runs/r/best_policy.pb";
-  const Lines want = {"result=goal",
-                      "elapsed_s=12.5",
-                      "time_to_paper_bars_s=40.25",
-                      "time_to_precision_goal_s=400",
-                      "env_steps=4096",
-                      "best_version=7",
-                      "best_score=0.875",
-                      "best_position_success=0.995",
-                      "best_steady_state_mean_mm=0.4",
-                      "best_steady_state_max_mm=1.5",
-                      "best_tracking_mean_mm=0.6",
-                      "best_tracking_max_mm=1.75",
-                      "checkpoint_failures=0",
-                      "best_policy_write_failures=0",
-                      "restarts=1",
-                      "best_policy=/runs/r/best_policy.pb",
-                      "checkpoints=/runs/r/checkpoints",
-                      "metrics_log=/runs/r/metrics.jsonl",
-                      "logs=/runs/r/logs",
-                      "plots=/runs/r/plots"};
-  EXPECT_EQ(SummaryLines(s), want);
+  const Lines want = {
+      "result=goal",
+      "elapsed_s=12.5",
+      "time_to_paper_bars_s=40.25",
+      "time_to_precision_goal_s=400",
+      "env_steps=4096",
+      "best_version=7",
+      "best_score=0.875",
+      "best_position_success=0.995",
+      "best_steady_state_mean_mm=0.4",
+      "best_steady_state_max_mm=1.5",
+      "best_tracking_mean_mm=0.6",
+      "best_tracking_max_mm=1.75",
+  };
+  EXPECT_EQ(SummaryLines(s), EndingWithPaths(want));
   EXPECT_EQ(ExitCode(s), 0);
 }
 
 TEST(TrainSummaryTest, BudgetWithoutTimesOrReportLeavesThoseLinesOutAndExitsZero) {
   Summary s = Paths(Result::kBudget);
   s.best_policy = "/runs/r/best_policy.pb";  // a file without a report
-  const Lines want = {"result=budget",
-                      "elapsed_s=12.5",
-                      "env_steps=4096",
-                      "checkpoint_failures=0",
-                      "best_policy_write_failures=0",
-                      "restarts=1",
-                      "best_policy=/runs/r/best_policy.pb",
-                      "checkpoints=/runs/r/checkpoints",
-                      "metrics_log=/runs/r/metrics.jsonl",
-                      "logs=/runs/r/logs",
-                      "plots=/runs/r/plots"};
-  EXPECT_EQ(SummaryLines(s), want);
+  const Lines want = {
+      "result=budget",
+      "elapsed_s=12.5",
+      "env_steps=4096",
+  };
+  EXPECT_EQ(SummaryLines(s), EndingWithPaths(want));
   EXPECT_EQ(ExitCode(s), 0);
 }
 
