@@ -225,6 +225,23 @@ TEST(PrepareTrainConfigTest, SecurityRefusesAFixedIdentity) {
       << *problem;
 }
 
+TEST(PrepareTrainConfigTest, SecureWorkersOnAnotherVendorAreRefusedButTheSameVendorIsNot) {
+  services::RunConfig config;
+  config.transport.backend = transport::Backend::kCycloneDds;
+  config.train.worker_dds = "fastdds";
+  const std::optional<std::string> problem =
+      PrepareTrainConfig(config, {.security_dir = "/nonexistent/security"});
+  ASSERT_TRUE(problem);
+  EXPECT_EQ(problem->rfind("train.worker_dds: DDS Security between Fast DDS 2.9 and Cyclone", 0),
+            0u)
+      << *problem;
+  config.train.worker_dds = "cyclonedds";
+  const std::optional<std::string> same =
+      PrepareTrainConfig(config, {.security_dir = "/nonexistent/security"});
+  ASSERT_TRUE(same);  // the identities are still missing, but the vendors are not the problem
+  EXPECT_EQ(same->find("train.worker_dds"), std::string::npos) << *same;
+}
+
 TEST(PrepareTrainConfigTest, SecurityNamesTheRoleWhoseFilesAreMissing) {
   services::RunConfig config;
   const std::optional<std::string> problem =
