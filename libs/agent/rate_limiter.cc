@@ -1,18 +1,13 @@
 #include "libs/agent/rate_limiter.h"
 
-#include <cmath>
+#include "libs/config/loader.h"
 
 namespace softarm::agent {
 
 std::optional<std::string> RateLimiterSettings::Validate() const {
-  if (!(samples_per_insert > 0) || !std::isfinite(samples_per_insert)) {
-    return "rate_limiter.samples_per_insert must be > 0";
-  }
-  if (min_size_to_sample < 1) return "rate_limiter.min_size_to_sample must be >= 1";
-  if (!(error_buffer >= 1) || !std::isfinite(error_buffer)) {
-    return "rate_limiter.error_buffer must be >= 1";
-  }
-  return std::nullopt;
+  // The ranges live on the keys; settings built in code pass the same ones.
+  static const config::Keys<RateLimiterSettings> keys = RateLimiterSettingsKeys();
+  return config::FirstProblem(keys, *this, "rate.");
 }
 
 bool RateLimiter::CanSample(std::int64_t n) const {

@@ -27,7 +27,8 @@ struct RateLimiterSettings {
   // Allowed drift from the exact ratio, in samples (one update samples batch_size).
   double error_buffer = 2048.0;
 
-  // nullopt when valid, else a message naming the key ("rate_limiter.<field>").
+  // nullopt when valid, else the first problem of RateLimiterSettingsKeys()'s checks,
+  // naming the key as mounted ("rate.<key>").
   std::optional<std::string> Validate() const;
 };
 

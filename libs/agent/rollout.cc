@@ -4,21 +4,37 @@
 #include <stdexcept>
 #include <utility>
 
+#include "libs/config/loader.h"
 #include "libs/env/reward.h"
 
 namespace softarm::agent {
 
-std::optional<std::string> RolloutSettings::Validate() const {
-  if (num_envs < 1) return "rollout.num_envs must be >= 1";
-  if (random_steps < 0) return "rollout.random_steps must be >= 0";
-  if (n_step < 1 || n_step > 255) return "rollout.n_step must be in [1, 255]";
-  if (!(gamma > 0 && gamma <= 1)) return "rollout.gamma must be in (0, 1]";
-  if (hindsight.relabels_per_step < 0 || hindsight.relabels_per_step > 16) {
-    return "rollout.hindsight.relabels_per_step must be in [0, 16]";
+namespace {
+
+// The rules on fields that are not keys of their own: n_step and gamma come from the
+// learner's keys in a run, the noise's sample time is fixed.
+std::optional<std::string> CrossFieldProblem(const RolloutSettings& s) {
+  if (s.n_step < 1 || s.n_step > 255) {
+    return "learner.n_step must be in [1, 255] (the rollout's n-step adder), got " +
+           std::to_string(s.n_step);
   }
-  if (!(noise.standard_deviation >= 0)) return "rollout.noise.standard_deviation must be >= 0";
-  if (!(noise.sample_time > 0)) return "rollout.noise.sample_time must be > 0";
+  if (!(s.gamma > 0 && s.gamma <= 1)) {
+    return "learner.gamma must be in (0, 1] for the rollout's n-step adder, got " +
+           config::FormatFloat(s.gamma);
+  }
+  if (!(s.noise.sample_time > 0)) {
+    return "rollout: the exploration noise's sample time must be > 0, got " +
+           config::FormatFloat(s.noise.sample_time);
+  }
   return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<std::string> RolloutSettings::Validate() const {
+  // The ranges live on the keys; settings built in code pass the same ones.
+  static const config::Keys<RolloutSettings> keys = RolloutSettingsKeys();
+  return config::FirstProblem(keys, *this, "rollout.");
 }
 
 nn::Mlp MakeActor(int obs_dim, int action_dim, const std::vector<int>& hidden,
@@ -267,7 +283,7 @@ config::Keys<RolloutSettings> RolloutSettingsKeys() {
           "hindsight relabels per step (0: off)", config::InRange(0, 16))
       .Add("teacher_actions", &S::teacher_actions,
            "label every transition with the IK baseline's action (learner.teacher_coeff)")
-      .AddCheck([](const S& s) { return s.Validate(); });
+      .AddCheck(CrossFieldProblem);
   return keys;
 }
 

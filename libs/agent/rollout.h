@@ -58,10 +58,13 @@ struct RolloutSettings {
   // towards. Costs one damped-least-squares solve per transition, on the worker.
   bool teacher_actions = false;
 
+  // nullopt when valid, else the first problem of RolloutSettingsKeys()'s checks, naming
+  // the key as mounted in a run ("rollout.<key>", learner.n_step / learner.gamma).
   std::optional<std::string> Validate() const;
 };
 
-// The configuration keys of RolloutSettings (mounted as "rollout.*"), with Validate().
+// The configuration keys of RolloutSettings (mounted as "rollout.*"): each key's range
+// and one check of the fields without a key (n_step, gamma, the noise's sample time).
 config::Keys<RolloutSettings> RolloutSettingsKeys();
 
 // Episode statistics accumulated since the last TakeStats().

@@ -1,22 +1,33 @@
 #include "libs/agent/trainer_settings.h"
 
+#include "libs/config/loader.h"
+
 namespace softarm::agent {
+
+namespace {
+
+// The rules across the parts of a run: the networks' sizes and the teacher. Mounted with
+// the local.* keys, so a run's configuration checks them once too.
+std::optional<std::string> CrossFieldProblem(const TrainerSettings& s) {
+  const int obs_dim = env::ObservationSize(s.env.observation);
+  if (s.learner.obs_dim != obs_dim || s.learner.action_dim != env::kActionDim) {
+    return "env.observation: the learner's input and output (" + std::to_string(s.learner.obs_dim) +
+           ", " + std::to_string(s.learner.action_dim) + ") must match the layout's (" +
+           std::to_string(obs_dim) + ", " + std::to_string(env::kActionDim) +
+           "); agent::Derive() sets them";
+  }
+  return TeacherMismatch(s.learner, s.rollout);
+}
+
+}  // namespace
 
 std::optional<std::string> TrainerSettings::Validate() const {
   if (auto e = env.Validate()) return e;
-  if (const std::string e = rl::Validate(learner); !e.empty()) return "learner: " + e;
+  if (std::string e = rl::Validate(learner); !e.empty()) return e;
   if (auto e = rollout.Validate()) return e;
   if (auto e = rate_limiter.Validate()) return e;
-  if (learner.obs_dim != env::ObservationSize(env.observation) ||
-      learner.action_dim != env::kActionDim) {
-    return "learner.obs_dim/action_dim must match the environment's observation layout (" +
-           std::to_string(env::ObservationSize(env.observation)) + ", 6)";
-  }
-  if (auto e = TeacherMismatch(learner, rollout)) return e;
-  if (policy_sync_updates < 1) return "policy_sync_updates must be >= 1";
-  if (env_step_budget < 1) return "env_step_budget must be >= 1";
-  if (eval_every_env_steps < 0) return "eval_every_env_steps must be >= 0";
-  return std::nullopt;
+  static const config::Keys<TrainerSettings> keys = TrainerLocalKeys();
+  return config::FirstProblem(keys, *this, "local.");
 }
 
 std::optional<std::string> TeacherMismatch(const rl::LearnerSettings& learner,
@@ -27,6 +38,18 @@ std::optional<std::string> TeacherMismatch(const rl::LearnerSettings& learner,
            "learner.teacher_coeff 0 to train without a teacher)";
   }
   return std::nullopt;
+}
+
+void Derive(TrainerSettings& s) {
+  // One value for both: the rollout's n-step adder and discount are the learner's.
+  s.rollout.n_step = s.learner.n_step;
+  s.rollout.gamma = s.learner.gamma;
+  // The networks' input is the observation layout's size (env.observation).
+  s.learner.obs_dim = env::ObservationSize(s.env.observation);
+  s.learner.action_dim = env::kActionDim;
+  // The anchor keeps the lengths, zeroes the rest.
+  s.learner.actor_anchor_keep =
+      s.learner.actor_anchor ? env::AnchorKeep(s.env.observation) : std::vector<float>{};
 }
 
 std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
@@ -124,12 +147,7 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name) {
     // learner on an AVX-512 CPU").
     s.learner.precision = "auto";
   }
-  s.rollout.n_step = s.learner.n_step;
-  s.rollout.gamma = s.learner.gamma;
-  s.learner.obs_dim = env::ObservationSize(s.env.observation);
-  // Derived where obs_dim is: the anchor keeps the lengths, zeroes the rest.
-  s.learner.actor_anchor_keep =
-      s.learner.actor_anchor ? env::AnchorKeep(s.env.observation) : std::vector<float>{};
+  Derive(s);
   return s;
 }
 
@@ -146,7 +164,8 @@ config::Keys<TrainerSettings> TrainerLocalKeys() {
       .Add("stop_at_paper_bars", &S::stop_at_paper_bars,
            "stop once an evaluation meets the paper's bars")
       .Add("stop_at_precision_goal", &S::stop_at_precision_goal,
-           "stop once an evaluation meets the precision goal");
+           "stop once an evaluation meets the precision goal")
+      .AddCheck(CrossFieldProblem);
   return keys;
 }
 

@@ -3,7 +3,9 @@
 // named presets that fill them.
 //
 // Contract: plain data. Validate() returns nullopt for usable settings, else the first
-// problem; TrainerPreset() returns nullopt for an unknown name. Nothing blocks.
+// problem naming a configuration key (the rules are the keys': each part's, then
+// TrainerLocalKeys()'s); TrainerPreset() returns nullopt for an unknown name. Derive()
+// fills the fields that follow from others. Nothing blocks.
 #ifndef SOFTARM_LIBS_AGENT_TRAINER_SETTINGS_H_
 #define SOFTARM_LIBS_AGENT_TRAINER_SETTINGS_H_
 
@@ -43,6 +45,13 @@ struct TrainerSettings {
   std::optional<std::string> Validate() const;
 };
 
+// Sets the fields that follow from others and have no key: rollout.n_step and gamma
+// (the learner's), learner.obs_dim and action_dim (the observation layout's) and
+// learner.actor_anchor_keep (the layout's anchor mask, when actor_anchor). The one place
+// they are computed: TrainerPreset() and services::LoadRunConfig() call it after their
+// last change; code that edits those inputs afterwards calls it again.
+void Derive(TrainerSettings& settings);
+
 // The problem when the learner wants teacher actions (learner.teacher_coeff > 0) that
 // the rollout does not produce (rollout.teacher_actions off), else nullopt.
 std::optional<std::string> TeacherMismatch(const rl::LearnerSettings& learner,
@@ -54,7 +63,9 @@ std::optional<TrainerSettings> TrainerPreset(const std::string& name);
 
 // The keys of what only the in-process trainer (`softarm train-local`) uses, mounted as
 // "local.*": budget, evaluation period, policy sync, early stop. The env, learner,
-// rollout, rate and evaluator keys are mounted by the caller, as for the services.
+// rollout, rate and evaluator keys are mounted by the caller, as for the services. Its
+// one cross-field check (network sizes against env.observation, the teacher) is the
+// run's too.
 config::Keys<TrainerSettings> TrainerLocalKeys();
 
 }  // namespace softarm::agent

@@ -111,18 +111,28 @@ Check<T> InRange(T lo, T hi) {
            "], got " + ValueCodec<T>::Format(v);
   };
 }
+// AtLeast and Positive also refuse inf (v - v is NaN), which only settings built in code
+// can hold: the parsers refuse it.
 template <typename T>
 Check<T> AtLeast(T lo) {
   return [lo](const T& v) -> std::optional<std::string> {
-    if (v >= lo) return std::nullopt;
+    if (v >= lo && v - v == T{0}) return std::nullopt;
     return "must be >= " + ValueCodec<T>::Format(lo) + ", got " + ValueCodec<T>::Format(v);
   };
 }
 template <typename T>
 Check<T> Positive() {
   return [](const T& v) -> std::optional<std::string> {
-    if (v > T{0}) return std::nullopt;
+    if (v > T{0} && v - v == T{0}) return std::nullopt;
     return "must be > 0, got " + ValueCodec<T>::Format(v);
+  };
+}
+// A finite value (settings built in code may hold NaN or inf; parsed values cannot).
+template <typename T>
+Check<T> Finite() {
+  return [](const T& v) -> std::optional<std::string> {
+    if (v - v == T{0}) return std::nullopt;  // false for NaN and +-inf
+    return "must be finite, got " + ValueCodec<T>::Format(v);
   };
 }
 // Every width in [lo, hi] and at least one.
@@ -184,7 +194,10 @@ class Keys {
   }
 
   // A check over the whole struct (cross-field); its message must name the key(s)
-  // with their full names, as the structs' Validate() functions do.
+  // with their full names as mounted in a run ("env.task.min_length_mm"), which
+  // tests/config/check_messages_test.cc checks against the registry. One per struct:
+  // a range of one field belongs on its key, and a struct's Validate() runs these same
+  // rules (config::FirstProblem) rather than stating them again.
   Keys& AddCheck(std::function<std::optional<std::string>(const S&)> check) {
     checks_.push_back(std::move(check));
     return *this;

@@ -84,16 +84,27 @@ void Apply(const Keys<S>& keys, const std::vector<Assignment>& values, S& s) {
   }
 }
 
-// Runs every key's check, then the cross-field checks. Throws ConfigError naming the key.
+// The first problem of `s`: every key's check in declaration order ("<prefix><key>:
+// <problem>"), then the cross-field checks (whose messages name their keys in full);
+// nullopt when none. `prefix` is where the struct is mounted ("env."), so that a struct's
+// own Validate() can run the rules its keys declare and name the keys users type.
 template <typename S>
-void Validate(const Keys<S>& keys, const S& s) {
+std::optional<std::string> FirstProblem(const Keys<S>& keys, const S& s,
+                                        std::string_view prefix = "") {
   for (const Key<S>& k : keys.keys()) {
     if (!k.check) continue;
-    if (auto problem = k.check(s)) throw ConfigError(k.name + ": " + *problem);
+    if (auto problem = k.check(s)) return std::string(prefix) + k.name + ": " + *problem;
   }
   for (const auto& check : keys.checks()) {
-    if (auto problem = check(s)) throw ConfigError(*problem);
+    if (auto problem = check(s)) return problem;
   }
+  return std::nullopt;
+}
+
+// FirstProblem() as a ConfigError.
+template <typename S>
+void Validate(const Keys<S>& keys, const S& s) {
+  if (auto problem = FirstProblem(keys, s)) throw ConfigError(*problem);
 }
 
 // Every key as `key = value`, in declaration order; loadable again.

@@ -2,7 +2,9 @@
 // training targets come from, and the observation scaling the networks see.
 //
 // Contract: plain settings; Validate() returns the first problem as a message naming the
-// config key ("env.<field>" or "arm.<field>"), or nullopt.
+// config key ("env.<key>" or "arm.<key>"), or nullopt. The rules are the keys' (each
+// key's range, then one cross-field check), so settings built in code and a loaded
+// configuration are held to the same ones.
 #ifndef SOFTARM_LIBS_ENV_ENV_SETTINGS_H_
 #define SOFTARM_LIBS_ENV_ENV_SETTINGS_H_
 

@@ -133,50 +133,65 @@ nn::GemmKernel LearnerGemmKernel(const LearnerSettings& settings) {
   return nn::ParseGemmKernel(settings.gemm).value_or(nn::GemmKernel::kAuto);
 }
 
-std::string Validate(const LearnerSettings& s) {
-  if (s.obs_dim <= 0 || s.action_dim <= 0) return "obs_dim and action_dim must be > 0";
+namespace {
+
+// The rules no key states: fields without a key (derived, or fixed in code) and the
+// algorithm's own rules on combinations. The one cross-field check of the learner's keys.
+std::string CrossFieldProblem(const LearnerSettings& s) {
+  if (s.obs_dim <= 0 || s.action_dim <= 0) {
+    return "learner: obs_dim and action_dim must be > 0 (obs_dim is env.observation's size)";
+  }
   if (s.actor_anchor && s.actor_anchor_keep.size() != static_cast<std::size_t>(s.obs_dim)) {
-    return "actor_anchor needs the observation's anchor mask (obs_dim values)";
-  }
-  for (int w : s.actor_hidden) {
-    if (w <= 0) return "actor hidden widths must be > 0";
-  }
-  for (int w : s.critic_hidden) {
-    if (w <= 0) return "critic hidden widths must be > 0";
+    return "learner.actor_anchor needs the observation's anchor mask (obs_dim values)";
   }
   if (!(s.action_scale > 0.0f) || !std::isfinite(s.action_bias)) {
-    return "action_scale must be > 0 and action_bias finite";
+    return "learner: action_scale must be > 0 and action_bias finite";
   }
-  if (!(s.gamma >= 0.0f && s.gamma <= 1.0f)) return "gamma must be in [0, 1]";
-  if (!(s.tau > 0.0f && s.tau <= 1.0f)) return "tau must be in (0, 1]";
-  if (s.batch_size <= 0) return "batch_size must be > 0";
-  if (s.n_step < 1 || s.n_step > 255) return "n_step must be in [1, 255]";
-  if (s.actor_delay < 1) return "actor_delay must be >= 1";
-  if (!(s.target_noise_std >= 0.0f) || !(s.target_noise_clip >= 0.0f)) {
-    return "target noise std and clip must be >= 0";
-  }
-  if (!(s.max_grad_norm >= 0.0f)) return "max_grad_norm must be >= 0";
-  if (!(s.teacher_coeff >= 0.0f && s.teacher_coeff <= 1e6f)) {
-    return "teacher_coeff must be in [0, 1e6]";
-  }
-  if (!(s.actor_optimizer.learning_rate > 0.0f) || !(s.critic_optimizer.learning_rate > 0.0f)) {
-    return "learning rates must be > 0";
-  }
-  if (s.replay.capacity <= 0) return "replay capacity must be > 0";
-  if (s.precision != "fp32" && s.precision != "bf16" && s.precision != "auto") {
-    return "precision must be fp32 or bf16 (or auto)";
-  }
-  if (s.threads < 1 || s.threads > nn::kMaxGemmThreads) {
-    return "threads must be in [1, " + std::to_string(nn::kMaxGemmThreads) + "]";
-  }
-  if (!nn::ParseGemmKernel(s.gemm)) {
-    return "gemm must be auto, packed, packed_avx2, packed_avx512 or reference";
-  }
+  if (!(s.target_noise_clip >= 0.0f)) return "learner: target noise clip must be >= 0";
   const AlgorithmRegistration* algorithm = FindAlgorithm(s.algorithm);
   if (algorithm == nullptr) {
-    return "unknown algorithm '" + s.algorithm + "' (known: " + AlgorithmNameList() + ")";
+    return "learner.algorithm: unknown algorithm '" + s.algorithm +
+           "' (known: " + AlgorithmNameList() + ")";
   }
-  return algorithm->validate(s);
+  const std::string problem = algorithm->validate(s);
+  return problem.empty() ? problem : "learner: " + problem;
+}
+
+}  // namespace
+
+std::string Validate(const LearnerSettings& s) {
+  // The keys' ranges again, for learners built in code (the Learner checks its settings);
+  // unlike the keys, bf16 and every GEMM kernel are accepted on any CPU (emulated).
+  for (int w : s.actor_hidden) {
+    if (w <= 0) return "learner.actor_hidden: widths must be > 0";
+  }
+  for (int w : s.critic_hidden) {
+    if (w <= 0) return "learner.critic_hidden: widths must be > 0";
+  }
+  if (!(s.gamma >= 0.0f && s.gamma <= 1.0f)) return "learner.gamma must be in [0, 1]";
+  if (!(s.tau > 0.0f && s.tau <= 1.0f)) return "learner.tau must be in (0, 1]";
+  if (s.batch_size <= 0) return "learner.batch_size must be > 0";
+  if (s.n_step < 1 || s.n_step > 255) return "learner.n_step must be in [1, 255]";
+  if (s.actor_delay < 1) return "learner.actor_delay must be >= 1";
+  if (!(s.target_noise_std >= 0.0f)) return "learner.target_noise_std must be >= 0";
+  if (!(s.max_grad_norm >= 0.0f)) return "learner.max_grad_norm must be >= 0";
+  if (!(s.teacher_coeff >= 0.0f && s.teacher_coeff <= 1e6f)) {
+    return "learner.teacher_coeff must be in [0, 1e6]";
+  }
+  if (!(s.actor_optimizer.learning_rate > 0.0f) || !(s.critic_optimizer.learning_rate > 0.0f)) {
+    return "learner.lr_actor and learner.lr_critic must be > 0";
+  }
+  if (s.replay.capacity <= 0) return "learner.replay_capacity must be > 0";
+  if (s.precision != "fp32" && s.precision != "bf16" && s.precision != "auto") {
+    return "learner.precision must be fp32 or bf16 (or auto)";
+  }
+  if (s.threads < 1 || s.threads > nn::kMaxGemmThreads) {
+    return "learner.threads must be in [1, " + std::to_string(nn::kMaxGemmThreads) + "]";
+  }
+  if (!nn::ParseGemmKernel(s.gemm)) {
+    return "learner.gemm must be auto, packed, packed_avx2, packed_avx512 or reference";
+  }
+  return CrossFieldProblem(s);
 }
 
 config::Keys<LearnerSettings> LearnerSettingsKeys() {
@@ -255,9 +270,9 @@ config::Keys<LearnerSettings> LearnerSettingsKeys() {
                     nn::CpuFeatureList() + "); use learner.precision fp32";
            })
       .AddCheck([](const S& s) -> std::optional<std::string> {
-        const std::string problem = Validate(s);
+        std::string problem = CrossFieldProblem(s);
         if (problem.empty()) return std::nullopt;
-        return "learner: " + problem;
+        return problem;
       })
       .AddCheck([](const S& s) -> std::optional<std::string> {
         // Checked where it loads, before anything starts: a learner that cannot hold

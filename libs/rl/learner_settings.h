@@ -3,9 +3,9 @@
 //
 // Contract: plain data. Preset() returns the named settings or nullopt for an unknown
 // name; Validate() returns an empty string for usable settings, else the first problem
-// (an unknown algorithm names the registered ones, rl::AlgorithmNames(); then the
-// algorithm's own checks). ToText() renders key=value lines (stored in checkpoints,
-// printed by benchmarks).
+// naming the learner.* key (an unknown algorithm names the registered ones,
+// rl::AlgorithmNames(); then the algorithm's own checks). ToText() renders key=value lines (stored
+// in checkpoints, printed by benchmarks).
 #ifndef SOFTARM_LIBS_RL_LEARNER_SETTINGS_H_
 #define SOFTARM_LIBS_RL_LEARNER_SETTINGS_H_
 
@@ -140,8 +140,11 @@ LearnerMemory EstimateLearnerMemory(const LearnerSettings& settings);
 // whose part is largest.
 std::string CheckLearnerMemory(const LearnerSettings& settings, std::uint64_t available);
 
-// The configuration keys of LearnerSettings (mounted as "learner.*"), with Validate()
-// and CheckLearnerMemory() against this machine's MemAvailable.
+// The configuration keys of LearnerSettings (mounted as "learner.*"), each with its
+// range (bf16 and the GEMM kernels only where this CPU has them), one check of the rules
+// no key states (fields without a key, the algorithm's own) and CheckLearnerMemory()
+// against this machine's MemAvailable. Validate() repeats the ranges for learners built
+// in code, where bf16 and every kernel are accepted on any CPU.
 config::Keys<LearnerSettings> LearnerSettingsKeys();
 std::string ToText(const LearnerSettings& settings);
 

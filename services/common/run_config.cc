@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 
 #include "libs/agent/rate_limiter.h"
 #include "libs/agent/rollout.h"
@@ -9,6 +10,7 @@
 #include "libs/env/env_settings.h"
 #include "libs/eval/evaluation.h"
 #include "libs/rl/learner_settings.h"
+#include "services/common/incarnation.h"
 
 namespace softarm::services {
 namespace {
@@ -75,11 +77,6 @@ config::Keys<RunConfig> BuildKeys() {
       .Include("train.", &RunConfig::train, TrainServiceKeys())
       .Include("local.", &RunConfig::trainer, agent::TrainerLocalKeys())
       .AddCheck([](const RunConfig& c) -> std::optional<std::string> {
-        if (c.trainer.learner.obs_dim != env::ObservationSize(c.trainer.env.observation) ||
-            c.trainer.learner.action_dim != env::kActionDim) {
-          return "learner: obs_dim/action_dim must match the environment's observation layout";
-        }
-        if (auto e = agent::TeacherMismatch(c.trainer.learner, c.trainer.rollout)) return e;
         if (!c.transport.discovery_servers.empty() &&
             c.train.worker_dds == transport::BackendName(transport::Backend::kCycloneDds)) {
           return "transport.discovery_server: a mixed run (train.worker_dds cyclonedds) cannot "
@@ -191,6 +188,19 @@ transport::TransportSettings RunConfig::Transport(std::string_view role) const {
   return t;
 }
 
+nn::Mlp RunConfig::InitialActor(std::uint64_t seed) const {
+  const rl::LearnerSettings& l = trainer.learner;
+  nn::Mlp actor = agent::MakeActor(env::ObservationSize(trainer.env.observation), env::kActionDim,
+                                   l.actor_hidden, l.actor_anchor_keep);
+  std::mt19937_64 rng(seed);
+  actor.Initialize(rng, l.final_layer_init);
+  return actor;
+}
+
+std::uint64_t RunConfig::FollowerSlack() const {
+  return FollowerSlackUpdates(learner_service.publish_every_updates);
+}
+
 const config::Keys<RunConfig>& RunConfigKeys() {
   static const config::Keys<RunConfig> keys = BuildKeys();
   return keys;
@@ -240,14 +250,7 @@ RunConfig LoadRunConfigFrom(const std::vector<config::Assignment>& file_values,
   }
   const config::Keys<RunConfig>& keys = RunConfigKeys();
   config::Apply(keys, rest, c);
-  // One value for both: the rollout's n-step adder and discount are the learner's.
-  c.trainer.rollout.n_step = c.trainer.learner.n_step;
-  c.trainer.rollout.gamma = c.trainer.learner.gamma;
-  // The networks' input is the observation layout's size (env.observation).
-  c.trainer.learner.obs_dim = env::ObservationSize(c.trainer.env.observation);
-  c.trainer.learner.actor_anchor_keep = c.trainer.learner.actor_anchor
-                                            ? env::AnchorKeep(c.trainer.env.observation)
-                                            : std::vector<float>{};
+  agent::Derive(c.trainer);
   config::Validate(keys, c);
   return c;
 }

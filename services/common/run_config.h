@@ -136,6 +136,16 @@ struct RunConfig {
   // readable: throws ConfigError naming the key (the process exits 2 before joining
   // DDS). Without security it reads nothing and never throws.
   transport::TransportSettings Transport(std::string_view role = "") const;
+
+  // What the weights' followers (workers, the evaluator) need of the learner's settings,
+  // so that they do not read them. The actor the learner publishes, with the layout's
+  // input size, learner.actor_hidden and the anchor mask, randomly initialised from
+  // `seed` (a worker acts with it before the first weights and accepts only weights of
+  // its architecture).
+  nn::Mlp InitialActor(std::uint64_t seed) const;
+  // How far a weights version may fall behind the newest one seen before a follower
+  // takes it for a new learner (FollowerSlackUpdates of learner.publish_every_updates).
+  std::uint64_t FollowerSlack() const;
 };
 
 // Every key of a run, mounted from the structs that declare them: run.*, log.*,
@@ -150,8 +160,9 @@ RunConfig PresetConfig(const std::string& name);
 
 // Builds a RunConfig in layers: the preset (the last `preset` assignment of any layer,
 // else "default"), `SPDLOG_LEVEL` from the environment as log.level, the file (when
-// non-empty), then `overrides` (command-line values). Then every key's check and the
-// cross checks. Throws ConfigError naming the key; reads nothing but the file.
+// non-empty), then `overrides` (command-line values). Then agent::Derive() (the fields
+// that follow from others), every key's check and the cross checks. Throws ConfigError
+// naming the key; reads nothing but the file.
 RunConfig LoadRunConfig(const std::string& config_file,
                         const std::vector<config::Assignment>& overrides);
 // The same with the file's assignments already read (config::ReadConfigFile).

@@ -47,7 +47,7 @@ EvaluatorApp::EvaluatorApp(const RunConfig& config, transport::Participant& part
     : config_(config),
       identity_(MakeProcessIdentity(metric::kRoleEvaluator, "evaluator")),
       lock_(TakeEvaluatorLock(config_, identity_)),
-      follower_(FollowerSlackUpdates(config_.learner_service.publish_every_updates)),
+      follower_(config_.FollowerSlack()),
       best_path_(std::filesystem::path(config_.RunDir()) / "best_policy.pb"),
       started_(Clock::now()),
       best_(LoadKeptBest(config_, best_path_)),

@@ -2,36 +2,22 @@
 
 #include <spdlog/spdlog.h>
 
-#include <random>
-
 #include "libs/nn/network_codec.h"
 #include "services/common/metric_names.h"
 #include "services/common/process_identity.h"
 
 namespace softarm::services {
-namespace {
-
-nn::Mlp ConfiguredActor(const RunConfig& config) {
-  const agent::TrainerSettings& t = config.trainer;
-  nn::Mlp actor = agent::MakeActor(env::ObservationSize(t.env.observation), env::kActionDim,
-                                   t.learner.actor_hidden, t.learner.actor_anchor_keep);
-  std::mt19937_64 rng(rl::DeriveSeed(t.rollout.seed, 7919u * config.worker.index + 1));
-  actor.Initialize(rng, t.learner.final_layer_init);
-  return actor;
-}
-
-}  // namespace
-
 WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participant)
     : config_(config),
       id_(config_.worker.id),
       identity_(MakeProcessIdentity(metric::kRoleWorker, id_)),
-      follower_(FollowerSlackUpdates(config_.learner_service.publish_every_updates)),
+      follower_(config_.FollowerSlack()),
       transitions_(participant),
       metrics_pub_(participant),
       credit_(config_.worker.max_batches_in_flight,
               std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000))),
-      actor_(ConfiguredActor(config_)),
+      actor_(config_.InitialActor(
+          rl::DeriveSeed(config_.trainer.rollout.seed, 7919u * config_.worker.index + 1))),
       builder_(id_, env::ObservationSize(config_.trainer.env.observation), env::kActionDim),
       metrics_(id_, metric::kRoleWorker),
       weights_(participant, [this](proto::ActorWeights&& w, const transport::SampleMeta&) {

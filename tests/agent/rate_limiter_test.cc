@@ -47,10 +47,10 @@ TEST(RateLimiterTest, BlocksInsertsWhenSamplingFallsBehind) {
 TEST(RateLimiterTest, InvalidSettingsNameTheKey) {
   RateLimiterSettings s;
   s.samples_per_insert = 0;
-  EXPECT_NE(s.Validate()->find("rate_limiter.samples_per_insert"), std::string::npos);
+  EXPECT_NE(s.Validate()->find("rate.samples_per_insert"), std::string::npos);
   s = RateLimiterSettings();
   s.min_size_to_sample = 0;
-  EXPECT_NE(s.Validate()->find("rate_limiter.min_size_to_sample"), std::string::npos);
+  EXPECT_NE(s.Validate()->find("rate.min_replay"), std::string::npos);
 }
 
 }  // namespace

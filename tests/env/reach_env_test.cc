@@ -230,7 +230,7 @@ TEST(ReachEnvTest, InvalidSettingsNameTheKey) {
     BatchedReachEnv env(s, 1, 1);
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("env.task_region.max_length_mm"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("env.task.max_length_mm"), std::string::npos);
   }
   s = EnvSettings();
   s.max_steps = 0;
