@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
+
+#include "libs/config/loader.h"
 
 namespace softarm::arm {
 namespace {
@@ -25,7 +28,8 @@ constexpr double kMaxBaseRotationDeg = 180.0;
 // A key of N comma-separated finite numbers.
 template <size_t N>
 void AddList(config::Keys<ArmParams>& keys, const char* name,
-             std::array<double, N> ArmParams::*field, const char* help) {
+             std::array<double, N> ArmParams::*field, const char* help,
+             std::function<std::optional<std::string>(const std::array<double, N>&)> check) {
   const auto set = [field](ArmParams& a, std::string_view text) {
     const std::vector<std::string> parts = config::SplitList(text);
     if (parts.size() != N) {
@@ -44,7 +48,44 @@ void AddList(config::Keys<ArmParams>& keys, const char* name,
     }
     return out;
   };
-  keys.AddCustom(name, help, "N,N,..", set, get);
+  keys.AddCustom(name, help, "N,N,..", set, get,
+                 [field, check](const ArmParams& a) { return check(a.*field); });
+}
+
+// Every element within +-bound (NaN is not).
+template <size_t N>
+std::function<std::optional<std::string>(const std::array<double, N>&)> EachWithin(double bound) {
+  return [bound](const std::array<double, N>& values) -> std::optional<std::string> {
+    for (double v : values) {
+      if (!(std::abs(v) <= bound)) {
+        return "must be within +-" + config::FormatDouble(bound) + ", got " +
+               config::FormatDouble(v);
+      }
+    }
+    return std::nullopt;
+  };
+}
+
+// The one check across the arm's fields (the per-field ranges are on the keys).
+std::optional<std::string> CrossFieldProblem(const ArmParams& a) {
+  if (a.max_length_mm <= a.min_length_mm) {
+    return Describe("max_length_mm", "must be > arm.min_length_mm", a.max_length_mm);
+  }
+  if (a.initial_length_mm < a.min_length_mm || a.initial_length_mm > a.max_length_mm) {
+    return Describe("initial_length_mm", "must lie within [arm.min_length_mm, arm.max_length_mm]",
+                    a.initial_length_mm);
+  }
+  if (a.MaxBendingAngle() > kMaxBendingAngleRad) {
+    std::ostringstream out;
+    const bool second = a.chamber_radius2_mm > 0 && a.chamber_radius2_mm < a.chamber_radius_mm;
+    out << (second ? "arm.chamber_radius2_mm" : "arm.chamber_radius_mm")
+        << " too small for the length range: a segment could bend " << a.MaxBendingAngle()
+        << " rad, more than the model's " << kMaxBendingAngleRad
+        << " rad (need arm.chamber_radius_mm >= "
+        << 2.0 * (a.max_length_mm - a.min_length_mm) / (3.0 * kMaxBendingAngleRad) << ")";
+    return out.str();
+  }
+  return std::nullopt;
 }
 
 }  // namespace
@@ -61,59 +102,9 @@ double ArmParams::MaxBendingAngle() const {
 }
 
 std::optional<std::string> ArmParams::Validate() const {
-  const struct {
-    const char* key;
-    double value;
-  } fields[] = {
-      {"chamber_radius_mm", chamber_radius_mm}, {"min_length_mm", min_length_mm},
-      {"max_length_mm", max_length_mm},         {"connector_mm", connector_mm},
-      {"initial_length_mm", initial_length_mm}, {"chamber_radius2_mm", chamber_radius2_mm}};
-  for (const auto& field : fields) {
-    if (!std::isfinite(field.value)) return Describe(field.key, "must be finite", field.value);
-  }
-  if (chamber_radius2_mm < 0) {
-    return Describe("chamber_radius2_mm", "must be >= 0 (0: same as chamber_radius_mm)",
-                    chamber_radius2_mm);
-  }
-  for (double v : length_offset_mm) {
-    if (!(std::abs(v) <= kMaxOffsetMm))
-      return Describe("length_offset_mm", "must be within +-20", v);
-  }
-  for (double v : base_position_mm) {
-    if (!(std::abs(v) <= kMaxBasePositionMm)) {
-      return Describe("base_position_mm", "must be within +-10000", v);
-    }
-  }
-  {
-    const double angle = std::sqrt(base_rotation_deg[0] * base_rotation_deg[0] +
-                                   base_rotation_deg[1] * base_rotation_deg[1] +
-                                   base_rotation_deg[2] * base_rotation_deg[2]);
-    if (!(angle <= kMaxBaseRotationDeg)) {
-      return Describe("base_rotation_deg", "must be a rotation of at most 180 degrees", angle);
-    }
-  }
-  if (chamber_radius_mm <= 0)
-    return Describe("chamber_radius_mm", "must be > 0", chamber_radius_mm);
-  if (min_length_mm <= 0) return Describe("min_length_mm", "must be > 0", min_length_mm);
-  if (max_length_mm <= min_length_mm) {
-    return Describe("max_length_mm", "must be > arm.min_length_mm", max_length_mm);
-  }
-  if (connector_mm < 0) return Describe("connector_mm", "must be >= 0", connector_mm);
-  if (initial_length_mm < min_length_mm || initial_length_mm > max_length_mm) {
-    return Describe("initial_length_mm", "must lie within [min_length_mm, max_length_mm]",
-                    initial_length_mm);
-  }
-  if (MaxBendingAngle() > kMaxBendingAngleRad) {
-    std::ostringstream out;
-    const bool second = chamber_radius2_mm > 0 && chamber_radius2_mm < chamber_radius_mm;
-    out << (second ? "arm.chamber_radius2_mm" : "arm.chamber_radius_mm")
-        << " too small for the length range: a segment could bend " << MaxBendingAngle()
-        << " rad, more than the model's " << kMaxBendingAngleRad
-        << " rad (need chamber_radius_mm >= "
-        << 2.0 * (max_length_mm - min_length_mm) / (3.0 * kMaxBendingAngleRad) << ")";
-    return out.str();
-  }
-  return std::nullopt;
+  // The rules live once, in the keys; arms built in code pass the same ones.
+  static const config::Keys<ArmParams> keys = ArmParamsKeys();
+  return config::FirstProblem(keys, *this, "arm.");
 }
 
 config::Keys<ArmParams> ArmParamsKeys() {
@@ -132,12 +123,19 @@ config::Keys<ArmParams> ArmParamsKeys() {
            "chamber distance d of segment 2, mm (0: same as chamber_radius_mm)",
            config::AtLeast(0.0));
   AddList<6>(keys, "length_offset_mm", &ArmParams::length_offset_mm,
-             "per-chamber length offsets, actual = commanded + offset, mm (6 numbers)");
+             "per-chamber length offsets, actual = commanded + offset, mm (6 numbers)",
+             EachWithin<6>(kMaxOffsetMm));
   AddList<3>(keys, "base_position_mm", &ArmParams::base_position_mm,
-             "arm base origin in the tracker frame, mm (x,y,z)");
+             "arm base origin in the tracker frame, mm (x,y,z)", EachWithin<3>(kMaxBasePositionMm));
   AddList<3>(keys, "base_rotation_deg", &ArmParams::base_rotation_deg,
-             "arm base rotation in the tracker frame, rotation vector (axis*angle), degrees");
-  keys.AddCheck([](const ArmParams& arm) { return arm.Validate(); });
+             "arm base rotation in the tracker frame, rotation vector (axis*angle), degrees",
+             [](const std::array<double, 3>& r) -> std::optional<std::string> {
+               const double angle = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+               if (angle <= kMaxBaseRotationDeg) return std::nullopt;
+               return "must be a rotation of at most 180 degrees, got " +
+                      config::FormatDouble(angle);
+             });
+  keys.AddCheck(CrossFieldProblem);
   return keys;
 }
 

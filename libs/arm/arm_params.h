@@ -51,7 +51,8 @@ struct ArmParams {
 
   bool operator==(const ArmParams&) const = default;
 
-  // nullopt when valid; otherwise "arm.<key> ..." describing the first violation.
+  // nullopt when valid; otherwise "arm.<key> ..." describing the first violation of
+  // ArmParamsKeys()'s rules (each key's range, then one cross-field check).
   std::optional<std::string> Validate() const;
 
   // Largest bending angle of a segment over the whole length box, rad:
@@ -60,7 +61,8 @@ struct ArmParams {
   double MaxBendingAngle() const;
 };
 
-// The configuration keys of ArmParams (mounted as "arm.*"), with Validate() as check.
+// The configuration keys of ArmParams (mounted as "arm.*"): each with its range, and one
+// check across them (length box, start length, bending).
 config::Keys<ArmParams> ArmParamsKeys();
 
 }  // namespace softarm::arm
