@@ -104,53 +104,32 @@ std::vector<KernelRate> CompareKernels(Learner& learner, Batch& batch, int actor
   return rates;
 }
 
-}  // namespace
-
-int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out) {
-  std::optional<LearnerSettings> preset =
-      options.learner ? options.learner : Preset(options.preset);
-  if (!preset) {
-    out << "error: unknown preset '" << options.preset << "' (paper, default)\n";
-    return 2;
-  }
-  if (options.seconds <= 0.0 || options.batch < 0) {
-    out << "error: --seconds must be > 0 and --batch >= 0\n";
-    return 2;
-  }
+// The refusals, before anything process-wide is set; empty when the options can run.
+std::string OptionsProblem(const UpdateBenchmarkOptions& options, bool has_preset) {
+  if (!has_preset) return "unknown preset '" + options.preset + "' (paper, default)";
+  if (options.seconds <= 0.0 || options.batch < 0) return "--seconds must be > 0 and --batch >= 0";
   if (options.precision != "fp32" && options.precision != "bf16" && options.precision != "auto") {
-    out << "error: learner.precision must be fp32, bf16 or auto\n";
-    return 2;
+    return "learner.precision must be fp32, bf16 or auto";
   }
   if (options.precision == "bf16" && !nn::CpuFeatures().avx512bf16) {
-    out << "error: learner.precision: bf16 needs a CPU with AVX512_BF16, and this one has none "
-           "(cpu features: "
-        << nn::CpuFeatureList() << ")\n";
-    return 2;
+    return "learner.precision: bf16 needs a CPU with AVX512_BF16, and this one has none (cpu "
+           "features: " +
+           nn::CpuFeatureList() + ")";
   }
-  const bool compare = options.gemm == "all";
   const std::optional<nn::GemmKernel> kernel =
-      compare ? nn::GemmKernel::kAuto : nn::ParseGemmKernel(options.gemm);
+      options.gemm == "all" ? nn::GemmKernel::kAuto : nn::ParseGemmKernel(options.gemm);
   if (!kernel) {
-    out << "error: --gemm must be auto, packed, packed_avx2, packed_avx512, reference or all, "
-           "not '"
-        << options.gemm << "'\n";
-    return 2;  // nothing was set
+    return "--gemm must be auto, packed, packed_avx2, packed_avx512, reference or all, not '" +
+           options.gemm + "'";
   }
   if (!nn::GemmKernelAvailable(*kernel)) {
-    out << "error: --gemm " << options.gemm
-        << " needs an instruction set this CPU lacks (cpu features: " << nn::CpuFeatureList()
-        << ")\n";
-    return 2;
+    return "--gemm " + options.gemm +
+           " needs an instruction set this CPU lacks (cpu features: " + nn::CpuFeatureList() + ")";
   }
-  // Every refusal is above: the kernel choice and the tuning are process-wide and reset
-  // at the end.
-  nn::SetGemmKernel(*kernel);
-  nn::GemmTuning tuning;
-  tuning.enabled = *kernel == nn::GemmKernel::kAuto;
-  nn::ClearGemmPlan();
-  nn::SetGemmTuning(tuning);
-  nn::SetBlasThreads(1);
-  LearnerSettings settings = *preset;
+  return "";
+}
+
+LearnerSettings BenchSettings(LearnerSettings settings, const UpdateBenchmarkOptions& options) {
   if (options.batch > 0) settings.batch_size = options.batch;
   settings.precision = options.precision;
   // "auto" is timed, and reported, as what it resolves to on this CPU.
@@ -161,9 +140,12 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
   settings.threads = options.threads;
   settings.fit_replay_to_memory = false;
   settings.replay.capacity = 1 << 16;
-  Learner learner(settings);
+  return settings;
+}
 
-  Rng rng(options.seed);
+// A ring of random transitions: only the update is timed.
+void FillReplay(Learner& learner, const LearnerSettings& settings, std::uint64_t seed) {
+  Rng rng(seed);
   std::vector<float> obs(static_cast<std::size_t>(settings.obs_dim)), next_obs(obs.size()),
       action(static_cast<std::size_t>(settings.action_dim));
   for (std::int64_t i = 0; i < settings.replay.capacity; ++i) {
@@ -174,42 +156,66 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
                      next_obs, false,  settings.n_step};
     learner.replay().Add(t);
   }
-  Batch batch = learner.MakeBatch();
-  // The actor step runs every actor_delay updates, so count over a whole cycle.
-  const std::uint64_t flops_before = nn::GemmFlopsThisThread();
-  for (int i = 0; i < settings.actor_delay; ++i) learner.Step(&batch);
-  const double flops_per_update =
-      static_cast<double>(nn::GemmFlopsThisThread() - flops_before) / settings.actor_delay;
-  for (int i = 0; i < 10; ++i) learner.Step(&batch);
-  // The plan auto made in the warm-up (tuning ran in its first steps).
-  const std::vector<nn::GemmPlanEntry> plan = nn::GemmPlan();
-  const double tuning_seconds = nn::GemmTuningSeconds();
-  const std::vector<KernelRate> rates =
-      compare ? CompareKernels(learner, batch, settings.actor_delay, options.seconds)
-              : std::vector<KernelRate>{};
-  nn::SetGemmKernel(*kernel);
+}
 
+struct TimedUpdates {
   std::int64_t updates = 0;
+  double seconds = 0.0;
+  double cpu_seconds = 0.0;
+};
+
+// Whole actor_delay cycles for at least `seconds`.
+TimedUpdates TimeUpdates(Learner& learner, Batch& batch, const LearnerSettings& settings,
+                         double seconds) {
+  TimedUpdates t;
   // With helper threads their CPU time counts too: the process's clock.
   const clockid_t cpu_clock =
       settings.threads > 1 ? CLOCK_PROCESS_CPUTIME_ID : CLOCK_THREAD_CPUTIME_ID;
   const double cpu_start = CpuSeconds(cpu_clock);
   const Clock::time_point start = Clock::now();
-  double elapsed = 0.0;
   do {
     for (int i = 0; i < settings.actor_delay; ++i) learner.Step(&batch);
-    updates += settings.actor_delay;
-    elapsed = Seconds(start);
-  } while (elapsed < options.seconds);
-  const double cpu_seconds = CpuSeconds(cpu_clock) - cpu_start;
-  // The roofline and the peak below are single-thread figures.
-  nn::SetGemmThreads(1);
-  const double updates_per_s = static_cast<double>(updates) / elapsed;
-  const double updates_per_cpu_s = static_cast<double>(updates) / cpu_seconds;
-  // Both GFLOPS figures and the roofline use CPU time: on a shared machine the wall clock
-  // measures the neighbours as much as the code.
-  const double gflops = updates_per_cpu_s * flops_per_update * 1e-9;
+    t.updates += settings.actor_delay;
+    t.seconds = Seconds(start);
+  } while (t.seconds < seconds);
+  t.cpu_seconds = CpuSeconds(cpu_clock) - cpu_start;
+  return t;
+}
 
+void PrintPlan(const std::vector<nn::GemmPlanEntry>& plan, double tuning_seconds,
+               std::ostream& out) {
+  int measured = 0;
+  for (const nn::GemmPlanEntry& e : plan) measured += e.measured ? 1 : 0;
+  out << "gemm_tuning_seconds=" << tuning_seconds << "\n"
+      << "gemm_plan_shapes=" << plan.size() << "\n"
+      << "gemm_plan_measured=" << measured << "\n";
+  for (const nn::GemmPlanEntry& e : plan) {
+    out << "gemm_plan_" << nn::GemmShapeName(e.shape) << "=" << nn::GemmChoiceName(e.choice)
+        << "\n";
+  }
+}
+
+void PrintComparison(const std::vector<KernelRate>& rates, std::ostream& out) {
+  double best_single = 0.0;
+  double auto_rate = 0.0;
+  std::string best_name;
+  for (const KernelRate& r : rates) {
+    out << "updates_per_s_" << r.name << "=" << r.updates_per_s << "\n";
+    if (r.name == "auto") {
+      auto_rate = r.updates_per_s;
+    } else if (r.updates_per_s > best_single) {
+      best_single = r.updates_per_s;
+      best_name = r.name;
+    }
+  }
+  out << "best_single_kernel=" << best_name << "\n"
+      << "auto_over_best_single=" << (best_single > 0.0 ? auto_rate / best_single : 0.0) << "\n";
+}
+
+// The sgemm roofline at the update's three big shapes and the register-only peak, both
+// single-thread and per CPU second, against the update's `gflops`.
+void PrintRooflineAndPeak(const LearnerSettings& settings, const UpdateBenchmarkOptions& options,
+                          double gflops, std::ostream& out) {
   const int b = settings.batch_size;
   const int w = std::max(settings.actor_hidden.empty() ? 1 : settings.actor_hidden.front(),
                          settings.critic_hidden.empty() ? 1 : settings.critic_hidden.front());
@@ -218,62 +224,11 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
     nn::Trans ta, tb;
     int m, n, k;
   };
-  // The update's three big products: forward (W x), input gradient (W^T delta) and
-  // weight gradient (delta x^T).
+  // Forward (W x), input gradient (W^T delta) and weight gradient (delta x^T).
   const Shape shapes[] = {{"nn", nn::Trans::kNo, nn::Trans::kNo, w, b, w},
                           {"tn", nn::Trans::kYes, nn::Trans::kNo, w, b, w},
                           {"nt", nn::Trans::kNo, nn::Trans::kYes, w, w, b}};
   double best = 0.0;
-  out << "preset=" << options.preset << "\n"
-      << "algorithm=" << settings.algorithm << "\n"
-      << "blas=" << nn::BlasBackendName() << "\n"
-      << "openblas_core=" << nn::BlasCoreName() << "\n"
-      << "gemm_kernel=" << nn::GemmKernelName() << "\n"
-      << "precision=" << settings.precision << "\n"
-      << "cpu_features=" << nn::CpuFeatureList() << "\n"
-      << "threads=" << settings.threads << "\n"
-      << "batch=" << b << "\n"
-      << "obs_dim=" << settings.obs_dim << "\n"
-      << "actor_anchor=" << (settings.actor_anchor ? 1 : 0) << "\n"
-      << "actor=" << Join(settings.actor_hidden) << "\n"
-      << "critic=" << Join(settings.critic_hidden) << "\n"
-      << "twin_critics=" << (settings.twin_critics ? 1 : 0) << "\n"
-      << "actor_delay=" << settings.actor_delay << "\n"
-      << "flops_per_update=" << static_cast<std::uint64_t>(flops_per_update) << "\n"
-      << "updates=" << updates << "\n"
-      << "seconds=" << elapsed << "\n"
-      << "cpu_seconds=" << cpu_seconds << "\n"
-      << "updates_per_s=" << updates_per_s << "\n"
-      << "updates_per_cpu_s=" << updates_per_cpu_s << "\n"
-      << "gflops=" << gflops << "\n"
-      << "skipped_updates=" << learner.stats().skipped_updates << "\n";
-  if (tuning.enabled) {
-    int measured = 0;
-    for (const nn::GemmPlanEntry& e : plan) measured += e.measured ? 1 : 0;
-    out << "gemm_tuning_seconds=" << tuning_seconds << "\n"
-        << "gemm_plan_shapes=" << plan.size() << "\n"
-        << "gemm_plan_measured=" << measured << "\n";
-    for (const nn::GemmPlanEntry& e : plan) {
-      out << "gemm_plan_" << nn::GemmShapeName(e.shape) << "=" << nn::GemmChoiceName(e.choice)
-          << "\n";
-    }
-  }
-  if (compare) {
-    double best_single = 0.0;
-    double auto_rate = 0.0;
-    std::string best_name;
-    for (const KernelRate& r : rates) {
-      out << "updates_per_s_" << r.name << "=" << r.updates_per_s << "\n";
-      if (r.name == "auto") {
-        auto_rate = r.updates_per_s;
-      } else if (r.updates_per_s > best_single) {
-        best_single = r.updates_per_s;
-        best_name = r.name;
-      }
-    }
-    out << "best_single_kernel=" << best_name << "\n"
-        << "auto_over_best_single=" << (best_single > 0.0 ? auto_rate / best_single : 0.0) << "\n";
-  }
   for (const Shape& s : shapes) {
     const double g = TimeSgemm(s.ta, s.tb, s.m, s.n, s.k, options.roofline_seconds);
     best = std::max(best, g);
@@ -288,6 +243,77 @@ int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out)
         << "peak_fraction=" << gflops / peak.gflops << "\n"
         << "sgemm_peak_fraction=" << best / peak.gflops << "\n";
   }
+}
+
+}  // namespace
+
+int RunUpdateBenchmark(const UpdateBenchmarkOptions& options, std::ostream& out) {
+  const std::optional<LearnerSettings> preset =
+      options.learner ? options.learner : Preset(options.preset);
+  if (const std::string problem = OptionsProblem(options, preset.has_value()); !problem.empty()) {
+    out << "error: " << problem << "\n";
+    return 2;  // nothing was set
+  }
+  // The kernel choice and the tuning are process-wide and reset at the end.
+  const bool compare = options.gemm == "all";
+  const nn::GemmKernel kernel =
+      compare ? nn::GemmKernel::kAuto : *nn::ParseGemmKernel(options.gemm);
+  nn::SetGemmKernel(kernel);
+  nn::GemmTuning tuning;
+  tuning.enabled = kernel == nn::GemmKernel::kAuto;
+  nn::ClearGemmPlan();
+  nn::SetGemmTuning(tuning);
+  nn::SetBlasThreads(1);
+  const LearnerSettings settings = BenchSettings(*preset, options);
+  Learner learner(settings);
+  FillReplay(learner, settings, options.seed);
+  Batch batch = learner.MakeBatch();
+  // The actor step runs every actor_delay updates, so count over a whole cycle.
+  const std::uint64_t flops_before = nn::GemmFlopsThisThread();
+  for (int i = 0; i < settings.actor_delay; ++i) learner.Step(&batch);
+  const double flops_per_update =
+      static_cast<double>(nn::GemmFlopsThisThread() - flops_before) / settings.actor_delay;
+  for (int i = 0; i < 10; ++i) learner.Step(&batch);
+  // The plan auto made in the warm-up (tuning ran in its first steps).
+  const std::vector<nn::GemmPlanEntry> plan = nn::GemmPlan();
+  const double tuning_seconds = nn::GemmTuningSeconds();
+  const std::vector<KernelRate> rates =
+      compare ? CompareKernels(learner, batch, settings.actor_delay, options.seconds)
+              : std::vector<KernelRate>{};
+  nn::SetGemmKernel(kernel);
+  const TimedUpdates t = TimeUpdates(learner, batch, settings, options.seconds);
+  // The roofline and the peak below are single-thread figures.
+  nn::SetGemmThreads(1);
+  const double updates_per_cpu_s = static_cast<double>(t.updates) / t.cpu_seconds;
+  // Both GFLOPS figures and the roofline use CPU time: on a shared machine the wall clock
+  // measures the neighbours as much as the code.
+  const double gflops = updates_per_cpu_s * flops_per_update * 1e-9;
+  out << "preset=" << options.preset << "\n"
+      << "algorithm=" << settings.algorithm << "\n"
+      << "blas=" << nn::BlasBackendName() << "\n"
+      << "openblas_core=" << nn::BlasCoreName() << "\n"
+      << "gemm_kernel=" << nn::GemmKernelName() << "\n"
+      << "precision=" << settings.precision << "\n"
+      << "cpu_features=" << nn::CpuFeatureList() << "\n"
+      << "threads=" << settings.threads << "\n"
+      << "batch=" << settings.batch_size << "\n"
+      << "obs_dim=" << settings.obs_dim << "\n"
+      << "actor_anchor=" << (settings.actor_anchor ? 1 : 0) << "\n"
+      << "actor=" << Join(settings.actor_hidden) << "\n"
+      << "critic=" << Join(settings.critic_hidden) << "\n"
+      << "twin_critics=" << (settings.twin_critics ? 1 : 0) << "\n"
+      << "actor_delay=" << settings.actor_delay << "\n"
+      << "flops_per_update=" << static_cast<std::uint64_t>(flops_per_update) << "\n"
+      << "updates=" << t.updates << "\n"
+      << "seconds=" << t.seconds << "\n"
+      << "cpu_seconds=" << t.cpu_seconds << "\n"
+      << "updates_per_s=" << static_cast<double>(t.updates) / t.seconds << "\n"
+      << "updates_per_cpu_s=" << updates_per_cpu_s << "\n"
+      << "gflops=" << gflops << "\n"
+      << "skipped_updates=" << learner.stats().skipped_updates << "\n";
+  if (tuning.enabled) PrintPlan(plan, tuning_seconds, out);
+  if (compare) PrintComparison(rates, out);
+  PrintRooflineAndPeak(settings, options, gflops, out);
   nn::SetGemmKernel(nn::GemmKernel::kAuto);
   nn::SetGemmTuning(nn::GemmTuning{});
   nn::ClearGemmPlan();
