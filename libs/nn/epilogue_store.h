@@ -164,6 +164,36 @@ SOFTARM_NN_AVX512_INLINE void StoreEpilogue16(__m512 v, float* dst, int row, int
   }
   _mm512_mask_storeu_ps(dst, mask, v);
 }
+
+// The store of a (16 kVecs) x kCols AVX-512 accumulator tile (both 32-row kernels, fp32
+// and bf16): in place through StoreEpilogue16 with row masks, or, for the transposed and
+// tanh stores, spilled and written by StoreTile<32>. The loops run to the constant
+// kCols, so that acc stays in registers.
+template <int kVecs, int kCols>
+SOFTARM_NN_AVX512_INLINE void StoreAvx512Tile(const __m512 (&acc)[kCols][kVecs], float* c, int ldc,
+                                              int mr, int nr, const TileStore& st) {
+  if (VectorStore(st)) {
+#pragma GCC unroll 2
+    for (int v = 0; v < kVecs; ++v) {
+      const int rows = std::clamp(mr - 16 * v, 0, 16);
+      const auto mask = static_cast<__mmask16>((1u << rows) - 1u);
+#pragma GCC unroll 12
+      for (int j = 0; j < kCols; ++j) {
+        if (j >= nr) break;
+        StoreEpilogue16(acc[j][v], c + static_cast<std::ptrdiff_t>(j) * ldc + 16 * v,
+                        st.row0 + 16 * v, st.col0 + j, st.alpha, st.beta, st.ep, mask);
+      }
+    }
+    return;
+  }
+  alignas(64) float tile[32 * 12];
+#pragma GCC unroll 12
+  for (int j = 0; j < kCols; ++j) {
+#pragma GCC unroll 2
+    for (int v = 0; v < kVecs; ++v) _mm512_store_ps(tile + j * 32 + 16 * v, acc[j][v]);
+  }
+  StoreTile<32>(tile, c, ldc, mr, nr, st);
+}
 #endif  // __x86_64__
 
 }  // namespace softarm::nn::internal

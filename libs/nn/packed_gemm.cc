@@ -141,7 +141,7 @@ SOFTARM_AVX512 void KernelAvx512(int kc, const float* __restrict a, int a_stride
                                  const TileStore& st) {
   static_assert(kVecs == 1 || kVecs == 2);
   static_assert(kCols == 4 || kCols == 8 || kCols == 12);
-  constexpr int kMr = 32, kNr = 12;
+  constexpr int kNr = 12;
   __m512 acc[kCols][kVecs];
 #pragma GCC unroll 12
   for (int j = 0; j < kCols; ++j) {
@@ -162,28 +162,7 @@ SOFTARM_AVX512 void KernelAvx512(int kc, const float* __restrict a, int a_stride
     a += a_stride;
     b += kNr;
   }
-  if (VectorStore(st)) {
-#pragma GCC unroll 2
-    for (int v = 0; v < kVecs; ++v) {
-      const int rows = std::clamp(mr - 16 * v, 0, 16);
-      const auto mask = static_cast<__mmask16>((1u << rows) - 1u);
-      // To the constant kCols, so that acc stays in registers.
-#pragma GCC unroll 12
-      for (int j = 0; j < kCols; ++j) {
-        if (j >= nr) break;
-        internal::StoreEpilogue16(acc[j][v], c + static_cast<std::ptrdiff_t>(j) * ldc + 16 * v,
-                                  st.row0 + 16 * v, st.col0 + j, st.alpha, st.beta, st.ep, mask);
-      }
-    }
-    return;
-  }
-  alignas(64) float tile[kMr * kNr];
-#pragma GCC unroll 12
-  for (int j = 0; j < kCols; ++j) {
-#pragma GCC unroll 2
-    for (int v = 0; v < kVecs; ++v) _mm512_store_ps(tile + j * kMr + 16 * v, acc[j][v]);
-  }
-  StoreTile<kMr>(tile, c, ldc, mr, nr, st);
+  internal::StoreAvx512Tile<kVecs, kCols>(acc, c, ldc, mr, nr, st);
 }
 
 // ---- packing with vector transposes ----

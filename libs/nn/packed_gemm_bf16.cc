@@ -159,26 +159,7 @@ SOFTARM_BF16 void Kernel(int kp, const std::uint32_t* __restrict a,
     a += kMr;
     b += kNr;
   }
-  if (VectorStore(st)) {
-#pragma GCC unroll 2
-    for (int v = 0; v < kVecs; ++v) {
-      const __mmask16 mask = FirstLanes(mr - 16 * v);
-#pragma GCC unroll 12
-      for (int j = 0; j < kCols; ++j) {
-        if (j >= nr) break;
-        internal::StoreEpilogue16(acc[j][v], c + static_cast<std::ptrdiff_t>(j) * ldc + 16 * v,
-                                  st.row0 + 16 * v, st.col0 + j, st.alpha, st.beta, st.ep, mask);
-      }
-    }
-    return;
-  }
-  alignas(64) float tile[kMr * kNr];
-#pragma GCC unroll 12
-  for (int j = 0; j < kCols; ++j) {
-#pragma GCC unroll 2
-    for (int v = 0; v < kVecs; ++v) _mm512_store_ps(tile + j * kMr + 16 * v, acc[j][v]);
-  }
-  StoreTile<kMr>(tile, c, ldc, mr, nr, st);
+  internal::StoreAvx512Tile<kVecs, kCols>(acc, c, ldc, mr, nr, st);
 }
 
 using TileKernel = void (*)(int, const std::uint32_t*, const std::uint32_t*, float*, int, int, int,
