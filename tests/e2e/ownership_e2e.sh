@@ -27,7 +27,8 @@ fail() {
 }
 
 "$bin/softarm" train "${common[@]}" --run.root "$work/runs" --train.workers 1 \
-  --train.budget_seconds 300 --train.stop_at_paper_bars false --no-plots --quiet \
+  --train.budget_seconds 300 --train.stop_at_paper_bars false --train.stop_at_precision_goal false \
+  --no-plots --quiet \
   >"$work/train.out" 2>&1 &
 train_pid=$!
 pids+=("$train_pid")

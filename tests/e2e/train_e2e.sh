@@ -30,7 +30,8 @@ fail() {
 
 "$bin/softarm" train "${common[@]}" --run.root "$work/runs" --train.workers 2 \
   --train.budget_env_steps $((min_steps * 20)) --train.budget_seconds 0 \
-  --train.stop_at_paper_bars false --no-plots "$@" >"$work/train.out" 2>&1 &
+  --train.stop_at_paper_bars false --train.stop_at_precision_goal false --no-plots "$@" \
+  >"$work/train.out" 2>&1 &
 train_pid=$!
 
 deadline=$((SECONDS + ${E2E_TIMEOUT_S:-900}))

@@ -66,7 +66,8 @@ chmod 600 "$work/pki/learner/key.pem"
 
 "$bin/softarm" train "${common[@]}" --run.root "$work/runs" --train.workers 2 \
   --security "$work/pki" --train.budget_env_steps 0 --train.budget_seconds 240 \
-  --train.stop_at_paper_bars false --no-plots >"$work/train.out" 2>&1 &
+  --train.stop_at_paper_bars false --train.stop_at_precision_goal false --no-plots \
+  >"$work/train.out" 2>&1 &
 train_pid=$!
 
 # Weights and transitions flow: the run's own monitor (the operator identity) logs every
