@@ -129,6 +129,11 @@ SOFTARM_NN_AVX2_INLINE void StoreEpilogue8(__m256 v, float* dst, int row, int co
 #define SOFTARM_NN_AVX512_INLINE \
   __attribute__((target("avx512f,avx512vl,avx512dq,avx2,fma"), always_inline)) inline
 
+// The mask of the first n of 16 lanes (none for n <= 0, all for n >= 16).
+inline __mmask16 FirstLanes(int n) {
+  return static_cast<__mmask16>(n >= 16 ? 0xffffu : (1u << std::max(n, 0)) - 1u);
+}
+
 SOFTARM_NN_AVX512_INLINE void StoreEpilogue16(__m512 v, float* dst, int row, int col, float alpha,
                                               float beta, const Epilogue* ep, __mmask16 mask) {
   if (alpha != 1.0f) v = _mm512_mul_ps(v, _mm512_set1_ps(alpha));
@@ -175,8 +180,7 @@ SOFTARM_NN_AVX512_INLINE void StoreAvx512Tile(const __m512 (&acc)[kCols][kVecs],
   if (VectorStore(st)) {
 #pragma GCC unroll 2
     for (int v = 0; v < kVecs; ++v) {
-      const int rows = std::clamp(mr - 16 * v, 0, 16);
-      const auto mask = static_cast<__mmask16>((1u << rows) - 1u);
+      const __mmask16 mask = FirstLanes(mr - 16 * v);
 #pragma GCC unroll 12
       for (int j = 0; j < kCols; ++j) {
         if (j >= nr) break;

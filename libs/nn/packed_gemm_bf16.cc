@@ -17,6 +17,7 @@ namespace softarm::nn {
 #if defined(__x86_64__)
 namespace {
 
+using internal::FirstLanes;
 using internal::StoreTile;
 using internal::TileStore;
 using internal::VectorStore;
@@ -44,17 +45,9 @@ SOFTARM_BF16_INLINE __m512i Pairs16(__m512 lo, __m512 hi) {
 
 // 32 consecutive floats x[0..n) (zero past n) as 16 words: pair t = (x[2t], x[2t + 1]).
 SOFTARM_BF16_INLINE __m512i RunOfPairs(const float* x, int n) {
-  const auto lo_mask = static_cast<__mmask16>(n >= 16 ? 0xffffu : (1u << std::max(n, 0)) - 1u);
-  const int rest = n - 16;
-  const auto hi_mask =
-      static_cast<__mmask16>(rest >= 16 ? 0xffffu : (1u << std::max(rest, 0)) - 1u);
-  const __m512 lo = _mm512_maskz_loadu_ps(lo_mask, x);
-  const __m512 hi = _mm512_maskz_loadu_ps(hi_mask, x + 16);
+  const __m512 lo = _mm512_maskz_loadu_ps(FirstLanes(n), x);
+  const __m512 hi = _mm512_maskz_loadu_ps(FirstLanes(n - 16), x + 16);
   return reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo));
-}
-
-__mmask16 FirstLanes(int n) {
-  return static_cast<__mmask16>(n >= 16 ? 0xffffu : (1u << std::max(n, 0)) - 1u);
 }
 
 // Words laid out pair by pair, `lanes` words per pair (32 for A, 12 for B): the `count`
