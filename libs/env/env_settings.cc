@@ -39,6 +39,16 @@ std::optional<std::string> CrossFieldProblem(const EnvSettings& s) {
 
 std::optional<std::string> EnvSettings::Validate() const {
   if (auto error = arm.Validate()) return error;
+  if (auto error = actuation.Validate()) return error;
+  for (int k = 0; k < actuation::kChambers; ++k) {
+    if (auto where = actuation::MapNotRisingAt(actuation, k, arm.initial_length_mm,
+                                               arm.min_length_mm, arm.max_length_mm)) {
+      return "actuation.map_gain, actuation.map_quadratic_per_mm, actuation.map_cubic_per_mm2: "
+             "chamber " + std::to_string(k + 1) + "'s static map does not rise at " +
+             config::FormatDouble(*where) + " mm (it must rise over arm.min_length_mm.."
+             "arm.max_length_mm)";
+    }
+  }
   // The rules live once, in the keys; settings built in code pass the same ones.
   static const config::Keys<EnvSettings> keys = EnvSettingsKeys();
   return config::FirstProblem(keys, *this, "env.");

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "libs/actuation/actuation_params.h"
 #include "libs/arm/arm_params.h"
 #include "libs/config/keys.h"
 #include "libs/env/observation.h"
@@ -111,6 +112,14 @@ struct EnvSettings {
   // The paper ends an episode when the target is reached. False keeps the episode going
   // until max_steps (the "hold" variant: the policy must also stay on target).
   bool terminate_on_success = true;
+  // Command to chamber (libs/actuation; mounted as "actuation.*"): the policy's actions
+  // are command increments, the chambers follow through this model. Ideal by default.
+  actuation::ActuationParams actuation;
+
+  // mm per action unit: actuation.max_command_step_mm, or max_increment_mm when that is 0.
+  double CommandStepMm() const {
+    return actuation.max_command_step_mm > 0 ? actuation.max_command_step_mm : max_increment_mm;
+  }
 
   std::optional<std::string> Validate() const;
 };

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "libs/agent/rate_limiter.h"
+#include "libs/actuation/actuation_params.h"
 #include "libs/agent/rollout.h"
 #include "libs/arm/arm_params.h"
 #include "libs/env/env_settings.h"
@@ -55,6 +56,10 @@ config::Keys<RunConfig> BuildKeys() {
       .Include(
           "arm.", [](RunConfig& c) -> arm::ArmParams& { return c.trainer.env.arm; },
           arm::ArmParamsKeys())
+      .Include(
+          "actuation.",
+          [](RunConfig& c) -> actuation::ActuationParams& { return c.trainer.env.actuation; },
+          actuation::ActuationParamsKeys())
       .Include(
           "env.", [](RunConfig& c) -> env::EnvSettings& { return c.trainer.env; },
           env::EnvSettingsKeys())

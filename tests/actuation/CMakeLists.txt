@@ -1,0 +1,1 @@
+softarm_test(NAME actuation_test SOURCES actuator_test.cc DEPS softarm::actuation)
