@@ -156,14 +156,14 @@ double ArmActuator::PredictiveCommand(int k, double desired, double lo, double h
   if (predict(hi) <= desired + tolerance) return hi;
   // Smallest u with predict(u) >= desired - tol, largest with predict(u) <= desired + tol.
   double a = lo, b = hi;
-  for (int i = 0; i < 40; ++i) {
+  for (int i = 0; i < 32; ++i) {
     const double mid = 0.5 * (a + b);
     (predict(mid) >= desired - tolerance ? b : a) = mid;
   }
   const double band_lo = b;
   a = lo;
   b = hi;
-  for (int i = 0; i < 40; ++i) {
+  for (int i = 0; i < 32; ++i) {
     const double mid = 0.5 * (a + b);
     (predict(mid) <= desired + tolerance ? a : b) = mid;
   }

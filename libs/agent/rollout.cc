@@ -88,10 +88,17 @@ RolloutActor::RolloutActor(const env::EnvSettings& env_settings, const nn::Mlp& 
     ep_bound_penalty_.resize(rows);
     relabel_obs_.resize(env_.obs_dim());
     relabel_next_.resize(env_.obs_dim());
-    if (settings_.teacher_actions) ep_lengths_.resize(rows * env::kActionDim);
+    if (settings_.teacher_actions) {
+      if (env_.ideal_actuation()) {
+        ep_lengths_.resize(rows * env::kActionDim);
+      } else {
+        ep_actuators_.assign(rows, env_.actuator(0));
+      }
+    }
   }
   if (settings_.teacher_actions) {
     teacher_.emplace(env_.model(), env_settings.max_increment_mm);
+    if (!env_.ideal_actuation()) actuated_teacher_.emplace(env_.model(), env_settings);
     teacher_actions_.resize(static_cast<size_t>(settings.num_envs) * env::kActionDim);
   }
 }
@@ -132,7 +139,16 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
   }
   ++steps_taken_;
   const int max_steps = env_settings_.max_steps;
-  if (teacher_) {
+  if (actuated_teacher_) {
+    for (int e = 0; e < n; ++e) {
+      actuated_teacher_->CompensatingAction(
+          env_.actuator(e), env_.target(e),
+          &teacher_actions_[static_cast<size_t>(e) * env::kActionDim]);
+      if (hindsight) {
+        ep_actuators_[static_cast<size_t>(e) * max_steps + env_.step_count(e)] = env_.actuator(e);
+      }
+    }
+  } else if (teacher_) {
     for (int e = 0; e < n; ++e) {
       const arm::Lengths lengths = env_.lengths(e);
       TeacherAction(lengths, env_.target(e),
@@ -205,7 +221,7 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
 void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
   const size_t base = static_cast<size_t>(e) * env_settings_.max_steps;
   const env::ObservationLayout& layout = env_settings_.observation;
-  const double inc = env_settings_.max_increment_mm;
+  const double inc = env_settings_.CommandStepMm();
   const size_t dim = env_.obs_dim();
   for (int t = 0; t < length; ++t) {
     const size_t row = base + t;
@@ -242,7 +258,12 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
       view.next_obs = relabel_next_;
       view.terminal = reward.success && env_settings_.terminate_on_success;
       view.steps = 1;
-      if (teacher_) {
+      if (actuated_teacher_) {
+        actuated_teacher_->CompensatingAction(ep_actuators_[row],
+                                              Eigen::Vector3d(goal[0], goal[1], goal[2]),
+                                              relabel_teacher_);
+        view.teacher_action = std::span<const float>(relabel_teacher_, env::kActionDim);
+      } else if (teacher_) {
         const arm::Lengths lengths =
             Eigen::Map<const arm::Lengths>(&ep_lengths_[row * env::kActionDim]);
         TeacherAction(lengths, Eigen::Vector3d(goal[0], goal[1], goal[2]), relabel_teacher_);

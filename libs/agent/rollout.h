@@ -4,7 +4,9 @@
 // single-process trainer puts it straight into the replay.
 //
 // Teacher actions (RolloutSettings::teacher_actions): each transition also carries what
-// the IK baseline (libs/arm/ik.h) would do in its state, from the lengths and the goal.
+// the IK baseline (libs/arm/ik.h) would do in its state, from the lengths and the goal;
+// with actuation dynamics, what the compensating controller (libs/env/actuated_ik.h)
+// would do from the env's actuation state.
 //
 // Hindsight ("future" strategy, Andrychowicz et al. 2017): when an episode ends, each of
 // its steps is also emitted `relabels_per_step` times with the goal replaced by the tip
@@ -25,6 +27,7 @@
 
 #include "libs/arm/ik.h"
 #include "libs/config/keys.h"
+#include "libs/env/actuated_ik.h"
 #include "libs/env/reach_env.h"
 #include "libs/nn/mlp.h"
 #include "libs/rl/nstep_adder.h"
@@ -132,6 +135,10 @@ class RolloutActor {
   std::vector<double> ep_bound_penalty_;  // env::BoundPenalty after each step
   std::vector<double> ep_lengths_;        // lengths before each step (teacher actions)
   std::optional<arm::IkController> teacher_;
+  // With actuation dynamics the teacher compensates them; its state per step for
+  // hindsight's labels.
+  std::optional<env::ActuatedIk> actuated_teacher_;
+  std::vector<actuation::ArmActuator> ep_actuators_;
   std::vector<float> teacher_actions_;  // num_envs x 6, this step's labels
   float relabel_teacher_[6] = {};
   std::vector<float> relabel_obs_, relabel_next_;

@@ -44,6 +44,14 @@ void Derive(TrainerSettings& s) {
   // One value for both: the rollout's n-step adder and discount are the learner's.
   s.rollout.n_step = s.learner.n_step;
   s.rollout.gamma = s.learner.gamma;
+  // An open-loop policy on an arm with actuation dynamics needs the actuation's state
+  // to lead the lag and undo the hysteresis: the layout gains the blocks it lacks.
+  if (!s.env.actuation.IsIdeal()) {
+    for (env::ObsBlock b : {env::ObsBlock::kChamberEstimate, env::ObsBlock::kCommandPending,
+                            env::ObsBlock::kHysteresisState, env::ObsBlock::kCommandDirection}) {
+      if (env::BlockOffset(s.env.observation, b) < 0) s.env.observation.blocks.push_back(b);
+    }
+  }
   // The networks' input is the observation layout's size (env.observation).
   s.learner.obs_dim = env::ObservationSize(s.env.observation);
   s.learner.action_dim = env::kActionDim;

@@ -8,8 +8,11 @@
 namespace softarm::env {
 namespace {
 
-constexpr ObsBlock kAll[] = {ObsBlock::kError, ObsBlock::kPreviousAction, ObsBlock::kLengths,
-                             ObsBlock::kTargetVelocity, ObsBlock::kErrorFine};
+constexpr ObsBlock kAll[] = {ObsBlock::kError,           ObsBlock::kPreviousAction,
+                             ObsBlock::kLengths,         ObsBlock::kTargetVelocity,
+                             ObsBlock::kErrorFine,       ObsBlock::kChamberEstimate,
+                             ObsBlock::kCommandPending,  ObsBlock::kHysteresisState,
+                             ObsBlock::kCommandDirection};
 
 }  // namespace
 
@@ -21,6 +24,10 @@ int BlockSize(ObsBlock block) {
       return 3;
     case ObsBlock::kPreviousAction:
     case ObsBlock::kLengths:
+    case ObsBlock::kChamberEstimate:
+    case ObsBlock::kCommandPending:
+    case ObsBlock::kHysteresisState:
+    case ObsBlock::kCommandDirection:
       return 6;
   }
   return 0;
@@ -38,6 +45,14 @@ const char* BlockName(ObsBlock block) {
       return "target_velocity";
     case ObsBlock::kErrorFine:
       return "error_fine";
+    case ObsBlock::kChamberEstimate:
+      return "chamber_estimate";
+    case ObsBlock::kCommandPending:
+      return "command_pending";
+    case ObsBlock::kHysteresisState:
+      return "hysteresis_state";
+    case ObsBlock::kCommandDirection:
+      return "command_direction";
   }
   return "?";
 }
@@ -90,6 +105,31 @@ float* WriteBlock(const ObservationLayout& layout, ObsBlock block, const Observa
         *out++ = static_cast<float>(std::tanh(in.error_mm[k] / layout.error_fine_mm));
       }
       break;
+    case ObsBlock::kChamberEstimate: {
+      const double* l = in.estimate_mm != nullptr ? in.estimate_mm : in.lengths_mm;
+      const double span = in.max_length_mm - in.min_length_mm;
+      for (int k = 0; k < 6; ++k) {
+        *out++ = static_cast<float>(2.0 * (l[k] - in.min_length_mm) / span - 1.0);
+      }
+      break;
+    }
+    case ObsBlock::kCommandPending:
+      for (int k = 0; k < 6; ++k) {
+        *out++ = in.pending_mm != nullptr
+                     ? static_cast<float>(std::tanh(in.pending_mm[k] / kPendingScaleMm))
+                     : 0.0f;
+      }
+      break;
+    case ObsBlock::kHysteresisState:
+      for (int k = 0; k < 6; ++k) {
+        *out++ = in.hysteresis_state != nullptr ? static_cast<float>(in.hysteresis_state[k]) : 0.0f;
+      }
+      break;
+    case ObsBlock::kCommandDirection:
+      for (int k = 0; k < 6; ++k) {
+        *out++ = in.direction != nullptr ? static_cast<float>(in.direction[k]) : 0.0f;
+      }
+      break;
   }
   return out;
 }
@@ -127,7 +167,8 @@ std::vector<ObsBlock> ParseObservationBlocks(std::string_view text) {
     if (!found) {
       throw std::invalid_argument(
           "unknown observation block '" + name +
-          "' (known: error, previous_action, lengths, target_velocity, error_fine)");
+          "' (known: error, previous_action, lengths, target_velocity, error_fine, "
+          "chamber_estimate, command_pending, hysteresis_state, command_direction)");
     }
   }
   return blocks;
@@ -170,7 +211,10 @@ std::vector<float> AnchorKeep(const ObservationLayout& layout) {
   std::vector<float> keep;
   for (ObsBlock b : layout.blocks) {
     keep.insert(keep.end(), static_cast<std::size_t>(BlockSize(b)),
-                b == ObsBlock::kLengths ? 1.0f : 0.0f);
+                b == ObsBlock::kLengths || b == ObsBlock::kChamberEstimate ||
+                        b == ObsBlock::kHysteresisState || b == ObsBlock::kCommandDirection
+                    ? 1.0f
+                    : 0.0f);
   }
   return keep;
 }

@@ -16,10 +16,20 @@
 // |                  |      |   (0 for a fixed target and right after a reset)           |
 // | error_fine       |    3 | tanh((target - tip) / error_fine_mm): the error again, at   |
 // |                  |      |   millimetre resolution near the target, bounded far away   |
+// | chamber_estimate |    6 | the actuation model's chamber lengths, mapped as lengths    |
+// |                  |      |   (equal to lengths with ideal actuation)                   |
+// | command_pending  |    6 | tanh((command - lag output) / 5 mm): what the dead time and |
+// |                  |      |   the lag have yet to deliver (0 with ideal actuation)      |
+// | hysteresis_state |    6 | (hysteresis output - lag output) / half the loop width, in  |
+// |                  |      |   [-1, 1]: where in its band each chamber sits (0 without)  |
+// | command_direction|    6 | sign of each chamber's last command change: +1, -1, 0 (0    |
+// |                  |      |   before any change and with ideal actuation)               |
 //
 // The paper's layout (kPaperLayout) is error, previous_action: 9 floats. A policy file
 // without a layout means the paper's layout. Open loop, every block is known to the
-// controller itself: it commands the lengths and knows the target schedule.
+// controller itself: it commands the lengths and knows the target schedule; the
+// actuation blocks come from its own copy of the actuation model, stepped with the
+// commands it sent (libs/actuation), so they too need no measurement.
 //
 // Contract: pure functions, no allocation in BuildObservation(); ParseObservationBlocks()
 // throws std::invalid_argument naming the unknown block or the repeated one.
@@ -40,9 +50,15 @@ enum class ObsBlock : int {
   kLengths = 3,
   kTargetVelocity = 4,
   kErrorFine = 5,
+  kChamberEstimate = 6,
+  kCommandPending = 7,
+  kHysteresisState = 8,
+  kCommandDirection = 9,
 };
 
-inline constexpr int kMaxObsDim = 3 + 6 + 6 + 3 + 3;
+inline constexpr int kMaxObsDim = 3 + 6 + 6 + 3 + 3 + 4 * 6;
+// The scale of the command_pending block, mm.
+inline constexpr double kPendingScaleMm = 5.0;
 
 struct ObservationLayout {
   // The blocks in order; each at most once. Must hold kError.
@@ -65,6 +81,12 @@ struct ObservationInputs {
   const double* target_velocity;  // mm per step, 3
   double min_length_mm;
   double max_length_mm;
+  // The actuation blocks' inputs (6 each); null for "ideal": the estimate is then
+  // lengths_mm and the others 0.
+  const double* estimate_mm = nullptr;
+  const double* pending_mm = nullptr;
+  const double* hysteresis_state = nullptr;
+  const double* direction = nullptr;
 };
 
 int BlockSize(ObsBlock block);
@@ -75,8 +97,9 @@ int ObservationSize(const ObservationLayout& layout);
 int BlockOffset(const ObservationLayout& layout, ObsBlock block);
 bool IsPaperLayout(const ObservationLayout& layout);
 
-// One value per observation row: 1 for the rows that say where the arm is (lengths),
-// 0 for those that vanish at rest (error, previous action, target velocity). The
+// One value per observation row: 1 for the rows that say where the arm is (lengths,
+// chamber estimate, hysteresis state, command direction), 0 for those that vanish at
+// rest (error, previous action, target velocity, command pending). The
 // zero-anchored actor's anchor (nn::Mlp::anchor_keep()) is the observation times this.
 std::vector<float> AnchorKeep(const ObservationLayout& layout);
 

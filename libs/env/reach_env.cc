@@ -136,6 +136,13 @@ BatchedReachEnv::BatchedReachEnv(const EnvSettings& settings, int num_envs, uint
       truncated_(num_envs),
       distance_(num_envs) {
   if (num_envs < 1) throw std::invalid_argument("num_envs must be >= 1");
+  if (!settings_.actuation.IsIdeal()) {
+    commands_.resize(lengths_.size());
+    actuators_.assign(num_envs, actuation::ArmActuator(settings_.actuation,
+                                                       settings_.arm.initial_length_mm,
+                                                       settings_.arm.min_length_mm,
+                                                       settings_.arm.max_length_mm));
+  }
   rng_.reserve(num_envs);
   for (int i = 0; i < num_envs; ++i) {
     SplitMix64 mixer(seed ^ (0xD1B54A32D192ED03ULL * (static_cast<uint64_t>(i) + 1)));
@@ -150,24 +157,61 @@ void BatchedReachEnv::ResetAll() {
 
 void BatchedReachEnv::Reset(int env) {
   arm::Lengths start = model_.InitialLengths();
+  bool continuing = false;
   if (settings_.start == StartMode::kPrevious && episodes_[env] > 0) {
     start = lengths(env);
+    continuing = true;  // the actuation keeps its state (hysteresis has memory)
   } else if (settings_.start == StartMode::kRandom) {
     start = SampleLengths(settings_.arm.min_length_mm, settings_.arm.max_length_mm, rng_[env]);
   }
   arm::Lengths target_lengths;
   const Eigen::Vector3d target =
       SampleTargetLengths(model_, region_, rng_[env], model_.Tip(start), &target_lengths);
+  if (!continuing) start = RestActuation(env, start);
   StartEpisode(env, start, target);
   DrawMotion(env, target_lengths);
 }
 
 void BatchedReachEnv::Reset(int env, const Eigen::Vector3d& target) {
-  StartEpisode(env, model_.InitialLengths(), target);
+  StartEpisode(env, RestActuation(env, model_.InitialLengths()), target);
 }
 
 void BatchedReachEnv::ResetTo(int env, const arm::Lengths& lengths, const Eigen::Vector3d& target) {
-  StartEpisode(env, model_.Clamp(lengths), target);
+  StartEpisode(env, RestActuation(env, model_.Clamp(lengths)), target);
+}
+
+void BatchedReachEnv::ResetTo(int env, const actuation::ArmActuator& actuator,
+                              const Eigen::Vector3d& target) {
+  arm::Lengths start;
+  if (actuators_.empty()) {
+    for (int k = 0; k < arm::kNumChambers; ++k) start[k] = actuator.state(k).command;
+  } else {
+    actuators_[env] = actuator;
+    for (int k = 0; k < arm::kNumChambers; ++k) {
+      commands_[k * num_envs_ + env] = actuator.state(k).command;
+      start[k] = std::clamp(actuator.lengths()[k], settings_.arm.min_length_mm,
+                            settings_.arm.max_length_mm);
+    }
+  }
+  StartEpisode(env, model_.Clamp(start), target);
+}
+
+arm::Lengths BatchedReachEnv::RestActuation(int env, const arm::Lengths& lengths) {
+  if (actuators_.empty()) return lengths;
+  // The quasi-static commands for those lengths, within the command bounds; the chambers
+  // settle where those commands take them.
+  const double lo = settings_.arm.min_length_mm;
+  const double hi = settings_.arm.max_length_mm;
+  actuation::ArmActuator& a = actuators_[env];
+  actuation::ArmActuator::Chambers c;
+  for (int k = 0; k < arm::kNumChambers; ++k) c[k] = std::clamp(a.StaticCommand(k, lengths[k]), lo, hi);
+  a.Rest(c);
+  arm::Lengths settled;
+  for (int k = 0; k < arm::kNumChambers; ++k) {
+    commands_[k * num_envs_ + env] = c[k];
+    settled[k] = std::clamp(a.lengths()[k], lo, hi);
+  }
+  return settled;
 }
 
 void BatchedReachEnv::StartEpisode(int env, const arm::Lengths& start,
@@ -268,12 +312,40 @@ void BatchedReachEnv::WriteObservation(int env, float* row) const {
     error[k] = target_[k * n + env] - tip_[k * n + env];
     velocity[k] = target_velocity_[k * n + env];
   }
-  for (int k = 0; k < arm::kNumChambers; ++k) lengths[k] = lengths_[k * n + env];
   for (int k = 0; k < kActionDim; ++k) action[k] = prev_action_[k * n + env];
-  BuildObservation(
-      settings_.observation,
-      {error, action, lengths, velocity, settings_.arm.min_length_mm, settings_.arm.max_length_mm},
-      row);
+  if (actuators_.empty()) {
+    for (int k = 0; k < arm::kNumChambers; ++k) lengths[k] = lengths_[k * n + env];
+    BuildObservation(settings_.observation,
+                     {error, action, lengths, velocity, settings_.arm.min_length_mm,
+                      settings_.arm.max_length_mm},
+                     row);
+    return;
+  }
+  double estimate[arm::kNumChambers], pending[arm::kNumChambers], band[arm::kNumChambers],
+      direction[arm::kNumChambers];
+  ActuationInputs(actuators_[env], estimate, pending, band, direction);
+  for (int k = 0; k < arm::kNumChambers; ++k) lengths[k] = commands_[k * n + env];
+  ObservationInputs in{error, action, lengths, velocity, settings_.arm.min_length_mm,
+                       settings_.arm.max_length_mm};
+  in.estimate_mm = estimate;
+  in.pending_mm = pending;
+  in.hysteresis_state = band;
+  in.direction = direction;
+  BuildObservation(settings_.observation, in, row);
+}
+
+void ActuationInputs(const actuation::ArmActuator& a, double* estimate, double* pending,
+                     double* band, double* direction) {
+  for (int k = 0; k < actuation::kChambers; ++k) {
+    const actuation::ChamberState& s = a.state(k);
+    const actuation::ChamberModel& m = a.chamber(k);
+    estimate[k] = s.length;
+    pending[k] = s.command - s.lag;
+    const double half = m.plays > 0 ? m.radius[m.plays - 1] : 0.0;
+    band[k] = half > 0 ? std::clamp((actuation::HysteresisOutput(m, s) - s.lag) / half, -1.0, 1.0)
+                       : 0.0;
+    direction[k] = s.direction;
+  }
 }
 
 void BatchedReachEnv::RefreshObservation(int env) {
@@ -287,14 +359,15 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
   const size_t n = num_envs_;
   const double lo = settings_.arm.min_length_mm;
   const double hi = settings_.arm.max_length_mm;
-  const double inc = settings_.max_increment_mm;
+  const double inc = settings_.CommandStepMm();
 
   // Three passes so that the middle one, all the arithmetic, is a branch-free loop over
   // contiguous arrays that the compiler vectorises; the outer two only transpose between
   // the row-major actions/observations and the structure of arrays.
   const float* __restrict in = actions.data();
   float* __restrict act = prev_action_.data();
-  double* __restrict len = lengths_.data();
+  // The action moves the commands; with ideal actuation those are the lengths.
+  double* __restrict len = actuators_.empty() ? lengths_.data() : commands_.data();
   uint64_t nonfinite = 0;
   for (int k = 0; k < kActionDim; ++k) {
     for (size_t i = 0; i < n; ++i) {
@@ -307,10 +380,11 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
     }
   }
   nonfinite_actions_ += nonfinite;
+  if (!actuators_.empty()) ApplyActuation();
 
   StepKernel(n, lengths_.data(), prev_action_.data(), target_.data(), tip_.data(), distance_.data(),
              reward_.data(), terminated_.data(), truncated_.data(), steps_.data(),
-             KernelConstants{model_.constants(), settings_.reward, settings_.max_increment_mm,
+             KernelConstants{model_.constants(), settings_.reward, inc,
                              settings_.max_steps, settings_.terminate_on_success, lo, hi});
 
   // Moving targets advance after the reward (measured against the target the action was
@@ -335,6 +409,19 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
   }
 }
 
+void BatchedReachEnv::ApplyActuation() {
+  const size_t n = num_envs_;
+  const double lo = settings_.arm.min_length_mm;
+  const double hi = settings_.arm.max_length_mm;
+  actuation::ArmActuator::Chambers c;
+  for (size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < arm::kNumChambers; ++k) c[k] = commands_[k * n + i];
+    const actuation::ArmActuator::Chambers& l = actuators_[i].Step(c);
+    // A chamber stops at its mechanical bounds whatever the map promises.
+    for (int k = 0; k < arm::kNumChambers; ++k) lengths_[k * n + i] = std::clamp(l[k], lo, hi);
+  }
+}
+
 int BatchedReachEnv::ResetFinished() {
   int count = 0;
   for (int i = 0; i < num_envs_; ++i) {
@@ -350,6 +437,13 @@ arm::Lengths BatchedReachEnv::lengths(int env) const {
   arm::Lengths l;
   for (int k = 0; k < arm::kNumChambers; ++k) l[k] = lengths_[k * num_envs_ + env];
   return l;
+}
+
+arm::Lengths BatchedReachEnv::commands(int env) const {
+  if (actuators_.empty()) return lengths(env);
+  arm::Lengths c;
+  for (int k = 0; k < arm::kNumChambers; ++k) c[k] = commands_[k * num_envs_ + env];
+  return c;
 }
 
 Eigen::Vector3d BatchedReachEnv::tip(int env) const {

@@ -6,8 +6,11 @@
 // (EnvSettings::start); training targets are fixed or move (EnvSettings::motion): the
 // reward of a step is measured against the target the action was chosen for, and the
 // next state shows the target of the next step (so target_velocity is feed-forward).
-// Action: six increments in [-1, 1] (times max_increment_mm), lengths clamped to the
-// chamber bounds. Reward eq. (1). An episode terminates on reaching the target (when
+// Action: six command increments in [-1, 1] (times EnvSettings::CommandStepMm()),
+// commands clamped to the chamber bounds. With ideal actuation (the default) a command is
+// the chamber's length at once, as in the paper; otherwise each env steps its own copy
+// of the actuation model (libs/actuation) and the chambers follow it, their lengths held
+// within the bounds; the reward and the tip use the chambers' lengths. Reward eq. (1). An episode terminates on reaching the target (when
 // terminate_on_success) and is truncated after max_steps; the two are reported apart
 // because a learner must bootstrap through truncation but not through termination.
 //
@@ -24,6 +27,7 @@
 #include <span>
 #include <vector>
 
+#include "libs/actuation/actuator.h"
 #include "libs/arm/pcc_model.h"
 #include "libs/env/env_settings.h"
 
@@ -57,6 +61,12 @@ Eigen::Vector3d SampleTarget(const arm::PccModel& model, const TaskRegion& regio
 // Chamber lengths uniform in [min_length_mm, max_length_mm].
 arm::Lengths SampleLengths(double min_length_mm, double max_length_mm, SplitMix64& rng);
 
+// The actuation blocks' inputs (observation.h) from an actuation model's state, 6 each:
+// the chambers' lengths, command minus lag output (mm), the hysteresis band position in
+// [-1, 1], the last command change's sign.
+void ActuationInputs(const actuation::ArmActuator& actuator, double* estimate, double* pending,
+                     double* band, double* direction);
+
 class BatchedReachEnv {
  public:
   BatchedReachEnv(const EnvSettings& settings, int num_envs, uint64_t seed);
@@ -75,8 +85,12 @@ class BatchedReachEnv {
   void Reset(int env);
   // One env back to the straight pose with a fixed `target` (evaluation).
   void Reset(int env, const Eigen::Vector3d& target);
-  // One env at `lengths` (clamped to the bounds) with a fixed `target`.
+  // One env at `lengths` (clamped to the bounds) with a fixed `target`; the actuation at
+  // rest there (hysteresis centred).
   void ResetTo(int env, const arm::Lengths& lengths, const Eigen::Vector3d& target);
+  // One env with its actuation in `actuator`'s state (a controller replaying a history),
+  // at that actuator's lengths, with a fixed `target`.
+  void ResetTo(int env, const actuation::ArmActuator& actuator, const Eigen::Vector3d& target);
   // Moves the target without resetting (tracking tasks, sequences); the observation's
   // target velocity becomes the move. Refreshes that observation.
   void SetTarget(int env, const Eigen::Vector3d& target);
@@ -102,9 +116,20 @@ class BatchedReachEnv {
   // Tip-to-target distance after the last step, mm.
   std::span<const double> distances() const { return distance_; }
 
+  // The chambers' lengths (the actuation's output).
   arm::Lengths lengths(int env) const;
+  // The commands last sent (equal to lengths() with ideal actuation).
+  arm::Lengths commands(int env) const;
+  bool ideal_actuation() const { return actuators_.empty(); }
+  // The env's actuation model and its state; only without ideal actuation.
+  const actuation::ArmActuator& actuator(int env) const { return actuators_[env]; }
   Eigen::Vector3d tip(int env) const;
   Eigen::Vector3d target(int env) const;
+  // target(t) - target(t-1), mm per step (0 for a fixed target and after a reset).
+  Eigen::Vector3d target_velocity(int env) const {
+    return {target_velocity_[env], target_velocity_[num_envs_ + env],
+            target_velocity_[2 * num_envs_ + env]};
+  }
   int step_count(int env) const { return steps_[env]; }
   // Episodes this env has started since construction (an episode id within the env).
   uint64_t episode_index(int env) const { return episodes_[env]; }
@@ -135,6 +160,10 @@ class BatchedReachEnv {
   void DrawMotion(int env, const arm::Lengths& target_lengths);
   Eigen::Vector3d AdvanceMotion(int env);
 
+  void ApplyActuation();
+  // Rests env's actuation at the commands for `lengths`; the lengths it settles at.
+  arm::Lengths RestActuation(int env, const arm::Lengths& lengths);
+
   EnvSettings settings_;
   TaskRegion region_;  // ResolvedTaskRegion(settings_)
   arm::PccModel model_;
@@ -142,6 +171,9 @@ class BatchedReachEnv {
   int obs_dim_;
   // Structure of arrays: lengths_[k * num_envs_ + i] is chamber k of env i, and so on.
   std::vector<double> lengths_;
+  // Commands, same layout; used (and sized) only without ideal actuation.
+  std::vector<double> commands_;
+  std::vector<actuation::ArmActuator> actuators_;
   std::vector<double> tip_;
   std::vector<double> target_;
   std::vector<double> target_velocity_;

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "libs/arm/ik.h"
+#include "libs/env/actuated_ik.h"
 
 namespace softarm::eval {
 namespace {
@@ -37,9 +38,10 @@ Run RunBatch(const env::EnvSettings& settings, const EvalSettings& eval, int num
   const env::EnvSettings model_settings = EvalEnvSettings(settings, steps);
   env::BatchedReachEnv model(model_settings, num_tasks, 1);
   std::unique_ptr<env::BatchedReachEnv> plant;
-  if (eval.plant_arm) {
+  if (eval.plant_arm || eval.plant_actuation) {
     env::EnvSettings plant_settings = model_settings;
-    plant_settings.arm = *eval.plant_arm;
+    if (eval.plant_arm) plant_settings.arm = *eval.plant_arm;
+    if (eval.plant_actuation) plant_settings.actuation = *eval.plant_actuation;
     // The plant's own random resets are never used; keep its settings valid.
     auto& region = plant_settings.task_region;
     region.whole_arm = true;
@@ -67,14 +69,15 @@ Run RunBatch(const env::EnvSettings& settings, const EvalSettings& eval, int num
     if (plant && eval.plant_feedback) {
       plant->Step(actions);
     } else if (plant) {
-      // Open loop the schedule is the model's chamber lengths, commanded as lengths: the
-      // plant reaches each one unless its own bounds stop it. Clamping is 1-Lipschitz, so
-      // the increment that gets there is never larger than the model's own.
-      const arm::ArmParams& p = *eval.plant_arm;
+      // Open loop the schedule is the model's commands: the plant is sent each one
+      // (through its own actuation) unless its own bounds stop it. Clamping is
+      // 1-Lipschitz, so the increment that gets there is never larger than the model's own.
+      const arm::ArmParams& p = plant->settings().arm;
       for (int t = 0; t < num_tasks; ++t) {
         const arm::Lengths want =
-            model.lengths(t).cwiseMax(p.min_length_mm).cwiseMin(p.max_length_mm);
-        const arm::Lengths delta = (want - plant->lengths(t)) / settings.max_increment_mm;
+            model.commands(t).cwiseMax(p.min_length_mm).cwiseMin(p.max_length_mm);
+        const arm::Lengths delta =
+            (want - plant->commands(t)) / plant->settings().CommandStepMm();
         for (int k = 0; k < env::kActionDim; ++k) {
           plant_actions[static_cast<size_t>(t) * env::kActionDim + k] =
               static_cast<float>(delta[k]);
@@ -86,7 +89,8 @@ Run RunBatch(const env::EnvSettings& settings, const EvalSettings& eval, int num
       run.errors[t][step] = measured.distances()[t];
       if (eval.keep_traces) {
         run.traces[t].push_back(
-            {measured.lengths(t), measured.tip(t), measured.target(t), measured.distances()[t]});
+            {measured.lengths(t), model.commands(t), measured.tip(t), measured.target(t),
+             measured.distances()[t]});
       }
       if (step + 1 < steps) {
         model.SetTarget(t, target_at(t, step + 1));
@@ -441,12 +445,36 @@ double PeakChamberRate(const arm::PccModel& model, const env::Trajectory& trajec
 Controller IkBaselineController(const arm::PccModel& model, double max_increment_mm) {
   auto owned = std::make_shared<arm::PccModel>(model);
   return [owned, max_increment_mm](const env::BatchedReachEnv& env, std::span<float> actions) {
+    if (!env.ideal_actuation()) {
+      const env::ActuatedIk quasi_static(*owned, env.settings());
+      for (int e = 0; e < env.num_envs(); ++e) {
+        quasi_static.QuasiStaticAction(env.actuator(e), env.target(e),
+                                       &actions[static_cast<size_t>(e) * env::kActionDim]);
+      }
+      return;
+    }
     const arm::IkController controller(*owned, max_increment_mm);
     for (int e = 0; e < env.num_envs(); ++e) {
       const arm::Lengths action = controller.Action(env.lengths(e), env.target(e));
       for (int k = 0; k < env::kActionDim; ++k) {
         actions[static_cast<size_t>(e) * env::kActionDim + k] = static_cast<float>(action[k]);
       }
+    }
+  };
+}
+
+Controller CompensatorController() {
+  return [](const env::BatchedReachEnv& env, std::span<float> actions) {
+    if (env.ideal_actuation()) {
+      IkBaselineController(env.model(), env.settings().max_increment_mm)(env, actions);
+      return;
+    }
+    const env::ActuatedIk compensator(env.model(), env.settings());
+    for (int e = 0; e < env.num_envs(); ++e) {
+      const Eigen::Vector3d ahead =
+          env.target(e) + compensator.horizon() * env.target_velocity(e);
+      compensator.CompensatingAction(env.actuator(e), ahead,
+                                     &actions[static_cast<size_t>(e) * env::kActionDim]);
     }
   };
 }

@@ -88,6 +88,8 @@ struct EvalSettings {
   bool keep_traces = true;
   // The arm the actions act on, when it differs from the training arm (see above).
   std::optional<arm::ArmParams> plant_arm;
+  // The plant's actuation, when it differs from the model's (with or without plant_arm).
+  std::optional<actuation::ActuationParams> plant_actuation;
   // With plant_arm: the controller observes the plant (true) or the training model (false).
   bool plant_feedback = false;
 };
@@ -96,7 +98,8 @@ struct EvalSettings {
 config::Keys<EvalSettings> EvalSettingsKeys();
 
 struct StepTrace {
-  arm::Lengths lengths;
+  arm::Lengths lengths;   // the measured arm's chamber lengths
+  arm::Lengths commands;  // what the controller sent (== lengths with ideal actuation)
   Eigen::Vector3d tip;
   Eigen::Vector3d target;
   double error_mm;
@@ -217,8 +220,14 @@ double PeakChamberRate(const arm::PccModel& model, const env::Trajectory& trajec
                        const arm::Lengths& start);
 
 // The damped-least-squares IK baseline as a Controller (each step: IK from the current
-// lengths to the current target, increments clipped to one action).
+// lengths to the current target, increments clipped to one action). On an env with
+// actuation dynamics it is quasi-static (env::ActuatedIk::QuasiStaticAction): the static
+// map's inverse of the IK step, as a user would start.
 Controller IkBaselineController(const arm::PccModel& model, double max_increment_mm);
+// The model-based compensator (env::ActuatedIk::CompensatingAction): IK step aimed past
+// the dead time, predictive inverse of the env's actuation model. The IK baseline on an
+// env with ideal actuation.
+Controller CompensatorController();
 
 }  // namespace softarm::eval
 

@@ -131,6 +131,13 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
                                    "1"});
         }
         break;
+      case env::ObsBlock::kChamberEstimate:
+      case env::ObsBlock::kCommandPending:
+      case env::ObsBlock::kHysteresisState:
+      case env::ObsBlock::kCommandDirection:
+        throw std::invalid_argument(std::string("the observation block ") +
+                                    env::BlockName(block) +
+                                    " (actuation dynamics) cannot be exported yet");
     }
   }
   for (int k = 0; k < env::kActionDim; ++k) {
@@ -248,6 +255,11 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
         builder += "  for (k = 0; k < 3; ++k) obs[" + o +
                    " + k] = tanhf((target[k] - tip[k]) / (float)SOFTARM_POLICY_ERROR_FINE_MM);\n";
         break;
+      case env::ObsBlock::kChamberEstimate:
+      case env::ObsBlock::kCommandPending:
+      case env::ObsBlock::kHysteresisState:
+      case env::ObsBlock::kCommandDirection:
+        break;  // refused by DescribeObservation()
     }
     offset += env::BlockSize(block);
   }

@@ -111,6 +111,21 @@ proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
       p.set_error_fine_mm(env.observation.error_fine_mm);
     }
   }
+  const actuation::ActuationParams& a = env.actuation;
+  if (!(a == actuation::ActuationParams{})) {
+    proto::ActuationModel* m = p.mutable_actuation();
+    for (int k = 0; k < actuation::kChambers; ++k) {
+      m->add_dead_time_steps(a.dead_time_steps[k]);
+      m->add_lag_steps(a.lag_steps[k]);
+      m->add_rate_limit_mm(a.rate_limit_mm[k]);
+      m->add_hysteresis_mm(a.hysteresis_mm[k]);
+      m->add_map_gain(a.map_gain[k]);
+      m->add_map_quadratic_per_mm(a.map_quadratic_per_mm[k]);
+      m->add_map_cubic_per_mm2(a.map_cubic_per_mm2[k]);
+    }
+    m->set_hysteresis_operators(static_cast<uint32_t>(a.hysteresis_operators));
+    m->set_max_command_step_mm(a.max_command_step_mm);
+  }
   return p;
 }
 
@@ -143,6 +158,21 @@ env::EnvSettings FromProto(const proto::PolicyEnvironment& p, env::EnvSettings b
     if (env::BlockOffset(base.observation, env::ObsBlock::kErrorFine) >= 0) {
       base.observation.error_fine_mm = p.error_fine_mm();
     }
+  }
+  base.actuation = actuation::ActuationParams{};
+  if (p.has_actuation()) {
+    const proto::ActuationModel& m = p.actuation();
+    actuation::ActuationParams& a = base.actuation;
+    copy(m.dead_time_steps(), a.dead_time_steps);
+    copy(m.lag_steps(), a.lag_steps);
+    copy(m.rate_limit_mm(), a.rate_limit_mm);
+    copy(m.hysteresis_mm(), a.hysteresis_mm);
+    copy(m.map_gain(), a.map_gain);
+    copy(m.map_quadratic_per_mm(), a.map_quadratic_per_mm);
+    copy(m.map_cubic_per_mm2(), a.map_cubic_per_mm2);
+    // Out of range on purpose when absurd, so that Validate() refuses the file.
+    a.hysteresis_operators = static_cast<int>(std::min<uint32_t>(m.hysteresis_operators(), 1000));
+    a.max_command_step_mm = m.max_command_step_mm();
   }
   // The file's task region may not fit a different arm; clamp it into the bounds.
   base.task_region.min_length_mm = std::max(base.task_region.min_length_mm, base.arm.min_length_mm);
@@ -200,6 +230,17 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
         "policy file arm: length_offset_mm needs 6 values, base_position_mm and "
         "base_rotation_deg 3 each (or none)";
     return std::nullopt;
+  }
+  if (file.environment().has_actuation()) {
+    const proto::ActuationModel& m = file.environment().actuation();
+    for (int size : {m.dead_time_steps_size(), m.lag_steps_size(), m.rate_limit_mm_size(),
+                     m.hysteresis_mm_size(), m.map_gain_size(), m.map_quadratic_per_mm_size(),
+                     m.map_cubic_per_mm2_size()}) {
+      if (size != actuation::kChambers) {
+        *error = "policy file actuation: every per-chamber field needs 6 values";
+        return std::nullopt;
+      }
+    }
   }
   out.env = FromProto(file.environment());
   if (auto e = out.env.Validate()) {

@@ -34,7 +34,8 @@
 namespace softarm::cli {
 namespace {
 
-constexpr const char* kCsvHeader = "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error";
+constexpr const char* kCsvHeader =
+    "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6";
 // Steady-state window of a position run (the evaluation suite's), shortened for short runs.
 constexpr int kSteadyStateWindow = 50;
 // Upper bound on any run's length: a typo like --steps 2000000000 should not allocate
@@ -57,6 +58,7 @@ struct PlayOptions {
   double speed = env::kDefaultTrackingSpeed;
   int settle = env::kDefaultSettleSteps;
   bool baseline = false;
+  bool compensator = false;
   std::string plot;
   std::string out;
   std::vector<double> start;
@@ -101,6 +103,7 @@ std::string CsvRows(const eval::TaskResult& result) {
     for (int k = 0; k < 3; ++k) add(t.tip[k]);
     for (int k = 0; k < 3; ++k) add(t.target[k]);
     add(t.error_mm);
+    for (int k = 0; k < arm::kNumChambers; ++k) add(t.commands[k]);
     out += "\n";
   }
   return out;
@@ -110,9 +113,11 @@ constexpr const char* kDescription =
     "TASK is one of: --target X Y Z | --trajectory NAME | --trajectory-file FILE, with\n"
     "--policy FILE or --baseline.\n\n"
     "Runs a policy file open loop on the arm model (the policy's own arm and observation\n"
-    "scaling) and prints the chamber-length schedule a physical arm would be sent, as CSV:\n"
-    "  step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error\n"
-    "one row per step from step 1, lengths and positions in mm after the step's action.\n"
+    "scaling) and prints the schedule a physical arm would be sent, as CSV:\n"
+    "  step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6\n"
+    "one row per step from step 1, lengths and positions in mm after the step's action:\n"
+    "c1..c6 are the commands to send, l1..l6 the chamber lengths the model predicts\n"
+    "(the same with ideal actuation).\n"
     "A summary (final, steady-state or tracking error) goes to stderr.\n\n"
     "--trajectory NAME: paper_line_1, paper_line_2, circle, helix.\n"
     "--trajectory-file FILE: CSV with header step,x,y,z and integer steps strictly\n"
@@ -123,7 +128,11 @@ constexpr const char* kDescription =
     "  instead of the straight arm.\n"
     "--baseline: run the damped-least-squares IK baseline instead (on the policy's arm\n"
     "  when --policy is given, else on the --config arm, else on the default arm), to\n"
-    "  compare.\n"
+    "  compare. With actuation dynamics (actuation.*) it is quasi-static: it sends the\n"
+    "  static map's inverse of its lengths.\n"
+    "--compensator: the model-based compensator instead (inverts the actuation model:\n"
+    "  leads the lag past the dead time, crosses the hysteresis band); the IK baseline\n"
+    "  with ideal actuation.\n"
     "--config FILE (e.g. the arm.conf `softarm calibrate` writes) and --arm.* flags: the\n"
     "  arm (and environment) of --baseline. A policy runs on the arm it was trained for:\n"
     "  with --policy, an arm given this way must be that arm, else nothing runs (exit 2).\n\n"
@@ -146,8 +155,13 @@ int RunPlay(const PlayOptions& o) {
           "give exactly one of --target X Y Z, --trajectory NAME, "
           "--trajectory-file FILE (see --help)");
     }
-    if (!o.baseline && o.policy.empty()) {
-      throw UsageError("--policy FILE is required (or --baseline for the IK baseline)");
+    if (o.baseline && o.compensator) {
+      throw UsageError("--baseline and --compensator exclude each other");
+    }
+    if (!o.baseline && !o.compensator && o.policy.empty()) {
+      throw UsageError(
+          "--policy FILE is required (or --baseline for the IK baseline, --compensator for "
+          "the model-based compensator)");
     }
     if (target) {
       if (given(o.speed_option) || given(o.settle_option)) {
@@ -205,7 +219,6 @@ int RunPlay(const PlayOptions& o) {
     }
     env_settings = loaded->env;
   }
-  const bool baseline = o.baseline;
   const arm::PccModel model(env_settings.arm);
   arm::Lengths start = model.InitialLengths();
   if (given(o.start_option)) {
@@ -221,9 +234,11 @@ int RunPlay(const PlayOptions& o) {
     }
   }
   const eval::Controller controller =
-      baseline ? eval::IkBaselineController(model, env_settings.max_increment_mm)
-               : policy::PolicyController(loaded->actor);
-  const std::string controller_name = baseline ? "IK baseline" : "policy";
+      o.compensator ? eval::CompensatorController()
+      : o.baseline  ? eval::IkBaselineController(model, env_settings.max_increment_mm)
+                    : policy::PolicyController(loaded->actor);
+  const std::string controller_name =
+      o.compensator ? "compensator" : (o.baseline ? "IK baseline" : "policy");
 
   eval::TaskResult result;
   std::string task_title;
@@ -318,6 +333,8 @@ void AddPlayCommand(CLI::App& root, CommandTable& table) {
           ->expected(6)
           ->type_name("L1 L2 L3 L4 L5 L6");
   app->add_flag("--baseline", o->baseline, "run the IK baseline instead of the policy");
+  app->add_flag("--compensator", o->compensator,
+                "run the model-based actuation compensator instead of the policy");
   app->add_option("--plot", o->plot, "also write tip vs target and error over time as SVG")
       ->type_name("FILE.svg");
   app->add_option("--out", o->out, "write the CSV here instead of stdout")->type_name("FILE.csv");

@@ -24,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kHeader = "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error";
+constexpr const char* kHeader = "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6";
 
 struct Result {
   int code;

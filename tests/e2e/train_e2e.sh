@@ -66,7 +66,7 @@ reported=$(sed -n 's/^task_paper_a_steady_state_mm=//p' "$work/pull.out")
 # play reproduces the evaluator's figure: mean error over the last 50 of 200 steps.
 "$bin/softarm" play --policy "$work/best.pb" --target 162 72 307 --steps 200 >"$work/play.csv" \
   2>"$work/play.err" || fail "play failed: $(cat "$work/play.err")"
-head -n 1 "$work/play.csv" | grep -qx 'step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error' ||
+head -n 1 "$work/play.csv" | grep -qx 'step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6' ||
   fail "play header"
 [[ $(($(wc -l <"$work/play.csv") - 1)) -eq 200 ]] || fail "play rows"
 played=$(awk -F, 'NR>151 {s+=$14; n++} END {printf "%.9g", s/n}' "$work/play.csv")

@@ -105,7 +105,7 @@ class ExportTest : public ::testing::Test {
     std::istringstream csv(Slurp(dir_ / "s.csv"));
     std::string line;
     std::getline(csv, line);  // header
-    EXPECT_EQ(line, "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error");
+    EXPECT_EQ(line, "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6");
     const arm::PccModel model(env_.arm);
     const Eigen::Vector3d start = model.Tip(model.InitialLengths());
     std::array<float, 3> tip = {float(start.x()), float(start.y()), float(start.z())};
