@@ -6,3 +6,6 @@ add_dependencies(calibrate_cli_test softarm)
 # The same GCC 12 false positives in Eigen's AVX-512 kernels as libs/calib (see there).
 set_source_files_properties(calibration_test.cc PROPERTIES
   COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-array-bounds")
+softarm_test(NAME identification_test SOURCES identification_test.cc DEPS softarm::calib)
+set_source_files_properties(identification_test.cc PROPERTIES
+  COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-array-bounds")

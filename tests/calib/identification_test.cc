@@ -1,0 +1,193 @@
+// Dynamic identification (libs/calib identification.h, excitation.h): the plan's
+// properties, the log's refusals, and the fit recovering a known hidden arm (geometry and
+// actuation) from tip-only measurements with 0.2 mm noise.
+#include "libs/calib/identification.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "libs/actuation/actuator.h"
+
+namespace softarm::calib {
+namespace {
+
+// The hidden arm of docs/calibration.md: the static study's true geometry plus actuation
+// of the size issue 27 names.
+arm::ArmParams TrueArm() {
+  arm::ArmParams a;
+  a.chamber_radius_mm = 21.0;
+  a.chamber_radius2_mm = 19.4;
+  a.connector_mm = 19.0;
+  a.length_offset_mm = {0.4, -0.3, 0.5, -0.5, 0.2, -0.1};
+  a.base_position_mm = {3.0, -2.5, 4.0};
+  a.base_rotation_deg = {2.0, -1.5, 3.0};
+  return a;
+}
+
+actuation::ActuationParams TrueActuation() {
+  actuation::ActuationParams p;
+  p.dead_time_steps = actuation::Uniform(2.0);
+  p.lag_steps = {4.5, 5.0, 5.5, 6.0, 6.5, 5.2};
+  p.hysteresis_mm = {0.8, 1.0, 1.2, 1.5, 0.9, 1.3};
+  p.map_gain = {0.96, 1.03, 0.98, 1.05, 1.0, 0.97};
+  p.map_quadratic_per_mm = {0.0004, -0.0003, 0.0002, 0.0005, -0.0002, 0.0003};
+  return p;
+}
+
+TEST(ExcitationTest, PlanIsBoundedDeterministicAndOfTheAskedLength) {
+  const arm::ArmParams a;
+  const ExcitationPlan plan = PlanExcitation(a, 240, 7);
+  ASSERT_EQ(plan.commands.size(), 24000u);
+  for (const arm::Lengths& c : plan.commands) {
+    EXPECT_GE(c.minCoeff(), a.min_length_mm);
+    EXPECT_LE(c.maxCoeff(), a.max_length_mm);
+  }
+  EXPECT_LE(plan.largest_jump_mm, kMaxJumpMm + 1e-9);
+  EXPECT_LE(plan.largest_ramp_mm_per_step, kMaxRampMmPerStep + 1e-9);
+  EXPECT_GE(plan.holds, kNumParams);
+  // Starts and ends at rest at the initial length; every chamber reaches both bounds.
+  EXPECT_EQ(plan.commands.front(), arm::Lengths::Constant(a.initial_length_mm));
+  EXPECT_EQ(plan.commands.back(), arm::Lengths::Constant(a.initial_length_mm));
+  for (int k = 0; k < 6; ++k) {
+    double lo = 1e9, hi = -1e9;
+    for (const arm::Lengths& c : plan.commands) {
+      lo = std::min(lo, c[k]);
+      hi = std::max(hi, c[k]);
+    }
+    EXPECT_EQ(lo, a.min_length_mm) << k;
+    EXPECT_GE(hi, a.max_length_mm - 5) << k;
+  }
+  EXPECT_EQ(PlanExcitation(a, 240, 7).commands, plan.commands);
+  EXPECT_NE(PlanExcitation(a, 240, 8).commands, plan.commands);
+  const ExcitationPlan full = PlanExcitation(a, kMaxPlanSeconds, 1);
+  EXPECT_EQ(full.commands.size(), 120000u);
+  EXPECT_THROW(PlanExcitation(a, kMaxPlanSeconds + 1, 1), InputError);
+  EXPECT_THROW(PlanExcitation(a, 5, 1), InputError);
+}
+
+TEST(ExcitationTest, PlanCsvRoundTrips) {
+  const arm::ArmParams a;
+  const ExcitationPlan plan = PlanExcitation(a, 60, 3);
+  const std::string csv = FormatPlanCsv(plan.commands);
+  EXPECT_TRUE(IsDynamicCsv(csv));
+  EXPECT_FALSE(IsDynamicCsv("l1,l2,l3,l4,l5,l6\n160,160,160,160,160,160\n"));
+  const DynamicLog log = ParseDynamicLog(csv, "plan.csv", a);
+  ASSERT_EQ(log.rows.size(), plan.commands.size());
+  EXPECT_FALSE(log.has_position);
+  for (size_t t = 0; t < log.rows.size(); ++t) {
+    EXPECT_EQ(log.rows[t].step, static_cast<int>(t));
+    EXPECT_TRUE((log.rows[t].command - plan.commands[t]).cwiseAbs().maxCoeff() < 1e-9);
+  }
+}
+
+TEST(ExcitationTest, LogRefusalsNameTheLine) {
+  const arm::ArmParams a;
+  const std::string header = "step,c1,c2,c3,c4,c5,c6,x,y,z\n";
+  const std::string ok = "0,160,160,160,160,160,160,0,0,340\n1,160,160,160,160,160,160,0,0,340\n";
+  const struct {
+    std::string text;
+    std::string expect;
+  } cases[] = {
+      {header + ok + "2,160,160,160,160,160,160,nan,0,340\n", "log.csv:4: column x"},
+      {header + ok + "4,160,160,160,160,160,160,0,0,340\n", "log.csv:4: column step: 4 after step 1: steps 2..3 missing"},
+      {header + ok + "1,160,160,160,160,160,160,0,0,340\n", "log.csv:4: column step: 1 after step 1"},
+      {header + ok + "2,160,160,160,160,210,160,0,0,340\n", "log.csv:4: column c5: command 210"},
+      {header + ok + "2,160,160,160,160,160,160,0,0\n", "log.csv:4: expected 10 fields, got 9 (column z missing)"},
+      {header + ok + "2.5,160,160,160,160,160,160,0,0,340\n", "log.csv:4: column step"},
+      {"step,c1,c2,c3,c4,c6,x,y,z\n" + ok, "log.csv:1: column c5 missing"},
+      {"step,c1,c2,c3,c4,c5,c6,x,y,z,l1,l2,l3,l4,l5,l6\n"
+       "0,160,160,160,160,160,160,0,0,340,160,160,160,-1,160,160\n",
+       "log.csv:2: column l4"},
+  };
+  for (const auto& c : cases) {
+    try {
+      ParseDynamicLog(c.text, "log.csv", a);
+      ADD_FAILURE() << "accepted: " << c.text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The whole loop on a short plan: the fit recovers every parameter within a few standard
+// errors, with the residual at the noise.
+TEST(IdentificationTest, RecoversTheHiddenArmFromTipsWithinFewStandardErrors) {
+  const arm::ArmParams truth = TrueArm();
+  const actuation::ActuationParams act = TrueActuation();
+  const arm::ArmParams nominal;
+  const ExcitationPlan plan = PlanExcitation(nominal, 180, 5);
+  const DynamicLog log = SimulateDynamic(truth, act, plan.commands, 0.2, 21);
+  const auto t0 = std::chrono::steady_clock::now();
+  const IdentifyResult fit = Identify(log, nominal, actuation::ActuationParams());
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto expected = DynamicParamVector(truth, act);
+  int beyond2 = 0;
+  for (int p = 0; p < kNumDynamicParams; ++p) {
+    const double z = (fit.value[p] - expected[p]) / fit.standard_error[p];
+    EXPECT_LT(std::abs(z), 4.5) << DynamicParamName(p) << " true " << expected[p] << " fitted "
+                                << fit.value[p] << " +- " << fit.standard_error[p];
+    beyond2 += std::abs(z) > 2;
+  }
+  // About 5 % of the 45 beyond 2 standard errors if the errors are honest.
+  EXPECT_LE(beyond2, 8);
+  EXPECT_NEAR(fit.residuals.rms_mm, 0.2, 0.03);
+  EXPECT_EQ(fit.rank, kNumDynamicParams);
+  EXPECT_GT(fit.holds, kNumParams);
+  std::printf("identify: %zu rows, %d iterations, %.2f s, residual %.4f mm, condition %.0f\n",
+              log.rows.size(), fit.iterations, seconds, fit.residuals.rms_mm, fit.condition);
+}
+
+TEST(IdentificationTest, UsesMeasuredLengthsWherePresent) {
+  const arm::ArmParams truth = TrueArm();
+  const actuation::ActuationParams act = TrueActuation();
+  const arm::ArmParams nominal;
+  const ExcitationPlan plan = PlanExcitation(nominal, 120, 6);
+  const DynamicLog tips = SimulateDynamic(truth, act, plan.commands, 0.2, 22);
+  const DynamicLog both = SimulateDynamic(truth, act, plan.commands, 0.2, 22, true);
+  ASSERT_TRUE(both.has_lengths);
+  const IdentifyResult a = Identify(tips, nominal, actuation::ActuationParams());
+  const IdentifyResult b = Identify(both, nominal, actuation::ActuationParams());
+  EXPECT_GT(b.length_rms_mm, 0);
+  EXPECT_NEAR(b.length_rms_mm, 0.2 / std::sqrt(3.0), 0.02);
+  // The lengths add information: every actuation parameter's error shrinks or stays.
+  int smaller = 0;
+  for (int p = kNumParams; p < kNumDynamicParams; ++p) {
+    smaller += b.standard_error[p] < a.standard_error[p];
+  }
+  EXPECT_GE(smaller, 6 * kChamberParams - 2);
+}
+
+TEST(IdentificationTest, RefusesLogsItCannotFit) {
+  const arm::ArmParams nominal;
+  const ExcitationPlan plan = PlanExcitation(nominal, 60, 1);
+  DynamicLog no_tip;
+  no_tip.rows.resize(1000);
+  EXPECT_THROW(Identify(no_tip, nominal, actuation::ActuationParams()), InputError);
+  // A log of slow ramps only: no holds for the geometry.
+  std::vector<arm::Lengths> ramps;
+  for (int t = 0; t < 3000; ++t) ramps.push_back(arm::Lengths::Constant(160 + 30 * std::sin(t * 0.01)));
+  const DynamicLog log = SimulateDynamic(TrueArm(), TrueActuation(), ramps, 0.2, 1);
+  try {
+    Identify(log, nominal, actuation::ActuationParams());
+    ADD_FAILURE() << "fitted a log without holds";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("hold points"), std::string::npos) << e.what();
+  }
+}
+
+TEST(IdentificationTest, ConfigTextHasOnlyChangedActuationKeysAndTheCommandStep) {
+  actuation::ActuationParams act;
+  act.lag_steps = {4.5, 5, 5.5, 6, 6.5, 5.2};
+  const std::string text = DynamicConfigText(arm::ArmParams(), act, "x");
+  EXPECT_NE(text.find("actuation.lag_steps = 4.5,5,5.5,6,6.5,5.2\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("actuation.max_command_step_mm = 4\n"), std::string::npos) << text;
+  EXPECT_EQ(text.find("actuation.dead_time_steps"), std::string::npos) << text;
+  const std::string ideal = DynamicConfigText(arm::ArmParams(), actuation::ActuationParams(), "x");
+  EXPECT_EQ(ideal.find("actuation."), std::string::npos) << ideal;
+}
+
+}  // namespace
+}  // namespace softarm::calib
