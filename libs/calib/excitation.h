@@ -36,7 +36,7 @@
 namespace softarm::calib {
 
 inline constexpr double kControlStepSeconds = 0.01;
-inline constexpr double kMinPlanSeconds = 30;
+inline constexpr double kMinPlanSeconds = 60;  // enough hold points for the geometry
 inline constexpr double kMaxPlanSeconds = 1200;  // 20 minutes of arm time
 // The sweeps and the moves between hold points change a command by at most this per step
 // (the paper's 1 mm length increment); a step input jumps by at most kMaxJumpMm.

@@ -1,8 +1,11 @@
 // `softarm calibrate`: fits the arm model to measured poses (default), plans poses that
 // identify its parameters (--plan N), scores a model on other measurements (--check),
-// or evaluates controllers open loop on a measured "plant" arm (--evaluate). See
+// or evaluates controllers open loop on a measured "plant" arm (--evaluate). With a log
+// of commands at the control step (a `step` column; --dynamic --plan SECONDS plans one)
+// the fit identifies the actuation (libs/calib identification.h) with the geometry. See
 // docs/calibration.md. Bad input exits 2 naming the line and column; nothing is written
 // on failure, and what is written is written atomically.
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -10,7 +13,9 @@
 #include <optional>
 #include <string>
 
+#include "libs/actuation/actuator.h"
 #include "libs/calib/calibration.h"
+#include "libs/calib/identification.h"
 #include "libs/config/loader.h"
 #include "libs/eval/evaluation.h"
 #include "libs/policy/policy_controller.h"
@@ -29,6 +34,8 @@ struct CalibrateOptions {
   bool check = false;
   bool evaluate = false;
   bool simulate = false;
+  bool dynamic = false;
+  bool with_lengths = false;
   std::string poses;
   int random = 0;
   std::string plant;
@@ -47,12 +54,11 @@ std::string Fmt(const char* format, double v) {
   return buf;
 }
 
-std::vector<calib::Measurement> ReadMeasurements(const std::string& path,
-                                                 const arm::ArmParams& bounds) {
+std::string ReadInput(const std::string& option, const std::string& path) {
   std::string error;
   const std::optional<std::string> text = util::ReadFile(path, &error);
-  if (!text) throw calib::InputError("--measurements: " + error);
-  return calib::ParseMeasurements(*text, path, bounds);
+  if (!text) throw calib::InputError(option + ": " + error);
+  return *text;
 }
 
 void Write(const std::string& path, const std::string& text) {
@@ -60,22 +66,46 @@ void Write(const std::string& path, const std::string& text) {
   if (!util::WriteFileAtomically(path, text, &error)) throw std::runtime_error("--out: " + error);
 }
 
-// An arm from a file of arm.* keys (what `calibrate --out` writes).
-arm::ArmParams ReadArmFile(const std::string& path) {
-  const std::vector<config::Assignment> all = config::ReadConfigFile(path);
-  std::vector<config::Assignment> values;
-  for (config::Assignment a : all) {
-    if (a.key.rfind("arm.", 0) != 0) {
-      throw config::ConfigError(a.origin + ": only arm.* keys belong in an arm file, got " + a.key);
-    }
-    a.key = a.key.substr(4);
-    values.push_back(a);
-  }
+// An arm and its actuation, from a file of arm.* and actuation.* keys (what `calibrate
+// --out` writes); no actuation.* key is the ideal actuation.
+struct ArmFile {
   arm::ArmParams arm;
-  const auto keys = arm::ArmParamsKeys();
-  config::Apply(keys, values, arm);
-  config::Validate(keys, arm);
-  return arm;
+  actuation::ActuationParams actuation;
+};
+
+ArmFile ReadArmFile(const std::string& path) {
+  const std::vector<config::Assignment> all = config::ReadConfigFile(path);
+  std::vector<config::Assignment> arm_values, actuation_values;
+  for (config::Assignment a : all) {
+    if (a.key.rfind("arm.", 0) == 0) {
+      a.key = a.key.substr(4);
+      arm_values.push_back(a);
+    } else if (a.key.rfind("actuation.", 0) == 0) {
+      a.key = a.key.substr(10);
+      actuation_values.push_back(a);
+    } else {
+      throw config::ConfigError(a.origin +
+                                ": only arm.* and actuation.* keys belong in an arm file, got " +
+                                a.key);
+    }
+  }
+  ArmFile file;
+  const auto arm_keys = arm::ArmParamsKeys();
+  config::Apply(arm_keys, arm_values, file.arm);
+  config::Validate(arm_keys, file.arm);
+  const auto actuation_keys = actuation::ActuationParamsKeys();
+  config::Apply(actuation_keys, actuation_values, file.actuation);
+  if (auto problem = file.actuation.Validate()) throw config::ConfigError(path + ": " + *problem);
+  for (int k = 0; k < actuation::kChambers; ++k) {
+    if (auto where = actuation::MapNotRisingAt(file.actuation, k, file.arm.initial_length_mm,
+                                               file.arm.min_length_mm, file.arm.max_length_mm)) {
+      throw config::ConfigError(path + ": actuation.map_gain, actuation.map_quadratic_per_mm: "
+                                "chamber " + std::to_string(k + 1) +
+                                "'s static map does not rise at " + config::FormatDouble(*where) +
+                                " mm");
+    }
+  }
+  return file;
 }
 
 std::string ResidualLine(const calib::Residuals& r) {
@@ -85,10 +115,65 @@ std::string ResidualLine(const calib::Residuals& r) {
          std::to_string(r.worst_line) + ")";
 }
 
-int RunFit(const CalibrateOptions& o, const arm::ArmParams& start) {
+int RunDynamicFit(const CalibrateOptions& o, const std::string& text,
+                  const services::RunConfig& config) {
+  const arm::ArmParams& start = config.trainer.env.arm;
+  const actuation::ActuationParams& start_act = config.trainer.env.actuation;
+  const calib::DynamicLog log = calib::ParseDynamicLog(text, o.measurements, start);
+  calib::IdentifySettings settings;
+  settings.max_iterations = o.max_iterations;
+  const auto t0 = std::chrono::steady_clock::now();
+  const calib::IdentifyResult fit = calib::Identify(log, start, start_act, settings);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string report = "fit (dynamic): " + std::to_string(log.rows.size()) + " rows (" +
+                       Fmt("%.1f", log.rows.size() * calib::kControlStepSeconds) +
+                       " s of arm time; fitted from row " +
+                       std::to_string(fit.first_fitted_row + 1) + ", after the return to a " +
+                       "known state), " + std::to_string(fit.holds) + " hold points" +
+                       (log.has_lengths ? ", measured lengths l1..l6" : ", tip only") + ", " +
+                       std::to_string(calib::kNumDynamicParams) + " parameters, " +
+                       std::to_string(fit.iterations) + " iterations, " + Fmt("%.2f", seconds) +
+                       " s\n";
+  char line[200];
+  std::snprintf(line, sizeof(line), "%-34s %10s %10s %10s %10s  %s\n", "parameter", "start",
+                "initial", "fitted", "std_error", "unit");
+  report += line;
+  const auto nominal = calib::DynamicParamVector(start, start_act);
+  for (int p = 0; p < calib::kNumDynamicParams; ++p) {
+    std::snprintf(line, sizeof(line), "%-34s %10.6g %10.6g %10.6g %10.3g  %s\n",
+                  calib::DynamicParamName(p).c_str(), nominal[p], fit.initial[p], fit.value[p],
+                  fit.standard_error[p], calib::DynamicParamUnit(p));
+    report += line;
+  }
+  report += ResidualLine(fit.residuals) + "\n";
+  if (log.has_lengths) report += "length_residual_rms_mm=" + Fmt("%.4f", fit.length_rms_mm) + "\n";
+  report += "sigma_mm=" + Fmt("%.4f", fit.sigma_mm) +
+            " (per coordinate) rank=" + std::to_string(fit.rank) + "/" +
+            std::to_string(calib::kNumDynamicParams) + " condition=" + Fmt("%.1f", fit.condition) +
+            "\n";
+  for (const std::string& w : fit.warnings) report += "warning: " + w + "\n";
+  std::string comment = "Fitted by `softarm calibrate` from " + o.measurements + " (" +
+                        std::to_string(log.rows.size()) + " rows, dynamic): " +
+                        ResidualLine(fit.residuals) + "\nstandard errors:";
+  for (int p = 0; p < calib::kNumDynamicParams; ++p) {
+    comment += "\n  " + calib::DynamicParamName(p) + " +- " +
+               Fmt("%.4g", fit.standard_error[p]) + " " + calib::DynamicParamUnit(p);
+  }
+  for (const std::string& w : fit.warnings) comment += "\nwarning: " + w;
+  comment += "\nUse with: softarm train|play|calibrate --check --config " + o.out;
+  Write(o.out, calib::DynamicConfigText(fit.arm, fit.actuation, comment));
+  std::cout << report << "wrote " << o.out << "\n";
+  return kExitOk;
+}
+
+int RunFit(const CalibrateOptions& o, const services::RunConfig& config) {
+  const arm::ArmParams& start = config.trainer.env.arm;
   if (o.measurements.empty()) throw calib::InputError("--measurements FILE is required to fit");
   if (o.out.empty()) throw calib::InputError("--out FILE (the fitted arm.conf) is required");
-  const auto m = ReadMeasurements(o.measurements, start);
+  const std::string text = ReadInput("--measurements", o.measurements);
+  if (calib::IsDynamicCsv(text)) return RunDynamicFit(o, text, config);
+  const auto m = calib::ParseMeasurements(text, o.measurements, start);
   calib::FitSettings fs;
   fs.max_iterations = o.max_iterations;
   const calib::FitResult fit = calib::Fit(m, start, fs);
@@ -125,8 +210,25 @@ int RunFit(const CalibrateOptions& o, const arm::ArmParams& start) {
   return kExitOk;
 }
 
+int RunDynamicPlan(const CalibrateOptions& o, const arm::ArmParams& arm) {
+  const calib::ExcitationPlan plan = calib::PlanExcitation(arm, o.plan, o.seed);
+  Write(o.out, calib::FormatPlanCsv(plan.commands));
+  std::cout << "plan (dynamic): " << plan.commands.size() << " control steps ("
+            << Fmt("%.1f", plan.commands.size() * calib::kControlStepSeconds)
+            << " s of arm time at 10 ms, seed " << o.seed << "), " << plan.holds
+            << " holds, largest step input " << Fmt("%.2f", plan.largest_jump_mm)
+            << " mm, ramps <= " << Fmt("%.2f", plan.largest_ramp_mm_per_step)
+            << " mm/step, commands in [" << config::FormatDouble(arm.min_length_mm) << ", "
+            << config::FormatDouble(arm.max_length_mm) << "] mm\n"
+            << "Send c1..c6 at each step, log the tip after it, and save " << calib::kPlanHeader
+            << ",x,y,z rows (optionally ,l1..l6) for `softarm calibrate --measurements`.\nwrote "
+            << o.out << "\n";
+  return kExitOk;
+}
+
 int RunPlan(const CalibrateOptions& o, const arm::ArmParams& arm) {
   if (o.out.empty()) throw calib::InputError("--out FILE (the planned poses CSV) is required");
+  if (o.dynamic) return RunDynamicPlan(o, arm);
   calib::PlanSettings ps;
   ps.poses = o.plan;
   ps.candidates = o.candidates;
@@ -145,9 +247,44 @@ int RunPlan(const CalibrateOptions& o, const arm::ArmParams& arm) {
   return kExitOk;
 }
 
-int RunCheck(const CalibrateOptions& o, const arm::ArmParams& arm) {
+// Residuals of the --config arm and actuation on a dynamic log: the commands simulated
+// from rest at the first one, compared with the measured tip at every row.
+int RunDynamicCheck(const CalibrateOptions& o, const std::string& text,
+                    const services::RunConfig& config) {
+  const arm::ArmParams& arm = config.trainer.env.arm;
+  const calib::DynamicLog log = calib::ParseDynamicLog(text, o.measurements, arm);
+  if (!log.has_position) throw calib::InputError(o.measurements + ": no x,y,z columns");
+  if (log.rows.empty()) throw calib::InputError(o.measurements + ": no rows");
+  std::vector<arm::Lengths> commands;
+  for (const calib::DynamicRow& r : log.rows) commands.push_back(r.command);
+  const calib::DynamicLog model =
+      calib::SimulateDynamic(arm, config.trainer.env.actuation, commands, 0, 0);
+  calib::Residuals r;
+  double sum2 = 0;
+  std::string csv = "line,residual_mm\n";
+  for (size_t t = 0; t < log.rows.size(); ++t) {
+    const double e = (log.rows[t].position - model.rows[t].position).norm();
+    sum2 += e * e;
+    r.mean_mm += e;
+    if (e >= r.worst_mm) {
+      r.worst_mm = e;
+      r.worst_line = log.rows[t].line;
+    }
+    csv += std::to_string(log.rows[t].line) + "," + Fmt("%.4f", e) + "\n";
+  }
+  r.rms_mm = std::sqrt(sum2 / log.rows.size());
+  r.mean_mm /= log.rows.size();
+  if (!o.out.empty()) Write(o.out, csv);
+  std::cout << "check (dynamic): " << log.rows.size() << " rows, " << ResidualLine(r) << "\n";
+  return kExitOk;
+}
+
+int RunCheck(const CalibrateOptions& o, const services::RunConfig& config) {
+  const arm::ArmParams& arm = config.trainer.env.arm;
   if (o.measurements.empty()) throw calib::InputError("--check needs --measurements FILE");
-  const auto m = ReadMeasurements(o.measurements, arm);
+  const std::string text = ReadInput("--measurements", o.measurements);
+  if (calib::IsDynamicCsv(text)) return RunDynamicCheck(o, text, config);
+  const auto m = calib::ParseMeasurements(text, o.measurements, arm);
   if (m.empty()) throw calib::InputError(o.measurements + ": no measurements");
   const calib::Residuals r = calib::CheckModel(arm::PccModel(arm), m);
   std::string csv = "line,residual_mm\n";
@@ -167,7 +304,7 @@ std::string Summary(const eval::EvalReport& r) {
 
 int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
   if (o.plant.empty()) throw calib::InputError("--evaluate needs --plant ARM.conf (the true arm)");
-  const arm::ArmParams plant = ReadArmFile(o.plant);
+  const arm::ArmParams plant = ReadArmFile(o.plant).arm;
   env::EnvSettings env;
   env.arm = config.trainer.env.arm;
   std::optional<policy::LoadedPolicy> policy;
@@ -209,17 +346,40 @@ int RunSimulate(const CalibrateOptions& o, const arm::ArmParams& config_arm) {
   if (o.poses.empty() == (o.random == 0)) {
     throw calib::InputError("--simulate needs one of --poses FILE.csv or --random N");
   }
-  const arm::ArmParams plant = ReadArmFile(o.plant);
+  const ArmFile plant = ReadArmFile(o.plant);
   std::vector<arm::Lengths> poses;
   if (!o.poses.empty()) {
-    std::string error;
-    const std::optional<std::string> text = util::ReadFile(o.poses, &error);
-    if (!text) throw calib::InputError("--poses: " + error);
-    poses = calib::ParsePoses(*text, o.poses, config_arm);
+    const std::string text = ReadInput("--poses", o.poses);
+    if (calib::IsDynamicCsv(text)) {
+      // A dynamic plan: the commands run through the plant's actuation step by step.
+      const calib::DynamicLog plan = calib::ParseDynamicLog(text, o.poses, config_arm);
+      std::vector<arm::Lengths> commands;
+      for (const calib::DynamicRow& r : plan.rows) commands.push_back(r.command);
+      const calib::DynamicLog log = calib::SimulateDynamic(plant.arm, plant.actuation, commands,
+                                                           o.noise_mm, o.seed, o.with_lengths);
+      Write(o.out, "# synthetic: " + o.plant + " (geometry and actuation) answering " + o.poses +
+                       ", plus " + Fmt("%g", o.noise_mm) + " mm RMS tracker noise (seed " +
+                       std::to_string(o.seed) + ")\n" + calib::FormatDynamicLog(log));
+      std::cout << "simulate (dynamic): " << log.rows.size() << " control steps of " << o.plant
+                << "\nwrote " << o.out << "\n";
+      return kExitOk;
+    }
+    poses = calib::ParsePoses(text, o.poses, config_arm);
   } else {
     poses = calib::RandomPoses(config_arm, o.random, o.seed);
   }
-  const auto m = calib::Simulate(plant, poses, o.noise_mm, o.seed);
+  // Each pose held until the arm is at rest: the chambers at the static map of the
+  // command (hysteresis centred, as from no particular direction).
+  std::vector<arm::Lengths> rest = poses;
+  if (!plant.actuation.IsIdeal()) {
+    actuation::ArmActuator actuator(plant.actuation, plant.arm.initial_length_mm,
+                                    plant.arm.min_length_mm, plant.arm.max_length_mm);
+    for (arm::Lengths& l : rest) {
+      for (int k = 0; k < 6; ++k) l[k] = actuator.chamber(k).Map(l[k]);
+    }
+  }
+  auto m = calib::Simulate(plant.arm, rest, o.noise_mm, o.seed);
+  for (size_t i = 0; i < m.size(); ++i) m[i].lengths = poses[i];
   Write(o.out, "# synthetic: the tips of " + o.plant + " plus " + Fmt("%g", o.noise_mm) +
                    " mm RMS noise (seed " + std::to_string(o.seed) + ")\n" +
                    calib::FormatMeasurements(m));
@@ -237,11 +397,15 @@ int Run(const CalibrateOptions& o) {
     if (modes > 1) {
       throw calib::InputError("--plan, --check, --evaluate and --simulate exclude each other");
     }
+    if (o.dynamic && o.plan == 0) {
+      throw calib::InputError("--dynamic goes with --plan SECONDS (a log with a step column is "
+                              "recognised by its header everywhere else)");
+    }
     if (o.simulate) return RunSimulate(o, arm);
     if (o.plan > 0) return RunPlan(o, arm);
-    if (o.check) return RunCheck(o, arm);
+    if (o.check) return RunCheck(o, *config);
     if (o.evaluate) return RunEvaluate(o, *config);
-    return RunFit(o, arm);
+    return RunFit(o, *config);
   } catch (const calib::InputError& e) {
     std::cerr << "softarm calibrate: " << e.what() << "\n";
     return kExitUsage;
@@ -266,7 +430,12 @@ constexpr const char* kDescription =
     "  softarm calibrate --check --measurements M2.csv --config arm.conf\n"
     "  softarm calibrate --evaluate --plant true.conf [--policy P.pb] [--config arm.conf]\n"
     "  softarm calibrate --simulate --plant true.conf --poses poses.csv --out M.csv\n"
-    "                                        synthetic measurements (or --random N poses)\n\n"
+    "                                        synthetic measurements (or --random N poses)\n"
+    "  softarm calibrate --dynamic --plan 1200 --out plan.csv    an excitation plan (seconds)\n"
+    "  softarm calibrate --simulate --plant hidden.conf --poses plan.csv --out log.csv\n"
+    "  softarm calibrate --measurements log.csv --out arm.conf   fit actuation and geometry\n\n"
+    "Dynamic logs: CSV step,c1..c6,x,y,z[,l1..l6], one row per 10 ms control step (the\n"
+    "commands sent, the tip after the step); the fit adds the actuation.* keys.\n"
     "Measurements: CSV with header l1,l2,l3,l4,l5,l6,x,y,z (commanded chamber lengths and\n"
     "the tracker's tip position, mm; '#' comments). Bad rows exit 2 naming line and\n"
     "column; nothing is written on failure. See docs/calibration.md.";
@@ -282,9 +451,14 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   app->add_option("--out", o->out,
                   "fit: arm.conf to write; --plan: poses CSV; --check: residuals CSV")
       ->type_name("FILE");
-  app->add_option("--plan", o->plan, "plan N poses instead of fitting")
+  app->add_option("--plan", o->plan,
+                  "plan N poses instead of fitting (with --dynamic: SECONDS of excitation)")
       ->type_name("N")
       ->check(CLI::Range(1, 100000));
+  app->add_flag("--dynamic", o->dynamic,
+                "--plan: an excitation plan of commands at the 10 ms control step");
+  app->add_flag("--with-lengths", o->with_lengths,
+                "--simulate of a dynamic plan: also write measured chamber lengths l1..l6");
   app->add_flag("--check", o->check, "residuals of the --config arm on --measurements");
   app->add_flag("--evaluate", o->evaluate,
                 "policy and IK baseline open loop on --plant (held-out targets)");

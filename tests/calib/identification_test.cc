@@ -64,7 +64,7 @@ TEST(ExcitationTest, PlanIsBoundedDeterministicAndOfTheAskedLength) {
   const ExcitationPlan full = PlanExcitation(a, kMaxPlanSeconds, 1);
   EXPECT_EQ(full.commands.size(), 120000u);
   EXPECT_THROW(PlanExcitation(a, kMaxPlanSeconds + 1, 1), InputError);
-  EXPECT_THROW(PlanExcitation(a, 5, 1), InputError);
+  EXPECT_THROW(PlanExcitation(a, kMinPlanSeconds - 1, 1), InputError);
 }
 
 TEST(ExcitationTest, PlanCsvRoundTrips) {
