@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <utility>
 
 #include "libs/actuation/actuator.h"
 #include "libs/config/keys.h"
@@ -16,17 +17,22 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 constexpr int kP = kNumDynamicParams;
 // The per-chamber parameters, in their order within a chamber's block.
-enum ChamberParam { kDead = 0, kLag = 1, kHysteresis = 2, kGain = 3, kQuadratic = 4 };
-const char* const kChamberKeys[kChamberParams] = {"dead_time_steps", "lag_steps",
-                                                  "hysteresis_mm", "map_gain",
-                                                  "map_quadratic_per_mm"};
-const char* const kChamberUnits[kChamberParams] = {"steps", "steps", "mm", "1", "1/mm"};
-// The keys' ranges (actuation_params.cc), which projected steps keep.
-constexpr double kLower[kChamberParams] = {0, 0, 0, 0.2, -0.1};
-constexpr double kUpper[kChamberParams] = {actuation::kMaxDeadTimeSteps, 1000, 50, 5, 0.1};
+enum ChamberParam {
+  kDead = 0, kLag = 1, kHysteresis = 2, kGain = 3, kQuadratic = 4, kCubic = 5, kRate = 6
+};
+const char* const kChamberKeys[kChamberParams] = {
+    "dead_time_steps", "lag_steps",         "hysteresis_mm", "map_gain",
+    "map_quadratic_per_mm", "map_cubic_per_mm2", "rate_limit_mm"};
+const char* const kChamberUnits[kChamberParams] = {"steps", "steps",  "mm", "1",
+                                                   "1/mm",  "1/mm^2", "mm"};
+// The keys' ranges (actuation_params.cc), which projected steps keep; a fitted rate limit
+// stays above 0, which would mean none (a jump no derivative sees).
+constexpr double kLower[kChamberParams] = {0, 0, 0, 0.2, -0.1, -0.01, 0.01};
+constexpr double kUpper[kChamberParams] = {actuation::kMaxDeadTimeSteps, 1000, 50, 5, 0.1, 0.01,
+                                           1000};
 // Finite-difference steps, small against each parameter's scale and large against the
 // simulation's rounding.
-constexpr double kDelta[kChamberParams] = {1e-4, 1e-4, 1e-5, 1e-6, 1e-8};
+constexpr double kDelta[kChamberParams] = {1e-4, 1e-4, 1e-5, 1e-6, 1e-8, 1e-10, 1e-4};
 
 using Normal = Eigen::Matrix<double, kP, kP>;
 using ParamVec = Eigen::Matrix<double, kP, 1>;
@@ -42,7 +48,9 @@ double& At(actuation::ActuationParams& a, int k, int j) {
     case kLag: return a.lag_steps[k];
     case kHysteresis: return a.hysteresis_mm[k];
     case kGain: return a.map_gain[k];
-    default: return a.map_quadratic_per_mm[k];
+    case kQuadratic: return a.map_quadratic_per_mm[k];
+    case kCubic: return a.map_cubic_per_mm2[k];
+    default: return a.rate_limit_mm[k];
   }
 }
 double Get(const actuation::ActuationParams& a, int k, int j) {
@@ -64,6 +72,7 @@ struct Problem {
   std::vector<arm::Lengths> lengths;  // empty without l1..l6
   std::vector<int> line;
   double reference = 0, lo = 0, hi = 0;
+  std::array<bool, kP> fitted{};  // the parameters the fit moves
 };
 
 // Chamber k's lengths (the actuation's output; the geometry adds its offset) for the
@@ -121,6 +130,11 @@ Linearisation Linearise(const Problem& p, const Model& m) {
   std::vector<double> plus_run, minus_run;
   for (int k = 0; k < 6; ++k) {
     for (int j = 0; j < kChamberParams; ++j) {
+      std::vector<double>& s = sens[k * kChamberParams + j];
+      if (!p.fitted[kNumParams + k * kChamberParams + j]) {
+        s.assign(p.rows, 0.0);
+        continue;
+      }
       const double v = Get(m.act, k, j);
       const double h = kDelta[j] * std::max(1.0, std::abs(v));
       actuation::ActuationParams plus = m.act, minus = m.act;
@@ -129,7 +143,6 @@ Linearisation Linearise(const Problem& p, const Model& m) {
       const double span = Get(plus, k, j) - Get(minus, k, j);
       RunChamber(p, plus, k, plus_run);
       RunChamber(p, minus, k, minus_run);
-      std::vector<double>& s = sens[k * kChamberParams + j];
       s.resize(p.rows);
       for (int t = 0; t < p.rows; ++t) s[t] = (plus_run[t] - minus_run[t]) / span;
     }
@@ -169,6 +182,14 @@ Linearisation Linearise(const Problem& p, const Model& m) {
       }
     }
   }
+  // A parameter that is not fitted: its equation says delta = 0.
+  for (int i = 0; i < kP; ++i) {
+    if (p.fitted[i]) continue;
+    lin.a.row(i).setZero();
+    lin.a.col(i).setZero();
+    lin.a(i, i) = 1;
+    lin.g[i] = 0;
+  }
   return lin;
 }
 
@@ -180,7 +201,7 @@ Eigen::Matrix3d RotationFromVectorDeg(const std::array<double, 3>& w_deg) {
 
 // A parameter step: the geometry as calibration.cc steps it (the rotation a small
 // rotation in the tracker frame, degrees), the actuation projected onto its keys' ranges.
-Model Apply(const Model& m, const ParamVec& delta) {
+Model Apply(const Problem& p, const Model& m, const ParamVec& delta) {
   Model out = m;
   std::array<double, kNumParams> v = ParamVector(m.arm);
   for (int i = 0; i < 12; ++i) v[i] += delta[i];
@@ -193,6 +214,7 @@ Model Apply(const Model& m, const ParamVec& delta) {
   out.arm = WithParams(m.arm, v);
   for (int k = 0; k < 6; ++k) {
     for (int j = 0; j < kChamberParams; ++j) {
+      if (!p.fitted[kNumParams + k * kChamberParams + j]) continue;
       At(out.act, k, j) = std::clamp(Get(m.act, k, j) + delta[kNumParams + k * kChamberParams + j],
                                      kLower[j], kUpper[j]);
     }
@@ -214,6 +236,27 @@ int FirstKnownRow(const Problem& p) {
   }
   const int first = reached + kHoldSteps / 2;
   return first < p.rows / 4 ? first : 0;
+}
+
+// The RMS tip residual in the rows just after step inputs (dead time and lag at work) and
+// elsewhere: a model that lacks a rate limit (or gets the lag wrong) misses there first.
+std::pair<double, double> StepResponseResiduals(const Problem& p, const Residuals& r) {
+  std::vector<bool> after(p.rows, false);
+  for (int t = 1; t < p.rows; ++t) {
+    double change = 0;
+    for (int k = 0; k < 6; ++k) change = std::max(change, std::abs(p.command[k][t] - p.command[k][t - 1]));
+    if (change > kMaxRampMmPerStep + 1e-9) {
+      for (int i = t; i < std::min(p.rows, t + 30); ++i) after[i] = true;
+    }
+  }
+  double in = 0, out = 0;
+  int n_in = 0, n_out = 0;
+  for (int t = p.first; t < p.rows; ++t) {
+    const double e = r.per_measurement_mm[t - p.first];
+    (after[t] ? in : out) += e * e;
+    ++(after[t] ? n_in : n_out);
+  }
+  return {n_in > 0 ? std::sqrt(in / n_in) : 0, n_out > 0 ? std::sqrt(out / n_out) : 0};
 }
 
 }  // namespace
@@ -255,11 +298,20 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
   p.reference = start_arm.initial_length_mm;
   p.lo = start_arm.min_length_mm;
   p.hi = start_arm.max_length_mm;
-  if (p.rows < 10 * kP) {
-    throw InputError("too few rows: " + std::to_string(p.rows) + " (a dynamic fit needs at least " +
-                     std::to_string(10 * kP) + "; `softarm calibrate --dynamic --plan` plans them)");
-  }
   for (int k = 0; k < 6; ++k) p.command[k].resize(p.rows);
+  // Everything but a rate limit the start does not have: 0 (none) is not a point a fit
+  // can move from, so a user who suspects one starts it with --actuation.rate_limit_mm.
+  int fitted = 0;
+  for (int i = 0; i < kP; ++i) {
+    const bool rate = i >= kNumParams && (i - kNumParams) % kChamberParams == kRate;
+    p.fitted[i] = !rate || start_act.rate_limit_mm[(i - kNumParams) / kChamberParams] > 0;
+    fitted += p.fitted[i];
+  }
+  if (p.rows < 10 * fitted) {
+    throw InputError("too few rows: " + std::to_string(p.rows) + " (a dynamic fit needs at least " +
+                     std::to_string(10 * fitted) +
+                     "; `softarm calibrate --dynamic --plan` plans them)");
+  }
   for (int t = 0; t < p.rows; ++t) {
     const DynamicRow& r = log.rows[t];
     for (int k = 0; k < 6; ++k) p.command[k][t] = r.command[k];
@@ -268,6 +320,8 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
     p.line.push_back(r.line);
   }
   IdentifyResult result;
+  result.fitted = p.fitted;
+  result.fitted_count = fitted;
   p.first = FirstKnownRow(p);
   result.first_fitted_row = p.first;
   if (p.first == 0) {
@@ -314,7 +368,12 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
   // 2. Dead time, lag and hysteresis from a coarse grid shared by the chambers (the
   // Jacobian of a lag vanishes at tau = 0, and a start inside the basin saves iterations);
   // every fourth row is enough to rank the grid.
-  if (start_act.IsIdeal()) {
+  bool dynamics_given = false;
+  for (int k = 0; k < 6; ++k) {
+    dynamics_given = dynamics_given || start_act.dead_time_steps[k] != 0 ||
+                     start_act.lag_steps[k] != 0 || start_act.hysteresis_mm[k] != 0;
+  }
+  if (!dynamics_given) {
     double best = std::numeric_limits<double>::infinity();
     Model trial = m;
     actuation::ActuationParams chosen = m.act;
@@ -361,7 +420,7 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
         lambda *= 10;
         continue;
       }
-      const Model next = Apply(m, delta);
+      const Model next = Apply(p, m, delta);
       if (!Usable(p, next)) {
         lambda *= 10;
         continue;
@@ -424,25 +483,34 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
     r.mean_mm /= rows;
     if (!p.lengths.empty()) result.length_rms_mm = std::sqrt(length2 / (6 * rows));
   }
-  result.sigma_mm = std::sqrt(lin.cost / (n - kP));
+  result.sigma_mm = std::sqrt(lin.cost / (n - fitted));
 
-  // Identifiability and covariance on the column-scaled Jacobian, as Fit() does.
-  ParamVec scale = lin.a.diagonal().cwiseSqrt();
+  // Identifiability and covariance on the column-scaled Jacobian of the fitted
+  // parameters, as Fit() does.
+  std::vector<int> index;
   for (int i = 0; i < kP; ++i) {
-    if (!(scale[i] > 0)) scale[i] = 1;
+    if (p.fitted[i]) index.push_back(i);
   }
-  const Normal scaled = scale.cwiseInverse().asDiagonal() * lin.a * scale.cwiseInverse().asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Normal> eig(scaled);
-  const ParamVec sv = eig.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
-  const Normal v = eig.eigenvectors().rowwise().reverse();
+  const int q = fitted;
+  Eigen::VectorXd scale(q);
+  Eigen::MatrixXd scaled(q, q);
+  for (int a = 0; a < q; ++a) {
+    scale[a] = std::sqrt(lin.a(index[a], index[a]));
+    if (!(scale[a] > 0)) scale[a] = 1;
+  }
+  for (int a = 0; a < q; ++a) {
+    for (int b = 0; b < q; ++b) scaled(a, b) = lin.a(index[a], index[b]) / (scale[a] * scale[b]);
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled);
+  const Eigen::VectorXd sv = eig.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
+  const Eigen::MatrixXd v = eig.eigenvectors().rowwise().reverse();
   const double smax = sv[0];
   result.rank = 0;
-  for (int k = 0; k < kP; ++k) result.rank += sv[k] > smax * 1e-6;
-  result.condition =
-      sv[kP - 1] > 0 ? smax / sv[kP - 1] : std::numeric_limits<double>::infinity();
-  ParamVec variance = ParamVec::Zero();
-  std::vector<bool> unidentified(kP, false);
-  for (int k = 0; k < kP; ++k) {
+  for (int k = 0; k < q; ++k) result.rank += sv[k] > smax * 1e-6;
+  result.condition = sv[q - 1] > 0 ? smax / sv[q - 1] : std::numeric_limits<double>::infinity();
+  Eigen::VectorXd variance = Eigen::VectorXd::Zero(q);
+  std::vector<bool> unidentified(q, false);
+  for (int k = 0; k < q; ++k) {
     const bool degenerate = !(sv[k] > smax * 1e-6);
     if (!degenerate) variance += (v.col(k).array().square() / (sv[k] * sv[k])).matrix();
     const double cond = degenerate ? std::numeric_limits<double>::infinity() : smax / sv[k];
@@ -450,40 +518,55 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
       Eigen::Index dominant;
       v.col(k).cwiseAbs().maxCoeff(&dominant);
       std::string others;
-      for (int i = 0; i < kP; ++i) {
+      for (int i = 0; i < q; ++i) {
         if (i != dominant && std::abs(v(i, k)) > 0.3) {
-          others += (others.empty() ? "" : ", ") + DynamicParamName(i);
+          others += (others.empty() ? "" : ", ") + DynamicParamName(index[i]);
         }
         if (degenerate && std::abs(v(i, k)) > 1e-3) unidentified[i] = true;
       }
       result.warnings.push_back(
           std::string(degenerate ? "not identifiable" : "poorly identified") + ": " +
-          DynamicParamName(static_cast<int>(dominant)) + " (condition " +
+          DynamicParamName(index[dominant]) + " (condition " +
           (degenerate ? std::string("infinite") : Fixed(cond, 0)) +
           (others.empty() ? "" : "; trades off against " + others) +
           "): the log does not tell it apart; plan with `softarm calibrate --dynamic --plan`");
     }
   }
-  for (int i = 0; i < kP; ++i) {
-    result.standard_error[i] = unidentified[i]
-                                   ? std::numeric_limits<double>::infinity()
-                                   : result.sigma_mm * std::sqrt(variance[i]) / scale[i];
+  for (int a = 0; a < q; ++a) {
+    result.standard_error[index[a]] = unidentified[a]
+                                          ? std::numeric_limits<double>::infinity()
+                                          : result.sigma_mm * std::sqrt(variance[a]) / scale[a];
   }
   for (int k = 0; k < 6; ++k) {
     for (int j = 0; j < kChamberParams; ++j) {
       const double x = Get(m.act, k, j);
-      if (x == kLower[j] || x == kUpper[j]) {
+      if (p.fitted[kNumParams + k * kChamberParams + j] && (x == kLower[j] || x == kUpper[j])) {
         result.warnings.push_back(DynamicParamName(kNumParams + k * kChamberParams + j) + " = " +
                                   config::FormatDouble(x) +
                                   " is at its bound: its standard error means little there");
       }
     }
   }
-  result.warnings.push_back(
-      "actuation.rate_limit_mm is not fitted (kept at " +
-      actuation::ActuationParamsKeys().Find("rate_limit_mm")->get(m.act) +
-      "): the plan's ramps stay within 1 mm per step, so only a rate limit below what its "
-      "step inputs demand of the lag would show");
+  std::string unfitted;
+  for (int k = 0; k < 6; ++k) {
+    if (!p.fitted[kNumParams + k * kChamberParams + kRate]) {
+      unfitted += (unfitted.empty() ? "" : ",") + std::to_string(k + 1);
+    }
+  }
+  if (!unfitted.empty()) {
+    result.warnings.push_back(
+        "actuation.rate_limit_mm is not fitted for chambers " + unfitted +
+        " (the start has none there; to fit one, start it with --actuation.rate_limit_mm, "
+        "e.g. 2)");
+  }
+  const auto [after_steps, elsewhere] = StepResponseResiduals(p, result.residuals);
+  if (after_steps > 2 * elsewhere && after_steps > 3 * result.sigma_mm) {
+    result.warnings.push_back(
+        "the tip residual just after the step inputs is " + Fixed(after_steps, 3) +
+        " mm RMS against " + Fixed(elsewhere, 3) +
+        " mm elsewhere: the model misses the step response (a rate limit? rerun with "
+        "--actuation.rate_limit_mm 2)");
+  }
   return result;
 }
 

@@ -5,9 +5,11 @@
 // libs/actuation and libs/arm and compared with the measured tip at every row.
 //
 // Parameters (kNumDynamicParams): the 15 of calibration.h (same order), then per chamber
-// k = 1..6 five: actuation.dead_time_steps[k], lag_steps[k], hysteresis_mm[k], map_gain[k],
-// map_quadratic_per_mm[k]. The rate limit, the cubic term and the number of play
-// operators are kept at the start values (the rate limit is reported as not fitted).
+// k = 1..6 seven: actuation.dead_time_steps[k], lag_steps[k], hysteresis_mm[k],
+// map_gain[k], map_quadratic_per_mm[k], map_cubic_per_mm2[k], rate_limit_mm[k]. A
+// chamber's rate limit is fitted only when the start has one (0, none, is a point no
+// derivative moves from; a warning says so, and another when the residuals after the
+// step inputs suggest one); the number of play operators is the start's.
 //
 // Contract
 // - Identify() is Levenberg-Marquardt with the Jacobian by the chain rule: d tip / d
@@ -19,7 +21,7 @@
 //   at its lowest command) are not fitted; the geometry comes from the static Fit() on the
 //   hold points (runs of >= kHoldSteps unchanged commands, the tip averaged over each
 //   run's second half); dead time, lag and hysteresis from a coarse grid, shared by the
-//   chambers.
+//   chambers (when the start gives none of them).
 // - Throws InputError (exit 2) for a log without x,y,z, with fewer than 15 hold points,
 //   or a fit that does not converge. Single-threaded, deterministic, never writes files.
 #ifndef SOFTARM_LIBS_CALIB_IDENTIFICATION_H_
@@ -35,7 +37,7 @@
 
 namespace softarm::calib {
 
-inline constexpr int kChamberParams = 5;
+inline constexpr int kChamberParams = 7;
 inline constexpr int kNumDynamicParams = kNumParams + 6 * kChamberParams;
 // What `calibrate --out` writes as actuation.max_command_step_mm when the fitted actuation
 // is not ideal: a controller that leads a lag needs larger command steps than the paper's
@@ -65,7 +67,9 @@ struct IdentifyResult {
   std::array<double, kNumDynamicParams> value{};
   // sigma^2 (J^T J)^-1, sigma^2 = SSR / (residuals - parameters); +inf where not
   // identifiable.
-  std::array<double, kNumDynamicParams> standard_error{};
+  std::array<double, kNumDynamicParams> standard_error{};  // 0 where not fitted
+  std::array<bool, kNumDynamicParams> fitted{};
+  int fitted_count = 0;
   Residuals residuals;           // |measured - model| tip, per fitted row
   double length_rms_mm = 0;      // l1..l6 residual RMS (0 without those columns)
   double sigma_mm = 0;           // per-coordinate noise estimate

@@ -132,7 +132,7 @@ int RunDynamicFit(const CalibrateOptions& o, const std::string& text,
                        std::to_string(fit.first_fitted_row + 1) + ", after the return to a " +
                        "known state), " + std::to_string(fit.holds) + " hold points" +
                        (log.has_lengths ? ", measured lengths l1..l6" : ", tip only") + ", " +
-                       std::to_string(calib::kNumDynamicParams) + " parameters, " +
+                       std::to_string(fit.fitted_count) + " parameters fitted, " +
                        std::to_string(fit.iterations) + " iterations, " + Fmt("%.2f", seconds) +
                        " s\n";
   char line[200];
@@ -141,22 +141,29 @@ int RunDynamicFit(const CalibrateOptions& o, const std::string& text,
   report += line;
   const auto nominal = calib::DynamicParamVector(start, start_act);
   for (int p = 0; p < calib::kNumDynamicParams; ++p) {
-    std::snprintf(line, sizeof(line), "%-34s %10.6g %10.6g %10.6g %10.3g  %s\n",
-                  calib::DynamicParamName(p).c_str(), nominal[p], fit.initial[p], fit.value[p],
-                  fit.standard_error[p], calib::DynamicParamUnit(p));
+    if (fit.fitted[p]) {
+      std::snprintf(line, sizeof(line), "%-34s %10.6g %10.6g %10.6g %10.3g  %s\n",
+                    calib::DynamicParamName(p).c_str(), nominal[p], fit.initial[p], fit.value[p],
+                    fit.standard_error[p], calib::DynamicParamUnit(p));
+    } else {
+      std::snprintf(line, sizeof(line), "%-34s %10.6g %10s %10.6g %10s  %s\n",
+                    calib::DynamicParamName(p).c_str(), nominal[p], "-", fit.value[p],
+                    "not fitted", calib::DynamicParamUnit(p));
+    }
     report += line;
   }
   report += ResidualLine(fit.residuals) + "\n";
   if (log.has_lengths) report += "length_residual_rms_mm=" + Fmt("%.4f", fit.length_rms_mm) + "\n";
   report += "sigma_mm=" + Fmt("%.4f", fit.sigma_mm) +
             " (per coordinate) rank=" + std::to_string(fit.rank) + "/" +
-            std::to_string(calib::kNumDynamicParams) + " condition=" + Fmt("%.1f", fit.condition) +
+            std::to_string(fit.fitted_count) + " condition=" + Fmt("%.1f", fit.condition) +
             "\n";
   for (const std::string& w : fit.warnings) report += "warning: " + w + "\n";
   std::string comment = "Fitted by `softarm calibrate` from " + o.measurements + " (" +
                         std::to_string(log.rows.size()) + " rows, dynamic): " +
                         ResidualLine(fit.residuals) + "\nstandard errors:";
   for (int p = 0; p < calib::kNumDynamicParams; ++p) {
+    if (!fit.fitted[p]) continue;
     comment += "\n  " + calib::DynamicParamName(p) + " +- " +
                Fmt("%.4g", fit.standard_error[p]) + " " + calib::DynamicParamUnit(p);
   }

@@ -163,7 +163,7 @@ TEST_F(CalibrateCliTest, DynamicPlanSimulateFitAndCheck) {
   const Result fit = Sh("calibrate --measurements " + P("log.csv") + " --out " + P("arm.conf"));
   ASSERT_EQ(fit.code, 0) << fit.out;
   EXPECT_NEAR(Value(fit.out, "residual_rms_mm"), 0.2, 0.03) << fit.out;
-  EXPECT_NE(fit.out.find("rank=45/45"), std::string::npos) << fit.out;
+  EXPECT_NE(fit.out.find("rank=51/51"), std::string::npos) << fit.out;
   const std::string conf = Read("arm.conf");
   for (const char* key : {"arm.chamber_radius_mm = ", "actuation.dead_time_steps = ",
                           "actuation.lag_steps = ", "actuation.hysteresis_mm = ",

@@ -36,7 +36,7 @@ actuation::ActuationParams TrueActuation() {
   return p;
 }
 
-TEST(ExcitationTest, PlanIsBoundedDeterministicAndOfTheAskedLength) {
+TEST(CalibExcitationTest, PlanIsBoundedDeterministicAndOfTheAskedLength) {
   const arm::ArmParams a;
   const ExcitationPlan plan = PlanExcitation(a, 240, 7);
   ASSERT_EQ(plan.commands.size(), 24000u);
@@ -67,7 +67,7 @@ TEST(ExcitationTest, PlanIsBoundedDeterministicAndOfTheAskedLength) {
   EXPECT_THROW(PlanExcitation(a, kMinPlanSeconds - 1, 1), InputError);
 }
 
-TEST(ExcitationTest, PlanCsvRoundTrips) {
+TEST(CalibExcitationTest, PlanCsvRoundTrips) {
   const arm::ArmParams a;
   const ExcitationPlan plan = PlanExcitation(a, 60, 3);
   const std::string csv = FormatPlanCsv(plan.commands);
@@ -82,7 +82,7 @@ TEST(ExcitationTest, PlanCsvRoundTrips) {
   }
 }
 
-TEST(ExcitationTest, LogRefusalsNameTheLine) {
+TEST(CalibExcitationTest, LogRefusalsNameTheLine) {
   const arm::ArmParams a;
   const std::string header = "step,c1,c2,c3,c4,c5,c6,x,y,z\n";
   const std::string ok = "0,160,160,160,160,160,160,0,0,340\n1,160,160,160,160,160,160,0,0,340\n";
@@ -113,7 +113,7 @@ TEST(ExcitationTest, LogRefusalsNameTheLine) {
 
 // The whole loop on a short plan: the fit recovers every parameter within a few standard
 // errors, with the residual at the noise.
-TEST(IdentificationTest, RecoversTheHiddenArmFromTipsWithinFewStandardErrors) {
+TEST(CalibIdentificationTest, RecoversTheHiddenArmFromTipsWithinFewStandardErrors) {
   const arm::ArmParams truth = TrueArm();
   const actuation::ActuationParams act = TrueActuation();
   const arm::ArmParams nominal;
@@ -126,21 +126,24 @@ TEST(IdentificationTest, RecoversTheHiddenArmFromTipsWithinFewStandardErrors) {
   const auto expected = DynamicParamVector(truth, act);
   int beyond2 = 0;
   for (int p = 0; p < kNumDynamicParams; ++p) {
+    if (!fit.fitted[p]) continue;
     const double z = (fit.value[p] - expected[p]) / fit.standard_error[p];
     EXPECT_LT(std::abs(z), 4.5) << DynamicParamName(p) << " true " << expected[p] << " fitted "
                                 << fit.value[p] << " +- " << fit.standard_error[p];
     beyond2 += std::abs(z) > 2;
   }
-  // About 5 % of the 45 beyond 2 standard errors if the errors are honest.
+  // About 5 % of the 51 beyond 2 standard errors if the errors are honest.
   EXPECT_LE(beyond2, 8);
+  // Everything but the rate limits (none in the start): 15 + 6 x 6.
+  EXPECT_EQ(fit.fitted_count, kNumParams + 6 * (kChamberParams - 1));
   EXPECT_NEAR(fit.residuals.rms_mm, 0.2, 0.03);
-  EXPECT_EQ(fit.rank, kNumDynamicParams);
+  EXPECT_EQ(fit.rank, fit.fitted_count);
   EXPECT_GT(fit.holds, kNumParams);
   std::printf("identify: %zu rows, %d iterations, %.2f s, residual %.4f mm, condition %.0f\n",
               log.rows.size(), fit.iterations, seconds, fit.residuals.rms_mm, fit.condition);
 }
 
-TEST(IdentificationTest, UsesMeasuredLengthsWherePresent) {
+TEST(CalibIdentificationTest, UsesMeasuredLengthsWherePresent) {
   const arm::ArmParams truth = TrueArm();
   const actuation::ActuationParams act = TrueActuation();
   const arm::ArmParams nominal;
@@ -154,13 +157,16 @@ TEST(IdentificationTest, UsesMeasuredLengthsWherePresent) {
   EXPECT_NEAR(b.length_rms_mm, 0.2 / std::sqrt(3.0), 0.02);
   // The lengths add information: every actuation parameter's error shrinks or stays.
   int smaller = 0;
+  int fitted = 0;
   for (int p = kNumParams; p < kNumDynamicParams; ++p) {
+    if (!b.fitted[p]) continue;
     smaller += b.standard_error[p] < a.standard_error[p];
+    ++fitted;
   }
-  EXPECT_GE(smaller, 6 * kChamberParams - 2);
+  EXPECT_GE(smaller, fitted - 2);
 }
 
-TEST(IdentificationTest, RefusesLogsItCannotFit) {
+TEST(CalibIdentificationTest, RefusesLogsItCannotFit) {
   const arm::ArmParams nominal;
   const ExcitationPlan plan = PlanExcitation(nominal, 60, 1);
   DynamicLog no_tip;
@@ -178,7 +184,7 @@ TEST(IdentificationTest, RefusesLogsItCannotFit) {
   }
 }
 
-TEST(IdentificationTest, ConfigTextHasOnlyChangedActuationKeysAndTheCommandStep) {
+TEST(CalibIdentificationTest, ConfigTextHasOnlyChangedActuationKeysAndTheCommandStep) {
   actuation::ActuationParams act;
   act.lag_steps = {4.5, 5, 5.5, 6, 6.5, 5.2};
   const std::string text = DynamicConfigText(arm::ArmParams(), act, "x");
