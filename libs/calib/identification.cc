@@ -556,8 +556,8 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
   if (!unfitted.empty()) {
     result.warnings.push_back(
         "actuation.rate_limit_mm is not fitted for chambers " + unfitted +
-        " (the start has none there; to fit one, start it with --actuation.rate_limit_mm, "
-        "e.g. 2)");
+        " (the start has none there; to fit one, start it below what the step inputs demand, "
+        "e.g. --actuation.rate_limit_mm 1: a limit that never binds has no derivative)");
   }
   const auto [after_steps, elsewhere] = StepResponseResiduals(p, result.residuals);
   if (after_steps > 2 * elsewhere && after_steps > 3 * result.sigma_mm) {
@@ -565,7 +565,7 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
         "the tip residual just after the step inputs is " + Fixed(after_steps, 3) +
         " mm RMS against " + Fixed(elsewhere, 3) +
         " mm elsewhere: the model misses the step response (a rate limit? rerun with "
-        "--actuation.rate_limit_mm 2)");
+        "--actuation.rate_limit_mm 1)");
   }
   return result;
 }

@@ -22,7 +22,8 @@
 //   hold points (runs of >= kHoldSteps unchanged commands, the tip averaged over each
 //   run's second half); dead time, lag and hysteresis from a coarse grid, shared by the
 //   chambers (when the start gives none of them).
-// - Throws InputError (exit 2) for a log without x,y,z, with fewer than 15 hold points,
+// - Throws InputError (exit 2) for a log without x,y,z, with fewer than 10 rows per
+//   fitted parameter or fewer than 15 hold points, for a start that fails its keys' rules,
 //   or a fit that does not converge. Single-threaded, deterministic, never writes files.
 #ifndef SOFTARM_LIBS_CALIB_IDENTIFICATION_H_
 #define SOFTARM_LIBS_CALIB_IDENTIFICATION_H_

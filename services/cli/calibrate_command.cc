@@ -311,7 +311,13 @@ std::string Summary(const eval::EvalReport& r) {
 
 int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
   if (o.plant.empty()) throw calib::InputError("--evaluate needs --plant ARM.conf (the true arm)");
-  const arm::ArmParams plant = ReadArmFile(o.plant).arm;
+  const ArmFile plant_file = ReadArmFile(o.plant);
+  const arm::ArmParams& plant = plant_file.arm;
+  if (!plant_file.actuation.IsIdeal()) {
+    // The evaluator's plant is a geometry (libs/eval); say so rather than drop it quietly.
+    std::cout << "note: --evaluate runs the plant's geometry only; its actuation.* keys are "
+                 "not applied\n";
+  }
   env::EnvSettings env;
   env.arm = config.trainer.env.arm;
   std::optional<policy::LoadedPolicy> policy;

@@ -166,6 +166,34 @@ TEST(CalibIdentificationTest, UsesMeasuredLengthsWherePresent) {
   EXPECT_GE(smaller, fitted - 2);
 }
 
+// A rate limit: 0 (none) is no start for a fit, so without one the fit says the step
+// response is missed; started at 1 mm/step (below the truth, so it binds and has a
+// derivative) it recovers 1.5.
+TEST(CalibIdentificationTest, FitsARateLimitFromAStartAndWarnsWithoutOne) {
+  actuation::ActuationParams act = TrueActuation();
+  act.rate_limit_mm = actuation::Uniform(1.5);
+  const arm::ArmParams nominal;
+  const ExcitationPlan plan = PlanExcitation(nominal, 120, 8);
+  const DynamicLog log = SimulateDynamic(TrueArm(), act, plan.commands, 0.2, 23);
+  const IdentifyResult without = Identify(log, nominal, actuation::ActuationParams());
+  bool warned = false;
+  for (const std::string& w : without.warnings) {
+    warned = warned || w.find("just after the step inputs") != std::string::npos;
+  }
+  EXPECT_TRUE(warned);
+  actuation::ActuationParams start;
+  start.rate_limit_mm = actuation::Uniform(1.0);
+  const IdentifyResult with = Identify(log, nominal, start);
+  EXPECT_EQ(with.fitted_count, kNumDynamicParams);
+  EXPECT_NEAR(with.residuals.rms_mm, 0.2, 0.03);
+  EXPECT_GT(without.residuals.rms_mm, 1.2 * with.residuals.rms_mm);
+  for (int k = 0; k < 6; ++k) {
+    const int p = kNumParams + k * kChamberParams + kChamberParams - 1;
+    EXPECT_EQ(DynamicParamName(p), "actuation.rate_limit_mm[" + std::to_string(k + 1) + "]");
+    EXPECT_NEAR(with.value[p], 1.5, 4 * with.standard_error[p]) << k;
+  }
+}
+
 TEST(CalibIdentificationTest, RefusesLogsItCannotFit) {
   const arm::ArmParams nominal;
   const ExcitationPlan plan = PlanExcitation(nominal, 60, 1);
