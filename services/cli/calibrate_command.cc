@@ -459,7 +459,7 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<CalibrateOptions>();
   CLI::App* app = AddSubcommand(
       root, "calibrate", "fit the arm model to measured poses; plan and check them", kDescription);
-  app->add_option("--measurements", o->measurements, "measured poses CSV (fit, --check)")
+  app->add_option("--measurements", o->measurements, "measured poses CSV, or a dynamic log step,c1..c6,x,y,z[,l1..l6] (fit, --check)")
       ->type_name("FILE.csv");
   app->add_option("--out", o->out,
                   "fit: arm.conf to write; --plan: poses CSV; --check: residuals CSV")
@@ -477,12 +477,12 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
                 "policy and IK baseline open loop on --plant (held-out targets)");
   app->add_flag("--simulate", o->simulate,
                 "write synthetic measurements of --plant at --poses or --random N poses");
-  app->add_option("--poses", o->poses, "--simulate: poses CSV (l1..l6, as --plan writes)")
+  app->add_option("--poses", o->poses, "--simulate: poses CSV (l1..l6, as --plan writes) or a dynamic plan (step,c1..c6)")
       ->type_name("FILE.csv");
   app->add_option("--random", o->random, "--simulate: N random poses in the bounds")
       ->type_name("N")
       ->check(CLI::Range(1, 100000));
-  app->add_option("--plant", o->plant, "--evaluate, --simulate: the true arm (arm.* file)")
+  app->add_option("--plant", o->plant, "--evaluate, --simulate: the true arm (arm.* and actuation.* file)")
       ->type_name("ARM.conf");
   app->add_option("--policy", o->policy, "--evaluate: policy file to run")->type_name("FILE");
   app->add_option("--heldout", o->heldout, "--evaluate: held-out targets (besides the paper's 2)")
