@@ -166,6 +166,43 @@ TEST(CalibIdentificationTest, UsesMeasuredLengthsWherePresent) {
   EXPECT_GE(smaller, fitted - 2);
 }
 
+// Hysteresis has memory: an arm that did something else before the log starts is not at
+// rest with its plays centred. The plan's return to a known state (and the fit skipping
+// the rows before it) makes that history irrelevant.
+TEST(CalibIdentificationTest, AnUnknownHistoryBeforeTheLogDoesNotBiasTheFit) {
+  const arm::ArmParams nominal;
+  const ExcitationPlan plan = PlanExcitation(nominal, 120, 9);
+  std::vector<arm::Lengths> with_history;
+  for (int t = 0; t < 300; ++t) {
+    arm::Lengths c = arm::Lengths::Constant(160);
+    c[t % 6] = 160 + 35 * std::sin(t * 0.02);  // whatever the lab did before
+    c[(t + 3) % 6] = 160 - 25 * std::sin(t * 0.015);
+    with_history.push_back(c);
+  }
+  for (int t = 0; t < 100; ++t) with_history.push_back(with_history.back());
+  const size_t skip = with_history.size();
+  // Back to the plan's first command, then the plan.
+  for (int t = 1; t <= 40; ++t) {
+    with_history.push_back(with_history[skip - 1] +
+                           (plan.commands[0] - with_history[skip - 1]) * (t / 40.0));
+  }
+  const size_t prefix = with_history.size();
+  with_history.insert(with_history.end(), plan.commands.begin(), plan.commands.end());
+  const DynamicLog full = SimulateDynamic(TrueArm(), TrueActuation(), with_history, 0.2, 24);
+  DynamicLog log = full;
+  log.rows.erase(log.rows.begin(), log.rows.begin() + prefix);
+  for (size_t t = 0; t < log.rows.size(); ++t) log.rows[t].step = static_cast<int>(t);
+  const IdentifyResult fit = Identify(log, nominal, actuation::ActuationParams());
+  EXPECT_GT(fit.first_fitted_row, 0);
+  const auto expected = DynamicParamVector(TrueArm(), TrueActuation());
+  for (int p = 0; p < kNumDynamicParams; ++p) {
+    if (!fit.fitted[p]) continue;
+    EXPECT_LT(std::abs(fit.value[p] - expected[p]), 4.5 * fit.standard_error[p])
+        << DynamicParamName(p);
+  }
+  EXPECT_NEAR(fit.residuals.rms_mm, 0.2, 0.03);
+}
+
 // A rate limit: 0 (none) is no start for a fit, so without one the fit says the step
 // response is missed; started at 1 mm/step (below the truth, so it binds and has a
 // derivative) it recovers 1.5.
