@@ -76,7 +76,8 @@ class Program {
     const double distance = (target - current_).cwiseAbs().maxCoeff();
     const int steps = static_cast<int>(std::ceil(distance / rate - 1e-9));
     const arm::Lengths from = current_;
-    for (int i = 1; i <= steps; ++i) Push(from + (target - from) * (static_cast<double>(i) / steps));
+    for (int i = 1; i <= steps; ++i)
+      Push(from + (target - from) * (static_cast<double>(i) / steps));
     current_ = Rounded(target);
   }
   void RampChamber(int k, double target, double rate) {
@@ -157,8 +158,8 @@ DynamicLog ParseDynamicLog(const std::string& text, const std::string& source,
         const std::string what =
             c < 16 ? "column " + std::string(kColumns[c]) + " missing or misplaced"
                    : "unexpected column " + fields[c];
-        throw InputError(where + what + ": the header must be '" + Header(7) + "', '" +
-                         Header(10) + "' or '" + Header(16) + "', got '" + line + "'");
+        throw InputError(where + what + ": the header must be '" + Header(7) + "', '" + Header(10) +
+                         "' or '" + Header(16) + "', got '" + line + "'");
       }
       log.has_position = columns >= 10;
       log.has_lengths = columns == 16;
@@ -233,15 +234,16 @@ std::string FormatDynamicLog(const DynamicLog& log) {
   std::string out = Header(log.has_lengths ? 16 : log.has_position ? 10 : 7) + "\n";
   char buf[320];
   for (const DynamicRow& r : log.rows) {
-    int n = std::snprintf(buf, sizeof(buf), "%d,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f", r.step,
-                          r.command[0], r.command[1], r.command[2], r.command[3], r.command[4],
-                          r.command[5]);
+    int n =
+        std::snprintf(buf, sizeof(buf), "%d,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f", r.step, r.command[0],
+                      r.command[1], r.command[2], r.command[3], r.command[4], r.command[5]);
     if (log.has_position) {
       n += std::snprintf(buf + n, sizeof(buf) - n, ",%.4f,%.4f,%.4f", r.position.x(),
                          r.position.y(), r.position.z());
     }
     if (log.has_lengths) {
-      for (int k = 0; k < 6; ++k) n += std::snprintf(buf + n, sizeof(buf) - n, ",%.4f", r.lengths[k]);
+      for (int k = 0; k < 6; ++k)
+        n += std::snprintf(buf + n, sizeof(buf) - n, ",%.4f", r.lengths[k]);
     }
     out.append(buf, n);
     out.push_back('\n');

@@ -36,7 +36,7 @@
 namespace softarm::calib {
 
 inline constexpr double kControlStepSeconds = 0.01;
-inline constexpr double kMinPlanSeconds = 60;  // enough hold points for the geometry
+inline constexpr double kMinPlanSeconds = 60;    // enough hold points for the geometry
 inline constexpr double kMaxPlanSeconds = 1200;  // 20 minutes of arm time
 // The sweeps and the moves between hold points change a command by at most this per step
 // (the paper's 1 mm length increment); a step input jumps by at most kMaxJumpMm.
@@ -49,10 +49,10 @@ inline constexpr const char* kPlanHeader = "step,c1,c2,c3,c4,c5,c6";
 
 struct DynamicRow {
   int step = 0;
-  arm::Lengths command;                                 // mm, length-equivalent
+  arm::Lengths command;                                // mm, length-equivalent
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // tip, tracker frame, mm
   arm::Lengths lengths = arm::Lengths::Zero();         // measured chamber lengths, mm
-  int line = 0;                                         // 1-based CSV line (0: synthetic)
+  int line = 0;                                        // 1-based CSV line (0: synthetic)
 };
 
 struct DynamicLog {

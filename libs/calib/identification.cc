@@ -18,18 +18,24 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr int kP = kNumDynamicParams;
 // The per-chamber parameters, in their order within a chamber's block.
 enum ChamberParam {
-  kDead = 0, kLag = 1, kHysteresis = 2, kGain = 3, kQuadratic = 4, kCubic = 5, kRate = 6
+  kDead = 0,
+  kLag = 1,
+  kHysteresis = 2,
+  kGain = 3,
+  kQuadratic = 4,
+  kCubic = 5,
+  kRate = 6
 };
 const char* const kChamberKeys[kChamberParams] = {
-    "dead_time_steps", "lag_steps",         "hysteresis_mm", "map_gain",
+    "dead_time_steps",      "lag_steps",         "hysteresis_mm", "map_gain",
     "map_quadratic_per_mm", "map_cubic_per_mm2", "rate_limit_mm"};
 const char* const kChamberUnits[kChamberParams] = {"steps", "steps",  "mm", "1",
                                                    "1/mm",  "1/mm^2", "mm"};
 // The keys' ranges (actuation_params.cc), which projected steps keep; a fitted rate limit
 // stays above 0, which would mean none (a jump no derivative sees).
 constexpr double kLower[kChamberParams] = {0, 0, 0, 0.2, -0.1, -0.01, 0.01};
-constexpr double kUpper[kChamberParams] = {actuation::kMaxDeadTimeSteps, 1000, 50, 5, 0.1, 0.01,
-                                           1000};
+constexpr double kUpper[kChamberParams] = {
+    actuation::kMaxDeadTimeSteps, 1000, 50, 5, 0.1, 0.01, 1000};
 // Finite-difference steps, small against each parameter's scale and large against the
 // simulation's rounding.
 constexpr double kDelta[kChamberParams] = {1e-4, 1e-4, 1e-5, 1e-6, 1e-8, 1e-10, 1e-4};
@@ -42,20 +48,27 @@ struct Model {
   actuation::ActuationParams act;
 };
 
-double& At(actuation::ActuationParams& a, int k, int j) {
+// Parameter j of chamber k; `Params` is ActuationParams or its const.
+template <typename Params>
+auto& At(Params& a, int k, int j) {
   switch (j) {
-    case kDead: return a.dead_time_steps[k];
-    case kLag: return a.lag_steps[k];
-    case kHysteresis: return a.hysteresis_mm[k];
-    case kGain: return a.map_gain[k];
-    case kQuadratic: return a.map_quadratic_per_mm[k];
-    case kCubic: return a.map_cubic_per_mm2[k];
-    default: return a.rate_limit_mm[k];
+    case kDead:
+      return a.dead_time_steps[k];
+    case kLag:
+      return a.lag_steps[k];
+    case kHysteresis:
+      return a.hysteresis_mm[k];
+    case kGain:
+      return a.map_gain[k];
+    case kQuadratic:
+      return a.map_quadratic_per_mm[k];
+    case kCubic:
+      return a.map_cubic_per_mm2[k];
+    default:
+      return a.rate_limit_mm[k];
   }
 }
-double Get(const actuation::ActuationParams& a, int k, int j) {
-  return At(const_cast<actuation::ActuationParams&>(a), k, j);
-}
+double Get(const actuation::ActuationParams& a, int k, int j) { return At(a, k, j); }
 
 std::string Fixed(double v, int digits) {
   char buf[64];
@@ -160,7 +173,8 @@ Linearisation Linearise(const Problem& p, const Model& m) {
     j.leftCols<kNumParams>() = jg;
     for (int k = 0; k < 6; ++k) {
       for (int q = 0; q < kChamberParams; ++q) {
-        j.col(kNumParams + k * kChamberParams + q) = jg.col(3 + k) * sens[k * kChamberParams + q][t];
+        j.col(kNumParams + k * kChamberParams + q) =
+            jg.col(3 + k) * sens[k * kChamberParams + q][t];
       }
     }
     lin.a.noalias() += j.transpose() * j;
@@ -244,7 +258,8 @@ std::pair<double, double> StepResponseResiduals(const Problem& p, const Residual
   std::vector<bool> after(p.rows, false);
   for (int t = 1; t < p.rows; ++t) {
     double change = 0;
-    for (int k = 0; k < 6; ++k) change = std::max(change, std::abs(p.command[k][t] - p.command[k][t - 1]));
+    for (int k = 0; k < 6; ++k)
+      change = std::max(change, std::abs(p.command[k][t] - p.command[k][t - 1]));
     if (change > kMaxRampMmPerStep + 1e-9) {
       for (int i = t; i < std::min(p.rows, t + 30); ++i) after[i] = true;
     }
@@ -279,7 +294,8 @@ std::array<double, kNumDynamicParams> DynamicParamVector(const arm::ArmParams& a
   const auto g = ParamVector(arm);
   std::copy(g.begin(), g.end(), v.begin());
   for (int k = 0; k < 6; ++k) {
-    for (int j = 0; j < kChamberParams; ++j) v[kNumParams + k * kChamberParams + j] = Get(act, k, j);
+    for (int j = 0; j < kChamberParams; ++j)
+      v[kNumParams + k * kChamberParams + j] = Get(act, k, j);
   }
   return v;
 }
@@ -288,8 +304,8 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
                         const actuation::ActuationParams& start_act,
                         const IdentifySettings& settings) {
   if (!log.has_position) {
-    throw InputError("the log has no x,y,z columns: the header must be " + std::string(kPlanHeader) +
-                     ",x,y,z (and optionally l1..l6)");
+    throw InputError("the log has no x,y,z columns: the header must be " +
+                     std::string(kPlanHeader) + ",x,y,z (and optionally l1..l6)");
   }
   if (auto invalid = start_arm.Validate()) throw InputError("start arm: " + *invalid);
   if (auto invalid = start_act.Validate()) throw InputError("start actuation: " + *invalid);
@@ -355,9 +371,10 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
   }
   result.holds = static_cast<int>(holds.size());
   if (holds.size() < static_cast<size_t>(kNumParams)) {
-    throw InputError("the log has " + std::to_string(holds.size()) + " hold points (commands held " +
-                     std::to_string(kHoldSteps) + " steps); the geometry needs at least " +
-                     std::to_string(kNumParams) + " (`softarm calibrate --dynamic --plan` plans them)");
+    throw InputError("the log has " + std::to_string(holds.size()) +
+                     " hold points (commands held " + std::to_string(kHoldSteps) +
+                     " steps); the geometry needs at least " + std::to_string(kNumParams) +
+                     " (`softarm calibrate --dynamic --plan` plans them)");
   }
   FitSettings fs;
   fs.max_iterations = settings.max_iterations;
@@ -445,8 +462,9 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
   }
   const int n = lin.residuals;
   if (!converged || !std::isfinite(lin.cost)) {
-    throw InputError("the dynamic fit did not converge in " + std::to_string(settings.max_iterations) +
-                     " iterations (residual RMS " + Fixed(std::sqrt(lin.cost / std::max(n, 1)), 3) +
+    throw InputError("the dynamic fit did not converge in " +
+                     std::to_string(settings.max_iterations) + " iterations (residual RMS " +
+                     Fixed(std::sqrt(lin.cost / std::max(n, 1)), 3) +
                      " mm per coordinate): are x,y,z the tip of this arm, in mm, after each step?");
   }
 

@@ -71,14 +71,14 @@ struct IdentifyResult {
   std::array<double, kNumDynamicParams> standard_error{};  // 0 where not fitted
   std::array<bool, kNumDynamicParams> fitted{};
   int fitted_count = 0;
-  Residuals residuals;           // |measured - model| tip, per fitted row
-  double length_rms_mm = 0;      // l1..l6 residual RMS (0 without those columns)
-  double sigma_mm = 0;           // per-coordinate noise estimate
+  Residuals residuals;       // |measured - model| tip, per fitted row
+  double length_rms_mm = 0;  // l1..l6 residual RMS (0 without those columns)
+  double sigma_mm = 0;       // per-coordinate noise estimate
   int iterations = 0;
   int rank = 0;
   double condition = 0;
-  int holds = 0;                 // hold points the geometry was initialised from
-  int first_fitted_row = 0;      // index into the log's rows
+  int holds = 0;             // hold points the geometry was initialised from
+  int first_fitted_row = 0;  // index into the log's rows
   std::vector<std::string> warnings;
 };
 

@@ -84,9 +84,8 @@ ArmFile ReadArmFile(const std::string& path) {
       a.key = a.key.substr(10);
       actuation_values.push_back(a);
     } else {
-      throw config::ConfigError(a.origin +
-                                ": only arm.* and actuation.* keys belong in an arm file, got " +
-                                a.key);
+      throw config::ConfigError(
+          a.origin + ": only arm.* and actuation.* keys belong in an arm file, got " + a.key);
     }
   }
   ArmFile file;
@@ -99,10 +98,11 @@ ArmFile ReadArmFile(const std::string& path) {
   for (int k = 0; k < actuation::kChambers; ++k) {
     if (auto where = actuation::MapNotRisingAt(file.actuation, k, file.arm.initial_length_mm,
                                                file.arm.min_length_mm, file.arm.max_length_mm)) {
-      throw config::ConfigError(path + ": actuation.map_gain, actuation.map_quadratic_per_mm: "
-                                "chamber " + std::to_string(k + 1) +
-                                "'s static map does not rise at " + config::FormatDouble(*where) +
-                                " mm");
+      throw config::ConfigError(path +
+                                ": actuation.map_gain, actuation.map_quadratic_per_mm: "
+                                "chamber " +
+                                std::to_string(k + 1) + "'s static map does not rise at " +
+                                config::FormatDouble(*where) + " mm");
     }
   }
   return file;
@@ -126,15 +126,14 @@ int RunDynamicFit(const CalibrateOptions& o, const std::string& text,
   const calib::IdentifyResult fit = calib::Identify(log, start, start_act, settings);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::string report = "fit (dynamic): " + std::to_string(log.rows.size()) + " rows (" +
-                       Fmt("%.1f", log.rows.size() * calib::kControlStepSeconds) +
-                       " s of arm time; fitted from row " +
-                       std::to_string(fit.first_fitted_row + 1) + ", after the return to a " +
-                       "known state), " + std::to_string(fit.holds) + " hold points" +
-                       (log.has_lengths ? ", measured lengths l1..l6" : ", tip only") + ", " +
-                       std::to_string(fit.fitted_count) + " parameters fitted, " +
-                       std::to_string(fit.iterations) + " iterations, " + Fmt("%.2f", seconds) +
-                       " s\n";
+  std::string report =
+      "fit (dynamic): " + std::to_string(log.rows.size()) + " rows (" +
+      Fmt("%.1f", log.rows.size() * calib::kControlStepSeconds) +
+      " s of arm time; fitted from row " + std::to_string(fit.first_fitted_row + 1) +
+      ", after the return to a " + "known state), " + std::to_string(fit.holds) + " hold points" +
+      (log.has_lengths ? ", measured lengths l1..l6" : ", tip only") + ", " +
+      std::to_string(fit.fitted_count) + " parameters fitted, " + std::to_string(fit.iterations) +
+      " iterations, " + Fmt("%.2f", seconds) + " s\n";
   char line[200];
   std::snprintf(line, sizeof(line), "%-34s %10s %10s %10s %10s  %s\n", "parameter", "start",
                 "initial", "fitted", "std_error", "unit");
@@ -147,8 +146,8 @@ int RunDynamicFit(const CalibrateOptions& o, const std::string& text,
                     fit.standard_error[p], calib::DynamicParamUnit(p));
     } else {
       std::snprintf(line, sizeof(line), "%-34s %10.6g %10s %10.6g %10s  %s\n",
-                    calib::DynamicParamName(p).c_str(), nominal[p], "-", fit.value[p],
-                    "not fitted", calib::DynamicParamUnit(p));
+                    calib::DynamicParamName(p).c_str(), nominal[p], "-", fit.value[p], "not fitted",
+                    calib::DynamicParamUnit(p));
     }
     report += line;
   }
@@ -156,16 +155,15 @@ int RunDynamicFit(const CalibrateOptions& o, const std::string& text,
   if (log.has_lengths) report += "length_residual_rms_mm=" + Fmt("%.4f", fit.length_rms_mm) + "\n";
   report += "sigma_mm=" + Fmt("%.4f", fit.sigma_mm) +
             " (per coordinate) rank=" + std::to_string(fit.rank) + "/" +
-            std::to_string(fit.fitted_count) + " condition=" + Fmt("%.1f", fit.condition) +
-            "\n";
+            std::to_string(fit.fitted_count) + " condition=" + Fmt("%.1f", fit.condition) + "\n";
   for (const std::string& w : fit.warnings) report += "warning: " + w + "\n";
   std::string comment = "Fitted by `softarm calibrate` from " + o.measurements + " (" +
-                        std::to_string(log.rows.size()) + " rows, dynamic): " +
-                        ResidualLine(fit.residuals) + "\nstandard errors:";
+                        std::to_string(log.rows.size()) +
+                        " rows, dynamic): " + ResidualLine(fit.residuals) + "\nstandard errors:";
   for (int p = 0; p < calib::kNumDynamicParams; ++p) {
     if (!fit.fitted[p]) continue;
-    comment += "\n  " + calib::DynamicParamName(p) + " +- " +
-               Fmt("%.4g", fit.standard_error[p]) + " " + calib::DynamicParamUnit(p);
+    comment += "\n  " + calib::DynamicParamName(p) + " +- " + Fmt("%.4g", fit.standard_error[p]) +
+               " " + calib::DynamicParamUnit(p);
   }
   for (const std::string& w : fit.warnings) comment += "\nwarning: " + w;
   comment += "\nUse with: softarm train|play|calibrate --check --config " + o.out;
@@ -411,8 +409,9 @@ int Run(const CalibrateOptions& o) {
       throw calib::InputError("--plan, --check, --evaluate and --simulate exclude each other");
     }
     if (o.dynamic && o.plan == 0) {
-      throw calib::InputError("--dynamic goes with --plan SECONDS (a log with a step column is "
-                              "recognised by its header everywhere else)");
+      throw calib::InputError(
+          "--dynamic goes with --plan SECONDS (a log with a step column is "
+          "recognised by its header everywhere else)");
     }
     if (o.simulate) return RunSimulate(o, arm);
     if (o.plan > 0) return RunPlan(o, arm);
@@ -459,7 +458,8 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   auto o = std::make_shared<CalibrateOptions>();
   CLI::App* app = AddSubcommand(
       root, "calibrate", "fit the arm model to measured poses; plan and check them", kDescription);
-  app->add_option("--measurements", o->measurements, "measured poses CSV, or a dynamic log step,c1..c6,x,y,z[,l1..l6] (fit, --check)")
+  app->add_option("--measurements", o->measurements,
+                  "measured poses CSV, or a dynamic log step,c1..c6,x,y,z[,l1..l6] (fit, --check)")
       ->type_name("FILE.csv");
   app->add_option("--out", o->out,
                   "fit: arm.conf to write; --plan: poses CSV; --check: residuals CSV")
@@ -477,12 +477,15 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
                 "policy and IK baseline open loop on --plant (held-out targets)");
   app->add_flag("--simulate", o->simulate,
                 "write synthetic measurements of --plant at --poses or --random N poses");
-  app->add_option("--poses", o->poses, "--simulate: poses CSV (l1..l6, as --plan writes) or a dynamic plan (step,c1..c6)")
+  app->add_option(
+         "--poses", o->poses,
+         "--simulate: poses CSV (l1..l6, as --plan writes) or a dynamic plan (step,c1..c6)")
       ->type_name("FILE.csv");
   app->add_option("--random", o->random, "--simulate: N random poses in the bounds")
       ->type_name("N")
       ->check(CLI::Range(1, 100000));
-  app->add_option("--plant", o->plant, "--evaluate, --simulate: the true arm (arm.* and actuation.* file)")
+  app->add_option("--plant", o->plant,
+                  "--evaluate, --simulate: the true arm (arm.* and actuation.* file)")
       ->type_name("ARM.conf");
   app->add_option("--policy", o->policy, "--evaluate: policy file to run")->type_name("FILE");
   app->add_option("--heldout", o->heldout, "--evaluate: held-out targets (besides the paper's 2)")

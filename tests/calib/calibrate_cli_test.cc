@@ -165,10 +165,10 @@ TEST_F(CalibrateCliTest, DynamicPlanSimulateFitAndCheck) {
   EXPECT_NEAR(Value(fit.out, "residual_rms_mm"), 0.2, 0.03) << fit.out;
   EXPECT_NE(fit.out.find("rank=51/51"), std::string::npos) << fit.out;
   const std::string conf = Read("arm.conf");
-  for (const char* key : {"arm.chamber_radius_mm = ", "actuation.dead_time_steps = ",
-                          "actuation.lag_steps = ", "actuation.hysteresis_mm = ",
-                          "actuation.map_gain = ", "actuation.map_quadratic_per_mm = ",
-                          "actuation.max_command_step_mm = 4\n"}) {
+  for (const char* key :
+       {"arm.chamber_radius_mm = ", "actuation.dead_time_steps = ", "actuation.lag_steps = ",
+        "actuation.hysteresis_mm = ", "actuation.map_gain = ", "actuation.map_quadratic_per_mm = ",
+        "actuation.max_command_step_mm = 4\n"}) {
     EXPECT_NE(conf.find(key), std::string::npos) << key << "\n" << conf;
   }
   EXPECT_EQ(conf.find("\nactuation.rate_limit_mm"), std::string::npos) << conf;
@@ -180,8 +180,8 @@ TEST_F(CalibrateCliTest, DynamicPlanSimulateFitAndCheck) {
                " --seed 10 --out " + P("held.csv"))
                 .code,
             0);
-  const Result check = Sh("calibrate --check --measurements " + P("held.csv") + " --config " +
-                          P("arm.conf"));
+  const Result check =
+      Sh("calibrate --check --measurements " + P("held.csv") + " --config " + P("arm.conf"));
   ASSERT_EQ(check.code, 0) << check.out;
   EXPECT_LE(Value(check.out, "residual_rms_mm"), 0.25) << check.out;
   const Result nominal = Sh("calibrate --check --measurements " + P("held.csv"));

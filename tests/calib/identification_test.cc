@@ -91,10 +91,13 @@ TEST(CalibExcitationTest, LogRefusalsNameTheLine) {
     std::string expect;
   } cases[] = {
       {header + ok + "2,160,160,160,160,160,160,nan,0,340\n", "log.csv:4: column x"},
-      {header + ok + "4,160,160,160,160,160,160,0,0,340\n", "log.csv:4: column step: 4 after step 1: steps 2..3 missing"},
-      {header + ok + "1,160,160,160,160,160,160,0,0,340\n", "log.csv:4: column step: 1 after step 1"},
+      {header + ok + "4,160,160,160,160,160,160,0,0,340\n",
+       "log.csv:4: column step: 4 after step 1: steps 2..3 missing"},
+      {header + ok + "1,160,160,160,160,160,160,0,0,340\n",
+       "log.csv:4: column step: 1 after step 1"},
       {header + ok + "2,160,160,160,160,210,160,0,0,340\n", "log.csv:4: column c5: command 210"},
-      {header + ok + "2,160,160,160,160,160,160,0,0\n", "log.csv:4: expected 10 fields, got 9 (column z missing)"},
+      {header + ok + "2,160,160,160,160,160,160,0,0\n",
+       "log.csv:4: expected 10 fields, got 9 (column z missing)"},
       {header + ok + "2.5,160,160,160,160,160,160,0,0,340\n", "log.csv:4: column step"},
       {"step,c1,c2,c3,c4,c6,x,y,z\n" + ok, "log.csv:1: column c5 missing"},
       {"step,c1,c2,c3,c4,c5,c6,x,y,z,l1,l2,l3,l4,l5,l6\n"
@@ -239,7 +242,8 @@ TEST(CalibIdentificationTest, RefusesLogsItCannotFit) {
   EXPECT_THROW(Identify(no_tip, nominal, actuation::ActuationParams()), InputError);
   // A log of slow ramps only: no holds for the geometry.
   std::vector<arm::Lengths> ramps;
-  for (int t = 0; t < 3000; ++t) ramps.push_back(arm::Lengths::Constant(160 + 30 * std::sin(t * 0.01)));
+  for (int t = 0; t < 3000; ++t)
+    ramps.push_back(arm::Lengths::Constant(160 + 30 * std::sin(t * 0.01)));
   const DynamicLog log = SimulateDynamic(TrueArm(), TrueActuation(), ramps, 0.2, 1);
   try {
     Identify(log, nominal, actuation::ActuationParams());
