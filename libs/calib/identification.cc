@@ -542,9 +542,20 @@ IdentifyResult Identify(const DynamicLog& log, const arm::ArmParams& start_arm,
         }
         if (degenerate && std::abs(v(i, k)) > 1e-3) unidentified[i] = true;
       }
+      const int which = index[dominant];
+      const bool rate = which >= kNumParams && (which - kNumParams) % kChamberParams == kRate;
+      if (rate && lin.a(which, which) == 0) {
+        // A rate limit that never binds: say that, not that the plan is poor.
+        result.warnings.push_back(
+            DynamicParamName(which) + " = " +
+            config::FormatDouble(Get(m.act, (which - kNumParams) / kChamberParams, kRate)) +
+            " never binds in this log (no derivative), so it stays at "
+            "its start: drop it unless the arm has one, or start it lower");
+        continue;
+      }
       result.warnings.push_back(
           std::string(degenerate ? "not identifiable" : "poorly identified") + ": " +
-          DynamicParamName(index[dominant]) + " (condition " +
+          DynamicParamName(which) + " (condition " +
           (degenerate ? std::string("infinite") : Fixed(cond, 0)) +
           (others.empty() ? "" : "; trades off against " + others) +
           "): the log does not tell it apart; plan with `softarm calibrate --dynamic --plan`");
