@@ -8,5 +8,5 @@ protobuf_generate(TARGET softarm_onnx_proto IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_D
                   PROTOC_OUT_DIR ${PROJECT_BINARY_DIR}/libs/export)
 softarm_library(NAME export
   SOURCES policy_export.cc
-  DEPS softarm::policy softarm::arm softarm::nn softarm::proto
+  DEPS softarm::policy softarm::arm softarm::nn softarm::proto softarm::actuation
   PRIVATE_DEPS softarm_onnx_proto softarm::version nlohmann_json::nlohmann_json)

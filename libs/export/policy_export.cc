@@ -2,10 +2,14 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <array>
 #include <cstdio>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "libs/actuation/actuation_params.h"
+#include "libs/actuation/actuator.h"
 #include "libs/arm/arm_params.h"
 #include "libs/env/env_settings.h"
 #include "libs/env/observation.h"
@@ -26,6 +30,175 @@ std::string FloatLiteral(float v) {
   char buf[48];
   std::snprintf(buf, sizeof(buf), "%.9ef", static_cast<double>(v));
   return buf;
+}
+
+// A double literal that reads back as the same double.
+std::string DoubleLiteral(double v) {
+  char buf[48];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  std::string out = buf;
+  if (out.find_first_of(".eEn") == std::string::npos) out += ".0";
+  return out;
+}
+
+// The policy's actuation model in C99: libs/actuation/actuator.cc's operations, in the
+// same order and in double, with the parameters baked in (MakeChamberModel(), the lag's
+// alpha to 17 digits). Only FMA contraction (a -march=native C++ build) separates them:
+// the last bits of a double, tests/export.
+std::string ActuationC(const env::EnvSettings& env) {
+  std::array<actuation::ChamberModel, actuation::kChambers> m;
+  for (int k = 0; k < actuation::kChambers; ++k) {
+    m[k] = actuation::MakeChamberModel(env.actuation, k, env.arm.initial_length_mm);
+  }
+  const auto row = [&m](const std::function<std::string(const actuation::ChamberModel&)>& f) {
+    std::string out = "{";
+    for (int k = 0; k < actuation::kChambers; ++k) out.append(k ? ", " : "").append(f(m[k]));
+    return out + "}";
+  };
+  std::string c =
+      "/* The actuation model (libs/actuation/actuator.cc), per chamber: command -> dead time\n"
+      " * (fractional: the delayed command is interpolated in the history) -> first-order lag\n"
+      " * (lag += alpha (delayed - lag)) -> rate limit -> Prandtl-Ishlinskii plays (radius_i =\n"
+      " * hysteresis_mm i / (n + 1), equal weights) -> static map l = r + g x + q x^2 + c x^3,\n"
+      " * x = h - r, r = the arm's initial length. The policy's parameters are baked in; the\n"
+      " * arithmetic is the C++ model's, in double. One state per arm. */\n";
+  c += "#define SOFTARM_POLICY_COMMAND_STEP_MM " + DoubleLiteral(env.CommandStepMm()) + "\n";
+  c += "#define SOFTARM_POLICY_COMMAND_MIN_MM " + DoubleLiteral(env.arm.min_length_mm) + "\n";
+  c += "#define SOFTARM_POLICY_COMMAND_MAX_MM " + DoubleLiteral(env.arm.max_length_mm) + "\n";
+  c += "#define SOFTARM_POLICY_ACTUATION_REFERENCE_MM " +
+       DoubleLiteral(env.arm.initial_length_mm) + "\n";
+  c += "#define SOFTARM_POLICY_ACTUATION_HISTORY " +
+       std::to_string(actuation::kMaxDeadTimeSteps + 2) + "\n";
+  c += "#define SOFTARM_POLICY_ACTUATION_MAX_PLAYS " +
+       std::to_string(actuation::kMaxPlayOperators) + "\n\n";
+  c += "/* The hidden state of one arm's six chambers. */\n"
+       "typedef struct softarm_policy_actuation_state {\n"
+       "  double history[6][SOFTARM_POLICY_ACTUATION_HISTORY]; /* recent commands, newest at "
+       "head */\n"
+       "  int head[6];\n"
+       "  double lag[6];                                   /* lag (and rate limit) output, mm */\n"
+       "  double play[6][SOFTARM_POLICY_ACTUATION_MAX_PLAYS]; /* play operator outputs, mm */\n"
+       "  double command[6];                               /* the last command, mm */\n"
+       "  double direction[6]; /* sign of the last command change: +1, -1, 0 before any */\n"
+       "  double length[6];    /* the chamber's length now, mm (the estimate) */\n"
+       "} softarm_policy_actuation_state;\n\n";
+  c += "static const int softarm_policy_act_whole_[6] = " +
+       row([](const auto& x) { return std::to_string(x.history_whole); }) + ";\n";
+  c += "static const double softarm_policy_act_frac_[6] = " +
+       row([](const auto& x) { return DoubleLiteral(x.history_frac); }) + ";\n";
+  c += "static const double softarm_policy_act_alpha_[6] = " +
+       row([](const auto& x) { return DoubleLiteral(x.lag_alpha); }) + ";\n";
+  c += "static const double softarm_policy_act_rate_[6] = " +
+       row([](const auto& x) { return DoubleLiteral(x.rate_limit); }) + ";\n";
+  c += "static const int softarm_policy_act_plays_[6] = " +
+       row([](const auto& x) { return std::to_string(x.plays); }) + ";\n";
+  c += "static const double softarm_policy_act_radius_[6][SOFTARM_POLICY_ACTUATION_MAX_PLAYS] = " +
+       row([](const auto& x) {
+         std::string r = "{";
+         for (int i = 0; i < actuation::kMaxPlayOperators; ++i) {
+           r.append(i ? ", " : "").append(DoubleLiteral(x.radius[i]));
+         }
+         return r + "}";
+       }) +
+       ";\n";
+  c += "static const double softarm_policy_act_gain_[6] = " +
+       row([](const auto& x) { return DoubleLiteral(x.gain); }) + ";\n";
+  c += "static const double softarm_policy_act_quadratic_[6] = " +
+       row([](const auto& x) { return DoubleLiteral(x.quadratic); }) + ";\n";
+  c += "static const double softarm_policy_act_cubic_[6] = " +
+       row([](const auto& x) { return DoubleLiteral(x.cubic); }) + ";\n";
+  c += R"(
+static double softarm_policy_act_clamp_(double v, double lo, double hi) {
+  return v < lo ? lo : (hi < v ? hi : v);
+}
+
+static double softarm_policy_act_map_(int k, double h) {
+  const double x = h - SOFTARM_POLICY_ACTUATION_REFERENCE_MM;
+  return SOFTARM_POLICY_ACTUATION_REFERENCE_MM +
+         x * (softarm_policy_act_gain_[k] +
+              x * (softarm_policy_act_quadratic_[k] + x * softarm_policy_act_cubic_[k]));
+}
+
+/* The hysteresis output of chamber k: the plays' mean (the lag output without plays). */
+static double softarm_policy_act_hysteresis_(const softarm_policy_actuation_state *s, int k) {
+  double sum = 0;
+  int i;
+  if (softarm_policy_act_plays_[k] == 0) return s->lag[k];
+  for (i = 0; i < softarm_policy_act_plays_[k]; ++i) sum += s->play[k][i];
+  return sum / softarm_policy_act_plays_[k];
+}
+
+/* Every chamber at rest holding commands[k] (mm): the history full of it, the lag
+ * settled, the plays centred, no direction. Call once before the first step (at the
+ * start, the commands are SOFTARM_POLICY_INITIAL_LENGTH_MM). */
+static void softarm_policy_actuation_rest(softarm_policy_actuation_state *s,
+                                          const double commands[6]) {
+  int k, i;
+  for (k = 0; k < 6; ++k) {
+    const double c = commands[k];
+    for (i = 0; i < SOFTARM_POLICY_ACTUATION_HISTORY; ++i) s->history[k][i] = c;
+    s->head[k] = 0;
+    s->lag[k] = c;
+    for (i = 0; i < SOFTARM_POLICY_ACTUATION_MAX_PLAYS; ++i) s->play[k][i] = c;
+    s->command[k] = c;
+    s->direction[k] = 0.0;
+    s->length[k] = softarm_policy_act_map_(k, c);
+  }
+}
+
+/* One control step with the commands sent (mm); s->length holds the chambers' lengths
+ * afterwards (a real chamber also stops at SOFTARM_POLICY_MIN/MAX_LENGTH_MM). */
+static void softarm_policy_actuation_step(softarm_policy_actuation_state *s,
+                                          const double commands[6]) {
+  const int n = SOFTARM_POLICY_ACTUATION_HISTORY;
+  int k, i;
+  for (k = 0; k < 6; ++k) {
+    const double c = commands[k];
+    const int whole = softarm_policy_act_whole_[k];
+    const double frac = softarm_policy_act_frac_[k];
+    const double rate = softarm_policy_act_rate_[k];
+    double delayed, change;
+    s->head[k] = (s->head[k] + 1) % n;
+    s->history[k][s->head[k]] = c;
+    if (c != s->command[k]) s->direction[k] = c > s->command[k] ? 1.0 : -1.0;
+    s->command[k] = c;
+    delayed = s->history[k][(s->head[k] - whole + n) % n];
+    if (frac != 0) {
+      const double older = s->history[k][(s->head[k] - whole - 1 + 2 * n) % n];
+      delayed = (1 - frac) * delayed + frac * older;
+    }
+    change = softarm_policy_act_alpha_[k] * (delayed - s->lag[k]);
+    if (rate > 0) change = softarm_policy_act_clamp_(change, -rate, rate);
+    s->lag[k] += change;
+    for (i = 0; i < softarm_policy_act_plays_[k]; ++i) {
+      const double r = softarm_policy_act_radius_[k][i];
+      s->play[k][i] = softarm_policy_act_clamp_(s->play[k][i], s->lag[k] - r, s->lag[k] + r);
+    }
+    s->length[k] = softarm_policy_act_map_(k, softarm_policy_act_hysteresis_(s, k));
+  }
+}
+
+/* The action rule: clip each action to [-1, 1] (a non-finite one to 0) into applied[]
+ * (the next prev_action), move each command by applied * SOFTARM_POLICY_COMMAND_STEP_MM
+ * and clamp it to [SOFTARM_POLICY_COMMAND_MIN_MM, SOFTARM_POLICY_COMMAND_MAX_MM]. Send
+ * the commands, then softarm_policy_actuation_step(state, commands). */
+static void softarm_policy_apply_action(const float action[6], float applied[6],
+                                        double commands[6]) {
+  int k;
+  for (k = 0; k < 6; ++k) {
+    const float a = (action[k] - action[k]) == 0.0f ? action[k] : 0.0f;
+    const float lower = -1.0f < a ? a : -1.0f;
+    const float clipped = lower < 1.0f ? lower : 1.0f;
+    const double moved = commands[k] + clipped * SOFTARM_POLICY_COMMAND_STEP_MM;
+    const double above = SOFTARM_POLICY_COMMAND_MIN_MM < moved ? moved
+                                                                : SOFTARM_POLICY_COMMAND_MIN_MM;
+    commands[k] = above < SOFTARM_POLICY_COMMAND_MAX_MM ? above : SOFTARM_POLICY_COMMAND_MAX_MM;
+    applied[k] = clipped;
+  }
+}
+
+)";
+  return c;
 }
 
 const char* ActivationName(nn::Activation a) {
@@ -66,6 +239,10 @@ std::string DescriptionText(const ObservationDescription& d) {
   t += d.action_rule + "\n";
   t += "Arm the policy was trained on (softarm --config keys):\n";
   for (const auto& [k, v] : d.arm) t += "  " + k + " = " + v + "\n";
+  if (!d.actuation_ideal) {
+    t += "Actuation the policy was trained on (softarm --config keys):\n";
+    for (const auto& [k, v] : d.actuation) t += "  " + k + " = " + v + "\n";
+  }
   return t;
 }
 
@@ -75,7 +252,12 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
   const env::EnvSettings env = policy::FromProto(environment);
   ObservationDescription d;
   d.error_scale = env.observation.error_scale;
-  d.max_increment_mm = env.max_increment_mm;
+  d.max_increment_mm = env.CommandStepMm();
+  d.actuation_ideal = env.actuation.IsIdeal();
+  const auto actuation_keys = actuation::ActuationParamsKeys();
+  for (const auto& key : actuation_keys.keys()) {
+    d.actuation.emplace_back("actuation." + key.name, key.get(env.actuation));
+  }
   d.min_length_mm = env.arm.min_length_mm;
   d.max_length_mm = env.arm.max_length_mm;
   d.initial_length_mm = env.arm.initial_length_mm;
@@ -132,25 +314,72 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
         }
         break;
       case env::ObsBlock::kChamberEstimate:
+        for (int k = 0; k < env::kActionDim; ++k) {
+          const std::string c = std::to_string(k + 1);
+          d.observation.push_back(
+              {index++, "est_" + c,
+               "2 * (e_" + c + " - " + Num(d.min_length_mm) + ") / (" + Num(d.max_length_mm) +
+                   " - " + Num(d.min_length_mm) + ") - 1, e = chamber length estimated by the " +
+                   "actuation model stepped with the commands sent (mm; = l with ideal "
+                   "actuation)",
+               "1"});
+        }
+        break;
       case env::ObsBlock::kCommandPending:
+        for (int k = 0; k < env::kActionDim; ++k) {
+          const std::string c = std::to_string(k + 1);
+          d.observation.push_back(
+              {index++, "pend_" + c,
+               "tanh((l_" + c + " - lag_" + c + ") / " + Num(env::kPendingScaleMm) +
+                   "), lag = the model's lag output (mm): what the dead time and the lag have "
+                   "yet to deliver (0 with ideal actuation)",
+               "1"});
+        }
+        break;
       case env::ObsBlock::kHysteresisState:
+        for (int k = 0; k < env::kActionDim; ++k) {
+          const std::string c = std::to_string(k + 1);
+          d.observation.push_back(
+              {index++, "hyst_" + c,
+               "clamp((h_" + c + " - lag_" + c + ") / rmax_" + c +
+                   ", -1, 1), h = the model's hysteresis output (the plays' mean), rmax = its "
+                   "largest play radius (0 without hysteresis)",
+               "1"});
+        }
+        break;
       case env::ObsBlock::kCommandDirection:
-        throw std::invalid_argument(std::string("the observation block ") +
-                                    env::BlockName(block) +
-                                    " (actuation dynamics) cannot be exported yet");
+        for (int k = 0; k < env::kActionDim; ++k) {
+          const std::string c = std::to_string(k + 1);
+          d.observation.push_back(
+              {index++, "dir_" + c,
+               "sign of the last change of command " + c +
+                   ": +1, -1, 0 (0 at rest, before any change, and with ideal actuation)",
+               "1"});
+        }
+        break;
     }
   }
   for (int k = 0; k < env::kActionDim; ++k) {
     d.action.push_back({k, "a" + std::to_string(k + 1),
-                        "increment of chamber " + std::to_string(k + 1) + " (segment " +
-                            std::to_string(k / 3 + 1) + ") in units of " + Num(d.max_increment_mm) +
-                            " mm",
+                        std::string(d.actuation_ideal ? "" : "command ") + "increment of chamber " +
+                            std::to_string(k + 1) + " (segment " + std::to_string(k / 3 + 1) +
+                            ") in units of " + Num(d.max_increment_mm) + " mm",
                         "1"});
   }
-  d.action_rule = "Each step: clip every action to [-1, 1]; commanded length l_i += action[i] * " +
+  if (!d.actuation_ideal) {
+    d.action_rule =
+        "Each step: clip every action to [-1, 1]; command c_i += action[i] * " +
+        Num(d.max_increment_mm) + " mm, then clamp c_i to [" + Num(d.min_length_mm) + ", " +
+        Num(d.max_length_mm) + "] mm; every c_i starts at " + Num(d.initial_length_mm) +
+        " mm (straight arm, the actuation at rest). The chambers follow the commands through "
+        "the actuation model below (dead time, first-order lag, rate limit, hysteresis, static "
+        "map), each length clamped to the same bounds. Lengths (len_i) are the commands.";
+  } else {
+    d.action_rule = "Each step: clip every action to [-1, 1]; commanded length l_i += action[i] * " +
                   Num(d.max_increment_mm) + " mm, then clamp l_i to [" + Num(d.min_length_mm) +
                   ", " + Num(d.max_length_mm) + "] mm; every l_i starts at " +
                   Num(d.initial_length_mm) + " mm (straight arm). Lengths are the commanded ones.";
+  }
   const auto keys = arm::ArmParamsKeys();
   for (const auto& key : keys.keys()) d.arm.emplace_back("arm." + key.name, key.get(env.arm));
   return d;
@@ -168,6 +397,8 @@ std::string ObservationTable(const ObservationDescription& d) {
 std::string ExportC(const policy::LoadedPolicy& policy) {
   const ObservationDescription d = DescribeObservation(policy.file.environment());
   const nn::Mlp& net = policy.actor;
+  const env::EnvSettings env = policy::FromProto(policy.file.environment());
+  const bool ideal = d.actuation_ideal;
   std::string h;
   h += "/* Generated by `softarm export --format c` (" + std::string(util::Version()) + ", git " +
        std::string(util::GitCommit()) + ").\n";
@@ -176,10 +407,22 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
        ", version " + std::to_string(policy.file.policy_version()) + ", " +
        std::to_string(policy.file.updates()) + " updates.\n *\n";
   h += " * Dependency-free C99 (needs only <math.h> for tanhf; link with -lm). Usage, once per\n"
-       " * control step:\n"
-       " *   softarm_policy_observation(target, tip, prev_action, lengths, target_velocity, obs);\n"
-       " *   softarm_policy_act(obs, action);\n"
-       " *   then apply the action as below and keep it as the next prev_action.\n *\n";
+       " * control step:\n";
+  if (!ideal) {
+    h += " *   softarm_policy_observation(target, tip, prev_action, lengths, target_velocity,\n"
+         " *                              &state, obs);\n"
+         " *   softarm_policy_act(obs, action);\n"
+         " *   softarm_policy_apply_action(action, prev_action, commands);\n"
+         " *   send commands[] to the arm; softarm_policy_actuation_step(&state, commands);\n"
+         " * where lengths[] are the commands sent (as float), state is the actuation model's\n"
+         " * state (softarm_policy_actuation_rest(&state, commands) once at the start) and\n"
+         " * prev_action starts at zeros: the header keeps the actuation estimate from the\n"
+         " * commands it is given.\n *\n";
+  } else {
+    h += " *   softarm_policy_observation(target, tip, prev_action, lengths, target_velocity, obs);\n"
+         " *   softarm_policy_act(obs, action);\n"
+         " *   then apply the action as below and keep it as the next prev_action.\n *\n";
+  }
   h += CommentBlock(DescriptionText(d), " * ");
   h += " */\n#ifndef SOFTARM_POLICY_H_\n#define SOFTARM_POLICY_H_\n\n#include <math.h>\n\n";
   h += "#define SOFTARM_POLICY_OBS_DIM " + std::to_string(net.input_size()) + "\n";
@@ -219,16 +462,23 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
     bias.resize(net.output_scale().size(), 0.0f);
     array("softarm_policy_out_bias", bias.data(), bias.size());
   }
+  if (!ideal) h += "\n" + ActuationC(env);
   std::string builder =
+      ideal ? "" : "/* With actuation: lengths[] are the commands sent, and the actuation blocks come\n"
+                   " * from the state (softarm_policy_actuation_step() with those commands). */\n";
+  builder +=
       "/* The observation of the layout above. target, tip: tracker frame, mm (the tip measured,\n"
       " * closed loop, or from the model, open loop); prev_action: the previous step's action\n"
       " * (zeros at the start); lengths: the commanded chamber lengths now (mm);\n"
       " * target_velocity: target(t) - target(t-1) in mm (zeros for a fixed target). Inputs\n"
       " * the layout does not use are not read and may be NULL. */\n"
       "static void softarm_policy_observation(const float target[3], const float tip[3],\n"
-      "                                       const float prev_action[6], const float lengths[6],\n"
-      "                                       const float target_velocity[3], float *obs) {\n"
-      "  int k;\n";
+      "                                       const float prev_action[6], const float lengths[6],\n";
+  builder += ideal ? "                                       const float target_velocity[3], float *obs) {\n"
+                   : "                                       const float target_velocity[3],\n"
+                     "                                       const softarm_policy_actuation_state *state,\n"
+                     "                                       float *obs) {\n";
+  builder += "  int k;\n";
   int offset = 0;
   for (env::ObsBlock block : d.blocks) {
     const std::string o = std::to_string(offset);
@@ -256,15 +506,43 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
                    " + k] = tanhf((target[k] - tip[k]) / (float)SOFTARM_POLICY_ERROR_FINE_MM);\n";
         break;
       case env::ObsBlock::kChamberEstimate:
+        // As env::BuildObservation(): the model's length, unclamped (lengths when ideal).
+        builder += "  for (k = 0; k < 6; ++k) {\n    obs[" + o + " + k] = (float)(2.0 * (" +
+                   (ideal ? "lengths[k]" : "state->length[k]") +
+                   " - SOFTARM_POLICY_MIN_LENGTH_MM) /\n"
+                   "                     (SOFTARM_POLICY_MAX_LENGTH_MM - "
+                   "SOFTARM_POLICY_MIN_LENGTH_MM) - 1.0);\n  }\n";
+        break;
       case env::ObsBlock::kCommandPending:
+        builder += ideal ? "  for (k = 0; k < 6; ++k) obs[" + o + " + k] = 0.0f;\n"
+                         : "  for (k = 0; k < 6; ++k) {\n    obs[" + o +
+                               " + k] = (float)tanh((state->command[k] - state->lag[k]) / " +
+                               DoubleLiteral(env::kPendingScaleMm) + ");\n  }\n";
+        break;
       case env::ObsBlock::kHysteresisState:
+        builder +=
+            ideal ? "  for (k = 0; k < 6; ++k) obs[" + o + " + k] = 0.0f;\n"
+                  : "  for (k = 0; k < 6; ++k) {\n"
+                    "    const int plays = softarm_policy_act_plays_[k];\n"
+                    "    const double half = plays > 0 ? softarm_policy_act_radius_[k][plays - 1] "
+                    ": 0.0;\n"
+                    "    obs[" + o + " + k] = half > 0\n"
+                    "        ? (float)softarm_policy_act_clamp_(\n"
+                    "              (softarm_policy_act_hysteresis_(state, k) - state->lag[k]) / "
+                    "half, -1.0, 1.0)\n"
+                    "        : 0.0f;\n  }\n";
+        break;
       case env::ObsBlock::kCommandDirection:
-        break;  // refused by DescribeObservation()
+        builder += ideal ? "  for (k = 0; k < 6; ++k) obs[" + o + " + k] = 0.0f;\n"
+                         : "  for (k = 0; k < 6; ++k) obs[" + o +
+                               " + k] = (float)state->direction[k];\n";
+        break;
     }
     offset += env::BlockSize(block);
   }
-  builder +=
-      "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n}\n\n";
+  builder += ideal ? "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n}\n\n"
+                   : "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n"
+                     "  (void)state;\n}\n\n";
   std::string body =
       R"(
 /* y = act(W x + b) for one layer; act 0 identity, 1 relu, 2 tanh. */
@@ -389,6 +667,9 @@ std::string ExportOnnx(const policy::LoadedPolicy& policy) {
   meta("softarm.action.max_increment_mm", Num(d.max_increment_mm));
   meta("softarm.action.rule", d.action_rule);
   for (const auto& [k, v] : d.arm) meta("softarm." + k, v);
+  if (!d.actuation_ideal) {
+    for (const auto& [k, v] : d.actuation) meta("softarm." + k, v);
+  }
 
   onnx::GraphProto* g = model.mutable_graph();
   g->set_name("softarm_actor");
@@ -521,6 +802,11 @@ std::string ExportJson(const policy::LoadedPolicy& policy) {
   nlohmann::ordered_json arm = nlohmann::ordered_json::object();
   for (const auto& [k, v] : d.arm) arm[k] = v;
   j["arm"] = arm;
+  // The actuation the policy was trained on (ideal: commands are lengths, at once).
+  j["actuation_ideal"] = d.actuation_ideal;
+  nlohmann::ordered_json act = nlohmann::ordered_json::object();
+  for (const auto& [k, v] : d.actuation) act[k] = v;
+  j["actuation"] = act;
   j["policy_file"] = nlohmann::ordered_json::parse(file_json);
   return j.dump(1) + "\n";
 }

@@ -1,5 +1,6 @@
 // `softarm export`: a policy file as a C99 header, an ONNX model or JSON, each with the
-// observation layout, the scalings and the arm (libs/export). Writes atomically.
+// observation layout, the scalings, the arm and the actuation (libs/export). Writes
+// atomically.
 #include <iostream>
 #include <memory>
 #include <string>
@@ -50,13 +51,17 @@ constexpr const char* kDescription =
     "Writes a policy file (softarm pull, the evaluator's best policy) in a form a\n"
     "controller runs:\n"
     "  c     one dependency-free C99 header: static const weights,\n"
-    "        softarm_policy_observation(target, tip, prev_action, obs) and\n"
-    "        softarm_policy_act(obs, action)\n"
-    "  onnx  ONNX model, opset 13: input 'observation' [batch, 9], output 'action'\n"
-    "        [batch, 6], float32\n"
+    "        softarm_policy_observation(target, tip, prev_action, lengths,\n"
+    "        target_velocity, obs) and softarm_policy_act(obs, action); for a policy\n"
+    "        trained on a non-ideal actuation also the actuation model\n"
+    "        (softarm_policy_actuation_rest/_step, softarm_policy_apply_action), whose\n"
+    "        state the observation builder takes as well\n"
+    "  onnx  ONNX model, opset 13: input 'observation' [batch, observation size],\n"
+    "        output 'action' [batch, 6], float32\n"
     "  json  the policy file as protobuf JSON, with the layout spelled out\n"
-    "Every format carries the observation layout and scaling, the action scaling and\n"
-    "the arm the policy was trained on. See docs/operations.md, 'Deploying a policy'.";
+    "Every format carries the observation layout and scaling, the action scaling, the\n"
+    "arm and the actuation (actuation.* keys) the policy was trained on. See\n"
+    "docs/operations.md, 'Deploying a policy'.";
 
 }  // namespace
 

@@ -20,6 +20,7 @@
 #include "libs/arm/pcc_model.h"
 #include "libs/env/env_settings.h"
 #include "libs/env/observation.h"
+#include "libs/env/reach_env.h"
 #include "libs/export/policy_export.h"
 #include "libs/nn/mlp.h"
 #include "libs/nn/network_codec.h"
@@ -119,7 +120,7 @@ class ExportTest : public ::testing::Test {
       std::istringstream fields(line);
       std::string f;
       while (std::getline(fields, f, ',')) v.push_back(std::stod(f));
-      EXPECT_EQ(v.size(), 14u);
+      EXPECT_EQ(v.size(), 20u);  // step, l1..l6, x, y, z, targets, error, c1..c6
       Step s;
       for (int k = 0; k < 3; ++k) s.target[k] = static_cast<float>(v[10 + k]);
       s.tip = tip;
@@ -169,6 +170,8 @@ void ExportTest::CheckCHeader() {
   const std::string text = Slurp(header);
   EXPECT_NE(text.find("obs[0] err_x = (target_x - tip_x) * 0.05"), std::string::npos);
   EXPECT_NE(text.find("arm.chamber_radius2_mm = 19.4"), std::string::npos);
+  // Ideal actuation: no model, no actuation keys.
+  EXPECT_EQ(text.find("actuation"), std::string::npos);
   // Reads "target tip prev_action" rows, prints the observation and the action.
   Spit(dir_ / "main.c", R"(#include <stdio.h>
 #include "softarm_policy.h"
@@ -442,6 +445,289 @@ int main(void) {
   fs::remove_all(dir);
 }
 
+// A policy trained on a non-ideal actuation, with the four actuation blocks: the C header
+// carries the actuation model, and a control loop that keeps it with the commands it sends
+// sees what env::BatchedReachEnv showed the policy (same settings, same actions); the C
+// actor acts as the C++ one; ONNX takes the bigger input; JSON lists blocks and actuation.
+class ActuationExportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("softarm_export_actuation_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+    env_.arm.chamber_radius2_mm = 19.4;
+    env_.arm.length_offset_mm = {0.4, -0.3, 0.5, -0.5, 0.2, -0.1};
+    actuation::ActuationParams& a = env_.actuation;
+    a.dead_time_steps = {2.5, 1.0, 0.0, 3.25, 2.0, 1.5};
+    a.lag_steps = {3.0, 2.0, 4.0, 0.0, 1.5, 2.5};
+    a.rate_limit_mm = {1.5, 0.0, 2.0, 1.0, 0.8, 0.0};
+    a.hysteresis_mm = {2.0, 3.0, 0.0, 1.5, 2.5, 1.0};
+    a.hysteresis_operators = 3;
+    a.map_gain = {0.95, 1.05, 1.0, 0.9, 1.1, 1.0};
+    a.map_quadratic_per_mm = {1e-3, -5e-4, 0.0, 2e-4, 0.0, -1e-3};
+    a.map_cubic_per_mm2 = {1e-6, 0.0, -2e-6, 0.0, 1e-6, 0.0};
+    a.max_command_step_mm = 2.5;
+    env_.observation.blocks = env::ParseObservationBlocks(
+        "error,previous_action,lengths,chamber_estimate,command_pending,hysteresis_state,"
+        "command_direction");
+    ASSERT_FALSE(env_.Validate()) << *env_.Validate();
+    dim_ = env::ObservationSize(env_.observation);
+    ASSERT_EQ(dim_, 39);
+    nn::MlpSpec spec;
+    spec.input_size = dim_;
+    spec.hidden = {32, 24};
+    spec.output_size = env::kActionDim;
+    spec.hidden_activation = nn::Activation::kRelu;
+    spec.output_activation = nn::Activation::kTanh;
+    actor_ = nn::Mlp(spec);
+    std::mt19937_64 rng(11);
+    actor_.Initialize(rng, 1.0f);
+    policy::PolicyOrigin origin;
+    origin.run_id = "export_actuation_test";
+    file_ = policy::MakePolicyFile(nn::MlpToProto(actor_), policy::ToProto(env_), origin);
+    std::string error;
+    ASSERT_TRUE(policy::SavePolicyFile((dir_ / "p.pb").string(), file_, &error)) << error;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  Result Export(const std::string& format, const fs::path& out) {
+    return Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir_ / "p.pb").string() +
+              " --format " + format + " --out " + out.string());
+  }
+
+  // The C++ side: the env stepped with the C++ actor's actions for kSteps steps.
+  struct EnvStep {
+    std::array<double, 3> target, tip;  // before the action
+    std::vector<float> obs;             // env.observations() before the action
+    std::array<float, 6> action;        // the C++ actor's, applied
+    std::array<double, 6> lengths, commands;  // after the step
+  };
+  static constexpr int kSteps = 50;
+  std::vector<EnvStep> RunEnv(std::array<double, 6>* start_commands) {
+    env::BatchedReachEnv env(env_, 1, 3);
+    const arm::PccModel model(env_.arm);
+    arm::Lengths goal;
+    goal << 150, 185, 170, 140, 175, 165;
+    env.Reset(0, model.Tip(goal));
+    for (int k = 0; k < 6; ++k) (*start_commands)[k] = env.commands(0)[k];
+    nn::MlpWorkspace ws(actor_, 1);
+    std::vector<EnvStep> steps;
+    for (int t = 0; t < kSteps; ++t) {
+      EnvStep s;
+      for (int k = 0; k < 3; ++k) {
+        s.target[k] = env.target(0)[k];
+        s.tip[k] = env.tip(0)[k];
+      }
+      s.obs.assign(env.observations().begin(), env.observations().end());
+      const nn::ConstMatrixView out = actor_.Forward(nn::ConstMatrixView(s.obs.data(), dim_, 1), &ws);
+      for (int k = 0; k < 6; ++k) s.action[k] = out(k, 0);
+      env.Step(s.action);
+      for (int k = 0; k < 6; ++k) {
+        s.lengths[k] = env.lengths(0)[k];
+        s.commands[k] = env.commands(0)[k];
+      }
+      steps.push_back(std::move(s));
+    }
+    return steps;
+  }
+
+  fs::path dir_;
+  env::EnvSettings env_;
+  int dim_ = 0;
+  nn::Mlp actor_;
+  proto::PolicyFile file_;
+};
+
+TEST_F(ActuationExportTest, CHeaderKeepsTheActuationAsTheEnvAndActsAsTheCppActor) {
+  if (Sh("command -v cc").code != 0) GTEST_SKIP() << "no system C compiler (cc) on PATH";
+  std::array<double, 6> start{};
+  const std::vector<EnvStep> steps = RunEnv(&start);
+  const fs::path header = dir_ / "softarm_policy.h";
+  const Result exp = Export("c", header);
+  ASSERT_EQ(exp.code, 0) << exp.out;
+  const std::string text = Slurp(header);
+  EXPECT_NE(text.find("actuation.hysteresis_operators = 3"), std::string::npos);
+  EXPECT_NE(text.find("actuation.dead_time_steps = 2.5,1,0,3.25,2,1.5"), std::string::npos);
+  EXPECT_NE(text.find("obs[24] pend_4 = tanh((l_4 - lag_4) / 5)"), std::string::npos);
+  EXPECT_NE(text.find("command c_i += action[i] * 2.5 mm"), std::string::npos);
+  // The loop of the header's usage comment, the applied action being the C++ actor's so
+  // that both sides send the same commands: reads the start commands, then per step
+  // "target tip action"; prints the observation, the C actor's action, the chambers'
+  // lengths after the step (clamped as the arm stops them) and the commands.
+  Spit(dir_ / "main.c", R"(#include <stdio.h>
+#include "softarm_policy.h"
+int main(void) {
+  float target[3], tip[3], applied[6], prev[6] = {0, 0, 0, 0, 0, 0}, lengths[6];
+  float obs[SOFTARM_POLICY_OBS_DIM], action[SOFTARM_POLICY_ACTION_DIM];
+  const float zeros[3] = {0, 0, 0};
+  double commands[6];
+  softarm_policy_actuation_state state;
+  int k;
+  for (k = 0; k < 6; ++k) if (scanf("%lf", &commands[k]) != 1) return 1;
+  softarm_policy_actuation_rest(&state, commands);
+  for (;;) {
+    for (k = 0; k < 3; ++k) if (scanf("%f", &target[k]) != 1) return 0;
+    for (k = 0; k < 3; ++k) if (scanf("%f", &tip[k]) != 1) return 1;
+    for (k = 0; k < 6; ++k) if (scanf("%f", &applied[k]) != 1) return 1;
+    for (k = 0; k < 6; ++k) lengths[k] = (float)commands[k];
+    softarm_policy_observation(target, tip, prev, lengths, zeros, &state, obs);
+    softarm_policy_act(obs, action);
+    softarm_policy_apply_action(applied, prev, commands);
+    softarm_policy_actuation_step(&state, commands);
+    for (k = 0; k < SOFTARM_POLICY_OBS_DIM; ++k) printf("%.9g ", obs[k]);
+    for (k = 0; k < SOFTARM_POLICY_ACTION_DIM; ++k) printf("%.9g ", action[k]);
+    for (k = 0; k < 6; ++k) {
+      const double l = state.length[k];
+      printf("%.17g ", l < SOFTARM_POLICY_MIN_LENGTH_MM ? SOFTARM_POLICY_MIN_LENGTH_MM
+                       : l > SOFTARM_POLICY_MAX_LENGTH_MM ? SOFTARM_POLICY_MAX_LENGTH_MM : l);
+    }
+    for (k = 0; k < 6; ++k) printf("%.17g ", commands[k]);
+    printf("\n");
+  }
+}
+)");
+  const Result cc = Sh("cc -std=c99 -Wall -Wextra -pedantic -Werror -O2 -o " +
+                       (dir_ / "policy").string() + " " + (dir_ / "main.c").string() + " -lm");
+  ASSERT_EQ(cc.code, 0) << cc.out;
+  std::string input;
+  char buf[64];
+  for (double c : start) input += (std::snprintf(buf, sizeof(buf), "%.17g ", c), buf);
+  input += "\n";
+  for (const EnvStep& s : steps) {
+    for (double v : s.target) input += (std::snprintf(buf, sizeof(buf), "%.17g ", v), buf);
+    for (double v : s.tip) input += (std::snprintf(buf, sizeof(buf), "%.17g ", v), buf);
+    for (float v : s.action) input += (std::snprintf(buf, sizeof(buf), "%.9g ", v), buf);
+    input += "\n";
+  }
+  Spit(dir_ / "in.txt", input);
+  const Result c = Sh((dir_ / "policy").string() + " < " + (dir_ / "in.txt").string());
+  ASSERT_EQ(c.code, 0) << c.out;
+  std::istringstream lines(c.out);
+  std::string line;
+  size_t row = 0;
+  double worst_obs = 0, worst_actuation = 0, worst_action = 0, worst_length = 0;
+  double moved_direction = 0, moved_pending = 0, moved_band = 0;
+  const int est = env::BlockOffset(env_.observation, env::ObsBlock::kChamberEstimate);
+  nn::MlpWorkspace ws(actor_, 1);
+  while (std::getline(lines, line) && row < steps.size()) {
+    const EnvStep& s = steps[row];
+    std::istringstream f(line);
+    std::vector<float> obs(dim_);
+    for (int k = 0; k < dim_; ++k) {
+      double v = 0;
+      ASSERT_TRUE(f >> v) << "row " << row << " obs " << k;
+      obs[k] = static_cast<float>(v);
+      // Float arithmetic on float target/tip/commands in C against double in C++.
+      worst_obs = std::max(worst_obs, std::abs(v - s.obs[k]));
+      // The actuation blocks come from the same double arithmetic (up to the FMA
+      // contraction of a -march=native C++ build): equal to far below float precision.
+      if (k >= est) worst_actuation = std::max(worst_actuation, std::abs(v - s.obs[k]));
+      if (k >= est + 6 && k < est + 12) moved_pending += std::abs(v);
+      if (k >= est + 12 && k < est + 18) moved_band += std::abs(v);
+      if (k >= est + 18) moved_direction += std::abs(v);
+    }
+    // The C actor against the C++ actor on the same observation.
+    const nn::ConstMatrixView out = actor_.Forward(nn::ConstMatrixView(obs.data(), dim_, 1), &ws);
+    for (int k = 0; k < 6; ++k) {
+      double v = 0;
+      ASSERT_TRUE(f >> v);
+      worst_action = std::max(worst_action, std::abs(v - out(k, 0)));
+    }
+    for (int k = 0; k < 6; ++k) {
+      double v = 0;
+      ASSERT_TRUE(f >> v);
+      worst_length = std::max(worst_length, std::abs(v - s.lengths[k]));
+    }
+    for (int k = 0; k < 6; ++k) {
+      double v = 0;
+      ASSERT_TRUE(f >> v);
+      EXPECT_EQ(v, s.commands[k]) << "row " << row << " command " << k;
+    }
+    ++row;
+  }
+  EXPECT_EQ(row, steps.size());
+  RecordProperty("worst_obs", std::to_string(worst_obs));
+  std::printf("worst: obs %.3g, actuation blocks %.3g, lengths %.3g mm, action %.3g\n", worst_obs,
+              worst_actuation, worst_length, worst_action);
+  EXPECT_LE(worst_obs, 1e-5);
+  EXPECT_LE(worst_actuation, 1e-7);
+  EXPECT_LE(worst_length, 1e-9);
+  EXPECT_LE(worst_action, 1e-5);
+  // Not trivially at rest: the commands move, the lag lags, the plays turn.
+  EXPECT_GT(moved_direction, 10.0);
+  EXPECT_GT(moved_pending, 1.0);
+  EXPECT_GT(moved_band, 1.0);
+}
+
+TEST_F(ActuationExportTest, OnnxPassesTheCheckerWithTheBiggerInput) {
+  std::string python;
+  for (const char* candidate : {"/usr/bin/python3", "python3"}) {
+    if (Sh(std::string(candidate) + " -c 'import onnx, numpy'").code == 0) {
+      python = candidate;
+      break;
+    }
+  }
+  if (python.empty()) GTEST_SKIP() << "no python3 with onnx and numpy";
+  std::array<double, 6> start{};
+  const std::vector<EnvStep> steps = RunEnv(&start);
+  const fs::path model = dir_ / "policy.onnx";
+  const Result exp = Export("onnx", model);
+  ASSERT_EQ(exp.code, 0) << exp.out;
+  std::string obs;
+  char buf[64];
+  for (const EnvStep& s : steps) {
+    for (float v : s.obs) obs += (std::snprintf(buf, sizeof(buf), "%.9g ", v), buf);
+    obs += "\n";
+  }
+  Spit(dir_ / "obs.txt", obs);
+  Spit(dir_ / "check.py", std::string(kOnnxCheck) + R"(
+assert meta["softarm.actuation.hysteresis_operators"] == "3", meta
+assert meta["softarm.observation.38"].startswith("dir_6 = "), meta
+assert g.input[0].type.tensor_type.shape.dim[1].dim_value == 39
+)");
+  const Result py = Sh(python + " " + (dir_ / "check.py").string() + " " + model.string() + " " +
+                       (dir_ / "obs.txt").string() + " " + SOFTARM_ONNX_PROTO);
+  ASSERT_EQ(py.code, 0) << py.out;
+  std::istringstream lines(py.out);
+  double worst = 0;
+  for (const EnvStep& s : steps) {
+    for (int k = 0; k < 6; ++k) {
+      double v;
+      ASSERT_TRUE(lines >> v) << py.out;
+      worst = std::max(worst, std::abs(v - s.action[k]));
+    }
+  }
+  EXPECT_LE(worst, 1e-5);
+}
+
+TEST_F(ActuationExportTest, JsonListsTheBlocksAndTheActuation) {
+  const fs::path out = dir_ / "policy.json";
+  const Result exp = Export("json", out);
+  ASSERT_EQ(exp.code, 0) << exp.out;
+  const nlohmann::json j = nlohmann::json::parse(Slurp(out));
+  ASSERT_EQ(j["observation"].size(), 39u);
+  EXPECT_EQ(j["observation"][15]["name"], "est_1");
+  EXPECT_EQ(j["observation"][21]["name"], "pend_1");
+  EXPECT_EQ(j["observation"][27]["name"], "hyst_1");
+  EXPECT_EQ(j["observation"][33]["name"], "dir_1");
+  EXPECT_EQ(j["observation_layout"],
+            "error,previous_action,lengths,chamber_estimate,command_pending,hysteresis_state,"
+            "command_direction");
+  EXPECT_EQ(j["actuation_ideal"], false);
+  EXPECT_EQ(j["actuation"]["actuation.lag_steps"], "3,2,4,0,1.5,2.5");
+  EXPECT_EQ(j["actuation"]["actuation.max_command_step_mm"], "2.5");
+  EXPECT_EQ(j["max_increment_mm"], 2.5);
+  EXPECT_NE(j["action_rule"].get<std::string>().find("through the actuation model"),
+            std::string::npos);
+  proto::PolicyFile back;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(j["policy_file"].dump(), &back).ok());
+  std::string error;
+  const auto loaded = policy::CheckPolicyFile(back, &error);
+  ASSERT_TRUE(loaded) << error;
+  EXPECT_EQ(loaded->env.actuation, env_.actuation);
+}
+
 TEST(ExportDescriptionTest, OneDescriptionForEveryFormat) {
   env::EnvSettings env;
   env.observation.error_scale = 0.1;
@@ -452,6 +738,8 @@ TEST(ExportDescriptionTest, OneDescriptionForEveryFormat) {
   EXPECT_EQ(d.observation[2].definition.find("(target_z - tip_z) * 0.1"), 0u);
   EXPECT_NE(d.action_rule.find("action[i] * 0.5 mm"), std::string::npos);
   EXPECT_NE(ObservationTable(d).find("| obs[8] | prev_a6 |"), std::string::npos);
+  EXPECT_TRUE(d.actuation_ideal);
+  EXPECT_DOUBLE_EQ(d.max_increment_mm, 0.5);
 }
 
 }  // namespace
