@@ -391,12 +391,15 @@ TEST(ExportObservationTest, CHeaderBuildsEveryBlockAsTheCppBuilder) {
       fs::temp_directory_path() / ("softarm_export_blocks_" + std::to_string(getpid()));
   fs::create_directories(dir);
   env::EnvSettings env;
-  env.observation.blocks =
-      env::ParseObservationBlocks("error_fine,lengths,error,target_velocity,previous_action");
+  // The actuation blocks too, on an ideal actuation: the estimate is the lengths, the
+  // others 0, and the builder needs no actuation state.
+  env.observation.blocks = env::ParseObservationBlocks(
+      "error_fine,lengths,command_pending,error,chamber_estimate,target_velocity,"
+      "hysteresis_state,previous_action,command_direction");
   env.observation.error_fine_mm = 1.5;
   env.observation.velocity_scale = 0.25;
   const int dim = env::ObservationSize(env.observation);
-  ASSERT_EQ(dim, 21);
+  ASSERT_EQ(dim, 45);
   nn::Mlp actor({.input_size = dim, .hidden = {8}, .output_size = env::kActionDim});
   const proto::PolicyFile file =
       policy::MakePolicyFile(nn::MlpToProto(actor), policy::ToProto(env), policy::PolicyOrigin{});
@@ -407,6 +410,7 @@ TEST(ExportObservationTest, CHeaderBuildsEveryBlockAsTheCppBuilder) {
                         " --format c --out " + header.string());
   ASSERT_EQ(exp.code, 0) << exp.out;
   EXPECT_NE(Slurp(header).find("err_fine_x = tanh((target_x - tip_x) / 1.5)"), std::string::npos);
+  EXPECT_EQ(Slurp(header).find("softarm_policy_actuation_state"), std::string::npos);
   Spit(dir / "main.c", R"(#include <stdio.h>
 #include "softarm_policy.h"
 int main(void) {
