@@ -61,7 +61,7 @@ std::string ActuationC(const env::EnvSettings& env) {
       " * (lag += alpha (delayed - lag)) -> rate limit -> Prandtl-Ishlinskii plays (radius_i =\n"
       " * hysteresis_mm i / (n + 1), equal weights) -> static map l = r + g x + q x^2 + c x^3,\n"
       " * x = h - r, r = the arm's initial length. The policy's parameters are baked in; the\n"
-      " * arithmetic is the C++ model's, in double. One state per arm. */\n";
+      " * operations are the C++ model's, in the same order, in double. One state per arm. */\n";
   c += "#define SOFTARM_POLICY_COMMAND_STEP_MM " + DoubleLiteral(env.CommandStepMm()) + "\n";
   c += "#define SOFTARM_POLICY_COMMAND_MIN_MM " + DoubleLiteral(env.arm.min_length_mm) + "\n";
   c += "#define SOFTARM_POLICY_COMMAND_MAX_MM " + DoubleLiteral(env.arm.max_length_mm) + "\n";
@@ -343,7 +343,7 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
               {index++, "hyst_" + c,
                "clamp((h_" + c + " - lag_" + c + ") / rmax_" + c +
                    ", -1, 1), h = the model's hysteresis output (the plays' mean), rmax = its "
-                   "largest play radius (0 without hysteresis)",
+                   "largest play radius; 0 without hysteresis",
                "1"});
         }
         break;
@@ -406,8 +406,10 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
        (policy.file.run_id().empty() ? std::string("(no run id)") : policy.file.run_id()) +
        ", version " + std::to_string(policy.file.policy_version()) + ", " +
        std::to_string(policy.file.updates()) + " updates.\n *\n";
-  h += " * Dependency-free C99 (needs only <math.h> for tanhf; link with -lm). Usage, once per\n"
-       " * control step:\n";
+  h += ideal ? " * Dependency-free C99 (needs only <math.h> for tanhf; link with -lm). Usage, once per\n"
+               " * control step:\n"
+             : " * Dependency-free C99 (needs only <math.h> for tanhf and tanh; link with -lm). Usage,\n"
+               " * once per control step:\n";
   if (!ideal) {
     h += " *   softarm_policy_observation(target, tip, prev_action, lengths, target_velocity,\n"
          " *                              &state, obs);\n"
