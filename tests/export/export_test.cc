@@ -471,6 +471,8 @@ class ActuationExportTest : public ::testing::Test {
     a.map_gain = {0.95, 1.05, 1.0, 0.9, 1.1, 1.0};
     a.map_quadratic_per_mm = {1e-3, -5e-4, 0.0, 2e-4, 0.0, -1e-3};
     a.map_cubic_per_mm2 = {1e-6, 0.0, -2e-6, 0.0, 1e-6, 0.0};
+    // A float action times 2.5 is exact in double, so the commands agree to the bit even
+    // where the C++ build contracts the step to an FMA (-march=native).
     a.max_command_step_mm = 2.5;
     env_.observation.blocks = env::ParseObservationBlocks(
         "error,previous_action,lengths,chamber_estimate,command_pending,hysteresis_state,"
