@@ -141,11 +141,12 @@ void ArmActuator::set_state(int k, const ChamberState& s) {
   lengths_[k] = s.length;
 }
 
-double ArmActuator::PredictiveCommand(int k, double desired, double lo, double hi) const {
+double ArmActuator::PredictiveCommand(int k, double desired, double lo, double hi,
+                                      int settle_steps) const {
   const ChamberModel& m = models_[k];
   const auto predict = [&](double u) {
     ChamberState s = states_[k];
-    for (int i = 0; i < horizon_; ++i) actuation::Step(m, u, s);
+    for (int i = 0; i < horizon_ + settle_steps; ++i) actuation::Step(m, u, s);
     return s.length;
   };
   // The predicted length rises with u (every stage is monotone), flat inside the

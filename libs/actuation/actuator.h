@@ -89,7 +89,10 @@ class ArmActuator {
   // The command in [lo, hi] for chamber k whose length, predicted horizon_steps() ahead
   // with it held, comes closest to `desired`; of equally close ones, the nearest to the
   // chamber's last command (inside the hysteresis band there are many).
-  double PredictiveCommand(int k, double desired, double lo, double hi) const;
+  // `settle_steps` lengthens the prediction past the dead time: 0 aims at the first step
+  // a command reaches (the fastest, and it overshoots a lag); more lets the lag settle
+  // first (slower, no overshoot for the hysteresis to keep).
+  double PredictiveCommand(int k, double desired, double lo, double hi, int settle_steps = 0) const;
 
  private:
   ActuationParams params_;

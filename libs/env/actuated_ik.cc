@@ -1,6 +1,7 @@
 #include "libs/env/actuated_ik.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace softarm::env {
 
@@ -13,7 +14,11 @@ ActuatedIk::ActuatedIk(const arm::PccModel& model, const EnvSettings& settings)
       hi_(settings.arm.max_length_mm),
       horizon_(actuation::ArmActuator(settings.actuation, settings.arm.initial_length_mm,
                                       settings.arm.min_length_mm, settings.arm.max_length_mm)
-                   .horizon_steps()) {}
+                   .horizon_steps()) {
+  double lag = 0;
+  for (double tau : settings.actuation.lag_steps) lag = std::max(lag, tau);
+  settle_ = static_cast<int>(std::lround(0.5 * lag));
+}
 
 void ActuatedIk::QuasiStaticAction(const actuation::ArmActuator& actuator,
                                    const Eigen::Vector3d& goal, float* out) const {
@@ -43,7 +48,7 @@ void ActuatedIk::CompensatingAction(const actuation::ArmActuator& actuator,
     const double desired = now[k] + std::clamp(ik.lengths[k] - now[k], -reach, reach);
     const double c = actuator.state(k).command;
     const double u = actuator.PredictiveCommand(k, desired, std::max(lo_, c - command_step_mm_),
-                                                std::min(hi_, c + command_step_mm_));
+                                                std::min(hi_, c + command_step_mm_), settle_);
     out[k] = static_cast<float>(std::clamp((u - c) / command_step_mm_, -1.0, 1.0));
   }
 }

@@ -7,9 +7,12 @@
 //   result. Exact on an arm whose actuation is a static map; blind to dead time, lag and
 //   hysteresis.
 // - Compensating: the IK step from the model's chamber lengths, aimed `horizon` steps
-//   ahead (the dead time), and per chamber the command whose predicted length then comes
-//   closest (ArmActuator::PredictiveCommand): it leads the lag and crosses the
-//   hysteresis band, within the command step. The teacher of training and the second
+//   ahead (the dead time), and per chamber the command whose predicted length, half the
+//   slowest lag later, comes closest (ArmActuator::PredictiveCommand): it leads the lag
+//   and crosses the hysteresis band, within the command step. Aiming at the first step
+//   a command reaches overshoots the lag, and the hysteresis keeps the overshoot (2.6 mm
+//   held on the actuation issue's arm); half a lag later held 0.10 mm, a whole lag
+//   0.80 mm (slower, some targets not reached in 200 steps): docs/reproduction.md. The teacher of training and the second
 //   baseline of the evaluation.
 //
 // Contract: const and stateless (the actuator passed in holds the state); no allocation
@@ -45,6 +48,7 @@ class ActuatedIk {
   double command_step_mm_;
   double lo_, hi_;
   int horizon_;
+  int settle_ = 0;  // PredictiveCommand's settle_steps
 };
 
 }  // namespace softarm::env

@@ -20,8 +20,9 @@
 // |                  |      |   (equal to lengths with ideal actuation)                   |
 // | command_pending  |    6 | tanh((command - lag output) / 5 mm): what the dead time and |
 // |                  |      |   the lag have yet to deliver (0 with ideal actuation)      |
-// | hysteresis_state |    6 | (hysteresis output - lag output) / half the loop width, in  |
-// |                  |      |   [-1, 1]: where in its band each chamber sits (0 without)  |
+// | hysteresis_state |    6 | (hysteresis output - lag output) / the widest play's radius |
+// |                  |      |   (half the loop width with one play), in [-1, 1]: where in |
+// |                  |      |   its band each chamber sits (0 without hysteresis)         |
 // | command_direction|    6 | sign of each chamber's last command change: +1, -1, 0 (0    |
 // |                  |      |   before any change and with ideal actuation)               |
 //

@@ -304,20 +304,18 @@ int RunCheck(const CalibrateOptions& o, const services::RunConfig& config) {
 std::string Summary(const eval::EvalReport& r) {
   return "position_success=" + Fmt("%.3f", r.position_success_rate) +
          " steady_state_mean_mm=" + Fmt("%.3f", r.steady_state_mean_mm) +
-         " steady_state_max_mm=" + Fmt("%.3f", r.steady_state_max_mm);
+         " steady_state_max_mm=" + Fmt("%.3f", r.steady_state_max_mm) +
+         " tracking_mean_mm=" + Fmt("%.3f", r.tracking_mean_mm) +
+         " tracking_max_mm=" + Fmt("%.3f", r.tracking_max_mm);
 }
 
 int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
   if (o.plant.empty()) throw calib::InputError("--evaluate needs --plant ARM.conf (the true arm)");
   const ArmFile plant_file = ReadArmFile(o.plant);
   const arm::ArmParams& plant = plant_file.arm;
-  if (!plant_file.actuation.IsIdeal()) {
-    // The evaluator's plant is a geometry (libs/eval); say so rather than drop it quietly.
-    std::cout << "note: --evaluate runs the plant's geometry only; its actuation.* keys are "
-                 "not applied\n";
-  }
   env::EnvSettings env;
   env.arm = config.trainer.env.arm;
+  env.actuation = config.trainer.env.actuation;
   std::optional<policy::LoadedPolicy> policy;
   if (!o.policy.empty()) {
     std::string error;
@@ -334,10 +332,20 @@ int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
   es.heldout_count = o.heldout;
   es.include_curves = false;
   es.keep_traces = false;
+  // Held targets in sequence (each approached from where the last one left the arm, so
+  // from different directions: what hysteresis cares about) and the paper's lines at
+  // 0.5 mm/step.
+  es.sequence_count = 3;
+  es.sequence_length = 4;
+  es.sequence_hold_steps = 100;
+  es.tracking_speed_mm_per_step = 0.5;
   es.plant_arm = plant;
+  es.plant_actuation = plant_file.actuation;
   es.plant_feedback = false;
-  std::cout << "evaluate: open loop on the plant " << o.plant << ", the paper's 2 targets and "
-            << o.heldout << " held-out targets, drawn on the "
+  std::cout << "evaluate: open loop on the plant " << o.plant << " (its geometry and actuation), "
+            << "the paper's 2 targets, " << o.heldout
+            << " held-out targets, 3 sequences of 4 held targets and the paper's lines at "
+               "0.5 mm/step, drawn on the "
             << (policy ? "policy's" : "configured") << " arm\n";
   if (policy) {
     std::cout << "policy " << o.policy << ": "
@@ -348,6 +356,10 @@ int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
                    env, es,
                    eval::IkBaselineController(arm::PccModel(env.arm), env.max_increment_mm)))
             << "\n";
+  if (!env.actuation.IsIdeal()) {
+    std::cout << "compensator on the " << (policy ? "policy's" : "configured") << " model: "
+              << Summary(eval::Evaluate(env, es, eval::CompensatorController())) << "\n";
+  }
   return kExitOk;
 }
 

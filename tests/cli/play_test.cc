@@ -105,8 +105,10 @@ TEST_F(PlayTest, PrintsTheExactHeaderAndOneRowPerStep) {
   EXPECT_EQ(lines[0], kHeader);
   for (int s = 1; s <= 7; ++s) {
     const std::vector<double> f = Fields(lines[s]);
-    ASSERT_EQ(f.size(), 14u) << lines[s];
+    ASSERT_EQ(f.size(), 20u) << lines[s];
     EXPECT_EQ(f[0], s);
+    // Ideal actuation: the commands are the lengths.
+    for (int k = 1; k <= 6; ++k) EXPECT_EQ(f[13 + k], f[k]);
     EXPECT_EQ(f[10], 162);
     EXPECT_EQ(f[11], 72);
     EXPECT_EQ(f[12], 307);
@@ -239,13 +241,38 @@ TEST_F(PlayTest, StartsFromGivenLengthsAndRepeatedPointsHoldATarget) {
   EXPECT_NE(bad.err.find("--start: length 6"), std::string::npos) << bad.err;
 }
 
+// On an arm with actuation dynamics the schedule's commands differ from the lengths the
+// model predicts, and the compensator holds the target far closer than the quasi-static
+// baseline.
+TEST_F(PlayTest, OnAnActuatedArmTheCompensatorBeatsTheQuasiStaticBaseline) {
+  const std::string arm =
+      " --actuation.dead_time_steps 2 --actuation.lag_steps 5.5 --actuation.hysteresis_mm 1.2"
+      " --actuation.map_gain 1.04 --actuation.max_command_step_mm 4 --target 162 72 307";
+  double final_error[2];
+  for (int which = 0; which < 2; ++which) {
+    const Result r = Run(std::string("play ") + (which == 0 ? "--baseline" : "--compensator") + arm);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::vector<std::string> lines = Lines(r.out);
+    ASSERT_EQ(lines.size(), 201u);
+    const std::vector<double> last = Fields(lines.back());
+    ASSERT_EQ(last.size(), 20u);
+    final_error[which] = last[13];
+    double largest_gap = 0;
+    for (int k = 1; k <= 6; ++k) largest_gap = std::max(largest_gap, std::abs(last[13 + k] - last[k]));
+    EXPECT_GT(largest_gap, 0.1) << "commands equal lengths on an actuated arm";
+    EXPECT_NE(r.err.find(which == 0 ? "IK baseline" : "compensator"), std::string::npos) << r.err;
+  }
+  EXPECT_LT(final_error[1], 0.5);
+  EXPECT_GT(final_error[0], 3 * final_error[1]) << final_error[0] << " vs " << final_error[1];
+}
+
 TEST_F(PlayTest, BaselineReachesThePaperTarget) {
   const Result r = Run("play --baseline --target 162 72 307");
   ASSERT_EQ(r.code, 0) << r.err;
   const std::vector<std::string> lines = Lines(r.out);
   ASSERT_EQ(lines.size(), 201u);
   const std::vector<double> last = Fields(lines.back());
-  ASSERT_EQ(last.size(), 14u);
+  ASSERT_EQ(last.size(), 20u);
   EXPECT_LT(last[13], 0.1);
   const double dx = last[7] - 162, dy = last[8] - 72, dz = last[9] - 307;
   EXPECT_LT(std::sqrt(dx * dx + dy * dy + dz * dz), 0.1);
