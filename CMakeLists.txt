@@ -18,6 +18,11 @@ option(SOFTARM_NATIVE "Tune code for the build machine (-march=native)" ON)
 # Debian package (deploy/package); empty: the compiler's default (x86-64).
 set(SOFTARM_ARCH "" CACHE STRING "-march= baseline when SOFTARM_NATIVE is OFF")
 option(SOFTARM_WERROR "Treat compiler warnings as errors" OFF)
+# The Python package `softarm` (libs/python, pybind11 from Debian: python3-pybind11,
+# python3-dev, python3-numpy). Its extension module links the static libraries, so with
+# it every library is compiled position-independent (softarm_target_settings() keeps the
+# code as fast: -fno-semantic-interposition).
+option(SOFTARM_PYTHON "Build the Python package softarm (libs/python)" ON)
 # libFuzzer targets (tests/fuzz): clang only, in a build dir of their own
 # (tests/fuzz/fuzz.sh makes <build>/fuzz); the normal gcc build is unaffected.
 option(SOFTARM_FUZZ "Build the libFuzzer targets of tests/fuzz instead of the suite" OFF)
@@ -54,10 +59,29 @@ endif()
 if(SOFTARM_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+if(SOFTARM_PYTHON AND NOT SOFTARM_FUZZ)
+  # Debian's interpreter first: a python3 earlier on PATH (pyenv, a venv) lacks Debian's
+  # numpy and pytest, and the .deb installs for /usr/bin/python3.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3 COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG)
+  if(NOT Python_FOUND OR NOT pybind11_FOUND)
+    message(FATAL_ERROR "SOFTARM_PYTHON needs python3-dev and python3-pybind11 (deploy/setup "
+                        "installs them), or configure with -DSOFTARM_PYTHON=OFF")
+  endif()
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 add_subdirectory(proto)
 add_subdirectory(libs)
 add_subdirectory(services)
+# Floor 6 (docs/architecture.md): the Python package, over services/common's run config.
+if(SOFTARM_PYTHON AND NOT SOFTARM_FUZZ)
+  add_subdirectory(libs/python)
+endif()
 include(SoftarmInstall)
 if(SOFTARM_BUILD_TESTS)
   add_subdirectory(tests)

@@ -27,6 +27,12 @@ function(softarm_target_settings target)
                          # Nor FP exception flags: lets branches over FP math if-convert.
                          # Neither option changes any computed value.
                          -fno-trapping-math)
+  if(CMAKE_POSITION_INDEPENDENT_CODE)
+    # -fPIC (the Python module links our static libraries) would let every global
+    # function be interposed at load time, which stops GCC inlining it within its own
+    # file; nothing here is meant to be interposed. Without -fPIC this is -fPIE's default.
+    target_compile_options(${target} PRIVATE -fno-semantic-interposition)
+  endif()
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
     # GCC 12's AVX-512 intrinsics seed their pass-through operand with a self-initialised
     # variable (_mm512_undefined_ps), which -Wmaybe-uninitialized reports at every inlined
