@@ -20,8 +20,8 @@ set(SOFTARM_ARCH "" CACHE STRING "-march= baseline when SOFTARM_NATIVE is OFF")
 option(SOFTARM_WERROR "Treat compiler warnings as errors" OFF)
 # The Python package `softarm` (libs/python, pybind11 from Debian: python3-pybind11,
 # python3-dev, python3-numpy). Its extension module links the static libraries, so with
-# it every library is compiled position-independent (softarm_target_settings() keeps the
-# code as fast: -fno-semantic-interposition).
+# it every static library is compiled position-independent
+# (softarm_position_independent_libraries(), cmake/SoftarmOptions.cmake).
 option(SOFTARM_PYTHON "Build the Python package softarm (libs/python)" ON)
 # libFuzzer targets (tests/fuzz): clang only, in a build dir of their own
 # (tests/fuzz/fuzz.sh makes <build>/fuzz); the normal gcc build is unaffected.
@@ -72,7 +72,6 @@ if(SOFTARM_PYTHON AND NOT SOFTARM_FUZZ)
     message(FATAL_ERROR "SOFTARM_PYTHON needs python3-dev and python3-pybind11 (deploy/setup "
                         "installs them), or configure with -DSOFTARM_PYTHON=OFF")
   endif()
-  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 endif()
 
 add_subdirectory(proto)
@@ -81,6 +80,7 @@ add_subdirectory(services)
 # Floor 6 (docs/architecture.md): the Python package, over services/common's run config.
 if(SOFTARM_PYTHON AND NOT SOFTARM_FUZZ)
   add_subdirectory(libs/python)
+  softarm_position_independent_libraries(${PROJECT_SOURCE_DIR})
 endif()
 include(SoftarmInstall)
 if(SOFTARM_BUILD_TESTS)

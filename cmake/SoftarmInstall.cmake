@@ -6,6 +6,8 @@
 #                                                 the binaries never need these files)
 #   lib/systemd/system/softarm-*@.service         template units (deploy/systemd)
 #   share/doc/softarm/                            README, docs, example configurations
+#   lib/python3/dist-packages/softarm/            the Python package (libs/python), for
+#                                                 Debian's python3 of the build's version
 include(GNUInstallDirs)
 
 install(TARGETS softarm softarm-learner softarm-worker softarm-evaluator
@@ -52,5 +54,12 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 # Depends from the libraries the binaries link (dpkg-shlibdeps); Cyclone's security
 # plugins are dlopen()ed from libddsc0debian, which shlibdeps already names.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+if(TARGET softarm_python)
+  # The extension module is built for one interpreter version and imports numpy; neither
+  # is a shared library dpkg-shlibdeps would see.
+  math(EXPR _py_next "${Python_VERSION_MINOR} + 1")
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS
+      "python3 (>= ${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}), python3 (<< ${Python_VERSION_MAJOR}.${_py_next}), python3-numpy")
+endif()
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "openssl")
 include(CPack)

@@ -27,12 +27,6 @@ function(softarm_target_settings target)
                          # Nor FP exception flags: lets branches over FP math if-convert.
                          # Neither option changes any computed value.
                          -fno-trapping-math)
-  if(CMAKE_POSITION_INDEPENDENT_CODE)
-    # -fPIC (the Python module links our static libraries) would let every global
-    # function be interposed at load time, which stops GCC inlining it within its own
-    # file; nothing here is meant to be interposed. Without -fPIC this is -fPIE's default.
-    target_compile_options(${target} PRIVATE -fno-semantic-interposition)
-  endif()
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
     # GCC 12's AVX-512 intrinsics seed their pass-through operand with a self-initialised
     # variable (_mm512_undefined_ps), which -Wmaybe-uninitialized reports at every inlined
@@ -76,4 +70,24 @@ function(softarm_test)
   endif()
   gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+endfunction()
+
+# Makes every static library defined in `dir` and below it position-independent, so that
+# the Python extension module (libs/python) can link them. Executables stay as they are
+# (-fPIE, Debian's default). -fno-semantic-interposition keeps the code as fast as -fPIE's:
+# without it -fPIC lets every global function be interposed at load time, which stops GCC
+# inlining it within its own file, and nothing of ours is meant to be interposed.
+function(softarm_position_independent_libraries dir)
+  get_property(_targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  foreach(_t ${_targets})
+    get_target_property(_type ${_t} TYPE)
+    if(_type STREQUAL "STATIC_LIBRARY" OR _type STREQUAL "OBJECT_LIBRARY")
+      set_target_properties(${_t} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+      target_compile_options(${_t} PRIVATE -fno-semantic-interposition)
+    endif()
+  endforeach()
+  get_property(_subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(_d ${_subdirs})
+    softarm_position_independent_libraries(${_d})
+  endforeach()
 endfunction()

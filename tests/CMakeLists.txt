@@ -19,6 +19,7 @@ add_subdirectory(cli)
 add_subdirectory(services)
 add_subdirectory(train)
 add_subdirectory(rl)
+add_subdirectory(python)
 # The system tests (e2e, net) learn in the paper's task box with the paper's suite (fast
 # and well-measured); the default preset's whole-workspace learning is measured in
 # docs/tuning.md, not here.

@@ -15,6 +15,7 @@ target_link_libraries(softarm_python PRIVATE softarm::service_common softarm::re
                       softarm::eval softarm::policy softarm::env softarm::arm softarm::config
                       softarm::version)
 softarm_target_settings(softarm_python)
+target_compile_options(softarm_python PRIVATE -fno-semantic-interposition)
 set_target_properties(softarm_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${_pkg})
 

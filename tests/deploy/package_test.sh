@@ -65,6 +65,19 @@ for b in "$root"/usr/bin/*; do
     fail "unexpected version line: $line"
 done
 echo "version: $(env -i "$root/usr/bin/softarm" --version)"
+# The Python package imports from the unpacked tree with Debian's interpreter alone.
+py_dir="$root/usr/lib/python3/dist-packages"
+[[ -f "$py_dir/softarm/__init__.py" ]] || fail "the package lacks the Python package softarm"
+for so in "$py_dir"/softarm/_core*.so; do
+  ldd "$so" | grep -q "not found" && fail "$(basename "$so") links a library that is not found"
+  readelf -d "$so" | grep -qE 'R(UN)?PATH' && fail "$(basename "$so") carries an rpath"
+done
+py_line=$(cd "$work" && env -i PYTHONPATH="$py_dir" /usr/bin/python3 -c \
+  'import softarm; print(softarm.__version__, softarm.fk([160] * 6)[2])') ||
+  fail "import softarm from the package failed"
+[[ "$py_line" == "$(env -i "$root/usr/bin/softarm" --version | cut -d' ' -f2) 340.0" ]] ||
+  fail "unexpected softarm from Python: $py_line"
+echo "python: softarm $py_line"
 # The example configuration is what this very binary prints, and loads back.
 cmp -s "$root/usr/share/doc/softarm/examples/default.conf" \
   <(env -i "$root/usr/bin/softarm" config --preset default) ||
