@@ -120,11 +120,11 @@ void BindConfig(py::module_& m) {
   py::class_<Config>(m, "Config",
                      "A run configuration, loaded as every softarm process loads it: the "
                      "preset, then the file (--config), then the overrides.")
-      .def(py::init([](const py::object& file, const std::string& preset,
-                       const py::object& overrides) {
-             return LoadConfig(file.is_none() ? "" : py::str(file).cast<std::string>(), preset,
-                               overrides);
-           }),
+      .def(py::init(
+               [](const py::object& file, const std::string& preset, const py::object& overrides) {
+                 return LoadConfig(file.is_none() ? "" : py::str(file).cast<std::string>(), preset,
+                                   overrides);
+               }),
            py::arg("config") = py::none(), py::arg("preset") = "",
            py::arg("overrides") = py::none(),
            "config: a key = value file (as `softarm ... --config FILE`), or None; preset: "
@@ -137,10 +137,9 @@ void BindConfig(py::module_& m) {
           [](const Config& c, const std::string& key) {
             const config::Key<services::RunConfig>* k = services::RunConfigKeys().Find(key);
             if (k == nullptr) {
-              throw py::key_error("unknown config key '" + key + "' (did you mean '" +
-                                  config::NearestName(key,
-                                                      config::KeyNames(services::RunConfigKeys())) +
-                                  "'?)");
+              throw py::key_error(
+                  "unknown config key '" + key + "' (did you mean '" +
+                  config::NearestName(key, config::KeyNames(services::RunConfigKeys())) + "'?)");
             }
             return k->get(c.run);
           },
@@ -150,8 +149,9 @@ void BindConfig(py::module_& m) {
              return services::RunConfigKeys().Find(key) != nullptr;
            })
       .def("keys", [](const Config&) { return config::KeyNames(services::RunConfigKeys()); })
-      .def("dump", [](const Config& c) { return services::DumpRunConfig(c.run); },
-           "Every key as key = value lines, as `softarm config` prints them (loadable again).")
+      .def(
+          "dump", [](const Config& c) { return services::DumpRunConfig(c.run); },
+          "Every key as key = value lines, as `softarm config` prints them (loadable again).")
       .def("__repr__", [](const Config& c) {
         return "softarm.Config(preset='" + c.run.preset + "'" +
                (c.file.empty() ? "" : ", config='" + c.file + "'") + ")";

@@ -61,7 +61,8 @@ class EnvBase {
     const Config c = ToConfig(config);
     settings_ = c.run.trainer.env;
     seed_ = seed.value_or(c.run.trainer.rollout.seed);
-    if (num_envs < 1) throw py::value_error("num_envs: must be >= 1, got " + std::to_string(num_envs));
+    if (num_envs < 1)
+      throw py::value_error("num_envs: must be >= 1, got " + std::to_string(num_envs));
     num_envs_ = num_envs;
     Rebuild();
   }
@@ -104,7 +105,8 @@ class EnvBase {
   // Applies reset options: {"target": (n, 3) or (3,), "lengths": (n, 6) or (6,)}.
   void ApplyOptions(const py::object& options) {
     if (options.is_none()) return;
-    if (!py::isinstance<py::dict>(options)) throw py::type_error("options: expected a dict or None");
+    if (!py::isinstance<py::dict>(options))
+      throw py::type_error("options: expected a dict or None");
     const py::dict d = options.cast<py::dict>();
     for (const auto& [key, value] : d) {
       const std::string k = py::str(key).cast<std::string>();
@@ -137,7 +139,8 @@ class EnvBase {
   std::vector<double> PerEnvRows(const DoubleArray& a, int width, const char* what) const {
     std::vector<double> rows(static_cast<std::size_t>(num_envs_) * width);
     if (a.ndim() == 1 && a.shape(0) == width) {
-      for (int i = 0; i < num_envs_; ++i) std::memcpy(&rows[i * width], a.data(), width * sizeof(double));
+      for (int i = 0; i < num_envs_; ++i)
+        std::memcpy(&rows[i * width], a.data(), width * sizeof(double));
     } else if (a.ndim() == 2 && a.shape(0) == num_envs_ && a.shape(1) == width) {
       std::memcpy(rows.data(), a.data(), rows.size() * sizeof(double));
     } else {
@@ -192,10 +195,9 @@ class ReachEnv : public EnvBase {
     py::dict info;
     info["distance_mm"] = distance;
     info["is_success"] = distance <= settings().reward.success_threshold_mm;
-    return py::make_tuple(Observation(env_->next_observations()),
-                          static_cast<double>(env_->rewards()[0]),
-                          static_cast<bool>(env_->terminated()[0]),
-                          static_cast<bool>(env_->truncated()[0]), info);
+    return py::make_tuple(
+        Observation(env_->next_observations()), static_cast<double>(env_->rewards()[0]),
+        static_cast<bool>(env_->terminated()[0]), static_cast<bool>(env_->truncated()[0]), info);
   }
 
  private:
@@ -301,17 +303,18 @@ void BindCommon(Class& c) {
       .def_property_readonly("max_steps", [](const E& e) { return e.settings().max_steps; })
       .def_property_readonly("success_threshold_mm",
                              [](const E& e) { return e.settings().reward.success_threshold_mm; })
-      .def_property_readonly("observation_blocks",
-                             [](const E& e) { return BlockNames(e.settings().observation); },
-                             "The observation's blocks in order (observation.h).")
+      .def_property_readonly(
+          "observation_blocks", [](const E& e) { return BlockNames(e.settings().observation); },
+          "The observation's blocks in order (observation.h).")
       .def_property_readonly("_observation_bounds",
                              [](const E& e) { return ObservationBounds(e.settings().observation); })
       .def_property_readonly("arm", [](const E& e) { return MakeArm(e.settings().arm); })
-      .def_property_readonly("tip", [](const E& e) { return e.PerEnv3(&env::BatchedReachEnv::tip); },
-                             "(num_envs, 3) tip positions now, mm.")
-      .def_property_readonly("target",
-                             [](const E& e) { return e.PerEnv3(&env::BatchedReachEnv::target); },
-                             "(num_envs, 3) targets now, mm.")
+      .def_property_readonly(
+          "tip", [](const E& e) { return e.PerEnv3(&env::BatchedReachEnv::tip); },
+          "(num_envs, 3) tip positions now, mm.")
+      .def_property_readonly(
+          "target", [](const E& e) { return e.PerEnv3(&env::BatchedReachEnv::target); },
+          "(num_envs, 3) targets now, mm.")
       .def_property_readonly("lengths", &E::Lengths, "(num_envs, 6) chamber lengths now, mm.")
       .def_property_readonly(
           "observations", [](const E& e) { return e.Observations(e.env().observations()); },

@@ -72,8 +72,8 @@ class Arm {
       py::ssize_t start_rows = 0;
       BatchShape(s, arm::kNumChambers, "start", &start_rows);
       if (start_rows != 1 && start_rows != rows) {
-        throw py::value_error("start: expected shape (6,) or the target's batch shape + (6,), got " +
-                              ShapeText(s));
+        throw py::value_error(
+            "start: expected shape (6,) or the target's batch shape + (6,), got " + ShapeText(s));
       }
       starts.assign(s.data(), s.data() + start_rows * 6);
       CheckFinite(starts.data(), starts.size(), "start");
@@ -174,15 +174,16 @@ void BindModel(py::module_& m) {
   py::class_<Arm>(m, "Arm",
                   "The two-segment PCC arm model of a configuration (its arm.* keys): "
                   "fk, jacobian, ik, backbone, batched over the leading dimensions.")
-      .def(py::init([](const py::object& config) { return Arm(ToConfig(config).run.trainer.env.arm); }),
+      .def(py::init(
+               [](const py::object& config) { return Arm(ToConfig(config).run.trainer.env.arm); }),
            py::arg("config") = py::none(),
            "config: a softarm.Config, a config file (e.g. the arm.conf of `softarm calibrate`) "
            "or None (the default arm).")
       .def_static(
           "from_config",
           [](const py::object& path, const py::object& overrides) {
-            return Arm(LoadConfig(py::str(path).cast<std::string>(), "", overrides)
-                           .run.trainer.env.arm);
+            return Arm(
+                LoadConfig(py::str(path).cast<std::string>(), "", overrides).run.trainer.env.arm);
           },
           py::arg("path"), py::arg("overrides") = py::none(),
           "The arm of a config file, as `softarm fk --config FILE` uses it.")

@@ -216,7 +216,8 @@ py::dict Play(const py::object& policy_obj, const py::object& target_obj,
       baseline ? eval::IkBaselineController(model, env_settings.max_increment_mm)
                : policy::PolicyController(policy->loaded().actor);
   if (!target_obj.is_none()) {
-    if (speed || settle) throw py::value_error("speed and settle apply to trajectories, not to target");
+    if (speed || settle)
+      throw py::value_error("speed and settle apply to trajectories, not to target");
     const DoubleArray t = target_obj.cast<DoubleArray>();
     if (t.ndim() != 1 || t.shape(0) != 3) {
       throw py::value_error("target: expected shape (3,), got " + ShapeText(t));
@@ -237,7 +238,8 @@ py::dict Play(const py::object& policy_obj, const py::object& target_obj,
                                        speed.value_or(env::kDefaultTrackingSpeed),
                                        settle.value_or(env::kDefaultSettleSteps));
   } else {
-    if (speed) throw py::value_error("speed applies to a named trajectory; points set their timing");
+    if (speed)
+      throw py::value_error("speed applies to a named trajectory; points set their timing");
     const DoubleArray p = trajectory_obj.cast<DoubleArray>();
     if (p.ndim() != 2 || p.shape(1) != 3 || p.shape(0) < 1) {
       throw py::value_error("trajectory: expected a name or points of shape (T, 3), got " +
@@ -246,8 +248,8 @@ py::dict Play(const py::object& policy_obj, const py::object& target_obj,
     CheckFinite(p.data(), static_cast<std::size_t>(p.shape(0)) * 3, "trajectory");
     std::vector<std::pair<int, Eigen::Vector3d>> points;
     for (py::ssize_t i = 0; i < p.shape(0); ++i) {
-      points.emplace_back(static_cast<int>(i),
-                          Eigen::Vector3d(p.data()[i * 3], p.data()[i * 3 + 1], p.data()[i * 3 + 2]));
+      points.emplace_back(static_cast<int>(i), Eigen::Vector3d(p.data()[i * 3], p.data()[i * 3 + 1],
+                                                               p.data()[i * 3 + 2]));
     }
     trajectory = env::Trajectory::FromTimedPoints("points", points,
                                                   settle.value_or(env::kDefaultSettleSteps));
@@ -294,9 +296,12 @@ py::dict Evaluate(const py::object& policy_obj, const py::object& config, bool b
 
 void BindPolicy(py::module_& m) {
   py::class_<Policy>(m, "Policy", "A policy file: the trained actor and its environment.")
-      .def_static("load", &Policy::Load, py::arg("path"),
-                  "Reads a policy file (best.pb, `softarm pull --out`), checked as `softarm "
-                  "play --policy` checks it.")
+      .def_static(
+          "load",
+          [](const py::object& path) { return Policy::Load(py::str(path).cast<std::string>()); },
+          py::arg("path"),
+          "Reads a policy file (best.pb, `softarm pull --out`), checked as `softarm "
+          "play --policy` checks it.")
       .def("act", &Policy::Act, py::arg("obs"),
            "Deterministic actions (..., 6) in [-1, 1] for observations (..., obs_dim).")
       .def("__call__", &Policy::Act, py::arg("obs"))

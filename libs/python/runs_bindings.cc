@@ -60,7 +60,8 @@ py::dict MetricsColumns(const std::vector<const proto::Metrics*>& rows) {
     seq.push_back(m.seq());
     source.append(m.source());
     role.append(m.role());
-    for (const proto::Counter& c : m.counters()) column(c.name())[i] = static_cast<double>(c.value());
+    for (const proto::Counter& c : m.counters())
+      column(c.name())[i] = static_cast<double>(c.value());
     for (const proto::Gauge& g : m.gauges()) {
       column(counter_names.count(g.name()) ? "gauge." + g.name() : g.name())[i] = g.value();
     }
@@ -204,8 +205,6 @@ py::dict ReportToDict(const proto::EvaluationReport& r) {
   return out;
 }
 
-void BindRuns(py::module_& m) {
-  m.def("_read_metrics_log", &ReadLog, py::arg("path"));
-}
+void BindRuns(py::module_& m) { m.def("_read_metrics_log", &ReadLog, py::arg("path")); }
 
 }  // namespace softarm::python

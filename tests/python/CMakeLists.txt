@@ -14,7 +14,7 @@ set(_env
   SOFTARM_BIN=$<TARGET_FILE:softarm>
   SOFTARM_ENV_TRACE=$<TARGET_FILE:python_env_trace>
   PYTHONDONTWRITEBYTECODE=1)
-foreach(_name model env policy runs)
+foreach(_name model env policy runs docs)
   add_test(NAME python.${_name}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_pytest.sh ${Python_EXECUTABLE}
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_${_name}.py)

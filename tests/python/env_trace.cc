@@ -66,10 +66,9 @@ int Trace(const std::string& dir, int n, int steps, std::uint64_t seed,
 int Policy(const std::string& file, std::uint64_t seed,
            const softarm::services::RunConfig& config) {
   const softarm::nn::Mlp actor = config.InitialActor(seed);
-  const softarm::proto::PolicyFile pf =
-      softarm::policy::MakePolicyFile(softarm::nn::MlpToProto(actor),
-                                      softarm::policy::ToProto(config.trainer.env),
-                                      {.run_id = "python-test"});
+  const softarm::proto::PolicyFile pf = softarm::policy::MakePolicyFile(
+      softarm::nn::MlpToProto(actor), softarm::policy::ToProto(config.trainer.env),
+      {.run_id = "python-test"});
   std::string error;
   if (!softarm::policy::SavePolicyFile(file, pf, &error)) {
     std::cerr << error << "\n";

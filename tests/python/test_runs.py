@@ -70,8 +70,7 @@ def test_malformed_lines_warn_and_missing_files_raise(tmp_path, log):
 
 def test_evaluate_scores_the_baseline_on_the_evaluators_suite():
     small = {"evaluator.heldout_count": 4, "evaluator.sequence_count": 0,
-             "evaluator.workspace_curves": 0, "evaluator.tracking_speeds": 0.5,
-             "evaluator.include_curves": False}
+             "evaluator.workspace_curves": 0, "evaluator.tracking_speeds": 0.5}
     report = softarm.evaluate(baseline=True, preset="paper", overrides=small)
     assert report["position_success_rate"] == 1.0
     assert report["steady_state_max_mm"] < 0.01

@@ -22,6 +22,8 @@ from ._runs import read_metrics, read_reports
 from ._spaces import Box
 
 __version__ = _core.__version__
+for _cls in (Arm, Config, ConfigError, FileError, Policy):
+    _cls.__module__ = "softarm"
 
 __all__ = [
     "Arm", "Box", "Config", "ConfigError", "FileError", "Policy", "ReachEnv",
@@ -135,6 +137,7 @@ class VectorReachEnv(_core._VectorReachEnv, _Spaces):
         _core._VectorReachEnv.__init__(self, int(num_envs),
                                        globals()["config"](config, preset, overrides), seed)
         self.is_vector_env = True
+        self.metadata = {"render_modes": [], "autoreset_mode": "SameStep"}
         self._make_spaces(self.num_envs)
 
     def __repr__(self):
