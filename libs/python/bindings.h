@@ -15,8 +15,9 @@
 // message, a missing one FileNotFoundError; a wrong shape, a non-finite input or a bad
 // argument is ValueError. Arrays in are converted (copied) to C-contiguous float64 or
 // float32; arrays out are new numpy arrays the caller owns. Batched environment steps,
-// batched IK and evaluations run with the GIL released; objects are not thread-safe
-// (one environment or policy per thread), as their C++ counterparts.
+// batched IK and evaluations run with the GIL released; an environment or policy called
+// from two Python threads at once serialises the calls (a lock per object), so
+// parallelism comes from one object per thread.
 #ifndef SOFTARM_LIBS_PYTHON_BINDINGS_H_
 #define SOFTARM_LIBS_PYTHON_BINDINGS_H_
 

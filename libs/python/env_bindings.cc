@@ -15,6 +15,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -67,6 +68,12 @@ class EnvBase {
     Rebuild();
   }
 
+  // Held by every call that touches the batch: a step runs with the GIL released, so
+  // another Python thread may call in meanwhile; it waits instead of racing.
+  [[nodiscard]] std::unique_lock<std::recursive_mutex> Lock() const {
+    return std::unique_lock<std::recursive_mutex>(mutex_);
+  }
+
   int num_envs() const { return num_envs_; }
   int obs_dim() const { return env_->obs_dim(); }
   std::uint64_t seed() const { return seed_; }
@@ -75,11 +82,13 @@ class EnvBase {
 
   // A new batch from `seed`: every env's stream starts over, as a new C++ env would.
   void Reseed(std::uint64_t seed) {
+    const auto lock = Lock();
     seed_ = seed;
     Rebuild();
   }
 
   DoubleArray PerEnv3(Eigen::Vector3d (env::BatchedReachEnv::*get)(int) const) const {
+    const auto lock = Lock();
     DoubleArray out({static_cast<py::ssize_t>(num_envs_), py::ssize_t{3}});
     for (int i = 0; i < num_envs_; ++i) {
       const Eigen::Vector3d v = (env_.get()->*get)(i);
@@ -88,6 +97,7 @@ class EnvBase {
     return out;
   }
   DoubleArray Lengths() const {
+    const auto lock = Lock();
     DoubleArray out({static_cast<py::ssize_t>(num_envs_), py::ssize_t{6}});
     for (int i = 0; i < num_envs_; ++i) {
       const arm::Lengths l = env_->lengths(i);
@@ -97,6 +107,7 @@ class EnvBase {
   }
 
   FloatArray Observations(std::span<const float> rows) const {
+    const auto lock = Lock();
     FloatArray out({static_cast<py::ssize_t>(num_envs_), static_cast<py::ssize_t>(obs_dim())});
     std::memcpy(out.mutable_data(), rows.data(), rows.size() * sizeof(float));
     return out;
@@ -104,6 +115,7 @@ class EnvBase {
 
   // Applies reset options: {"target": (n, 3) or (3,), "lengths": (n, 6) or (6,)}.
   void ApplyOptions(const py::object& options) {
+    const auto lock = Lock();
     if (options.is_none()) return;
     if (!py::isinstance<py::dict>(options))
       throw py::type_error("options: expected a dict or None");
@@ -155,6 +167,7 @@ class EnvBase {
   std::unique_ptr<env::BatchedReachEnv> env_;
 
  private:
+  mutable std::recursive_mutex mutex_;
   void Rebuild() {
     try {
       env_ = std::make_unique<env::BatchedReachEnv>(settings_, num_envs_, seed_);
@@ -174,6 +187,7 @@ class ReachEnv : public EnvBase {
       : EnvBase(config, 1, seed) {}
 
   py::tuple Reset(const std::optional<std::uint64_t>& seed, const py::object& options) {
+    const auto lock = Lock();
     if (seed) {
       Reseed(*seed);  // the constructor has drawn the first episode
     } else if (!fresh_) {
@@ -189,6 +203,7 @@ class ReachEnv : public EnvBase {
       throw py::value_error("action: expected shape (6,), got " + ShapeText(action));
     }
     CheckFinite(action.data(), env::kActionDim, "action");
+    const auto lock = Lock();
     env_->Step(std::span<const float>(action.data(), env::kActionDim));
     fresh_ = false;
     const double distance = env_->distances()[0];
@@ -227,6 +242,7 @@ class VectorReachEnv : public EnvBase {
       : EnvBase(config, num_envs, seed) {}
 
   py::tuple Reset(const std::optional<std::uint64_t>& seed, const py::object& options) {
+    const auto lock = Lock();
     if (seed) {
       Reseed(*seed);
     } else if (!fresh_) {
@@ -260,6 +276,7 @@ class VectorReachEnv : public EnvBase {
       double* di = distance.mutable_data();
       const float* a = actions.data();
       py::gil_scoped_release release;
+      const auto lock = Lock();
       bool all = true;
       for (std::size_t i = 0; i < static_cast<std::size_t>(n) * env::kActionDim; ++i) {
         all &= (a[i] - a[i]) == 0.0f;

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,6 +55,8 @@ class Policy {
     const float* in = obs.data();
     {
       py::gil_scoped_release release;
+      // Another Python thread may call act() on this policy meanwhile: it waits.
+      const std::lock_guard<std::mutex> lock(*mutex_);
       const int n = static_cast<int>(rows);
       if (ws_->max_batch() < n) *ws_ = nn::MlpWorkspace(loaded_->actor, n);
       const nn::ConstMatrixView y =
@@ -127,10 +130,12 @@ class Policy {
   Policy(policy::LoadedPolicy loaded, std::string path)
       : loaded_(std::make_shared<policy::LoadedPolicy>(std::move(loaded))),
         ws_(std::make_shared<nn::MlpWorkspace>()),
+        mutex_(std::make_shared<std::mutex>()),
         path_(std::move(path)) {}
 
   std::shared_ptr<policy::LoadedPolicy> loaded_;
   std::shared_ptr<nn::MlpWorkspace> ws_;
+  std::shared_ptr<std::mutex> mutex_;
   std::string path_;
 };
 

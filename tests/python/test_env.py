@@ -162,3 +162,38 @@ def test_bad_configuration_raises_the_loader_message(softarm_bin, tmp_path):
         softarm.ReachEnv(preset="nope")
     with pytest.raises(ValueError, match="num_envs"):
         softarm.VectorReachEnv(0)
+
+
+def test_threads_step_their_own_envs_and_may_share_one():
+    import threading
+    actions = np.random.default_rng(3).uniform(-1, 1, (40, 256, 6)).astype(np.float32)
+
+    def roll(env, out):
+        env.reset()
+        for a in actions:
+            obs, *_ = env.step(a)
+        out.append(obs)
+
+    want = []
+    for s in (1, 2):
+        roll(softarm.VectorReachEnv(256, seed=s), want)
+    got = [[], []]
+    threads = [threading.Thread(target=roll, args=(softarm.VectorReachEnv(256, seed=s), got[i]))
+               for i, s in enumerate((1, 2))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    np.testing.assert_array_equal(got[0][0], want[0])
+    np.testing.assert_array_equal(got[1][0], want[1])
+    shared, outs = softarm.VectorReachEnv(256, seed=1), [[], []]
+    shared.reset()
+    threads = [threading.Thread(target=lambda o=o: [o.append(shared.step(a)[0]) for a in actions])
+               for o in outs]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(outs[0]) == len(outs[1]) == len(actions)  # serialised, never torn
+    arm = shared.arm
+    assert np.all(shared.lengths >= arm.min_length_mm) and np.all(shared.lengths <= arm.max_length_mm)
