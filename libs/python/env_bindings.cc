@@ -227,6 +227,7 @@ class ReachEnv : public EnvBase {
     const Eigen::Vector3d p = env_->tip(0);
     info["target"] = py::make_tuple(t.x(), t.y(), t.z());
     info["tip"] = py::make_tuple(p.x(), p.y(), p.z());
+    info["distance_mm"] = (t - p).norm();
     info["episode"] = env_->episode_index(0);
     return info;
   }

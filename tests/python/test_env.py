@@ -12,7 +12,7 @@ SHORT = {"env.max_steps": 15}
 CASES = [
     ("default", SHORT),
     ("paper", SHORT),
-    ("default", {**SHORT, "env.start": "random", "env.motion.moving_fraction": 1}),
+    ("default", {**SHORT, "env.start": "random", "env.task.moving_fraction": 1}),
 ]
 
 

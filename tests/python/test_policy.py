@@ -35,7 +35,7 @@ def test_act_matches_the_cpp_controller(cpp_policy, preset):
 
 
 def test_observation_is_the_envs(cpp_policy):
-    over = {"env.motion.moving_fraction": 0}
+    over = {"env.task.moving_fraction": 0}
     policy = softarm.Policy.load(cpp_policy(seed=2, overrides=over))
     assert policy.observation_blocks[0] == "error" and "lengths" in policy.observation_blocks
     env = softarm.ReachEnv(overrides=over, seed=1)

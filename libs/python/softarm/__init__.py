@@ -105,7 +105,8 @@ class ReachEnv(_core._ReachEnv, _Spaces):
 
     ReachEnv(config=None, preset=None, overrides=None, seed=None): the environment of a
     configuration (env.*, arm.* and every other key; `seed` defaults to rollout.seed).
-    reset(seed=None, options=None) -> (obs, info); options={"target": (x, y, z),
+    reset(seed=None, options=None) -> (obs, info: target, tip, distance_mm, episode);
+    options={"target": (x, y, z),
     "lengths": (6,)} starts from those lengths (default straight) at a fixed target.
     step(action) -> (obs, reward, terminated, truncated, info); action: 6 increments in
     [-1, 1]; info: distance_mm, is_success. Call reset() after an episode ends: it draws
