@@ -96,6 +96,12 @@ class EnvBase {
     }
     return out;
   }
+  py::array_t<double> Distances() const {
+    const auto lock = Lock();
+    py::array_t<double> out(static_cast<py::ssize_t>(num_envs_));
+    std::memcpy(out.mutable_data(), env_->distances().data(), num_envs_ * sizeof(double));
+    return out;
+  }
   DoubleArray Lengths() const {
     const auto lock = Lock();
     DoubleArray out({static_cast<py::ssize_t>(num_envs_), py::ssize_t{6}});
@@ -265,7 +271,6 @@ class VectorReachEnv : public EnvBase {
     FloatArray final_obs({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(d)});
     py::array_t<float> rewards(n);
     py::array_t<bool> terminated(n), truncated(n), done(n);
-    py::array_t<double> distance(n);
     bool any_nonfinite = false;
     {
       float* o = obs.mutable_data();
@@ -274,7 +279,6 @@ class VectorReachEnv : public EnvBase {
       bool* te = terminated.mutable_data();
       bool* tr = truncated.mutable_data();
       bool* dn = done.mutable_data();
-      double* di = distance.mutable_data();
       const float* a = actions.data();
       py::gil_scoped_release release;
       const auto lock = Lock();
@@ -287,14 +291,14 @@ class VectorReachEnv : public EnvBase {
         env_->Step(std::span<const float>(a, static_cast<std::size_t>(n) * env::kActionDim));
         std::memcpy(f, env_->next_observations().data(), n * d * sizeof(float));
         std::memcpy(r, env_->rewards().data(), n * sizeof(float));
-        std::memcpy(di, env_->distances().data(), n * sizeof(double));
+        // The env's flags are 0 or 1, which is numpy's bool.
+        static_assert(sizeof(bool) == sizeof(std::uint8_t));
         const std::uint8_t* t0 = env_->terminated().data();
         const std::uint8_t* t1 = env_->truncated().data();
-        for (int i = 0; i < n; ++i) {
-          te[i] = t0[i] != 0;
-          tr[i] = t1[i] != 0;
-          dn[i] = te[i] || tr[i];
-        }
+        std::memcpy(te, t0, n);
+        std::memcpy(tr, t1, n);
+        std::uint8_t* d8 = reinterpret_cast<std::uint8_t*>(dn);
+        for (int i = 0; i < n; ++i) d8[i] = t0[i] | t1[i];
         env_->ResetFinished();
         std::memcpy(o, env_->observations().data(), n * d * sizeof(float));
       }
@@ -304,7 +308,6 @@ class VectorReachEnv : public EnvBase {
     py::dict info;
     info["final_obs"] = final_obs;
     info["_final_obs"] = done;
-    info["distance_mm"] = distance;
     return py::make_tuple(obs, rewards, terminated, truncated, info);
   }
 
@@ -334,6 +337,8 @@ void BindCommon(Class& c) {
           "target", [](const E& e) { return e.PerEnv3(&env::BatchedReachEnv::target); },
           "(num_envs, 3) targets now, mm.")
       .def_property_readonly("lengths", &E::Lengths, "(num_envs, 6) chamber lengths now, mm.")
+      .def_property_readonly("distances", &E::Distances,
+                             "(num_envs,) tip-to-target distance after the last step, mm.")
       .def_property_readonly(
           "observations", [](const E& e) { return e.Observations(e.env().observations()); },
           "(num_envs, obs_dim): the state each env is in now.");

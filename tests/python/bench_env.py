@@ -3,14 +3,16 @@
 
     PYTHONPATH=build/python /usr/bin/python3 tests/python/bench_env.py --softarm build/bin/softarm
 
-Pins itself (and so the `softarm bench env` child) to one CPU, writes a configuration
-(`preset = default`, the env the workers step), then alternates rounds: the C++ peer
+Pins itself (and so the `softarm bench env` child) to one CPU and, per preset (default:
+the env the workers step; paper: the cheapest step, 9 observations, so the Python
+overhead weighs most), writes a configuration `preset = NAME` and alternates rounds: the
+C++ peer
 `softarm bench env --rollout.num_envs N --config FILE` (BatchedReachEnv::Step +
 ResetFinished on pre-drawn actions, on one core) and softarm.VectorReachEnv(N).step() on
 the same kind of pre-drawn actions, each returning fresh numpy arrays (obs, rewards,
 terminated, truncated, info with final_obs). Then single-env softarm.ReachEnv.step() calls.
-Prints key=value lines (medians over the rounds); exit 1 when a "Done means" figure of
-issue 31 is missed (ratio < 0.8 or a single step > 5 us).
+Prints key=value lines (PRESET.key: medians over the rounds); exit 1 when a "Done means"
+figure of issue 31 is missed for a preset (ratio < 0.8 or a single step > 5 us).
 """
 
 import argparse
@@ -73,18 +75,9 @@ def single_step_us(seconds, conf):
     return stepping / steps * 1e6
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--softarm", default="build/bin/softarm", help="the softarm binary")
-    p.add_argument("--num-envs", type=int, default=4096)
-    p.add_argument("--seconds", type=float, default=3.0, help="per round and side")
-    p.add_argument("--rounds", type=int, default=3)
-    p.add_argument("--cpu", type=int, default=None, help="CPU to pin to (default: current)")
-    a = p.parse_args()
-    cpu = a.cpu if a.cpu is not None else os.sched_getcpu()
-    os.sched_setaffinity(0, {cpu})
+def measure(a, preset):
     with tempfile.NamedTemporaryFile("w", suffix=".conf", delete=False) as f:
-        f.write("preset = default\n")
+        f.write(f"preset = {preset}\n")
         conf = f.name
     try:
         cpp, py = [], []
@@ -96,17 +89,31 @@ def main():
         os.unlink(conf)
     cpp_m, py_m, single_m = statistics.median(cpp), statistics.median(py), statistics.median(single)
     ratio = py_m / cpp_m
+    print(f"{preset}.cpp_env_steps_per_s={cpp_m:.0f}")
+    print(f"{preset}.python_env_steps_per_s={py_m:.0f}")
+    print(f"{preset}.python_over_cpp={ratio:.3f}")
+    print(f"{preset}.cpp_rounds={','.join(f'{x:.0f}' for x in cpp)}")
+    print(f"{preset}.python_rounds={','.join(f'{x:.0f}' for x in py)}")
+    print(f"{preset}.single_env_step_us={single_m:.3f}")
+    return ratio >= 0.8 and single_m <= 5.0
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--softarm", default="build/bin/softarm", help="the softarm binary")
+    p.add_argument("--num-envs", type=int, default=4096)
+    p.add_argument("--seconds", type=float, default=3.0, help="per round and side")
+    p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--presets", default="default,paper", help="comma-separated presets")
+    p.add_argument("--cpu", type=int, default=None, help="CPU to pin to (default: the first allowed)")
+    a = p.parse_args()
+    cpu = a.cpu if a.cpu is not None else min(os.sched_getaffinity(0))
+    os.sched_setaffinity(0, {cpu})
     print("bench=python_env")
     print(f"cpu={cpu}")
     print(f"num_envs={a.num_envs}")
     print(f"rounds={a.rounds}")
-    print(f"cpp_env_steps_per_s={cpp_m:.0f}")
-    print(f"python_env_steps_per_s={py_m:.0f}")
-    print(f"python_over_cpp={ratio:.3f}")
-    print(f"cpp_rounds={','.join(f'{x:.0f}' for x in cpp)}")
-    print(f"python_rounds={','.join(f'{x:.0f}' for x in py)}")
-    print(f"single_env_step_us={single_m:.3f}")
-    ok = ratio >= 0.8 and single_m <= 5.0
+    ok = all([measure(a, preset) for preset in a.presets.split(",")])
     print(f"meets_issue_31={'yes' if ok else 'no'}")
     return 0 if ok else 1
 

@@ -130,7 +130,7 @@ class VectorReachEnv(_core._VectorReachEnv, _Spaces):
     Envs whose episode ended are reset in the same step (Gymnasium's same-step autoreset,
     the C++ Step() + ResetFinished()): obs shows their new episode, and
     info["final_obs"][i] where info["_final_obs"][i] is the observation the episode ended
-    in. info["distance_mm"]: tip-to-target distance after the step. Env i's trajectory
+    in. env.distances: tip-to-target distances after the step. Env i's trajectory
     depends only on (seed, i), never on n.
     """
 
