@@ -197,3 +197,15 @@ def test_threads_step_their_own_envs_and_may_share_one():
     assert len(outs[0]) == len(outs[1]) == len(actions)  # serialised, never torn
     arm = shared.arm
     assert np.all(shared.lengths >= arm.min_length_mm) and np.all(shared.lengths <= arm.max_length_mm)
+
+
+def test_distances_are_the_tips_distances_to_their_targets():
+    # Fixed targets: a moving one has moved on after the step (the reward's target is the
+    # one the action was chosen for).
+    env = softarm.VectorReachEnv(32, seed=6, overrides={"env.task.moving_fraction": 0})
+    env.reset()
+    _, _, term, trunc, _ = env.step(np.full((32, 6), 0.5, np.float32))
+    live = ~(term | trunc)
+    assert live.sum() > 0
+    want = np.linalg.norm(env.target - env.tip, axis=1)
+    np.testing.assert_allclose(env.distances[live], want[live], rtol=1e-12)
