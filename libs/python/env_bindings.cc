@@ -33,6 +33,18 @@ namespace {
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+// Whether no value is NaN or infinite: an exponent of all ones, tested on the bits so that
+// the loop vectorises (a float compare reduction does not without -ffast-math).
+bool AllFinite(const float* v, std::size_t n) {
+  std::uint32_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t bits;
+    std::memcpy(&bits, v + i, sizeof(bits));
+    bad |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return bad == 0;
+}
+
 // Bounds of each observation row, from the blocks' definitions (observation.h).
 std::pair<std::vector<float>, std::vector<float>> ObservationBounds(
     const env::ObservationLayout& layout) {
@@ -282,10 +294,7 @@ class VectorReachEnv : public EnvBase {
       const float* a = actions.data();
       py::gil_scoped_release release;
       const auto lock = Lock();
-      bool all = true;
-      for (std::size_t i = 0; i < static_cast<std::size_t>(n) * env::kActionDim; ++i) {
-        all &= (a[i] - a[i]) == 0.0f;
-      }
+      const bool all = AllFinite(a, static_cast<std::size_t>(n) * env::kActionDim);
       any_nonfinite = !all;
       if (all) {
         env_->Step(std::span<const float>(a, static_cast<std::size_t>(n) * env::kActionDim));
