@@ -137,9 +137,10 @@ void BindConfig(py::module_& m) {
           [](const Config& c, const std::string& key) {
             const config::Key<services::RunConfig>* k = services::RunConfigKeys().Find(key);
             if (k == nullptr) {
-              throw py::key_error(
-                  "unknown config key '" + key + "' (did you mean '" +
-                  config::NearestName(key, config::KeyNames(services::RunConfigKeys())) + "'?)");
+              const std::string nearest =
+                  config::NearestName(key, config::KeyNames(services::RunConfigKeys()));
+              throw py::key_error("unknown config key '" + key + "'" +
+                                  (nearest.empty() ? "" : " (did you mean '" + nearest + "'?)"));
             }
             return k->get(c.run);
           },

@@ -76,7 +76,7 @@ def test_bad_input_raises_clear_errors(softarm_bin, tmp_path):
         softarm.Arm.from_config(bad)
     cli = run([softarm_bin, "fk", "--config", str(bad)] + ["160"] * 6, check=False)
     assert cli.returncode == 2
-    assert "did you mean 'chamber_radius_mm'" in str(e.value) or "did you mean" in str(e.value)
+    assert "did you mean 'arm.chamber_radius" in str(e.value)
     assert str(e.value) in cli.stderr
     missing = tmp_path / "missing.conf"
     with pytest.raises(softarm.ConfigError) as e:
@@ -85,3 +85,15 @@ def test_bad_input_raises_clear_errors(softarm_bin, tmp_path):
                                check=False).stderr
     with pytest.raises(softarm.ConfigError, match="arm.min_length_mm"):
         softarm.Arm(softarm.Config(overrides={"arm.min_length_mm": -5}))
+
+
+def test_config_reads_every_key_as_softarm_config_prints_it(softarm_bin):
+    c = softarm.Config(preset="paper", overrides={"env.max_steps": 77, "arm.connector_mm": 21.5,
+                                                  "env.hold": True})
+    assert c["env.max_steps"] == "77" and c["arm.connector_mm"] == "21.5"
+    assert c["env.hold"] == "true" and "env.max_steps" in c
+    want = run([softarm_bin, "config", "--preset", "paper", "--env.max_steps", "77",
+                "--arm.connector_mm", "21.5", "--env.hold", "true"]).stdout
+    assert c.dump() == want
+    with pytest.raises(KeyError, match="did you mean 'env.max_steps'"):
+        c["env.max_stepz"]
