@@ -209,3 +209,31 @@ def test_distances_are_the_tips_distances_to_their_targets():
     assert live.sum() > 0
     want = np.linalg.norm(env.target - env.tip, axis=1)
     np.testing.assert_allclose(env.distances[live], want[live], rtol=1e-12)
+
+
+def test_a_batched_step_releases_the_gil():
+    # While one thread is inside step() (tens of ms for 131072 envs) another thread runs
+    # Python. Were the GIL held, that thread would stall once per step: a gap of about a
+    # step between its time stamps (measured: 9-10 such gaps in 10 steps with the GIL
+    # held, 1 with it released).
+    import threading
+    import time
+    env = softarm.VectorReachEnv(131072, preset="paper", seed=1)
+    env.reset()
+    action = np.zeros((131072, 6), np.float32)
+    spans, stamps, done = [], [], threading.Event()
+
+    def stepper():
+        for _ in range(10):
+            t0 = time.perf_counter()
+            env.step(action)
+            spans.append(time.perf_counter() - t0)
+        done.set()
+
+    t = threading.Thread(target=stepper)
+    t.start()
+    while not done.is_set():
+        stamps.append(time.perf_counter())
+    t.join()
+    stalls = int(np.sum(np.diff(stamps) > np.median(spans) / 2))
+    assert stalls <= 4, f"{stalls} stalls of the other thread in {len(spans)} steps"
