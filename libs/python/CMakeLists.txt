@@ -9,10 +9,11 @@ set(_pkg ${PROJECT_BINARY_DIR}/python/softarm)
 
 pybind11_add_module(softarm_python MODULE NO_EXTRAS
   module.cc config_bindings.cc model_bindings.cc env_bindings.cc policy_bindings.cc
-  runs_bindings.cc)
+  runs_bindings.cc actuation_bindings.cc)
 target_include_directories(softarm_python PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 target_link_libraries(softarm_python PRIVATE softarm::service_common softarm::report
-                      softarm::eval softarm::policy softarm::env softarm::arm softarm::config
+                      softarm::eval softarm::policy softarm::env softarm::arm softarm::actuation
+                      softarm::config
                       softarm::version)
 softarm_target_settings(softarm_python)
 target_compile_options(softarm_python PRIVATE -fno-semantic-interposition)

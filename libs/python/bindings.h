@@ -4,7 +4,8 @@
 // Every binding is a thin layer over the code the CLI runs: configurations come from the
 // one loader (services::LoadRunConfig: preset, file, overrides), so every key of every
 // settings struct, and any key added later, works from Python unchanged; the model is
-// arm::PccModel and arm::SolveIk; the environments are env::BatchedReachEnv; policies are
+// arm::PccModel and arm::SolveIk, the actuation model actuation::ArmActuator; the
+// environments are env::BatchedReachEnv; policies are
 // policy::LoadPolicyFile and the same forward pass as policy::PolicyController; play is
 // eval::RunPositionFrom / RunTrajectoryFrom as in `softarm play`; runs are
 // report::ReadMetricsLog.
@@ -84,6 +85,7 @@ void BindModel(py::module_& m);
 void BindEnv(py::module_& m);
 void BindPolicy(py::module_& m);
 void BindRuns(py::module_& m);
+void BindActuation(py::module_& m);
 
 }  // namespace softarm::python
 

@@ -15,6 +15,7 @@ PYBIND11_MODULE(_core, m) {
   sp::BindEnv(m);
   sp::BindPolicy(m);
   sp::BindRuns(m);
+  sp::BindActuation(m);
   m.attr("__version__") = std::string(softarm::util::Version());
   m.attr("git_commit") = std::string(softarm::util::GitCommit());
 }

@@ -97,3 +97,39 @@ def test_config_reads_every_key_as_softarm_config_prints_it(softarm_bin):
     assert c.dump() == want
     with pytest.raises(KeyError, match="did you mean 'env.max_steps'"):
         c["env.max_stepz"]
+
+
+def test_keys_added_in_cpp_flow_through_unchanged(softarm_bin):
+    # The actuation.* keys (libs/actuation) have no binding of their own: the loader
+    # brings them, as it will bring any key added later.
+    key = "actuation.hysteresis_operators"
+    if key not in softarm.Config():
+        pytest.skip(f"this build has no {key} (the actuation keys are not merged)")
+    c = softarm.Config(overrides={key: 3})
+    assert c[key] == "3"
+    assert c.dump() == run([softarm_bin, "config", f"--{key}", "3"]).stdout
+    env = softarm.VectorReachEnv(2, config=c)
+    assert env.reset()[0].shape == (2, env.obs_dim)
+    with pytest.raises(softarm.ConfigError, match=key):
+        softarm.ReachEnv(overrides={key: 0})
+
+
+def test_actuator_is_the_actuation_model_of_the_config():
+    if not hasattr(softarm, "Actuator"):
+        pytest.skip("this build has no actuation model (libs/actuation not merged)")
+    ideal = softarm.Actuator()
+    assert ideal.ideal
+    ideal.rest([160] * 6)
+    np.testing.assert_allclose(ideal.step([161] * 6), 161)
+    late = softarm.Actuator(softarm.Config(overrides={"actuation.dead_time_steps": 2}))
+    assert not late.ideal and late.horizon_steps == 3
+    late.rest([160] * 6)
+    out = late.step(np.full((6, 6), 161.0))
+    assert out.shape == (6, 6)
+    assert out[0, 0] == 160  # the command is still in the dead time
+    np.testing.assert_allclose(out[-1], 161, atol=1e-9)
+    np.testing.assert_allclose(late.static_command(late.lengths), late.lengths, atol=1e-9)
+    with pytest.raises(ValueError, match=r"commands: expected shape \(6,\) or \(T, 6\)"):
+        late.step(np.zeros((2, 5)))
+    with pytest.raises(softarm.ConfigError, match="actuation.map_gain"):
+        softarm.Actuator(softarm.Config(overrides={"actuation.map_gain": 0.1}))

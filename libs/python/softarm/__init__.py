@@ -17,16 +17,16 @@ FileNotFoundError, ValueError (a wrong shape, a NaN).
 import numpy as np
 
 from . import _core
-from ._core import Arm, Config, ConfigError, FileError, Policy, preset_names
+from ._core import Actuator, Arm, Config, ConfigError, FileError, Policy, preset_names
 from ._runs import read_metrics, read_reports
 from ._spaces import Box
 
 __version__ = _core.__version__
-for _cls in (Arm, Config, ConfigError, FileError, Policy):
+for _cls in (Actuator, Arm, Config, ConfigError, FileError, Policy):
     _cls.__module__ = "softarm"
 
 __all__ = [
-    "Arm", "Box", "Config", "ConfigError", "FileError", "Policy", "ReachEnv",
+    "Actuator", "Arm", "Box", "Config", "ConfigError", "FileError", "Policy", "ReachEnv",
     "VectorReachEnv", "config", "evaluate", "fk", "ik", "jacobian", "play", "preset_names",
     "read_metrics", "read_reports",
 ]
