@@ -22,6 +22,10 @@ class BatchBuilder : public TransitionSink {
   BatchBuilder(std::string worker_id, int obs_dim, int action_dim);
   void Add(const TransitionView& t) override;
   int size() const { return static_cast<int>(batch_.count()); }
+  // The producing process's incarnation, sent in every batch (worker_incarnation).
+  void SetWorkerIncarnation(const std::string& incarnation) {
+    batch_.set_worker_incarnation(incarnation);
+  }
   // Sets the header (seq, policy version) and returns the message to publish.
   const proto::TransitionBatch& Finish(std::uint64_t seq, std::uint64_t policy_version);
   void Clear();

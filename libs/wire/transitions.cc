@@ -14,6 +14,9 @@ using internal::SizeDetail;
 Verdict ValidateTransitionBatch(const proto::TransitionBatch& batch, const Limits& limits) {
   if (Verdict v = internal::CheckSchema(batch.schema_version()); !v.ok) return v;
   if (batch.worker_id().empty()) return Verdict::Reject(RejectReason::kBadShape, "no worker_id");
+  if (batch.worker_incarnation().size() > limits.max_identity_field_bytes) {
+    return Verdict::Reject(RejectReason::kBadShape, "worker_incarnation too long");
+  }
   if (batch.obs_dim() == 0 || batch.obs_dim() > limits.max_obs_dim || batch.action_dim() == 0 ||
       batch.action_dim() > limits.max_action_dim || batch.count() == 0 ||
       batch.count() > limits.max_batch_count) {

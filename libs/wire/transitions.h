@@ -4,8 +4,9 @@
 //
 // Contract: ValidateTransitionBatch() is pure and never throws (except
 // std::bad_alloc). It checks, in this order: schema_version == kSchemaVersion, a
-// worker_id, dims and count within `limits`, every array sized by count and dims
-// (optional goal/episode_id/step/horizon: absent or full), horizon bytes in 1..255, every
+// worker_id, a worker_incarnation of at most max_identity_field_bytes, dims and count
+// within `limits`, every array sized by count and dims (optional
+// goal/episode_id/step/horizon: absent or full), horizon bytes in 1..255, every
 // float finite, actions in [-1, 1], rewards in [reward_min, reward_max], terminal and
 // truncated bytes 0/1; the first failure is the Verdict. It is the only check of a batch:
 // transport's Subscriber runs it once on arrival, and consumers (InsertBatch) rely on it.

@@ -24,6 +24,10 @@ inline constexpr char kSkippedUpdates[] = "skipped_updates";
 inline constexpr char kInserted[] = "inserted";
 inline constexpr char kWeightsPublished[] = "weights_published";
 inline constexpr char kBadBatches[] = "bad_batches";
+// Batches refused as copies of ones this learner already took (same worker, worker
+// incarnation and seq: a writer's retained history handed over again after a partition;
+// agent::BatchLedger). Neither inserted, nor counted in batches_taken, nor acked.
+inline constexpr char kDuplicateBatches[] = "duplicate_batches";
 // Checkpoint writes that failed (disk full, permissions); the updates of the last one
 // written.
 inline constexpr char kCheckpointFailures[] = "checkpoint_failures";

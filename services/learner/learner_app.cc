@@ -214,6 +214,12 @@ bool LearnerApp::InsertPending() {
   // would deadlock whenever batch x samples_per_insert exceeds the error buffer.
   while (!pending_.empty() && limiter_.CanInsert(1)) {
     proto::TransitionBatch& b = pending_.front();
+    if (!ledger_.Take(b.worker_id(), b.worker_incarnation(), b.seq())) {
+      LogCopy(b);
+      pending_.pop_front();
+      worked = true;
+      continue;
+    }
     std::string error;
     const std::int64_t before = learner_.replay().total_added();
     if (!FitsReplay(b, learner_.replay().settings(), &error)) {
@@ -242,6 +248,20 @@ bool LearnerApp::InsertPending() {
     worked = true;
   }
   return worked;
+}
+
+void LearnerApp::LogCopy(const proto::TransitionBatch& b) {
+  // The first copies of a worker, then every 64th: a redelivered history is ~32 batches.
+  const std::uint64_t n = ledger_.copies(b.worker_id());
+  if (n > 4 && n % 64 != 0) return;
+  std::string senders;
+  for (const transport::SenderStats& s : transitions_->Stats().senders) {
+    senders += " " + s.sender + "=" + std::to_string(s.accepted);
+  }
+  spdlog::info(
+      "learner: dropping batch {} of {} (incarnation {}): taken before, a copy the transport "
+      "delivered again ({} copies of it so far; transitions senders and samples accepted:{})",
+      b.seq(), b.worker_id(), b.worker_incarnation().substr(0, 8), n, senders);
 }
 
 bool LearnerApp::Update() {
@@ -341,6 +361,7 @@ void LearnerApp::MaybePublishMetrics() {
                static_cast<std::uint64_t>(learner_.replay().total_added()))
       .Counter(m::kWeightsPublished, "messages", broadcaster_->published())
       .Counter(m::kBadBatches, "batches", bad_batches_)
+      .Counter(m::kDuplicateBatches, "batches", ledger_.copies())
       .Counter(m::kCheckpointFailures, "writes", checkpoint_failures_)
       .Gauge(m::kLastCheckpointUpdates, "updates", static_cast<double>(last_ckpt_updates_))
       .Gauge(m::kUpdatesPerS, "updates/s", dt > 0 ? window_updates_ / dt : 0)

@@ -24,7 +24,10 @@
 // reliable transitions topic pushes back on the workers instead of anything being
 // dropped. Checkpoints are written every learner.checkpoint_every_updates updates or
 // learner.checkpoint_every_s seconds, atomically; a SIGKILL loses at most that period.
-// Run() throws TransportError when the transport fails.
+// Run() throws TransportError when the transport fails. Each batch, named by (worker id,
+// worker incarnation, seq), is taken once: a copy DDS hands over again (a writer's
+// retained history after a partition) is dropped, counted (duplicate_batches) and
+// neither acknowledged nor counted in batches_taken.<worker>.
 // With learner.gemm auto and fp32 GEMMs, the first update measures the kernel of each shape (at
 // most ~0.3 s, nn::SetGemmTuning) and the plan is saved to <run>/gemm_plan.pb; a
 // restart on the same CPU and build loads it instead (another CPU's or build's plan, or
@@ -40,6 +43,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "libs/agent/batch_ledger.h"
 #include "libs/agent/rate_limiter.h"
 #include "libs/rl/checkpoint_rotation.h"
 #include "libs/rl/learner.h"
@@ -76,6 +80,7 @@ class LearnerApp {
   void Resume();             // newest valid checkpoint, limiter counters
   void TakeBatches();        // transport -> pending_, while pending_ is short
   bool InsertPending();      // pending_ -> replay, as the limiter allows
+  void LogCopy(const proto::TransitionBatch& b);  // a copy refused by ledger_
   bool Update();             // a bounded burst of updates, publishing every N
   void PublishWeights();     // actor + acks -> broadcaster
   bool AcksDue() const;      // taken batches not yet acknowledged for a while
@@ -106,6 +111,8 @@ class LearnerApp {
   std::map<std::string, std::uint64_t> taken_seq_;
   // Batches taken per worker id by this process (metric batches_taken.<id>).
   std::map<std::string, std::uint64_t> taken_count_;
+  // Each (worker, worker incarnation, seq) is taken once: copies are dropped and counted.
+  agent::BatchLedger ledger_;
   bool taken_since_offer_ = false;
   Clock::time_point last_offer_;
   std::int64_t updates_since_publish_ = 0;

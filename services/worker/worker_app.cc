@@ -24,6 +24,8 @@ WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participan
         OnWeights(std::move(w));
       }) {
   metrics_.SetSender(identity_);
+  // With (worker id, seq) it names each batch, so the learner takes it once.
+  builder_.SetWorkerIncarnation(identity_.incarnation());
 }
 
 int WorkerApp::Run() {

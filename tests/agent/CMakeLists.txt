@@ -1,5 +1,5 @@
 softarm_test(NAME agent_test SOURCES rate_limiter_test.cc rollout_test.cc trainer_test.cc
-                                    credit_window_test.cc
+                                    credit_window_test.cc batch_ledger_test.cc
              DEPS softarm::agent)
 softarm_test(NAME learning_test SOURCES learning_test.cc DEPS softarm::agent TIMEOUT 900
              LABELS learning)

@@ -169,6 +169,58 @@ TEST(LearnerAppTest, LearnerDropsBatchOfAnotherWidthAndStillAcksIt) {
   EXPECT_EQ(learner.Join(), 0);
 }
 
+// net.faults_multicast_mixed counted 89 batches taken of a worker that published 66:
+// after a partition longer than the leases the worker's writer rediscovered the
+// learner's reader and handed it its retained history (transient-local, keep-all) again,
+// and the transport's per-writer sequence check let those copies through. Here a
+// second writer plays the rediscovered one (a sender the transport has not seen): the
+// learner must take each (worker, incarnation, seq) once, not roll its ack back, and
+// still take a restarted worker's batches that count from 1 again.
+TEST(LearnerAppTest, LearnerTakesEachBatchOnceHoweverOftenTheTransportDeliversIt) {
+  SmallRun run;
+  auto side = run.Join();
+  auto rediscovered_side = run.Join();
+  auto learner_side = run.Join();
+  WeightsLog weights(*side);
+  transport::Subscriber<proto::Metrics> metrics(*side);
+  transport::Publisher<proto::TransitionBatch> first(*side);
+  transport::Publisher<proto::TransitionBatch> again(*rediscovered_side);
+  RunningApp<LearnerApp> learner(run.config(), *learner_side);
+  auto batch = [&](std::uint64_t seq, const std::string& incarnation) {
+    proto::TransitionBatch b = run.Batch("w", seq, 16);
+    b.set_worker_incarnation(incarnation);
+    return b;
+  };
+
+  for (std::uint64_t seq = 1; seq <= 5; ++seq) ASSERT_TRUE(first.Publish(batch(seq, "life1")));
+  ASSERT_TRUE(Eventually([&] { return weights.AckedSeq("w") == 5; }));
+  const std::size_t before_copies = weights.Poll().size();
+  // The history again, then one batch written while cut off.
+  for (std::uint64_t seq = 2; seq <= 6; ++seq) ASSERT_TRUE(again.Publish(batch(seq, "life1")));
+  std::optional<proto::Metrics> last;
+  auto value = [&](const std::string& name) { return last ? MetricValue(*last, name) : -2; };
+  const std::string taken = std::string(metric::kBatchesTakenPrefix) + "w";
+  ASSERT_TRUE(Eventually([&] {
+    for (auto& m : metrics.Take()) last = std::move(m);
+    return value(metric::kDuplicateBatches) == 4 && value(taken) == 6;
+  })) << "batches_taken.w " << value(taken) << ", duplicate_batches "
+      << value(metric::kDuplicateBatches);
+  ASSERT_TRUE(Eventually([&] { return weights.AckedSeq("w") == 6; }));
+  const std::vector<proto::ActorWeights>& all = weights.Poll();
+  for (std::size_t i = before_copies; i < all.size(); ++i) {
+    for (const proto::WorkerAck& a : all[i].acks()) EXPECT_GE(a.seq(), 5u) << "ack rolled back";
+  }
+  // The worker restarted: its own count from 1 again, which is no copy.
+  ASSERT_TRUE(again.Publish(batch(1, "life2")));
+  ASSERT_TRUE(Eventually([&] {
+    for (auto& m : metrics.Take()) last = std::move(m);
+    return value(taken) == 7;
+  })) << "batches_taken.w " << value(taken);
+  EXPECT_EQ(value(metric::kDuplicateBatches), 4);
+  EXPECT_EQ(value(metric::kInserted), 7 * 16);
+  EXPECT_EQ(learner.Join(), 0);
+}
+
 TEST(LearnerAppTest, LearnerStopsAtMaxUpdatesWithCheckpointAndResumesFromIt) {
   SmallRun run;
   run.config().learner_service.max_updates = 8;
