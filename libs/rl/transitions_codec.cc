@@ -2,6 +2,7 @@
 
 #include <cstddef>
 #include <span>
+#include <string>
 #include <utility>
 
 #include "libs/wire/limits.h"
@@ -46,6 +47,49 @@ void BatchBuilder::Clear() {
   batch_.clear_horizon();
   batch_.clear_teacher_action();
   batch_.set_count(0);
+}
+
+namespace {
+
+// Elements [begin * width, (begin + count) * width) of `from`, when `from` has any.
+template <class Repeated>
+void SliceInto(const Repeated& from, int begin, int count, std::size_t width, Repeated* to) {
+  if (from.empty()) return;
+  const auto first = from.begin() + static_cast<std::ptrdiff_t>(begin * width);
+  to->Add(first, first + static_cast<std::ptrdiff_t>(count * width));
+}
+
+void SliceBytes(const std::string& from, int begin, int count, std::string* to) {
+  if (from.empty()) return;
+  to->assign(from, static_cast<std::size_t>(begin), static_cast<std::size_t>(count));
+}
+
+}  // namespace
+
+proto::TransitionBatch SliceBatch(const proto::TransitionBatch& b, int begin, int count) {
+  proto::TransitionBatch out;
+  out.set_schema_version(b.schema_version());
+  out.set_worker_id(b.worker_id());
+  out.set_worker_incarnation(b.worker_incarnation());
+  out.set_seq(b.seq());
+  out.set_policy_version(b.policy_version());
+  out.set_obs_dim(b.obs_dim());
+  out.set_action_dim(b.action_dim());
+  out.set_count(static_cast<std::uint32_t>(count));
+  const std::size_t od = b.obs_dim();
+  const std::size_t ad = b.action_dim();
+  SliceInto(b.obs(), begin, count, od, out.mutable_obs());
+  SliceInto(b.action(), begin, count, ad, out.mutable_action());
+  SliceInto(b.reward(), begin, count, 1, out.mutable_reward());
+  SliceInto(b.next_obs(), begin, count, od, out.mutable_next_obs());
+  SliceBytes(b.terminal(), begin, count, out.mutable_terminal());
+  SliceBytes(b.truncated(), begin, count, out.mutable_truncated());
+  SliceInto(b.goal(), begin, count, 3, out.mutable_goal());
+  SliceInto(b.episode_id(), begin, count, 1, out.mutable_episode_id());
+  SliceInto(b.step(), begin, count, 1, out.mutable_step());
+  SliceBytes(b.horizon(), begin, count, out.mutable_horizon());
+  SliceInto(b.teacher_action(), begin, count, ad, out.mutable_teacher_action());
+  return out;
 }
 
 void InsertBatch(const proto::TransitionBatch& b, TransitionSink* sink) {

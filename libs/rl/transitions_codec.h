@@ -34,6 +34,13 @@ class BatchBuilder : public TransitionSink {
   proto::TransitionBatch batch_;
 };
 
+// Transitions [begin, begin + count) of `batch` as a batch of their own, with its header
+// (worker, incarnation, dims, schema, policy version and seq) and every per-transition
+// field present in `batch` sliced alike. Requires 0 <= begin, 0 < count and
+// begin + count <= batch.count() of a batch with consistent field sizes (a built or
+// validated one); the result then validates as `batch` does.
+proto::TransitionBatch SliceBatch(const proto::TransitionBatch& batch, int begin, int count);
+
 // Adds every transition of a validated batch to `sink`, in order.
 void InsertBatch(const proto::TransitionBatch& batch, TransitionSink* sink);
 

@@ -65,6 +65,11 @@ inline constexpr char kCreditWaits[] = "credit_waits";
 inline constexpr char kCreditTimeouts[] = "credit_timeouts";
 inline constexpr char kCreditWriteOffs[] = "credit_write_offs";
 inline constexpr char kBatchesInFlight[] = "batches_in_flight";
+// The credit window's measure (worker.max_transitions_in_flight): transitions published
+// that the learner has not taken.
+inline constexpr char kTransitionsInFlight[] = "transitions_in_flight";
+// Flushes split into several batches of at most worker.batch_transitions (a burst).
+inline constexpr char kSplitBursts[] = "split_bursts";
 inline constexpr char kBadWeights[] = "bad_weights";  // also the evaluator's
 inline constexpr char kEnvStepsPerS[] = "env_steps_per_s";
 inline constexpr char kPolicyVersion[] = "policy_version";

@@ -83,6 +83,13 @@ config::Keys<RunConfig> BuildKeys() {
                  "use a discovery server: Cyclone DDS does not speak the Fast DDS Discovery "
                  "Server protocol; use fastdds everywhere, or multicast or peers";
         }
+        if (c.worker.max_transitions_in_flight != 0 &&
+            c.worker.max_transitions_in_flight < c.worker.batch_transitions) {
+          return "worker.max_transitions_in_flight (" +
+                 std::to_string(c.worker.max_transitions_in_flight) +
+                 ") must be 0 or at least worker.batch_transitions (" +
+                 std::to_string(c.worker.batch_transitions) + ")";
+        }
         if (c.security.enabled && c.transport.backend == transport::Backend::kInProcess) {
           return "security.enabled: transport.dds inprocess has no DDS Security";
         }
@@ -117,11 +124,12 @@ config::Keys<WorkerServiceSettings> WorkerServiceKeys() {
            config::InRange(0, 1'000'000))
       .Add("wait_for_weights", &S::wait_for_weights,
            "wait for the learner's first weights before acting")
-      .Add("batch_transitions", &S::batch_transitions, "transitions per published batch",
+      .Add("batch_transitions", &S::batch_transitions,
+           "most transitions per published batch (bigger steps are split)",
            config::InRange(1, 65536))
-      .Add("max_batches_in_flight", &S::max_batches_in_flight,
-           "credit window: batches not yet taken by the learner (0: off)",
-           config::InRange(0, 1'000'000))
+      .Add("max_transitions_in_flight", &S::max_transitions_in_flight,
+           "credit window: transitions published, not yet taken by the learner (0: off)",
+           config::InRange(0, 100'000'000))
       .Add("credit_timeout_s", &S::credit_timeout_s,
            "publish anyway after waiting this long for credit", config::InRange(1e-3, 3600.0))
       .Add("max_env_steps", &S::max_env_steps, "stop after N env steps (0: never)",

@@ -50,11 +50,14 @@ struct WorkerServiceSettings {
   int index = 0;
   // Wait for the learner's first weights before acting (else act with a random actor).
   bool wait_for_weights = true;
-  // Transitions per published batch.
+  // Most transitions per published batch: a worker publishes once it holds this many,
+  // and a step that adds more (all envs ending an episode at once, with hindsight
+  // relabels: 26 112 transitions at 64 envs) is split into batches of at most this.
   int batch_transitions = 512;
-  // Credit window: most batches published but not yet taken by the learner (0: no
-  // window, only DDS back-pressure). Bounds the data waiting in DDS and the policy lag.
-  int max_batches_in_flight = 8;
+  // Credit window: most transitions in batches published but not yet taken by the
+  // learner (0: no window, only DDS back-pressure); 8 batches of 512 by default. Bounds
+  // the data waiting in DDS, in bytes, and the policy lag. At least batch_transitions.
+  int max_transitions_in_flight = 4096;
   // A worker refused credit this long publishes anyway (a lost learner; a successor
   // releases the window at once). Long enough that a live learner the rate limiter
   // holds back for seconds on a loaded machine does not trip it: at 1 s it fired about

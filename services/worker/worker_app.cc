@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "libs/nn/network_codec.h"
 #include "services/common/metric_names.h"
 #include "services/common/process_identity.h"
@@ -14,7 +16,7 @@ WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participan
       follower_(config_.FollowerSlack()),
       transitions_(participant),
       metrics_pub_(participant),
-      credit_(config_.worker.max_batches_in_flight,
+      credit_(config_.worker.max_transitions_in_flight,
               std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000))),
       actor_(config_.InitialActor(
           rl::DeriveSeed(config_.trainer.rollout.seed, 7919u * config_.worker.index + 1))),
@@ -128,24 +130,44 @@ void WorkerApp::StepEnvs() {
 
 void WorkerApp::FlushBatch() {
   if (builder_.size() == 0) return;
-  const proto::TransitionBatch& msg = builder_.Finish(++seq_, rollout_->policy_version());
-  WatchLearnersReader();
-  WaitForCredit(seq_);
-  // Stopped while the learner pushed back: the batch was not sent and is not counted.
-  if (PublishBatch(msg)) {
-    published_ += builder_.size();
-    published_seq_ = seq_;
+  const int max = config_.worker.batch_transitions;
+  const proto::TransitionBatch& all = builder_.Finish(seq_ + 1, rollout_->policy_version());
+  if (builder_.size() <= max) {
+    ++seq_;
+    SendBatch(all);
+  } else {
+    // A burst: batches of at most worker.batch_transitions, each under credit.
+    ++split_bursts_;
+    spdlog::debug("{}: splitting {} transitions into batches of {}", id_, builder_.size(), max);
+    for (int begin = 0; begin < builder_.size() && !stop_.stop_requested(); begin += max) {
+      proto::TransitionBatch part =
+          rl::SliceBatch(all, begin, std::min(max, builder_.size() - begin));
+      part.set_seq(++seq_);
+      if (!SendBatch(part)) break;
+    }
   }
   builder_.Clear();
 }
 
-void WorkerApp::WaitForCredit(std::uint64_t seq) {
+bool WorkerApp::SendBatch(const proto::TransitionBatch& msg) {
+  WatchLearnersReader();
+  WaitForCredit(msg.seq(), msg.count());
+  // Stopped while the learner pushed back: the batch was not sent and is not counted.
+  if (!PublishBatch(msg)) return false;
+  credit_.Sent(msg.seq(), msg.count());
+  published_ += msg.count();
+  published_seq_ = msg.seq();
+  return true;
+}
+
+void WorkerApp::WaitForCredit(std::uint64_t seq, std::int64_t transitions) {
   // Not stepping while too much of ours is still unread by the learner.
-  if (credit_.MayPublish(seq, Clock::now())) return;
+  if (credit_.MayPublish(seq, transitions, Clock::now())) return;
   ++credit_waits_;
-  spdlog::debug("{}: batch {} waits for credit ({} in flight)", id_, seq, credit_.InFlight(seq));
+  spdlog::debug("{}: batch {} waits for credit ({} transitions in {} batches in flight)", id_,
+                seq, credit_.InFlight(), credit_.InFlightBatches());
   const std::uint64_t timeouts = credit_.timeouts();
-  while (!credit_.MayPublish(seq, Clock::now()) && !stop_.stop_requested()) {
+  while (!credit_.MayPublish(seq, transitions, Clock::now()) && !stop_.stop_requested()) {
     WatchLearnersReader();
     MaybePublishMetrics();
     stop_.WaitFor(std::chrono::milliseconds(1));
@@ -159,7 +181,7 @@ void WorkerApp::WaitForCredit(std::uint64_t seq) {
 void WorkerApp::WatchLearnersReader() {
   const bool was_lost = credit_.readers_lost();
   // Before the write-off, which empties the window.
-  const std::uint64_t in_flight = credit_.InFlight(seq_);
+  const std::size_t in_flight = credit_.InFlightBatches();
   if (credit_.ObserveMatchedReaders(transitions_.MatchedReaders())) {
     ++credit_write_offs_;
     spdlog::info(
@@ -206,8 +228,9 @@ void WorkerApp::MaybePublishMetrics() {
       .Counter(m::kCreditWaits, "batches", credit_waits_)
       .Counter(m::kCreditTimeouts, "batches", credit_.timeouts())
       .Counter(m::kCreditWriteOffs, "events", credit_write_offs_.load())
-      .Gauge(m::kBatchesInFlight, "batches",
-             static_cast<double>(credit_.InFlight(published_seq_ + 1)))
+      .Gauge(m::kBatchesInFlight, "batches", static_cast<double>(credit_.InFlightBatches()))
+      .Gauge(m::kTransitionsInFlight, "transitions", static_cast<double>(credit_.InFlight()))
+      .Counter(m::kSplitBursts, "steps", split_bursts_)
       .Counter(m::kBadWeights, "messages", bad_weights_)
       .Counter(m::kForeignWeights, "messages", follower_.refused())
       .Gauge(m::kEnvStepsPerS, "steps/s", dt > 0 ? window_steps_ / dt : 0)

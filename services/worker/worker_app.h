@@ -8,11 +8,14 @@
 // Contract: the caller owns the transport and keeps it alive while the app runs. Run()
 // (optionally) waits for the learner's first weights, then steps until Stop() or
 // worker.max_env_steps, flushes the pending batch and returns 0; stopped while waiting
-// for weights it returns 0 at once. Stop() may be called from any thread. Publishing
-// waits for credit (worker.max_batches_in_flight unacknowledged batches, with the
-// credit_timeout_s valve; written off when the learner's reader is matched again after
-// none was, as after a partition) and then blocks under the learner's back-pressure; a publish
-// that times out is retried, never dropped. Weights (validated once, by the subscriber)
+// for weights it returns 0 at once. Stop() may be called from any thread. Batches hold
+// at most worker.batch_transitions: a step that adds more (a burst of episode ends with
+// hindsight relabels) is split. Each batch waits for credit
+// (worker.max_transitions_in_flight unacknowledged transitions, with the credit_timeout_s
+// valve; written off when the learner's reader is matched again after none was, as
+// after a partition) and then blocks under the learner's back-pressure; a publish that
+// times out is retried, never dropped. Every batch carries this process's incarnation,
+// so the learner takes each one once. Weights (validated once, by the subscriber)
 // whose architecture differs from the configured actor are counted and skipped. Run()
 // throws TransportError when the transport fails.
 #ifndef SOFTARM_SERVICES_WORKER_WORKER_APP_H_
@@ -54,8 +57,12 @@ class WorkerApp {
   void ApplyNewestWeights();   // between steps, when newer weights arrived
   bool LoadWeights(const proto::ActorWeights& w, nn::Mlp* out);  // false: counted, skipped
   void StepEnvs();
-  void FlushBatch();  // credit, then publish with retries
-  void WaitForCredit(std::uint64_t seq);
+  // Publishes what the builder holds, split into batches of at most
+  // worker.batch_transitions, each under credit.
+  void FlushBatch();
+  // Credit, then publish with retries; false when stopped before it was sent.
+  bool SendBatch(const proto::TransitionBatch& msg);
+  void WaitForCredit(std::uint64_t seq, std::int64_t transitions);
   // Feeds the transitions writer's matched readers to the credit window (a healed
   // partition writes the window off) and logs when the learner's reader goes and comes.
   void WatchLearnersReader();
@@ -87,6 +94,7 @@ class WorkerApp {
   std::uint64_t published_seq_ = 0;
   std::uint64_t publish_retries_ = 0;
   std::uint64_t credit_waits_ = 0;
+  std::uint64_t split_bursts_ = 0;  // flushes split into several batches
   // Windows written off: a successor learner, or the learner's reader matched again.
   std::atomic<std::uint64_t> credit_write_offs_{0};
   Clock::time_point reader_lost_since_;  // when credit_ last saw the reader go

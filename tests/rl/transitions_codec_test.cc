@@ -3,12 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "libs/wire/decode.h"
+#include "libs/wire/sample_messages.h"
 #include "libs/wire/transitions.h"
 
 namespace softarm::rl {
@@ -75,6 +77,38 @@ TEST(TransitionsCodecTest, BuiltBatchValidatesAndRoundTrips) {
 
   builder.Clear();
   EXPECT_EQ(builder.size(), 0);
+}
+
+TEST(TransitionsCodecTest, SlicesOfABatchHoldItsTransitionsInOrderAndValidate) {
+  proto::TransitionBatch all = wire::SampleTransitionBatch("worker-0", 9, 10, 3, 2);
+  all.set_worker_incarnation("abc");
+  all.clear_episode_id();
+  for (int i = 0; i < 10; ++i) all.add_episode_id(100 + i);
+  RecordingSink whole;
+  InsertBatch(all, &whole);
+  RecordingSink parts;
+  int total = 0;
+  for (int begin = 0; begin < 10; begin += 4) {
+    const int count = std::min(4, 10 - begin);
+    proto::TransitionBatch part = SliceBatch(all, begin, count);
+    EXPECT_EQ(part.count(), static_cast<std::uint32_t>(count));
+    EXPECT_EQ(part.worker_incarnation(), "abc");
+    EXPECT_EQ(part.episode_id(0), static_cast<std::uint64_t>(100 + begin));
+    const wire::Verdict v = wire::ValidateTransitionBatch(part, wire::Limits{});
+    EXPECT_TRUE(v.ok) << v.detail;
+    InsertBatch(part, &parts);
+    total += count;
+  }
+  EXPECT_EQ(total, 10);
+  ASSERT_EQ(parts.got.size(), whole.got.size());
+  for (std::size_t i = 0; i < whole.got.size(); ++i) {
+    EXPECT_EQ(parts.got[i].obs, whole.got[i].obs) << i;
+    EXPECT_EQ(parts.got[i].next_obs, whole.got[i].next_obs) << i;
+    EXPECT_EQ(parts.got[i].action, whole.got[i].action) << i;
+    EXPECT_EQ(parts.got[i].reward, whole.got[i].reward) << i;
+    EXPECT_EQ(parts.got[i].terminal, whole.got[i].terminal) << i;
+    EXPECT_EQ(parts.got[i].steps, whole.got[i].steps) << i;
+  }
 }
 
 TEST(TransitionsCodecTest, BatchWithoutHorizonsHoldsOneStepTransitions) {

@@ -49,7 +49,7 @@ proto::ActorWeights WithAck(proto::ActorWeights w, const std::string& worker, st
 
 TEST(WorkerAppTest, WorkerWaitsForWeightsThenHoldsAtCreditWindow) {
   SmallRun run;
-  run.config().worker.max_batches_in_flight = 2;
+  run.config().worker.max_transitions_in_flight = 32;  // 2 batches of 16
   auto side = run.Join();
   auto worker_side = run.Join();
   BatchLog batches(*side);
@@ -80,7 +80,7 @@ TEST(WorkerAppTest, WorkerWaitsForWeightsThenHoldsAtCreditWindow) {
 
 TEST(WorkerAppTest, AReaderMatchedAgainAfterAPartitionFreesTheWindowWithoutTheTimeout) {
   SmallRun run;
-  run.config().worker.max_batches_in_flight = 2;
+  run.config().worker.max_transitions_in_flight = 32;  // 2 batches of 16
   run.config().worker.credit_timeout_s = 600;  // far beyond the test: only the write-off helps
   auto side = run.Join();
   auto worker_side = run.Join();
@@ -120,6 +120,62 @@ TEST(WorkerAppTest, AReaderMatchedAgainAfterAPartitionFreesTheWindowWithoutTheTi
   EXPECT_EQ(worker.Join(), 0);
 }
 
+// A step where episodes end emits their hindsight relabels at once (with 64 envs a
+// 26 112-transition, 5.8 MB batch): the worker splits it into batches of at most
+// worker.batch_transitions, and its credit window bounds the transitions in flight,
+// not the batches.
+TEST(WorkerAppTest, ABurstIsSplitAndTheWindowBoundsTransitionsInFlight) {
+  SmallRun run;  // 2 envs, hindsight relabels at episode ends
+  run.config().worker.batch_transitions = 8;
+  run.config().worker.max_transitions_in_flight = 40;
+  auto side = run.Join();
+  auto worker_side = run.Join();
+  BatchLog batches(*side);
+  transport::Publisher<proto::ActorWeights> weights(*side);
+  transport::Subscriber<proto::Metrics> metrics(*side);
+  RunningApp<WorkerApp> worker(run.config(), *worker_side);
+  const std::string id = run.config().worker.id;
+  double splits = 0, episodes = 0;
+  auto poll_metrics = [&] {
+    for (auto& m : metrics.Take()) {
+      splits = std::max(splits, MetricValue(m, metric::kSplitBursts));
+      episodes = std::max(episodes, MetricValue(m, metric::kEpisodes));
+    }
+  };
+
+  // Play a learner that takes everything, until episodes ended (each in a burst).
+  ASSERT_TRUE(weights.Publish(run.Weights(1)));
+  std::uint64_t acked = 0;
+  ASSERT_TRUE(Eventually(
+      [&] {
+        const std::size_t n = batches.Count();
+        if (n > 0 && batches.at(n - 1).seq() != acked) {
+          acked = batches.at(n - 1).seq();
+          EXPECT_TRUE(weights.Publish(WithAck(run.Weights(1), id, acked)));
+        }
+        poll_metrics();
+        std::this_thread::sleep_for(5ms);
+        return episodes > 0;
+      },
+      30s))
+      << "no episode ended";
+  // Then it takes nothing more: what the worker sends meanwhile fills the window, no more.
+  std::this_thread::sleep_for(500ms);
+  std::int64_t unacked = 0;
+  const std::size_t n = batches.CountAfter(300ms);
+  for (std::size_t i = 0; i < n; ++i) {
+    const proto::TransitionBatch& b = batches.at(i);
+    EXPECT_LE(b.count(), 8u) << "batch " << b.seq();
+    EXPECT_EQ(b.seq(), i + 1) << "consecutive seqs";
+    EXPECT_FALSE(b.worker_incarnation().empty());
+    if (b.seq() > acked) unacked += b.count();
+  }
+  EXPECT_GT(splits, 0) << "the bursts were counted";
+  EXPECT_LE(unacked, 40) << "the window bounds transitions";
+  EXPECT_GT(unacked, 40 - 8) << "and lets it fill";
+  EXPECT_EQ(worker.Join(), 0);
+}
+
 TEST(WorkerAppTest, WorkerSkipsWeightsOfAnotherArchitecture) {
   SmallRun run;
   auto side = run.Join();
@@ -149,7 +205,7 @@ TEST(WorkerAppTest, WorkerSkipsWeightsOfAnotherArchitecture) {
 TEST(WorkerAppTest, WorkerStopsAtMaxEnvStepsAndFlushes) {
   SmallRun run;
   run.config().worker.wait_for_weights = false;
-  run.config().worker.max_batches_in_flight = 0;  // no window: nobody acks here
+  run.config().worker.max_transitions_in_flight = 0;  // no window: nobody acks here
   run.config().worker.max_env_steps = 40;
   auto side = run.Join();
   auto worker_side = run.Join();
