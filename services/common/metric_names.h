@@ -70,6 +70,8 @@ inline constexpr char kBatchesInFlight[] = "batches_in_flight";
 inline constexpr char kTransitionsInFlight[] = "transitions_in_flight";
 // Flushes split into several batches of at most worker.batch_transitions (a burst).
 inline constexpr char kSplitBursts[] = "split_bursts";
+// Transitions writers created anew to follow a successor learner (WorkerApp::RenewWriter).
+inline constexpr char kWritersRenewed[] = "writers_renewed";
 inline constexpr char kBadWeights[] = "bad_weights";  // also the evaluator's
 inline constexpr char kEnvStepsPerS[] = "env_steps_per_s";
 inline constexpr char kPolicyVersion[] = "policy_version";

@@ -14,7 +14,8 @@ WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participan
       id_(config_.worker.id),
       identity_(MakeProcessIdentity(metric::kRoleWorker, id_)),
       follower_(config_.FollowerSlack()),
-      transitions_(participant),
+      participant_(participant),
+      transitions_(std::in_place, participant),
       metrics_pub_(participant),
       credit_(config_.worker.max_transitions_in_flight,
               std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000))),
@@ -40,7 +41,7 @@ int WorkerApp::Run() {
     MaybePublishMetrics();
   }
   FlushBatch();
-  transitions_.WaitForAcknowledgments(std::chrono::milliseconds(2000));
+  transitions_->WaitForAcknowledgments(std::chrono::milliseconds(2000));
   // tests/net compares the batch count with the learner's batches_taken.<id>.
   spdlog::info("{}: stopped after {} env steps, {} transitions published in {} batches", id_,
                rollout_->env_steps(), published_, published_seq_);
@@ -62,6 +63,7 @@ void WorkerApp::OnWeights(proto::ActorWeights&& w) {
   if (d.switched) {
     credit_.Release();
     ++credit_write_offs_;
+    writer_stale_ = true;
   }
   for (const proto::WorkerAck& a : w.acks()) {
     if (a.worker_id() == id_) credit_.Ack(a.seq());
@@ -150,6 +152,7 @@ void WorkerApp::FlushBatch() {
 }
 
 bool WorkerApp::SendBatch(const proto::TransitionBatch& msg) {
+  if (writer_stale_.exchange(false)) RenewWriter();
   WatchLearnersReader();
   WaitForCredit(msg.seq(), msg.count());
   // Stopped while the learner pushed back: the batch was not sent and is not counted.
@@ -168,6 +171,9 @@ void WorkerApp::WaitForCredit(std::uint64_t seq, std::int64_t transitions) {
                 seq, credit_.InFlight(), credit_.InFlightBatches());
   const std::uint64_t timeouts = credit_.timeouts();
   while (!credit_.MayPublish(seq, transitions, Clock::now()) && !stop_.stop_requested()) {
+    // The next step acts with the newest weights, however long this wait (a burst's
+    // batches under credit, a healed partition's catch-up).
+    ApplyNewestWeights();
     WatchLearnersReader();
     MaybePublishMetrics();
     stop_.WaitFor(std::chrono::milliseconds(1));
@@ -178,11 +184,23 @@ void WorkerApp::WaitForCredit(std::uint64_t seq, std::int64_t transitions) {
   }
 }
 
+void WorkerApp::RenewWriter() {
+  const auto start = Clock::now();
+  transitions_.reset();
+  transitions_.emplace(participant_);
+  ++writers_renewed_;
+  spdlog::info(
+      "{}: following a successor learner: a new transitions writer ({:.2f} s), so that the "
+      "dead learner's reader cannot hold it and the successor is not fed the old one's "
+      "retained batches",
+      id_, std::chrono::duration<double>(Clock::now() - start).count());
+}
+
 void WorkerApp::WatchLearnersReader() {
   const bool was_lost = credit_.readers_lost();
   // Before the write-off, which empties the window.
   const std::size_t in_flight = credit_.InFlightBatches();
-  if (credit_.ObserveMatchedReaders(transitions_.MatchedReaders())) {
+  if (credit_.ObserveMatchedReaders(transitions_->MatchedReaders())) {
     ++credit_write_offs_;
     spdlog::info(
         "{}: the learner's transitions reader is matched again after {:.1f} s: writing off "
@@ -199,7 +217,7 @@ void WorkerApp::WatchLearnersReader() {
 
 bool WorkerApp::PublishBatch(const proto::TransitionBatch& msg) {
   // Back-pressure from the learner: retry until it takes the batch or we stop.
-  while (!transitions_.Publish(msg)) {
+  while (!transitions_->Publish(msg)) {
     ++publish_retries_;
     spdlog::debug("{}: batch {} publish timed out, retrying", id_, msg.seq());
     MaybePublishMetrics();
@@ -231,6 +249,7 @@ void WorkerApp::MaybePublishMetrics() {
       .Gauge(m::kBatchesInFlight, "batches", static_cast<double>(credit_.InFlightBatches()))
       .Gauge(m::kTransitionsInFlight, "transitions", static_cast<double>(credit_.InFlight()))
       .Counter(m::kSplitBursts, "steps", split_bursts_)
+      .Counter(m::kWritersRenewed, "writers", writers_renewed_)
       .Counter(m::kBadWeights, "messages", bad_weights_)
       .Counter(m::kForeignWeights, "messages", follower_.refused())
       .Gauge(m::kEnvStepsPerS, "steps/s", dt > 0 ? window_steps_ / dt : 0)

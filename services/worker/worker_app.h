@@ -15,7 +15,8 @@
 // valve; written off when the learner's reader is matched again after none was, as
 // after a partition) and then blocks under the learner's back-pressure; a publish that
 // times out is retried, never dropped. Every batch carries this process's incarnation,
-// so the learner takes each one once. Weights (validated once, by the subscriber)
+// so the learner takes each one once. Following a successor learner, the worker
+// publishes on a new transitions writer (RenewWriter). Weights (validated once, by the subscriber)
 // whose architecture differs from the configured actor are counted and skipped. Run()
 // throws TransportError when the transport fails.
 #ifndef SOFTARM_SERVICES_WORKER_WORKER_APP_H_
@@ -54,7 +55,7 @@ class WorkerApp {
   // The steps of Run().
   bool WaitForFirstWeights();  // false: stopped while waiting
   void StartActing();          // builds the rollout with the current actor
-  void ApplyNewestWeights();   // between steps, when newer weights arrived
+  void ApplyNewestWeights();   // between steps and while waiting for credit
   bool LoadWeights(const proto::ActorWeights& w, nn::Mlp* out);  // false: counted, skipped
   void StepEnvs();
   // Publishes what the builder holds, split into batches of at most
@@ -63,6 +64,13 @@ class WorkerApp {
   // Credit, then publish with retries; false when stopped before it was sent.
   bool SendBatch(const proto::TransitionBatch& msg);
   void WaitForCredit(std::uint64_t seq, std::int64_t transitions);
+  // After a switch to a successor learner: a new transitions writer. The old one stays
+  // matched with the dead learner's reader until its lease ends (Cyclone's keep-all
+  // writer then blocks once its history is unacknowledged, ~10 s), and hands the
+  // successor its retained batches, which the successor takes at its rate limiter's pace
+  // before it acks anything newer (18.5 s in a traced run). The batches in flight when the
+  // learner died (at most one credit window) are written off, as before.
+  void RenewWriter();
   // Feeds the transitions writer's matched readers to the credit window (a healed
   // partition writes the window off) and logs when the learner's reader goes and comes.
   void WatchLearnersReader();
@@ -79,8 +87,12 @@ class WorkerApp {
   // The learner incarnation this worker acts for (acks and weights of others ignored).
   IncarnationFollower follower_;
   std::atomic<bool> switch_pending_{false};
+  std::atomic<bool> writer_stale_{false};  // set on a switch, consumed by SendBatch
+  std::uint64_t writers_renewed_ = 0;
   StopSource stop_;
-  transport::Publisher<proto::TransitionBatch> transitions_;
+  transport::Participant& participant_;
+  // Renewed (RenewWriter) when the worker follows a successor learner.
+  std::optional<transport::Publisher<proto::TransitionBatch>> transitions_;
   transport::Publisher<proto::Metrics> metrics_pub_;
   LatestMailbox<proto::ActorWeights> mailbox_;
   agent::CreditWindow credit_;
