@@ -112,7 +112,11 @@ config::Keys<LearnerServiceSettings> LearnerServiceKeys() {
       .Add("checkpoints_kept", &S::checkpoints_kept, "checkpoints kept on disk",
            config::InRange(1, 1000))
       .Add("max_updates", &S::max_updates, "stop after N updates (0: never)",
-           config::AtLeast<std::int64_t>(0));
+           config::AtLeast<std::int64_t>(0))
+      .Add("ownership_probe_s", &S::ownership_probe_s,
+           "a fresh learner listens this long for a live learner of the run before it starts "
+           "(an earlier one makes it step down, exit 3)",
+           config::InRange(0.0, 60.0));
   return keys;
 }
 

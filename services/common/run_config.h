@@ -41,6 +41,12 @@ struct LearnerServiceSettings {
   int checkpoints_kept = 2;
   // Stop after this many updates (0: run until stopped).
   std::int64_t max_updates = 0;
+  // A learner that holds no predecessor's incarnation (a fresh run folder: a new run,
+  // or the same run id started on another host) listens this long on the metrics topic
+  // for a live learner of the run before it takes or publishes anything; one that
+  // started earlier makes it step down (exit 3). 0: no wait (it still steps down when
+  // it hears one later).
+  double ownership_probe_s = 2.0;
 };
 
 struct WorkerServiceSettings {

@@ -83,6 +83,13 @@ LearnerApp::LearnerApp(const RunConfig& config, transport::Participant& particip
 }
 
 int LearnerApp::Run() {
+  owners_.emplace(participant_, [this](proto::Metrics&& m, const transport::SampleMeta&) {
+    OnMetrics(m);
+  });
+  // A fresh learner (no predecessor) may be a second one of a run that lives elsewhere.
+  const double probe =
+      lock_.previous_incarnation().empty() ? config_.learner_service.ownership_probe_s : 0.0;
+  if (auto holder = Holder(std::chrono::duration<double>(probe))) return StepDown(*holder);
   Resume();
   transitions_.emplace(participant_);
   metrics_pub_.emplace(participant_);
@@ -91,6 +98,7 @@ int LearnerApp::Run() {
   window_start_ = next_metrics_ = Clock::now();
 
   while (!stop_.stop_requested() && !ReachedMaxUpdates()) {
+    if (auto holder = Holder(std::chrono::seconds(0))) return StepDown(*holder);
     TakeBatches();
     const bool inserted = InsertPending();
     const bool updated = Update();
@@ -150,6 +158,55 @@ void LearnerApp::Resume() {
   last_ckpt_updates_ = learner_.stats().updates;
   resumed_updates_ = learner_.stats().updates;
   last_ckpt_time_ = Clock::now();
+}
+
+namespace {
+
+// Learners are ordered by their epoch: start time, then incarnation.
+bool StartedBefore(const proto::ProcessIdentity& a, const proto::ProcessIdentity& b) {
+  if (a.start_time_ns() != b.start_time_ns()) return a.start_time_ns() < b.start_time_ns();
+  return a.incarnation() < b.incarnation();
+}
+
+}  // namespace
+
+void LearnerApp::OnMetrics(const proto::Metrics& m) {
+  if (m.role() != metric::kRoleLearner || !m.has_sender()) return;
+  const proto::ProcessIdentity& other = m.sender();
+  if (other.incarnation().empty() || other.incarnation() == identity_.incarnation() ||
+      other.incarnation() == lock_.previous_incarnation()) {
+    return;
+  }
+  std::lock_guard lock(owner_mu_);
+  if (StartedBefore(other, identity_)) {
+    if (!holder_) holder_ = other;
+  } else if (later_learners_.insert(other.incarnation()).second) {
+    spdlog::warn(
+        "learner: another learner of run {} is up, {}, started after this one: it is to step "
+        "down; the workers follow this one",
+        config_.run_id, Describe(other));
+  }
+}
+
+std::optional<proto::ProcessIdentity> LearnerApp::Holder(std::chrono::duration<double> wait) {
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(wait);
+  while (true) {
+    {
+      std::lock_guard lock(owner_mu_);
+      if (holder_) return holder_;
+    }
+    if (Clock::now() >= deadline || stop_.stop_requested()) return std::nullopt;
+    stop_.WaitFor(std::chrono::milliseconds(20));
+  }
+}
+
+int LearnerApp::StepDown(const proto::ProcessIdentity& holder) {
+  spdlog::error(
+      "learner: run {} is held by {}, a learner of this run id that started earlier (another "
+      "host or run folder: the run lock cannot see it); this learner ({}) steps down without "
+      "a checkpoint. Stop that one first, or give this one another run.id",
+      config_.run_id, Describe(holder), Describe(identity_));
+  return kExitNotOwner;
 }
 
 void LearnerApp::SetUpGemmPlan() {

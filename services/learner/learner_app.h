@@ -7,7 +7,15 @@
 // publisher thread so that a 2 MB broadcast never stalls the updates).
 //
 // Ownership: the constructor takes <run>/learner.lock (services/common/run_lock.h) and
-// throws RunHeldError naming the holder when another learner has it. Every weights
+// throws RunHeldError naming the holder when another learner has it. The lock cannot
+// see a learner of the same run id with another run folder (another host), so learners
+// also listen on the metrics topic, where every learner announces its identity (an
+// epoch: start time and random incarnation) each metrics period: a learner that hears a
+// live learner of the run that started before it (and is not its predecessor) steps
+// down: Run() logs the holder (host, pid, incarnation) and returns kExitNotOwner without
+// a checkpoint. A fresh learner (no predecessor in its lock) first listens for
+// learner.ownership_probe_s before it takes or publishes anything; a later one is
+// ignored (logged once) by the earlier one, and workers ignore its weights. Every weights
 // message carries this learner's identity, the incarnation that held the lock before it
 // and the updates it resumed from, which is how workers and the evaluator tell a
 // successor from a foreign learner (services/common/incarnation.h).
@@ -39,7 +47,9 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 
@@ -60,6 +70,9 @@ class RunHeldError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// Run()'s result when an earlier learner of the run id is live elsewhere.
+inline constexpr int kExitNotOwner = 3;
 
 class LearnerApp {
  public:
@@ -89,6 +102,11 @@ class LearnerApp {
   void MaybePublishMetrics();
   void WaitForWork();  // nothing inserted or updated: wait briefly for data
   bool ReachedMaxUpdates() const;
+  // Metrics subscriber thread: an earlier live learner of the run sets holder_.
+  void OnMetrics(const proto::Metrics& m);
+  // The earlier learner heard, if any; `wait` listens up to that long for one first.
+  std::optional<proto::ProcessIdentity> Holder(std::chrono::duration<double> wait);
+  int StepDown(const proto::ProcessIdentity& holder);
 
   const RunConfig config_;
   transport::Participant& participant_;
@@ -136,6 +154,12 @@ class LearnerApp {
   std::int64_t window_updates_ = 0;
   std::int64_t window_inserts_ = 0;
   Clock::time_point next_metrics_;
+
+  std::mutex owner_mu_;
+  std::optional<proto::ProcessIdentity> holder_;  // an earlier learner of the run
+  std::set<std::string> later_learners_;           // logged once each
+  // Last: its dispatch thread calls OnMetrics.
+  std::optional<transport::Subscriber<proto::Metrics>> owners_;
 };
 
 }  // namespace softarm::services

@@ -81,6 +81,7 @@ class SmallRun {
     config_.learner_service.publish_every_updates = 4;
     config_.learner_service.checkpoint_every_updates = 1'000'000;
     config_.learner_service.checkpoint_every_s = 1e6;
+    config_.learner_service.ownership_probe_s = 0.2;
     config_.worker.batch_transitions = 16;
     config_.worker.credit_timeout_s = 60.0;
     config_.evaluator.baseline = false;

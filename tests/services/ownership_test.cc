@@ -215,6 +215,59 @@ class MetricsLog {
   transport::Subscriber<proto::Metrics> sub_;
 };
 
+// A second learner of the run id with its own run folder (as on another host: the run
+// lock cannot see it) hears the first one announce itself on the metrics topic and steps
+// down before it takes or publishes anything; the first goes on and ignores it.
+TEST(OwnershipTest, ALearnerOfTheRunElsewhereStepsDownNamingTheHolder) {
+  SmallRun run;
+  run.config().learner_service.ownership_probe_s = 1.0;
+  auto side = run.Join();
+  MetricsLog metrics(*side);
+  transport::Subscriber<proto::ActorWeights> weights(*side);
+  transport::Publisher<proto::TransitionBatch> batches(*side);
+  RunningApp<LearnerApp> first(run.config(), *side);
+  ASSERT_TRUE(Eventually([&] { return metrics.Of("learner").has_value(); }));
+  const std::string holder = metrics.Of("learner")->sender().incarnation();
+
+  RunConfig elsewhere = run.config();
+  elsewhere.run_root = (std::filesystem::path(run.config().run_root) / "other_host").string();
+  auto elsewhere_side = run.Join();
+  const auto start = std::chrono::steady_clock::now();
+  int rc = -1;
+  {
+    LearnerApp second(elsewhere, *elsewhere_side);
+    ASSERT_TRUE(batches.Publish(run.Batch("w", 1, 16)));
+    rc = second.Run();
+  }
+  EXPECT_EQ(rc, kExitNotOwner);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 5s) << "steps down within seconds";
+  for (const proto::ActorWeights& w : weights.Take()) {
+    EXPECT_EQ(w.sender().incarnation(), holder) << "the second learner published weights";
+  }
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(elsewhere.RunDir()) /
+                                       "checkpoints" / rl::CheckpointRotation::FileName(0)))
+      << "no checkpoint from the one that stepped down";
+  EXPECT_FALSE(first.Finished(0ms)) << "the first learner goes on";
+  EXPECT_EQ(first.Join(), 0);
+}
+
+// The earlier one wins whichever starts listening first: the first learner, hearing a
+// later one, neither steps down nor stops.
+TEST(OwnershipTest, TheEarlierLearnerIgnoresALaterOne) {
+  SmallRun run;
+  auto side = run.Join();
+  RunningApp<LearnerApp> first(run.config(), *side);
+  std::this_thread::sleep_for(50ms);
+  RunConfig elsewhere = run.config();
+  elsewhere.run_root = (std::filesystem::path(run.config().run_root) / "other_host").string();
+  elsewhere.learner_service.ownership_probe_s = 0;  // it does not wait: both run a while
+  RunningApp<LearnerApp> second(elsewhere, *side);
+  EXPECT_TRUE(second.Finished(5s)) << "the later learner steps down";
+  EXPECT_EQ(second.Join(), kExitNotOwner);
+  EXPECT_FALSE(first.Finished(300ms));
+  EXPECT_EQ(first.Join(), 0);
+}
+
 TEST(OwnershipTest, LearnerResumedFromAForgedCheckpointDoesNotCaptureTheWorkers) {
   SmallRun run;
   auto side = run.Join();
@@ -232,6 +285,8 @@ TEST(OwnershipTest, LearnerResumedFromAForgedCheckpointDoesNotCaptureTheWorkers)
   // checkpoint claiming 1e9 updates.
   RunConfig rogue_config = run.config();
   rogue_config.run_root = run.config().run_root + "_rogue";
+  // Not listening first: it publishes before it hears the learner and steps down.
+  rogue_config.learner_service.ownership_probe_s = 0;
   testing::ForgeCheckpoint(rogue_config, 1'000'000'000, [](proto::Checkpoint& c) {
     c.mutable_learner()->set_updates(1'000'000'000);
   });
@@ -246,7 +301,7 @@ TEST(OwnershipTest, LearnerResumedFromAForgedCheckpointDoesNotCaptureTheWorkers)
     auto m = metrics.Of("worker-0");
     ASSERT_TRUE(m);
     EXPECT_LT(MetricValue(*m, metric::kPolicyVersion), 1e9) << "captured by the rogue";
-    EXPECT_EQ(rogue.Join(), 0);
+    EXPECT_EQ(rogue.Join(), kExitNotOwner);
   }
   std::filesystem::remove_all(rogue_config.run_root);
   // Still acting for the real learner.
