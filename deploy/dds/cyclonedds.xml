@@ -14,7 +14,9 @@
   - SharedMemory off: iceoryx transport does not interoperate with Fast DDS; all
     traffic is standard RTPS over UDPv4.
   - WhcHigh: lets a writer keep several MB unacknowledged before throttling, so bursts
-    of transition batches stream instead of stop-and-wait.
+    of transition batches stream instead of stop-and-wait. WhcHighInit: from its first
+    sample, not after the adaptive watermark has grown on acks (a new writer matched
+    with a dead reader would otherwise block at once).
 -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain id="any">
@@ -30,6 +32,11 @@
       <SocketSendBufferSize min="default" max="8MB"/>
       <Watermarks>
         <WhcHigh>8MB</WhcHigh>
+        <!-- Not Cyclone's adaptive 30 kB start: a new writer (a worker following a
+             successor learner renews its transitions writer) could then send one batch
+             and blocked until the dead learner's reader, which never acks, was dropped
+             at its lease end (~10 s, tests/net). -->
+        <WhcHighInit>8MB</WhcHighInit>
       </Watermarks>
     </Internal>
     <Discovery>

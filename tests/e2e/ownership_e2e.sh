@@ -48,6 +48,25 @@ set -e
 grep -q "already running" "$work/second_learner.log" || fail "no 'already running' message"
 grep -q "pid=" "$work/second_learner.log" || fail "the message does not name the holder's pid"
 
+# A learner of the run id with its own run folder (as on another host: the lock cannot
+# see it): it hears the running learner announce itself and steps down (exit 3) within
+# seconds, naming the holder, before it took or published anything.
+holder_pid=$(sed -n 's/.*learner: learner pid \([0-9]*\) on .* holds .*/\1/p' "$run_dir/logs/learner.log" | head -n 1)
+set +e
+t0=$SECONDS
+timeout 30 "$bin/softarm-learner" --config "$run_dir/config.txt" --run.root "$work/elsewhere" \
+  >"$work/elsewhere_learner.log" 2>&1
+rc=$?
+set -e
+((rc == 3)) || fail "a learner of the run elsewhere exited $rc, not 3 (stepping down)"
+((SECONDS - t0 <= 10)) || fail "the learner elsewhere took $((SECONDS - t0)) s to step down"
+grep -q "is held by learner pid $holder_pid " "$work/elsewhere_learner.log" ||
+  fail "the learner elsewhere does not name the holder (pid $holder_pid): $(tail -n 3 "$work/elsewhere_learner.log")"
+[[ ! -d "$work/elsewhere/${run_dir##*/}/checkpoints" ]] ||
+  [[ -z $(ls "$work/elsewhere/${run_dir##*/}/checkpoints") ]] ||
+  fail "the learner that stepped down wrote a checkpoint"
+echo "ok: a learner of the run elsewhere stepped down after $((SECONDS - t0)) s: $(grep -o 'is held by learner pid [0-9]* on [^ ]* (incarnation [0-9a-f]*' "$work/elsewhere_learner.log")"
+
 # A second `softarm train` of the same run: refused before it starts anything.
 set +e
 "$bin/softarm" train "${common[@]}" --run.root "$work/runs" --quiet >"$work/second_train.log" 2>&1
