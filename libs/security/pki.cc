@@ -228,7 +228,8 @@ Grant RoleGrants(std::string_view identity, std::string_view run_pattern) {
   Grant g;
   if (role == "learner") {
     g.publish = {topic("weights"), topic("metrics")};
-    g.subscribe = {topic("transitions")};
+    // metrics: a learner hears any other learner of the run (one learner per run).
+    g.subscribe = {topic("transitions"), topic("metrics")};
   } else if (role == "worker") {
     g.publish = {topic("transitions"), topic("metrics")};
     g.subscribe = {topic("weights")};

@@ -12,10 +12,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace softarm::security {
 namespace {
@@ -180,6 +182,10 @@ TEST(RoleGrantsTest, OnlyTheRightRolePublishesEachTopic) {
   EXPECT_EQ(RoleOf("worker-x"), "");
   EXPECT_THROW(RoleGrants("admin", "*"), std::invalid_argument);
   EXPECT_EQ(RoleGrants("learner", "run42").subscribe.front(), "softarm_run42_transitions");
+  // The learner hears the other learners of the run (LearnerApp: one learner per run).
+  const std::vector<std::string> learner_reads = RoleGrants("learner", "run42").subscribe;
+  EXPECT_NE(std::find(learner_reads.begin(), learner_reads.end(), "softarm_run42_metrics"),
+            learner_reads.end());
 }
 
 TEST_F(PkiTest, RefusesBadRequestsBeforeWritingAnything) {
