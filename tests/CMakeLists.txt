@@ -27,5 +27,6 @@ set(E2E_TASK_BOX --env.task.whole_arm false --evaluator.heldout_count 20
     --train.stop_at_precision_goal false)
 add_subdirectory(e2e)
 add_subdirectory(net)
+add_subdirectory(soak)
 add_subdirectory(deploy)
 add_subdirectory(fuzz)
