@@ -15,7 +15,7 @@ WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participan
       identity_(MakeProcessIdentity(metric::kRoleWorker, id_)),
       follower_(config_.FollowerSlack()),
       participant_(participant),
-      transitions_(std::in_place, participant),
+      transitions_(std::make_unique<transport::Publisher<proto::TransitionBatch>>(participant)),
       metrics_pub_(participant),
       credit_(config_.worker.max_transitions_in_flight,
               std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000))),
@@ -186,8 +186,12 @@ void WorkerApp::WaitForCredit(std::uint64_t seq, std::int64_t transitions) {
 
 void WorkerApp::RenewWriter() {
   const auto start = Clock::now();
-  transitions_.reset();
-  transitions_.emplace(participant_);
+  // The old writer goes on another thread: deleting a Cyclone writer with unacknowledged
+  // samples lingers (1 s) before it returns.
+  if (retiring_.valid()) retiring_.wait();
+  retiring_ = std::async(std::launch::async,
+                         [old = std::move(transitions_)]() mutable { old.reset(); });
+  transitions_ = std::make_unique<transport::Publisher<proto::TransitionBatch>>(participant_);
   ++writers_renewed_;
   spdlog::info(
       "{}: following a successor learner: a new transitions writer ({:.2f} s), so that the "

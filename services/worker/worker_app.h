@@ -25,6 +25,8 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <future>
+#include <memory>
 #include <optional>
 
 #include "libs/agent/credit_window.h"
@@ -92,7 +94,8 @@ class WorkerApp {
   StopSource stop_;
   transport::Participant& participant_;
   // Renewed (RenewWriter) when the worker follows a successor learner.
-  std::optional<transport::Publisher<proto::TransitionBatch>> transitions_;
+  std::unique_ptr<transport::Publisher<proto::TransitionBatch>> transitions_;
+  std::future<void> retiring_;  // deletes a renewed writer's predecessor
   transport::Publisher<proto::Metrics> metrics_pub_;
   LatestMailbox<proto::ActorWeights> mailbox_;
   agent::CreditWindow credit_;

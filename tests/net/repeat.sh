@@ -34,7 +34,7 @@ done
 dist() {  # dist NAME: min / median / p95 / max of the numbers on stdin
   sort -n | awk -v name="$1" '{v[NR] = $1} END {
     if (!NR) { print name ": none"; exit }
-    p95 = v[int(0.95 * (NR - 1)) + 1]
+    i = int(0.95 * NR); if (i < 0.95 * NR) i++; p95 = v[i]
     printf "%s: n=%d min %.2f median %.2f p95 %.2f max %.2f s\n", name, NR, v[1],
       v[int((NR + 1) / 2)], p95, v[NR] }'
 }
