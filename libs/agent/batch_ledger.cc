@@ -2,8 +2,7 @@
 
 namespace softarm::agent {
 
-bool BatchLedger::Take(std::string_view worker, std::string_view incarnation,
-                       std::uint64_t seq) {
+bool BatchLedger::Take(std::string_view worker, std::string_view incarnation, std::uint64_t seq) {
   if (incarnation.empty()) return true;
   auto it = workers_.find(worker);
   if (it == workers_.end()) it = workers_.emplace(std::string(worker), Worker{}).first;

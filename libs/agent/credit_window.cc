@@ -44,8 +44,7 @@ bool CreditWindow::ObserveMatchedReaders(std::size_t count) {
   return true;
 }
 
-bool CreditWindow::MayPublish(std::uint64_t seq, std::int64_t transitions,
-                              Clock::time_point now) {
+bool CreditWindow::MayPublish(std::uint64_t seq, std::int64_t transitions, Clock::time_point now) {
   if (release_.exchange(false, std::memory_order_relaxed) && last_sent_ > acked()) {
     written_off_.store(last_sent_, std::memory_order_relaxed);
   }

@@ -84,14 +84,13 @@ LearnerApp::LearnerApp(const RunConfig& config, transport::Participant& particip
 
 int LearnerApp::Run() {
   try {
-    owners_.emplace(participant_, [this](proto::Metrics&& m, const transport::SampleMeta&) {
-      OnMetrics(m);
-    });
+    owners_.emplace(participant_,
+                    [this](proto::Metrics&& m, const transport::SampleMeta&) { OnMetrics(m); });
   } catch (const transport::TransportError& e) {
     // DDS Security permissions of an older `softarm security init` grant no metrics
     // reader: run, but without the check across hosts.
-    spdlog::warn("learner: cannot listen for other learners of the run ({}): {}",
-                 config_.run_id, e.what());
+    spdlog::warn("learner: cannot listen for other learners of the run ({}): {}", config_.run_id,
+                 e.what());
   }
   // A fresh learner (no predecessor) may be a second one of a run that lives elsewhere.
   const double probe =

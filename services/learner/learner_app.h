@@ -93,7 +93,6 @@ class LearnerApp {
   void Resume();             // newest valid checkpoint, limiter counters
   void TakeBatches();        // transport -> pending_, while pending_ is short
   bool InsertPending();      // pending_ -> replay, as the limiter allows
-  void LogCopy(const proto::TransitionBatch& b);  // a copy refused by ledger_
   bool Update();             // a bounded burst of updates, publishing every N
   void PublishWeights();     // actor + acks -> broadcaster
   bool AcksDue() const;      // taken batches not yet acknowledged for a while
@@ -102,6 +101,8 @@ class LearnerApp {
   void MaybePublishMetrics();
   void WaitForWork();  // nothing inserted or updated: wait briefly for data
   bool ReachedMaxUpdates() const;
+  // Logs a copy refused by ledger_ (rate-limited), with the transport's sender ids.
+  void LogCopy(const proto::TransitionBatch& b);
   // Metrics subscriber thread: an earlier live learner of the run sets holder_.
   void OnMetrics(const proto::Metrics& m);
   // The earlier learner heard, if any; `wait` listens up to that long for one first.
@@ -157,7 +158,7 @@ class LearnerApp {
 
   std::mutex owner_mu_;
   std::optional<proto::ProcessIdentity> holder_;  // an earlier learner of the run
-  std::set<std::string> later_learners_;           // logged once each
+  std::set<std::string> later_learners_;          // logged once each
   // Last: its dispatch thread calls OnMetrics.
   std::optional<transport::Subscriber<proto::Metrics>> owners_;
 };

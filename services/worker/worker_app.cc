@@ -167,8 +167,8 @@ void WorkerApp::WaitForCredit(std::uint64_t seq, std::int64_t transitions) {
   // Not stepping while too much of ours is still unread by the learner.
   if (credit_.MayPublish(seq, transitions, Clock::now())) return;
   ++credit_waits_;
-  spdlog::debug("{}: batch {} waits for credit ({} transitions in {} batches in flight)", id_,
-                seq, credit_.InFlight(), credit_.InFlightBatches());
+  spdlog::debug("{}: batch {} waits for credit ({} transitions in {} batches in flight)", id_, seq,
+                credit_.InFlight(), credit_.InFlightBatches());
   const std::uint64_t timeouts = credit_.timeouts();
   while (!credit_.MayPublish(seq, transitions, Clock::now()) && !stop_.stop_requested()) {
     // The next step acts with the newest weights, however long this wait (a burst's
@@ -189,8 +189,8 @@ void WorkerApp::RenewWriter() {
   // The old writer goes on another thread: deleting a Cyclone writer with unacknowledged
   // samples lingers (1 s) before it returns.
   if (retiring_.valid()) retiring_.wait();
-  retiring_ = std::async(std::launch::async,
-                         [old = std::move(transitions_)]() mutable { old.reset(); });
+  retiring_ =
+      std::async(std::launch::async, [old = std::move(transitions_)]() mutable { old.reset(); });
   transitions_ = std::make_unique<transport::Publisher<proto::TransitionBatch>>(participant_);
   ++writers_renewed_;
   spdlog::info(

@@ -203,8 +203,8 @@ TEST(LearnerAppTest, LearnerTakesEachBatchOnceHoweverOftenTheTransportDeliversIt
   ASSERT_TRUE(Eventually([&] {
     for (auto& m : metrics.Take()) last = std::move(m);
     return value(metric::kDuplicateBatches) == 4 && value(taken) == 6;
-  })) << "batches_taken.w " << value(taken) << ", duplicate_batches "
-      << value(metric::kDuplicateBatches);
+  })) << "batches_taken.w "
+      << value(taken) << ", duplicate_batches " << value(metric::kDuplicateBatches);
   ASSERT_TRUE(Eventually([&] { return weights.AckedSeq("w") == 6; }));
   const std::vector<proto::ActorWeights>& all = weights.Poll();
   for (std::size_t i = before_copies; i < all.size(); ++i) {
@@ -215,7 +215,8 @@ TEST(LearnerAppTest, LearnerTakesEachBatchOnceHoweverOftenTheTransportDeliversIt
   ASSERT_TRUE(Eventually([&] {
     for (auto& m : metrics.Take()) last = std::move(m);
     return value(taken) == 7;
-  })) << "batches_taken.w " << value(taken);
+  })) << "batches_taken.w "
+      << value(taken);
   EXPECT_EQ(value(metric::kDuplicateBatches), 4);
   EXPECT_EQ(value(metric::kInserted), 7 * 16);
   EXPECT_EQ(learner.Join(), 0);

@@ -244,8 +244,8 @@ TEST(OwnershipTest, ALearnerOfTheRunElsewhereStepsDownNamingTheHolder) {
   for (const proto::ActorWeights& w : weights.Take()) {
     EXPECT_EQ(w.sender().incarnation(), holder) << "the second learner published weights";
   }
-  EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(elsewhere.RunDir()) /
-                                       "checkpoints" / rl::CheckpointRotation::FileName(0)))
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(elsewhere.RunDir()) / "checkpoints" /
+                                       rl::CheckpointRotation::FileName(0)))
       << "no checkpoint from the one that stepped down";
   EXPECT_FALSE(first.Finished(0ms)) << "the first learner goes on";
   EXPECT_EQ(first.Join(), 0);
