@@ -22,6 +22,10 @@ class BatchBuilder : public TransitionSink {
   BatchBuilder(std::string worker_id, int obs_dim, int action_dim);
   void Add(const TransitionView& t) override;
   int size() const { return static_cast<int>(batch_.count()); }
+  // The producing process's incarnation, sent in every batch (worker_incarnation).
+  void SetWorkerIncarnation(const std::string& incarnation) {
+    batch_.set_worker_incarnation(incarnation);
+  }
   // Sets the header (seq, policy version) and returns the message to publish.
   const proto::TransitionBatch& Finish(std::uint64_t seq, std::uint64_t policy_version);
   void Clear();
@@ -29,6 +33,13 @@ class BatchBuilder : public TransitionSink {
  private:
   proto::TransitionBatch batch_;
 };
+
+// Transitions [begin, begin + count) of `batch` as a batch of their own, with its header
+// (worker, incarnation, dims, schema, policy version and seq) and every per-transition
+// field present in `batch` sliced alike. Requires 0 <= begin, 0 < count and
+// begin + count <= batch.count() of a batch with consistent field sizes (a built or
+// validated one); the result then validates as `batch` does.
+proto::TransitionBatch SliceBatch(const proto::TransitionBatch& batch, int begin, int count);
 
 // Adds every transition of a validated batch to `sink`, in order.
 void InsertBatch(const proto::TransitionBatch& batch, TransitionSink* sink);

@@ -24,6 +24,10 @@ inline constexpr char kSkippedUpdates[] = "skipped_updates";
 inline constexpr char kInserted[] = "inserted";
 inline constexpr char kWeightsPublished[] = "weights_published";
 inline constexpr char kBadBatches[] = "bad_batches";
+// Batches refused as copies of ones this learner already took (same worker, worker
+// incarnation and seq: a writer's retained history handed over again after a partition;
+// agent::BatchLedger). Neither inserted, nor counted in batches_taken, nor acked.
+inline constexpr char kDuplicateBatches[] = "duplicate_batches";
 // Checkpoint writes that failed (disk full, permissions); the updates of the last one
 // written.
 inline constexpr char kCheckpointFailures[] = "checkpoint_failures";
@@ -61,6 +65,13 @@ inline constexpr char kCreditWaits[] = "credit_waits";
 inline constexpr char kCreditTimeouts[] = "credit_timeouts";
 inline constexpr char kCreditWriteOffs[] = "credit_write_offs";
 inline constexpr char kBatchesInFlight[] = "batches_in_flight";
+// The credit window's measure (worker.max_transitions_in_flight): transitions published
+// that the learner has not taken.
+inline constexpr char kTransitionsInFlight[] = "transitions_in_flight";
+// Flushes split into several batches of at most worker.batch_transitions (a burst).
+inline constexpr char kSplitBursts[] = "split_bursts";
+// Transitions writers created anew to follow a successor learner (WorkerApp::RenewWriter).
+inline constexpr char kWritersRenewed[] = "writers_renewed";
 inline constexpr char kBadWeights[] = "bad_weights";  // also the evaluator's
 inline constexpr char kEnvStepsPerS[] = "env_steps_per_s";
 inline constexpr char kPolicyVersion[] = "policy_version";

@@ -83,6 +83,19 @@ LearnerApp::LearnerApp(const RunConfig& config, transport::Participant& particip
 }
 
 int LearnerApp::Run() {
+  try {
+    owners_.emplace(participant_,
+                    [this](proto::Metrics&& m, const transport::SampleMeta&) { OnMetrics(m); });
+  } catch (const transport::TransportError& e) {
+    // DDS Security permissions of an older `softarm security init` grant no metrics
+    // reader: run, but without the check across hosts.
+    spdlog::warn("learner: cannot listen for other learners of the run ({}): {}", config_.run_id,
+                 e.what());
+  }
+  // A fresh learner (no predecessor) may be a second one of a run that lives elsewhere.
+  const double probe =
+      lock_.previous_incarnation().empty() ? config_.learner_service.ownership_probe_s : 0.0;
+  if (auto holder = Holder(std::chrono::duration<double>(probe))) return StepDown(*holder);
   Resume();
   transitions_.emplace(participant_);
   metrics_pub_.emplace(participant_);
@@ -91,6 +104,7 @@ int LearnerApp::Run() {
   window_start_ = next_metrics_ = Clock::now();
 
   while (!stop_.stop_requested() && !ReachedMaxUpdates()) {
+    if (auto holder = Holder(std::chrono::seconds(0))) return StepDown(*holder);
     TakeBatches();
     const bool inserted = InsertPending();
     const bool updated = Update();
@@ -150,6 +164,55 @@ void LearnerApp::Resume() {
   last_ckpt_updates_ = learner_.stats().updates;
   resumed_updates_ = learner_.stats().updates;
   last_ckpt_time_ = Clock::now();
+}
+
+namespace {
+
+// Learners are ordered by their epoch: start time, then incarnation.
+bool StartedBefore(const proto::ProcessIdentity& a, const proto::ProcessIdentity& b) {
+  if (a.start_time_ns() != b.start_time_ns()) return a.start_time_ns() < b.start_time_ns();
+  return a.incarnation() < b.incarnation();
+}
+
+}  // namespace
+
+void LearnerApp::OnMetrics(const proto::Metrics& m) {
+  if (m.role() != metric::kRoleLearner || !m.has_sender()) return;
+  const proto::ProcessIdentity& other = m.sender();
+  if (other.incarnation().empty() || other.incarnation() == identity_.incarnation() ||
+      other.incarnation() == lock_.previous_incarnation()) {
+    return;
+  }
+  std::lock_guard lock(owner_mu_);
+  if (StartedBefore(other, identity_)) {
+    if (!holder_) holder_ = other;
+  } else if (later_learners_.insert(other.incarnation()).second) {
+    spdlog::warn(
+        "learner: another learner of run {} is up, {}, started after this one: it is to step "
+        "down; the workers follow this one",
+        config_.run_id, Describe(other));
+  }
+}
+
+std::optional<proto::ProcessIdentity> LearnerApp::Holder(std::chrono::duration<double> wait) {
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(wait);
+  while (true) {
+    {
+      std::lock_guard lock(owner_mu_);
+      if (holder_) return holder_;
+    }
+    if (Clock::now() >= deadline || stop_.stop_requested()) return std::nullopt;
+    stop_.WaitFor(std::chrono::milliseconds(20));
+  }
+}
+
+int LearnerApp::StepDown(const proto::ProcessIdentity& holder) {
+  spdlog::error(
+      "learner: run {} is held by {}, a learner of this run id that started earlier (another "
+      "host or run folder: the run lock cannot see it); this learner ({}) steps down without "
+      "a checkpoint. Stop that one first, or give this one another run.id",
+      config_.run_id, Describe(holder), Describe(identity_));
+  return kExitNotOwner;
 }
 
 void LearnerApp::SetUpGemmPlan() {
@@ -214,6 +277,12 @@ bool LearnerApp::InsertPending() {
   // would deadlock whenever batch x samples_per_insert exceeds the error buffer.
   while (!pending_.empty() && limiter_.CanInsert(1)) {
     proto::TransitionBatch& b = pending_.front();
+    if (!ledger_.Take(b.worker_id(), b.worker_incarnation(), b.seq())) {
+      LogCopy(b);
+      pending_.pop_front();
+      worked = true;
+      continue;
+    }
     std::string error;
     const std::int64_t before = learner_.replay().total_added();
     if (!FitsReplay(b, learner_.replay().settings(), &error)) {
@@ -242,6 +311,20 @@ bool LearnerApp::InsertPending() {
     worked = true;
   }
   return worked;
+}
+
+void LearnerApp::LogCopy(const proto::TransitionBatch& b) {
+  // The first copies of a worker, then every 64th: a redelivered history is ~32 batches.
+  const std::uint64_t n = ledger_.copies(b.worker_id());
+  if (n > 4 && n % 64 != 0) return;
+  std::string senders;
+  for (const transport::SenderStats& s : transitions_->Stats().senders) {
+    senders += " " + s.sender + "=" + std::to_string(s.accepted);
+  }
+  spdlog::info(
+      "learner: dropping batch {} of {} (incarnation {}): taken before, a copy the transport "
+      "delivered again ({} copies of it so far; transitions senders and samples accepted:{})",
+      b.seq(), b.worker_id(), b.worker_incarnation().substr(0, 8), n, senders);
 }
 
 bool LearnerApp::Update() {
@@ -341,6 +424,7 @@ void LearnerApp::MaybePublishMetrics() {
                static_cast<std::uint64_t>(learner_.replay().total_added()))
       .Counter(m::kWeightsPublished, "messages", broadcaster_->published())
       .Counter(m::kBadBatches, "batches", bad_batches_)
+      .Counter(m::kDuplicateBatches, "batches", ledger_.copies())
       .Counter(m::kCheckpointFailures, "writes", checkpoint_failures_)
       .Gauge(m::kLastCheckpointUpdates, "updates", static_cast<double>(last_ckpt_updates_))
       .Gauge(m::kUpdatesPerS, "updates/s", dt > 0 ? window_updates_ / dt : 0)

@@ -7,7 +7,15 @@
 // publisher thread so that a 2 MB broadcast never stalls the updates).
 //
 // Ownership: the constructor takes <run>/learner.lock (services/common/run_lock.h) and
-// throws RunHeldError naming the holder when another learner has it. Every weights
+// throws RunHeldError naming the holder when another learner has it. The lock cannot
+// see a learner of the same run id with another run folder (another host), so learners
+// also listen on the metrics topic, where every learner announces its identity (an
+// epoch: start time and random incarnation) each metrics period: a learner that hears a
+// live learner of the run that started before it (and is not its predecessor) steps
+// down: Run() logs the holder (host, pid, incarnation) and returns kExitNotOwner without
+// a checkpoint. A fresh learner (no predecessor in its lock) first listens for
+// learner.ownership_probe_s before it takes or publishes anything; a later one is
+// ignored (logged once) by the earlier one, and workers ignore its weights. Every weights
 // message carries this learner's identity, the incarnation that held the lock before it
 // and the updates it resumed from, which is how workers and the evaluator tell a
 // successor from a foreign learner (services/common/incarnation.h).
@@ -24,7 +32,10 @@
 // reliable transitions topic pushes back on the workers instead of anything being
 // dropped. Checkpoints are written every learner.checkpoint_every_updates updates or
 // learner.checkpoint_every_s seconds, atomically; a SIGKILL loses at most that period.
-// Run() throws TransportError when the transport fails.
+// Run() throws TransportError when the transport fails. Each batch, named by (worker id,
+// worker incarnation, seq), is taken once: a copy DDS hands over again (a writer's
+// retained history after a partition) is dropped, counted (duplicate_batches) and
+// neither acknowledged nor counted in batches_taken.<worker>.
 // With learner.gemm auto and fp32 GEMMs, the first update measures the kernel of each shape (at
 // most ~0.3 s, nn::SetGemmTuning) and the plan is saved to <run>/gemm_plan.pb; a
 // restart on the same CPU and build loads it instead (another CPU's or build's plan, or
@@ -36,10 +47,13 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 
+#include "libs/agent/batch_ledger.h"
 #include "libs/agent/rate_limiter.h"
 #include "libs/rl/checkpoint_rotation.h"
 #include "libs/rl/learner.h"
@@ -56,6 +70,9 @@ class RunHeldError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// Run()'s result when an earlier learner of the run id is live elsewhere.
+inline constexpr int kExitNotOwner = 3;
 
 class LearnerApp {
  public:
@@ -84,6 +101,13 @@ class LearnerApp {
   void MaybePublishMetrics();
   void WaitForWork();  // nothing inserted or updated: wait briefly for data
   bool ReachedMaxUpdates() const;
+  // Logs a copy refused by ledger_ (rate-limited), with the transport's sender ids.
+  void LogCopy(const proto::TransitionBatch& b);
+  // Metrics subscriber thread: an earlier live learner of the run sets holder_.
+  void OnMetrics(const proto::Metrics& m);
+  // The earlier learner heard, if any; `wait` listens up to that long for one first.
+  std::optional<proto::ProcessIdentity> Holder(std::chrono::duration<double> wait);
+  int StepDown(const proto::ProcessIdentity& holder);
 
   const RunConfig config_;
   transport::Participant& participant_;
@@ -106,6 +130,8 @@ class LearnerApp {
   std::map<std::string, std::uint64_t> taken_seq_;
   // Batches taken per worker id by this process (metric batches_taken.<id>).
   std::map<std::string, std::uint64_t> taken_count_;
+  // Each (worker, worker incarnation, seq) is taken once: copies are dropped and counted.
+  agent::BatchLedger ledger_;
   bool taken_since_offer_ = false;
   Clock::time_point last_offer_;
   std::int64_t updates_since_publish_ = 0;
@@ -129,6 +155,12 @@ class LearnerApp {
   std::int64_t window_updates_ = 0;
   std::int64_t window_inserts_ = 0;
   Clock::time_point next_metrics_;
+
+  std::mutex owner_mu_;
+  std::optional<proto::ProcessIdentity> holder_;  // an earlier learner of the run
+  std::set<std::string> later_learners_;          // logged once each
+  // Last: its dispatch thread calls OnMetrics.
+  std::optional<transport::Subscriber<proto::Metrics>> owners_;
 };
 
 }  // namespace softarm::services

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "libs/nn/network_codec.h"
 #include "services/common/metric_names.h"
 #include "services/common/process_identity.h"
@@ -12,9 +14,10 @@ WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participan
       id_(config_.worker.id),
       identity_(MakeProcessIdentity(metric::kRoleWorker, id_)),
       follower_(config_.FollowerSlack()),
-      transitions_(participant),
+      participant_(participant),
+      transitions_(std::make_unique<transport::Publisher<proto::TransitionBatch>>(participant)),
       metrics_pub_(participant),
-      credit_(config_.worker.max_batches_in_flight,
+      credit_(config_.worker.max_transitions_in_flight,
               std::chrono::milliseconds(static_cast<int>(config_.worker.credit_timeout_s * 1000))),
       actor_(config_.InitialActor(
           rl::DeriveSeed(config_.trainer.rollout.seed, 7919u * config_.worker.index + 1))),
@@ -24,6 +27,8 @@ WorkerApp::WorkerApp(const RunConfig& config, transport::Participant& participan
         OnWeights(std::move(w));
       }) {
   metrics_.SetSender(identity_);
+  // With (worker id, seq) it names each batch, so the learner takes it once.
+  builder_.SetWorkerIncarnation(identity_.incarnation());
 }
 
 int WorkerApp::Run() {
@@ -36,7 +41,7 @@ int WorkerApp::Run() {
     MaybePublishMetrics();
   }
   FlushBatch();
-  transitions_.WaitForAcknowledgments(std::chrono::milliseconds(2000));
+  transitions_->WaitForAcknowledgments(std::chrono::milliseconds(2000));
   // tests/net compares the batch count with the learner's batches_taken.<id>.
   spdlog::info("{}: stopped after {} env steps, {} transitions published in {} batches", id_,
                rollout_->env_steps(), published_, published_seq_);
@@ -58,6 +63,7 @@ void WorkerApp::OnWeights(proto::ActorWeights&& w) {
   if (d.switched) {
     credit_.Release();
     ++credit_write_offs_;
+    writer_stale_ = true;
   }
   for (const proto::WorkerAck& a : w.acks()) {
     if (a.worker_id() == id_) credit_.Ack(a.seq());
@@ -126,24 +132,48 @@ void WorkerApp::StepEnvs() {
 
 void WorkerApp::FlushBatch() {
   if (builder_.size() == 0) return;
-  const proto::TransitionBatch& msg = builder_.Finish(++seq_, rollout_->policy_version());
-  WatchLearnersReader();
-  WaitForCredit(seq_);
-  // Stopped while the learner pushed back: the batch was not sent and is not counted.
-  if (PublishBatch(msg)) {
-    published_ += builder_.size();
-    published_seq_ = seq_;
+  const int max = config_.worker.batch_transitions;
+  const proto::TransitionBatch& all = builder_.Finish(seq_ + 1, rollout_->policy_version());
+  if (builder_.size() <= max) {
+    ++seq_;
+    SendBatch(all);
+  } else {
+    // A burst: batches of at most worker.batch_transitions, each under credit.
+    ++split_bursts_;
+    spdlog::debug("{}: splitting {} transitions into batches of {}", id_, builder_.size(), max);
+    for (int begin = 0; begin < builder_.size() && !stop_.stop_requested(); begin += max) {
+      proto::TransitionBatch part =
+          rl::SliceBatch(all, begin, std::min(max, builder_.size() - begin));
+      part.set_seq(++seq_);
+      if (!SendBatch(part)) break;
+    }
   }
   builder_.Clear();
 }
 
-void WorkerApp::WaitForCredit(std::uint64_t seq) {
+bool WorkerApp::SendBatch(const proto::TransitionBatch& msg) {
+  if (writer_stale_.exchange(false)) RenewWriter();
+  WatchLearnersReader();
+  WaitForCredit(msg.seq(), msg.count());
+  // Stopped while the learner pushed back: the batch was not sent and is not counted.
+  if (!PublishBatch(msg)) return false;
+  credit_.Sent(msg.seq(), msg.count());
+  published_ += msg.count();
+  published_seq_ = msg.seq();
+  return true;
+}
+
+void WorkerApp::WaitForCredit(std::uint64_t seq, std::int64_t transitions) {
   // Not stepping while too much of ours is still unread by the learner.
-  if (credit_.MayPublish(seq, Clock::now())) return;
+  if (credit_.MayPublish(seq, transitions, Clock::now())) return;
   ++credit_waits_;
-  spdlog::debug("{}: batch {} waits for credit ({} in flight)", id_, seq, credit_.InFlight(seq));
+  spdlog::debug("{}: batch {} waits for credit ({} transitions in {} batches in flight)", id_, seq,
+                credit_.InFlight(), credit_.InFlightBatches());
   const std::uint64_t timeouts = credit_.timeouts();
-  while (!credit_.MayPublish(seq, Clock::now()) && !stop_.stop_requested()) {
+  while (!credit_.MayPublish(seq, transitions, Clock::now()) && !stop_.stop_requested()) {
+    // The next step acts with the newest weights, however long this wait (a burst's
+    // batches under credit, a healed partition's catch-up).
+    ApplyNewestWeights();
     WatchLearnersReader();
     MaybePublishMetrics();
     stop_.WaitFor(std::chrono::milliseconds(1));
@@ -154,11 +184,27 @@ void WorkerApp::WaitForCredit(std::uint64_t seq) {
   }
 }
 
+void WorkerApp::RenewWriter() {
+  const auto start = Clock::now();
+  // The old writer goes on another thread: deleting a Cyclone writer with unacknowledged
+  // samples lingers (1 s) before it returns.
+  if (retiring_.valid()) retiring_.wait();
+  retiring_ =
+      std::async(std::launch::async, [old = std::move(transitions_)]() mutable { old.reset(); });
+  transitions_ = std::make_unique<transport::Publisher<proto::TransitionBatch>>(participant_);
+  ++writers_renewed_;
+  spdlog::info(
+      "{}: following a successor learner: a new transitions writer ({:.2f} s), so that the "
+      "dead learner's reader cannot hold it and the successor is not fed the old one's "
+      "retained batches",
+      id_, std::chrono::duration<double>(Clock::now() - start).count());
+}
+
 void WorkerApp::WatchLearnersReader() {
   const bool was_lost = credit_.readers_lost();
   // Before the write-off, which empties the window.
-  const std::uint64_t in_flight = credit_.InFlight(seq_);
-  if (credit_.ObserveMatchedReaders(transitions_.MatchedReaders())) {
+  const std::size_t in_flight = credit_.InFlightBatches();
+  if (credit_.ObserveMatchedReaders(transitions_->MatchedReaders())) {
     ++credit_write_offs_;
     spdlog::info(
         "{}: the learner's transitions reader is matched again after {:.1f} s: writing off "
@@ -175,7 +221,7 @@ void WorkerApp::WatchLearnersReader() {
 
 bool WorkerApp::PublishBatch(const proto::TransitionBatch& msg) {
   // Back-pressure from the learner: retry until it takes the batch or we stop.
-  while (!transitions_.Publish(msg)) {
+  while (!transitions_->Publish(msg)) {
     ++publish_retries_;
     spdlog::debug("{}: batch {} publish timed out, retrying", id_, msg.seq());
     MaybePublishMetrics();
@@ -204,8 +250,10 @@ void WorkerApp::MaybePublishMetrics() {
       .Counter(m::kCreditWaits, "batches", credit_waits_)
       .Counter(m::kCreditTimeouts, "batches", credit_.timeouts())
       .Counter(m::kCreditWriteOffs, "events", credit_write_offs_.load())
-      .Gauge(m::kBatchesInFlight, "batches",
-             static_cast<double>(credit_.InFlight(published_seq_ + 1)))
+      .Gauge(m::kBatchesInFlight, "batches", static_cast<double>(credit_.InFlightBatches()))
+      .Gauge(m::kTransitionsInFlight, "transitions", static_cast<double>(credit_.InFlight()))
+      .Counter(m::kSplitBursts, "steps", split_bursts_)
+      .Counter(m::kWritersRenewed, "writers", writers_renewed_)
       .Counter(m::kBadWeights, "messages", bad_weights_)
       .Counter(m::kForeignWeights, "messages", follower_.refused())
       .Gauge(m::kEnvStepsPerS, "steps/s", dt > 0 ? window_steps_ / dt : 0)

@@ -8,11 +8,15 @@
 // Contract: the caller owns the transport and keeps it alive while the app runs. Run()
 // (optionally) waits for the learner's first weights, then steps until Stop() or
 // worker.max_env_steps, flushes the pending batch and returns 0; stopped while waiting
-// for weights it returns 0 at once. Stop() may be called from any thread. Publishing
-// waits for credit (worker.max_batches_in_flight unacknowledged batches, with the
-// credit_timeout_s valve; written off when the learner's reader is matched again after
-// none was, as after a partition) and then blocks under the learner's back-pressure; a publish
-// that times out is retried, never dropped. Weights (validated once, by the subscriber)
+// for weights it returns 0 at once. Stop() may be called from any thread. Batches hold
+// at most worker.batch_transitions: a step that adds more (a burst of episode ends with
+// hindsight relabels) is split. Each batch waits for credit
+// (worker.max_transitions_in_flight unacknowledged transitions, with the credit_timeout_s
+// valve; written off when the learner's reader is matched again after none was, as
+// after a partition) and then blocks under the learner's back-pressure; a publish that
+// times out is retried, never dropped. Every batch carries this process's incarnation,
+// so the learner takes each one once. Following a successor learner, the worker
+// publishes on a new transitions writer (RenewWriter). Weights (validated once, by the subscriber)
 // whose architecture differs from the configured actor are counted and skipped. Run()
 // throws TransportError when the transport fails.
 #ifndef SOFTARM_SERVICES_WORKER_WORKER_APP_H_
@@ -21,6 +25,8 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <future>
+#include <memory>
 #include <optional>
 
 #include "libs/agent/credit_window.h"
@@ -51,11 +57,22 @@ class WorkerApp {
   // The steps of Run().
   bool WaitForFirstWeights();  // false: stopped while waiting
   void StartActing();          // builds the rollout with the current actor
-  void ApplyNewestWeights();   // between steps, when newer weights arrived
+  void ApplyNewestWeights();   // between steps and while waiting for credit
   bool LoadWeights(const proto::ActorWeights& w, nn::Mlp* out);  // false: counted, skipped
   void StepEnvs();
-  void FlushBatch();  // credit, then publish with retries
-  void WaitForCredit(std::uint64_t seq);
+  // Publishes what the builder holds, split into batches of at most
+  // worker.batch_transitions, each under credit.
+  void FlushBatch();
+  // Credit, then publish with retries; false when stopped before it was sent.
+  bool SendBatch(const proto::TransitionBatch& msg);
+  void WaitForCredit(std::uint64_t seq, std::int64_t transitions);
+  // After a switch to a successor learner: a new transitions writer. The old one stays
+  // matched with the dead learner's reader until its lease ends (Cyclone's keep-all
+  // writer then blocks once its history is unacknowledged, ~10 s), and hands the
+  // successor its retained batches, which the successor takes at its rate limiter's pace
+  // before it acks anything newer (18.5 s in a traced run). The batches in flight when the
+  // learner died (at most one credit window) are written off, as before.
+  void RenewWriter();
   // Feeds the transitions writer's matched readers to the credit window (a healed
   // partition writes the window off) and logs when the learner's reader goes and comes.
   void WatchLearnersReader();
@@ -72,8 +89,13 @@ class WorkerApp {
   // The learner incarnation this worker acts for (acks and weights of others ignored).
   IncarnationFollower follower_;
   std::atomic<bool> switch_pending_{false};
+  std::atomic<bool> writer_stale_{false};  // set on a switch, consumed by SendBatch
+  std::uint64_t writers_renewed_ = 0;
   StopSource stop_;
-  transport::Publisher<proto::TransitionBatch> transitions_;
+  transport::Participant& participant_;
+  // Renewed (RenewWriter) when the worker follows a successor learner.
+  std::unique_ptr<transport::Publisher<proto::TransitionBatch>> transitions_;
+  std::future<void> retiring_;  // deletes a renewed writer's predecessor
   transport::Publisher<proto::Metrics> metrics_pub_;
   LatestMailbox<proto::ActorWeights> mailbox_;
   agent::CreditWindow credit_;
@@ -87,6 +109,7 @@ class WorkerApp {
   std::uint64_t published_seq_ = 0;
   std::uint64_t publish_retries_ = 0;
   std::uint64_t credit_waits_ = 0;
+  std::uint64_t split_bursts_ = 0;  // flushes split into several batches
   // Windows written off: a successor learner, or the learner's reader matched again.
   std::atomic<std::uint64_t> credit_write_offs_{0};
   Clock::time_point reader_lost_since_;  // when credit_ last saw the reader go
