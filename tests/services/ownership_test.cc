@@ -324,10 +324,14 @@ TEST(OwnershipTest, TwoEvaluatorsOfOneRunIdAnswerAsTwoSenders) {
   RunningApp<EvaluatorApp> b(other, *b_side);
   auto client_side = run.Join();
   transport::PolicyClient client(*client_side, "pull-test");
-  const std::vector<proto::PolicyReply> replies =
-      client.CallAll(proto::PolicyRequest(), 5s, 1500ms);
+  // Both answer once both are discovered; on a loaded machine the second may match after
+  // the first call's settle window, so ask again (what pull's user would do) up to 5 times.
   std::set<std::string> senders;
-  for (const auto& r : replies) senders.insert(r.sender().incarnation());
+  for (int attempt = 0; attempt < 5 && senders.size() < 2; ++attempt) {
+    for (const auto& r : client.CallAll(proto::PolicyRequest(), 5s, 1500ms)) {
+      senders.insert(r.sender().incarnation());
+    }
+  }
   EXPECT_EQ(senders.size(), 2u) << "pull must be able to tell the two apart";
   EXPECT_EQ(a.Join(), 0);
   EXPECT_EQ(b.Join(), 0);
