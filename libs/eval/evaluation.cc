@@ -377,8 +377,12 @@ EvalReport MarkUnreachable(const env::EnvSettings& env_settings, const EvalSetti
   suite->unreachable.clear();
   EvalSettings quiet = settings;
   quiet.keep_traces = false;
+  // Reachability is the geometry's: judged with ideal actuation, or an arm with actuation
+  // dynamics would lose every task its quasi-static baseline misses.
+  env::EnvSettings geometry = env_settings;
+  geometry.actuation = actuation::ActuationParams{};
   const EvalReport baseline = Evaluate(
-      env_settings, quiet, *suite,
+      geometry, quiet, *suite,
       IkBaselineController(arm::PccModel(env_settings.arm), env_settings.max_increment_mm));
   const double threshold = env_settings.reward.success_threshold_mm;
   for (const TaskResult& r : baseline.tasks) {

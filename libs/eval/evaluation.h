@@ -13,7 +13,8 @@
 // workspace_curves random smooth curves ("curve_<i>": the tip of a path through
 // random chamber lengths of the task region, resampled to the speed).
 //
-// Unreachable. MarkUnreachable() runs the IK baseline over the suite once; a task the
+// Unreachable. MarkUnreachable() runs the IK baseline over the suite once, with ideal
+// actuation (reachability is the geometry's, not the actuation's); a task the
 // baseline cannot do (position: not held; tracking: max error above the threshold) is
 // reported with unreachable = true and left out of every aggregate, for the policy and
 // the baseline alike. The aggregates' tracking numbers (tracking_mean/max_mm, the bars,

@@ -249,6 +249,24 @@ TEST(WorkspaceSuiteTest, CurvesMoveAtTheirSpeed) {
   }
 }
 
+// Reachability is the arm's geometry: with actuation dynamics the quasi-static baseline
+// misses most tasks, and they must still count for the policy (a run on such an arm
+// once met the precision goal on an empty suite).
+TEST(WorkspaceSuiteTest, ActuationDoesNotMakeTasksUnreachable) {
+  env::EnvSettings e = WholeArm();
+  EvalSettings s = WorkspaceSuite();
+  EvalSuite ideal_suite = BuildSuite(e, s);
+  MarkUnreachable(e, s, &ideal_suite);
+  e.actuation.dead_time_steps = actuation::Uniform(2.0);
+  e.actuation.lag_steps = actuation::Uniform(5.5);
+  e.actuation.hysteresis_mm = actuation::Uniform(1.2);
+  e.actuation.max_command_step_mm = 4.0;
+  EvalSuite actuated_suite = BuildSuite(e, s);
+  const EvalReport quasi_static = MarkUnreachable(e, s, &actuated_suite);
+  EXPECT_EQ(actuated_suite.unreachable, ideal_suite.unreachable);
+  EXPECT_LT(quasi_static.position_success_rate, 1.0) << "the quasi-static baseline's own report";
+}
+
 TEST(WorkspaceSuiteTest, BaselineUnreachableTasksAreLeftOutOfTheAggregates) {
   const env::EnvSettings e = WholeArm();
   EvalSettings s = WorkspaceSuite();
