@@ -25,8 +25,8 @@ void AddPerChamber(config::Keys<ActuationParams>& keys, const char* name,
                                   std::to_string(parts.size()));
     }
     for (int k = 0; k < kChambers; ++k) {
-      (a.*field)[k] = config::ParseFinite(parts[parts.size() == 1 ? 0 : k],
-                                          std::numeric_limits<double>::max());
+      (a.*field)[k] =
+          config::ParseFinite(parts[parts.size() == 1 ? 0 : k], std::numeric_limits<double>::max());
     }
   };
   const auto get = [field](const ActuationParams& a) {
@@ -55,8 +55,8 @@ void AddPerChamber(config::Keys<ActuationParams>& keys, const char* name,
 PerChamberCheck Within(double lo, double hi) {
   return [lo, hi](double v) -> std::optional<std::string> {
     if (v >= lo && v <= hi) return std::nullopt;  // false for NaN
-    return "must be in [" + config::FormatDouble(lo) + ", " + config::FormatDouble(hi) +
-           "], got " + config::FormatDouble(v);
+    return "must be in [" + config::FormatDouble(lo) + ", " + config::FormatDouble(hi) + "], got " +
+           config::FormatDouble(v);
   };
 }
 

@@ -35,7 +35,10 @@ double ChamberModel::InverseMap(double length) const {
   for (int i = 0; i < 60; ++i) {
     const double f = Map(h) - length;
     if (std::abs(f) < 1e-12) break;
-    if (f > 0) hi = h; else lo = h;
+    if (f > 0)
+      hi = h;
+    else
+      lo = h;
     const double x = h - reference;
     const double slope = gain + 2 * quadratic * x + 3 * cubic * x * x;
     double next = slope > 0 ? h - f / slope : 0.5 * (lo + hi);
@@ -104,8 +107,9 @@ ArmActuator::ArmActuator(const ActuationParams& params, double reference, double
     if (auto where = MapNotRisingAt(params, k, reference, lo, hi)) {
       throw std::invalid_argument(
           "actuation.map_gain, actuation.map_quadratic_per_mm, actuation.map_cubic_per_mm2: "
-          "chamber " + std::to_string(k + 1) + "'s static map does not rise at " +
-          config::FormatDouble(*where) + " mm (it must rise over arm.min_length_mm.."
+          "chamber " +
+          std::to_string(k + 1) + "'s static map does not rise at " + config::FormatDouble(*where) +
+          " mm (it must rise over arm.min_length_mm.."
           "arm.max_length_mm)");
     }
     models_[k] = MakeChamberModel(params, k, reference);

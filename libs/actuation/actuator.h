@@ -20,13 +20,13 @@ namespace softarm::actuation {
 
 // One chamber's parameters, derived once from ActuationParams.
 struct ChamberModel {
-  int history_whole = 0;     // floor(dead time)
-  double history_frac = 0;   // dead time - floor
-  double lag_alpha = 1;      // 1 - exp(-1 / tau); 1 without lag
-  double rate_limit = 0;     // mm per step, 0: none
-  int plays = 0;             // play operators (0 without hysteresis)
+  int history_whole = 0;                           // floor(dead time)
+  double history_frac = 0;                         // dead time - floor
+  double lag_alpha = 1;                            // 1 - exp(-1 / tau); 1 without lag
+  double rate_limit = 0;                           // mm per step, 0: none
+  int plays = 0;                                   // play operators (0 without hysteresis)
   std::array<double, kMaxPlayOperators> radius{};  // half-widths, mm
-  double reference = 0;      // the map's r, mm
+  double reference = 0;                            // the map's r, mm
   double gain = 1, quadratic = 0, cubic = 0;
 
   // Static map h -> length, and its inverse (Newton, guarded by bisection).

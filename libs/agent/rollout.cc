@@ -259,9 +259,8 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
       view.terminal = reward.success && env_settings_.terminate_on_success;
       view.steps = 1;
       if (actuated_teacher_) {
-        actuated_teacher_->CompensatingAction(ep_actuators_[row],
-                                              Eigen::Vector3d(goal[0], goal[1], goal[2]),
-                                              relabel_teacher_);
+        actuated_teacher_->CompensatingAction(
+            ep_actuators_[row], Eigen::Vector3d(goal[0], goal[1], goal[2]), relabel_teacher_);
         view.teacher_action = std::span<const float>(relabel_teacher_, env::kActionDim);
       } else if (teacher_) {
         const arm::Lengths lengths =

@@ -12,8 +12,8 @@
 //   and crosses the hysteresis band, within the command step. Aiming at the first step
 //   a command reaches overshoots the lag, and the hysteresis keeps the overshoot (2.6 mm
 //   held on the actuation issue's arm); half a lag later held 0.10 mm, a whole lag
-//   0.80 mm (slower, some targets not reached in 200 steps): docs/reproduction.md. The teacher of training and the second
-//   baseline of the evaluation.
+//   0.80 mm (slower, some targets not reached in 200 steps): docs/reproduction.md. The teacher of
+//   training and the second baseline of the evaluation.
 //
 // Contract: const and stateless (the actuator passed in holds the state); no allocation
 // beyond the IK solve's; `out` receives 6 actions in [-1, 1].
@@ -37,8 +37,8 @@ class ActuatedIk {
   void QuasiStaticAction(const actuation::ArmActuator& actuator, const Eigen::Vector3d& goal,
                          float* out) const;
   // `goal_ahead` is the goal horizon() steps from now (the current goal for a still one).
-  void CompensatingAction(const actuation::ArmActuator& actuator,
-                          const Eigen::Vector3d& goal_ahead, float* out) const;
+  void CompensatingAction(const actuation::ArmActuator& actuator, const Eigen::Vector3d& goal_ahead,
+                          float* out) const;
   int horizon() const { return horizon_; }
 
  private:

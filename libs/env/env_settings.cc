@@ -44,8 +44,10 @@ std::optional<std::string> EnvSettings::Validate() const {
     if (auto where = actuation::MapNotRisingAt(actuation, k, arm.initial_length_mm,
                                                arm.min_length_mm, arm.max_length_mm)) {
       return "actuation.map_gain, actuation.map_quadratic_per_mm, actuation.map_cubic_per_mm2: "
-             "chamber " + std::to_string(k + 1) + "'s static map does not rise at " +
-             config::FormatDouble(*where) + " mm (it must rise over arm.min_length_mm.."
+             "chamber " +
+             std::to_string(k + 1) + "'s static map does not rise at " +
+             config::FormatDouble(*where) +
+             " mm (it must rise over arm.min_length_mm.."
              "arm.max_length_mm)";
     }
   }

@@ -8,11 +8,10 @@
 namespace softarm::env {
 namespace {
 
-constexpr ObsBlock kAll[] = {ObsBlock::kError,           ObsBlock::kPreviousAction,
-                             ObsBlock::kLengths,         ObsBlock::kTargetVelocity,
-                             ObsBlock::kErrorFine,       ObsBlock::kChamberEstimate,
-                             ObsBlock::kCommandPending,  ObsBlock::kHysteresisState,
-                             ObsBlock::kCommandDirection};
+constexpr ObsBlock kAll[] = {
+    ObsBlock::kError,          ObsBlock::kPreviousAction,  ObsBlock::kLengths,
+    ObsBlock::kTargetVelocity, ObsBlock::kErrorFine,       ObsBlock::kChamberEstimate,
+    ObsBlock::kCommandPending, ObsBlock::kHysteresisState, ObsBlock::kCommandDirection};
 
 }  // namespace
 

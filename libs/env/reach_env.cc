@@ -138,10 +138,9 @@ BatchedReachEnv::BatchedReachEnv(const EnvSettings& settings, int num_envs, uint
   if (num_envs < 1) throw std::invalid_argument("num_envs must be >= 1");
   if (!settings_.actuation.IsIdeal()) {
     commands_.resize(lengths_.size());
-    actuators_.assign(num_envs, actuation::ArmActuator(settings_.actuation,
-                                                       settings_.arm.initial_length_mm,
-                                                       settings_.arm.min_length_mm,
-                                                       settings_.arm.max_length_mm));
+    actuators_.assign(
+        num_envs, actuation::ArmActuator(settings_.actuation, settings_.arm.initial_length_mm,
+                                         settings_.arm.min_length_mm, settings_.arm.max_length_mm));
   }
   rng_.reserve(num_envs);
   for (int i = 0; i < num_envs; ++i) {
@@ -204,7 +203,8 @@ arm::Lengths BatchedReachEnv::RestActuation(int env, const arm::Lengths& lengths
   const double hi = settings_.arm.max_length_mm;
   actuation::ArmActuator& a = actuators_[env];
   actuation::ArmActuator::Chambers c;
-  for (int k = 0; k < arm::kNumChambers; ++k) c[k] = std::clamp(a.StaticCommand(k, lengths[k]), lo, hi);
+  for (int k = 0; k < arm::kNumChambers; ++k)
+    c[k] = std::clamp(a.StaticCommand(k, lengths[k]), lo, hi);
   a.Rest(c);
   arm::Lengths settled;
   for (int k = 0; k < arm::kNumChambers; ++k) {
@@ -325,8 +325,8 @@ void BatchedReachEnv::WriteObservation(int env, float* row) const {
       direction[arm::kNumChambers];
   ActuationInputs(actuators_[env], estimate, pending, band, direction);
   for (int k = 0; k < arm::kNumChambers; ++k) lengths[k] = commands_[k * n + env];
-  ObservationInputs in{error, action, lengths, velocity, settings_.arm.min_length_mm,
-                       settings_.arm.max_length_mm};
+  ObservationInputs in{
+      error, action, lengths, velocity, settings_.arm.min_length_mm, settings_.arm.max_length_mm};
   in.estimate_mm = estimate;
   in.pending_mm = pending;
   in.hysteresis_state = band;
@@ -342,8 +342,8 @@ void ActuationInputs(const actuation::ArmActuator& a, double* estimate, double* 
     estimate[k] = s.length;
     pending[k] = s.command - s.lag;
     const double half = m.plays > 0 ? m.radius[m.plays - 1] : 0.0;
-    band[k] = half > 0 ? std::clamp((actuation::HysteresisOutput(m, s) - s.lag) / half, -1.0, 1.0)
-                       : 0.0;
+    band[k] =
+        half > 0 ? std::clamp((actuation::HysteresisOutput(m, s) - s.lag) / half, -1.0, 1.0) : 0.0;
     direction[k] = s.direction;
   }
 }
@@ -384,8 +384,8 @@ void BatchedReachEnv::Step(std::span<const float> actions) {
 
   StepKernel(n, lengths_.data(), prev_action_.data(), target_.data(), tip_.data(), distance_.data(),
              reward_.data(), terminated_.data(), truncated_.data(), steps_.data(),
-             KernelConstants{model_.constants(), settings_.reward, inc,
-                             settings_.max_steps, settings_.terminate_on_success, lo, hi});
+             KernelConstants{model_.constants(), settings_.reward, inc, settings_.max_steps,
+                             settings_.terminate_on_success, lo, hi});
 
   // Moving targets advance after the reward (measured against the target the action was
   // chosen for), so the next state shows the next target and its velocity.

@@ -10,9 +10,10 @@
 // commands clamped to the chamber bounds. With ideal actuation (the default) a command is
 // the chamber's length at once, as in the paper; otherwise each env steps its own copy
 // of the actuation model (libs/actuation) and the chambers follow it, their lengths held
-// within the bounds; the reward and the tip use the chambers' lengths. Reward eq. (1). An episode terminates on reaching the target (when
-// terminate_on_success) and is truncated after max_steps; the two are reported apart
-// because a learner must bootstrap through truncation but not through termination.
+// within the bounds; the reward and the tip use the chambers' lengths. Reward eq. (1). An episode
+// terminates on reaching the target (when terminate_on_success) and is truncated after max_steps;
+// the two are reported apart because a learner must bootstrap through truncation but not through
+// termination.
 //
 // Contract: single-threaded; no allocation after construction; deterministic: each env
 // owns an RNG stream derived from (seed, env index), so an env's trajectory depends

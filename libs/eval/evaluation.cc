@@ -76,8 +76,7 @@ Run RunBatch(const env::EnvSettings& settings, const EvalSettings& eval, int num
       for (int t = 0; t < num_tasks; ++t) {
         const arm::Lengths want =
             model.commands(t).cwiseMax(p.min_length_mm).cwiseMin(p.max_length_mm);
-        const arm::Lengths delta =
-            (want - plant->commands(t)) / plant->settings().CommandStepMm();
+        const arm::Lengths delta = (want - plant->commands(t)) / plant->settings().CommandStepMm();
         for (int k = 0; k < env::kActionDim; ++k) {
           plant_actions[static_cast<size_t>(t) * env::kActionDim + k] =
               static_cast<float>(delta[k]);
@@ -88,9 +87,8 @@ Run RunBatch(const env::EnvSettings& settings, const EvalSettings& eval, int num
     for (int t = 0; t < num_tasks; ++t) {
       run.errors[t][step] = measured.distances()[t];
       if (eval.keep_traces) {
-        run.traces[t].push_back(
-            {measured.lengths(t), model.commands(t), measured.tip(t), measured.target(t),
-             measured.distances()[t]});
+        run.traces[t].push_back({measured.lengths(t), model.commands(t), measured.tip(t),
+                                 measured.target(t), measured.distances()[t]});
       }
       if (step + 1 < steps) {
         model.SetTarget(t, target_at(t, step + 1));
@@ -475,8 +473,7 @@ Controller CompensatorController() {
     }
     const env::ActuatedIk compensator(env.model(), env.settings());
     for (int e = 0; e < env.num_envs(); ++e) {
-      const Eigen::Vector3d ahead =
-          env.target(e) + compensator.horizon() * env.target_velocity(e);
+      const Eigen::Vector3d ahead = env.target(e) + compensator.horizon() * env.target_velocity(e);
       compensator.CompensatingAction(env.actuator(e), ahead,
                                      &actions[static_cast<size_t>(e) * env::kActionDim]);
     }
