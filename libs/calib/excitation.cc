@@ -8,6 +8,7 @@
 
 #include "libs/actuation/actuator.h"
 #include "libs/calib/calibration.h"
+#include "libs/calib/csv_fields.h"
 #include "libs/config/keys.h"
 
 namespace softarm::calib {
@@ -19,25 +20,8 @@ constexpr size_t kMaxRows = 200000;
 const char* const kColumns[16] = {"step", "c1", "c2", "c3", "c4", "c5", "c6", "x",
                                   "y",    "z",  "l1", "l2", "l3", "l4", "l5", "l6"};
 
-std::string Trim(std::string_view s) {
-  const size_t b = s.find_first_not_of(" \t\r");
-  if (b == std::string_view::npos) return "";
-  const size_t e = s.find_last_not_of(" \t\r");
-  return std::string(s.substr(b, e - b + 1));
-}
-
-std::vector<std::string> SplitFields(const std::string& line) {
-  std::vector<std::string> out;
-  size_t pos = 0;
-  while (true) {
-    const size_t comma = line.find(',', pos);
-    out.push_back(Trim(std::string_view(line).substr(
-        pos, comma == std::string::npos ? std::string::npos : comma - pos)));
-    if (comma == std::string::npos) break;
-    pos = comma + 1;
-  }
-  return out;
-}
+using internal::SplitFields;
+using internal::Trim;
 
 std::string Header(size_t columns) {
   std::string out;
