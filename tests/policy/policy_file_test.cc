@@ -46,6 +46,33 @@ void ExpectRefused(const proto::PolicyFile& file, const std::string& fragment) {
   EXPECT_NE(error.find(fragment), std::string::npos) << error;
 }
 
+// The actuation a policy was trained for travels with it; a crafted file with a short
+// per-chamber list, a NaN or an absurd operator count is refused, naming what.
+TEST(PolicyFileTest, TheActuationTravelsAndCraftedActuationIsRefused) {
+  env::EnvSettings s;
+  s.actuation.dead_time_steps = actuation::Uniform(2.0);
+  s.actuation.lag_steps = {4.5, 5, 5.5, 6, 6.5, 5.2};
+  s.actuation.hysteresis_mm = actuation::Uniform(1.2);
+  s.actuation.max_command_step_mm = 4.0;
+  proto::PolicyFile file = GoodFile();
+  *file.mutable_environment() = ToProto(s);
+  std::string error;
+  const auto loaded = CheckPolicyFile(file, &error);
+  ASSERT_TRUE(loaded.has_value()) << error;
+  EXPECT_EQ(loaded->env.actuation, s.actuation);
+  EXPECT_FALSE(ToProto(env::EnvSettings{}).has_actuation()) << "ideal stays implicit";
+
+  proto::PolicyFile short_list = file;
+  short_list.mutable_environment()->mutable_actuation()->mutable_lag_steps()->RemoveLast();
+  ExpectRefused(short_list, "actuation");
+  proto::PolicyFile nan = file;
+  nan.mutable_environment()->mutable_actuation()->set_hysteresis_mm(3, std::nan(""));
+  ExpectRefused(nan, "actuation.hysteresis_mm");
+  proto::PolicyFile operators = file;
+  operators.mutable_environment()->mutable_actuation()->set_hysteresis_operators(4000000000u);
+  ExpectRefused(operators, "actuation.hysteresis_operators");
+}
+
 TEST(PolicyFileTest, RawExportHasNoReportAndMatchesTheFieldsSetByHand) {
   const proto::Network actor = SmallActor(3);
   const proto::PolicyEnvironment environment = ToProto(env::EnvSettings{});
