@@ -65,8 +65,8 @@ std::string ActuationC(const env::EnvSettings& env) {
   c += "#define SOFTARM_POLICY_COMMAND_STEP_MM " + DoubleLiteral(env.CommandStepMm()) + "\n";
   c += "#define SOFTARM_POLICY_COMMAND_MIN_MM " + DoubleLiteral(env.arm.min_length_mm) + "\n";
   c += "#define SOFTARM_POLICY_COMMAND_MAX_MM " + DoubleLiteral(env.arm.max_length_mm) + "\n";
-  c += "#define SOFTARM_POLICY_ACTUATION_REFERENCE_MM " +
-       DoubleLiteral(env.arm.initial_length_mm) + "\n";
+  c += "#define SOFTARM_POLICY_ACTUATION_REFERENCE_MM " + DoubleLiteral(env.arm.initial_length_mm) +
+       "\n";
   c += "#define SOFTARM_POLICY_ACTUATION_HISTORY " +
        std::to_string(actuation::kMaxDeadTimeSteps + 2) + "\n";
   c += "#define SOFTARM_POLICY_ACTUATION_MAX_PLAYS " +
@@ -375,10 +375,11 @@ ObservationDescription DescribeObservation(const proto::PolicyEnvironment& envir
         "the actuation model below (dead time, first-order lag, rate limit, hysteresis, static "
         "map), each length clamped to the same bounds. Lengths (len_i) are the commands.";
   } else {
-    d.action_rule = "Each step: clip every action to [-1, 1]; commanded length l_i += action[i] * " +
-                  Num(d.max_increment_mm) + " mm, then clamp l_i to [" + Num(d.min_length_mm) +
-                  ", " + Num(d.max_length_mm) + "] mm; every l_i starts at " +
-                  Num(d.initial_length_mm) + " mm (straight arm). Lengths are the commanded ones.";
+    d.action_rule =
+        "Each step: clip every action to [-1, 1]; commanded length l_i += action[i] * " +
+        Num(d.max_increment_mm) + " mm, then clamp l_i to [" + Num(d.min_length_mm) + ", " +
+        Num(d.max_length_mm) + "] mm; every l_i starts at " + Num(d.initial_length_mm) +
+        " mm (straight arm). Lengths are the commanded ones.";
   }
   const auto keys = arm::ArmParamsKeys();
   for (const auto& key : keys.keys()) d.arm.emplace_back("arm." + key.name, key.get(env.arm));
@@ -406,9 +407,11 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
        (policy.file.run_id().empty() ? std::string("(no run id)") : policy.file.run_id()) +
        ", version " + std::to_string(policy.file.policy_version()) + ", " +
        std::to_string(policy.file.updates()) + " updates.\n *\n";
-  h += ideal ? " * Dependency-free C99 (needs only <math.h> for tanhf; link with -lm). Usage, once per\n"
+  h += ideal ? " * Dependency-free C99 (needs only <math.h> for tanhf; link with -lm). Usage, once "
+               "per\n"
                " * control step:\n"
-             : " * Dependency-free C99 (needs only <math.h> for tanhf and tanh; link with -lm). Usage,\n"
+             : " * Dependency-free C99 (needs only <math.h> for tanhf and tanh; link with -lm). "
+               "Usage,\n"
                " * once per control step:\n";
   if (!ideal) {
     h += " *   softarm_policy_observation(target, tip, prev_action, lengths, target_velocity,\n"
@@ -421,7 +424,8 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
          " * prev_action starts at zeros: the header keeps the actuation estimate from the\n"
          " * commands it is given.\n *\n";
   } else {
-    h += " *   softarm_policy_observation(target, tip, prev_action, lengths, target_velocity, obs);\n"
+    h += " *   softarm_policy_observation(target, tip, prev_action, lengths, target_velocity, "
+         "obs);\n"
          " *   softarm_policy_act(obs, action);\n"
          " *   then apply the action as below and keep it as the next prev_action.\n *\n";
   }
@@ -466,8 +470,9 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
   }
   if (!ideal) h += "\n" + ActuationC(env);
   std::string builder =
-      ideal ? "" : "/* With actuation: lengths[] are the commands sent, and the actuation blocks come\n"
-                   " * from the state (softarm_policy_actuation_step() with those commands). */\n";
+      ideal ? ""
+            : "/* With actuation: lengths[] are the commands sent, and the actuation blocks come\n"
+              " * from the state (softarm_policy_actuation_step() with those commands). */\n";
   builder +=
       "/* The observation of the layout above. target, tip: tracker frame, mm (the tip measured,\n"
       " * closed loop, or from the model, open loop); prev_action: the previous step's action\n"
@@ -475,11 +480,14 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
       " * target_velocity: target(t) - target(t-1) in mm (zeros for a fixed target). Inputs\n"
       " * the layout does not use are not read and may be NULL. */\n"
       "static void softarm_policy_observation(const float target[3], const float tip[3],\n"
-      "                                       const float prev_action[6], const float lengths[6],\n";
-  builder += ideal ? "                                       const float target_velocity[3], float *obs) {\n"
-                   : "                                       const float target_velocity[3],\n"
-                     "                                       const softarm_policy_actuation_state *state,\n"
-                     "                                       float *obs) {\n";
+      "                                       const float prev_action[6], const float "
+      "lengths[6],\n";
+  builder +=
+      ideal
+          ? "                                       const float target_velocity[3], float *obs) {\n"
+          : "                                       const float target_velocity[3],\n"
+            "                                       const softarm_policy_actuation_state *state,\n"
+            "                                       float *obs) {\n";
   builder += "  int k;\n";
   int offset = 0;
   for (env::ObsBlock block : d.blocks) {
@@ -523,28 +531,34 @@ std::string ExportC(const policy::LoadedPolicy& policy) {
         break;
       case env::ObsBlock::kHysteresisState:
         builder +=
-            ideal ? "  for (k = 0; k < 6; ++k) obs[" + o + " + k] = 0.0f;\n"
-                  : "  for (k = 0; k < 6; ++k) {\n"
-                    "    const int plays = softarm_policy_act_plays_[k];\n"
-                    "    const double half = plays > 0 ? softarm_policy_act_radius_[k][plays - 1] "
-                    ": 0.0;\n"
-                    "    obs[" + o + " + k] = half > 0\n"
-                    "        ? (float)softarm_policy_act_clamp_(\n"
-                    "              (softarm_policy_act_hysteresis_(state, k) - state->lag[k]) / "
-                    "half, -1.0, 1.0)\n"
-                    "        : 0.0f;\n  }\n";
+            ideal
+                ? "  for (k = 0; k < 6; ++k) obs[" + o + " + k] = 0.0f;\n"
+                : "  for (k = 0; k < 6; ++k) {\n"
+                  "    const int plays = softarm_policy_act_plays_[k];\n"
+                  "    const double half = plays > 0 ? softarm_policy_act_radius_[k][plays - 1] "
+                  ": 0.0;\n"
+                  "    obs[" +
+                      o +
+                      " + k] = half > 0\n"
+                      "        ? (float)softarm_policy_act_clamp_(\n"
+                      "              (softarm_policy_act_hysteresis_(state, k) - state->lag[k]) / "
+                      "half, -1.0, 1.0)\n"
+                      "        : 0.0f;\n  }\n";
         break;
       case env::ObsBlock::kCommandDirection:
-        builder += ideal ? "  for (k = 0; k < 6; ++k) obs[" + o + " + k] = 0.0f;\n"
-                         : "  for (k = 0; k < 6; ++k) obs[" + o +
-                               " + k] = (float)state->direction[k];\n";
+        builder +=
+            ideal ? "  for (k = 0; k < 6; ++k) obs[" + o + " + k] = 0.0f;\n"
+                  : "  for (k = 0; k < 6; ++k) obs[" + o + " + k] = (float)state->direction[k];\n";
         break;
     }
     offset += env::BlockSize(block);
   }
-  builder += ideal ? "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n}\n\n"
-                   : "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n"
-                     "  (void)state;\n}\n\n";
+  builder +=
+      ideal
+          ? "  (void)target; (void)tip; (void)prev_action; (void)lengths; "
+            "(void)target_velocity;\n}\n\n"
+          : "  (void)target; (void)tip; (void)prev_action; (void)lengths; (void)target_velocity;\n"
+            "  (void)state;\n}\n\n";
   std::string body =
       R"(
 /* y = act(W x + b) for one layer; act 0 identity, 1 relu, 2 tanh. */

@@ -4,7 +4,8 @@
 
 namespace softarm::cli {
 
-ArmOptions::ArmOptions(CLI::App& app) : options_(app, std::vector<std::string>{"arm.", "actuation."}) {}
+ArmOptions::ArmOptions(CLI::App& app)
+    : options_(app, std::vector<std::string>{"arm.", "actuation."}) {}
 
 bool ArmOptions::Given() const {
   return !options_.config_file().empty() || !options_.Given().empty();

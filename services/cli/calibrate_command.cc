@@ -357,8 +357,9 @@ int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
                    eval::IkBaselineController(arm::PccModel(env.arm), env.max_increment_mm)))
             << "\n";
   if (!env.actuation.IsIdeal()) {
-    std::cout << "compensator on the " << (policy ? "policy's" : "configured") << " model: "
-              << Summary(eval::Evaluate(env, es, eval::CompensatorController())) << "\n";
+    std::cout << "compensator on the " << (policy ? "policy's" : "configured")
+              << " model: " << Summary(eval::Evaluate(env, es, eval::CompensatorController()))
+              << "\n";
   }
   return kExitOk;
 }

@@ -4,8 +4,8 @@
 #include <cstdlib>
 #include <random>
 
-#include "libs/agent/rate_limiter.h"
 #include "libs/actuation/actuation_params.h"
+#include "libs/agent/rate_limiter.h"
 #include "libs/agent/rollout.h"
 #include "libs/arm/arm_params.h"
 #include "libs/env/env_settings.h"

@@ -24,7 +24,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kHeader = "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6";
+constexpr const char* kHeader =
+    "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6";
 
 struct Result {
   int code;
@@ -250,7 +251,8 @@ TEST_F(PlayTest, OnAnActuatedArmTheCompensatorBeatsTheQuasiStaticBaseline) {
       " --actuation.map_gain 1.04 --actuation.max_command_step_mm 4 --target 162 72 307";
   double final_error[2];
   for (int which = 0; which < 2; ++which) {
-    const Result r = Run(std::string("play ") + (which == 0 ? "--baseline" : "--compensator") + arm);
+    const Result r =
+        Run(std::string("play ") + (which == 0 ? "--baseline" : "--compensator") + arm);
     ASSERT_EQ(r.code, 0) << r.err;
     const std::vector<std::string> lines = Lines(r.out);
     ASSERT_EQ(lines.size(), 201u);
@@ -258,7 +260,8 @@ TEST_F(PlayTest, OnAnActuatedArmTheCompensatorBeatsTheQuasiStaticBaseline) {
     ASSERT_EQ(last.size(), 20u);
     final_error[which] = last[13];
     double largest_gap = 0;
-    for (int k = 1; k <= 6; ++k) largest_gap = std::max(largest_gap, std::abs(last[13 + k] - last[k]));
+    for (int k = 1; k <= 6; ++k)
+      largest_gap = std::max(largest_gap, std::abs(last[13 + k] - last[k]));
     EXPECT_GT(largest_gap, 0.1) << "commands equal lengths on an actuated arm";
     EXPECT_NE(r.err.find(which == 0 ? "IK baseline" : "compensator"), std::string::npos) << r.err;
   }

@@ -85,9 +85,9 @@ TEST(ActuatedEnvTest, ADeadTimeHoldsTheChambersForTwoSteps) {
 
 TEST(ActuatedEnvTest, ObservationCarriesTheActuationState) {
   EnvSettings s = Settings(true);
-  s.observation.blocks = {ObsBlock::kError, ObsBlock::kLengths, ObsBlock::kChamberEstimate,
-                          ObsBlock::kCommandPending, ObsBlock::kHysteresisState,
-                          ObsBlock::kCommandDirection};
+  s.observation.blocks = {ObsBlock::kError,           ObsBlock::kLengths,
+                          ObsBlock::kChamberEstimate, ObsBlock::kCommandPending,
+                          ObsBlock::kHysteresisState, ObsBlock::kCommandDirection};
   BatchedReachEnv env(s, 1, 3);
   ASSERT_EQ(env.obs_dim(), 3 + 5 * 6);
   const std::vector<float> a = {1, -1, 0, 0, 0, 0};

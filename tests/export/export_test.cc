@@ -106,7 +106,8 @@ class ExportTest : public ::testing::Test {
     std::istringstream csv(Slurp(dir_ / "s.csv"));
     std::string line;
     std::getline(csv, line);  // header
-    EXPECT_EQ(line, "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6");
+    EXPECT_EQ(line,
+              "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6");
     const arm::PccModel model(env_.arm);
     const Eigen::Vector3d start = model.Tip(model.InitialLengths());
     std::array<float, 3> tip = {float(start.x()), float(start.y()), float(start.z())};
@@ -504,9 +505,9 @@ class ActuationExportTest : public ::testing::Test {
 
   // The C++ side: the env stepped with the C++ actor's actions for kSteps steps.
   struct EnvStep {
-    std::array<double, 3> target, tip;  // before the action
-    std::vector<float> obs;             // env.observations() before the action
-    std::array<float, 6> action;        // the C++ actor's, applied
+    std::array<double, 3> target, tip;        // before the action
+    std::vector<float> obs;                   // env.observations() before the action
+    std::array<float, 6> action;              // the C++ actor's, applied
     std::array<double, 6> lengths, commands;  // after the step
   };
   static constexpr int kSteps = 50;
@@ -526,7 +527,8 @@ class ActuationExportTest : public ::testing::Test {
         s.tip[k] = env.tip(0)[k];
       }
       s.obs.assign(env.observations().begin(), env.observations().end());
-      const nn::ConstMatrixView out = actor_.Forward(nn::ConstMatrixView(s.obs.data(), dim_, 1), &ws);
+      const nn::ConstMatrixView out =
+          actor_.Forward(nn::ConstMatrixView(s.obs.data(), dim_, 1), &ws);
       for (int k = 0; k < 6; ++k) s.action[k] = out(k, 0);
       env.Step(s.action);
       for (int k = 0; k < 6; ++k) {
