@@ -11,6 +11,7 @@ set(SOFTARM_PROTOS
   evaluation.proto
   policy.proto
   policy_file.proto
+  rig.proto
   gemm_plan.proto
 )
 if(SOFTARM_PROTOS)

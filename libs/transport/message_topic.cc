@@ -16,6 +16,12 @@ std::string_view KindOf(Topic topic) {
       return "softarm.proto.PolicyRequest";
     case Topic::kPolicyReply:
       return "softarm.proto.PolicyReply";
+    case Topic::kRigCommand:
+      return "softarm.proto.RigCommand";
+    case Topic::kRigState:
+      return "softarm.proto.RigState";
+    case Topic::kRigControl:
+      return "softarm.proto.RigControl";
   }
   return "";
 }

@@ -12,6 +12,7 @@
 #include "proto/evaluation.pb.h"
 #include "proto/metrics.pb.h"
 #include "proto/policy.pb.h"
+#include "proto/rig.pb.h"
 #include "proto/transitions.pb.h"
 #include "proto/weights.pb.h"
 
@@ -42,6 +43,18 @@ struct MessageTraits<proto::PolicyRequest> {
 template <>
 struct MessageTraits<proto::PolicyReply> {
   static constexpr Topic kTopic = Topic::kPolicyReply;
+};
+template <>
+struct MessageTraits<proto::RigCommand> {
+  static constexpr Topic kTopic = Topic::kRigCommand;
+};
+template <>
+struct MessageTraits<proto::RigState> {
+  static constexpr Topic kTopic = Topic::kRigState;
+};
+template <>
+struct MessageTraits<proto::RigControl> {
+  static constexpr Topic kTopic = Topic::kRigControl;
 };
 
 // The envelope `kind` of the message type that travels on `topic`

@@ -21,6 +21,12 @@ std::string_view TopicBaseName(Topic topic) {
       return "policy_request";
     case Topic::kPolicyReply:
       return "policy_reply";
+    case Topic::kRigCommand:
+      return "rig_command";
+    case Topic::kRigState:
+      return "rig_state";
+    case Topic::kRigControl:
+      return "rig_control";
   }
   return "unknown";
 }
@@ -78,6 +84,26 @@ TopicQos DefaultQos(Topic topic) {
       qos.depth = 16;
       qos.max_blocking = std::chrono::milliseconds(1000);
       qos.max_payload_bytes = 40 * kMiB;
+      break;
+    case Topic::kRigCommand:
+      // One command per control step; a lock-step client waits for each answer, a
+      // streaming one is served newest-first, so a short reliable history suffices and
+      // never blocks a client for long (the rig's watchdog covers a lost client).
+      qos.depth = 16;
+      qos.max_blocking = std::chrono::milliseconds(20);
+      qos.max_payload_bytes = 4 * 1024;
+      break;
+    case Topic::kRigState:
+      // Every step's measurement matters to a recording client (drive, calibrate).
+      qos.depth = 64;
+      qos.max_blocking = std::chrono::milliseconds(20);
+      qos.max_payload_bytes = 8 * 1024;
+      break;
+    case Topic::kRigControl:
+      // E-stop and release: reliable, few, never dropped by depth.
+      qos.depth = 16;
+      qos.max_blocking = std::chrono::milliseconds(200);
+      qos.max_payload_bytes = 4 * 1024;
       break;
   }
   if (qos.history == History::kKeepLast) qos.writer_depth = qos.depth;

@@ -35,13 +35,18 @@ enum class Topic {
   kEvalReports = 3,
   kPolicyRequest = 4,
   kPolicyReply = 5,
+  kRigCommand = 6,
+  kRigState = 7,
+  kRigControl = 8,
 };
-inline constexpr std::size_t kTopicCount = 6;
+inline constexpr std::size_t kTopicCount = 9;
 inline constexpr std::array<Topic, kTopicCount> kAllTopics = {
-    Topic::kTransitions, Topic::kWeights,       Topic::kMetrics,
-    Topic::kEvalReports, Topic::kPolicyRequest, Topic::kPolicyReply};
+    Topic::kTransitions,   Topic::kWeights,     Topic::kMetrics,
+    Topic::kEvalReports,   Topic::kPolicyRequest, Topic::kPolicyReply,
+    Topic::kRigCommand,    Topic::kRigState,    Topic::kRigControl};
 
-// "transitions", "weights", "metrics", "eval_reports", "policy_request", "policy_reply".
+// "transitions", "weights", "metrics", "eval_reports", "policy_request", "policy_reply",
+// "rig_command", "rig_state", "rig_control".
 std::string_view TopicBaseName(Topic topic);
 std::optional<Topic> ParseTopic(std::string_view name);
 

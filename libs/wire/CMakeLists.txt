@@ -4,7 +4,7 @@
 # live next to those types (libs/nn/network_codec.h, libs/rl/transitions_codec.h,
 # libs/eval/reports_codec.h, libs/policy/policy_file.h), so wire includes no library.
 softarm_library(NAME wire
-  SOURCES verdict.cc transitions.cc weights.cc metrics.cc reports.cc policy.cc
+  SOURCES verdict.cc transitions.cc weights.cc metrics.cc reports.cc policy.cc rig.cc
   DEPS softarm::proto)
 
 # Deterministic sample messages for tests and benches only.

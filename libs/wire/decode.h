@@ -3,7 +3,7 @@
 // behind a subscriber never validates again.
 //
 // Contract: Validate() dispatches to the message family's validator (transitions.h,
-// weights.h, metrics.h, reports.h, policy.h). Decode() parses `bytes` into *msg
+// weights.h, metrics.h, reports.h, policy.h, rig.h). Decode() parses `bytes` into *msg
 // (kUnparsable when protobuf refuses them) and returns Validate(); on a reject *msg is
 // in an unspecified but valid state. Pure, never blocks, never throws (except
 // std::bad_alloc). The payload-size ceiling is the topic's (transport QoS) and is checked
@@ -18,6 +18,7 @@
 #include "libs/wire/metrics.h"
 #include "libs/wire/policy.h"
 #include "libs/wire/reports.h"
+#include "libs/wire/rig.h"
 #include "libs/wire/transitions.h"
 #include "libs/wire/verdict.h"
 #include "libs/wire/weights.h"
@@ -40,6 +41,13 @@ inline Verdict Validate(const proto::PolicyRequest& m, const Limits& l) {
 inline Verdict Validate(const proto::PolicyReply& m, const Limits& l) {
   return ValidatePolicyReply(m, l);
 }
+inline Verdict Validate(const proto::RigCommand& m, const Limits& l) {
+  return ValidateRigCommand(m, l);
+}
+inline Verdict Validate(const proto::RigControl& m, const Limits& l) {
+  return ValidateRigControl(m, l);
+}
+inline Verdict Validate(const proto::RigState& m, const Limits& l) { return ValidateRigState(m, l); }
 
 template <class Msg>
 Verdict Decode(std::span<const std::uint8_t> bytes, const Limits& limits, Msg* msg) {
