@@ -96,6 +96,15 @@ RolloutActor::RolloutActor(const env::EnvSettings& env_settings, const nn::Mlp& 
       }
     }
   }
+  ep_first_row_.assign(settings.num_envs, 0);
+  if (settings_.stagger_episodes && settings.num_envs > 1) {
+    for (int e = 1; e < settings.num_envs; ++e) {
+      const int skip = static_cast<int>(static_cast<std::int64_t>(e) * env_settings.max_steps /
+                                        settings.num_envs);
+      env_.SkipSteps(e, skip);
+      ep_first_row_[e] = skip;
+    }
+  }
   if (settings_.teacher_actions) {
     teacher_.emplace(env_.model(), env_settings.max_increment_mm);
     if (!env_.ideal_actuation()) actuated_teacher_.emplace(env_.model(), env_settings);
@@ -208,9 +217,10 @@ int RolloutActor::Step(rl::TransitionSink* sink) {
           terminated || env_.distances()[e] <= env_settings_.reward.success_threshold_mm;
       stats_.return_sum += returns_[e];
       stats_.final_distance_sum += env_.distances()[e];
-      stats_.length_sum += env_.step_count(e);
+      stats_.length_sum += env_.step_count(e) - ep_first_row_[e];
       returns_[e] = 0;
       if (hindsight) Relabel(e, env_.step_count(e), &counter);
+      ep_first_row_[e] = 0;
       noise_.Reset(e);
     }
   }
@@ -223,7 +233,7 @@ void RolloutActor::Relabel(int e, int length, rl::TransitionSink* sink) {
   const env::ObservationLayout& layout = env_settings_.observation;
   const double inc = env_settings_.CommandStepMm();
   const size_t dim = env_.obs_dim();
-  for (int t = 0; t < length; ++t) {
+  for (int t = ep_first_row_[e]; t < length; ++t) {
     const size_t row = base + t;
     const float* obs = &ep_obs_[row * dim];
     const float* next_obs = &ep_next_obs_[row * dim];
@@ -303,6 +313,9 @@ config::Keys<RolloutSettings> RolloutSettingsKeys() {
           "hindsight relabels per step (0: off)", config::InRange(0, 16))
       .Add("teacher_actions", &S::teacher_actions,
            "label every transition with the IK baseline's action (learner.teacher_coeff)")
+      .Add("stagger_episodes", &S::stagger_episodes,
+           "end the envs' first episodes at staggered steps, so that episode ends (and "
+           "their hindsight copies) stream steadily instead of in one burst")
       .AddCheck(CrossFieldProblem);
   return keys;
 }

@@ -60,6 +60,11 @@ struct RolloutSettings {
   // observation, the model-based teacher that learner.teacher_coeff pulls the actor
   // towards. Costs one damped-least-squares solve per transition, on the worker.
   bool teacher_actions = false;
+  // Truncate env e's first episode after max_steps (1 - e / num_envs) steps, so that
+  // episode ends (and their hindsight copies) come a few per step instead of all envs
+  // in one step: a worker then streams steadily instead of standing still while one
+  // burst of num_envs x max_steps x relabels transitions drains through its credit.
+  bool stagger_episodes = true;
 
   // nullopt when valid, else the first problem of RolloutSettingsKeys()'s checks, naming
   // the key as mounted in a run ("rollout.<key>", learner.n_step / learner.gamma).
@@ -134,6 +139,9 @@ class RolloutActor {
   std::vector<double> ep_tip_before_, ep_tip_after_;
   std::vector<double> ep_bound_penalty_;  // env::BoundPenalty after each step
   std::vector<double> ep_lengths_;        // lengths before each step (teacher actions)
+  // Per env, the first row of the episode memory in use (a staggered first episode
+  // starts at its skipped steps).
+  std::vector<int> ep_first_row_;
   std::optional<arm::IkController> teacher_;
   // With actuation dynamics the teacher compensates them; its state per step for
   // hindsight's labels.

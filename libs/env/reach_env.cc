@@ -214,6 +214,14 @@ arm::Lengths BatchedReachEnv::RestActuation(int env, const arm::Lengths& lengths
   return settled;
 }
 
+void BatchedReachEnv::SkipSteps(int env, int steps) {
+  if (steps < 0 || steps >= settings_.max_steps) {
+    throw std::invalid_argument("SkipSteps: " + std::to_string(steps) + " not in [0, " +
+                                std::to_string(settings_.max_steps) + ")");
+  }
+  steps_[env] += steps;
+}
+
 void BatchedReachEnv::StartEpisode(int env, const arm::Lengths& start,
                                    const Eigen::Vector3d& target) {
   const size_t n = num_envs_;

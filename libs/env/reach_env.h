@@ -132,6 +132,10 @@ class BatchedReachEnv {
             target_velocity_[2 * num_envs_ + env]};
   }
   int step_count(int env) const { return steps_[env]; }
+  // Counts `steps` (0..max_steps-1) steps of env's current episode as already taken, so
+  // that it is truncated that much earlier: a rollout staggers its envs' first episodes
+  // this way, so that they do not all end (and flush their hindsight copies) at once.
+  void SkipSteps(int env, int steps);
   // Episodes this env has started since construction (an episode id within the env).
   uint64_t episode_index(int env) const { return episodes_[env]; }
   uint64_t nonfinite_actions() const { return nonfinite_actions_; }

@@ -77,12 +77,15 @@ PanelRanges DataRanges(const Panel& panel) {
     for (size_t i = 0; i < n; ++i) {
       if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
       r.x.Add(s.x[i]);
-      r.y.Add(s.y[i]);
+      // A log axis spans the positive values only.
+      if (!panel.y_log || s.y[i] > 0) r.y.Add(s.y[i]);
     }
   }
-  if (panel.y_include_zero && !r.y.empty()) r.y.Add(0.0);
-  // Fixed limits replace the data's; an inverted or non-finite pair is ignored.
-  const bool fixed_lo = std::isfinite(panel.y_min), fixed_hi = std::isfinite(panel.y_max);
+  if (panel.y_include_zero && !panel.y_log && !r.y.empty()) r.y.Add(0.0);
+  // Fixed limits replace the data's; an inverted or non-finite pair is ignored (and on a
+  // log axis a limit <= 0).
+  const bool fixed_lo = std::isfinite(panel.y_min) && (!panel.y_log || panel.y_min > 0);
+  const bool fixed_hi = std::isfinite(panel.y_max) && (!panel.y_log || panel.y_max > 0);
   if (fixed_lo || fixed_hi) {
     Range y;
     y.lo = fixed_lo ? panel.y_min : r.y.lo;
@@ -210,6 +213,11 @@ void RenderPanel(const Panel& panel, const Layout& layout, size_t index, const A
   const double plot_bottom = std::max(plot_top + 10, top + height - kMarginBottom);
   auto px = [&](double x) { return left + (x - ax.min) / (ax.max - ax.min) * (right - left); };
   auto py = [&](double y) {
+    if (panel.y_log) {
+      const double lo = std::log10(ay.min), hi = std::log10(ay.max);
+      const double v = y > 0 ? std::log10(y) : lo;
+      return plot_bottom - (v - lo) / (hi - lo) * (plot_bottom - plot_top);
+    }
     return plot_bottom - (y - ay.min) / (ay.max - ay.min) * (plot_bottom - plot_top);
   };
 
@@ -336,6 +344,31 @@ void RenderPanel(const Panel& panel, const Layout& layout, size_t index, const A
 
 }  // namespace
 
+Axis LogAxis(double lo, double hi) {
+  if (!(lo > 0) || !(hi > 0) || !std::isfinite(lo) || !std::isfinite(hi) || lo > hi) {
+    lo = 0.1;
+    hi = 10;
+  }
+  int first = static_cast<int>(std::floor(std::log10(lo) + 1e-9));
+  int last = static_cast<int>(std::ceil(std::log10(hi) - 1e-9));
+  first = std::clamp(first, -300, 300);
+  last = std::clamp(last, first + 1, 301);
+  Axis axis;
+  axis.step = 0;
+  axis.min = std::pow(10.0, first);
+  axis.max = std::pow(10.0, last);
+  const bool minor = last - first <= 3;
+  for (int d = first; d <= last; ++d) {
+    const double decade = std::pow(10.0, d);
+    axis.ticks.push_back(decade);
+    if (minor && d < last) {
+      axis.ticks.push_back(2 * decade);
+      axis.ticks.push_back(5 * decade);
+    }
+  }
+  return axis;
+}
+
 Axis NiceAxis(double lo, double hi, int target_ticks) {
   if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) {
     lo = 0;
@@ -376,6 +409,11 @@ Axis NiceAxis(double lo, double hi, int target_ticks) {
 
 std::string FormatTick(double value, double step) {
   if (!std::isfinite(value)) return "";
+  if (step == 0) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%g", value);
+    return buf;
+  }
   int decimals = 0;
   if (step > 0 && std::isfinite(step)) {
     decimals = std::clamp(static_cast<int>(-std::floor(std::log10(step) + 1e-9)), 0, 12);
@@ -428,7 +466,11 @@ std::string RenderSvg(const Figure& figure) {
   for (const Panel& panel : figure.panels) {
     const PanelRanges ranges = DataRanges(panel);
     x_axes.push_back(AxisFor(ranges.x));
-    y_axes.push_back(AxisFor(ranges.y));
+    if (panel.y_log) {
+      y_axes.push_back(ranges.y.empty() ? LogAxis(0.1, 10) : LogAxis(ranges.y.lo, ranges.y.hi));
+    } else {
+      y_axes.push_back(AxisFor(ranges.y));
+    }
   }
   const Layout layout = ComputeLayout(figure, x_axes, y_axes);
   const double width = layout.width, height = layout.height;

@@ -54,6 +54,10 @@ struct Panel {
   // clipped at the plot area; lets a tracking error panel ignore the initial approach.
   double y_min = std::numeric_limits<double>::quiet_NaN();
   double y_max = std::numeric_limits<double>::quiet_NaN();
+  // Logarithmic y axis (decades, with 2 and 5 between them over a short range), so that
+  // errors from 0.01 to 30 mm all read; y_include_zero is ignored, and values <= 0 are
+  // drawn at the axis' bottom.
+  bool y_log = false;
 };
 
 struct Figure {
@@ -81,7 +85,13 @@ struct Axis {
 // [0, 1].
 Axis NiceAxis(double lo, double hi, int target_ticks = 5);
 
-// Formats a tick value with as many decimals as `step` needs, never "-0".
+// Log ticks covering [lo, hi] (both > 0; otherwise [0.1, 10]): the axis runs from the
+// decade at or below lo to the decade at or above hi; ticks at each decade, and at 2 and
+// 5 times each when it spans at most 3 decades. `step` is 0 (ticks format themselves).
+Axis LogAxis(double lo, double hi);
+
+// Formats a tick value with as many decimals as `step` needs, never "-0"; step 0: as
+// many as the value needs (log ticks).
 std::string FormatTick(double value, double step);
 
 // Escapes &, <, >, " and ' for use in SVG text and attributes.

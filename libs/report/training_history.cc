@@ -100,7 +100,11 @@ plot::Figure TrainingCurvesFigure(const std::vector<NamedHistory>& runs) {
   }
   success.y_min = 0;
   success.y_max = 1;
-  ss_time.y_max = ss_steps.y_max = track_steps.y_max = 20;
+  // Log axes: the goals sit in the last millimetre, which a linear 0-20 mm axis flattens.
+  for (plot::Panel* p : {&ss_time, &ss_steps, &track_steps}) {
+    p->y_log = true;
+    p->y_max = 100;
+  }
   fig.panels = {success, ss_time, ss_steps, track_steps};
   return fig;
 }
@@ -131,13 +135,15 @@ plot::Figure TrainProgressFigure(const std::vector<proto::EvaluationReport>& rep
   }
   plot::Panel p1{"Score vs wall time", "seconds since start", "score", {score_t}};
   plot::Panel p2{"Errors vs wall time", "seconds since start", "mm", {ss_t, tr_t}, true};
-  p2.y_max = 30;
+  p2.y_log = true;
+  p2.y_max = 100;
   plot::Panel p3{"Errors vs transitions inserted",
                  "transitions inserted by the learner",
                  "mm",
                  {ss_s, tr_s},
                  true};
-  p3.y_max = 30;
+  p3.y_log = true;
+  p3.y_max = 100;
   fig.panels = {p1, p2, p3};
   return fig;
 }

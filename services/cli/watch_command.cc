@@ -17,7 +17,9 @@
 #include "services/common/metric_names.h"
 #include "services/common/run_config.h"
 #include "services/common/service_runtime.h"
+#include "services/train/progress_line.h"
 #include "services/train/run_monitor.h"
+#include "services/train/watch_table.h"
 
 namespace softarm::cli {
 namespace {
@@ -28,57 +30,9 @@ using report::ToJson;  // the metrics log's one-line JSON (services/train/run_mo
 // Senders heard within this window count for conflicts.
 constexpr std::chrono::seconds kConflictWindow(5);
 
-void PrintTable(const RunView& v, std::ostream& out) {
-  char line[256];
-  std::snprintf(line, sizeof(line), "%-12s %-9s %6s  %s\n", "SOURCE", "ROLE", "AGE_S",
-                "KEY FIGURES");
-  out << line;
-  const auto now = std::chrono::steady_clock::now();
-  for (const auto& [source, p] : v.processes) {
-    const double age = std::chrono::duration<double>(now - p.received).count();
-    std::string figures;
-    char buf[256];
-    if (p.metrics.role() == m::kRoleLearner) {
-      std::snprintf(buf, sizeof(buf),
-                    "updates %.0f (%.0f/s) inserts/s %.0f replay %.0f spi %.2f/%.0f q %.2f "
-                    "critic_loss %.3f lag %.1f workers %.0f",
-                    p.Counter(m::kUpdates), p.Gauge(m::kUpdatesPerS), p.Gauge(m::kInsertsPerS),
-                    p.Gauge(m::kReplaySize), p.Gauge(m::kSamplesPerInsert),
-                    p.Gauge(m::kSamplesPerInsertTarget), p.Gauge(m::kMeanQ),
-                    p.Gauge(m::kCriticLoss), p.Gauge(m::kPolicyLag), p.Gauge(m::kLiveWorkers));
-    } else if (p.metrics.role() == m::kRoleWorker) {
-      std::snprintf(buf, sizeof(buf),
-                    "env_steps %.0f (%.0f/s) policy v%.0f success %.2f final_dist %.1f mm "
-                    "retries %.0f",
-                    p.Counter(m::kEnvSteps), p.Gauge(m::kEnvStepsPerS), p.Gauge(m::kPolicyVersion),
-                    p.Gauge(m::kSuccessRate), p.Gauge(m::kMeanFinalDistanceMm),
-                    p.Counter(m::kPublishRetries));
-    } else if (p.metrics.role() == m::kRoleEvaluator) {
-      std::snprintf(buf, sizeof(buf), "evaluated %.0f best v%.0f score %.2f last_eval %.2f s",
-                    p.Counter(m::kEvaluated), p.Gauge(m::kBestVersion), p.Gauge(m::kBestScore),
-                    p.Gauge(m::kLastEvalS));
-    } else {
-      std::snprintf(buf, sizeof(buf), "%d counters, %d gauges", p.metrics.counters_size(),
-                    p.metrics.gauges_size());
-    }
-    std::snprintf(line, sizeof(line), "%-12s %-9s %6.1f  ", source.c_str(),
-                  p.metrics.role().c_str(), age);
-    out << line << buf << "\n";
-  }
-  auto report = [&](const char* label, const proto::EvaluationReport& r) {
-    std::snprintf(line, sizeof(line),
-                  "%-9s v%-8llu score %7.2f success %.2f steady %.2f/%.2f mm track %.2f/%.2f mm "
-                  "bars %s\n",
-                  label, static_cast<unsigned long long>(r.policy_version()), r.score(),
-                  r.position_success_rate(), r.steady_state_mean_mm(), r.steady_state_max_mm(),
-                  r.tracking_mean_mm(), r.tracking_max_mm(), r.meets_paper_bars() ? "yes" : "no");
-    out << line;
-  };
-  out << "\n";
-  if (!v.reports.empty()) report("latest", v.reports.back());
-  if (v.best) report("best", *v.best);
-  if (v.baseline) report("baseline", *v.baseline);
-  if (v.reports.empty() && !v.best) out << "no evaluation reports yet\n";
+// The table fitted to `columns`, then the conflicts (never shortened: they are errors).
+void PrintTable(const RunView& v, std::ostream& out, int columns) {
+  out << train::FormatWatchTable(v, columns, std::chrono::steady_clock::now());
   for (const std::string& c : v.Conflicts(kConflictWindow)) out << "\nERROR: " << c << "\n";
 }
 
@@ -162,13 +116,17 @@ int RunWatch(const WatchOptions& options) {
       }
       std::cout << "]}\n";
     } else {
-      PrintTable(v, std::cout);
+      // A pipe or a file gets the rows at their longest (as the progress line's log does).
+      PrintTable(v, std::cout,
+                 ::isatty(STDOUT_FILENO) ? train::TerminalColumns(STDOUT_FILENO).Columns() - 1 : 1000);
     }
     // A run with two learners or evaluators is in error, whatever else it shows.
     if (!v.Conflicts(kConflictWindow).empty()) return kExitFailure;
     return v.processes.empty() ? kExitFailure : kExitOk;
   }
   const bool tty = ::isatty(STDOUT_FILENO);
+  std::optional<train::TerminalColumns> columns;
+  if (tty) columns.emplace(STDOUT_FILENO);
   size_t printed_reports = 0;
   std::map<std::string, std::uint64_t> printed_seq;
   std::set<std::string> printed_conflicts;
@@ -192,7 +150,8 @@ int RunWatch(const WatchOptions& options) {
     } else {
       if (tty) std::cout << "\033[H\033[2J";
       std::cout << "softarm watch: run " << config.run_id << "\n\n";
-      PrintTable(v, std::cout);
+      // One column spare: a row that fills the last column wraps on some terminals.
+      PrintTable(v, std::cout, columns ? columns->Columns() - 1 : 1000);
       std::cout << std::flush;
     }
     services::WaitForStop(std::chrono::milliseconds(1000));

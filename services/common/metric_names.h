@@ -78,6 +78,12 @@ inline constexpr char kPolicyVersion[] = "policy_version";
 inline constexpr char kSuccessRate[] = "success_rate";
 inline constexpr char kMeanReturn[] = "mean_return";
 inline constexpr char kMeanFinalDistanceMm[] = "mean_final_distance_mm";
+// Seconds since the episodes behind success_rate, mean_return and mean_final_distance_mm
+// ended: those show the last window in which episodes ended, not 0 for a window without.
+inline constexpr char kEpisodeStatsAgeS[] = "episode_stats_age_s";
+// Share of the last metrics window a worker stood waiting for the learner (credit, a
+// publish under back-pressure): the rate limiter holding it, not a stall.
+inline constexpr char kWaitingFraction[] = "waiting_fraction";
 inline constexpr char kNoiseStd[] = "noise_std";
 
 // Evaluator.

@@ -6,5 +6,6 @@ softarm_library(NAME train_monitor SOURCES run_monitor.cc
                 DEPS softarm::report softarm::eval softarm::transport softarm::service_common)
 softarm_library(NAME train_app
   SOURCES progress_line.cc supervisor.cc stop_policy.cc train_summary.cc train_app.cc
+          watch_table.cc
   DEPS softarm::train_monitor softarm::agent softarm::plot softarm::report softarm::policy
        softarm::eval softarm::util softarm::service_common)

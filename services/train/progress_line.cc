@@ -26,26 +26,7 @@ std::string Printf(const char* format, auto... args) {
   return buf;
 }
 
-// One field of the line: its variants, longest first, and where it sits.
-struct Field {
-  int importance;  // 0 = most important
-  std::vector<std::string> variants;
-  size_t current = 0;
-  bool dropped = false;
-};
-
-std::string Join(const std::vector<Field>& fields) {
-  std::string line;
-  bool first = true;
-  for (const Field& f : fields) {
-    if (f.dropped) continue;
-    // The budget share reads as part of the elapsed time: "[  12s] 40%, ~18s left".
-    if (!first) line += f.importance == 1 ? " " : " | ";
-    line += f.variants[f.current];
-    first = false;
-  }
-  return line;
-}
+using Field = LineField;
 
 std::vector<Field> Fields(const ProgressFields& f) {
   std::vector<Field> fields;
@@ -58,8 +39,8 @@ std::vector<Field> Fields(const ProgressFields& f) {
                           f.elapsed_s / f.budget_seconds >= f.env_steps / f.budget_env_steps);
     const std::string of =
         by_time ? FormatDuration(f.budget_seconds) : FormatCount(f.budget_env_steps) + " steps";
-    const std::optional<double> left = SecondsLeft(f);
-    Field budget{1, {}};
+    const std::optional<double> left = f.seconds_left ? f.seconds_left : SecondsLeft(f);
+    Field budget{1, {}, " "};
     if (left) {
       const std::string eta = "~" + FormatDuration(*left);
       budget.variants = {pct + " of " + of + ", " + eta + " left", pct + ", " + eta + " left",
@@ -69,18 +50,32 @@ std::vector<Field> Fields(const ProgressFields& f) {
     }
     fields.push_back(std::move(budget));
   }
-  fields.push_back(
-      {3,
-       {"env " + FormatCount(f.env_steps) + " steps (" + FormatCount(f.env_steps_per_s) + "/s)",
-        "env " + FormatCount(f.env_steps) + " (" + FormatCount(f.env_steps_per_s) + "/s)",
-        "env " + FormatCount(f.env_steps)}});
+  if (f.waiting_fraction > 0.5) {
+    // Held back by the learner's rate limiter: say so rather than show a rate unexplained.
+    fields.push_back({3,
+                      {"env " + FormatCount(f.env_steps) + " steps (" +
+                           FormatCount(f.env_steps_per_s) + "/s, waiting for the learner)",
+                       "env " + FormatCount(f.env_steps) + " (" + FormatCount(f.env_steps_per_s) +
+                           "/s, waiting)",
+                       "env " + FormatCount(f.env_steps)}});
+  } else {
+    fields.push_back(
+        {3,
+         {"env " + FormatCount(f.env_steps) + " steps (" + FormatCount(f.env_steps_per_s) + "/s)",
+          "env " + FormatCount(f.env_steps) + " (" + FormatCount(f.env_steps_per_s) + "/s)",
+          "env " + FormatCount(f.env_steps)}});
+  }
   fields.push_back({5,
                     {"updates " + FormatCount(f.updates) + Printf(" (%.0f/s)", f.updates_per_s),
                      "updates " + FormatCount(f.updates), "upd " + FormatCount(f.updates)}});
   if (f.train_success) {
-    fields.push_back(
-        {6,
-         {Printf("train success %.2f", *f.train_success), Printf("train %.2f", *f.train_success)}});
+    // An old figure says how old it is (long episodes, or workers standing still).
+    const std::string age = f.train_success_age_s >= 15
+                                ? " (" + FormatDuration(f.train_success_age_s) + " ago)"
+                                : std::string();
+    fields.push_back({6,
+                      {Printf("train success %.2f", *f.train_success) + age,
+                       Printf("train %.2f", *f.train_success)}});
   } else {
     fields.push_back({6, {"train success -", "train -"}});
   }
@@ -137,6 +132,35 @@ std::optional<double> SecondsLeft(const ProgressFields& f) {
   return left;
 }
 
+std::optional<double> EtaSmoother::Update(std::optional<double> estimate, double elapsed_s) {
+  if (!estimate || !std::isfinite(*estimate)) return shown_;
+  const double dt = std::max(0.0, elapsed_s - shown_at_);
+  if (!shown_) {
+    shown_ = std::max(*estimate, 0.0);
+    shown_at_ = elapsed_s;
+    return shown_;
+  }
+  const double predicted = std::max(0.0, *shown_ - dt);
+  const bool off = std::abs(*estimate - predicted) > std::max(5.0, 0.25 * predicted);
+  if (!off) {
+    off_since_.reset();
+  } else if (!off_since_) {
+    off_since_ = elapsed_s;
+  }
+  if (off_since_ && elapsed_s - *off_since_ >= kSteadyChangeS) {
+    // The estimate stayed far off: the rate really changed.
+    shown_ = std::max(*estimate, 0.0);
+    off_since_.reset();
+  } else {
+    // Counting down, pulled a fifth of the way to the estimate per 10 s: a higher
+    // estimate slows the countdown, but the figure never goes up.
+    const double pull = std::min(1.0, 0.02 * dt);
+    shown_ = std::min(*shown_, std::max(0.0, predicted + pull * (*estimate - predicted)));
+  }
+  shown_at_ = elapsed_s;
+  return shown_;
+}
+
 std::string FormatDuration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) seconds = 0;
   const auto s = static_cast<long long>(std::llround(std::min(seconds, 1e9)));
@@ -152,39 +176,55 @@ std::string FormatCount(double v) {
   return Printf("%.0f", v);
 }
 
-std::string FullProgressLine(const ProgressFields& f) { return Join(Fields(f)); }
+std::string FullProgressLine(const ProgressFields& f) { return JoinFields(Fields(f)); }
 
-std::string FitProgressLine(const ProgressFields& f, int columns) {
+std::string JoinFields(const std::vector<LineField>& fields) {
+  std::string line;
+  bool first = true;
+  for (const LineField& f : fields) {
+    if (f.dropped) continue;
+    if (!first) line += f.separator;
+    line += f.variants[f.current];
+    first = false;
+  }
+  return line;
+}
+
+std::string FitFields(std::vector<LineField> fields, int columns) {
   const size_t width = static_cast<size_t>(std::max(columns, 1));
-  std::vector<Field> fields = Fields(f);
-  std::vector<Field*> order;
-  for (Field& field : fields) order.push_back(&field);
-  std::stable_sort(order.begin(), order.end(),
-                   [](const Field* a, const Field* b) { return a->importance > b->importance; });
-  std::string line = Join(fields);
+  std::vector<LineField*> order;
+  for (LineField& field : fields) order.push_back(&field);
+  std::stable_sort(order.begin(), order.end(), [](const LineField* a, const LineField* b) {
+    return a->importance > b->importance;
+  });
+  std::string line = JoinFields(fields);
   // First every field, least important first, takes its short form (the second variant)
   // until the line fits; then, again least important first, each is shortened to its
-  // shortest form and dropped when that is still too long. The elapsed time stays.
-  for (Field* field : order) {
+  // shortest form and dropped when that is still too long. Importance 0 stays.
+  for (LineField* field : order) {
     if (line.size() <= width) break;
     if (field->variants.size() > 1) {
       field->current = 1;
-      line = Join(fields);
+      line = JoinFields(fields);
     }
   }
-  for (Field* field : order) {
+  for (LineField* field : order) {
     if (line.size() <= width) break;
     while (line.size() > width && field->current + 1 < field->variants.size()) {
       ++field->current;
-      line = Join(fields);
+      line = JoinFields(fields);
     }
     if (line.size() > width && field->importance > 0) {
       field->dropped = true;
-      line = Join(fields);
+      line = JoinFields(fields);
     }
   }
   if (line.size() > width) line.resize(width);
   return line;
+}
+
+std::string FitProgressLine(const ProgressFields& f, int columns) {
+  return FitFields(Fields(f), columns);
 }
 
 std::string WrapForTerminal(const std::string& text, int columns) {

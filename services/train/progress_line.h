@@ -12,9 +12,11 @@
 #ifndef SOFTARM_SERVICES_TRAIN_PROGRESS_LINE_H_
 #define SOFTARM_SERVICES_TRAIN_PROGRESS_LINE_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace softarm::train {
 
@@ -43,7 +45,48 @@ struct ProgressFields {
   double updates_per_s = 0;
   // Mean training success rate over the reporting workers; none while no worker reports.
   std::optional<double> train_success;
+  // Age of the episodes behind train_success, s; shown when it is old (a worker whose
+  // episodes are long, or that stands still).
+  double train_success_age_s = 0;
+  // Mean share of time the workers spent waiting for the learner (its rate limiter);
+  // above one half the line says so rather than showing a low rate unexplained.
+  double waiting_fraction = 0;
+  // Time left as the line shows it (EtaSmoother's); nullopt: SecondsLeft(*this).
+  std::optional<double> seconds_left;
 };
+
+// Smooths the time-left figure so that it counts down steadily: between two updates it
+// falls by the time that passed, pulled towards the new estimate (a fifth of the gap per
+// 10 s) but never up; only when the estimate stays more than a quarter (and 5 s) away
+// for kSteadyChangeS (the rate really changed) does it jump to it. State only, no clock:
+// `elapsed_s` is the caller's.
+class EtaSmoother {
+ public:
+  static constexpr double kSteadyChangeS = 10;
+  std::optional<double> Update(std::optional<double> estimate, double elapsed_s);
+
+ private:
+  std::optional<double> shown_;
+  double shown_at_ = 0;
+  std::optional<double> off_since_;
+};
+
+// One field of a line fitted to a width (the progress line, `softarm watch`'s rows): its
+// variants, longest first, and the text that joins it to the field before.
+struct LineField {
+  int importance = 0;  // 0 = most important, never dropped
+  std::vector<std::string> variants;
+  std::string separator = " | ";
+  size_t current = 0;
+  bool dropped = false;
+};
+
+// The fields joined at their current variants (skipping dropped ones).
+std::string JoinFields(const std::vector<LineField>& fields);
+
+// The fields fitted to `columns` characters (at least 1): shortened, then dropped, least
+// important first; only when the importance-0 fields alone do not fit is the line cut.
+std::string FitFields(std::vector<LineField> fields, int columns);
 
 // The share of the budget used, 0..1 (the larger of the time and the env-step share),
 // or nullopt when no budget is set.

@@ -30,16 +30,62 @@ double RunView::env_steps() const {
   return sum;
 }
 
+double ProcessView::SmoothedRate(const std::string& counter,
+                                 const std::string& fallback_gauge) const {
+  if (history.size() >= 2) {
+    const CounterSample& first = history.front();
+    const CounterSample& last = history.back();
+    const double span = std::chrono::duration<double>(last.at - first.at).count();
+    const auto a = first.counters.find(counter), b = last.counters.find(counter);
+    if (span >= 3.0 && a != first.counters.end() && b != last.counters.end()) {
+      return std::max(0.0, (b->second - a->second) / span);
+    }
+  }
+  return Gauge(fallback_gauge);
+}
+
 double RunView::env_steps_per_s() const {
   double sum = 0;
   const auto now = std::chrono::steady_clock::now();
   for (const auto& [source, p] : processes) {
     if (p.metrics.role() == services::metric::kRoleWorker &&
         now - p.received < std::chrono::seconds(5)) {
-      sum += p.Gauge(services::metric::kEnvStepsPerS);
+      sum += p.SmoothedRate(services::metric::kEnvSteps, services::metric::kEnvStepsPerS);
     }
   }
   return sum;
+}
+
+double RunView::workers_waiting_fraction() const {
+  double sum = 0;
+  int n = 0;
+  const auto now = std::chrono::steady_clock::now();
+  for (const auto& [source, p] : processes) {
+    if (p.metrics.role() == services::metric::kRoleWorker &&
+        now - p.received < std::chrono::seconds(5)) {
+      sum += p.Gauge(services::metric::kWaitingFraction);
+      ++n;
+    }
+  }
+  return n > 0 ? sum / n : 0;
+}
+
+std::optional<RunView::TrainSuccess> RunView::train_success() const {
+  double sum = 0, age = 0;
+  int n = 0;
+  const auto now = std::chrono::steady_clock::now();
+  for (const auto& [source, p] : processes) {
+    if (p.metrics.role() != services::metric::kRoleWorker) continue;
+    const double rate = p.Gauge(services::metric::kSuccessRate, -1);
+    if (rate < 0) continue;  // no episode ended yet
+    sum += rate;
+    // The worker's age of its episodes plus the time since its snapshot arrived.
+    age = std::max(age, p.Gauge(services::metric::kEpisodeStatsAgeS) +
+                            std::chrono::duration<double>(now - p.received).count());
+    ++n;
+  }
+  if (n == 0) return std::nullopt;
+  return TrainSuccess{sum / n, age};
 }
 
 int RunView::live(const std::string& role, std::chrono::seconds within) const {
@@ -133,8 +179,16 @@ void RunMonitor::OnMetrics(proto::Metrics&& m) {
   if (accept_ && !accept_(m.sender())) return;
   Log(line);
   ProcessView& p = view_.processes[m.source()];
+  const auto now = std::chrono::steady_clock::now();
+  ProcessView::CounterSample sample{now, {}};
+  for (const auto& c : m.counters()) sample.counters[c.name()] = static_cast<double>(c.value());
+  auto& h = p.history;
+  // A restarted process counts from 0 again (a new incarnation): its history starts anew.
+  if (!h.empty() && p.metrics.sender().incarnation() != m.sender().incarnation()) h.clear();
+  h.push_back(std::move(sample));
+  while (h.size() > 2 && now - h.front().at > kRateWindow) h.pop_front();
   p.metrics = std::move(m);
-  p.received = std::chrono::steady_clock::now();
+  p.received = now;
 }
 
 void RunMonitor::OnReport(proto::EvaluationReport&& r) {

@@ -17,12 +17,14 @@
 #define SOFTARM_SERVICES_TRAIN_RUN_MONITOR_H_
 
 #include <chrono>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "libs/report/metrics_log.h"
@@ -35,9 +37,22 @@ namespace softarm::train {
 struct ProcessView {
   proto::Metrics metrics;
   std::chrono::steady_clock::time_point received;
+  // The counters as received over the last kRateWindow (oldest first), for rates that
+  // a process's pauses between snapshots do not make jump.
+  struct CounterSample {
+    std::chrono::steady_clock::time_point at;
+    std::map<std::string, double> counters;
+  };
+  std::deque<CounterSample> history;
+  // Per second over the history when it spans at least a few seconds; otherwise the
+  // process's own gauge `fallback_gauge` (its last metrics window).
+  double SmoothedRate(const std::string& counter, const std::string& fallback_gauge) const;
   double Gauge(const std::string& name, double fallback = 0) const;
   double Counter(const std::string& name, double fallback = 0) const;
 };
+
+// Span of the env-step history a rate is taken over.
+inline constexpr std::chrono::seconds kRateWindow(20);
 
 struct RunView {
   std::map<std::string, ProcessView> processes;  // by source
@@ -55,9 +70,18 @@ struct RunView {
   std::vector<std::string> Conflicts(std::chrono::seconds within) const;
   // The counter of the (first) process with `role`, 0 when none.
   double CounterOf(const std::string& role, const std::string& name) const;
-  // Sums over the workers.
+  // Sums over the workers (the rate over the live ones, smoothed over kRateWindow).
   double env_steps() const;
   double env_steps_per_s() const;
+  // The live workers' mean share of time spent waiting for the learner (0 when none).
+  double workers_waiting_fraction() const;
+  // The live workers' mean training success, and the age of the oldest episodes behind
+  // it; nullopt before any episode ended.
+  struct TrainSuccess {
+    double rate = 0;
+    double age_s = 0;
+  };
+  std::optional<TrainSuccess> train_success() const;
   int live(const std::string& role, std::chrono::seconds within) const;
 };
 

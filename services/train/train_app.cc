@@ -66,18 +66,17 @@ ProgressFields Progress(const RunView& v, double elapsed, const services::RunCon
   f.env_steps_per_s = v.env_steps_per_s();
   f.workers = config.train.workers;
   f.workers_live = v.live(services::metric::kRoleWorker, std::chrono::seconds(5));
-  double train_success = 0;
-  int reporting = 0;
   for (const auto& [source, p] : v.processes) {
     if (p.metrics.role() == services::metric::kRoleLearner) {
       f.updates = p.Counter(services::metric::kUpdates);
       f.updates_per_s = p.Gauge(services::metric::kUpdatesPerS);
-    } else if (p.metrics.role() == services::metric::kRoleWorker) {
-      train_success += p.Gauge(services::metric::kSuccessRate);
-      ++reporting;
     }
   }
-  if (reporting > 0) f.train_success = train_success / reporting;
+  if (const std::optional<RunView::TrainSuccess> s = v.train_success()) {
+    f.train_success = s->rate;
+    f.train_success_age_s = s->age_s;
+  }
+  f.waiting_fraction = v.workers_waiting_fraction();
   if (v.best) {
     f.best = BestEvalFields{v.best->policy_version(), v.best->position_success_rate(),
                             v.best->steady_state_mean_mm(), v.best->tracking_mean_mm(),
@@ -258,7 +257,8 @@ void TrainApp::Tick(RunObservation& observed) {
 void TrainApp::ShowProgress(const RunView& view, double elapsed) {
   if (options_.quiet) return;
   if (!options_.tty && Clock::now() - last_line_ < std::chrono::seconds(10)) return;
-  const ProgressFields fields = Progress(view, elapsed, config_);
+  ProgressFields fields = Progress(view, elapsed, config_);
+  fields.seconds_left = eta_.Update(SecondsLeft(fields), elapsed);
   if (options_.tty) {
     // One column spare: a line that fills the last column wraps on some terminals.
     // Clearing after the text (not before) keeps the redraw from flickering.

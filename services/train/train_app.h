@@ -113,6 +113,7 @@ class TrainApp {
   Supervisor supervisor_;
   std::optional<RunMonitor> monitor_;
   std::optional<TerminalColumns> columns_;  // on a terminal only
+  EtaSmoother eta_;
   std::optional<Summary> summary_;
 
   Clock::time_point start_;

@@ -170,7 +170,13 @@ void WorkerApp::WaitForCredit(std::uint64_t seq, std::int64_t transitions) {
   spdlog::debug("{}: batch {} waits for credit ({} transitions in {} batches in flight)", id_, seq,
                 credit_.InFlight(), credit_.InFlightBatches());
   const std::uint64_t timeouts = credit_.timeouts();
+  Clock::time_point waiting_since = Clock::now();
   while (!credit_.MayPublish(seq, transitions, Clock::now()) && !stop_.stop_requested()) {
+    // Metrics are published inside the wait: count the time up to each snapshot in its
+    // own window.
+    const Clock::time_point now = Clock::now();
+    window_waiting_ += now - waiting_since;
+    waiting_since = now;
     // The next step acts with the newest weights, however long this wait (a burst's
     // batches under credit, a healed partition's catch-up).
     ApplyNewestWeights();
@@ -178,6 +184,7 @@ void WorkerApp::WaitForCredit(std::uint64_t seq, std::int64_t transitions) {
     MaybePublishMetrics();
     stop_.WaitFor(std::chrono::milliseconds(1));
   }
+  window_waiting_ += Clock::now() - waiting_since;
   if (credit_.timeouts() != timeouts) {
     spdlog::info("{}: batch {} published without credit after {} s with no ack from the learner",
                  id_, seq, config_.worker.credit_timeout_s);
@@ -221,7 +228,16 @@ void WorkerApp::WatchLearnersReader() {
 
 bool WorkerApp::PublishBatch(const proto::TransitionBatch& msg) {
   // Back-pressure from the learner: retry until it takes the batch or we stop.
-  while (!transitions_->Publish(msg)) {
+  // A write blocked by a full reader is time spent waiting for the learner too (a fast
+  // one is just the write).
+  auto timed_publish = [&] {
+    const Clock::time_point start = Clock::now();
+    const bool sent = transitions_->Publish(msg);
+    const Clock::duration took = Clock::now() - start;
+    if (took > std::chrono::milliseconds(2)) window_waiting_ += took;
+    return sent;
+  };
+  while (!timed_publish()) {
     ++publish_retries_;
     spdlog::debug("{}: batch {} publish timed out, retrying", id_, msg.seq());
     MaybePublishMetrics();
@@ -241,6 +257,12 @@ void WorkerApp::MaybePublishMetrics() {
   return_sum_ += s.return_sum;
   final_dist_sum_ += s.final_distance_sum;
   const double dt = std::chrono::duration<double>(now - window_start_).count();
+  if (window_episodes_ > 0) {
+    last_episodes_ = EpisodeWindow{
+        s.success_rate(),
+        return_sum_ / static_cast<double>(window_episodes_),
+        final_dist_sum_ / static_cast<double>(window_episodes_), now};
+  }
   metrics_.Counter(m::kEnvSteps, "steps", rollout_->env_steps())
       .Counter(m::kEpisodes, "episodes", episodes_)
       .Counter(m::kSuccesses, "episodes", successes_)
@@ -257,17 +279,24 @@ void WorkerApp::MaybePublishMetrics() {
       .Counter(m::kBadWeights, "messages", bad_weights_)
       .Counter(m::kForeignWeights, "messages", follower_.refused())
       .Gauge(m::kEnvStepsPerS, "steps/s", dt > 0 ? window_steps_ / dt : 0)
-      .Gauge(m::kPolicyVersion, "version", static_cast<double>(rollout_->policy_version()))
-      .Gauge(m::kSuccessRate, "fraction", s.success_rate())
-      .Gauge(m::kMeanReturn, "reward", window_episodes_ ? return_sum_ / window_episodes_ : 0)
-      .Gauge(m::kMeanFinalDistanceMm, "mm",
-             window_episodes_ ? final_dist_sum_ / window_episodes_ : 0)
-      .Gauge(m::kNoiseStd, "action", rollout_->noise().standard_deviation())
+      .Gauge(m::kWaitingFraction, "fraction",
+             dt > 0 ? std::min(1.0, std::chrono::duration<double>(window_waiting_).count() / dt)
+                    : 0)
+      .Gauge(m::kPolicyVersion, "version", static_cast<double>(rollout_->policy_version()));
+  if (last_episodes_) {
+    metrics_.Gauge(m::kSuccessRate, "fraction", last_episodes_->success_rate)
+        .Gauge(m::kMeanReturn, "reward", last_episodes_->mean_return)
+        .Gauge(m::kMeanFinalDistanceMm, "mm", last_episodes_->mean_final_distance_mm)
+        .Gauge(m::kEpisodeStatsAgeS, "s",
+               std::chrono::duration<double>(now - last_episodes_->at).count());
+  }
+  metrics_.Gauge(m::kNoiseStd, "action", rollout_->noise().standard_deviation())
       .Gauge(m::kHealthy, "bool", 1.0);
   metrics_pub_.Publish(metrics_.Take());
   window_start_ = now;
   window_steps_ = 0;
   window_episodes_ = 0;
+  window_waiting_ = {};
   return_sum_ = final_dist_sum_ = 0;
   next_metrics_ = After(now, config_.metrics_period_s);
 }

@@ -123,6 +123,13 @@ class WorkerApp {
   std::int64_t window_episodes_ = 0;
   double return_sum_ = 0;
   double final_dist_sum_ = 0;
+  Clock::duration window_waiting_{};  // of the window, spent waiting for the learner
+  // The last window in which episodes ended (watchers show it with its age).
+  struct EpisodeWindow {
+    double success_rate = 0, mean_return = 0, mean_final_distance_mm = 0;
+    Clock::time_point at;
+  };
+  std::optional<EpisodeWindow> last_episodes_;
 
   // Last: its dispatch thread calls OnWeights, so it stops before the state above goes.
   transport::Subscriber<proto::ActorWeights> weights_;

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -66,6 +68,7 @@ TEST(RolloutTest, HindsightCopiesCarryRewardsOfTheEnvironmentsRewardFunction) {
   env::EnvSettings env_settings;
   env_settings.max_steps = 20;
   RolloutSettings settings;
+  settings.stagger_episodes = false;  // the counts below: every episode lasts max_steps
   settings.num_envs = 3;
   settings.hindsight.relabels_per_step = 2;
   RolloutActor actor(env_settings, RandomActor(2), settings);
@@ -101,6 +104,7 @@ TEST(RolloutTest, HindsightCopiesKeepTheBoundPenaltyOfTheLengthsTheStepReached) 
   env_settings.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kPreviousAction,
                                      env::ObsBlock::kLengths};
   RolloutSettings settings;
+  settings.stagger_episodes = false;  // the counts below: every episode lasts max_steps
   settings.num_envs = 2;
   settings.hindsight.relabels_per_step = 2;
   RolloutActor actor(env_settings, RandomActor(7, 15), settings);
@@ -128,6 +132,7 @@ TEST(RolloutTest, HindsightRecomputesTheFineErrorBlockForTheNewGoal) {
   env_settings.max_steps = 10;
   env_settings.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kErrorFine};
   RolloutSettings settings;
+  settings.stagger_episodes = false;  // the counts below: every episode lasts max_steps
   settings.num_envs = 2;
   settings.hindsight.relabels_per_step = 2;
   nn::Mlp net = MakeActor(6, 6, {16});
@@ -156,6 +161,7 @@ TEST(RolloutTest, TeacherActionsAreTheIkBaselinesActionTowardsEachTransitionsGoa
   // Error then lengths: each observation says where the arm is and where its goal is.
   env_settings.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kLengths};
   RolloutSettings settings;
+  settings.stagger_episodes = false;  // the counts below: every episode lasts max_steps
   settings.num_envs = 3;
   settings.n_step = 3;
   settings.hindsight.relabels_per_step = 2;
@@ -219,6 +225,62 @@ TEST(RolloutTest, SetPolicyRejectsAnotherArchitecture) {
   EXPECT_THROW(actor.SetPolicy(MakeActor(9, 6, {8}), 1), std::invalid_argument);
   actor.SetPolicy(RandomActor(5), 7);
   EXPECT_EQ(actor.policy_version(), 7u);
+}
+
+// 64 envs whose episodes all last max_steps ended in one step each time, and the step
+// emitted num_envs x max_steps x relabels copies at once (26 112 transitions): a worker
+// then stood still for seconds while that burst drained through its credit window.
+TEST(RolloutTest, StaggeredEpisodesEndAFewAtATimeSoNoStepEmitsABurst) {
+  env::EnvSettings env_settings;
+  env_settings.max_steps = 50;
+  env_settings.terminate_on_success = false;
+  RolloutSettings settings;
+  settings.num_envs = 20;
+  settings.hindsight.relabels_per_step = 2;
+  for (bool stagger : {false, true}) {
+    settings.stagger_episodes = stagger;
+    RolloutActor actor(env_settings, RandomActor(3), settings);
+    CollectingSink sink;
+    int largest = 0;
+    std::int64_t total = 0;
+    for (int i = 0; i < 200; ++i) {
+      const int n = actor.Step(&sink);
+      largest = std::max(largest, n);
+      total += n;
+    }
+    if (!stagger) {
+      // All 20 envs end together: their 20 x 50 x 2 copies come in one step.
+      EXPECT_EQ(largest, 20 + 20 * 50 * 2);
+    } else {
+      // At most one env ends per step (20 envs over 50 steps): one episode's copies.
+      EXPECT_LE(largest, 20 + 50 * 2) << "stagger";
+      // And nothing is lost: each staggered first episode relabels the steps it took.
+      EXPECT_GT(total, 200 * 20 + 2 * 20 * 50 * 2) << "stagger";
+    }
+    // Every copy is a valid transition of the step it relabels.
+    for (const Collected& c : sink.all) {
+      for (float v : c.next_obs) ASSERT_TRUE(std::isfinite(v));
+    }
+  }
+}
+
+TEST(RolloutTest, AStaggeredFirstEpisodeRelabelsOnlyTheStepsItTook) {
+  env::EnvSettings env_settings;
+  env_settings.max_steps = 10;
+  env_settings.terminate_on_success = false;
+  RolloutSettings settings;
+  settings.num_envs = 2;  // env 1 skips 5 steps of its first episode
+  settings.hindsight.relabels_per_step = 3;
+  settings.stagger_episodes = true;
+  RolloutActor actor(env_settings, RandomActor(4), settings);
+  CollectingSink sink;
+  std::vector<int> emitted;
+  for (int i = 0; i < 10; ++i) emitted.push_back(actor.Step(&sink));
+  // Step 5: env 1's first episode (5 steps) ends: 2 transitions + 5 x 3 copies.
+  EXPECT_EQ(emitted[4], 2 + 5 * 3);
+  // Step 10: env 0's (10 steps) ends: 2 + 10 x 3.
+  EXPECT_EQ(emitted[9], 2 + 10 * 3);
+  EXPECT_EQ(actor.TakeStats().episodes, 2);
 }
 
 }  // namespace

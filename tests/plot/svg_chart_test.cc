@@ -12,6 +12,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "tests/plot/svg_text_bounds.h"
 
@@ -364,6 +365,53 @@ TEST_F(SvgTextFitsTest, EscapedAndNonAsciiTextIsMeasured) {
   p.series = {Ramp("a<b & \"c\" \xc2\xb1 0.5 \xc2\xb5m, \xe2\x80\x94 long enough to widen", 5, 1)};
   f.panels = {p};
   ExpectInside(f);
+}
+
+TEST(SvgChartTest, LogAxisCoversTheDecadesOfTheData) {
+  const Axis a = LogAxis(0.05, 27);
+  EXPECT_DOUBLE_EQ(a.min, 0.01);
+  EXPECT_DOUBLE_EQ(a.max, 100);
+  // Four decades: the decades only.
+  ASSERT_EQ(a.ticks.size(), 5u);
+  EXPECT_DOUBLE_EQ(a.ticks[1], 0.1);
+  const Axis short_range = LogAxis(0.3, 4);
+  EXPECT_DOUBLE_EQ(short_range.min, 0.1);
+  EXPECT_DOUBLE_EQ(short_range.max, 10);
+  // 0.1 0.2 0.5 1 2 5 10.
+  EXPECT_EQ(short_range.ticks.size(), 7u);
+  const Axis bad = LogAxis(-1, 0);
+  EXPECT_DOUBLE_EQ(bad.min, 0.1);
+  EXPECT_DOUBLE_EQ(bad.max, 10);
+}
+
+TEST(SvgChartTest, LogPanelSeparatesTheLastMillimetre) {
+  Series s;
+  s.name = "error";
+  s.x = {0, 1, 2, 3};
+  s.y = {20, 1, 0.05, 0};  // the 0 is drawn at the bottom, not dropped
+  Panel p;
+  p.series.push_back(s);
+  p.y_log = true;
+  p.y_include_zero = true;  // ignored on a log axis
+  Figure f;
+  f.panels.push_back(p);
+  const std::string svg = RenderSvg(f);
+  EXPECT_NE(svg.find(">0.01</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">100</text>"), std::string::npos);
+  EXPECT_EQ(svg.find("text-anchor=\"end\" font-size=\"11\">0</text>"), std::string::npos)
+      << "no y tick at 0 on a log axis";
+  ExpectAllFinite(svg);
+  // 1 mm and 0.05 mm are more than a fifth of the plot height apart (on the old linear
+  // 0-30 mm axis they were 1/30 apart).
+  const std::size_t at = svg.find("points=\"");
+  ASSERT_NE(at, std::string::npos);
+  std::istringstream points(svg.substr(at + 8, svg.find('"', at + 8) - at - 8));
+  std::vector<double> ys;
+  std::string pair;
+  while (points >> pair) ys.push_back(std::stod(pair.substr(pair.find(',') + 1)));
+  ASSERT_EQ(ys.size(), 4u);
+  EXPECT_GT(ys[2] - ys[1], 40);
+  EXPECT_GE(ys[3], ys[2]);
 }
 
 }  // namespace

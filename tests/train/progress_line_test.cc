@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace softarm::train {
 namespace {
@@ -121,6 +123,62 @@ TEST(ProgressLineTest, WrapsMessagesAtSpaces) {
   // A word longer than the line stays whole.
   EXPECT_EQ(WrapForTerminal("a /a/very/long/path/that/does/not/fit b", 10),
             "a\n  /a/very/long/path/that/does/not/fit\n  b");
+}
+
+TEST(ProgressLineTest, WorkersHeldBackByTheLearnerSaySo) {
+  ProgressFields f = Busy();
+  f.waiting_fraction = 0.8;
+  EXPECT_NE(FullProgressLine(f).find("env 1.23M steps (12.3k/s, waiting for the learner)"),
+            std::string::npos);
+  f.waiting_fraction = 0.2;
+  EXPECT_EQ(FullProgressLine(f).find("waiting"), std::string::npos);
+}
+
+TEST(ProgressLineTest, AnOldTrainingSuccessShowsItsAge) {
+  ProgressFields f = Busy();
+  f.train_success_age_s = 40;
+  EXPECT_NE(FullProgressLine(f).find("train success 0.42 (40s ago)"), std::string::npos);
+  f.train_success_age_s = 3;
+  EXPECT_NE(FullProgressLine(f).find("train success 0.42 |"), std::string::npos);
+}
+
+TEST(EtaSmootherTest, CountsDownSteadilyThroughANoisyRate) {
+  EtaSmoother eta;
+  // A true 300 s left at t=0, estimates swinging +-20 % around it (the alternating
+  // 0/s lines of a 2-core run gave 4 to 15 minutes).
+  std::optional<double> shown = eta.Update(300, 0);
+  ASSERT_TRUE(shown);
+  double last = *shown;
+  for (int t = 10; t <= 200; t += 10) {
+    const double truth = 300 - t;
+    const double noisy = truth * (t % 20 == 0 ? 1.2 : 0.8);
+    shown = eta.Update(noisy, t);
+    ASSERT_TRUE(shown);
+    EXPECT_LE(*shown, last) << "t=" << t;  // never up
+    EXPECT_NEAR(*shown, truth, 0.25 * truth + 5) << "t=" << t;
+    last = *shown;
+  }
+}
+
+TEST(EtaSmootherTest, FollowsARateThatReallyChanged) {
+  EtaSmoother eta;
+  ASSERT_TRUE(eta.Update(100, 0));
+  // The rate halves: the estimate doubles and stays there.
+  std::optional<double> shown;
+  for (int t = 1; t <= 12; ++t) shown = eta.Update(2 * (100 - t), t);
+  ASSERT_TRUE(shown);
+  EXPECT_NEAR(*shown, 2 * (100 - 12), 2);
+  // No estimate: the last figure stays.
+  EXPECT_EQ(eta.Update(std::nullopt, 13), shown);
+}
+
+TEST(FitFieldsTest, DropsTheLeastImportantFirstAndKeepsSeparators) {
+  std::vector<LineField> f = {{0, {"[id]"}, ""}, {2, {"alpha long", "alpha"}, " "},
+                              {1, {"beta long", "beta"}, " | "}};
+  EXPECT_EQ(FitFields(f, 100), "[id] alpha long | beta long");
+  EXPECT_EQ(FitFields(f, 22), "[id] alpha | beta long");
+  EXPECT_EQ(FitFields(f, 14), "[id] | beta");
+  EXPECT_EQ(FitFields(f, 3), "[id");
 }
 
 }  // namespace
