@@ -1,5 +1,5 @@
 // Names on the metrics topic (proto::Metrics), shared by the services that write them
-// (learner, worker, evaluator) and the tools that read them (`softarm watch`, `softarm
+// (learner, worker, evaluator, rig) and the tools that read them (`softarm watch`, `softarm
 // train`, the run monitor's metrics log), so a rename cannot split writer and reader.
 //
 // Contract: pure constants, nothing blocks or fails. The strings are wire format:
@@ -14,6 +14,7 @@ namespace softarm::services::metric {
 inline constexpr char kRoleLearner[] = "learner";
 inline constexpr char kRoleWorker[] = "worker";
 inline constexpr char kRoleEvaluator[] = "evaluator";
+inline constexpr char kRoleRig[] = "rig";
 
 // Every service.
 inline constexpr char kHealthy[] = "healthy";
@@ -92,6 +93,29 @@ inline constexpr char kBestWriteFailures[] = "best_write_failures";
 inline constexpr char kForeignWeights[] = "foreign_weights";
 inline constexpr char kLastEvalS[] = "last_eval_s";
 inline constexpr char kUptimeS[] = "uptime_s";
+
+// Rig (softarm-rig, docs/rig.md): proto::RigCounters as counters, and its loop's health.
+inline constexpr char kRigSteps[] = "rig_steps";
+inline constexpr char kRigClamped[] = "rig_clamped";
+inline constexpr char kRigRateLimited[] = "rig_rate_limited";
+inline constexpr char kRigWatchdogTrips[] = "rig_watchdog_trips";
+inline constexpr char kRigEstops[] = "rig_estops";
+inline constexpr char kRigStaleMeasurements[] = "rig_stale_measurements";
+inline constexpr char kRigDriverFaults[] = "rig_driver_faults";
+// Commands refused: another client active, e-stop latched, out of order, or malformed
+// (the wire's rejects, also counted alone in rig_rejected_commands).
+inline constexpr char kRigRefusedCommands[] = "rig_refused_commands";
+inline constexpr char kRigRejectedCommands[] = "rig_rejected_commands";
+// Control steps that began more than one step late (realtime pacing only).
+inline constexpr char kRigOverruns[] = "rig_overruns";
+// RigState.Status as a number: 1 ACTIVE, 2 HOLDING, 3 ESTOPPED, 4 FAULT.
+inline constexpr char kRigStatus[] = "rig_status";
+// Lateness of the control steps' starts over the last metrics period, ms (realtime).
+inline constexpr char kRigJitterP50Ms[] = "rig_jitter_p50_ms";
+inline constexpr char kRigJitterP99Ms[] = "rig_jitter_p99_ms";
+inline constexpr char kRigJitterMaxMs[] = "rig_jitter_max_ms";
+// Driver round trip of the last step, ms.
+inline constexpr char kRigDriverLatencyMs[] = "rig_driver_latency_ms";
 
 }  // namespace softarm::services::metric
 

@@ -81,6 +81,7 @@ config::Keys<RunConfig> BuildKeys() {
           eval::EvalSettingsKeys())
       .Include("train.", &RunConfig::train, TrainServiceKeys())
       .Include("local.", &RunConfig::trainer, agent::TrainerLocalKeys())
+      .Include("rig.", &RunConfig::rig, rig::RigSettingsKeys())
       .AddCheck([](const RunConfig& c) -> std::optional<std::string> {
         if (!c.transport.discovery_servers.empty() &&
             c.train.worker_dds == transport::BackendName(transport::Backend::kCycloneDds)) {
@@ -97,6 +98,10 @@ config::Keys<RunConfig> BuildKeys() {
         }
         if (c.security.enabled && c.transport.backend == transport::Backend::kInProcess) {
           return "security.enabled: transport.dds inprocess has no DDS Security";
+        }
+        // The rig's bounds and safe command against the arm (rig.command_*, rig.safe_*).
+        if (auto e = rig::ResolveEnvelope(c.rig, c.trainer.env.arm); !e.ok()) {
+          return e.error().message();
         }
         return std::nullopt;
       });

@@ -24,6 +24,7 @@
 #include "libs/agent/trainer.h"
 #include "libs/config/keys.h"
 #include "libs/config/loader.h"
+#include "libs/rig/rig_settings.h"
 #include "libs/security/security_settings.h"
 #include "libs/transport/transport.h"
 
@@ -136,6 +137,8 @@ struct RunConfig {
   WorkerServiceSettings worker;
   EvaluatorServiceSettings evaluator;
   TrainServiceSettings train;
+  // softarm-rig (rig.*, docs/rig.md): driver, pacing, safety envelope, simulated arm.
+  rig::RigSettings rig;
 
   // run_root/run_id
   std::string RunDir() const;
@@ -159,7 +162,7 @@ struct RunConfig {
 
 // Every key of a run, mounted from the structs that declare them: run.*, log.*,
 // metrics.*, transport.*, arm.*, env.*, learner.*, rate.*, rollout.*, worker.*,
-// evaluator.*, train.*, local.*. Built once; the order is the order of `softarm config`.
+// evaluator.*, train.*, local.*, rig.*. Built once; the order is the order of `softarm config`.
 const config::Keys<RunConfig>& RunConfigKeys();
 
 // The named presets ("default", "paper") and the configuration each starts from.

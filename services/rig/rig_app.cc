@@ -1,0 +1,268 @@
+#include "services/rig/rig_app.h"
+
+#include <spdlog/spdlog.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "services/common/metric_names.h"
+#include "services/common/process_identity.h"
+
+namespace softarm::services {
+namespace {
+
+constexpr auto kStep =
+    std::chrono::nanoseconds(static_cast<std::int64_t>(rig::kControlStepSeconds * 1e9));
+
+rig::Envelope EnvelopeOf(const RunConfig& c) {
+  util::Result<rig::Envelope> e = rig::ResolveEnvelope(c.rig, c.trainer.env.arm);
+  // LoadRunConfig ran the same check; a config built in code may still be wrong.
+  if (!e.ok()) throw ConfigError(e.error().message());
+  return *e;
+}
+
+void SleepUntil(std::chrono::steady_clock::time_point t) {
+  // steady_clock is CLOCK_MONOTONIC on Linux: an absolute deadline does not drift.
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch());
+  timespec ts{static_cast<time_t>(ns.count() / 1'000'000'000),
+              static_cast<long>(ns.count() % 1'000'000'000)};
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
+  return v[i];
+}
+
+}  // namespace
+
+RigApp::RigApp(const RunConfig& config, transport::Participant& participant,
+               std::unique_ptr<rig::Driver> driver)
+    : config_(config),
+      envelope_(EnvelopeOf(config_)),
+      identity_(MakeProcessIdentity(metric::kRoleRig, "rig")),
+      driver_(driver ? std::move(driver)
+                     : rig::MakeDriver(config_.rig, config_.trainer.env.arm,
+                                       config_.trainer.env.actuation, envelope_.initial_mm)),
+      loop_(config_.rig, envelope_, identity_),
+      states_(participant),
+      metrics_pub_(participant),
+      metrics_("rig", metric::kRoleRig),
+      commands_(participant,
+                [this](proto::RigCommand&& c, const transport::SampleMeta&) {
+                  const auto arrival = Clock::now();
+                  {
+                    std::lock_guard lock(mu_);
+                    loop_.OfferCommand(c, arrival);
+                  }
+                  cv_.notify_all();
+                }),
+      controls_(participant, [this](proto::RigControl&& c, const transport::SampleMeta&) {
+        {
+          std::lock_guard lock(mu_);
+          loop_.OfferControl(c);
+        }
+        cv_.notify_all();
+      }) {
+  metrics_.SetSender(identity_);
+  spdlog::info("rig: {} with driver '{}', {} pacing, watchdog {} ms, safe mode {}",
+               Describe(identity_), driver_->Describe(),
+               config_.rig.realtime ? "realtime (10 ms)" : "lock-step", config_.rig.watchdog_ms,
+               config_.rig.safe_mode);
+}
+
+void RigApp::Stop() {
+  stop_.Stop();
+  cv_.notify_all();
+}
+
+void RigApp::EStop(const std::string& reason) {
+  {
+    std::lock_guard lock(mu_);
+    loop_.EStop(reason);
+  }
+  cv_.notify_all();
+}
+
+void RigApp::Release(const std::string& reason) {
+  {
+    std::lock_guard lock(mu_);
+    loop_.Release(reason);
+  }
+  cv_.notify_all();
+}
+
+void RigApp::TakeSignals() {
+  const std::uint64_t e = estop_requests_.load();
+  const std::uint64_t r = release_requests_.load();
+  if (e != estops_taken_) {
+    estops_taken_ = e;
+    loop_.EStop("SIGUSR1");
+  }
+  if (r != releases_taken_) {
+    releases_taken_ = r;
+    loop_.Release("SIGUSR2");
+  }
+}
+
+bool RigApp::WaitForStep() {
+  if (config_.rig.realtime) {
+    SleepUntil(next_step_);
+    const auto now = Clock::now();
+    lateness_ms_.push_back(std::chrono::duration<double, std::milli>(now - next_step_).count());
+    next_step_ += kStep;
+    if (now > next_step_) {
+      // More than a whole step late (a stalled driver, a loaded host): resynchronise
+      // instead of firing the missed steps back to back.
+      ++overruns_;
+      next_step_ = now + kStep;
+    }
+    return !stop_.stop_requested();
+  }
+  std::unique_lock lock(mu_);
+  while (!stop_.stop_requested()) {
+    TakeSignals();
+    const auto now = Clock::now();
+    if (loop_.LockStepDue(now)) return true;
+    // Short slices: signals set only an atomic; the watchdog's deadline ends the wait.
+    auto until = now + std::chrono::milliseconds(5);
+    if (auto w = loop_.WatchdogDeadline()) until = std::min(until, *w);
+    cv_.wait_until(lock, until);
+    MaybePublishMetrics(false);  // an idle rig still reports (under mu_: no reentry)
+  }
+  return false;
+}
+
+proto::RigState RigApp::Step() {
+  rig::StepPlan plan;
+  {
+    std::lock_guard lock(mu_);
+    TakeSignals();
+    plan = loop_.Plan(Clock::now());
+  }
+  util::Result<rig::DriverReply> reply = util::Unavailable("not sent");
+  std::int64_t sent_ns = 0;
+  double latency_s = 0;
+  if (plan.send) {
+    sent_ns = NowNs();
+    const auto sent = Clock::now();
+    if (util::Status s = driver_->Send(plan.seq, plan.applied); !s.ok()) {
+      reply = std::move(s).error();
+    } else {
+      reply = driver_->Receive(
+          plan.seq, sent + std::chrono::milliseconds(config_.rig.measurement_timeout_ms));
+    }
+    latency_s = std::chrono::duration<double>(Clock::now() - sent).count();
+  }
+  proto::RigState state;
+  {
+    std::lock_guard lock(mu_);
+    state = loop_.Finish(plan, reply, sent_ns, latency_s);
+  }
+  last_latency_s_ = latency_s;
+  last_status_ = state.status();
+  states_.Publish(state);
+  LogEvents();
+  return state;
+}
+
+void RigApp::LogEvents() {
+  std::vector<std::string> events;
+  {
+    std::lock_guard lock(mu_);
+    events = loop_.TakeEvents();
+  }
+  for (const std::string& e : events) {
+    if (e.starts_with("FAULT")) {
+      spdlog::error("rig: {}", e);
+    } else if (e.starts_with("client")) {
+      spdlog::info("rig: {}", e);
+    } else {
+      spdlog::warn("rig: {}", e);
+    }
+  }
+}
+
+void RigApp::MaybePublishMetrics(bool force) {
+  const auto now = Clock::now();
+  if (!force && now < next_metrics_) return;
+  namespace m = metric;
+  // Called with mu_ held from WaitForStep(), without it from Run(): counters_ is read
+  // only by this thread's callers of the loop, and the subscribers only offer.
+  const proto::RigCounters c = loop_.counters();
+  const std::uint64_t rejected = commands_.Stats().rejected_total();
+  metrics_.Counter(m::kRigSteps, "steps", c.steps())
+      .Counter(m::kRigClamped, "commands", c.clamped())
+      .Counter(m::kRigRateLimited, "commands", c.rate_limited())
+      .Counter(m::kRigWatchdogTrips, "trips", c.watchdog_trips())
+      .Counter(m::kRigEstops, "estops", c.estops())
+      .Counter(m::kRigStaleMeasurements, "steps", c.stale_measurements())
+      .Counter(m::kRigDriverFaults, "faults", c.driver_faults())
+      .Counter(m::kRigRefusedCommands, "commands", c.refused_commands() + rejected)
+      .Counter(m::kRigRejectedCommands, "commands", rejected)
+      .Counter(m::kRigOverruns, "steps", overruns_)
+      .Gauge(m::kRigStatus, "status", static_cast<double>(last_status_))
+      .Gauge(m::kRigJitterP50Ms, "ms", Percentile(lateness_ms_, 0.5))
+      .Gauge(m::kRigJitterP99Ms, "ms", Percentile(lateness_ms_, 0.99))
+      .Gauge(
+          m::kRigJitterMaxMs, "ms",
+          lateness_ms_.empty() ? 0.0 : *std::max_element(lateness_ms_.begin(), lateness_ms_.end()))
+      .Gauge(m::kRigDriverLatencyMs, "ms", last_latency_s_ * 1e3)
+      .Gauge(m::kHealthy, "bool", loop_.faulted() ? 0.0 : 1.0);
+  lateness_ms_.clear();
+  metrics_pub_.Publish(metrics_.Take());
+  next_metrics_ = After(now, config_.metrics_period_s);
+}
+
+int RigApp::Run() {
+  if (util::Status s = driver_->Start(); !s.ok()) {
+    spdlog::error("rig: cannot start the driver '{}': {}", driver_->Describe(),
+                  s.error().message());
+    {
+      std::lock_guard lock(mu_);
+      loop_.Fail(s.error());
+    }
+    Step();  // publishes the FAULT state
+    MaybePublishMetrics(true);
+    return 1;
+  }
+  next_step_ = Clock::now();
+  next_metrics_ = Clock::now();
+  while (WaitForStep()) {
+    Step();
+    {
+      std::lock_guard lock(mu_);
+      if (loop_.faulted()) break;
+    }
+    if (config_.rig.realtime) {
+      std::lock_guard lock(mu_);
+      MaybePublishMetrics(false);
+    }
+  }
+  bool faulted;
+  {
+    std::lock_guard lock(mu_);
+    faulted = loop_.faulted();
+    // Stopping: the safe command once more, with no client (ignored once FAULT).
+    if (!faulted) loop_.ReleaseClient("rig stopping");
+  }
+  if (!faulted) Step();
+  {
+    std::lock_guard lock(mu_);
+    MaybePublishMetrics(true);
+  }
+  driver_->Stop();
+  states_.WaitForAcknowledgments(std::chrono::milliseconds(500));
+  if (faulted) {
+    spdlog::error("rig: stopped on a driver fault: {}", loop_.fault_reason());
+    return 1;
+  }
+  spdlog::info("rig: stopped after {} steps at the safe command", loop_.counters().steps());
+  return 0;
+}
+
+}  // namespace softarm::services

@@ -1,0 +1,8 @@
+# The arm in the loop: driver protocol, drivers, envelope, the rig's loop (fast unit
+# tests), the rig app over the in-process transport, and softarm-rig as a process over
+# DDS on loopback (label net).
+softarm_test(NAME rig_dds_test SOURCES rig_dds_test.cc
+             DEPS softarm::rig softarm::transport
+             TIMEOUT 120 LABELS net)
+target_compile_definitions(rig_dds_test PRIVATE SOFTARM_RIG_BIN="$<TARGET_FILE:softarm-rig>")
+add_dependencies(rig_dds_test softarm-rig)
