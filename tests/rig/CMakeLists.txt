@@ -6,3 +6,8 @@ softarm_test(NAME rig_dds_test SOURCES rig_dds_test.cc
              TIMEOUT 120 LABELS net)
 target_compile_definitions(rig_dds_test PRIVATE SOFTARM_RIG_BIN="$<TARGET_FILE:softarm-rig>")
 add_dependencies(rig_dds_test softarm-rig)
+softarm_test(NAME rig_test
+             SOURCES driver_protocol_test.cc safety_test.cc rig_loop_test.cc
+                     process_driver_test.cc sim_driver_test.cc
+             DEPS softarm::rig softarm::env softarm::calib
+             TIMEOUT 60 LABELS rig)
