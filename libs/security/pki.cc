@@ -205,7 +205,8 @@ class UmaskGuard {
 }  // namespace
 
 std::string RoleOf(std::string_view identity) {
-  if (identity == "learner" || identity == "evaluator" || identity == "operator") {
+  if (identity == "learner" || identity == "evaluator" || identity == "operator" ||
+      identity == "rig") {
     return std::string(identity);
   }
   constexpr std::string_view kWorker = "worker-";
@@ -231,17 +232,24 @@ Grant RoleGrants(std::string_view identity, std::string_view run_pattern) {
     // metrics: a learner hears any other learner of the run (one learner per run).
     g.subscribe = {topic("transitions"), topic("metrics")};
   } else if (role == "worker") {
-    g.publish = {topic("transitions"), topic("metrics")};
-    g.subscribe = {topic("weights")};
+    // rig_command and rig_state: a rig worker (softarm-worker --rig) steps the arm.
+    g.publish = {topic("transitions"), topic("metrics"), topic("rig_command")};
+    g.subscribe = {topic("weights"), topic("rig_state")};
   } else if (role == "evaluator") {
     g.publish = {topic("eval_reports"), topic("policy_reply"), topic("metrics")};
     g.subscribe = {topic("weights"), topic("policy_request")};
   } else if (role == "operator") {
-    g.publish = {topic("policy_request")};
-    g.subscribe = {topic("metrics"), topic("eval_reports"), topic("policy_reply")};
+    // rig_command and rig_control: drive, jog, calibrate --rig, estop and release.
+    g.publish = {topic("policy_request"), topic("rig_command"), topic("rig_control")};
+    g.subscribe = {topic("metrics"), topic("eval_reports"), topic("policy_reply"),
+                   topic("rig_state")};
+  } else if (role == "rig") {
+    // The only publisher of rig_state: no other identity can fake what the arm did.
+    g.publish = {topic("rig_state"), topic("metrics")};
+    g.subscribe = {topic("rig_command"), topic("rig_control")};
   } else {
     throw std::invalid_argument("no role for identity '" + std::string(identity) +
-                                "' (learner, evaluator, operator or worker-<n>)");
+                                "' (learner, evaluator, operator, rig or worker-<n>)");
   }
   return g;
 }
@@ -251,7 +259,7 @@ std::string SubjectName(std::string_view identity) {
 }
 
 std::vector<std::string> IdentityNames(int workers) {
-  std::vector<std::string> names = {"learner", "evaluator", "operator"};
+  std::vector<std::string> names = {"learner", "evaluator", "operator", "rig"};
   for (int i = 0; i < workers; ++i) names.push_back("worker-" + std::to_string(i));
   return names;
 }

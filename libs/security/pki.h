@@ -11,7 +11,7 @@
 //     governance.xml, .p7s         the domain rules, and the S/MIME-signed copy
 //     <identity>/cert.pem, key.pem the identity's certificate (CN=<identity>,O=softarm)
 //     <identity>/permissions.xml, .p7s   its grant, and the signed copy
-//   for the identities learner, evaluator, worker-0..N-1 and operator. Every file is
+//   for the identities learner, evaluator, worker-0..N-1, operator and rig. Every file is
 //   written atomically with mode 0600 (folders 0700). Keys are ECDSA P-256.
 // - Permissions: see RoleGrants(); everything not granted is denied. Topic names are
 //   the DDS names ("softarm_<run id>_<topic>", libs/transport), with the run id a
@@ -44,15 +44,18 @@ struct Grant {
   std::vector<std::string> subscribe;
 };
 
-// The role an identity name stands for: "learner", "evaluator", "operator", or
+// The role an identity name stands for: "learner", "evaluator", "operator", "rig", or
 // "worker" for "worker-<n>"; empty for any other name.
 std::string RoleOf(std::string_view identity);
 
 // The grant of `identity` for runs matching `run_pattern`: learner publishes weights and
-// metrics and reads transitions; a worker publishes transitions and metrics and reads
-// weights; the evaluator publishes eval_reports, policy_reply and metrics and reads
-// weights and policy_request; an operator reads metrics, eval_reports and policy_reply
-// and publishes policy_request. Throws std::invalid_argument for an unknown role.
+// metrics and reads transitions; a worker publishes transitions, metrics and rig_command
+// and reads weights and rig_state; the evaluator publishes eval_reports, policy_reply
+// and metrics and reads weights and policy_request; an operator reads metrics,
+// eval_reports, policy_reply and rig_state and publishes policy_request, rig_command and
+// rig_control; the rig (softarm-rig), the only publisher of rig_state, publishes it and
+// metrics and reads rig_command and rig_control. Throws std::invalid_argument for an
+// unknown role.
 Grant RoleGrants(std::string_view identity, std::string_view run_pattern);
 
 // "CN=<identity>,O=softarm": the subject of the identity's certificate and permissions.

@@ -106,7 +106,8 @@ TEST_F(PkiTest, InitMakesAVerifiableIdentityPerRole) {
   o.workers = 3;
   o.expired = {"worker-2"};
   const InitResult r = InitSecurityDir(o);
-  EXPECT_EQ(r.identities.size(), 6u);
+  EXPECT_EQ(r.identities.size(), 7u) << "learner, evaluator, operator, rig, 3 workers";
+  EXPECT_NE(std::find(r.identities.begin(), r.identities.end(), "rig"), r.identities.end());
   const std::string ca = o.dir + "/ca.pem";
   for (const std::string& id : r.identities) {
     SCOPED_TRACE(id);
@@ -186,6 +187,35 @@ TEST(RoleGrantsTest, OnlyTheRightRolePublishesEachTopic) {
   const std::vector<std::string> learner_reads = RoleGrants("learner", "run42").subscribe;
   EXPECT_NE(std::find(learner_reads.begin(), learner_reads.end(), "softarm_run42_metrics"),
             learner_reads.end());
+}
+
+TEST(RoleGrantsTest, OnlyTheRigPublishesRigStateAndItReadsItsClients) {
+  auto has = [](const std::vector<std::string>& topics, const std::string& topic) {
+    return std::find(topics.begin(), topics.end(), "softarm_*_" + topic) != topics.end();
+  };
+  EXPECT_EQ(RoleOf("rig"), "rig");
+  const Grant rig = RoleGrants("rig", "*");
+  EXPECT_TRUE(has(rig.publish, "rig_state"));
+  EXPECT_TRUE(has(rig.publish, "metrics"));
+  EXPECT_TRUE(has(rig.subscribe, "rig_command"));
+  EXPECT_TRUE(has(rig.subscribe, "rig_control"));
+  EXPECT_FALSE(has(rig.publish, "rig_command")) << "the rig does not command itself";
+  EXPECT_FALSE(has(rig.subscribe, "weights"));
+  for (const std::string id : {"learner", "evaluator", "operator", "worker-0"}) {
+    SCOPED_TRACE(id);
+    EXPECT_FALSE(has(RoleGrants(id, "*").publish, "rig_state"))
+        << "only the rig says what the arm did";
+  }
+  const Grant op = RoleGrants("operator", "*");
+  EXPECT_TRUE(has(op.publish, "rig_command"));
+  EXPECT_TRUE(has(op.publish, "rig_control"));
+  EXPECT_TRUE(has(op.subscribe, "rig_state"));
+  const Grant worker = RoleGrants("worker-3", "*");
+  EXPECT_TRUE(has(worker.publish, "rig_command"));
+  EXPECT_TRUE(has(worker.subscribe, "rig_state"));
+  EXPECT_FALSE(has(worker.publish, "rig_control")) << "e-stop and release are the operator's";
+  EXPECT_FALSE(has(RoleGrants("learner", "*").publish, "rig_command"));
+  EXPECT_FALSE(has(RoleGrants("evaluator", "*").publish, "rig_command"));
 }
 
 TEST_F(PkiTest, RefusesBadRequestsBeforeWritingAnything) {
