@@ -11,3 +11,6 @@ softarm_test(NAME rig_test
                      process_driver_test.cc sim_driver_test.cc
              DEPS softarm::rig softarm::env softarm::calib
              TIMEOUT 60 LABELS rig)
+softarm_test(NAME rig_app_test SOURCES rig_app_test.cc
+             DEPS softarm::rig_app softarm::wire_testing
+             TIMEOUT 120 LABELS rig)
