@@ -1,7 +1,7 @@
 # Install rules and the Debian package (cpack -G DEB; deploy/package builds it portable).
 #
 # Layout (GNUInstallDirs, prefix /usr in the package):
-#   bin/softarm, bin/softarm-learner, bin/softarm-worker, bin/softarm-evaluator
+#   bin/softarm, bin/softarm-learner, bin/softarm-worker, bin/softarm-evaluator, bin/softarm-rig
 #   share/softarm/dds/{cyclonedds,fastdds}.xml   the vendor profiles (also compiled in, so
 #                                                 the binaries never need these files)
 #   lib/systemd/system/softarm-*@.service         template units (deploy/systemd)
@@ -10,7 +10,7 @@
 #                                                 Debian's python3 of the build's version
 include(GNUInstallDirs)
 
-install(TARGETS softarm softarm-learner softarm-worker softarm-evaluator
+install(TARGETS softarm softarm-learner softarm-worker softarm-evaluator softarm-rig
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/deploy/dds/cyclonedds.xml
               ${PROJECT_SOURCE_DIR}/deploy/dds/fastdds.xml

@@ -47,7 +47,7 @@ grep -q '^Inst softarm ' "$work/apt.out" || fail "apt would not install it: $(ca
 
 root="$work/root"
 dpkg-deb -x "$deb" "$root"
-for f in usr/bin/softarm usr/bin/softarm-learner usr/bin/softarm-worker usr/bin/softarm-evaluator \
+for f in usr/bin/softarm usr/bin/softarm-learner usr/bin/softarm-worker usr/bin/softarm-evaluator usr/bin/softarm-rig \
   usr/share/softarm/dds/cyclonedds.xml usr/share/softarm/dds/fastdds.xml \
   usr/lib/systemd/system/softarm-learner@.service usr/lib/systemd/system/softarm-worker@.service \
   usr/lib/systemd/system/softarm-evaluator@.service usr/share/doc/softarm/README.md \
