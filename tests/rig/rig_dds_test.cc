@@ -3,8 +3,10 @@
 // safe command and exit 0.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <optional>
+#include <thread>
 
 #include "libs/transport/pubsub.h"
 #include "libs/transport/transport.h"
@@ -91,7 +93,7 @@ TEST(RigDdsTest, LockStepRigAnswersEveryCommandWithAStateAndStopsCleanly) {
 
 TEST(RigDdsTest, SimulatedDriverDeathEndsTheRigWithAFaultStateAndExitOne) {
   const std::string run_id = RunId() + "x";
-  Child rig(RigArgs(run_id, {"--rig.realtime", "true", "--rig.sim.exit_at_step", "300"}));
+  Child rig(RigArgs(run_id, {"--rig.realtime", "true", "--rig.sim.exit_at_step", "50"}));
   auto participant = transport::CreateParticipant(Loopback(run_id));
   transport::Subscriber<proto::RigState> states(*participant);
   ASSERT_TRUE(states.WaitForMatched(1, 20s));
@@ -107,6 +109,81 @@ TEST(RigDdsTest, SimulatedDriverDeathEndsTheRigWithAFaultStateAndExitOne) {
   }
   EXPECT_TRUE(fault);
   EXPECT_EQ(rig.WaitExit(10s), 1);
+}
+
+std::int64_t ReadNs(const std::string& path) {
+  FILE* f = std::fopen(path.c_str(), "r");
+  if (f == nullptr) return 0;
+  long long v = 0;
+  if (std::fscanf(f, "%lld", &v) != 1) v = 0;
+  std::fclose(f);
+  return v;
+}
+
+// The safety bound: SIGKILL of the streaming client (as of `softarm drive`) puts
+// the rig at its safe command within rig.watchdog_ms + 20 ms of the last command.
+TEST(RigDdsTest, SigkillOfAStreamingClientHoldsWithinWatchdogPlus20Ms) {
+  const std::string run_id = RunId() + "k";
+  const std::string last_file =
+      (std::filesystem::temp_directory_path() / ("softarm_rig_last_" + run_id)).string();
+  Child rig(RigArgs(run_id, {"--rig.realtime", "true", "--rig.watchdog_ms", "100"}));
+  auto participant = transport::CreateParticipant(Loopback(run_id));
+  transport::Subscriber<proto::RigState> states(*participant);
+  ASSERT_TRUE(states.WaitForMatched(1, 20s));
+  Child client({SOFTARM_STREAM_CLIENT_BIN, run_id, "97", last_file});
+  // Streaming and served.
+  bool active = false;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (!active && std::chrono::steady_clock::now() < deadline) {
+    if (auto s = states.WaitFor(100ms)) active = s->status() == proto::RigState::ACTIVE;
+  }
+  ASSERT_TRUE(active) << "the client never took the rig";
+  std::this_thread::sleep_for(500ms);
+  client.Signal(SIGKILL);
+  ASSERT_EQ(client.WaitExit(5s), 128 + SIGKILL);
+  const std::int64_t last_ns = ReadNs(last_file);
+  std::filesystem::remove(last_file);
+  ASSERT_GT(last_ns, 0);
+  std::optional<proto::RigState> hold;
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (!hold && std::chrono::steady_clock::now() < until) {
+    std::optional<proto::RigState> s = states.WaitFor(100ms);
+    if (s && s->status() == proto::RigState::HOLDING && s->sent_time_ns() > last_ns) hold = s;
+  }
+  ASSERT_TRUE(hold);
+  const double after_ms = (hold->sent_time_ns() - last_ns) / 1e6;
+  std::printf("SIGKILL of the client: HOLDING %.1f ms after its last command (bound 120 ms)\n",
+              after_ms);
+  EXPECT_LE(after_ms, 100.0 + 20.0);
+  EXPECT_NE(hold->status_text().find("watchdog"), std::string::npos) << hold->status_text();
+  EXPECT_EQ(hold->applied_mm(2), 170.0) << "held at the client's last command";
+  rig.Signal(SIGTERM);
+  EXPECT_EQ(rig.WaitExit(10s), 0);
+}
+
+TEST(RigDdsTest, SigusrOneLatchesTheEStopAndSigusrTwoReleasesIt) {
+  const std::string run_id = RunId() + "s";
+  Child rig(RigArgs(run_id, {"--rig.realtime", "true"}));
+  auto participant = transport::CreateParticipant(Loopback(run_id));
+  transport::Subscriber<proto::RigState> states(*participant);
+  ASSERT_TRUE(states.WaitForMatched(1, 20s));
+  auto wait_status = [&](proto::RigState::Status want) {
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      std::optional<proto::RigState> s = states.WaitFor(100ms);
+      if (s && s->status() == want) return s;
+    }
+    return std::optional<proto::RigState>();
+  };
+  ASSERT_TRUE(wait_status(proto::RigState::HOLDING));
+  rig.Signal(SIGUSR1);
+  std::optional<proto::RigState> e = wait_status(proto::RigState::ESTOPPED);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->counters().estops(), 1u);
+  rig.Signal(SIGUSR2);
+  ASSERT_TRUE(wait_status(proto::RigState::HOLDING));
+  rig.Signal(SIGINT);
+  EXPECT_EQ(rig.WaitExit(10s), 0);
 }
 
 }  // namespace
