@@ -31,6 +31,20 @@ void SleepUntil(std::chrono::steady_clock::time_point t) {
   }
 }
 
+// The upper edge of the bin holding quantile q of a 10 us histogram, ms.
+double HistogramQuantile(const std::vector<std::uint64_t>& h, double q) {
+  std::uint64_t total = 0;
+  for (std::uint64_t n : h) total += n;
+  if (total == 0) return 0;
+  const auto want = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(total)));
+  std::uint64_t seen = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    seen += h[i];
+    if (seen >= want) return static_cast<double>(i + 1) / 100.0;
+  }
+  return static_cast<double>(h.size()) / 100.0;
+}
+
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5));
@@ -113,7 +127,11 @@ bool RigApp::WaitForStep() {
   if (config_.rig.realtime) {
     SleepUntil(next_step_);
     const auto now = Clock::now();
-    lateness_ms_.push_back(std::chrono::duration<double, std::milli>(now - next_step_).count());
+    const double late_ms = std::chrono::duration<double, std::milli>(now - next_step_).count();
+    lateness_ms_.push_back(late_ms);
+    max_lateness_ms_ = std::max(max_lateness_ms_, late_ms);
+    ++lateness_histogram_[std::min<std::size_t>(
+        lateness_histogram_.size() - 1, static_cast<std::size_t>(std::max(0.0, late_ms) * 100.0))];
     next_step_ += kStep;
     if (now > next_step_) {
       // More than a whole step late (a stalled driver, a loaded host): resynchronise
@@ -232,12 +250,15 @@ int RigApp::Run() {
   }
   next_step_ = Clock::now();
   next_metrics_ = Clock::now();
-  while (WaitForStep()) {
+  // Lock-step too starts with one HOLDING step: watchers and clients see the rig is up,
+  // and the arm is where the envelope believes it is (arm.initial_length_mm).
+  if (!config_.rig.realtime) Step();
+  const auto faulted_now = [this] {
+    std::lock_guard lock(mu_);
+    return loop_.faulted();
+  };
+  while (!faulted_now() && WaitForStep()) {
     Step();
-    {
-      std::lock_guard lock(mu_);
-      if (loop_.faulted()) break;
-    }
     if (config_.rig.realtime) {
       std::lock_guard lock(mu_);
       MaybePublishMetrics(false);
@@ -260,6 +281,13 @@ int RigApp::Run() {
   if (faulted) {
     spdlog::error("rig: stopped on a driver fault: {}", loop_.fault_reason());
     return 1;
+  }
+  if (config_.rig.realtime) {
+    spdlog::info(
+        "rig: step lateness over the run: p50 {:.2f} ms, p99 {:.2f} ms, max {:.2f} ms, "
+        "{} overruns",
+        HistogramQuantile(lateness_histogram_, 0.5), HistogramQuantile(lateness_histogram_, 0.99),
+        max_lateness_ms_, overruns_);
   }
   spdlog::info("rig: stopped after {} steps at the safe command", loop_.counters().steps());
   return 0;

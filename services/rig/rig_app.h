@@ -88,6 +88,10 @@ class RigApp {
   Clock::time_point next_step_{};
   std::uint64_t overruns_ = 0;
   std::vector<double> lateness_ms_;  // this metrics period's step lateness
+  // The whole run's step lateness, 10 us bins up to 100 ms (the last bin: beyond), for
+  // the summary line at the end.
+  std::vector<std::uint64_t> lateness_histogram_ = std::vector<std::uint64_t>(10001, 0);
+  double max_lateness_ms_ = 0;
   double last_latency_s_ = 0;
   proto::RigState::Status last_status_ = proto::RigState::HOLDING;
 
