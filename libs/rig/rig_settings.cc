@@ -11,7 +11,7 @@ namespace {
 void AddChamberList(config::Keys<RigSettings>& keys, const char* name,
                     std::vector<double> RigSettings::*field, const char* help) {
   keys.AddCustom(
-      name, help, "|N|N,..,N",
+      name, help, "N|N,..,N",
       [field](RigSettings& s, std::string_view text) {
         std::vector<double> values;
         if (!text.empty()) {
