@@ -10,6 +10,8 @@
 
 #include "libs/rig/driver.h"
 
+extern char** environ;
+
 namespace softarm::rig {
 namespace {
 
@@ -41,17 +43,20 @@ util::Status ProcessDriver::Start() {
     ::close(in[1]);
     return util::IoError(Errno("pipe"));
   }
+  // Built before fork: the child may only make async-signal-safe calls (the rig has
+  // threads), and execve is one, execl is not.
+  const char* argv[] = {"sh", "-c", command_line_.c_str(), nullptr};
   const pid_t pid = ::fork();
   if (pid < 0) {
     for (int fd : {in[0], in[1], out[0], out[1]}) ::close(fd);
     return util::IoError(Errno("fork"));
   }
   if (pid == 0) {
-    // The child: only async-signal-safe calls until exec (the rig has threads).
+    // The child: only async-signal-safe calls until exec.
     ::setpgid(0, 0);
     ::dup2(in[0], STDIN_FILENO);  // dup2 clears close-on-exec on the copy
     ::dup2(out[1], STDOUT_FILENO);
-    ::execl("/bin/sh", "sh", "-c", command_line_.c_str(), static_cast<char*>(nullptr));
+    ::execve("/bin/sh", const_cast<char* const*>(argv), environ);
     ::_exit(127);
   }
   ::setpgid(pid, pid);  // also from the parent: no race with Stop()'s kill of the group

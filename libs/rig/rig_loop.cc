@@ -40,10 +40,15 @@ Commands RigLoop::SafeCommand() const { return envelope_.hold ? held_ : envelope
 bool RigLoop::OfferCommand(const proto::RigCommand& command, Clock::time_point arrival) {
   const auto refuse = [&](const char* why) {
     counters_.set_refused_commands(counters_.refused_commands() + 1);
-    // The first of a run of refusals is logged; a lock-step client sees the state.
-    if (!event_due_)
-      Event(std::string("refused a command of ") + NameOf(command.sender()) + ": " + why);
-    event_due_ = true;
+    // Logged when the sender or the reason changes, not once per command of a stream.
+    std::string line = std::string("refused commands of ") + NameOf(command.sender()) + ": " + why;
+    if (line != last_refusal_) {
+      Event(line);
+      last_refusal_ = std::move(line);
+    }
+    // Lock-step: without an active client nobody else makes a step, so one shows the
+    // refused client why (ESTOPPED); with one, its own steps show who holds the rig.
+    if (!active_) event_due_ = true;
     return false;
   };
   if (faulted_) return refuse("the rig is in FAULT");

@@ -117,6 +117,7 @@ class RigLoop {
   std::uint64_t next_seq_ = 0;
   Commands held_{};
   std::vector<std::string> events_;
+  std::string last_refusal_;  // the last refusal logged
 };
 
 }  // namespace softarm::rig

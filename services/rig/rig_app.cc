@@ -209,8 +209,7 @@ void RigApp::MaybePublishMetrics(bool force) {
   const auto now = Clock::now();
   if (!force && now < next_metrics_) return;
   namespace m = metric;
-  // Called with mu_ held from WaitForStep(), without it from Run(): counters_ is read
-  // only by this thread's callers of the loop, and the subscribers only offer.
+  // Called with mu_ held: the subscribers' threads count refusals in the loop.
   const proto::RigCounters c = loop_.counters();
   const std::uint64_t rejected = commands_.Stats().rejected_total();
   metrics_.Counter(m::kRigSteps, "steps", c.steps())
@@ -259,10 +258,8 @@ int RigApp::Run() {
   };
   while (!faulted_now() && WaitForStep()) {
     Step();
-    if (config_.rig.realtime) {
-      std::lock_guard lock(mu_);
-      MaybePublishMetrics(false);
-    }
+    std::lock_guard lock(mu_);
+    MaybePublishMetrics(false);
   }
   bool faulted;
   {
@@ -278,8 +275,15 @@ int RigApp::Run() {
   }
   driver_->Stop();
   states_.WaitForAcknowledgments(std::chrono::milliseconds(500));
+  std::string reason;
+  std::uint64_t steps;
+  {
+    std::lock_guard lock(mu_);  // the subscribers may still offer (and count) meanwhile
+    reason = loop_.fault_reason();
+    steps = loop_.counters().steps();
+  }
   if (faulted) {
-    spdlog::error("rig: stopped on a driver fault: {}", loop_.fault_reason());
+    spdlog::error("rig: stopped on a driver fault: {}", reason);
     return 1;
   }
   if (config_.rig.realtime) {
@@ -289,7 +293,7 @@ int RigApp::Run() {
         HistogramQuantile(lateness_histogram_, 0.5), HistogramQuantile(lateness_histogram_, 0.99),
         max_lateness_ms_, overruns_);
   }
-  spdlog::info("rig: stopped after {} steps at the safe command", loop_.counters().steps());
+  spdlog::info("rig: stopped after {} steps at the safe command", steps);
   return 0;
 }
 

@@ -147,11 +147,11 @@ TEST_F(RigAppTest, SecondClientIsRefusedAndCountedWhileTheFirstIsServed) {
   ASSERT_TRUE(commands.Publish(Command(kA, 0, Uniform(150))));
   ASSERT_TRUE(states.For(kA, 0));
   ASSERT_TRUE(commands.Publish(Command(kB, 0, Uniform(190))));
-  ASSERT_TRUE(states.Wait([](const auto& s) { return s.counters().refused_commands() == 1; }));
   ASSERT_TRUE(commands.Publish(Command(kA, 1, Uniform(151))));
   std::optional<proto::RigState> s = states.For(kA, 1);
   ASSERT_TRUE(s);
   EXPECT_EQ(s->applied_mm(0), 151.0);
+  EXPECT_EQ(s->counters().refused_commands(), 1u);
   for (const auto& st : states.All()) {
     EXPECT_NE(st.client_incarnation(), kB.incarnation());
     EXPECT_NE(st.applied_mm(0), 190.0) << "the second client never moved the arm";

@@ -66,6 +66,19 @@ TEST_F(RigLoopTest, FirstClientTakesTheRigAndASecondIsRefusedAndCounted) {
   EXPECT_EQ(Step(t0_ + 3ms).counters().refused_commands(), 2u);
 }
 
+TEST_F(RigLoopTest, LockStepMakesNoExtraStepForARefusedCommandWhileAClientIsActive) {
+  ASSERT_TRUE(loop_.OfferCommand(Command(kA, 0, {161, 160, 160, 160, 160, 160}), t0_));
+  Step(t0_);
+  EXPECT_FALSE(loop_.LockStepDue(t0_ + 1ms));
+  EXPECT_FALSE(loop_.OfferCommand(Command(kB, 0, {190, 190, 190, 190, 190, 190}), t0_ + 1ms));
+  EXPECT_FALSE(loop_.LockStepDue(t0_ + 1ms)) << "a lock-step plan keeps one step per command";
+  loop_.EStop("test");
+  EXPECT_TRUE(loop_.LockStepDue(t0_ + 2ms));
+  Step(t0_ + 2ms);
+  EXPECT_FALSE(loop_.OfferCommand(Command(kA, 1, {161, 160, 160, 160, 160, 160}), t0_ + 3ms));
+  EXPECT_TRUE(loop_.LockStepDue(t0_ + 3ms)) << "the refused client gets an ESTOPPED state";
+}
+
 TEST_F(RigLoopTest, RepeatedOrOldClientSeqIsRefused) {
   EXPECT_TRUE(loop_.OfferCommand(Command(kA, 5, {161, 160, 160, 160, 160, 160}), t0_));
   Step(t0_);
