@@ -2,7 +2,7 @@
 # tests), the rig app over the in-process transport, and softarm-rig as a process over
 # DDS on loopback (a few seconds).
 softarm_test(NAME rig_dds_test SOURCES rig_dds_test.cc
-             DEPS softarm::rig softarm::transport
+             DEPS softarm::rig softarm::transport softarm::security
              TIMEOUT 120 LABELS rig)
 # A stand-in streaming client that the SIGKILL test kills.
 add_executable(rig_stream_client rig_stream_client.cc)

@@ -8,6 +8,7 @@
 #include <optional>
 #include <thread>
 
+#include "libs/security/pki.h"
 #include "libs/transport/pubsub.h"
 #include "libs/transport/transport.h"
 #include "tests/rig/rig_test_support.h"
@@ -184,6 +185,34 @@ TEST(RigDdsTest, SigusrOneLatchesTheEStopAndSigusrTwoReleasesIt) {
   ASSERT_TRUE(wait_status(proto::RigState::HOLDING));
   rig.Signal(SIGINT);
   EXPECT_EQ(rig.WaitExit(10s), 0);
+}
+
+// With DDS Security only the identity `rig` may be the rig: another identity's
+// permissions grant no rig_state writer, and softarm-rig exits 1 before it steps.
+TEST(RigDdsTest, WithSecurityOnlyTheRigIdentityMayPublishRigState) {
+  const std::string run_id = RunId() + "sec";
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("softarm_rig_pki_" + run_id);
+  std::filesystem::remove_all(dir);
+  security::InitOptions o;
+  o.dir = dir.string();
+  o.workers = 1;
+  security::InitSecurityDir(o);
+  const std::vector<std::string> secure = {"--security.enabled", "true", "--security.dir",
+                                           dir.string()};
+  for (const char* impostor : {"worker-0", "operator", "learner"}) {
+    SCOPED_TRACE(impostor);
+    std::vector<std::string> extra = secure;
+    extra.insert(extra.end(), {"--security.identity", impostor});
+    Child rig(RigArgs(run_id, extra));
+    EXPECT_EQ(rig.WaitExit(30s), 1);
+  }
+  Child rig(RigArgs(run_id, secure));
+  std::this_thread::sleep_for(1500ms);
+  EXPECT_EQ(rig.WaitExit(1ms), -1) << "the rig identity runs";
+  rig.Signal(SIGTERM);
+  EXPECT_EQ(rig.WaitExit(10s), 0);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
