@@ -63,7 +63,10 @@ config::Keys<RigSettings> RigSettingsKeys() {
            config::InRange(1, 60000))
       .Add("max_stale_steps", &S::max_stale_steps,
            "this many stale measurements in a row -> FAULT (driver stalled)",
-           config::InRange(1, 1000000));
+           config::InRange(1, 1000000))
+      .Add("start_timeout_ms", &S::start_timeout_ms,
+           "the driver's first answer may take this long (ms): its start-up",
+           config::InRange(1, 600000));
   AddChamberList(keys, "command_min_mm", &S::command_min_mm,
                  "lowest chamber command, mm (empty: arm.min_length_mm)");
   AddChamberList(keys, "command_max_mm", &S::command_max_mm,

@@ -57,6 +57,9 @@ struct RigSettings {
   int measurement_timeout_ms = 8;
   // This many stale measurements in a row -> FAULT (the driver stalled).
   int max_stale_steps = 10;
+  // The first answer of a driver may take this long (an interpreter starting, a serial
+  // port opening); later ones rig.measurement_timeout_ms.
+  int start_timeout_ms = 5000;
   // Per-chamber command bounds, mm: empty = the arm's [arm.min_length_mm,
   // arm.max_length_mm]; else one value for all chambers or six.
   std::vector<double> command_min_mm;

@@ -171,8 +171,11 @@ proto::RigState RigApp::Step() {
     if (util::Status s = driver_->Send(plan.seq, plan.applied); !s.ok()) {
       reply = std::move(s).error();
     } else {
-      reply = driver_->Receive(
-          plan.seq, sent + std::chrono::milliseconds(config_.rig.measurement_timeout_ms));
+      const int timeout_ms = answered_once_ ? config_.rig.measurement_timeout_ms
+                                            : std::max(config_.rig.measurement_timeout_ms,
+                                                       config_.rig.start_timeout_ms);
+      reply = driver_->Receive(plan.seq, sent + std::chrono::milliseconds(timeout_ms));
+      answered_once_ = answered_once_ || reply.ok();
     }
     latency_s = std::chrono::duration<double>(Clock::now() - sent).count();
   }

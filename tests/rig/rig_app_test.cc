@@ -363,8 +363,8 @@ TEST_F(RigAppTest, DriverFaultsEndRunWithOneAndAFaultState) {
 TEST_F(RigAppTest, ProcessDriverServesALockStepClient) {
   run_.config().rig.driver =
       "while IFS=, read -r verb seq c1 rest; do echo \"meas,$seq,$c1,0,300\"; done";
-  // A shell's first answer can take longer than a control step on a loaded host.
-  run_.config().rig.measurement_timeout_ms = 5000;
+  // A shell's answers can take longer than a control step on a loaded host.
+  run_.config().rig.measurement_timeout_ms = 1000;
   auto side = run_.Join();
   StateLog states(*side);
   transport::Publisher<proto::RigCommand> commands(*side);
@@ -378,6 +378,22 @@ TEST_F(RigAppTest, ProcessDriverServesALockStepClient) {
     EXPECT_EQ(s->tip_mm(0), 140.0 + i) << "the driver saw the applied command";
   }
   EXPECT_EQ(rig.Join(), 0);
+}
+
+TEST_F(RigAppTest, SlowStartingDriverIsGivenStartTimeoutForItsFirstAnswer) {
+  // 300 ms to start (an interpreter, a serial port), then answers at once: realtime with
+  // the 8 ms measurement timeout and 10 stale steps would FAULT without the start time.
+  run_.config().rig.realtime = true;
+  run_.config().rig.driver =
+      "sleep 0.3; while IFS=, read -r verb seq rest; do echo \"meas,$seq,0,0,300\"; done";
+  auto side = run_.Join();
+  StateLog states(*side);
+  auto rig_side = run_.Join();
+  RunningApp<RigApp> rig(run_.config(), *rig_side);
+  ASSERT_TRUE(states.Wait([](const proto::RigState& s) { return s.tip_mm_size() == 3; }));
+  EXPECT_FALSE(rig.Finished(100ms));
+  EXPECT_EQ(rig.Join(), 0);
+  for (const auto& s : states.All()) EXPECT_NE(s.status(), proto::RigState::FAULT);
 }
 
 TEST(RigConfigTest, RigKeysLoadAndBadValuesNameTheirKey) {
