@@ -106,6 +106,8 @@ inline constexpr char kRigDriverFaults[] = "rig_driver_faults";
 // (the wire's rejects, also counted alone in rig_rejected_commands).
 inline constexpr char kRigRefusedCommands[] = "rig_refused_commands";
 inline constexpr char kRigRejectedCommands[] = "rig_rejected_commands";
+// RigControls the wire refused (unknown action, forged, oversized reason).
+inline constexpr char kRigRejectedControls[] = "rig_rejected_controls";
 // Control steps that began more than one step late (realtime pacing only).
 inline constexpr char kRigOverruns[] = "rig_overruns";
 // RigState.Status as a number: 1 ACTIVE, 2 HOLDING, 3 ESTOPPED, 4 FAULT.

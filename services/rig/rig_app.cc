@@ -160,6 +160,10 @@ proto::RigState RigApp::Step() {
   {
     std::lock_guard lock(mu_);
     TakeSignals();
+    // What the wire refused (malformed, forged) is refused_commands too, in the state.
+    const std::uint64_t rejected = commands_.Stats().rejected_total();
+    loop_.CountRejected(rejected - rejected_seen_);
+    rejected_seen_ = rejected;
     plan = loop_.Plan(Clock::now());
   }
   util::Result<rig::DriverReply> reply = util::Unavailable("not sent");
@@ -222,8 +226,10 @@ void RigApp::MaybePublishMetrics(bool force) {
       .Counter(m::kRigEstops, "estops", c.estops())
       .Counter(m::kRigStaleMeasurements, "steps", c.stale_measurements())
       .Counter(m::kRigDriverFaults, "faults", c.driver_faults())
-      .Counter(m::kRigRefusedCommands, "commands", c.refused_commands() + rejected)
+      .Counter(m::kRigRefusedCommands, "commands",
+               c.refused_commands() + (rejected - rejected_seen_))
       .Counter(m::kRigRejectedCommands, "commands", rejected)
+      .Counter(m::kRigRejectedControls, "controls", controls_.Stats().rejected_total())
       .Counter(m::kRigOverruns, "steps", overruns_)
       .Gauge(m::kRigStatus, "status", static_cast<double>(last_status_))
       .Gauge(m::kRigJitterP50Ms, "ms", Percentile(lateness_ms_, 0.5))

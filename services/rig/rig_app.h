@@ -93,7 +93,9 @@ class RigApp {
   std::vector<std::uint64_t> lateness_histogram_ = std::vector<std::uint64_t>(10001, 0);
   double max_lateness_ms_ = 0;
   double last_latency_s_ = 0;
-  bool answered_once_ = false;  // the driver's first answer came (rig.start_timeout_ms)
+  bool answered_once_ = false;
+  std::uint64_t rejected_seen_ = 0;  // the command subscriber's wire rejects, counted so far  //
+                                     // the driver's first answer came (rig.start_timeout_ms)
   proto::RigState::Status last_status_ = proto::RigState::HOLDING;
 
   // Last: their threads call into the state above.

@@ -192,6 +192,7 @@ TEST_F(RigAppTest, MalformedAndForgedMessagesAreRejectedCountedAndNeverApplied) 
   ASSERT_TRUE(Eventually([&] { return metrics.Value(metric::kRigRejectedCommands) >= 6; }))
       << metrics.Value(metric::kRigRejectedCommands);
   EXPECT_GE(metrics.Value(metric::kRigRefusedCommands), 6);
+  ASSERT_TRUE(Eventually([&] { return metrics.Value(metric::kRigRejectedControls) == 1; }));
   for (const auto& st : states.All()) {
     EXPECT_NE(st.status(), proto::RigState::ACTIVE) << "nothing of them reached the loop";
   }
@@ -201,6 +202,7 @@ TEST_F(RigAppTest, MalformedAndForgedMessagesAreRejectedCountedAndNeverApplied) 
   ASSERT_TRUE(s);
   EXPECT_EQ(s->status(), proto::RigState::ACTIVE);
   EXPECT_EQ(s->applied_mm(0), 155.0);
+  EXPECT_EQ(s->counters().refused_commands(), 6u) << "the wire's rejects, in the state too";
   EXPECT_EQ(rig.Join(), 0);
 }
 
