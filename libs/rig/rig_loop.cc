@@ -31,7 +31,11 @@ RigLoop::RigLoop(const RigSettings& settings, const Envelope& envelope,
       identity_(std::move(identity)),
       held_(envelope.initial_mm) {}
 
-void RigLoop::Event(std::string line) { events_.push_back(std::move(line)); }
+void RigLoop::Event(std::string line) {
+  // A new situation: the next refusal is worth a line again.
+  if (!line.starts_with("refused")) last_refusal_.clear();
+  events_.push_back(std::move(line));
+}
 
 std::vector<std::string> RigLoop::TakeEvents() { return std::exchange(events_, {}); }
 
