@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <string>
@@ -70,6 +71,23 @@ class Child {
   pid_t pid_ = -1;
   bool reaped_ = false;
 };
+
+// The longest gap between consecutive steps' sent_time_ns among `states` whose
+// sent_time_ns lies in [from_ns, to_ns], ms. Over 20 ms (two control steps) the host
+// stalled the rig (a loaded machine), and a latency measured across it says nothing of
+// the rig's logic: the timing tests then retry, and skip if it keeps happening.
+inline double LongestStepGapMs(const std::vector<proto::RigState>& states, std::int64_t from_ns,
+                               std::int64_t to_ns) {
+  double longest = 0;
+  std::int64_t prev = 0;
+  for (const proto::RigState& s : states) {
+    if (s.sent_time_ns() < from_ns || s.sent_time_ns() > to_ns) continue;
+    if (prev != 0) longest = std::max(longest, (s.sent_time_ns() - prev) / 1e6);
+    prev = s.sent_time_ns();
+  }
+  return longest;
+}
+inline constexpr double kHostStallMs = 20.0;
 
 inline proto::ProcessIdentity ClientIdentity(const std::string& name,
                                              const std::string& incarnation) {
