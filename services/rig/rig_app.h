@@ -11,6 +11,9 @@
 // change the clients must see (e-stop, release, watchdog, a refused command), while the
 // watchdog runs on wall time.
 //
+// The driver's first answer may take rig.start_timeout_ms; later ones are stale after
+// rig.measurement_timeout_ms.
+//
 // Contract: the caller owns the transport and keeps it alive while the app lives. The
 // constructor subscribes and builds the driver (from config.rig unless one is given)
 // but does not start it. Run() starts the driver and steps until Stop() (then sends the
