@@ -112,6 +112,37 @@ TEST(RigDdsTest, SimulatedDriverDeathEndsTheRigWithAFaultStateAndExitOne) {
   EXPECT_EQ(rig.WaitExit(10s), 1);
 }
 
+// Exit status and output (stdout and stderr) of a shell command.
+std::pair<int, std::string> RunShell(const std::string& command) {
+  std::string out;
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (p == nullptr) return {-1, ""};
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof(buf), p)) out.append(buf, n);
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+TEST(RigProcessTest, SharesTheServiceConventionAndExitsTwoNamingABadKey) {
+  const std::string bin = SOFTARM_RIG_BIN;
+  const auto help = RunShell(bin + " --help");
+  EXPECT_EQ(help.first, 0);
+  EXPECT_NE(help.second.find("--rig.watchdog_ms"), std::string::npos);
+  EXPECT_NE(help.second.find("SIGUSR1"), std::string::npos);
+  const auto version = RunShell(bin + " --version");
+  EXPECT_EQ(version.first, 0);
+  EXPECT_EQ(version.second.rfind("softarm-rig ", 0), 0u) << version.second;
+  for (const char* bad : {"--rig.safe_mode stop", "--rig.watchdog_ms 5",
+                          "--rig.command_min_mm 170 --rig.command_max_mm 160",
+                          "--rig.safe_command_mm 300", "--rig.sim.latency_steps -1"}) {
+    const auto r = RunShell(bin + " " + bad);
+    EXPECT_EQ(r.first, 2) << bad << ": " << r.second;
+    const std::string key = std::string(bad).substr(2, std::string(bad).find(' ') - 2);
+    EXPECT_NE(r.second.find(key), std::string::npos) << r.second;
+  }
+  EXPECT_EQ(RunShell(bin + " stray").first, 2);
+}
+
 std::int64_t ReadNs(const std::string& path) {
   FILE* f = std::fopen(path.c_str(), "r");
   if (f == nullptr) return 0;
