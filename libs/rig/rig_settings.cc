@@ -55,6 +55,10 @@ config::Keys<RigSettings> RigSettingsKeys() {
            config::Length(1, 4096))
       .Add("realtime", &S::realtime,
            "pace the loop at the 10 ms control step (false: one step per client command)")
+      .Add("realtime_priority", &S::realtime_priority,
+           "SCHED_FIFO priority of the loop's thread, 1..99 (0: normal scheduler; needs "
+           "CAP_SYS_NICE or RLIMIT_RTPRIO)",
+           config::InRange(0, 99))
       .Add("watchdog_ms", &S::watchdog_ms,
            "the active client silent this long (ms) -> HOLDING with the safe behaviour",
            config::InRange(10, 60000))

@@ -51,6 +51,10 @@ struct RigSettings {
   // Pace the loop at the control step (true), or step once per command of the active
   // client (false: lock-step, for simulated drivers in tests and calibration plans).
   bool realtime = true;
+  // SCHED_FIFO priority of the loop's thread (1..99; 0: the normal scheduler). Needs
+  // CAP_SYS_NICE or an RLIMIT_RTPRIO (systemd: LimitRTPRIO=); without it the rig warns
+  // and runs on the normal scheduler.
+  int realtime_priority = 0;
   // The active client silent this long -> HOLDING with the safe behaviour.
   int watchdog_ms = 100;
   // A measurement later than this after its command is stale (counted; no tip).

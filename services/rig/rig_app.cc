@@ -1,6 +1,9 @@
 #include "services/rig/rig_app.h"
 
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
+#include <string.h>
 #include <time.h>
 
 #include <algorithm>
@@ -245,6 +248,19 @@ void RigApp::MaybePublishMetrics(bool force) {
 }
 
 int RigApp::Run() {
+  if (const int prio = config_.rig.realtime_priority; prio > 0) {
+    sched_param p{};
+    p.sched_priority = prio;
+    // The loop's thread only; the subscribers' threads keep the normal scheduler.
+    if (const int e = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &p); e != 0) {
+      spdlog::warn(
+          "rig: rig.realtime_priority {}: cannot use SCHED_FIFO ({}); running on the "
+          "normal scheduler",
+          prio, ::strerror(e));
+    } else {
+      spdlog::info("rig: loop thread at SCHED_FIFO priority {}", prio);
+    }
+  }
   if (util::Status s = driver_->Start(); !s.ok()) {
     spdlog::error("rig: cannot start the driver '{}': {}", driver_->Describe(),
                   s.error().message());

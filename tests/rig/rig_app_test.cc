@@ -437,6 +437,18 @@ TEST_F(RigAppTest, SlowStartingDriverIsGivenStartTimeoutForItsFirstAnswer) {
   for (const auto& s : states.All()) EXPECT_NE(s.status(), proto::RigState::FAULT);
 }
 
+TEST_F(RigAppTest, RealtimePriorityRunsTheLoopWhetherGrantedOrNot) {
+  // SCHED_FIFO granted (root, CAP_SYS_NICE) or refused (a warning): the rig runs either way.
+  run_.config().rig.realtime = true;
+  run_.config().rig.realtime_priority = 10;
+  auto side = run_.Join();
+  StateLog states(*side);
+  auto rig_side = run_.Join();
+  RunningApp<RigApp> rig(run_.config(), *rig_side);
+  ASSERT_TRUE(states.Wait([](const proto::RigState& s) { return s.step() >= 5; }));
+  EXPECT_EQ(rig.Join(), 0);
+}
+
 TEST(RigConfigTest, RigKeysLoadAndBadValuesNameTheirKey) {
   const RunConfig c = LoadRunConfig("", FlagAssignments({{"rig.watchdog_ms", "250"},
                                                          {"rig.safe_mode", "command"},
