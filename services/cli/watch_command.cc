@@ -117,8 +117,9 @@ int RunWatch(const WatchOptions& options) {
       std::cout << "]}\n";
     } else {
       // A pipe or a file gets the rows at their longest (as the progress line's log does).
-      PrintTable(v, std::cout,
-                 ::isatty(STDOUT_FILENO) ? train::TerminalColumns(STDOUT_FILENO).Columns() - 1 : 1000);
+      PrintTable(
+          v, std::cout,
+          ::isatty(STDOUT_FILENO) ? train::TerminalColumns(STDOUT_FILENO).Columns() - 1 : 1000);
     }
     // A run with two learners or evaluators is in error, whatever else it shows.
     if (!v.Conflicts(kConflictWindow).empty()) return kExitFailure;

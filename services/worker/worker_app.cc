@@ -258,10 +258,9 @@ void WorkerApp::MaybePublishMetrics() {
   final_dist_sum_ += s.final_distance_sum;
   const double dt = std::chrono::duration<double>(now - window_start_).count();
   if (window_episodes_ > 0) {
-    last_episodes_ = EpisodeWindow{
-        s.success_rate(),
-        return_sum_ / static_cast<double>(window_episodes_),
-        final_dist_sum_ / static_cast<double>(window_episodes_), now};
+    last_episodes_ =
+        EpisodeWindow{s.success_rate(), return_sum_ / static_cast<double>(window_episodes_),
+                      final_dist_sum_ / static_cast<double>(window_episodes_), now};
   }
   metrics_.Counter(m::kEnvSteps, "steps", rollout_->env_steps())
       .Counter(m::kEpisodes, "episodes", episodes_)
@@ -279,9 +278,9 @@ void WorkerApp::MaybePublishMetrics() {
       .Counter(m::kBadWeights, "messages", bad_weights_)
       .Counter(m::kForeignWeights, "messages", follower_.refused())
       .Gauge(m::kEnvStepsPerS, "steps/s", dt > 0 ? window_steps_ / dt : 0)
-      .Gauge(m::kWaitingFraction, "fraction",
-             dt > 0 ? std::min(1.0, std::chrono::duration<double>(window_waiting_).count() / dt)
-                    : 0)
+      .Gauge(
+          m::kWaitingFraction, "fraction",
+          dt > 0 ? std::min(1.0, std::chrono::duration<double>(window_waiting_).count() / dt) : 0)
       .Gauge(m::kPolicyVersion, "version", static_cast<double>(rollout_->policy_version()));
   if (last_episodes_) {
     metrics_.Gauge(m::kSuccessRate, "fraction", last_episodes_->success_rate)

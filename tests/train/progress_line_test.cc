@@ -173,8 +173,8 @@ TEST(EtaSmootherTest, FollowsARateThatReallyChanged) {
 }
 
 TEST(FitFieldsTest, DropsTheLeastImportantFirstAndKeepsSeparators) {
-  std::vector<LineField> f = {{0, {"[id]"}, ""}, {2, {"alpha long", "alpha"}, " "},
-                              {1, {"beta long", "beta"}, " | "}};
+  std::vector<LineField> f = {
+      {0, {"[id]"}, ""}, {2, {"alpha long", "alpha"}, " "}, {1, {"beta long", "beta"}, " | "}};
   EXPECT_EQ(FitFields(f, 100), "[id] alpha long | beta long");
   EXPECT_EQ(FitFields(f, 22), "[id] alpha | beta long");
   EXPECT_EQ(FitFields(f, 14), "[id] | beta");

@@ -51,9 +51,9 @@ ProcessView Learner(Clock::time_point now) {
   p.metrics.set_source("learner");
   AddCounter(p.metrics, m::kUpdates, 45600);
   AddCounter(p.metrics, m::kInserted, 1.2e6);
-  for (const char* g : {m::kUpdatesPerS, m::kInsertsPerS, m::kReplaySize, m::kSamplesPerInsert,
-                        m::kSamplesPerInsertTarget, m::kMeanQ, m::kCriticLoss, m::kPolicyLag,
-                        m::kLiveWorkers}) {
+  for (const char* g :
+       {m::kUpdatesPerS, m::kInsertsPerS, m::kReplaySize, m::kSamplesPerInsert,
+        m::kSamplesPerInsertTarget, m::kMeanQ, m::kCriticLoss, m::kPolicyLag, m::kLiveWorkers}) {
     AddGauge(p.metrics, g, 123.456);
   }
   p.received = now;
@@ -109,6 +109,24 @@ TEST(WatchTableTest, AWorkerWithoutEpisodesShowsNoSuccessRatherThanZero) {
   const std::string table = FormatWatchTable(v, 200, now);
   EXPECT_NE(table.find("no episode ended yet"), std::string::npos) << table;
   EXPECT_EQ(table.find("success 0.00"), std::string::npos) << table;
+}
+
+TEST(WatchTableTest, TheRigShowsItsStatusAndSafetyCounters) {
+  const auto now = Clock::now();
+  RunView v = View(now, 0, 0);
+  ProcessView& rig = v.processes["rig"];
+  rig.metrics.set_role(m::kRoleRig);
+  rig.metrics.set_source("rig");
+  AddGauge(rig.metrics, m::kRigStatus, 3);
+  AddCounter(rig.metrics, m::kRigSteps, 6000);
+  AddCounter(rig.metrics, m::kRigEstops, 1);
+  AddGauge(rig.metrics, m::kRigJitterP99Ms, 0.56);
+  rig.received = now;
+  const std::string table = FormatWatchTable(v, 200, now);
+  EXPECT_NE(table.find("ESTOPPED steps 6.0k jitter p99 0.56 ms"), std::string::npos) << table;
+  EXPECT_NE(table.find("estops 1"), std::string::npos) << table;
+  // The status survives the narrowest table.
+  EXPECT_NE(FormatWatchTable(v, 40, now).find("ESTOPPED"), std::string::npos);
 }
 
 }  // namespace
