@@ -503,8 +503,10 @@ std::string CsvPathFor(const std::string& svg_path) {
 }
 
 bool WriteSvg(const std::string& path, const Figure& figure, std::string* error) {
-  return util::WriteFileAtomically(path, RenderSvg(figure), error) &&
-         util::WriteFileAtomically(CsvPathFor(path), RenderCsv(figure), error);
+  util::Status written = util::WriteFileAtomically(path, RenderSvg(figure));
+  if (written.ok()) written = util::WriteFileAtomically(CsvPathFor(path), RenderCsv(figure));
+  if (!written.ok()) *error = written.error().message();
+  return written.ok();
 }
 
 }  // namespace softarm::plot

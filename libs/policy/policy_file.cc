@@ -80,8 +80,11 @@ std::uint64_t Params(const proto::Network& n) {
 std::string FramePolicyFile(std::string_view message) { return util::Frame(kPolicyFrame, message); }
 
 bool UnframePolicyFile(std::string_view contents, std::string_view* message, std::string* error) {
-  const std::optional<util::Unframed> unframed = util::Unframe(kPolicyFrame, contents, error);
-  if (!unframed) return false;
+  const util::Result<util::Unframed> unframed = util::Unframe(kPolicyFrame, contents);
+  if (!unframed.ok()) {
+    *error = unframed.error().message();
+    return false;
+  }
   *message = unframed->message;
   return true;
 }
@@ -263,12 +266,17 @@ bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std:
     *error = "cannot serialize the policy file";
     return false;
   }
-  return util::WriteFileAtomically(path, FramePolicyFile(bytes), error);
+  const util::Status written = util::WriteFileAtomically(path, FramePolicyFile(bytes));
+  if (!written.ok()) *error = written.error().message();
+  return written.ok();
 }
 
 std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error) {
-  auto bytes = util::ReadFile(path, error, wire::kMaxPolicyFileBytes);
-  if (!bytes) return std::nullopt;
+  auto bytes = util::ReadFile(path, wire::kMaxPolicyFileBytes);
+  if (!bytes.ok()) {
+    *error = bytes.error().message();
+    return std::nullopt;
+  }
   std::string_view message;
   if (!UnframePolicyFile(*bytes, &message, error)) {
     *error = path + ": " + *error;

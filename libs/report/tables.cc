@@ -126,7 +126,9 @@ std::string SummaryRow(const std::string& name, const HeldOutSummary& s) {
 }
 
 bool WriteText(const std::filesystem::path& path, const std::string& text, std::string* error) {
-  return util::WriteFileAtomically(path.string(), text, error);
+  const util::Status written = util::WriteFileAtomically(path.string(), text);
+  if (!written.ok()) *error = written.error().message();
+  return written.ok();
 }
 
 }  // namespace softarm::report

@@ -20,8 +20,11 @@ std::string FrameCheckpoint(std::string_view message, std::size_t raw_bytes,
 
 bool UnframeCheckpoint(std::string_view contents, std::string_view* message, std::string_view* raw,
                        std::string* error) {
-  const std::optional<util::Unframed> unframed = util::Unframe(kCheckpointFrame, contents, error);
-  if (!unframed) return false;
+  const util::Result<util::Unframed> unframed = util::Unframe(kCheckpointFrame, contents);
+  if (!unframed.ok()) {
+    *error = unframed.error().message();
+    return false;
+  }
   *message = unframed->message;
   *raw = unframed->trailer;
   return true;

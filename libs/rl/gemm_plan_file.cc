@@ -39,15 +39,16 @@ bool SaveGemmPlan(const std::string& path, const std::vector<nn::GemmPlanEntry>&
       t->set_seconds(seconds);
     }
   }
-  return util::WriteFileAtomically(path, plan.SerializeAsString(), error);
+  const util::Status written = util::WriteFileAtomically(path, plan.SerializeAsString());
+  if (!written.ok()) *error = written.error().message();
+  return written.ok();
 }
 
 std::optional<std::vector<nn::GemmPlanEntry>> ReadGemmPlan(const std::string& path,
                                                            std::string* why) {
-  std::string error;
-  const std::optional<std::string> contents = util::ReadFile(path, &error, kMaxGemmPlanBytes);
-  if (!contents) {
-    *why = error;
+  const util::Result<std::string> contents = util::ReadFile(path, kMaxGemmPlanBytes);
+  if (!contents.ok()) {
+    *why = contents.error().message();
     return std::nullopt;
   }
   proto::GemmPlan plan;

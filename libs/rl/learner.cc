@@ -117,7 +117,9 @@ bool Learner::SaveCheckpoint(const std::string& path, std::string* error,
   }
   const std::string file = FrameCheckpoint(message, replay_->RawBytes(),
                                            [this](std::string* out) { replay_->AppendRaw(out); });
-  return util::WriteFileAtomically(path, file, error);
+  const util::Status written = util::WriteFileAtomically(path, file);
+  if (!written.ok()) *error = written.error().message();
+  return written.ok();
 }
 
 bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
@@ -125,8 +127,11 @@ bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
   // A checkpoint larger than the memory there is cannot be loaded anyway; refusing it
   // up front keeps a crafted or foreign file from exhausting memory.
   const std::uint64_t cap = MemAvailableBytes().value_or(std::uint64_t{1} << 40);
-  std::optional<std::string> contents = util::ReadFile(path, error, cap);
-  if (!contents) return false;
+  util::Result<std::string> contents = util::ReadFile(path, cap);
+  if (!contents.ok()) {
+    *error = contents.error().message();
+    return false;
+  }
   std::string_view message, raw;
   if (!UnframeCheckpoint(*contents, &message, &raw, error)) return false;
   proto::Checkpoint checkpoint;

@@ -180,9 +180,8 @@ class Writer {
     }
   }
   void File(const fs::path& path, const std::string& text) {
-    std::string error;
-    if (!util::WriteFileAtomically(path.string(), text, &error)) {
-      throw SecurityInitError("cannot write " + path.string() + ": " + error);
+    if (const util::Status written = util::WriteFileAtomically(path.string(), text); !written.ok()) {
+      throw SecurityInitError("cannot write " + path.string() + ": " + written.error().message());
     }
     // The temporary file was made under umask 077; make the mode explicit anyway.
     ::chmod(path.c_str(), 0600);

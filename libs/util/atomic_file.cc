@@ -11,14 +11,11 @@
 namespace softarm::util {
 namespace {
 
-bool Fail(std::string* error, const std::string& what) {
-  if (error != nullptr) *error = what + ": " + std::strerror(errno);
-  return false;
-}
+Error Fail(const std::string& what) { return IoError(what + ": " + std::strerror(errno)); }
 
 }  // namespace
 
-bool WriteFileAtomically(const std::string& path, std::string_view contents, std::string* error) {
+Status WriteFileAtomically(const std::string& path, std::string_view contents) {
   std::filesystem::path target(path);
   std::filesystem::path dir = target.parent_path();
   if (dir.empty()) dir = ".";
@@ -27,7 +24,7 @@ bool WriteFileAtomically(const std::string& path, std::string_view contents, std
   name.append(target.filename().string()).append(".tmp.XXXXXX");
   std::string tmpl = (dir / name).string();
   int fd = ::mkstemp(tmpl.data());
-  if (fd < 0) return Fail(error, "create temporary file in " + dir.string());
+  if (fd < 0) return Fail("create temporary file in " + dir.string());
   // mkstemp creates 0600; the files we write (policies, plots, checkpoints) are meant to
   // be read by the user's other tools.
   ::fchmod(fd, 0644);
@@ -37,51 +34,50 @@ bool WriteFileAtomically(const std::string& path, std::string_view contents, std
     ssize_t n = ::write(fd, data, left);
     if (n < 0) {
       if (errno == EINTR) continue;
-      Fail(error, "write " + tmpl);
+      Error error = Fail("write " + tmpl);
       ::close(fd);
       ::unlink(tmpl.c_str());
-      return false;
+      return error;
     }
     data += n;
     left -= static_cast<size_t>(n);
   }
   if (::fsync(fd) != 0) {
-    Fail(error, "fsync " + tmpl);
+    Error error = Fail("fsync " + tmpl);
     ::close(fd);
     ::unlink(tmpl.c_str());
-    return false;
+    return error;
   }
   ::close(fd);
   if (::rename(tmpl.c_str(), path.c_str()) != 0) {
-    Fail(error, "rename " + tmpl + " to " + path);
+    Error error = Fail("rename " + tmpl + " to " + path);
     ::unlink(tmpl.c_str());
-    return false;
+    return error;
   }
   int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dir_fd < 0) return Fail(error, "open folder " + dir.string());
+  if (dir_fd < 0) return Fail("open folder " + dir.string());
   const bool synced = ::fsync(dir_fd) == 0;
   ::close(dir_fd);
-  if (!synced) return Fail(error, "fsync folder " + dir.string());
-  return true;
+  if (!synced) return Fail("fsync folder " + dir.string());
+  return OkStatus();
 }
 
-std::optional<std::string> ReadFile(const std::string& path, std::string* error,
-                                    std::uint64_t max_bytes) {
-  auto fail = [&](const std::string& what) -> std::optional<std::string> {
-    if (error != nullptr) *error = what;
-    return std::nullopt;
-  };
+Result<std::string> ReadFile(const std::string& path, std::uint64_t max_bytes) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return fail("cannot open " + path + ": " + std::strerror(errno));
+  if (fd < 0) {
+    const int open_errno = errno;
+    std::string what = "cannot open " + path + ": " + std::strerror(open_errno);
+    return open_errno == ENOENT ? NotFound(std::move(what)) : IoError(std::move(what));
+  }
   struct stat st {};
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
     ::close(fd);
-    return fail(path + " is not a regular file");
+    return BadInput(path + " is not a regular file");
   }
   if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
     ::close(fd);
-    return fail(path + " is " + std::to_string(st.st_size) + " bytes, more than the " +
-                std::to_string(max_bytes) + " this reader accepts");
+    return BadInput(path + " is " + std::to_string(st.st_size) + " bytes, more than the " +
+                    std::to_string(max_bytes) + " this reader accepts");
   }
   std::string out;
   out.resize(static_cast<std::size_t>(st.st_size));
@@ -97,13 +93,13 @@ std::optional<std::string> ReadFile(const std::string& path, std::string* error,
       if (errno == EINTR) continue;
       const std::string reason = std::strerror(errno);
       ::close(fd);
-      return fail("cannot read " + path + ": " + reason);
+      return IoError("cannot read " + path + ": " + reason);
     }
     if (n == 0) break;
     got += static_cast<std::size_t>(n);
   }
   ::close(fd);
-  if (got > max_bytes) return fail(path + " grew past " + std::to_string(max_bytes) + " bytes");
+  if (got > max_bytes) return BadInput(path + " grew past " + std::to_string(max_bytes) + " bytes");
   out.resize(got);
   return out;
 }

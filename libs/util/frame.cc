@@ -59,45 +59,35 @@ std::string Frame(const FrameFormat& format, std::string_view message, std::size
   return out;
 }
 
-std::optional<Unframed> Unframe(const FrameFormat& format, std::string_view contents,
-                                std::string* error) {
+Result<Unframed> Unframe(const FrameFormat& format, std::string_view contents) {
   const std::string name(format.name);
   if (contents.size() < kFrameHeaderBytes) {
     // A piece of one of ours is truncated; anything else was never one of ours.
     const std::size_t n = std::min(contents.size(), format.magic.size());
-    if (contents.substr(0, n) != format.magic.substr(0, n)) {
-      *error = Foreign(format);
-    } else {
-      *error = name + " is truncated (" + std::to_string(contents.size()) +
-               " bytes, shorter than its " + std::to_string(kFrameHeaderBytes) + "-byte header)";
-    }
-    return std::nullopt;
+    if (contents.substr(0, n) != format.magic.substr(0, n)) return BadInput(Foreign(format));
+    return BadInput(name + " is truncated (" + std::to_string(contents.size()) +
+                    " bytes, shorter than its " + std::to_string(kFrameHeaderBytes) +
+                    "-byte header)");
   }
-  if (contents.substr(0, format.magic.size()) != format.magic) {
-    *error = Foreign(format);
-    return std::nullopt;
-  }
+  if (contents.substr(0, format.magic.size()) != format.magic) return BadInput(Foreign(format));
   const auto version = Get<std::uint32_t>(contents, kVersionAt);
   if (version != format.version) {
-    *error = name + " version " + std::to_string(version) + " is not known (this build reads " +
-             std::to_string(format.version) + ")";
-    return std::nullopt;
+    return BadInput(name + " version " + std::to_string(version) +
+                    " is not known (this build reads " + std::to_string(format.version) + ")");
   }
   const auto stored_crc = Get<std::uint32_t>(contents, kCrcAt);
   const auto length = Get<std::uint64_t>(contents, kLengthAt);
   const std::size_t present = contents.size() - kFrameHeaderBytes;
   if (length > present || (!format.has_trailer && length != present)) {
     const bool crc_matches = Crc32(contents.substr(kLengthAt)) == stored_crc;
-    *error = name + (crc_matches ? " is inconsistent" : " is truncated or damaged") +
-             " (its header announces a message of " + std::to_string(length) + " bytes, " +
-             std::to_string(present) + " bytes follow the header" +
-             (crc_matches ? ", though its CRC32 matches)" : "; CRC32 mismatch)");
-    return std::nullopt;
+    return BadInput(name + (crc_matches ? " is inconsistent" : " is truncated or damaged") +
+                    " (its header announces a message of " + std::to_string(length) + " bytes, " +
+                    std::to_string(present) + " bytes follow the header" +
+                    (crc_matches ? ", though its CRC32 matches)" : "; CRC32 mismatch)"));
   }
   if (Crc32(contents.substr(kLengthAt)) != stored_crc) {
-    *error = name + (format.has_trailer ? " is damaged or truncated" : " is damaged") +
-             " (CRC32 mismatch)";
-    return std::nullopt;
+    return BadInput(name + (format.has_trailer ? " is damaged or truncated" : " is damaged") +
+                    " (CRC32 mismatch)");
   }
   return Unframed{.message = contents.substr(kFrameHeaderBytes, length),
                   .trailer = contents.substr(kFrameHeaderBytes + length)};

@@ -12,8 +12,8 @@
 //
 // Contract
 // - Frame() builds the whole image in memory; no I/O.
-// - Unframe() checks, in this order, and refuses with a message starting with the
-//   format's name (or "not a framed softarm <name>"):
+// - Unframe() checks, in this order, and refuses with a BadInput whose message starts
+//   with the format's name (or "not a framed softarm <name>"):
 //     1. too short for the header: "truncated" when the bytes present start like the
 //        magic, else foreign (2.);
 //     2. foreign magic (the format's hint appended, e.g. what to do about older files);
@@ -29,9 +29,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
-#include <optional>
 #include <string>
 #include <string_view>
+
+#include "libs/util/result.h"
 
 namespace softarm::util {
 
@@ -58,8 +59,7 @@ struct Unframed {
   std::string_view message;
   std::string_view trailer;  // empty for a format without one
 };
-std::optional<Unframed> Unframe(const FrameFormat& format, std::string_view contents,
-                                std::string* error);
+Result<Unframed> Unframe(const FrameFormat& format, std::string_view contents);
 
 }  // namespace softarm::util
 

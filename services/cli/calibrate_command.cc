@@ -55,15 +55,14 @@ std::string Fmt(const char* format, double v) {
 }
 
 std::string ReadInput(const std::string& option, const std::string& path) {
-  std::string error;
-  const std::optional<std::string> text = util::ReadFile(path, &error);
-  if (!text) throw calib::InputError(option + ": " + error);
+  const util::Result<std::string> text = util::ReadFile(path);
+  if (!text.ok()) throw calib::InputError(option + ": " + text.error().message());
   return *text;
 }
 
 void Write(const std::string& path, const std::string& text) {
-  std::string error;
-  if (!util::WriteFileAtomically(path, text, &error)) throw std::runtime_error("--out: " + error);
+  const util::Status written = util::WriteFileAtomically(path, text);
+  if (!written.ok()) throw std::runtime_error("--out: " + written.error().message());
 }
 
 // An arm and its actuation, from a file of arm.* and actuation.* keys (what `calibrate

@@ -39,8 +39,8 @@ int Run(const ExportOptions& o) {
     std::cerr << "softarm export: " << e.what() << "\n";
     return kExitFailure;
   }
-  if (!util::WriteFileAtomically(o.out, bytes, &error)) {
-    std::cerr << "softarm export: --out: " << error << "\n";
+  if (const util::Status written = util::WriteFileAtomically(o.out, bytes); !written.ok()) {
+    std::cerr << "softarm export: --out: " << written.error().message() << "\n";
     return kExitFailure;
   }
   std::cout << "wrote " << o.out << " (" << o.format << ", " << bytes.size() << " bytes)\n";

@@ -76,10 +76,8 @@ struct PlayOptions {
 // Reads a user's CSV of timed target points (services/cli/trajectory_file.h); throws
 // UsageError naming the file and line.
 env::Trajectory ReadTrajectoryFile(const std::string& path, int settle_steps) {
-  std::string error;
-  const std::optional<std::string> text =
-      util::ReadFile(path, &error, wire::kMaxTrajectoryFileBytes);
-  if (!text) throw UsageError("--trajectory-file: " + error);
+  const util::Result<std::string> text = util::ReadFile(path, wire::kMaxTrajectoryFileBytes);
+  if (!text.ok()) throw UsageError("--trajectory-file: " + text.error().message());
   try {
     return ParseTrajectoryCsv(*text, std::filesystem::path(path).stem().string(), settle_steps);
   } catch (const std::invalid_argument& e) {
@@ -262,9 +260,8 @@ int RunPlay(const PlayOptions& o) {
 
   const std::string csv = CsvRows(result);
   if (!o.out.empty()) {
-    std::string error;
-    if (!util::WriteFileAtomically(o.out, csv, &error)) {
-      std::cerr << "softarm play: --out: " << error << "\n";
+    if (const util::Status written = util::WriteFileAtomically(o.out, csv); !written.ok()) {
+      std::cerr << "softarm play: --out: " << written.error().message() << "\n";
       return kExitFailure;
     }
   } else {

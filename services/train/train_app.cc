@@ -170,10 +170,11 @@ std::optional<int> TrainApp::PrepareRun() {
   }
   fs::create_directories(run_dir / "logs");
   fs::create_directories(run_dir / "plots");
-  std::string error;
-  if (!util::WriteFileAtomically(config_path_, services::DumpRunConfig(config_), &error)) {
-    err_ << "softarm train: " << error << "\n";
-    return services::kExitFailure;
+  if (const util::Status written =
+          util::WriteFileAtomically(config_path_, services::DumpRunConfig(config_));
+      !written.ok()) {
+    err_ << "softarm train: " << written.error().message() << "\n";
+    return written.error().exit_code();
   }
   std::ostringstream header;
   header << "softarm train: run " << config_.run_id << " (preset " << config_.preset << ", "

@@ -58,9 +58,9 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
   std::string error;
   const std::string path = Path();
   if (!learner.SaveCheckpoint(path, &error)) return 0;
-  auto bytes = util::ReadFile(path, &error);
+  auto bytes = util::ReadFile(path);
   std::filesystem::remove(path);
-  if (!bytes) return 0;
+  if (!bytes.ok()) return 0;
   std::string_view message, raw;
   std::vector<std::string> seeds = {*bytes};
   if (rl::UnframeCheckpoint(*bytes, &message, &raw, &error)) {

@@ -147,7 +147,7 @@ class AlgorithmCheckpointTest : public ::testing::Test {
 
   proto::Checkpoint ReadMessage() {
     std::string error;
-    const std::string contents = *util::ReadFile(path_, &error);
+    const std::string contents = *util::ReadFile(path_);
     std::string_view message, raw;
     EXPECT_TRUE(UnframeCheckpoint(contents, &message, &raw, &error)) << error;
     proto::Checkpoint checkpoint;
@@ -158,7 +158,7 @@ class AlgorithmCheckpointTest : public ::testing::Test {
   // Rewrites the file as a checkpoint from before the algorithm was recorded.
   void DropRecordedAlgorithm() {
     std::string error;
-    const std::string contents = *util::ReadFile(path_, &error);
+    const std::string contents = *util::ReadFile(path_);
     std::string_view message, raw;
     ASSERT_TRUE(UnframeCheckpoint(contents, &message, &raw, &error)) << error;
     proto::Checkpoint checkpoint;
@@ -166,7 +166,8 @@ class AlgorithmCheckpointTest : public ::testing::Test {
     checkpoint.mutable_learner()->clear_algorithm();
     const std::string old = FrameCheckpoint(checkpoint.SerializeAsString(), raw.size(),
                                             [raw](std::string* out) { out->append(raw); });
-    ASSERT_TRUE(util::WriteFileAtomically(path_, old, &error)) << error;
+    const util::Status written = util::WriteFileAtomically(path_, old);
+    ASSERT_TRUE(written.ok()) << written.error().message();
   }
 
   std::filesystem::path dir_;

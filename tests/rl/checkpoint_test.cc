@@ -64,12 +64,11 @@ class CheckpointTest : public ::testing::Test {
   }
 
   std::string ReadAll() {
-    std::string error;
-    return *util::ReadFile(path_, &error);
+    return *util::ReadFile(path_);
   }
   void WriteAll(const std::string& contents) {
-    std::string error;
-    ASSERT_TRUE(util::WriteFileAtomically(path_, contents, &error)) << error;
+    const util::Status written = util::WriteFileAtomically(path_, contents);
+    ASSERT_TRUE(written.ok()) << written.error().message();
   }
 
   std::filesystem::path dir_;

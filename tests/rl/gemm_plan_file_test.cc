@@ -43,9 +43,10 @@ class GemmPlanFileTest : public ::testing::Test {
     std::string error;
     ASSERT_TRUE(SaveGemmPlan(path_, Plan(), &error)) << error;
     proto::GemmPlan plan;
-    ASSERT_TRUE(plan.ParseFromString(*util::ReadFile(path_, &error)));
+    ASSERT_TRUE(plan.ParseFromString(*util::ReadFile(path_)));
     change(&plan);
-    ASSERT_TRUE(util::WriteFileAtomically(path_, plan.SerializeAsString(), &error)) << error;
+    const util::Status written = util::WriteFileAtomically(path_, plan.SerializeAsString());
+    ASSERT_TRUE(written.ok()) << written.error().message();
   }
 
   std::filesystem::path dir_;

@@ -173,9 +173,9 @@ inline void ForgeCheckpoint(const RunConfig& config, std::int64_t file_updates,
   const std::string real = (dir / "real.tmp").string();
   std::string error;
   if (!learner.SaveCheckpoint(real, &error)) return ADD_FAILURE() << error, void();
-  auto bytes = util::ReadFile(real, &error);
+  auto bytes = util::ReadFile(real);
   std::filesystem::remove(real);
-  if (!bytes) return ADD_FAILURE() << error, void();
+  if (!bytes.ok()) return ADD_FAILURE() << bytes.error().message(), void();
   std::string_view message, raw;
   if (!rl::UnframeCheckpoint(*bytes, &message, &raw, &error)) {
     return ADD_FAILURE() << error, void();
@@ -187,9 +187,10 @@ inline void ForgeCheckpoint(const RunConfig& config, std::int64_t file_updates,
   mutate(ckpt);
   const std::string forged = rl::FrameCheckpoint(ckpt.SerializeAsString(), raw.size(),
                                                  [&](std::string* out) { out->append(raw); });
-  if (!util::WriteFileAtomically((dir / rl::CheckpointRotation::FileName(file_updates)).string(),
-                                 forged, &error)) {
-    ADD_FAILURE() << error;
+  if (const util::Status written = util::WriteFileAtomically(
+          (dir / rl::CheckpointRotation::FileName(file_updates)).string(), forged);
+      !written.ok()) {
+    ADD_FAILURE() << written.error().message();
   }
 }
 

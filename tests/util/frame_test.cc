@@ -39,9 +39,11 @@ std::string ByHand(std::string_view magic, std::uint32_t version, std::string_vi
 }
 
 std::string Refusal(const FrameFormat& format, const std::string& contents) {
-  std::string error;
-  EXPECT_FALSE(Unframe(format, contents, &error).has_value()) << "accepted";
-  return error;
+  const auto unframed = Unframe(format, contents);
+  EXPECT_FALSE(unframed.ok()) << "accepted";
+  if (unframed.ok()) return "";
+  EXPECT_EQ(unframed.error().code(), ErrorCode::kBadInput);
+  return unframed.error().message();
 }
 
 TEST(FrameTest, Crc32IsZlibs) {
@@ -63,20 +65,19 @@ TEST(FrameTest, TheImageIsTheDocumentedLayout) {
 }
 
 TEST(FrameTest, UnframeReturnsTheMessageAndTheTrailer) {
-  std::string error;
   const std::string plain = ByHand("SATEST\r\n", 3, "payload");
-  const auto a = Unframe(kPlain, plain, &error);
-  ASSERT_TRUE(a.has_value()) << error;
+  const auto a = Unframe(kPlain, plain);
+  ASSERT_TRUE(a.ok()) << a.error().message();
   EXPECT_EQ(a->message, "payload");
   EXPECT_TRUE(a->trailer.empty());
 
   const std::string trailed = ByHand("SATRLR\r\n", 1, "payload", "tail");
-  const auto b = Unframe(kWithTrailer, trailed, &error);
-  ASSERT_TRUE(b.has_value()) << error;
+  const auto b = Unframe(kWithTrailer, trailed);
+  ASSERT_TRUE(b.ok()) << b.error().message();
   EXPECT_EQ(b->message, "payload");
   EXPECT_EQ(b->trailer, "tail");
-  const auto empty = Unframe(kPlain, ByHand("SATEST\r\n", 3, ""), &error);
-  ASSERT_TRUE(empty.has_value()) << error;
+  const auto empty = Unframe(kPlain, ByHand("SATEST\r\n", 3, ""));
+  ASSERT_TRUE(empty.ok()) << empty.error().message();
   EXPECT_TRUE(empty->message.empty());
 }
 

@@ -28,10 +28,11 @@ TEST(AtomicFileTest, ReplacesContentsAndLeavesNoTemporaryFiles) {
       std::filesystem::temp_directory_path() / ("softarm_atomic_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "state.pb").string();
-  std::string error;
-  ASSERT_TRUE(WriteFileAtomically(path, "first", &error)) << error;
-  ASSERT_TRUE(WriteFileAtomically(path, std::string(100000, 'x'), &error)) << error;
-  EXPECT_EQ(ReadFile(path, &error).value(), std::string(100000, 'x'));
+  const Status first = WriteFileAtomically(path, "first");
+  ASSERT_TRUE(first.ok()) << first.error().message();
+  const Status second = WriteFileAtomically(path, std::string(100000, 'x'));
+  ASSERT_TRUE(second.ok()) << second.error().message();
+  EXPECT_EQ(ReadFile(path).value(), std::string(100000, 'x'));
   struct stat st {};
   ASSERT_EQ(::stat(path.c_str(), &st), 0);
   EXPECT_EQ(st.st_mode & 0777, 0644u);  // readable by the user's other tools
@@ -45,10 +46,21 @@ TEST(AtomicFileTest, ReplacesContentsAndLeavesNoTemporaryFiles) {
 }
 
 TEST(AtomicFileTest, FailureNamesTheStepAndKeepsTheOldFile) {
-  std::string error;
-  EXPECT_FALSE(WriteFileAtomically("/nonexistent_dir_softarm/x", "data", &error));
-  EXPECT_NE(error.find("temporary"), std::string::npos);
-  EXPECT_FALSE(ReadFile("/nonexistent_dir_softarm/x", &error).has_value());
+  const Status written = WriteFileAtomically("/nonexistent_dir_softarm/x", "data");
+  ASSERT_FALSE(written.ok());
+  EXPECT_EQ(written.error().code(), ErrorCode::kIo);
+  EXPECT_NE(written.error().message().find("temporary"), std::string::npos);
+  const Result<std::string> read = ReadFile("/nonexistent_dir_softarm/x");
+  ASSERT_FALSE(read.ok());
+  EXPECT_EQ(read.error().code(), ErrorCode::kNotFound);
+  EXPECT_NE(read.error().message().find("/nonexistent_dir_softarm/x"), std::string::npos);
+}
+
+TEST(AtomicFileTest, ReadFileRefusesAFolderAsBadInput) {
+  const Result<std::string> read = ReadFile("/tmp");
+  ASSERT_FALSE(read.ok());
+  EXPECT_EQ(read.error().code(), ErrorCode::kBadInput);
+  EXPECT_EQ(read.error().message(), "/tmp is not a regular file");
 }
 
 }  // namespace
