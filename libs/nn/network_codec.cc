@@ -62,13 +62,11 @@ proto::Network MlpToProto(const Mlp& mlp) {
   return network;
 }
 
-bool MlpFromProto(const proto::Network& network, Mlp* out, std::string* error) {
-  if (wire::Verdict v = wire::ValidateNetwork(network); !v.ok) {
-    *error = "invalid network: " + v.detail;
-    return false;
+util::Result<Mlp> MlpFromProto(const proto::Network& network) {
+  if (util::Status valid = wire::ValidateNetwork(network).ToStatus(); !valid.ok()) {
+    return std::move(valid).error().WithContext("invalid network");
   }
-  *out = MlpFromValidatedProto(network);
-  return true;
+  return MlpFromValidatedProto(network);
 }
 
 Mlp MlpFromValidatedProto(const proto::Network& network) {

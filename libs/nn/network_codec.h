@@ -7,8 +7,8 @@
 // MlpToProto() stamps wire::kNetworkFormatVersion, or wire::kAnchoredNetworkFormatVersion
 // with the anchor mask for a zero-anchored network.
 // - MlpFromProto() is for networks that did not pass a boundary check yet (files,
-//   checkpoints): it runs wire::ValidateNetwork() with default Limits and returns false
-//   with "invalid network: <detail>" on the first problem, leaving *out untouched.
+//   checkpoints): it runs wire::ValidateNetwork() with default Limits and fails with a
+//   BadInput "invalid network: <detail>" on the first problem.
 // - MlpFromValidatedProto() builds from a network that already passed
 //   wire::ValidateNetwork(), e.g. inside an ActorWeights or PolicyReply delivered by a
 //   transport Subscriber; it checks nothing (behaviour on an unvalidated network is
@@ -20,12 +20,13 @@
 #include <string>
 
 #include "libs/nn/mlp.h"
+#include "libs/util/result.h"
 #include "proto/network.pb.h"
 
 namespace softarm::nn {
 
 proto::Network MlpToProto(const Mlp& mlp);
-bool MlpFromProto(const proto::Network& network, Mlp* out, std::string* error);
+util::Result<Mlp> MlpFromProto(const proto::Network& network);
 Mlp MlpFromValidatedProto(const proto::Network& network);
 
 }  // namespace softarm::nn

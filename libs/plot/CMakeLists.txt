@@ -1,4 +1,4 @@
-# libs/plot is on floor 4 because of plot_eval (below); softarm::plot itself needs util
+# libs/plot is on floor 5 because of plot_eval (below); softarm::plot itself needs util
 # alone: dependency-free SVG line charts, which know nothing of arms or policies (series
 # of numbers in, SVG out).
 softarm_library(NAME plot SOURCES svg_chart.cc text_metrics.cc DEPS softarm::util)

@@ -208,10 +208,12 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
     return std::nullopt;
   }
   LoadedPolicy out;
-  if (!nn::MlpFromProto(file.actor(), &out.actor, error)) {
-    *error = "policy file actor: " + *error;
+  util::Result<nn::Mlp> actor = nn::MlpFromProto(file.actor());
+  if (!actor.ok()) {
+    *error = "policy file actor: " + actor.error().message();
     return std::nullopt;
   }
+  out.actor = std::move(actor).value();
   if (Params(file.actor()) > wire::kMaxPolicyNetworkParams) {
     *error = "policy file actor has " + std::to_string(Params(file.actor())) +
              " parameters, more than " + std::to_string(wire::kMaxPolicyNetworkParams);

@@ -1,7 +1,7 @@
 // Policy files (proto/policy_file.proto): a trained actor together with the environment
 // settings that give its inputs and outputs their meaning; written by the evaluator and
 // `softarm train-local`/`pull`, read by `play`, `report`, `plot-eval`, `export` and
-// `train`. Its own library (softarm::policy, floor 3) because it builds the types of
+// `train`. Its own library (softarm::policy, floor 4) because it builds the types of
 // two floors below it: nn::Mlp and env::EnvSettings.
 //
 // Contract

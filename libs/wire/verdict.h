@@ -5,7 +5,8 @@
 // (except std::bad_alloc). kUnparsable through kOutOfBounds are decided by libs/wire
 // (Decode() and the validators); kOversized, kDuplicate, kWrongKind and kCallbackError
 // by libs/transport's subscriber around them. The numeric order is part of the metrics
-// layout: append new reasons at the end.
+// layout: append new reasons at the end. ToStatus() is the same outcome in the one error
+// model (docs/architecture.md "Errors"), for callers that pass a refusal up as a value.
 #ifndef SOFTARM_LIBS_WIRE_VERDICT_H_
 #define SOFTARM_LIBS_WIRE_VERDICT_H_
 
@@ -14,6 +15,8 @@
 #include <string>
 #include <string_view>
 #include <utility>
+
+#include "libs/util/result.h"
 
 namespace softarm::wire {
 
@@ -42,6 +45,13 @@ struct Verdict {
   static Verdict Ok() { return {}; }
   static Verdict Reject(RejectReason reason, std::string detail) {
     return {false, reason, std::move(detail)};
+  }
+
+  // OK when ok; otherwise a BadInput whose message is the detail (what a peer or a file
+  // sent is the caller's input). The reason stays here, for the reject counters.
+  util::Status ToStatus() const {
+    if (ok) return util::OkStatus();
+    return util::BadInput(detail);
   }
 };
 

@@ -34,9 +34,9 @@ TEST(NetworkCodecTest, RoundTripIsBitExact) {
   ASSERT_TRUE(net.SerializeToString(&bytes));
   proto::Network parsed;
   ASSERT_TRUE(parsed.ParseFromString(bytes));
-  Mlp back;
-  std::string error;
-  ASSERT_TRUE(MlpFromProto(parsed, &back, &error)) << error;
+  util::Result<Mlp> built = MlpFromProto(parsed);
+  ASSERT_TRUE(built.ok()) << built.error().message();
+  const Mlp back = std::move(built).value();
   ASSERT_TRUE(back.SameArchitecture(mlp));
   ASSERT_EQ(back.num_params(), mlp.num_params());
   EXPECT_EQ(
@@ -61,9 +61,9 @@ TEST(NetworkCodecTest, AnchoredNetworkRoundTripsAsVersionTwo) {
   mlp.Initialize(rng, 3e-3f);
   const proto::Network net = MlpToProto(mlp);
   EXPECT_EQ(net.format_version(), wire::kAnchoredNetworkFormatVersion);
-  Mlp back;
-  std::string error;
-  ASSERT_TRUE(MlpFromProto(net, &back, &error)) << error;
+  util::Result<Mlp> built = MlpFromProto(net);
+  ASSERT_TRUE(built.ok()) << built.error().message();
+  const Mlp back = std::move(built).value();
   EXPECT_TRUE(back.anchored());
   EXPECT_EQ(back.anchor_keep(), mlp.anchor_keep());
   EXPECT_TRUE(back.SameArchitecture(mlp));
@@ -71,26 +71,28 @@ TEST(NetworkCodecTest, AnchoredNetworkRoundTripsAsVersionTwo) {
 
   proto::Network no_mask = net;
   no_mask.clear_anchor_keep();
-  EXPECT_FALSE(MlpFromProto(no_mask, &back, &error));
-  EXPECT_NE(error.find("needs anchor_keep"), std::string::npos) << error;
+  const util::Result<Mlp> unmasked = MlpFromProto(no_mask);
+  ASSERT_FALSE(unmasked.ok());
+  EXPECT_NE(unmasked.error().message().find("needs anchor_keep"), std::string::npos)
+      << unmasked.error().message();
   proto::Network v1_with_mask = net;
   v1_with_mask.set_format_version(wire::kNetworkFormatVersion);
-  EXPECT_FALSE(MlpFromProto(v1_with_mask, &back, &error));
+  EXPECT_FALSE(MlpFromProto(v1_with_mask).ok());
   proto::Network short_mask = net;
   short_mask.mutable_anchor_keep()->RemoveLast();
-  EXPECT_FALSE(MlpFromProto(short_mask, &back, &error));
+  EXPECT_FALSE(MlpFromProto(short_mask).ok());
   proto::Network odd_mask = net;
   odd_mask.set_anchor_keep(0, 0.5f);
-  EXPECT_FALSE(MlpFromProto(odd_mask, &back, &error));
+  EXPECT_FALSE(MlpFromProto(odd_mask).ok());
   odd_mask.set_anchor_keep(0, std::nanf(""));
-  EXPECT_FALSE(MlpFromProto(odd_mask, &back, &error));
+  EXPECT_FALSE(MlpFromProto(odd_mask).ok());
 }
 
 TEST(NetworkCodecTest, ValidatedBuildMatchesCheckedBuild) {
   const proto::Network net = MlpToProto(MakeActor());
-  Mlp checked;
-  std::string error;
-  ASSERT_TRUE(MlpFromProto(net, &checked, &error)) << error;
+  util::Result<Mlp> built = MlpFromProto(net);
+  ASSERT_TRUE(built.ok()) << built.error().message();
+  const Mlp checked = std::move(built).value();
   const Mlp trusted = MlpFromValidatedProto(net);
   ASSERT_TRUE(trusted.SameArchitecture(checked));
   EXPECT_EQ(std::memcmp(trusted.params().data(), checked.params().data(),
@@ -99,11 +101,11 @@ TEST(NetworkCodecTest, ValidatedBuildMatchesCheckedBuild) {
 }
 
 void ExpectRefused(const proto::Network& net, const std::string& fragment) {
-  Mlp out;
-  std::string error;
-  EXPECT_FALSE(MlpFromProto(net, &out, &error));
-  EXPECT_NE(error.find(fragment), std::string::npos) << error;
-  EXPECT_EQ(out.num_layers(), 0);
+  const util::Result<Mlp> out = MlpFromProto(net);
+  ASSERT_FALSE(out.ok());
+  EXPECT_EQ(out.error().code(), util::ErrorCode::kBadInput);
+  EXPECT_NE(out.error().message().find(fragment), std::string::npos) << out.error().message();
+  EXPECT_EQ(out.error().message().rfind("invalid network: ", 0), 0u) << out.error().message();
 }
 
 TEST(NetworkCodecTest, RefusesUnknownFormatVersion) {

@@ -25,5 +25,15 @@ TEST(VerdictTest, OkCarriesNoDetailAndRejectKeepsIt) {
   EXPECT_EQ(v.detail, "gauge x is non-finite");
 }
 
+TEST(VerdictTest, ARejectIsABadInputNamingTheFieldAndOkIsOk) {
+  EXPECT_TRUE(Verdict::Ok().ToStatus().ok());
+  const util::Status status =
+      Verdict::Reject(RejectReason::kOutOfBounds, "action[2] = 3 outside [-1, 1]").ToStatus();
+  ASSERT_FALSE(status.ok());
+  EXPECT_EQ(status.error().code(), util::ErrorCode::kBadInput);
+  EXPECT_EQ(status.error().message(), "action[2] = 3 outside [-1, 1]");
+  EXPECT_EQ(status.error().exit_code(), 2);
+}
+
 }  // namespace
 }  // namespace softarm::wire

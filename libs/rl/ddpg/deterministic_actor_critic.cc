@@ -314,10 +314,12 @@ bool DeterministicActorCritic::LoadState(const proto::LearnerState& state, std::
   // Build every piece on the side; members change only after all of them validated.
   auto load_net = [&](const proto::Network& net, const nn::Mlp& like, nn::Mlp* out,
                       const char* name) {
-    if (!nn::MlpFromProto(net, out, error)) {
-      *error = std::string(name) + ": " + *error;
+    util::Result<nn::Mlp> built = nn::MlpFromProto(net);
+    if (!built.ok()) {
+      *error = std::string(name) + ": " + built.error().message();
       return false;
     }
+    *out = std::move(built).value();
     if (!out->SameArchitecture(like)) {
       *error = std::string(name) + ": architecture differs from the learner's settings";
       return false;
