@@ -502,11 +502,9 @@ std::string CsvPathFor(const std::string& svg_path) {
   return std::filesystem::path(svg_path).replace_extension(".csv").string();
 }
 
-bool WriteSvg(const std::string& path, const Figure& figure, std::string* error) {
-  util::Status written = util::WriteFileAtomically(path, RenderSvg(figure));
-  if (written.ok()) written = util::WriteFileAtomically(CsvPathFor(path), RenderCsv(figure));
-  if (!written.ok()) *error = written.error().message();
-  return written.ok();
+util::Status WriteSvg(const std::string& path, const Figure& figure) {
+  SOFTARM_RETURN_IF_ERROR(util::WriteFileAtomically(path, RenderSvg(figure)));
+  return util::WriteFileAtomically(CsvPathFor(path), RenderCsv(figure));
 }
 
 }  // namespace softarm::plot

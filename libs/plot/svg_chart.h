@@ -25,6 +25,8 @@
 #include <string_view>
 #include <vector>
 
+#include "libs/util/result.h"
+
 namespace softarm::plot {
 
 struct Series {
@@ -100,9 +102,9 @@ std::string RenderCsv(const Figure& figure);
 // (appended when it has none).
 std::string CsvPathFor(const std::string& svg_path);
 
-// Writes the SVG and its CSV (CsvPathFor), each atomically; false with `error` set when
+// Writes the SVG and its CSV (CsvPathFor), each atomically; the write's IoError when
 // either cannot be written (the SVG is written first).
-bool WriteSvg(const std::string& path, const Figure& figure, std::string* error);
+util::Status WriteSvg(const std::string& path, const Figure& figure);
 
 }  // namespace softarm::plot
 

@@ -79,14 +79,9 @@ std::uint64_t Params(const proto::Network& n) {
 
 std::string FramePolicyFile(std::string_view message) { return util::Frame(kPolicyFrame, message); }
 
-bool UnframePolicyFile(std::string_view contents, std::string_view* message, std::string* error) {
-  const util::Result<util::Unframed> unframed = util::Unframe(kPolicyFrame, contents);
-  if (!unframed.ok()) {
-    *error = unframed.error().message();
-    return false;
-  }
-  *message = unframed->message;
-  return true;
+util::Result<std::string_view> UnframePolicyFile(std::string_view contents) {
+  SOFTARM_ASSIGN_OR_RETURN(const util::Unframed unframed, util::Unframe(kPolicyFrame, contents));
+  return unframed.message;
 }
 
 proto::PolicyEnvironment ToProto(const env::EnvSettings& env) {
@@ -201,40 +196,31 @@ proto::PolicyFile MakePolicyFile(const proto::Network& actor,
   return file;
 }
 
-std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error) {
+util::Result<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file) {
   if (file.format_version() != wire::kPolicyFileFormatVersion) {
-    *error = "policy file format_version " + std::to_string(file.format_version()) +
-             " is not supported (expected " + std::to_string(wire::kPolicyFileFormatVersion) + ")";
-    return std::nullopt;
+    return util::BadInput("policy file format_version " + std::to_string(file.format_version()) +
+             " is not supported (expected " + std::to_string(wire::kPolicyFileFormatVersion) + ")");
   }
   LoadedPolicy out;
   util::Result<nn::Mlp> actor = nn::MlpFromProto(file.actor());
-  if (!actor.ok()) {
-    *error = "policy file actor: " + actor.error().message();
-    return std::nullopt;
-  }
+  if (!actor.ok()) return std::move(actor).error().WithContext("policy file actor");
   out.actor = std::move(actor).value();
   if (Params(file.actor()) > wire::kMaxPolicyNetworkParams) {
-    *error = "policy file actor has " + std::to_string(Params(file.actor())) +
-             " parameters, more than " + std::to_string(wire::kMaxPolicyNetworkParams);
-    return std::nullopt;
+    return util::BadInput("policy file actor has " + std::to_string(Params(file.actor())) +
+             " parameters, more than " + std::to_string(wire::kMaxPolicyNetworkParams));
   }
   if (!file.has_environment()) {
-    *error = "policy file has no environment settings";
-    return std::nullopt;
+    return util::BadInput("policy file has no environment settings");
   }
   if (auto e = CheckEnvironmentBounds(file.environment())) {
-    *error = "policy file " + *e;
-    return std::nullopt;
+    return util::BadInput("policy file " + *e);
   }
   const proto::ArmGeometry& arm = file.environment().arm();
   if ((arm.length_offset_mm_size() != 0 && arm.length_offset_mm_size() != 6) ||
       (arm.base_position_mm_size() != 0 && arm.base_position_mm_size() != 3) ||
       (arm.base_rotation_deg_size() != 0 && arm.base_rotation_deg_size() != 3)) {
-    *error =
-        "policy file arm: length_offset_mm needs 6 values, base_position_mm and "
-        "base_rotation_deg 3 each (or none)";
-    return std::nullopt;
+    return util::BadInput("policy file arm: length_offset_mm needs 6 values, base_position_mm and "
+        "base_rotation_deg 3 each (or none)");
   }
   if (file.environment().has_actuation()) {
     const proto::ActuationModel& m = file.environment().actuation();
@@ -242,55 +228,40 @@ std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::
                      m.hysteresis_mm_size(), m.map_gain_size(), m.map_quadratic_per_mm_size(),
                      m.map_cubic_per_mm2_size()}) {
       if (size != actuation::kChambers) {
-        *error = "policy file actuation: every per-chamber field needs 6 values";
-        return std::nullopt;
+        return util::BadInput("policy file actuation: every per-chamber field needs 6 values");
       }
     }
   }
   out.env = FromProto(file.environment());
   if (auto e = out.env.Validate()) {
-    *error = "policy file environment: " + *e;
-    return std::nullopt;
+    return util::BadInput("policy file environment: " + *e);
   }
   const int obs_dim = env::ObservationSize(out.env.observation);
   if (out.actor.input_size() != obs_dim || out.actor.output_size() != env::kActionDim) {
-    *error = "policy file actor must map " + std::to_string(obs_dim) + " observations (layout " +
-             env::FormatObservationBlocks(out.env.observation.blocks) + ") to 6 actions";
-    return std::nullopt;
+    return util::BadInput("policy file actor must map " + std::to_string(obs_dim) + " observations (layout " +
+             env::FormatObservationBlocks(out.env.observation.blocks) + ") to 6 actions");
   }
   out.file = file;
   return out;
 }
 
-bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std::string* error) {
+util::Status SavePolicyFile(const std::string& path, const proto::PolicyFile& file) {
   std::string bytes;
-  if (!file.SerializeToString(&bytes)) {
-    *error = "cannot serialize the policy file";
-    return false;
-  }
-  const util::Status written = util::WriteFileAtomically(path, FramePolicyFile(bytes));
-  if (!written.ok()) *error = written.error().message();
-  return written.ok();
+  if (!file.SerializeToString(&bytes)) return util::Internal("cannot serialize the policy file");
+  return util::WriteFileAtomically(path, FramePolicyFile(bytes));
 }
 
-std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error) {
-  auto bytes = util::ReadFile(path, wire::kMaxPolicyFileBytes);
-  if (!bytes.ok()) {
-    *error = bytes.error().message();
-    return std::nullopt;
-  }
-  std::string_view message;
-  if (!UnframePolicyFile(*bytes, &message, error)) {
-    *error = path + ": " + *error;
-    return std::nullopt;
-  }
+util::Result<LoadedPolicy> LoadPolicyFile(const std::string& path) {
+  SOFTARM_ASSIGN_OR_RETURN(const std::string bytes,
+                           util::ReadFile(path, wire::kMaxPolicyFileBytes));
+  util::Result<std::string_view> message = UnframePolicyFile(bytes);
+  if (!message.ok()) return std::move(message).error().WithContext(path);
   proto::PolicyFile file;
-  if (!file.ParseFromArray(message.data(), static_cast<int>(message.size()))) {
-    *error = path + ": not a softarm policy file (protobuf parse failed)";
-    return std::nullopt;
+  if (!file.ParseFromArray(message->data(), static_cast<int>(message->size()))) {
+    return util::BadInput(path + ": not a softarm policy file (protobuf parse failed)");
   }
-  auto loaded = CheckPolicyFile(file, error);
-  if (!loaded) *error = path + ": " + *error;
+  util::Result<LoadedPolicy> loaded = CheckPolicyFile(file);
+  if (!loaded.ok()) return std::move(loaded).error().WithContext(path);
   return loaded;
 }
 

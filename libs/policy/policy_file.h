@@ -17,8 +17,8 @@
 //     bytes 16..23 uint64 length of the serialized PolicyFile (exactly the rest)
 //   Unframed files (written before the frame) are refused with a message saying so;
 //   the order of the checks and their messages are util::Unframe()'s.
-// - SavePolicyFile() writes atomically (util::WriteFileAtomically); false with `error`
-//   set when serialization or the write fails.
+// - SavePolicyFile() writes atomically (util::WriteFileAtomically); fails with the
+//   write's IoError, or Internal when serialization fails.
 // - CheckPolicyFile() is the boundary check of a PolicyFile, whether read from disk or
 //   assembled from a PolicyReply: format_version == wire::kPolicyFileFormatVersion, an
 //   actor that passes wire::ValidateNetwork() mapping ObservationSize(layout) observations
@@ -26,11 +26,12 @@
 //   environment settings present, finite and within wire::kMaxGeometryMm /
 //   wire::kMaxErrorScale, and valid. The layout is the file's
 //   PolicyEnvironment.observation (empty: the paper's); an unknown block fails. It
-//   returns nullopt with `error` naming the first problem; a damaged file is never
+//   fails with a BadInput naming the first problem; a damaged file is never
 //   half-loaded.
 // - LoadPolicyFile() = read (a regular file of at most wire::kMaxPolicyFileBytes) +
-//   unframe + parse + CheckPolicyFile(); errors are prefixed with the path. Blocks on the
-//   file read only.
+//   unframe + parse + CheckPolicyFile(); errors are prefixed with the path (NotFound or
+//   IoError from the read, BadInput for the contents). Blocks on the file read only.
+// Nothing here throws (except std::bad_alloc).
 #ifndef SOFTARM_LIBS_POLICY_POLICY_FILE_H_
 #define SOFTARM_LIBS_POLICY_POLICY_FILE_H_
 
@@ -42,6 +43,7 @@
 #include "libs/env/env_settings.h"
 #include "libs/nn/mlp.h"
 #include "libs/util/frame.h"
+#include "libs/util/result.h"
 #include "libs/wire/limits.h"  // wire::kPolicyFileFormatVersion, for writers of PolicyFile
 #include "proto/policy_file.pb.h"
 
@@ -71,15 +73,15 @@ struct PolicyOrigin {
 proto::PolicyFile MakePolicyFile(const proto::Network& actor,
                                  const proto::PolicyEnvironment& environment, PolicyOrigin origin);
 
-std::optional<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file, std::string* error);
+util::Result<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file);
 
 inline constexpr std::size_t kPolicyFrameHeaderBytes = util::kFrameHeaderBytes;
 // The file image of a serialized PolicyFile, and back (views into `contents`).
 std::string FramePolicyFile(std::string_view message);
-bool UnframePolicyFile(std::string_view contents, std::string_view* message, std::string* error);
+util::Result<std::string_view> UnframePolicyFile(std::string_view contents);
 
-bool SavePolicyFile(const std::string& path, const proto::PolicyFile& file, std::string* error);
-std::optional<LoadedPolicy> LoadPolicyFile(const std::string& path, std::string* error);
+util::Status SavePolicyFile(const std::string& path, const proto::PolicyFile& file);
+util::Result<LoadedPolicy> LoadPolicyFile(const std::string& path);
 
 }  // namespace softarm::policy
 

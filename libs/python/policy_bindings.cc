@@ -32,10 +32,9 @@ class Policy {
  public:
   static Policy Load(const std::string& path) {
     if (!std::filesystem::exists(path)) throw FileMissing(path + ": no such file");
-    std::string error;
-    std::optional<policy::LoadedPolicy> loaded = policy::LoadPolicyFile(path, &error);
-    if (!loaded) throw FileError(error);
-    return Policy(std::move(*loaded), path);
+    util::Result<policy::LoadedPolicy> loaded = policy::LoadPolicyFile(path);
+    if (!loaded.ok()) throw FileError(loaded.error().message());
+    return Policy(std::move(loaded).value(), path);
   }
 
   const policy::LoadedPolicy& loaded() const { return *loaded_; }

@@ -132,11 +132,11 @@ std::string PaperTasksSection(const std::vector<NamedController>& controllers,
 }
 
 // The main run's tip against the target, every controller's error.
-bool WriteTraceFigures(const std::vector<NamedController>& controllers,
-                       const std::vector<eval::EvalReport>& reports, const std::string& main_run,
-                       const eval::EvalSettings& es, double threshold,
-                       const std::filesystem::path& out_dir, std::vector<std::string>* figures,
-                       std::string* error) {
+util::Status WriteTraceFigures(const std::vector<NamedController>& controllers,
+                               const std::vector<eval::EvalReport>& reports,
+                               const std::string& main_run, const eval::EvalSettings& es,
+                               double threshold, const std::filesystem::path& out_dir,
+                               std::vector<std::string>* figures) {
   std::vector<LabeledReport> labeled;
   for (size_t c = 0; c < controllers.size(); ++c) {
     labeled.push_back({controllers[c].name, &reports[c]});
@@ -155,14 +155,14 @@ bool WriteTraceFigures(const std::vector<NamedController>& controllers,
   fs.position_threshold_mm = fs.tracking_threshold_mm = threshold;
   fs.settle_steps = es.settle_steps;
   for (const env::Trajectory& t : env::PaperTrajectories()) fs.tracking_tasks.push_back(t.name());
-  return WritePaperFigures(out_dir, labeled, fs, figures, error);
+  return WritePaperFigures(out_dir, labeled, fs, figures);
 }
 
 }  // namespace
 
-bool WriteComparison(const std::vector<ComparedRun>& runs, const ComparisonSettings& settings,
-                     const std::filesystem::path& out_dir, ComparisonOutput* output,
-                     std::string* error) {
+util::Status WriteComparison(const std::vector<ComparedRun>& runs,
+                             const ComparisonSettings& settings,
+                             const std::filesystem::path& out_dir, ComparisonOutput* output) {
   const env::EnvSettings& env = runs.front().env;
   const eval::EvalSettings& es = settings.eval;
   const Progress& progress = settings.progress;
@@ -184,24 +184,18 @@ bool WriteComparison(const std::vector<ComparedRun>& runs, const ComparisonSetti
   md += '\n';
   md += WorkspaceSection(controllers, env, WorkspaceSuiteSettings(), &kv);
 
-  if (!WriteTraceFigures(controllers, reports, runs.front().name, es,
-                         env.reward.success_threshold_mm, out_dir, &figures, error)) {
-    return false;
-  }
+  SOFTARM_RETURN_IF_ERROR(WriteTraceFigures(controllers, reports, runs.front().name, es,
+                                            env.reward.success_threshold_mm, out_dir, &figures));
   std::vector<NamedHistory> histories;
   for (const ComparedRun& r : runs) histories.push_back({r.name, &r.history});
-  if (!plot::WriteSvg((out_dir / "training_curves.svg").string(), TrainingCurvesFigure(histories),
-                      error)) {
-    return false;
-  }
+  SOFTARM_RETURN_IF_ERROR(
+      plot::WriteSvg((out_dir / "training_curves.svg").string(), TrainingCurvesFigure(histories)));
   figures.push_back("training_curves.svg");
 
   if (progress) progress("speed sweep");
   const std::vector<SweepRow> sweep = SpeedSweep(env, controllers, settings.speeds);
-  if (!plot::WriteSvg((out_dir / "speed_sweep.svg").string(),
-                      SpeedSweepFigure(controllers, sweep, env.max_increment_mm), error)) {
-    return false;
-  }
+  SOFTARM_RETURN_IF_ERROR(plot::WriteSvg((out_dir / "speed_sweep.svg").string(),
+                                         SpeedSweepFigure(controllers, sweep, env.max_increment_mm)));
   figures.push_back("speed_sweep.svg");
   md += "\n" + SpeedSweepSection(controllers, sweep, env.max_increment_mm, &kv);
 
@@ -214,7 +208,7 @@ bool WriteComparison(const std::vector<ComparedRun>& runs, const ComparisonSetti
   }
   md += "\n## Figures\n\n";
   for (const std::string& f : figures) md += "- [" + f + "](" + f + ")\n";
-  return WriteText(out_dir / "results.md", md, error);
+  return WriteText(out_dir / "results.md", md);
 }
 
 }  // namespace softarm::report

@@ -6,7 +6,7 @@
 //
 // Contract: runs every evaluation on the calling thread (minutes for three runs with the
 // robustness table); deterministic for given inputs. Writes the figures and results.md
-// (atomically) into `out_dir`, which must exist; returns false with `error` at the first
+// (atomically) into `out_dir`, which must exist; fails with the IoError of the first
 // file it cannot write. The caller reads the runs (policy file, metrics log, config).
 #ifndef SOFTARM_LIBS_REPORT_COMPARISON_H_
 #define SOFTARM_LIBS_REPORT_COMPARISON_H_
@@ -20,6 +20,7 @@
 #include "libs/eval/evaluation.h"
 #include "libs/report/robustness.h"
 #include "libs/report/training_history.h"
+#include "libs/util/result.h"
 
 namespace softarm::report {
 
@@ -47,9 +48,9 @@ struct ComparisonOutput {
 };
 
 // `runs` must not be empty; runs[0] is the main run.
-bool WriteComparison(const std::vector<ComparedRun>& runs, const ComparisonSettings& settings,
-                     const std::filesystem::path& out_dir, ComparisonOutput* output,
-                     std::string* error);
+util::Status WriteComparison(const std::vector<ComparedRun>& runs,
+                             const ComparisonSettings& settings,
+                             const std::filesystem::path& out_dir, ComparisonOutput* output);
 
 }  // namespace softarm::report
 

@@ -7,34 +7,34 @@
 
 namespace softarm::report {
 
-bool WriteTraceFigure(const std::filesystem::path& path, const std::string& title,
-                      std::vector<plot::LabeledResult> runs, double threshold_mm, int settle_steps,
-                      std::vector<std::string>* written, std::string* error) {
+util::Status WriteTraceFigure(const std::filesystem::path& path, const std::string& title,
+                              std::vector<plot::LabeledResult> runs, double threshold_mm,
+                              int settle_steps, std::vector<std::string>* written) {
   std::erase_if(runs, [](const plot::LabeledResult& r) { return r.result == nullptr; });
-  if (runs.empty()) return true;
+  if (runs.empty()) return util::OkStatus();
   plot::TraceFigureSettings fs;
   fs.title = title;
   fs.threshold_mm = threshold_mm;
   fs.settle_steps = settle_steps;
-  if (!plot::WriteSvg(path.string(), plot::TraceFigure(runs, fs), error)) return false;
+  SOFTARM_RETURN_IF_ERROR(plot::WriteSvg(path.string(), plot::TraceFigure(runs, fs)));
   if (written != nullptr) written->push_back(path.filename().string());
-  return true;
+  return util::OkStatus();
 }
 
-bool WritePaperFigures(const std::filesystem::path& dir, const std::vector<LabeledReport>& runs,
-                       const PaperFigureSettings& settings, std::vector<std::string>* written,
-                       std::string* error) {
-  if (runs.empty()) return true;
+util::Status WritePaperFigures(const std::filesystem::path& dir,
+                               const std::vector<LabeledReport>& runs,
+                               const PaperFigureSettings& settings,
+                               std::vector<std::string>* written) {
+  if (runs.empty()) return util::OkStatus();
   auto labeled = [&](const std::string& task) {
     std::vector<plot::LabeledResult> out;
     for (const LabeledReport& r : runs) out.push_back({r.label, FindTask(*r.report, task)});
     return out;
   };
   for (const env::PositionTask& task : env::PaperPositionTasks()) {
-    if (!WriteTraceFigure(dir / ("position_" + task.name + ".svg"), settings.position_title(task),
-                          labeled(task.name), settings.position_threshold_mm, 0, written, error)) {
-      return false;
-    }
+    SOFTARM_RETURN_IF_ERROR(WriteTraceFigure(dir / ("position_" + task.name + ".svg"),
+                                             settings.position_title(task), labeled(task.name),
+                                             settings.position_threshold_mm, 0, written));
   }
   std::vector<std::string> tracking = settings.tracking_tasks;
   if (tracking.empty()) {
@@ -43,13 +43,12 @@ bool WritePaperFigures(const std::filesystem::path& dir, const std::vector<Label
     }
   }
   for (const std::string& name : tracking) {
-    if (!WriteTraceFigure(dir / ("tracking_" + name + ".svg"), settings.tracking_title(name),
-                          labeled(name), settings.tracking_threshold_mm, settings.settle_steps,
-                          written, error)) {
-      return false;
-    }
+    SOFTARM_RETURN_IF_ERROR(WriteTraceFigure(dir / ("tracking_" + name + ".svg"),
+                                             settings.tracking_title(name), labeled(name),
+                                             settings.tracking_threshold_mm,
+                                             settings.settle_steps, written));
   }
-  return true;
+  return util::OkStatus();
 }
 
 eval::EvalReport RunPaperTasks(const env::EnvSettings& env, const eval::EvalSettings& es,
@@ -66,8 +65,8 @@ eval::EvalReport RunPaperTasks(const env::EnvSettings& env, const eval::EvalSett
   return report;
 }
 
-bool WriteEndOfRunFigures(const env::EnvSettings& env, const eval::Controller& policy,
-                          const std::filesystem::path& dir, std::string* error) {
+util::Status WriteEndOfRunFigures(const env::EnvSettings& env, const eval::Controller& policy,
+                                  const std::filesystem::path& dir) {
   const eval::EvalSettings es;
   const eval::EvalReport report = RunPaperTasks(env, es, policy);
   PaperFigureSettings fs;
@@ -78,7 +77,7 @@ bool WriteEndOfRunFigures(const env::EnvSettings& env, const eval::Controller& p
   fs.position_threshold_mm = env.reward.success_threshold_mm;
   // The tracking figures keep the plot's default threshold line, as they always have.
   fs.settle_steps = es.settle_steps;
-  return WritePaperFigures(dir, {{"policy", &report}}, fs, nullptr, error);
+  return WritePaperFigures(dir, {{"policy", &report}}, fs, nullptr);
 }
 
 }  // namespace softarm::report

@@ -3,8 +3,8 @@
 // end of `softarm train` write them.
 //
 // Contract: the Run* functions are deterministic and single-threaded (they run the
-// controller); the Write* functions replace their SVG files and return false with `error`
-// filled at the first file they cannot write (the figures before it stay written).
+// controller); the Write* functions replace their SVG files and fail with the IoError of
+// the first file they cannot write (the figures before it stay written).
 #ifndef SOFTARM_LIBS_REPORT_PAPER_FIGURES_H_
 #define SOFTARM_LIBS_REPORT_PAPER_FIGURES_H_
 
@@ -17,14 +17,15 @@
 #include "libs/env/tasks.h"
 #include "libs/eval/evaluation.h"
 #include "libs/plot/eval_figures.h"
+#include "libs/util/result.h"
 
 namespace softarm::report {
 
 // The figure of one task; null results are left out and nothing is written when none is
 // left. Appends the file name to `written` (may be null) when it writes.
-bool WriteTraceFigure(const std::filesystem::path& path, const std::string& title,
+util::Status WriteTraceFigure(const std::filesystem::path& path, const std::string& title,
                       std::vector<plot::LabeledResult> runs, double threshold_mm, int settle_steps,
-                      std::vector<std::string>* written, std::string* error);
+                      std::vector<std::string>* written);
 
 // One controller's evaluation as it appears in the legends.
 struct LabeledReport {
@@ -44,9 +45,10 @@ struct PaperFigureSettings {
 
 // position_<task>.svg for each of env::PaperPositionTasks() and tracking_<name>.svg for
 // the tracking tasks, into `dir`. runs[0] is drawn in full, the others as errors only.
-bool WritePaperFigures(const std::filesystem::path& dir, const std::vector<LabeledReport>& runs,
-                       const PaperFigureSettings& settings, std::vector<std::string>* written,
-                       std::string* error);
+util::Status WritePaperFigures(const std::filesystem::path& dir,
+                               const std::vector<LabeledReport>& runs,
+                               const PaperFigureSettings& settings,
+                               std::vector<std::string>* written);
 
 // The paper's two targets and two lines only, each run on its own with traces (no
 // held-out set, no curves): what `softarm train` shows of its best policy.
@@ -54,8 +56,8 @@ eval::EvalReport RunPaperTasks(const env::EnvSettings& env, const eval::EvalSett
                                const eval::Controller& controller);
 
 // `softarm train`'s plots/position_*.svg and tracking_*.svg of its best policy.
-bool WriteEndOfRunFigures(const env::EnvSettings& env, const eval::Controller& policy,
-                          const std::filesystem::path& dir, std::string* error);
+util::Status WriteEndOfRunFigures(const env::EnvSettings& env, const eval::Controller& policy,
+                                  const std::filesystem::path& dir);
 
 }  // namespace softarm::report
 

@@ -5,7 +5,7 @@
 // Contract: runs the evaluations on the calling thread (seconds; the robustness table
 // adds 4 suite runs per arm variant); deterministic. Writes position_<task>.svg,
 // tracking_<name>.svg, summary.md and (with robustness) robustness.md into `out_dir`,
-// which must exist; returns false with `error` at the first file it cannot write.
+// which must exist; fails with the IoError of the first file it cannot write.
 #ifndef SOFTARM_LIBS_REPORT_POLICY_EVALUATION_H_
 #define SOFTARM_LIBS_REPORT_POLICY_EVALUATION_H_
 
@@ -18,6 +18,7 @@
 #include "libs/eval/evaluation.h"
 #include "libs/report/robustness.h"
 #include "libs/report/tables.h"
+#include "libs/util/result.h"
 
 namespace softarm::report {
 
@@ -43,9 +44,10 @@ struct PolicyEvaluationOutput {
   double score = 0;                  // the policy's suite score
 };
 
-bool WritePolicyEvaluation(const EvaluatedPolicy& policy, const PolicyEvaluationSettings& settings,
-                           const std::filesystem::path& out_dir, PolicyEvaluationOutput* output,
-                           std::string* error);
+util::Status WritePolicyEvaluation(const EvaluatedPolicy& policy,
+                                   const PolicyEvaluationSettings& settings,
+                                   const std::filesystem::path& out_dir,
+                                   PolicyEvaluationOutput* output);
 
 }  // namespace softarm::report
 

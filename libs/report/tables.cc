@@ -125,10 +125,8 @@ std::string SummaryRow(const std::string& name, const HeldOutSummary& s) {
          " | " + (s.meets_precision_goal ? "met" : "not met") + " |\n";
 }
 
-bool WriteText(const std::filesystem::path& path, const std::string& text, std::string* error) {
-  const util::Status written = util::WriteFileAtomically(path.string(), text);
-  if (!written.ok()) *error = written.error().message();
-  return written.ok();
+util::Status WriteText(const std::filesystem::path& path, const std::string& text) {
+  return util::WriteFileAtomically(path.string(), text);
 }
 
 }  // namespace softarm::report

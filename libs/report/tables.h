@@ -3,7 +3,7 @@
 // report, policy-evaluation and robustness studies of this library.
 //
 // Contract: pure functions of their arguments, except WriteText, which replaces its file
-// atomically and returns false with `error` filled when it cannot.
+// atomically and fails with the write's IoError when it cannot.
 #ifndef SOFTARM_LIBS_REPORT_TABLES_H_
 #define SOFTARM_LIBS_REPORT_TABLES_H_
 
@@ -13,6 +13,7 @@
 #include "libs/arm/arm_params.h"
 #include "libs/env/env_settings.h"
 #include "libs/eval/evaluation.h"
+#include "libs/util/result.h"
 
 namespace softarm::report {
 
@@ -53,7 +54,7 @@ std::string SummaryHeader();
 std::string SummaryRow(const std::string& name, const HeldOutSummary& s);
 
 // Writes `text` to `path` atomically.
-bool WriteText(const std::filesystem::path& path, const std::string& text, std::string* error);
+util::Status WriteText(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace softarm::report
 

@@ -18,16 +18,8 @@ std::string FrameCheckpoint(std::string_view message, std::size_t raw_bytes,
   return util::Frame(format, message, raw_bytes, append_raw);
 }
 
-bool UnframeCheckpoint(std::string_view contents, std::string_view* message, std::string_view* raw,
-                       std::string* error) {
-  const util::Result<util::Unframed> unframed = util::Unframe(kCheckpointFrame, contents);
-  if (!unframed.ok()) {
-    *error = unframed.error().message();
-    return false;
-  }
-  *message = unframed->message;
-  *raw = unframed->trailer;
-  return true;
+util::Result<util::Unframed> UnframeCheckpoint(std::string_view contents) {
+  return util::Unframe(kCheckpointFrame, contents);
 }
 
 }  // namespace softarm::rl

@@ -7,7 +7,7 @@
 //   bytes 16..23  uint64 length of the serialized proto::Checkpoint
 //   then the message, then the raw section (the frame's trailer).
 // Contract: FrameCheckpoint() builds the whole file image in memory (the caller writes
-// it with util::WriteFileAtomically). UnframeCheckpoint() refuses, with a message, what
+// it with util::WriteFileAtomically). UnframeCheckpoint() refuses, with a BadInput, what
 // util::Unframe() refuses (too short, foreign magic, unknown version, inconsistent
 // length, CRC mismatch, in that order), so truncation and flipped bits are caught
 // before parsing; on success it returns views into `contents`. No I/O here.
@@ -20,6 +20,7 @@
 #include <string_view>
 
 #include "libs/util/frame.h"
+#include "libs/util/result.h"
 #include "libs/wire/limits.h"
 
 namespace softarm::rl {
@@ -30,8 +31,8 @@ inline constexpr std::size_t kCheckpointHeaderBytes = util::kFrameHeaderBytes;
 std::string FrameCheckpoint(std::string_view message, std::size_t raw_bytes,
                             const std::function<void(std::string*)>& append_raw,
                             std::uint32_t version = wire::kCheckpointFormatVersion);
-bool UnframeCheckpoint(std::string_view contents, std::string_view* message, std::string_view* raw,
-                       std::string* error);
+// The message and the raw section (the trailer).
+util::Result<util::Unframed> UnframeCheckpoint(std::string_view contents);
 
 }  // namespace softarm::rl
 

@@ -98,8 +98,8 @@ bool Learner::Step(Batch* batch) {
 
 proto::Network Learner::ActorProto() const { return nn::MlpToProto(actor()); }
 
-bool Learner::SaveCheckpoint(const std::string& path, std::string* error,
-                             std::span<const OuNoise* const> exploration) const {
+util::Status Learner::SaveCheckpoint(const std::string& path,
+                                     std::span<const OuNoise* const> exploration) const {
   proto::Checkpoint checkpoint;
   checkpoint.set_format_version(wire::kCheckpointFormatVersion);
   proto::LearnerState* state = checkpoint.mutable_learner();
@@ -112,84 +112,74 @@ bool Learner::SaveCheckpoint(const std::string& path, std::string* error,
   for (const OuNoise* noise : exploration) noise->SaveState(checkpoint.add_exploration());
   std::string message;
   if (!checkpoint.SerializeToString(&message)) {
-    *error = "checkpoint message does not serialize (over protobuf's 2 GiB limit?)";
-    return false;
+    return util::Internal("checkpoint message does not serialize (over protobuf's 2 GiB limit?)");
   }
   const std::string file = FrameCheckpoint(message, replay_->RawBytes(),
                                            [this](std::string* out) { replay_->AppendRaw(out); });
-  const util::Status written = util::WriteFileAtomically(path, file);
-  if (!written.ok()) *error = written.error().message();
-  return written.ok();
+  return util::WriteFileAtomically(path, file);
 }
 
-bool Learner::LoadCheckpoint(const std::string& path, std::string* error,
-                             std::span<OuNoise* const> exploration) {
+util::Status Learner::LoadCheckpoint(const std::string& path,
+                                     std::span<OuNoise* const> exploration) {
   // A checkpoint larger than the memory there is cannot be loaded anyway; refusing it
   // up front keeps a crafted or foreign file from exhausting memory.
   const std::uint64_t cap = MemAvailableBytes().value_or(std::uint64_t{1} << 40);
-  util::Result<std::string> contents = util::ReadFile(path, cap);
-  if (!contents.ok()) {
-    *error = contents.error().message();
-    return false;
-  }
-  std::string_view message, raw;
-  if (!UnframeCheckpoint(*contents, &message, &raw, error)) return false;
+  SOFTARM_ASSIGN_OR_RETURN(const std::string contents, util::ReadFile(path, cap));
+  SOFTARM_ASSIGN_OR_RETURN(const util::Unframed unframed, UnframeCheckpoint(contents));
+  const std::string_view message = unframed.message, raw = unframed.trailer;
   proto::Checkpoint checkpoint;
   if (!checkpoint.ParseFromArray(message.data(), static_cast<int>(message.size()))) {
-    *error = "checkpoint message does not parse";
-    return false;
+    return util::BadInput("checkpoint message does not parse");
   }
   if (checkpoint.format_version() != wire::kCheckpointFormatVersion) {
-    *error = "checkpoint message format_version " + std::to_string(checkpoint.format_version()) +
-             " is not known";
-    return false;
+    return util::BadInput("checkpoint message format_version " + std::to_string(checkpoint.format_version()) +
+             " is not known");
   }
   const proto::LearnerState& state = checkpoint.learner();
   if (state.obs_dim() != static_cast<std::uint32_t>(settings_.obs_dim) ||
       state.action_dim() != static_cast<std::uint32_t>(settings_.action_dim)) {
-    *error = "checkpoint obs/action dims differ from the learner's";
-    return false;
+    return util::BadInput("checkpoint obs/action dims differ from the learner's");
   }
   // Checkpoints from before the algorithm was recorded: the writer's settings tell.
   std::string written_by = state.algorithm();
   const bool implied = written_by.empty();
   if (implied) written_by = ImpliedAlgorithm(state.settings_text());
   if (!written_by.empty() && written_by != algorithm_->name()) {
-    *error = "checkpoint was written by algorithm " + written_by +
+    return util::BadInput("checkpoint was written by algorithm " + written_by +
              (implied ? " (implied by its settings)" : "") + ", this learner runs " +
              std::string(algorithm_->name()) + " (set the learner's algorithm to " + written_by +
-             " to resume it)";
-    return false;
+             " to resume it)");
   }
   // Same parameter count, other function: an anchored actor's weights mean something
   // else in a plain one (checkpoints without the line were written by plain actors).
   const std::optional<std::string_view> anchor = TextValue(state.settings_text(), "actor_anchor");
   if ((anchor && *anchor != "0") != settings_.actor_anchor) {
-    *error = std::string("checkpoint was written by a ") +
+    return util::BadInput(std::string("checkpoint was written by a ") +
              (settings_.actor_anchor ? "plain" : "zero-anchored") + " actor, this learner's is " +
-             (settings_.actor_anchor ? "zero-anchored" : "plain") + " (learner.actor_anchor)";
-    return false;
+             (settings_.actor_anchor ? "zero-anchored" : "plain") + " (learner.actor_anchor)");
   }
   if (checkpoint.exploration_size() != static_cast<int>(exploration.size())) {
-    *error = "checkpoint has " + std::to_string(checkpoint.exploration_size()) +
-             " exploration states, caller passed " + std::to_string(exploration.size());
-    return false;
+    return util::BadInput("checkpoint has " + std::to_string(checkpoint.exploration_size()) +
+             " exploration states, caller passed " + std::to_string(exploration.size()));
   }
   // Everything that can fail is checked before anything changes: the replay and the
   // exploration states first, then the algorithm, whose LoadState() is all-or-nothing.
-  if (!replay_->CheckState(checkpoint.replay(), raw, error)) return false;
+  std::string error;
+  if (!replay_->CheckState(checkpoint.replay(), raw, &error)) return util::BadInput(error);
   // OU states validate and apply one by one; check them all on copies first.
   for (std::size_t i = 0; i < exploration.size(); ++i) {
     OuNoise probe = *exploration[i];
-    if (!probe.LoadState(checkpoint.exploration(static_cast<int>(i)), error)) return false;
+    if (!probe.LoadState(checkpoint.exploration(static_cast<int>(i)), &error)) {
+      return util::BadInput(error);
+    }
   }
-  if (!algorithm_->LoadState(state, error)) return false;
+  if (!algorithm_->LoadState(state, &error)) return util::BadInput(error);
 
   replay_->ApplyState(checkpoint.replay(), raw);
   for (std::size_t i = 0; i < exploration.size(); ++i) {
-    exploration[i]->LoadState(checkpoint.exploration(static_cast<int>(i)), error);
+    exploration[i]->LoadState(checkpoint.exploration(static_cast<int>(i)), &error);
   }
-  return true;
+  return util::OkStatus();
 }
 
 }  // namespace softarm::rl

@@ -35,6 +35,7 @@
 #include "libs/rl/replay_buffer.h"
 #include "libs/rl/rng.h"
 #include "libs/rl/transition.h"
+#include "libs/util/result.h"
 #include "proto/network.pb.h"
 
 namespace softarm::rl {
@@ -83,14 +84,16 @@ class Learner {
   proto::Network ActorProto() const;
 
   // Whole learner state (+ optional exploration noise states) to one file, atomically.
-  bool SaveCheckpoint(const std::string& path, std::string* error,
-                      std::span<const OuNoise* const> exploration = {}) const;
+  // Fails with the write's IoError (Internal when the message does not serialize).
+  util::Status SaveCheckpoint(const std::string& path,
+                              std::span<const OuNoise* const> exploration = {}) const;
   // Restores a SaveCheckpoint() file into a learner built with compatible settings (the
   // same algorithm; a checkpoint from before algorithms were recorded counts as the one
   // its stored settings imply); `exploration` must match what was saved in count and
-  // shapes. Nothing changes unless everything validates.
-  bool LoadCheckpoint(const std::string& path, std::string* error,
-                      std::span<OuNoise* const> exploration = {});
+  // shapes. Nothing changes unless everything validates. Fails with the read's NotFound
+  // or IoError, or a BadInput saying what in the file does not fit.
+  util::Status LoadCheckpoint(const std::string& path,
+                              std::span<OuNoise* const> exploration = {});
 
  private:
   LearnerSettings settings_;

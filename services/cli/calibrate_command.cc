@@ -317,9 +317,9 @@ int RunEvaluate(const CalibrateOptions& o, const services::RunConfig& config) {
   env.actuation = config.trainer.env.actuation;
   std::optional<policy::LoadedPolicy> policy;
   if (!o.policy.empty()) {
-    std::string error;
-    policy = policy::LoadPolicyFile(o.policy, &error);
-    if (!policy) throw std::runtime_error("--policy: " + error);
+    util::Result<policy::LoadedPolicy> loaded = policy::LoadPolicyFile(o.policy);
+    if (!loaded.ok()) throw std::runtime_error("--policy: " + loaded.error().message());
+    policy = std::move(loaded).value();
     // The policy is drawn on its own arm; a --config arm must be that one.
     if (const std::optional<std::string> conflict =
             o.arm->PolicyArmConflict(config, policy->env.arm)) {

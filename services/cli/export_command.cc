@@ -20,10 +20,9 @@ struct ExportOptions {
 };
 
 int Run(const ExportOptions& o) {
-  std::string error;
-  const std::optional<policy::LoadedPolicy> policy = policy::LoadPolicyFile(o.policy, &error);
-  if (!policy) {
-    std::cerr << "softarm export: --policy: " << error << "\n";
+  const util::Result<policy::LoadedPolicy> policy = policy::LoadPolicyFile(o.policy);
+  if (!policy.ok()) {
+    std::cerr << "softarm export: --policy: " << policy.error().message() << "\n";
     return kExitFailure;
   }
   std::string bytes;

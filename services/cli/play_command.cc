@@ -202,12 +202,12 @@ int RunPlay(const PlayOptions& o) {
   if (config) env_settings = config->trainer.env;
   std::optional<policy::LoadedPolicy> loaded;
   if (!o.policy.empty()) {
-    std::string error;
-    loaded = policy::LoadPolicyFile(o.policy, &error);
-    if (!loaded) {
-      std::cerr << "softarm play: --policy: " << error << "\n";
+    util::Result<policy::LoadedPolicy> read = policy::LoadPolicyFile(o.policy);
+    if (!read.ok()) {
+      std::cerr << "softarm play: --policy: " << read.error().message() << "\n";
       return kExitFailure;
     }
+    loaded = std::move(read).value();
     if (config) {
       if (const std::optional<std::string> conflict =
               o.arm->PolicyArmConflict(*config, loaded->env.arm)) {
@@ -272,9 +272,10 @@ int RunPlay(const PlayOptions& o) {
     fs.title = task_title + " (" + controller_name + ")";
     fs.threshold_mm = env_settings.reward.success_threshold_mm;
     fs.settle_steps = trajectory ? trajectory->settle_steps() : 0;
-    std::string error;
-    if (!plot::WriteSvg(o.plot, plot::TraceFigure({{controller_name, &result}}, fs), &error)) {
-      std::cerr << "softarm play: --plot: " << error << "\n";
+    if (const util::Status written =
+            plot::WriteSvg(o.plot, plot::TraceFigure({{controller_name, &result}}, fs));
+        !written.ok()) {
+      std::cerr << "softarm play: --plot: " << written.error().message() << "\n";
       return kExitFailure;
     }
   }

@@ -53,10 +53,9 @@ int RunPlotEval(const PlotEvalOptions& options) {
     config = options.arm->Load("plot-eval");
     if (!config) return kExitUsage;
   }
-  std::string error;
-  const std::optional<policy::LoadedPolicy> loaded = policy::LoadPolicyFile(*policy_path, &error);
-  if (!loaded) {
-    std::cerr << "softarm plot-eval: --policy: " << error << "\n";
+  const util::Result<policy::LoadedPolicy> loaded = policy::LoadPolicyFile(*policy_path);
+  if (!loaded.ok()) {
+    std::cerr << "softarm plot-eval: --policy: " << loaded.error().message() << "\n";
     return kExitFailure;
   }
   if (config) {
@@ -88,8 +87,9 @@ int RunPlotEval(const PlotEvalOptions& options) {
     std::cerr << "softarm plot-eval: " << line << "\n";
   };
   report::PolicyEvaluationOutput output;
-  if (!report::WritePolicyEvaluation(evaluated, settings, dir, &output, &error)) {
-    std::cerr << "softarm plot-eval: " << error << "\n";
+  if (const util::Status written = report::WritePolicyEvaluation(evaluated, settings, dir, &output);
+      !written.ok()) {
+    std::cerr << "softarm plot-eval: " << written.error().message() << "\n";
     return kExitFailure;
   }
   const std::vector<std::string>& figures = output.figures;

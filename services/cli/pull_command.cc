@@ -69,13 +69,13 @@ int RunPull(const PullOptions& options) {
                               .report = reply->report(),
                               .run_id = config.run_id,
                               .saved_time_ns = services::NowNs()});
-  std::string error;
-  if (!policy::CheckPolicyFile(file, &error)) {
-    std::cerr << "softarm pull: the evaluator's reply is not a usable policy: " << error << "\n";
+  if (const auto checked = policy::CheckPolicyFile(file); !checked.ok()) {
+    std::cerr << "softarm pull: the evaluator's reply is not a usable policy: "
+              << checked.error().message() << "\n";
     return kExitFailure;
   }
-  if (!policy::SavePolicyFile(out, file, &error)) {
-    std::cerr << "softarm pull: " << error << "\n";
+  if (const util::Status saved = policy::SavePolicyFile(out, file); !saved.ok()) {
+    std::cerr << "softarm pull: " << saved.error().message() << "\n";
     return kExitFailure;
   }
   const proto::EvaluationReport& r = reply->report();

@@ -51,8 +51,11 @@ RunConfigValues ReadRunConfigValues(const fs::path& config) {
 // Reads DIR/best_policy.pb (required), DIR/metrics.jsonl and DIR/config.txt (optional).
 std::optional<report::ComparedRun> ReadRun(const std::string& name, const fs::path& dir,
                                            std::string* error) {
-  auto policy = policy::LoadPolicyFile((dir / "best_policy.pb").string(), error);
-  if (!policy) return std::nullopt;
+  auto policy = policy::LoadPolicyFile((dir / "best_policy.pb").string());
+  if (!policy.ok()) {
+    *error = policy.error().message();
+    return std::nullopt;
+  }
   report::ComparedRun run;
   run.name = name;
   const RunConfigValues config = ReadRunConfigValues(dir / "config.txt");
@@ -152,9 +155,9 @@ int RunReport(const ReportOptions& options) {
     std::cerr << "softarm report: " << line << "\n";
   };
   report::ComparisonOutput output;
-  std::string error;
-  if (!report::WriteComparison(runs, settings, out, &output, &error)) {
-    std::cerr << "softarm report: " << error << "\n";
+  if (const util::Status written = report::WriteComparison(runs, settings, out, &output);
+      !written.ok()) {
+    std::cerr << "softarm report: " << written.error().message() << "\n";
     return kExitFailure;
   }
   std::cout << output.key_values << "wrote " << output.figures.size()

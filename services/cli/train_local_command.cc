@@ -72,9 +72,8 @@ int RunTrainLocal(const TrainLocalOptions& options) {
   if (!options.out.empty()) {
     const proto::PolicyFile file = policy::MakePolicyFile(
         nn::MlpToProto(trainer.best_actor()), policy::ToProto(s.env), {.run_id = "train-local"});
-    std::string error;
-    if (!policy::SavePolicyFile(options.out, file, &error)) {
-      std::cerr << "softarm train-local: " << error << "\n";
+    if (const util::Status saved = policy::SavePolicyFile(options.out, file); !saved.ok()) {
+      std::cerr << "softarm train-local: " << saved.error().message() << "\n";
       return kExitFailure;
     }
     std::cout << "best_actor=" << options.out << " best_score=" << trainer.best_report().score

@@ -24,10 +24,9 @@ std::optional<proto::PolicyFile> LoadKeptBest(const RunConfig& config,
                                               const std::filesystem::path& path) {
   std::filesystem::create_directories(config.RunDir());
   if (!std::filesystem::exists(path)) return std::nullopt;
-  std::string error;
-  auto loaded = policy::LoadPolicyFile(path.string(), &error);
-  if (!loaded) {
-    spdlog::warn("evaluator: ignoring {}: {}", path.string(), error);
+  auto loaded = policy::LoadPolicyFile(path.string());
+  if (!loaded.ok()) {
+    spdlog::warn("evaluator: ignoring {}: {}", path.string(), loaded.error().message());
     return std::nullopt;
   }
   spdlog::info("evaluator: kept best policy v{} (score {:.2f}) from {}",
@@ -205,9 +204,8 @@ void EvaluatorApp::Consider(const proto::ActorWeights& w) {
 }
 
 bool EvaluatorApp::KeepBest(proto::PolicyFile file) {
-  std::string error;
   // Written before it is served: a reply never carries a policy that is not on disk.
-  if (!policy::SavePolicyFile(best_path_.string(), file, &error)) {
+  if (const util::Status saved = policy::SavePolicyFile(best_path_.string(), file); !saved.ok()) {
     ++best_write_failures_;
     // 1 s, 2 s, 4 s, ... up to 60 s between tries; the newest best replaces an older
     // unsaved one.
@@ -215,7 +213,7 @@ bool EvaluatorApp::KeepBest(proto::PolicyFile file) {
         std::chrono::seconds(1 << std::min<std::uint64_t>(best_write_failures_ - 1, 6));
     retry_save_at_ = Clock::now() + std::min<Clock::duration>(backoff, std::chrono::seconds(60));
     spdlog::error("evaluator: cannot persist the best policy v{} ({} failures so far): {}",
-                  file.policy_version(), best_write_failures_, error);
+                  file.policy_version(), best_write_failures_, saved.error().message());
     std::lock_guard lock(best_mu_);
     unsaved_best_ = std::move(file);
     return false;

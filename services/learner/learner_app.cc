@@ -150,13 +150,13 @@ int LearnerApp::Run() {
 void LearnerApp::Resume() {
   fs::create_directories(checkpoints_.dir());
   for (const fs::path& path : checkpoints_.NewestFirst()) {
-    std::string error;
-    if (learner_.LoadCheckpoint(path.string(), &error)) {
+    const util::Status loaded = learner_.LoadCheckpoint(path.string());
+    if (loaded.ok()) {
       spdlog::info("learner: resumed from {} ({} updates, replay {})", path.string(),
                    learner_.stats().updates, learner_.replay().size());
       break;
     }
-    spdlog::warn("learner: skipping checkpoint {}: {}", path.string(), error);
+    spdlog::warn("learner: skipping checkpoint {}: {}", path.string(), loaded.error().message());
   }
   // The limiter's counters follow from the restored state (samples = updates x batch).
   limiter_.Restore(learner_.replay().total_added(),
@@ -383,9 +383,9 @@ bool LearnerApp::CheckpointDue() const {
 
 bool LearnerApp::WriteCheckpoint() {
   const std::string name = rl::CheckpointRotation::FileName(learner_.stats().updates);
-  std::string error;
   const auto start = Clock::now();
-  if (!learner_.SaveCheckpoint((checkpoints_.dir() / name).string(), &error)) {
+  if (const util::Status saved = learner_.SaveCheckpoint((checkpoints_.dir() / name).string());
+      !saved.ok()) {
     ++checkpoint_failures_;
     // 1 s, 2 s, 4 s, ... up to 60 s between tries.
     const auto backoff =
@@ -393,7 +393,7 @@ bool LearnerApp::WriteCheckpoint() {
     retry_checkpoint_at_ =
         Clock::now() + std::min<Clock::duration>(backoff, std::chrono::seconds(60));
     spdlog::error("learner: checkpoint {} failed ({} failures so far): {}", name,
-                  checkpoint_failures_, error);
+                  checkpoint_failures_, saved.error().message());
     return false;
   }
   last_saved_ = (checkpoints_.dir() / name).string();

@@ -296,12 +296,12 @@ Summary TrainApp::Summarise(StopReason reason) {
   std::optional<policy::LoadedPolicy> on_disk;
   in.best_exists = fs::exists(best_path_);
   if (in.best_exists) {
-    std::string load_error;
-    on_disk = policy::LoadPolicyFile(best_path_, &load_error);
-    if (on_disk) {
+    util::Result<policy::LoadedPolicy> loaded = policy::LoadPolicyFile(best_path_);
+    if (loaded.ok()) {
+      on_disk = std::move(loaded).value();
       in.best_on_disk_version = on_disk->file.policy_version();
     } else {
-      in.best_load_error = load_error;
+      in.best_load_error = loaded.error().message();
     }
   }
   Summary s;
@@ -328,17 +328,19 @@ Summary TrainApp::Summarise(StopReason reason) {
 // plots/training.svg: the evaluation curve as the run saw it; with a best policy on disk,
 // plots/position_*.svg and tracking_*.svg: that policy on the paper's tasks.
 void TrainApp::DrawPlots(const RunView& view, const Summary& summary) {
-  std::string error;
-  if (!plot::WriteSvg((fs::path(summary.plots) / "training.svg").string(),
-                      report::TrainProgressFigure(view.reports, start_ns_), &error)) {
-    err_ << "softarm train: " << error << "\n";
+  if (const util::Status written =
+          plot::WriteSvg((fs::path(summary.plots) / "training.svg").string(),
+                         report::TrainProgressFigure(view.reports, start_ns_));
+      !written.ok()) {
+    err_ << "softarm train: " << written.error().message() << "\n";
   }
   if (!summary.best_policy) return;
-  auto loaded = policy::LoadPolicyFile(*summary.best_policy, &error);
-  if (!loaded) return;
-  if (!report::WriteEndOfRunFigures(loaded->env, policy::PolicyController(loaded->actor),
-                                    summary.plots, &error)) {
-    err_ << "softarm train: " << error << "\n";
+  auto loaded = policy::LoadPolicyFile(*summary.best_policy);
+  if (!loaded.ok()) return;
+  if (const util::Status written = report::WriteEndOfRunFigures(
+          loaded->env, policy::PolicyController(loaded->actor), summary.plots);
+      !written.ok()) {
+    err_ << "softarm train: " << written.error().message() << "\n";
   }
 }
 

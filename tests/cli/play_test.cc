@@ -77,8 +77,8 @@ class PlayTest : public ::testing::Test {
     *file.mutable_actor() = nn::MlpToProto(actor);
     *file.mutable_environment() = policy::ToProto(env::EnvSettings{});
     file.set_run_id("play-test");
-    std::string error;
-    ASSERT_TRUE(policy::SavePolicyFile(policy_, file, &error)) << error;
+    const util::Status saved = policy::SavePolicyFile(policy_, file);
+    ASSERT_TRUE(saved.ok()) << saved.error().message();
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -162,13 +162,13 @@ TEST_F(PlayTest, RejectsDevicesAndAbsurdGeometryWithAClearError) {
   EXPECT_EQ(traj.code, 2) << traj.err;
   EXPECT_NE(traj.err.find("not a regular file"), std::string::npos) << traj.err;
 
-  std::string error;
-  auto loaded = policy::LoadPolicyFile(policy_, &error);
-  ASSERT_TRUE(loaded) << error;
+  auto loaded = policy::LoadPolicyFile(policy_);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message();
   proto::PolicyFile file = loaded->file;
   file.mutable_environment()->mutable_arm()->set_connector_mm(1e308);
   const std::string huge = (dir_ / "huge_connector.pb").string();
-  ASSERT_TRUE(policy::SavePolicyFile(huge, file, &error)) << error;
+  const util::Status saved = policy::SavePolicyFile(huge, file);
+  ASSERT_TRUE(saved.ok()) << saved.error().message();
   const Result g = Run("play --policy " + huge + " --target 162 72 307");
   EXPECT_EQ(g.code, 1);
   EXPECT_NE(g.err.find("arm.connector_mm"), std::string::npos) << g.err;

@@ -88,8 +88,8 @@ class ExportTest : public ::testing::Test {
     origin.policy_version = 7;
     origin.run_id = "export_test";
     file_ = policy::MakePolicyFile(nn::MlpToProto(actor_), policy::ToProto(env), origin);
-    std::string error;
-    ASSERT_TRUE(policy::SavePolicyFile((dir_ / "p.pb").string(), file_, &error)) << error;
+    const util::Status saved = policy::SavePolicyFile((dir_ / "p.pb").string(), file_);
+    ASSERT_TRUE(saved.ok()) << saved.error().message();
   }
   void TearDown() override { fs::remove_all(dir_); }
   // A zero-anchored actor (nn::Mlp::anchor_keep()) instead of a plain one.
@@ -356,9 +356,8 @@ TEST_F(ExportTest, JsonIsThePolicyFileWithTheLayout) {
   proto::PolicyFile back;
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(j["policy_file"].dump(), &back).ok());
   EXPECT_EQ(back.SerializeAsString(), file_.SerializeAsString());
-  std::string error;
-  const auto loaded = policy::CheckPolicyFile(back, &error);
-  ASSERT_TRUE(loaded) << error;
+  const auto loaded = policy::CheckPolicyFile(back);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message();
   EXPECT_EQ(loaded->env.arm, env_.arm);
 }
 
@@ -379,9 +378,10 @@ TEST_F(ExportTest, BadInputIsRefusedAndNothingWritten) {
   // A policy file whose arm lists are the wrong size is damaged, not half-read.
   proto::PolicyFile damaged = file_;
   damaged.mutable_environment()->mutable_arm()->add_base_position_mm(1.0);
-  std::string error;
-  EXPECT_FALSE(policy::CheckPolicyFile(damaged, &error));
-  EXPECT_NE(error.find("base_position_mm"), std::string::npos) << error;
+  const auto checked = policy::CheckPolicyFile(damaged);
+  ASSERT_FALSE(checked.ok());
+  EXPECT_NE(checked.error().message().find("base_position_mm"), std::string::npos)
+      << checked.error().message();
 }
 
 // Every observation block, in a layout unlike the paper's: the generated
@@ -404,8 +404,8 @@ TEST(ExportObservationTest, CHeaderBuildsEveryBlockAsTheCppBuilder) {
   nn::Mlp actor({.input_size = dim, .hidden = {8}, .output_size = env::kActionDim});
   const proto::PolicyFile file =
       policy::MakePolicyFile(nn::MlpToProto(actor), policy::ToProto(env), policy::PolicyOrigin{});
-  std::string error;
-  ASSERT_TRUE(policy::SavePolicyFile((dir / "p.pb").string(), file, &error)) << error;
+  const util::Status saved = policy::SavePolicyFile((dir / "p.pb").string(), file);
+  ASSERT_TRUE(saved.ok()) << saved.error().message();
   const fs::path header = dir / "softarm_policy.h";
   const Result exp = Sh(std::string(SOFTARM_BIN) + " export --policy " + (dir / "p.pb").string() +
                         " --format c --out " + header.string());
@@ -493,8 +493,8 @@ class ActuationExportTest : public ::testing::Test {
     policy::PolicyOrigin origin;
     origin.run_id = "export_actuation_test";
     file_ = policy::MakePolicyFile(nn::MlpToProto(actor_), policy::ToProto(env_), origin);
-    std::string error;
-    ASSERT_TRUE(policy::SavePolicyFile((dir_ / "p.pb").string(), file_, &error)) << error;
+    const util::Status saved = policy::SavePolicyFile((dir_ / "p.pb").string(), file_);
+    ASSERT_TRUE(saved.ok()) << saved.error().message();
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -730,9 +730,8 @@ TEST_F(ActuationExportTest, JsonListsTheBlocksAndTheActuation) {
             std::string::npos);
   proto::PolicyFile back;
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(j["policy_file"].dump(), &back).ok());
-  std::string error;
-  const auto loaded = policy::CheckPolicyFile(back, &error);
-  ASSERT_TRUE(loaded) << error;
+  const auto loaded = policy::CheckPolicyFile(back);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message();
   EXPECT_EQ(loaded->env.actuation, env_.actuation);
 }
 

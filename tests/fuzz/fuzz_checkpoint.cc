@@ -55,15 +55,14 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
     const std::vector<float> obs(9, 0.1f * i), next_obs(9, 0.2f), action(6, 0.0f);
     learner.replay().Add({.obs = obs, .action = action, .reward = -1.0f, .next_obs = next_obs});
   }
-  std::string error;
   const std::string path = Path();
-  if (!learner.SaveCheckpoint(path, &error)) return 0;
+  if (!learner.SaveCheckpoint(path).ok()) return 0;
   auto bytes = util::ReadFile(path);
   std::filesystem::remove(path);
   if (!bytes.ok()) return 0;
-  std::string_view message, raw;
   std::vector<std::string> seeds = {*bytes};
-  if (rl::UnframeCheckpoint(*bytes, &message, &raw, &error)) {
+  if (const auto unframed = rl::UnframeCheckpoint(*bytes); unframed.ok()) {
+    const std::string_view message = unframed->message, raw = unframed->trailer;
     const auto split = static_cast<unsigned char>(255 * message.size() / bytes->size());
     seeds.push_back(std::string("\x01") + static_cast<char>(split) + std::string(message) +
                     std::string(raw));
@@ -83,7 +82,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   static const std::string path = Path();
   { std::ofstream(path, std::ios::binary | std::ios::trunc) << contents; }
-  std::string error;
-  TheLearner().LoadCheckpoint(path, &error);
+  (void)TheLearner().LoadCheckpoint(path);
   return 0;
 }

@@ -25,12 +25,11 @@ std::string GoodMessage() {
 }
 
 bool Load(std::string_view bytes) {
-  std::string error;
-  std::string_view message;
-  if (!policy::UnframePolicyFile(bytes, &message, &error)) return false;
+  const util::Result<std::string_view> message = policy::UnframePolicyFile(bytes);
+  if (!message.ok()) return false;
   proto::PolicyFile file;
-  if (!file.ParseFromArray(message.data(), static_cast<int>(message.size()))) return false;
-  return policy::CheckPolicyFile(file, &error).has_value();
+  if (!file.ParseFromArray(message->data(), static_cast<int>(message->size()))) return false;
+  return policy::CheckPolicyFile(file).ok();
 }
 
 }  // namespace

@@ -14,9 +14,12 @@
 #include <string>
 
 #include "tests/plot/svg_text_bounds.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::plot {
 namespace {
+
+using testing_support::Keep;
 
 size_t Count(const std::string& haystack, const std::string& needle) {
   size_t n = 0;
@@ -225,7 +228,7 @@ TEST(SvgChartTest, WriteSvgWritesTheFileAndReportsErrors) {
   f.panels.push_back(p);
   std::string error;
   const std::string path = (dir / "chart.svg").string();
-  ASSERT_TRUE(WriteSvg(path, f, &error)) << error;
+  ASSERT_TRUE(Keep(WriteSvg(path, f), &error)) << error;
   std::ifstream in(path);
   std::stringstream contents;
   contents << in.rdbuf();
@@ -234,7 +237,7 @@ TEST(SvgChartTest, WriteSvgWritesTheFileAndReportsErrors) {
   std::stringstream csv;
   csv << csv_in.rdbuf();
   EXPECT_EQ(csv.str(), RenderCsv(f));
-  EXPECT_FALSE(WriteSvg((dir / "missing" / "chart.svg").string(), f, &error));
+  EXPECT_FALSE(Keep(WriteSvg((dir / "missing" / "chart.svg").string(), f), &error));
   EXPECT_FALSE(error.empty());
   std::filesystem::remove_all(dir);
 }

@@ -17,6 +17,7 @@
 #include "libs/nn/network_codec.h"
 #include "libs/util/frame.h"
 #include "libs/wire/limits.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::policy {
 namespace {
@@ -40,9 +41,11 @@ proto::PolicyFile GoodFile() {
   return file;
 }
 
+using testing_support::Keep;
+
 void ExpectRefused(const proto::PolicyFile& file, const std::string& fragment) {
   std::string error;
-  EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
+  EXPECT_FALSE(Keep(CheckPolicyFile(file), &error).ok());
   EXPECT_NE(error.find(fragment), std::string::npos) << error;
 }
 
@@ -57,8 +60,8 @@ TEST(PolicyFileTest, TheActuationTravelsAndCraftedActuationIsRefused) {
   proto::PolicyFile file = GoodFile();
   *file.mutable_environment() = ToProto(s);
   std::string error;
-  const auto loaded = CheckPolicyFile(file, &error);
-  ASSERT_TRUE(loaded.has_value()) << error;
+  const auto loaded = Keep(CheckPolicyFile(file), &error);
+  ASSERT_TRUE(loaded.ok()) << error;
   EXPECT_EQ(loaded->env.actuation, s.actuation);
   EXPECT_FALSE(ToProto(env::EnvSettings{}).has_actuation()) << "ideal stays implicit";
 
@@ -85,7 +88,7 @@ TEST(PolicyFileTest, RawExportHasNoReportAndMatchesTheFieldsSetByHand) {
   by_hand.set_run_id("export");
   EXPECT_EQ(file.SerializeAsString(), by_hand.SerializeAsString()) << "file format unchanged";
   std::string error;
-  EXPECT_TRUE(CheckPolicyFile(file, &error).has_value()) << error;
+  EXPECT_TRUE(Keep(CheckPolicyFile(file), &error).ok()) << error;
 }
 
 TEST(PolicyFileTest, OriginSurvivesSaveAndLoad) {
@@ -102,10 +105,10 @@ TEST(PolicyFileTest, OriginSurvivesSaveAndLoad) {
                             ("wire_policy_origin_" + std::to_string(::getpid()) + ".pb"))
                                .string();
   std::string error;
-  ASSERT_TRUE(SavePolicyFile(path, file, &error)) << error;
-  auto loaded = LoadPolicyFile(path, &error);
+  ASSERT_TRUE(Keep(SavePolicyFile(path, file), &error)) << error;
+  auto loaded = Keep(LoadPolicyFile(path), &error);
   std::filesystem::remove(path);
-  ASSERT_TRUE(loaded.has_value()) << error;
+  ASSERT_TRUE(loaded.ok()) << error;
   EXPECT_EQ(loaded->file.policy_version(), 7u);
   EXPECT_EQ(loaded->file.updates(), 600u);
   EXPECT_DOUBLE_EQ(loaded->file.report().score(), 12.5);
@@ -118,9 +121,9 @@ TEST(PolicyFileTest, SaveThenLoadRoundTrips) {
   const std::string path =
       (std::filesystem::temp_directory_path() / "wire_policy_file_test.pb").string();
   std::string error;
-  ASSERT_TRUE(SavePolicyFile(path, GoodFile(), &error)) << error;
-  auto loaded = LoadPolicyFile(path, &error);
-  ASSERT_TRUE(loaded.has_value()) << error;
+  ASSERT_TRUE(Keep(SavePolicyFile(path, GoodFile()), &error)) << error;
+  auto loaded = Keep(LoadPolicyFile(path), &error);
+  ASSERT_TRUE(loaded.ok()) << error;
   EXPECT_EQ(loaded->actor.input_size(), env::kObsDim);
   EXPECT_EQ(loaded->actor.output_size(), env::kActionDim);
   EXPECT_EQ(loaded->file.policy_version(), 4u);
@@ -163,7 +166,7 @@ TEST(PolicyFileTest, DamagedFileIsRefusedWithItsPath) {
       (std::filesystem::temp_directory_path() / "wire_policy_file_damaged.pb").string();
   { std::ofstream(path) << "\xff\xff not a policy"; }
   std::string error;
-  EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
+  EXPECT_FALSE(Keep(LoadPolicyFile(path), &error).ok());
   EXPECT_EQ(error.rfind(path + ": not a framed softarm policy file", 0), 0u) << error;
   std::filesystem::remove(path);
 }
@@ -183,7 +186,7 @@ void WriteBytes(const std::string& path, const std::string& bytes) {
 TEST(PolicyFileTest, EveryCorruptedByteAndEveryTruncationIsRefused) {
   const std::string path = TempPath("wire_policy_corrupt");
   std::string error;
-  ASSERT_TRUE(SavePolicyFile(path, GoodFile(), &error)) << error;
+  ASSERT_TRUE(Keep(SavePolicyFile(path, GoodFile()), &error)) << error;
   std::ifstream in(path, std::ios::binary);
   const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   ASSERT_GT(good.size(), kPolicyFrameHeaderBytes);
@@ -194,19 +197,19 @@ TEST(PolicyFileTest, EveryCorruptedByteAndEveryTruncationIsRefused) {
     bad[i] = static_cast<char>(bad[i] ^ (1 + rng() % 255));
     WriteBytes(path, bad);
     ++tried;
-    refused += !LoadPolicyFile(path, &error).has_value();
+    refused += !Keep(LoadPolicyFile(path), &error).ok();
   }
   for (std::size_t n = 0; n < good.size(); n += 7) {
     WriteBytes(path, good.substr(0, n));
     ++tried;
-    refused += !LoadPolicyFile(path, &error).has_value();
+    refused += !Keep(LoadPolicyFile(path), &error).ok();
   }
   WriteBytes(path, good + "x");
   ++tried;
-  refused += !LoadPolicyFile(path, &error).has_value();
+  refused += !Keep(LoadPolicyFile(path), &error).ok();
   EXPECT_EQ(refused, tried);
   WriteBytes(path, good);
-  EXPECT_TRUE(LoadPolicyFile(path, &error).has_value()) << error;
+  EXPECT_TRUE(Keep(LoadPolicyFile(path), &error).ok()) << error;
   std::filesystem::remove(path);
 }
 
@@ -214,7 +217,7 @@ TEST(PolicyFileTest, UnframedFileOfTheOldFormatIsRefusedWithAClearMessage) {
   const std::string path = TempPath("wire_policy_unframed");
   WriteBytes(path, GoodFile().SerializeAsString());
   std::string error;
-  EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
+  EXPECT_FALSE(Keep(LoadPolicyFile(path), &error).ok());
   EXPECT_NE(error.find("written before the frame"), std::string::npos) << error;
   std::filesystem::remove(path);
 }
@@ -235,10 +238,10 @@ TEST(PolicyFileTest, AFileOfTheDocumentedLayoutLoadsAndIsWhatTheWriterWrites) {
   const std::string path = TempPath("policy_by_hand");
   WriteBytes(path, by_hand);
   std::string error;
-  const auto loaded = LoadPolicyFile(path, &error);
-  ASSERT_TRUE(loaded.has_value()) << error;
+  const auto loaded = Keep(LoadPolicyFile(path), &error);
+  ASSERT_TRUE(loaded.ok()) << error;
   EXPECT_EQ(loaded->file.policy_version(), 4u);
-  ASSERT_TRUE(SavePolicyFile(path, GoodFile(), &error)) << error;
+  ASSERT_TRUE(Keep(SavePolicyFile(path, GoodFile()), &error)) << error;
   std::ifstream in(path, std::ios::binary);
   EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()),
             by_hand);
@@ -251,7 +254,7 @@ TEST(PolicyFileTest, ACheckpointIsRefusedAsForeign) {
   std::memcpy(bytes.data(), "SACKPT\r\n", 8);
   WriteBytes(path, bytes);
   std::string error;
-  EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
+  EXPECT_FALSE(Keep(LoadPolicyFile(path), &error).ok());
   EXPECT_EQ(error, path +
                        ": not a framed softarm policy file (it does not start with the SAPOLI "
                        "magic; files written before the frame was introduced are refused: "
@@ -276,9 +279,9 @@ TEST(PolicyFileTest, GeometryOutOfBoundsIsRefused) {
 
 TEST(PolicyFileTest, DevicesFoldersAndHugeFilesAreRefusedBeforeReading) {
   std::string error;
-  EXPECT_FALSE(LoadPolicyFile("/dev/zero", &error).has_value());
+  EXPECT_FALSE(Keep(LoadPolicyFile("/dev/zero"), &error).ok());
   EXPECT_NE(error.find("not a regular file"), std::string::npos) << error;
-  EXPECT_FALSE(LoadPolicyFile(std::filesystem::temp_directory_path().string(), &error));
+  EXPECT_FALSE(Keep(LoadPolicyFile(std::filesystem::temp_directory_path().string()), &error));
   EXPECT_NE(error.find("not a regular file"), std::string::npos) << error;
   const std::string path = TempPath("wire_policy_huge");
   {
@@ -286,7 +289,7 @@ TEST(PolicyFileTest, DevicesFoldersAndHugeFilesAreRefusedBeforeReading) {
     out.seekp(static_cast<std::streamoff>(wire::kMaxPolicyFileBytes));
     out << 'x';  // sparse: one byte past the cap
   }
-  EXPECT_FALSE(LoadPolicyFile(path, &error).has_value());
+  EXPECT_FALSE(Keep(LoadPolicyFile(path), &error).ok());
   EXPECT_NE(error.find("more than the"), std::string::npos) << error;
   std::filesystem::remove(path);
 }
@@ -327,10 +330,10 @@ TEST(PolicyFileLayoutTest, TheErrorFineScaleTravelsWithItsBlockAndZeroIsRefused)
   EXPECT_EQ(file.environment().error_fine_mm(), 1.5);
   EXPECT_EQ(FromProto(file.environment()).observation.error_fine_mm, 1.5);
   std::string error;
-  EXPECT_TRUE(CheckPolicyFile(file, &error).has_value()) << error;
+  EXPECT_TRUE(Keep(CheckPolicyFile(file), &error).ok()) << error;
   // A file that has the block but not its scale would feed the policy inf/NaN.
   file.mutable_environment()->clear_error_fine_mm();
-  EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
+  EXPECT_FALSE(Keep(CheckPolicyFile(file), &error).ok());
   EXPECT_NE(error.find("error_fine_mm"), std::string::npos) << error;
   // Without the block the field stays unset.
   s.observation.blocks = {env::ObsBlock::kError, env::ObsBlock::kLengths};
@@ -347,15 +350,15 @@ TEST(PolicyFileLayoutTest, AnActorMustMatchItsLayoutAndUnknownBlocksAreRefused) 
   *file.mutable_actor() = nn::MlpToProto(nine);
   *file.mutable_environment() = ToProto(s);
   std::string error;
-  EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
+  EXPECT_FALSE(Keep(CheckPolicyFile(file), &error).ok());
   EXPECT_NE(error.find("must map 12 observations (layout error,lengths,target_velocity)"),
             std::string::npos)
       << error;
   nn::Mlp twelve({.input_size = 12, .hidden = {4}, .output_size = env::kActionDim});
   *file.mutable_actor() = nn::MlpToProto(twelve);
-  EXPECT_TRUE(CheckPolicyFile(file, &error).has_value()) << error;
+  EXPECT_TRUE(Keep(CheckPolicyFile(file), &error).ok()) << error;
   file.mutable_environment()->add_observation(static_cast<proto::ObservationBlock>(42));
-  EXPECT_FALSE(CheckPolicyFile(file, &error).has_value());
+  EXPECT_FALSE(Keep(CheckPolicyFile(file), &error).ok());
   EXPECT_NE(error.find("unknown block"), std::string::npos) << error;
 }
 

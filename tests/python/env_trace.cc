@@ -69,9 +69,8 @@ int Policy(const std::string& file, std::uint64_t seed,
   const softarm::proto::PolicyFile pf = softarm::policy::MakePolicyFile(
       softarm::nn::MlpToProto(actor), softarm::policy::ToProto(config.trainer.env),
       {.run_id = "python-test"});
-  std::string error;
-  if (!softarm::policy::SavePolicyFile(file, pf, &error)) {
-    std::cerr << error << "\n";
+  if (const softarm::util::Status saved = softarm::policy::SavePolicyFile(file, pf); !saved.ok()) {
+    std::cerr << saved.error().message() << "\n";
     return 1;
   }
   // Observations of a real env, a few steps in, so that every block is non-zero.

@@ -7,9 +7,12 @@
 #include <sstream>
 
 #include "tests/report/test_support.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::report {
 namespace {
+
+using testing_support::Keep;
 
 namespace fs = std::filesystem;
 
@@ -51,7 +54,7 @@ TEST_F(ComparisonTest, WritesResultsAndFiguresForEveryRunAndTheBaseline) {
   ComparisonOutput out;
   std::string error;
   ASSERT_TRUE(
-      WriteComparison({FakeRun("a", env), FakeRun("b-2", other)}, settings, dir_, &out, &error))
+      Keep(WriteComparison({FakeRun("a", env), FakeRun("b-2", other)}, settings, dir_, &out), &error))
       << error;
   EXPECT_EQ(out.figures,
             (std::vector<std::string>{"position_paper_a.svg", "position_paper_b.svg",
@@ -82,7 +85,7 @@ TEST_F(ComparisonTest, UnwritableFolderFails) {
   settings.robustness = false;
   ComparisonOutput out;
   std::string error;
-  EXPECT_FALSE(WriteComparison({FakeRun("a", env)}, settings, dir_ / "missing", &out, &error));
+  EXPECT_FALSE(Keep(WriteComparison({FakeRun("a", env)}, settings, dir_ / "missing", &out), &error));
   EXPECT_FALSE(error.empty());
 }
 

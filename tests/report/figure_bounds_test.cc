@@ -14,9 +14,12 @@
 #include "libs/report/training_history.h"
 #include "tests/plot/svg_text_bounds.h"
 #include "tests/report/test_support.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::report {
 namespace {
+
+using testing_support::Keep;
 
 namespace fs = std::filesystem;
 
@@ -55,10 +58,10 @@ TEST_F(FigureBoundsTest, TrainFigures) {
       Report(10, 5e4, -50, 25, 30), Report(60, 4e5, 20, 8, 12), Report(300, 2.5e6, 60, 2, 3)};
   std::string error;
   ASSERT_TRUE(
-      plot::WriteSvg((dir_ / "training.svg").string(), TrainProgressFigure(reports, 0), &error))
+      Keep(plot::WriteSvg((dir_ / "training.svg").string(), TrainProgressFigure(reports, 0)), &error))
       << error;
   const env::EnvSettings env;
-  ASSERT_TRUE(WriteEndOfRunFigures(env, Ik(env), dir_, &error)) << error;
+  ASSERT_TRUE(Keep(WriteEndOfRunFigures(env, Ik(env), dir_), &error)) << error;
   EXPECT_EQ(ExpectAllTextInside(dir_), 5);
 }
 
@@ -74,7 +77,7 @@ TEST_F(FigureBoundsTest, PlotEvalFigures) {
   settings.eval = SmallSuite();
   PolicyEvaluationOutput out;
   std::string error;
-  ASSERT_TRUE(WritePolicyEvaluation(policy, settings, dir_, &out, &error)) << error;
+  ASSERT_TRUE(Keep(WritePolicyEvaluation(policy, settings, dir_, &out), &error)) << error;
   EXPECT_EQ(ExpectAllTextInside(dir_), static_cast<int>(out.figures.size()));
   EXPECT_GE(out.figures.size(), 4u);
 }
@@ -102,8 +105,8 @@ TEST_F(FigureBoundsTest, ReportFigures) {
   settings.robustness = false;
   ComparisonOutput out;
   std::string error;
-  ASSERT_TRUE(WriteComparison({run("run_20261215_134500_ddpg"), run("run_20261216_090000_td3")},
-                              settings, dir_, &out, &error))
+  ASSERT_TRUE(Keep(WriteComparison({run("run_20261215_134500_ddpg"), run("run_20261216_090000_td3")},
+                              settings, dir_, &out), &error))
       << error;
   EXPECT_EQ(ExpectAllTextInside(dir_), static_cast<int>(out.figures.size()));
 }

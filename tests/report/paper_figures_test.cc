@@ -5,9 +5,12 @@
 #include <filesystem>
 
 #include "tests/report/test_support.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::report {
 namespace {
+
+using testing_support::Keep;
 
 namespace fs = std::filesystem;
 
@@ -36,7 +39,7 @@ TEST_F(PaperFiguresFileTest, WritesOneFigurePerTaskOfTheFirstRun) {
   fs.tracking_title = [](const std::string& name) { return "T " + name; };
   std::vector<std::string> written;
   std::string error;
-  ASSERT_TRUE(WritePaperFigures(dir_, {{"ik", &r}, {"partial", &partial}}, fs, &written, &error))
+  ASSERT_TRUE(Keep(WritePaperFigures(dir_, {{"ik", &r}, {"partial", &partial}}, fs, &written), &error))
       << error;
   EXPECT_EQ(written,
             (std::vector<std::string>{"position_paper_a.svg", "position_paper_b.svg",
@@ -45,7 +48,7 @@ TEST_F(PaperFiguresFileTest, WritesOneFigurePerTaskOfTheFirstRun) {
 
   fs.tracking_tasks = {"paper_line_2"};
   written.clear();
-  ASSERT_TRUE(WritePaperFigures(dir_, {{"ik", &r}}, fs, &written, &error));
+  ASSERT_TRUE(Keep(WritePaperFigures(dir_, {{"ik", &r}}, fs, &written), &error));
   EXPECT_EQ(written.back(), "tracking_paper_line_2.svg");
   EXPECT_EQ(written.size(), 3u);
 }
@@ -53,9 +56,9 @@ TEST_F(PaperFiguresFileTest, WritesOneFigurePerTaskOfTheFirstRun) {
 TEST_F(PaperFiguresFileTest, UnwritableFolderFailsWithAMessage) {
   const env::EnvSettings env;
   std::string error;
-  EXPECT_FALSE(WriteEndOfRunFigures(env, Ik(env), dir_ / "missing" / "plots", &error));
+  EXPECT_FALSE(Keep(WriteEndOfRunFigures(env, Ik(env), dir_ / "missing" / "plots"), &error));
   EXPECT_FALSE(error.empty());
-  ASSERT_TRUE(WriteEndOfRunFigures(env, Ik(env), dir_, &error)) << error;
+  ASSERT_TRUE(Keep(WriteEndOfRunFigures(env, Ik(env), dir_), &error)) << error;
   EXPECT_TRUE(fs::exists(dir_ / "tracking_paper_line_2.svg"));
 }
 

@@ -14,6 +14,7 @@
 #include "libs/util/atomic_file.h"
 #include "proto/checkpoint.pb.h"
 #include "tests/rl/learner_test_util.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::rl {
 namespace {
@@ -22,6 +23,7 @@ using testing::FillReplay;
 using testing::SameLearnerWeights;
 using testing::SameParams;
 using testing::SmallSettings;
+using testing_support::Keep;
 
 LearnerSettings DdpgSettings(std::uint64_t seed = 1) {
   LearnerSettings s = SmallSettings(seed);
@@ -142,14 +144,15 @@ class AlgorithmCheckpointTest : public ::testing::Test {
     Batch batch = learner->MakeBatch();
     for (int i = 0; i < 5; ++i) learner->Step(&batch);
     std::string error;
-    ASSERT_TRUE(learner->SaveCheckpoint(path_, &error)) << error;
+    ASSERT_TRUE(Keep(learner->SaveCheckpoint(path_), &error)) << error;
   }
 
   proto::Checkpoint ReadMessage() {
-    std::string error;
     const std::string contents = *util::ReadFile(path_);
-    std::string_view message, raw;
-    EXPECT_TRUE(UnframeCheckpoint(contents, &message, &raw, &error)) << error;
+    const util::Result<util::Unframed> unframed = UnframeCheckpoint(contents);
+    EXPECT_TRUE(unframed.ok()) << unframed.error().message();
+    if (!unframed.ok()) return {};
+    const std::string_view message = unframed->message;
     proto::Checkpoint checkpoint;
     EXPECT_TRUE(checkpoint.ParseFromArray(message.data(), static_cast<int>(message.size())));
     return checkpoint;
@@ -157,10 +160,10 @@ class AlgorithmCheckpointTest : public ::testing::Test {
 
   // Rewrites the file as a checkpoint from before the algorithm was recorded.
   void DropRecordedAlgorithm() {
-    std::string error;
     const std::string contents = *util::ReadFile(path_);
-    std::string_view message, raw;
-    ASSERT_TRUE(UnframeCheckpoint(contents, &message, &raw, &error)) << error;
+    const util::Result<util::Unframed> unframed = UnframeCheckpoint(contents);
+    ASSERT_TRUE(unframed.ok()) << unframed.error().message();
+    const std::string_view message = unframed->message, raw = unframed->trailer;
     proto::Checkpoint checkpoint;
     ASSERT_TRUE(checkpoint.ParseFromArray(message.data(), static_cast<int>(message.size())));
     checkpoint.mutable_learner()->clear_algorithm();
@@ -181,7 +184,7 @@ TEST_F(AlgorithmCheckpointTest, RecordsTheAlgorithmAndRefusesAnother) {
 
   Learner ddpg(DdpgSettings(2)), reference(DdpgSettings(2));
   std::string error;
-  EXPECT_FALSE(ddpg.LoadCheckpoint(path_, &error));
+  EXPECT_FALSE(Keep(ddpg.LoadCheckpoint(path_), &error));
   EXPECT_NE(error.find("written by algorithm td3"), std::string::npos) << error;
   EXPECT_NE(error.find("runs ddpg"), std::string::npos) << error;
   EXPECT_TRUE(SameLearnerWeights(ddpg, reference));
@@ -195,11 +198,11 @@ TEST_F(AlgorithmCheckpointTest, RecordsTheAlgorithmAndRefusesAnother) {
   SaveTrained(&writer);
   EXPECT_EQ(ReadMessage().learner().algorithm(), "ddpg");
   Learner other(td3_like_ddpg);
-  EXPECT_FALSE(other.LoadCheckpoint(path_, &error));
+  EXPECT_FALSE(Keep(other.LoadCheckpoint(path_), &error));
   EXPECT_NE(error.find("written by algorithm ddpg"), std::string::npos) << error;
 
   Learner same(DdpgSettings(2));
-  ASSERT_TRUE(same.LoadCheckpoint(path_, &error)) << error;
+  ASSERT_TRUE(Keep(same.LoadCheckpoint(path_), &error)) << error;
   EXPECT_TRUE(SameLearnerWeights(same, writer));
 }
 
@@ -213,7 +216,7 @@ TEST_F(AlgorithmCheckpointTest, CheckpointWithoutAlgorithmLoadsAsItsSettingsImpl
 
     Learner resumed(s);
     std::string error;
-    ASSERT_TRUE(resumed.LoadCheckpoint(path_, &error)) << error;
+    ASSERT_TRUE(Keep(resumed.LoadCheckpoint(path_), &error)) << error;
     EXPECT_TRUE(SameLearnerWeights(resumed, writer));
     EXPECT_EQ(resumed.stats().updates, 5);
     Batch a = writer.MakeBatch(), b = resumed.MakeBatch();
@@ -230,7 +233,7 @@ TEST_F(AlgorithmCheckpointTest, CheckpointWithoutAlgorithmLoadsAsItsSettingsImpl
       wrong.actor_delay = 1;
     }
     Learner other(wrong);
-    EXPECT_FALSE(other.LoadCheckpoint(path_, &error));
+    EXPECT_FALSE(Keep(other.LoadCheckpoint(path_), &error));
     EXPECT_NE(error.find("implied by its settings"), std::string::npos) << error;
   }
 }

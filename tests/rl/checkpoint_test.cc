@@ -15,6 +15,7 @@
 #include "libs/util/frame.h"
 #include "proto/checkpoint.pb.h"
 #include "tests/rl/learner_test_util.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::rl {
 namespace {
@@ -22,6 +23,7 @@ namespace {
 using testing::FillReplay;
 using testing::SameLearnerWeights;
 using testing::SmallSettings;
+using testing_support::Keep;
 
 class CheckpointTest : public ::testing::Test {
  protected:
@@ -48,7 +50,7 @@ class CheckpointTest : public ::testing::Test {
     for (int i = 0; i < 3; ++i) noise->Sample();
     std::string error;
     const OuNoise* exploration[1] = {noise};
-    ASSERT_TRUE(learner->SaveCheckpoint(path_, &error, exploration)) << error;
+    ASSERT_TRUE(Keep(learner->SaveCheckpoint(path_, exploration), &error)) << error;
   }
 
   void ExpectRefusedAndUntouched(const std::string& fragment) {
@@ -56,7 +58,7 @@ class CheckpointTest : public ::testing::Test {
     OuNoise noise({}, 2, 6, 5);
     std::string error;
     OuNoise* exploration[1] = {&noise};
-    EXPECT_FALSE(fresh.LoadCheckpoint(path_, &error, exploration));
+    EXPECT_FALSE(Keep(fresh.LoadCheckpoint(path_, exploration), &error));
     EXPECT_NE(error.find(fragment), std::string::npos) << error;
     EXPECT_TRUE(SameLearnerWeights(fresh, reference));
     EXPECT_EQ(fresh.replay().size(), 0);
@@ -84,7 +86,7 @@ TEST_F(CheckpointTest, ResumeGivesBitIdenticalSubsequentUpdates) {
   OuNoise resumed_noise({}, 2, 6, 999);
   std::string error;
   OuNoise* exploration[1] = {&resumed_noise};
-  ASSERT_TRUE(resumed.LoadCheckpoint(path_, &error, exploration)) << error;
+  ASSERT_TRUE(Keep(resumed.LoadCheckpoint(path_, exploration), &error)) << error;
   EXPECT_TRUE(SameLearnerWeights(original, resumed));
   EXPECT_EQ(resumed.stats().updates, 7);
   EXPECT_EQ(resumed.replay().size(), 512);
@@ -183,7 +185,7 @@ TEST_F(CheckpointTest, AFileOfTheDocumentedLayoutLoadsAndIsWhatTheWriterWrites) 
   OuNoise resumed_noise({}, 2, 6, 999);
   std::string error;
   OuNoise* exploration[1] = {&resumed_noise};
-  ASSERT_TRUE(resumed.LoadCheckpoint(path_, &error, exploration)) << error;
+  ASSERT_TRUE(Keep(resumed.LoadCheckpoint(path_, exploration), &error)) << error;
   EXPECT_TRUE(SameLearnerWeights(learner, resumed));
   EXPECT_EQ(resumed.stats().updates, 7);
   EXPECT_EQ(resumed.replay().size(), 512);
@@ -198,9 +200,9 @@ TEST_F(CheckpointTest, RefusesIncompatibleLearner) {
   Learner different(other);
   std::string error;
   OuNoise* exploration[1] = {&noise};
-  EXPECT_FALSE(different.LoadCheckpoint(path_, &error, exploration));
+  EXPECT_FALSE(Keep(different.LoadCheckpoint(path_, exploration), &error));
   EXPECT_NE(error.find("architecture"), std::string::npos) << error;
-  EXPECT_FALSE(Learner(Settings()).LoadCheckpoint(path_, &error));  // exploration count
+  EXPECT_FALSE(Keep(Learner(Settings()).LoadCheckpoint(path_), &error));  // exploration count
   EXPECT_NE(error.find("exploration"), std::string::npos) << error;
 }
 
@@ -221,7 +223,7 @@ TEST_F(CheckpointTest, ReplayOfAnotherCapacityKeepsTheNewestTransitions) {
     s.replay.capacity = capacity;
     Learner other(s);
     std::string error;
-    ASSERT_TRUE(other.LoadCheckpoint(path_, &error, exploration)) << error;
+    ASSERT_TRUE(Keep(other.LoadCheckpoint(path_, exploration), &error)) << error;
     const int kept = static_cast<int>(std::min<std::int64_t>(capacity, 512));
     ASSERT_EQ(other.replay().size(), kept);
     EXPECT_EQ(other.replay().total_added(), 700);
@@ -245,7 +247,7 @@ TEST_F(CheckpointTest, ReplayOfAnotherCapacityKeepsTheNewestTransitions) {
 TEST_F(CheckpointTest, RefusesMissingFile) {
   Learner learner(Settings());
   std::string error;
-  EXPECT_FALSE(learner.LoadCheckpoint((dir_ / "absent").string(), &error));
+  EXPECT_FALSE(Keep(learner.LoadCheckpoint((dir_ / "absent").string()), &error));
   EXPECT_FALSE(error.empty());
 }
 

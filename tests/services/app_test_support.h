@@ -171,15 +171,15 @@ inline void ForgeCheckpoint(const RunConfig& config, std::int64_t file_updates,
   const std::filesystem::path dir = std::filesystem::path(config.RunDir()) / "checkpoints";
   std::filesystem::create_directories(dir);
   const std::string real = (dir / "real.tmp").string();
-  std::string error;
-  if (!learner.SaveCheckpoint(real, &error)) return ADD_FAILURE() << error, void();
+  if (const util::Status saved = learner.SaveCheckpoint(real); !saved.ok()) {
+    return ADD_FAILURE() << saved.error().message(), void();
+  }
   auto bytes = util::ReadFile(real);
   std::filesystem::remove(real);
   if (!bytes.ok()) return ADD_FAILURE() << bytes.error().message(), void();
-  std::string_view message, raw;
-  if (!rl::UnframeCheckpoint(*bytes, &message, &raw, &error)) {
-    return ADD_FAILURE() << error, void();
-  }
+  const util::Result<util::Unframed> unframed = rl::UnframeCheckpoint(*bytes);
+  if (!unframed.ok()) return ADD_FAILURE() << unframed.error().message(), void();
+  const std::string_view message = unframed->message, raw = unframed->trailer;
   proto::Checkpoint ckpt;
   if (!ckpt.ParseFromArray(message.data(), static_cast<int>(message.size()))) {
     return ADD_FAILURE() << "checkpoint does not parse", void();

@@ -41,9 +41,8 @@ TEST(EvaluatorAppTest, EvaluatorKeepsBestPolicyAndServesIt) {
     EXPECT_EQ(first->policy_version(), 1u);
     EXPECT_TRUE(first->is_best());
     best_score = first->score();
-    std::string error;
-    auto file = policy::LoadPolicyFile((run.dir() / "best_policy.pb").string(), &error);
-    ASSERT_TRUE(file.has_value()) << error;
+    auto file = policy::LoadPolicyFile((run.dir() / "best_policy.pb").string());
+    ASSERT_TRUE(file.ok()) << file.error().message();
     EXPECT_EQ(file->file.policy_version(), 1u);
     EXPECT_EQ(file->file.run_id(), run.config().run_id);
     EXPECT_TRUE(file->file.report().is_best());
