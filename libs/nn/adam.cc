@@ -67,27 +67,24 @@ void Adam::Revert() {
   --step_;
 }
 
-bool Adam::SetState(std::int64_t step, std::span<const float> m, std::span<const float> v,
-                    std::string* error) {
+util::Status Adam::SetState(std::int64_t step, std::span<const float> m,
+                           std::span<const float> v) {
   if (m.size() != m_.size() || v.size() != v_.size()) {
-    *error = "adam state has " + std::to_string(m.size()) + "/" + std::to_string(v.size()) +
-             " moments, expected " + std::to_string(m_.size());
-    return false;
+    return util::BadInput("adam state has " + std::to_string(m.size()) + "/" + std::to_string(v.size()) +
+             " moments, expected " + std::to_string(m_.size()));
   }
   if (step < 0) {
-    *error = "adam step count is negative";
-    return false;
+    return util::BadInput("adam step count is negative");
   }
   for (std::size_t i = 0; i < m.size(); ++i) {
     if (!std::isfinite(m[i]) || !std::isfinite(v[i]) || v[i] < 0.0f) {
-      *error = "adam moments are not finite (index " + std::to_string(i) + ")";
-      return false;
+      return util::BadInput("adam moments are not finite (index " + std::to_string(i) + ")");
     }
   }
   std::copy(m.begin(), m.end(), m_.begin());
   std::copy(v.begin(), v.end(), v_.begin());
   step_ = step;
-  return true;
+  return util::OkStatus();
 }
 
 }  // namespace softarm::nn

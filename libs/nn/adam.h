@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "libs/util/result.h"
+
 namespace softarm::nn {
 
 struct AdamSettings {
@@ -52,10 +54,9 @@ class Adam {
   const std::vector<float>& m() const { return m_; }
   const std::vector<float>& v() const { return v_; }
 
-  // Restores a saved state (checkpoints). False with `error` on a size mismatch, a
-  // negative step or non-finite moments.
-  bool SetState(std::int64_t step, std::span<const float> m, std::span<const float> v,
-                std::string* error);
+  // Restores a saved state (checkpoints). A BadInput on a size mismatch, a negative
+  // step or non-finite moments, leaving the state as it was.
+  util::Status SetState(std::int64_t step, std::span<const float> m, std::span<const float> v);
 
  private:
   AdamSettings settings_;

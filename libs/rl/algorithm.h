@@ -25,6 +25,7 @@
 #include "libs/nn/adam.h"
 #include "libs/nn/mlp.h"
 #include "libs/rl/transition.h"
+#include "libs/util/result.h"
 
 namespace softarm::proto {
 class LearnerState;
@@ -91,7 +92,8 @@ class Algorithm {
   // message in algorithm_state. LoadState() gets a state recorded under this
   // algorithm's name with matching dims.
   virtual void SaveState(proto::LearnerState* state) const = 0;
-  virtual bool LoadState(const proto::LearnerState& state, std::string* error) = 0;
+  // A BadInput saying what does not fit; nothing changes then.
+  virtual util::Status LoadState(const proto::LearnerState& state) = 0;
 };
 
 }  // namespace softarm::rl

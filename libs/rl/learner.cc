@@ -164,20 +164,18 @@ util::Status Learner::LoadCheckpoint(const std::string& path,
   }
   // Everything that can fail is checked before anything changes: the replay and the
   // exploration states first, then the algorithm, whose LoadState() is all-or-nothing.
-  std::string error;
-  if (!replay_->CheckState(checkpoint.replay(), raw, &error)) return util::BadInput(error);
+  SOFTARM_RETURN_IF_ERROR(replay_->CheckState(checkpoint.replay(), raw));
   // OU states validate and apply one by one; check them all on copies first.
   for (std::size_t i = 0; i < exploration.size(); ++i) {
     OuNoise probe = *exploration[i];
-    if (!probe.LoadState(checkpoint.exploration(static_cast<int>(i)), &error)) {
-      return util::BadInput(error);
-    }
+    SOFTARM_RETURN_IF_ERROR(probe.LoadState(checkpoint.exploration(static_cast<int>(i))));
   }
-  if (!algorithm_->LoadState(state, &error)) return util::BadInput(error);
+  SOFTARM_RETURN_IF_ERROR(algorithm_->LoadState(state));
 
   replay_->ApplyState(checkpoint.replay(), raw);
   for (std::size_t i = 0; i < exploration.size(); ++i) {
-    exploration[i]->LoadState(checkpoint.exploration(static_cast<int>(i)), &error);
+    // Checked on a copy above; cannot fail here.
+    (void)exploration[i]->LoadState(checkpoint.exploration(static_cast<int>(i)));
   }
   return util::OkStatus();
 }

@@ -46,25 +46,23 @@ void OuNoise::SaveState(proto::OuNoiseState* state) const {
   state->set_samples(static_cast<std::uint64_t>(samples_));
 }
 
-bool OuNoise::LoadState(const proto::OuNoiseState& state, std::string* error) {
+util::Status OuNoise::LoadState(const proto::OuNoiseState& state) {
   if (state.num_envs() != static_cast<std::uint32_t>(x_.cols()) ||
       state.action_dim() != static_cast<std::uint32_t>(x_.rows()) ||
       state.x_size() != static_cast<int>(x_.size())) {
-    *error = "OU noise state: shape differs from the configured one";
-    return false;
+    return util::BadInput("OU noise state: shape differs from the configured one");
   }
   if (!std::all_of(state.x().begin(), state.x().end(), [](float v) { return std::isfinite(v); }) ||
       !std::isfinite(state.standard_deviation()) || state.standard_deviation() < 0.0) {
-    *error = "OU noise state: non-finite value";
-    return false;
+    return util::BadInput("OU noise state: non-finite value");
   }
   Rng rng;
-  if (!rng.LoadState(state.rng().mt19937_64(), error)) return false;
+  SOFTARM_RETURN_IF_ERROR(rng.LoadState(state.rng().mt19937_64()));
   rng_ = rng;
   std::copy(state.x().begin(), state.x().end(), x_.data());
   standard_deviation_ = state.standard_deviation();
   samples_ = static_cast<std::int64_t>(state.samples());
-  return true;
+  return util::OkStatus();
 }
 
 }  // namespace softarm::rl

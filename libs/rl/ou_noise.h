@@ -19,6 +19,7 @@
 #include <string>
 
 #include "libs/rl/rng.h"
+#include "libs/util/result.h"
 
 namespace softarm::proto {
 class OuNoiseState;
@@ -63,7 +64,7 @@ class OuNoise {
 
   void SaveState(proto::OuNoiseState* state) const;
   // Validates shapes, finiteness and the RNG text; applies only if all pass.
-  bool LoadState(const proto::OuNoiseState& state, std::string* error);
+  util::Status LoadState(const proto::OuNoiseState& state);  // BadInput, nothing changed
 
  private:
   OuNoiseSettings settings_;

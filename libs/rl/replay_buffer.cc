@@ -273,12 +273,9 @@ void ReplayBuffer::AppendRaw(std::string* raw) const {
   }
 }
 
-bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view raw,
-                              std::string* error) const {
-  auto fail = [error](std::string message) {
-    *error = "replay state: " + std::move(message);
-    return false;
-  };
+util::Status ReplayBuffer::CheckState(const proto::ReplayState& state,
+                                      std::string_view raw) const {
+  auto fail = [](std::string message) { return util::BadInput("replay state: " + message); };
   if (state.obs_dim() != static_cast<std::uint32_t>(settings_.obs_dim) ||
       state.action_dim() != static_cast<std::uint32_t>(settings_.action_dim)) {
     return fail("obs/action dims differ from the configured ones");
@@ -308,7 +305,9 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
     return fail("max_priority is not a positive finite number");
   }
   Rng probe;
-  if (!probe.LoadState(state.rng().mt19937_64(), error)) return fail(*error);
+  if (util::Status rng = probe.LoadState(state.rng().mt19937_64()); !rng.ok()) {
+    return fail(rng.error().message());
+  }
   const auto n = static_cast<std::size_t>(state.size());
   const auto od = static_cast<std::size_t>(settings_.obs_dim);
   const auto ad = static_cast<std::size_t>(settings_.action_dim);
@@ -337,12 +336,12 @@ bool ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view 
       if (flags[i] != 0 && flags[i] != 1) return fail("a teacher flag is not 0 or 1");
     }
   }
-  return true;
+  return util::OkStatus();
 }
 
 void ReplayBuffer::ApplyState(const proto::ReplayState& state, std::string_view raw) {
-  std::string error;
-  rng_.LoadState(state.rng().mt19937_64(), &error);
+  // Checked by CheckState(); cannot fail here.
+  (void)rng_.LoadState(state.rng().mt19937_64());
   total_added_ = static_cast<std::int64_t>(state.total_added());
   sample_calls_ = static_cast<std::int64_t>(state.sample_calls());
   max_priority_ = state.max_priority();

@@ -22,6 +22,7 @@
 #include "libs/rl/rng.h"
 #include "libs/rl/sum_tree.h"
 #include "libs/rl/transition.h"
+#include "libs/util/result.h"
 
 namespace softarm::proto {
 class ReplayState;
@@ -98,7 +99,7 @@ class ReplayBuffer : public TransitionSink {
   std::size_t RawBytes() const { return RawBytes(size_); }
   // Checks that a saved state fits this buffer (dims, prioritized flag, consistent
   // ring indices, raw length, finite priorities) without changing anything.
-  bool CheckState(const proto::ReplayState& state, std::string_view raw, std::string* error) const;
+  util::Status CheckState(const proto::ReplayState& state, std::string_view raw) const;
   // Applies a state that passed CheckState(); cannot fail. Same capacity: slot for slot
   // (sampling resumes bit for bit). Another capacity: the newest min(size, capacity)
   // transitions, oldest first; counters and the RNG are restored either way.

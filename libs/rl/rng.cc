@@ -43,21 +43,19 @@ std::string Rng::SaveState() const {
   return out.str();
 }
 
-bool Rng::LoadState(const std::string& text, std::string* error) {
+util::Status Rng::LoadState(const std::string& text) {
   std::istringstream in(text);
   std::mt19937_64 engine;
   in >> engine;
   if (in.fail()) {
-    *error = "random stream state does not parse";
-    return false;
+    return util::BadInput("random stream state does not parse");
   }
   in >> std::ws;
   if (!in.eof()) {
-    *error = "random stream state has trailing data";
-    return false;
+    return util::BadInput("random stream state has trailing data");
   }
   engine_ = engine;
-  return true;
+  return util::OkStatus();
 }
 
 }  // namespace softarm::rl

@@ -12,6 +12,8 @@
 #include <random>
 #include <string>
 
+#include "libs/util/result.h"
+
 namespace softarm::rl {
 
 // A well-mixed seed for stream `stream` of a run seeded with `seed` (splitmix64), so the
@@ -34,7 +36,7 @@ class Rng {
 
   // The engine's state as the standard's text form.
   std::string SaveState() const;
-  bool LoadState(const std::string& text, std::string* error);
+  util::Status LoadState(const std::string& text);  // BadInput for malformed text
 
  private:
   std::mt19937_64 engine_;

@@ -72,19 +72,29 @@ bool ConfigOptions::Sets(std::string_view key) const {
   return false;
 }
 
-RunConfig ConfigOptions::Load() const {
-  file_values_ = config_file_.empty() ? std::vector<config::Assignment>()
-                                      : config::ReadConfigFile(config_file_);
-  return LoadRunConfigFrom(file_values_, Given());
+util::Result<RunConfig> ConfigOptions::Load() const {
+  // The config library reports by ConfigError; this is where it becomes a value.
+  try {
+    file_values_ = config_file_.empty() ? std::vector<config::Assignment>()
+                                        : config::ReadConfigFile(config_file_);
+    return LoadRunConfigFrom(file_values_, Given());
+  } catch (const ConfigError& e) {
+    return util::BadInput(e.what());
+  }
 }
 
 std::optional<RunConfig> ConfigOptions::LoadOrReport(std::string_view who) const {
-  try {
-    return Load();
-  } catch (const ConfigError& e) {
-    std::cerr << who << ": configuration error: " << e.what() << "\n";
+  util::Result<RunConfig> loaded = Load();
+  if (!loaded.ok()) {
+    std::cerr << who << ": configuration error: " << loaded.error().message() << "\n";
     return std::nullopt;
   }
+  return std::move(loaded).value();
+}
+
+int ExitWith(std::ostream& err, std::string_view who, const util::Error& error) {
+  err << who << ": " << error.message() << "\n";
+  return error.exit_code();
 }
 
 CLI::App* SelectedLeaf(CLI::App& app) {

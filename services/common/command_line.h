@@ -5,19 +5,22 @@
 //
 // Contract: Parse() never exits; it returns the exit code to end with (0 after --help or
 // --version, 2 after a usage error, the message already printed) or nullopt to go on.
-// ConfigOptions::Load() only reads the --config file and throws ConfigError naming the
-// key; callers print it and exit 2 before anything is written or joins DDS.
+// ConfigOptions::Load() only reads the --config file and fails with a BadInput naming the
+// key; callers print it and exit 2 (its exit_code()) before anything is written or joins
+// DDS. ExitWith() is how an entry turns any util::Error into its exit code.
 #ifndef SOFTARM_SERVICES_COMMON_COMMAND_LINE_H_
 #define SOFTARM_SERVICES_COMMON_COMMAND_LINE_H_
 
 #include <CLI/CLI.hpp>
 #include <deque>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
+#include "libs/util/result.h"
 #include "services/common/run_config.h"
 
 namespace softarm::services {
@@ -26,6 +29,10 @@ inline constexpr int kExitOk = 0;         // did what was asked
 inline constexpr int kExitFailure = 1;    // ran, and failed (the message says why)
 inline constexpr int kExitUsage = 2;      // bad flags or configuration; nothing was done
 inline constexpr int kExitStopped = 130;  // stopped by SIGINT/SIGTERM before it finished
+
+// The one place an entry turns an Error into its exit: prints "<who>: <message>" on
+// `err` and returns error.exit_code() (2 bad input or not found, 3 busy, 1 otherwise).
+int ExitWith(std::ostream& err, std::string_view who, const util::Error& error);
 
 // "<program> <project version> (git <commit>)", from project(VERSION) and the checkout.
 std::string VersionLine(std::string_view program);
@@ -42,8 +49,9 @@ class ConfigOptions {
   ConfigOptions(const ConfigOptions&) = delete;
   ConfigOptions& operator=(const ConfigOptions&) = delete;
 
-  // Preset, then the --config file, then the flags given. Throws ConfigError.
-  RunConfig Load() const;
+  // Preset, then the --config file, then the flags given; a BadInput naming the key (or
+  // the file) when a layer is wrong.
+  util::Result<RunConfig> Load() const;
   // Load(), or nullopt after printing "<who>: configuration error: <message>" to stderr
   // (the caller then exits kExitUsage).
   std::optional<RunConfig> LoadOrReport(std::string_view who) const;

@@ -147,13 +147,12 @@ int ServiceMain(int argc, char** argv, const ServiceInfo& info,
   ApplyConvention(app, info.name);
   ConfigOptions options(app);
   if (std::optional<int> code = Parse(app, argc, argv)) return *code;
-  RunConfig config;
-  try {
-    config = options.Load();
-  } catch (const ConfigError& e) {
-    std::cerr << info.name << ": configuration error: " << e.what() << "\n";
-    return kExitUsage;
+  util::Result<RunConfig> loaded = options.Load();
+  if (!loaded.ok()) {
+    return ExitWith(std::cerr, info.name,
+                    std::move(loaded).error().WithContext("configuration error"));
   }
+  const RunConfig config = std::move(loaded).value();
   InstallStopSignals();
   // "softarm-learner" logs as "learner", a worker as its id.
   constexpr std::string_view kPrefix = "softarm-";

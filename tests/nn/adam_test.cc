@@ -65,14 +65,13 @@ TEST(AdamTest, RevertUndoesCommit) {
 
 TEST(AdamTest, SetStateValidates) {
   Adam adam(2, {});
-  std::string error;
   const std::vector<float> two = {0.1f, 0.2f}, one = {0.1f};
-  EXPECT_FALSE(adam.SetState(1, one, two, &error));
-  EXPECT_FALSE(adam.SetState(-1, two, two, &error));
+  EXPECT_FALSE(adam.SetState(1, one, two).ok());
+  EXPECT_FALSE(adam.SetState(-1, two, two).ok());
   const std::vector<float> bad = {0.1f, std::nanf("")};
-  EXPECT_FALSE(adam.SetState(1, two, bad, &error));
+  EXPECT_FALSE(adam.SetState(1, two, bad).ok());
   EXPECT_EQ(adam.step(), 0);
-  EXPECT_TRUE(adam.SetState(5, two, two, &error));
+  EXPECT_TRUE(adam.SetState(5, two, two).ok());
   EXPECT_EQ(adam.step(), 5);
 }
 

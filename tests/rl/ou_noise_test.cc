@@ -50,11 +50,11 @@ TEST(OuNoiseTest, SameSeedSameSequenceAndStateRoundTrips) {
   a.SaveState(&state);
   const Eigen::MatrixXf next = a.Sample();
   OuNoise c({}, 4, 6, 123);
-  std::string error;
-  ASSERT_TRUE(c.LoadState(state, &error)) << error;
+  const util::Status loaded = c.LoadState(state);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message();
   EXPECT_EQ(c.Sample(), next);
   OuNoise wrong({}, 3, 6, 1);
-  EXPECT_FALSE(wrong.LoadState(state, &error));
+  EXPECT_FALSE(wrong.LoadState(state).ok());
 }
 
 }  // namespace

@@ -10,9 +10,12 @@
 
 #include "libs/rl/sum_tree.h"
 #include "proto/checkpoint.pb.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::rl {
 namespace {
+
+using testing_support::Keep;
 
 ReplaySettings Small(std::int64_t capacity, bool prioritized = false) {
   ReplaySettings s;
@@ -200,7 +203,10 @@ bool RoundTrip(const ReplayBuffer& from, ReplayBuffer* to, std::string* error) {
   from.SaveState(&state);
   std::string raw;
   from.AppendRaw(&raw);
-  if (!to->CheckState(state, raw, error)) return false;
+  if (const util::Status checked = to->CheckState(state, raw); !checked.ok()) {
+    *error = checked.error().message();
+    return false;
+  }
   to->ApplyState(state, raw);
   return true;
 }
@@ -245,11 +251,11 @@ TEST(ReplayBufferTest, RefusesACraftedCheckpointWithATeacherActionOutOfRange) {
   std::memcpy(crafted.data() + teacher_at, &bad, sizeof(bad));
   ReplayBuffer target(WithTeacher(4), 4);
   std::string error;
-  EXPECT_FALSE(target.CheckState(state, crafted, &error));
+  EXPECT_FALSE(Keep(target.CheckState(state, crafted), &error));
   EXPECT_NE(error.find("teacher action"), std::string::npos) << error;
   crafted = raw;
   crafted[teacher_at + 4 * sizeof(float)] = 2;  // the first flag byte
-  EXPECT_FALSE(target.CheckState(state, crafted, &error));
+  EXPECT_FALSE(Keep(target.CheckState(state, crafted), &error));
   EXPECT_NE(error.find("teacher flag"), std::string::npos) << error;
   // A state that claims teacher arrays its raw section lacks is refused too.
   proto::ReplayState claims = state;
@@ -258,7 +264,7 @@ TEST(ReplayBufferTest, RefusesACraftedCheckpointWithATeacherActionOutOfRange) {
   std::string plain_raw;
   plain.AppendRaw(&plain_raw);
   claims.set_raw_bytes(plain_raw.size());
-  EXPECT_FALSE(target.CheckState(claims, plain_raw, &error));
+  EXPECT_FALSE(Keep(target.CheckState(claims, plain_raw), &error));
 }
 
 TEST(SumTreeTest, FindsLeafByPrefixSum) {

@@ -304,56 +304,47 @@ void DeterministicActorCritic::SaveState(proto::LearnerState* state) const {
   state->mutable_target_noise_rng()->set_mt19937_64(target_noise_rng_.SaveState());
 }
 
-bool DeterministicActorCritic::LoadState(const proto::LearnerState& state, std::string* error) {
+util::Status DeterministicActorCritic::LoadState(const proto::LearnerState& state) {
   if (state.critics_size() != num_critics() || state.target_critics_size() != num_critics() ||
       state.critic_adam_size() != num_critics()) {
-    *error = "checkpoint has " + std::to_string(state.critics_size()) + " critics, learner " +
-             std::to_string(num_critics());
-    return false;
+    return util::BadInput("checkpoint has " + std::to_string(state.critics_size()) + " critics, learner " +
+             std::to_string(num_critics()));
   }
   // Build every piece on the side; members change only after all of them validated.
-  auto load_net = [&](const proto::Network& net, const nn::Mlp& like, nn::Mlp* out,
-                      const char* name) {
+  auto load_net = [](const proto::Network& net, const nn::Mlp& like, nn::Mlp* out,
+                     const char* name) -> util::Status {
     util::Result<nn::Mlp> built = nn::MlpFromProto(net);
-    if (!built.ok()) {
-      *error = std::string(name) + ": " + built.error().message();
-      return false;
-    }
+    if (!built.ok()) return std::move(built).error().WithContext(name);
     *out = std::move(built).value();
     if (!out->SameArchitecture(like)) {
-      *error = std::string(name) + ": architecture differs from the learner's settings";
-      return false;
+      return util::BadInput(std::string(name) + ": architecture differs from the learner's settings");
     }
-    return true;
+    return util::OkStatus();
   };
-  auto load_adam = [&](const proto::AdamState& s, const nn::Adam& like, nn::Adam* out) {
+  auto load_adam = [](const proto::AdamState& s, const nn::Adam& like, nn::Adam* out) {
     *out = nn::Adam(like.size(), like.settings());
     return out->SetState(
         s.step(), std::span<const float>(s.m().data(), static_cast<std::size_t>(s.m_size())),
-        std::span<const float>(s.v().data(), static_cast<std::size_t>(s.v_size())), error);
+        std::span<const float>(s.v().data(), static_cast<std::size_t>(s.v_size())));
   };
   nn::Mlp actor, target_actor;
   nn::Adam actor_adam;
-  if (!load_net(state.actor(), actor_, &actor, "actor") ||
-      !load_net(state.target_actor(), actor_, &target_actor, "target actor") ||
-      !load_adam(state.actor_adam(), actor_adam_, &actor_adam)) {
-    return false;
-  }
+  SOFTARM_RETURN_IF_ERROR(load_net(state.actor(), actor_, &actor, "actor"));
+  SOFTARM_RETURN_IF_ERROR(load_net(state.target_actor(), actor_, &target_actor, "target actor"));
+  SOFTARM_RETURN_IF_ERROR(load_adam(state.actor_adam(), actor_adam_, &actor_adam));
   std::vector<nn::Mlp> critics(critics_.size()), target_critics(critics_.size());
   std::vector<nn::Adam> critic_adam(critics_.size());
   for (std::size_t k = 0; k < critics_.size(); ++k) {
     const int i = static_cast<int>(k);
-    if (!load_net(state.critics(i), critics_[k], &critics[k], "critic") ||
-        !load_net(state.target_critics(i), critics_[k], &target_critics[k], "target critic") ||
-        !load_adam(state.critic_adam(i), critic_adam_[k], &critic_adam[k])) {
-      return false;
-    }
+    SOFTARM_RETURN_IF_ERROR(load_net(state.critics(i), critics_[k], &critics[k], "critic"));
+    SOFTARM_RETURN_IF_ERROR(
+        load_net(state.target_critics(i), critics_[k], &target_critics[k], "target critic"));
+    SOFTARM_RETURN_IF_ERROR(load_adam(state.critic_adam(i), critic_adam_[k], &critic_adam[k]));
   }
   Rng target_noise_rng;
-  if (!target_noise_rng.LoadState(state.target_noise_rng().mt19937_64(), error)) return false;
+  SOFTARM_RETURN_IF_ERROR(target_noise_rng.LoadState(state.target_noise_rng().mt19937_64()));
   if (state.updates() < 0 || state.actor_updates() < 0 || state.skipped_updates() < 0) {
-    *error = "checkpoint counters are negative";
-    return false;
+    return util::BadInput("checkpoint counters are negative");
   }
 
   actor_ = std::move(actor);
@@ -368,7 +359,7 @@ bool DeterministicActorCritic::LoadState(const proto::LearnerState& state, std::
   stats_.actor_updates = state.actor_updates();
   stats_.skipped_updates = state.skipped_updates();
   last_batch_ = 0;
-  return true;
+  return util::OkStatus();
 }
 
 }  // namespace softarm::rl

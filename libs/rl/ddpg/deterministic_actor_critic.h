@@ -64,7 +64,7 @@ class DeterministicActorCritic : public Algorithm {
   }
 
   void SaveState(proto::LearnerState* state) const override;
-  bool LoadState(const proto::LearnerState& state, std::string* error) override;
+  util::Status LoadState(const proto::LearnerState& state) override;
 
  private:
   // Assembles concat(obs, action) columns into `out` ((obs+action) x batch).
