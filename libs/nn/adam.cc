@@ -67,11 +67,11 @@ void Adam::Revert() {
   --step_;
 }
 
-util::Status Adam::SetState(std::int64_t step, std::span<const float> m,
-                           std::span<const float> v) {
+util::Status Adam::SetState(std::int64_t step, std::span<const float> m, std::span<const float> v) {
   if (m.size() != m_.size() || v.size() != v_.size()) {
-    return util::BadInput("adam state has " + std::to_string(m.size()) + "/" + std::to_string(v.size()) +
-             " moments, expected " + std::to_string(m_.size()));
+    return util::BadInput("adam state has " + std::to_string(m.size()) + "/" +
+                          std::to_string(v.size()) + " moments, expected " +
+                          std::to_string(m_.size()));
   }
   if (step < 0) {
     return util::BadInput("adam step count is negative");

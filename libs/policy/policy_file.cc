@@ -199,7 +199,8 @@ proto::PolicyFile MakePolicyFile(const proto::Network& actor,
 util::Result<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file) {
   if (file.format_version() != wire::kPolicyFileFormatVersion) {
     return util::BadInput("policy file format_version " + std::to_string(file.format_version()) +
-             " is not supported (expected " + std::to_string(wire::kPolicyFileFormatVersion) + ")");
+                          " is not supported (expected " +
+                          std::to_string(wire::kPolicyFileFormatVersion) + ")");
   }
   LoadedPolicy out;
   util::Result<nn::Mlp> actor = nn::MlpFromProto(file.actor());
@@ -207,7 +208,8 @@ util::Result<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file) {
   out.actor = std::move(actor).value();
   if (Params(file.actor()) > wire::kMaxPolicyNetworkParams) {
     return util::BadInput("policy file actor has " + std::to_string(Params(file.actor())) +
-             " parameters, more than " + std::to_string(wire::kMaxPolicyNetworkParams));
+                          " parameters, more than " +
+                          std::to_string(wire::kMaxPolicyNetworkParams));
   }
   if (!file.has_environment()) {
     return util::BadInput("policy file has no environment settings");
@@ -219,7 +221,8 @@ util::Result<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file) {
   if ((arm.length_offset_mm_size() != 0 && arm.length_offset_mm_size() != 6) ||
       (arm.base_position_mm_size() != 0 && arm.base_position_mm_size() != 3) ||
       (arm.base_rotation_deg_size() != 0 && arm.base_rotation_deg_size() != 3)) {
-    return util::BadInput("policy file arm: length_offset_mm needs 6 values, base_position_mm and "
+    return util::BadInput(
+        "policy file arm: length_offset_mm needs 6 values, base_position_mm and "
         "base_rotation_deg 3 each (or none)");
   }
   if (file.environment().has_actuation()) {
@@ -238,8 +241,9 @@ util::Result<LoadedPolicy> CheckPolicyFile(const proto::PolicyFile& file) {
   }
   const int obs_dim = env::ObservationSize(out.env.observation);
   if (out.actor.input_size() != obs_dim || out.actor.output_size() != env::kActionDim) {
-    return util::BadInput("policy file actor must map " + std::to_string(obs_dim) + " observations (layout " +
-             env::FormatObservationBlocks(out.env.observation.blocks) + ") to 6 actions");
+    return util::BadInput(
+        "policy file actor must map " + std::to_string(obs_dim) + " observations (layout " +
+        env::FormatObservationBlocks(out.env.observation.blocks) + ") to 6 actions");
   }
   out.file = file;
   return out;

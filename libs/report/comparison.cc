@@ -194,8 +194,9 @@ util::Status WriteComparison(const std::vector<ComparedRun>& runs,
 
   if (progress) progress("speed sweep");
   const std::vector<SweepRow> sweep = SpeedSweep(env, controllers, settings.speeds);
-  SOFTARM_RETURN_IF_ERROR(plot::WriteSvg((out_dir / "speed_sweep.svg").string(),
-                                         SpeedSweepFigure(controllers, sweep, env.max_increment_mm)));
+  SOFTARM_RETURN_IF_ERROR(
+      plot::WriteSvg((out_dir / "speed_sweep.svg").string(),
+                     SpeedSweepFigure(controllers, sweep, env.max_increment_mm)));
   figures.push_back("speed_sweep.svg");
   md += "\n" + SpeedSweepSection(controllers, sweep, env.max_increment_mm, &kv);
 

@@ -43,10 +43,9 @@ util::Status WritePaperFigures(const std::filesystem::path& dir,
     }
   }
   for (const std::string& name : tracking) {
-    SOFTARM_RETURN_IF_ERROR(WriteTraceFigure(dir / ("tracking_" + name + ".svg"),
-                                             settings.tracking_title(name), labeled(name),
-                                             settings.tracking_threshold_mm,
-                                             settings.settle_steps, written));
+    SOFTARM_RETURN_IF_ERROR(WriteTraceFigure(
+        dir / ("tracking_" + name + ".svg"), settings.tracking_title(name), labeled(name),
+        settings.tracking_threshold_mm, settings.settle_steps, written));
   }
   return util::OkStatus();
 }

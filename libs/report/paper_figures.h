@@ -24,8 +24,8 @@ namespace softarm::report {
 // The figure of one task; null results are left out and nothing is written when none is
 // left. Appends the file name to `written` (may be null) when it writes.
 util::Status WriteTraceFigure(const std::filesystem::path& path, const std::string& title,
-                      std::vector<plot::LabeledResult> runs, double threshold_mm, int settle_steps,
-                      std::vector<std::string>* written);
+                              std::vector<plot::LabeledResult> runs, double threshold_mm,
+                              int settle_steps, std::vector<std::string>* written);
 
 // One controller's evaluation as it appears in the legends.
 struct LabeledReport {

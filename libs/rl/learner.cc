@@ -132,8 +132,8 @@ util::Status Learner::LoadCheckpoint(const std::string& path,
     return util::BadInput("checkpoint message does not parse");
   }
   if (checkpoint.format_version() != wire::kCheckpointFormatVersion) {
-    return util::BadInput("checkpoint message format_version " + std::to_string(checkpoint.format_version()) +
-             " is not known");
+    return util::BadInput("checkpoint message format_version " +
+                          std::to_string(checkpoint.format_version()) + " is not known");
   }
   const proto::LearnerState& state = checkpoint.learner();
   if (state.obs_dim() != static_cast<std::uint32_t>(settings_.obs_dim) ||
@@ -146,21 +146,23 @@ util::Status Learner::LoadCheckpoint(const std::string& path,
   if (implied) written_by = ImpliedAlgorithm(state.settings_text());
   if (!written_by.empty() && written_by != algorithm_->name()) {
     return util::BadInput("checkpoint was written by algorithm " + written_by +
-             (implied ? " (implied by its settings)" : "") + ", this learner runs " +
-             std::string(algorithm_->name()) + " (set the learner's algorithm to " + written_by +
-             " to resume it)");
+                          (implied ? " (implied by its settings)" : "") + ", this learner runs " +
+                          std::string(algorithm_->name()) + " (set the learner's algorithm to " +
+                          written_by + " to resume it)");
   }
   // Same parameter count, other function: an anchored actor's weights mean something
   // else in a plain one (checkpoints without the line were written by plain actors).
   const std::optional<std::string_view> anchor = TextValue(state.settings_text(), "actor_anchor");
   if ((anchor && *anchor != "0") != settings_.actor_anchor) {
-    return util::BadInput(std::string("checkpoint was written by a ") +
-             (settings_.actor_anchor ? "plain" : "zero-anchored") + " actor, this learner's is " +
-             (settings_.actor_anchor ? "zero-anchored" : "plain") + " (learner.actor_anchor)");
+    return util::BadInput(
+        std::string("checkpoint was written by a ") +
+        (settings_.actor_anchor ? "plain" : "zero-anchored") + " actor, this learner's is " +
+        (settings_.actor_anchor ? "zero-anchored" : "plain") + " (learner.actor_anchor)");
   }
   if (checkpoint.exploration_size() != static_cast<int>(exploration.size())) {
     return util::BadInput("checkpoint has " + std::to_string(checkpoint.exploration_size()) +
-             " exploration states, caller passed " + std::to_string(exploration.size()));
+                          " exploration states, caller passed " +
+                          std::to_string(exploration.size()));
   }
   // Everything that can fail is checked before anything changes: the replay and the
   // exploration states first, then the algorithm, whose LoadState() is all-or-nothing.

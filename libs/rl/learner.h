@@ -92,8 +92,7 @@ class Learner {
   // its stored settings imply); `exploration` must match what was saved in count and
   // shapes. Nothing changes unless everything validates. Fails with the read's NotFound
   // or IoError, or a BadInput saying what in the file does not fit.
-  util::Status LoadCheckpoint(const std::string& path,
-                              std::span<OuNoise* const> exploration = {});
+  util::Status LoadCheckpoint(const std::string& path, std::span<OuNoise* const> exploration = {});
 
  private:
   LearnerSettings settings_;

@@ -273,8 +273,7 @@ void ReplayBuffer::AppendRaw(std::string* raw) const {
   }
 }
 
-util::Status ReplayBuffer::CheckState(const proto::ReplayState& state,
-                                      std::string_view raw) const {
+util::Status ReplayBuffer::CheckState(const proto::ReplayState& state, std::string_view raw) const {
   auto fail = [](std::string message) { return util::BadInput("replay state: " + message); };
   if (state.obs_dim() != static_cast<std::uint32_t>(settings_.obs_dim) ||
       state.action_dim() != static_cast<std::uint32_t>(settings_.action_dim)) {

@@ -180,7 +180,8 @@ class Writer {
     }
   }
   void File(const fs::path& path, const std::string& text) {
-    if (const util::Status written = util::WriteFileAtomically(path.string(), text); !written.ok()) {
+    if (const util::Status written = util::WriteFileAtomically(path.string(), text);
+        !written.ok()) {
       throw SecurityInitError("cannot write " + path.string() + ": " + written.error().message());
     }
     // The temporary file was made under umask 077; make the mode explicit anyway.

@@ -38,9 +38,9 @@ int Run(const ExportOptions& o) {
     std::cerr << "softarm export: " << e.what() << "\n";
     return kExitFailure;
   }
-  if (const util::Status written = util::WriteFileAtomically(o.out, bytes); !written.ok()) {
-    std::cerr << "softarm export: --out: " << written.error().message() << "\n";
-    return kExitFailure;
+  if (util::Status written = util::WriteFileAtomically(o.out, bytes); !written.ok()) {
+    return services::ExitWith(std::cerr, "softarm export",
+                              std::move(written).error().WithContext("--out"));
   }
   std::cout << "wrote " << o.out << " (" << o.format << ", " << bytes.size() << " bytes)\n";
   return kExitOk;

@@ -78,11 +78,10 @@ struct PlayOptions {
 env::Trajectory ReadTrajectoryFile(const std::string& path, int settle_steps) {
   const util::Result<std::string> text = util::ReadFile(path, wire::kMaxTrajectoryFileBytes);
   if (!text.ok()) throw UsageError("--trajectory-file: " + text.error().message());
-  try {
-    return ParseTrajectoryCsv(*text, std::filesystem::path(path).stem().string(), settle_steps);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError("--trajectory-file " + path + ":" + e.what());
-  }
+  util::Result<env::Trajectory> parsed =
+      ParseTrajectoryCsv(*text, std::filesystem::path(path).stem().string(), settle_steps);
+  if (!parsed.ok()) throw UsageError("--trajectory-file " + path + ":" + parsed.error().message());
+  return std::move(parsed).value();
 }
 
 std::string CsvRows(const eval::TaskResult& result) {

@@ -89,8 +89,7 @@ int RunPlotEval(const PlotEvalOptions& options) {
   report::PolicyEvaluationOutput output;
   if (const util::Status written = report::WritePolicyEvaluation(evaluated, settings, dir, &output);
       !written.ok()) {
-    std::cerr << "softarm plot-eval: " << written.error().message() << "\n";
-    return kExitFailure;
+    return services::ExitWith(std::cerr, "softarm plot-eval", written.error());
   }
   const std::vector<std::string>& figures = output.figures;
   const report::HeldOutSummary& ps = output.policy;

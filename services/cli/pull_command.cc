@@ -75,8 +75,7 @@ int RunPull(const PullOptions& options) {
     return kExitFailure;
   }
   if (const util::Status saved = policy::SavePolicyFile(out, file); !saved.ok()) {
-    std::cerr << "softarm pull: " << saved.error().message() << "\n";
-    return kExitFailure;
+    return services::ExitWith(std::cerr, "softarm pull", saved.error());
   }
   const proto::EvaluationReport& r = reply->report();
   std::cout.precision(10);

@@ -157,8 +157,7 @@ int RunReport(const ReportOptions& options) {
   report::ComparisonOutput output;
   if (const util::Status written = report::WriteComparison(runs, settings, out, &output);
       !written.ok()) {
-    std::cerr << "softarm report: " << written.error().message() << "\n";
-    return kExitFailure;
+    return services::ExitWith(std::cerr, "softarm report", written.error());
   }
   std::cout << output.key_values << "wrote " << output.figures.size()
             << " figures and results.md to " << out.string() << "\n";

@@ -73,8 +73,7 @@ int RunTrainLocal(const TrainLocalOptions& options) {
     const proto::PolicyFile file = policy::MakePolicyFile(
         nn::MlpToProto(trainer.best_actor()), policy::ToProto(s.env), {.run_id = "train-local"});
     if (const util::Status saved = policy::SavePolicyFile(options.out, file); !saved.ok()) {
-      std::cerr << "softarm train-local: " << saved.error().message() << "\n";
-      return kExitFailure;
+      return services::ExitWith(std::cerr, "softarm train-local", saved.error());
     }
     std::cout << "best_actor=" << options.out << " best_score=" << trainer.best_report().score
               << "\n";

@@ -4,8 +4,8 @@
 // with '#' are ignored.
 //
 // Contract: ParseTrajectoryCsv() reads only `text` (the caller reads the file, capped at
-// wire::kMaxTrajectoryFileBytes) and throws std::invalid_argument "LINE: problem" for
-// the first bad line; it never crashes on any input (fuzzed: tests/fuzz).
+// wire::kMaxTrajectoryFileBytes) and fails with a BadInput "LINE: problem" for the first
+// bad line; it never throws or crashes on any input (fuzzed: tests/fuzz).
 #ifndef SOFTARM_SERVICES_CLI_TRAJECTORY_FILE_H_
 #define SOFTARM_SERVICES_CLI_TRAJECTORY_FILE_H_
 
@@ -13,13 +13,14 @@
 #include <string_view>
 
 #include "libs/env/tasks.h"
+#include "libs/util/result.h"
 
 namespace softarm::cli {
 
 inline constexpr long long kMaxTrajectoryStep = 1000000;
 
-env::Trajectory ParseTrajectoryCsv(std::string_view text, const std::string& name,
-                                   int settle_steps);
+util::Result<env::Trajectory> ParseTrajectoryCsv(std::string_view text, const std::string& name,
+                                                 int settle_steps);
 
 }  // namespace softarm::cli
 

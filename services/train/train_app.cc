@@ -173,8 +173,7 @@ std::optional<int> TrainApp::PrepareRun() {
   if (const util::Status written =
           util::WriteFileAtomically(config_path_, services::DumpRunConfig(config_));
       !written.ok()) {
-    err_ << "softarm train: " << written.error().message() << "\n";
-    return written.error().exit_code();
+    return services::ExitWith(err_, "softarm train", written.error());
   }
   std::ostringstream header;
   header << "softarm train: run " << config_.run_id << " (preset " << config_.preset << ", "

@@ -17,9 +17,6 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  try {
-    softarm::cli::ParseTrajectoryCsv(text, "fuzz", 10);
-  } catch (const std::invalid_argument&) {
-  }
+  (void)softarm::cli::ParseTrajectoryCsv(text, "fuzz", 10);  // must not throw or crash
   return 0;
 }

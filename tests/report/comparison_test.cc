@@ -53,8 +53,8 @@ TEST_F(ComparisonTest, WritesResultsAndFiguresForEveryRunAndTheBaseline) {
   other.arm.connector_mm += 1;
   ComparisonOutput out;
   std::string error;
-  ASSERT_TRUE(
-      Keep(WriteComparison({FakeRun("a", env), FakeRun("b-2", other)}, settings, dir_, &out), &error))
+  ASSERT_TRUE(Keep(
+      WriteComparison({FakeRun("a", env), FakeRun("b-2", other)}, settings, dir_, &out), &error))
       << error;
   EXPECT_EQ(out.figures,
             (std::vector<std::string>{"position_paper_a.svg", "position_paper_b.svg",
@@ -85,7 +85,8 @@ TEST_F(ComparisonTest, UnwritableFolderFails) {
   settings.robustness = false;
   ComparisonOutput out;
   std::string error;
-  EXPECT_FALSE(Keep(WriteComparison({FakeRun("a", env)}, settings, dir_ / "missing", &out), &error));
+  EXPECT_FALSE(
+      Keep(WriteComparison({FakeRun("a", env)}, settings, dir_ / "missing", &out), &error));
   EXPECT_FALSE(error.empty());
 }
 

@@ -57,8 +57,8 @@ TEST_F(FigureBoundsTest, TrainFigures) {
   const std::vector<proto::EvaluationReport> reports = {
       Report(10, 5e4, -50, 25, 30), Report(60, 4e5, 20, 8, 12), Report(300, 2.5e6, 60, 2, 3)};
   std::string error;
-  ASSERT_TRUE(
-      Keep(plot::WriteSvg((dir_ / "training.svg").string(), TrainProgressFigure(reports, 0)), &error))
+  ASSERT_TRUE(Keep(
+      plot::WriteSvg((dir_ / "training.svg").string(), TrainProgressFigure(reports, 0)), &error))
       << error;
   const env::EnvSettings env;
   ASSERT_TRUE(Keep(WriteEndOfRunFigures(env, Ik(env), dir_), &error)) << error;
@@ -105,8 +105,10 @@ TEST_F(FigureBoundsTest, ReportFigures) {
   settings.robustness = false;
   ComparisonOutput out;
   std::string error;
-  ASSERT_TRUE(Keep(WriteComparison({run("run_20261215_134500_ddpg"), run("run_20261216_090000_td3")},
-                              settings, dir_, &out), &error))
+  ASSERT_TRUE(
+      Keep(WriteComparison({run("run_20261215_134500_ddpg"), run("run_20261216_090000_td3")},
+                           settings, dir_, &out),
+           &error))
       << error;
   EXPECT_EQ(ExpectAllTextInside(dir_), static_cast<int>(out.figures.size()));
 }

@@ -39,7 +39,8 @@ TEST_F(PaperFiguresFileTest, WritesOneFigurePerTaskOfTheFirstRun) {
   fs.tracking_title = [](const std::string& name) { return "T " + name; };
   std::vector<std::string> written;
   std::string error;
-  ASSERT_TRUE(Keep(WritePaperFigures(dir_, {{"ik", &r}, {"partial", &partial}}, fs, &written), &error))
+  ASSERT_TRUE(
+      Keep(WritePaperFigures(dir_, {{"ik", &r}, {"partial", &partial}}, fs, &written), &error))
       << error;
   EXPECT_EQ(written,
             (std::vector<std::string>{"position_paper_a.svg", "position_paper_b.svg",

@@ -65,9 +65,7 @@ class CheckpointTest : public ::testing::Test {
     EXPECT_EQ(noise.samples(), 0);
   }
 
-  std::string ReadAll() {
-    return *util::ReadFile(path_);
-  }
+  std::string ReadAll() { return *util::ReadFile(path_); }
   void WriteAll(const std::string& contents) {
     const util::Status written = util::WriteFileAtomically(path_, contents);
     ASSERT_TRUE(written.ok()) << written.error().message();

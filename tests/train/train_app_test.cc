@@ -85,7 +85,8 @@ class TrainAppTest : public ::testing::Test {
         run_.Weights(version).actor(), policy::ToProto(run_.config().trainer.env),
         {.policy_version = version, .report = report, .run_id = run_.config().run_id});
     fs::create_directories(run_.dir());
-    const util::Status saved = policy::SavePolicyFile((run_.dir() / "best_policy.pb").string(), file);
+    const util::Status saved =
+        policy::SavePolicyFile((run_.dir() / "best_policy.pb").string(), file);
     ASSERT_TRUE(saved.ok()) << saved.error().message();
   }
 

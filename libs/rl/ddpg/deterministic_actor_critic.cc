@@ -307,8 +307,8 @@ void DeterministicActorCritic::SaveState(proto::LearnerState* state) const {
 util::Status DeterministicActorCritic::LoadState(const proto::LearnerState& state) {
   if (state.critics_size() != num_critics() || state.target_critics_size() != num_critics() ||
       state.critic_adam_size() != num_critics()) {
-    return util::BadInput("checkpoint has " + std::to_string(state.critics_size()) + " critics, learner " +
-             std::to_string(num_critics()));
+    return util::BadInput("checkpoint has " + std::to_string(state.critics_size()) +
+                          " critics, learner " + std::to_string(num_critics()));
   }
   // Build every piece on the side; members change only after all of them validated.
   auto load_net = [](const proto::Network& net, const nn::Mlp& like, nn::Mlp* out,
@@ -317,7 +317,8 @@ util::Status DeterministicActorCritic::LoadState(const proto::LearnerState& stat
     if (!built.ok()) return std::move(built).error().WithContext(name);
     *out = std::move(built).value();
     if (!out->SameArchitecture(like)) {
-      return util::BadInput(std::string(name) + ": architecture differs from the learner's settings");
+      return util::BadInput(std::string(name) +
+                            ": architecture differs from the learner's settings");
     }
     return util::OkStatus();
   };
