@@ -236,12 +236,9 @@ std::string ToJson(const proto::EvaluationReport& r) {
       .Finish();
 }
 
-std::optional<MetricsLogEntry> ParseMetricsLogLine(std::string_view line, std::string* error) {
+util::Result<MetricsLogEntry> ParseMetricsLogLine(std::string_view line) {
   const Json j = Json::parse(line, nullptr, /*allow_exceptions=*/false);
-  auto fail = [&](const std::string& why) -> std::optional<MetricsLogEntry> {
-    if (error != nullptr) *error = why;
-    return std::nullopt;
-  };
+  auto fail = [](const std::string& why) { return util::BadInput(why); };
   if (j.is_discarded()) return fail("not JSON");
   if (!j.is_object()) return fail("not a JSON object");
   Fields fields(j);
@@ -256,7 +253,7 @@ std::optional<MetricsLogEntry> ParseMetricsLogLine(std::string_view line, std::s
     return fail("unknown type \"" + type->get<std::string>() + "\"");
   }
   if (!entry) return fail(fields.error());
-  return entry;
+  return std::move(*entry);
 }
 
 MetricsLogWriter::MetricsLogWriter(const std::filesystem::path& path)
@@ -283,15 +280,14 @@ MetricsLog ReadMetricsLog(const std::filesystem::path& path) {
   while (std::getline(in, line)) {
     ++number;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::string error;
-    std::optional<MetricsLogEntry> entry = ParseMetricsLogLine(line, &error);
-    if (!entry) {
+    util::Result<MetricsLogEntry> entry = ParseMetricsLogLine(line);
+    if (!entry.ok()) {
       if (log.malformed_lines++ == 0) {
-        log.first_error = "line " + std::to_string(number) + ": " + error;
+        log.first_error = "line " + std::to_string(number) + ": " + entry.error().message();
       }
       continue;
     }
-    log.entries.push_back(std::move(*entry));
+    log.entries.push_back(std::move(entry).value());
   }
   return log;
 }

@@ -27,6 +27,7 @@
 #include <variant>
 #include <vector>
 
+#include "libs/util/result.h"
 #include "proto/evaluation.pb.h"
 #include "proto/metrics.pb.h"
 
@@ -40,8 +41,8 @@ using MetricsLogEntry = std::variant<proto::Metrics, proto::EvaluationReport>;
 std::string ToJson(const proto::Metrics& m);
 std::string ToJson(const proto::EvaluationReport& r);
 
-// Parses one line; nullopt with `error` set when it is skipped (see above).
-std::optional<MetricsLogEntry> ParseMetricsLogLine(std::string_view line, std::string* error);
+// Parses one line; a BadInput saying why when it is skipped (see above).
+util::Result<MetricsLogEntry> ParseMetricsLogLine(std::string_view line);
 
 // Appends to a log, creating it when missing. A writer that could not open its file
 // drops every line (the run goes on without a log) and says so through is_open().

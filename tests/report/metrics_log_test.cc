@@ -8,8 +8,12 @@
 #include <limits>
 #include <string>
 
+#include "tests/support/result_testing.h"
+
 namespace softarm::report {
 namespace {
+
+using testing_support::Keep;
 
 namespace fs = std::filesystem;
 
@@ -91,7 +95,7 @@ TEST(MetricsLogTest, WriterRoundsDoublesToTenDigitsAndLogsNonFiniteAsNull) {
 TEST(MetricsLogTest, MetricsLogRoundTripsEveryField) {
   const proto::Metrics m = SampleMetrics();
   std::string error;
-  const std::optional<MetricsLogEntry> metrics = ParseMetricsLogLine(ToJson(m), &error);
+  const util::Result<MetricsLogEntry> metrics = Keep(ParseMetricsLogLine(ToJson(m)), &error);
   ASSERT_TRUE(metrics) << error;
   const auto& back = std::get<proto::Metrics>(*metrics);
   EXPECT_EQ(back.source(), m.source());
@@ -108,7 +112,7 @@ TEST(MetricsLogTest, MetricsLogRoundTripsEveryField) {
   EXPECT_EQ(back.gauges(1).value(), 1500);
 
   const proto::EvaluationReport r = SampleReport();
-  const std::optional<MetricsLogEntry> report = ParseMetricsLogLine(ToJson(r), &error);
+  const util::Result<MetricsLogEntry> report = Keep(ParseMetricsLogLine(ToJson(r)), &error);
   ASSERT_TRUE(report) << error;
   const auto& rb = std::get<proto::EvaluationReport>(*report);
   EXPECT_EQ(rb.policy_version(), r.policy_version());
@@ -133,10 +137,10 @@ TEST(MetricsLogTest, MetricsLogRoundTripsEveryField) {
 
 TEST(MetricsLogTest, NullReadsAsNanAndMissingNumbersAsNan) {
   std::string error;
-  const auto entry = ParseMetricsLogLine(
-      "{\"type\":\"eval_report\",\"baseline\":false,\"time_ns\":5,"
-      "\"steady_state_mean_mm\":null}",
-      &error);
+  const auto entry =
+      Keep(ParseMetricsLogLine("{\"type\":\"eval_report\",\"baseline\":false,\"time_ns\":5,"
+                               "\"steady_state_mean_mm\":null}"),
+           &error);
   ASSERT_TRUE(entry) << error;
   const auto& r = std::get<proto::EvaluationReport>(*entry);
   EXPECT_TRUE(std::isnan(r.steady_state_mean_mm()));
@@ -147,20 +151,24 @@ TEST(MetricsLogTest, NullReadsAsNanAndMissingNumbersAsNan) {
 
 TEST(MetricsLogTest, ParserRejectsWhatTheWriterNeverWrites) {
   std::string error;
-  EXPECT_FALSE(ParseMetricsLogLine("{\"type\":\"metrics\",\"time_ns\":1", &error));
+  EXPECT_FALSE(Keep(ParseMetricsLogLine("{\"type\":\"metrics\",\"time_ns\":1"), &error));
   EXPECT_EQ(error, "not JSON");
-  EXPECT_FALSE(ParseMetricsLogLine("[1,2]", &error));
-  EXPECT_FALSE(ParseMetricsLogLine("{\"time_ns\":1}", &error));
-  EXPECT_FALSE(ParseMetricsLogLine("{\"type\":\"metrics\",\"role\":\"worker\"}", &error));
+  EXPECT_FALSE(Keep(ParseMetricsLogLine("[1,2]"), &error));
+  EXPECT_FALSE(Keep(ParseMetricsLogLine("{\"time_ns\":1}"), &error));
+  EXPECT_FALSE(Keep(ParseMetricsLogLine("{\"type\":\"metrics\",\"role\":\"worker\"}"), &error));
   EXPECT_NE(error.find("time_ns"), std::string::npos) << error;
-  EXPECT_FALSE(ParseMetricsLogLine("{\"type\":\"eval_report\",\"time_ns\":1}", &error));
+  EXPECT_FALSE(Keep(ParseMetricsLogLine("{\"type\":\"eval_report\",\"time_ns\":1}"), &error));
   EXPECT_NE(error.find("baseline"), std::string::npos) << error;
-  EXPECT_FALSE(ParseMetricsLogLine(
-      "{\"type\":\"metrics\",\"time_ns\":1,\"counters\":{\"env_steps\":\"many\"}}", &error));
+  EXPECT_FALSE(
+      Keep(ParseMetricsLogLine(
+               "{\"type\":\"metrics\",\"time_ns\":1,\"counters\":{\"env_steps\":\"many\"}}"),
+           &error));
   EXPECT_NE(error.find("counters.env_steps"), std::string::npos) << error;
-  EXPECT_FALSE(ParseMetricsLogLine(
-      "{\"type\":\"eval_report\",\"baseline\":false,\"time_ns\":1,\"score\":\"high\"}", &error));
-  EXPECT_FALSE(ParseMetricsLogLine("{\"type\":\"heartbeat\",\"time_ns\":1}", &error));
+  EXPECT_FALSE(
+      Keep(ParseMetricsLogLine(
+               "{\"type\":\"eval_report\",\"baseline\":false,\"time_ns\":1,\"score\":\"high\"}"),
+           &error));
+  EXPECT_FALSE(Keep(ParseMetricsLogLine("{\"type\":\"heartbeat\",\"time_ns\":1}"), &error));
   EXPECT_NE(error.find("unknown type"), std::string::npos) << error;
 }
 
