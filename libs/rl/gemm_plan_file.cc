@@ -16,8 +16,7 @@ std::string GemmPlanBuild() {
   return std::string(util::Version()) + " " + std::string(util::GitCommit()) + " " __VERSION__;
 }
 
-bool SaveGemmPlan(const std::string& path, const std::vector<nn::GemmPlanEntry>& entries,
-                  std::string* error) {
+util::Status SaveGemmPlan(const std::string& path, const std::vector<nn::GemmPlanEntry>& entries) {
   proto::GemmPlan plan;
   plan.set_cpu(GemmPlanCpu());
   plan.set_build(GemmPlanBuild());
@@ -39,43 +38,31 @@ bool SaveGemmPlan(const std::string& path, const std::vector<nn::GemmPlanEntry>&
       t->set_seconds(seconds);
     }
   }
-  const util::Status written = util::WriteFileAtomically(path, plan.SerializeAsString());
-  if (!written.ok()) *error = written.error().message();
-  return written.ok();
+  return util::WriteFileAtomically(path, plan.SerializeAsString());
 }
 
-std::optional<std::vector<nn::GemmPlanEntry>> ReadGemmPlan(const std::string& path,
-                                                           std::string* why) {
-  const util::Result<std::string> contents = util::ReadFile(path, kMaxGemmPlanBytes);
-  if (!contents.ok()) {
-    *why = contents.error().message();
-    return std::nullopt;
-  }
+util::Result<std::vector<nn::GemmPlanEntry>> ReadGemmPlan(const std::string& path) {
+  SOFTARM_ASSIGN_OR_RETURN(const std::string contents, util::ReadFile(path, kMaxGemmPlanBytes));
   proto::GemmPlan plan;
-  if (!plan.ParseFromString(*contents)) {
-    *why = path + " is not a GEMM plan (it does not parse)";
-    return std::nullopt;
+  if (!plan.ParseFromString(contents)) {
+    return util::BadInput(path + " is not a GEMM plan (it does not parse)");
   }
   if (plan.cpu() != GemmPlanCpu()) {
-    *why = path + " was measured on another CPU (" + plan.cpu() + ")";
-    return std::nullopt;
+    return util::BadInput(path + " was measured on another CPU (" + plan.cpu() + ")");
   }
   if (plan.build() != GemmPlanBuild()) {
-    *why = path + " was measured by another build (" + plan.build() + ")";
-    return std::nullopt;
+    return util::BadInput(path + " was measured by another build (" + plan.build() + ")");
   }
   std::vector<nn::GemmPlanEntry> entries;
   for (int i = 0; i < plan.shapes_size(); ++i) {
     const proto::GemmPlanShape& s = plan.shapes(i);
     const std::optional<nn::GemmChoice> choice = nn::ParseGemmChoice(s.kernel());
     if (!choice) {
-      *why =
-          path + ": shape " + std::to_string(i) + " names an unknown kernel '" + s.kernel() + "'";
-      return std::nullopt;
+      return util::BadInput(path + ": shape " + std::to_string(i) + " names an unknown kernel '" +
+                            s.kernel() + "'");
     }
     if (s.m() <= 0 || s.n() <= 0 || s.k() <= 0 || s.lda() <= 0 || s.ldb() <= 0 || s.ldc() < s.m()) {
-      *why = path + ": shape " + std::to_string(i) + " is not a valid product";
-      return std::nullopt;
+      return util::BadInput(path + ": shape " + std::to_string(i) + " is not a valid product");
     }
     nn::GemmPlanEntry e;
     e.shape = {s.trans_a() ? nn::Trans::kYes : nn::Trans::kNo,

@@ -2,9 +2,9 @@
 // kept so that a restart on the same CPU and build reuses it instead of measuring again.
 //
 // Contract: SaveGemmPlan() writes the plan with this process's CPU and build
-// (GemmPlanCpu(), GemmPlanBuild()) atomically (util::WriteFileAtomically); false and
-// `error` when it cannot. ReadGemmPlan() returns the entries of a file made on this CPU
-// and build; nullopt and `why` when there is none, it does not parse or is larger than
+// (GemmPlanCpu(), GemmPlanBuild()) atomically (util::WriteFileAtomically); the write's
+// IoError when it cannot. ReadGemmPlan() returns the entries of a file made on this CPU
+// and build; an Error saying why when there is none (NotFound), it does not parse or is larger than
 // kMaxGemmPlanBytes, it was made on another CPU or build, or an entry names an unknown
 // kernel or a non-positive shape (the whole file is then refused: a crafted file cannot
 // make the learner run a kernel the CPU lacks, since nn::LoadGemmPlan() also refuses
@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "libs/nn/gemm.h"
+#include "libs/util/result.h"
 
 namespace softarm::rl {
 
@@ -26,10 +27,8 @@ inline constexpr std::uint64_t kMaxGemmPlanBytes = 1 << 20;
 std::string GemmPlanCpu();
 std::string GemmPlanBuild();
 
-bool SaveGemmPlan(const std::string& path, const std::vector<nn::GemmPlanEntry>& entries,
-                  std::string* error);
-std::optional<std::vector<nn::GemmPlanEntry>> ReadGemmPlan(const std::string& path,
-                                                           std::string* why);
+util::Status SaveGemmPlan(const std::string& path, const std::vector<nn::GemmPlanEntry>& entries);
+util::Result<std::vector<nn::GemmPlanEntry>> ReadGemmPlan(const std::string& path);
 
 // One line for the log: "14 shapes: 10 packed_avx512_32x12, 2 one_row_avx2, ...".
 std::string DescribeGemmPlan(const std::vector<nn::GemmPlanEntry>& entries);

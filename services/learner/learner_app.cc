@@ -231,11 +231,9 @@ void LearnerApp::SetUpGemmPlan() {
     spdlog::info("learner: measuring the GEMM kernels of each shape (no {} yet)", gemm_plan_path_);
     return;
   }
-  std::string why;
-  const std::optional<std::vector<nn::GemmPlanEntry>> plan =
-      rl::ReadGemmPlan(gemm_plan_path_, &why);
-  if (!plan) {
-    spdlog::warn("learner: measuring the GEMM kernels anew: {}", why);
+  const util::Result<std::vector<nn::GemmPlanEntry>> plan = rl::ReadGemmPlan(gemm_plan_path_);
+  if (!plan.ok()) {
+    spdlog::warn("learner: measuring the GEMM kernels anew: {}", plan.error().message());
     return;
   }
   const int taken = nn::LoadGemmPlan(*plan);
@@ -251,9 +249,9 @@ void LearnerApp::MaybeSaveGemmPlan() {
   next_plan_check_ = std::max<std::int64_t>(2 * learner_.stats().updates, 2);
   const std::vector<nn::GemmPlanEntry> plan = nn::GemmPlan();
   if (plan.size() == gemm_plan_saved_) return;
-  std::string error;
-  if (!rl::SaveGemmPlan(gemm_plan_path_, plan, &error)) {
-    spdlog::warn("learner: GEMM plan not saved (a restart measures again): {}", error);
+  if (const util::Status saved = rl::SaveGemmPlan(gemm_plan_path_, plan); !saved.ok()) {
+    spdlog::warn("learner: GEMM plan not saved (a restart measures again): {}",
+                 saved.error().message());
     return;
   }
   for (std::size_t i = gemm_plan_saved_; i < plan.size(); ++i) {

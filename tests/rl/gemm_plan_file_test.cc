@@ -11,9 +11,12 @@
 
 #include "libs/util/atomic_file.h"
 #include "proto/gemm_plan.pb.h"
+#include "tests/support/result_testing.h"
 
 namespace softarm::rl {
 namespace {
+
+using testing_support::Keep;
 
 class GemmPlanFileTest : public ::testing::Test {
  protected:
@@ -41,7 +44,7 @@ class GemmPlanFileTest : public ::testing::Test {
   // The saved file with one field changed.
   void Rewrite(const std::function<void(proto::GemmPlan*)>& change) {
     std::string error;
-    ASSERT_TRUE(SaveGemmPlan(path_, Plan(), &error)) << error;
+    ASSERT_TRUE(Keep(SaveGemmPlan(path_, Plan()), &error)) << error;
     proto::GemmPlan plan;
     ASSERT_TRUE(plan.ParseFromString(*util::ReadFile(path_)));
     change(&plan);
@@ -55,10 +58,10 @@ class GemmPlanFileTest : public ::testing::Test {
 
 TEST_F(GemmPlanFileTest, SavedPlanReadsBackWhole) {
   std::string error;
-  ASSERT_TRUE(SaveGemmPlan(path_, Plan(), &error)) << error;
+  ASSERT_TRUE(Keep(SaveGemmPlan(path_, Plan()), &error)) << error;
   std::string why;
-  const auto read = ReadGemmPlan(path_, &why);
-  ASSERT_TRUE(read.has_value()) << why;
+  const auto read = Keep(ReadGemmPlan(path_), &why);
+  ASSERT_TRUE(read.ok()) << why;
   ASSERT_EQ(read->size(), 2u);
   const std::vector<nn::GemmPlanEntry> want = Plan();
   for (std::size_t i = 0; i < want.size(); ++i) {
@@ -74,42 +77,43 @@ TEST_F(GemmPlanFileTest, SavedPlanReadsBackWhole) {
 TEST_F(GemmPlanFileTest, PlanOfAnotherCpuOrBuildIsRefused) {
   Rewrite([](proto::GemmPlan* p) { p->set_cpu("Some Other CPU (family 6 model 85 stepping 7)"); });
   std::string why;
-  EXPECT_FALSE(ReadGemmPlan(path_, &why).has_value());
+  EXPECT_FALSE(Keep(ReadGemmPlan(path_), &why).ok());
   EXPECT_NE(why.find("another CPU"), std::string::npos) << why;
   Rewrite([](proto::GemmPlan* p) { p->set_build("0.0.1 0123456789ab gcc 9"); });
-  EXPECT_FALSE(ReadGemmPlan(path_, &why).has_value());
+  EXPECT_FALSE(Keep(ReadGemmPlan(path_), &why).ok());
   EXPECT_NE(why.find("another build"), std::string::npos) << why;
 }
 
 TEST_F(GemmPlanFileTest, CraftedEntriesAreRefused) {
   Rewrite([](proto::GemmPlan* p) { p->mutable_shapes(1)->set_kernel("packed_avx1024"); });
   std::string why;
-  EXPECT_FALSE(ReadGemmPlan(path_, &why).has_value());
+  EXPECT_FALSE(Keep(ReadGemmPlan(path_), &why).ok());
   EXPECT_NE(why.find("unknown kernel 'packed_avx1024'"), std::string::npos) << why;
   Rewrite([](proto::GemmPlan* p) { p->mutable_shapes(0)->set_m(-4); });
-  EXPECT_FALSE(ReadGemmPlan(path_, &why).has_value());
+  EXPECT_FALSE(Keep(ReadGemmPlan(path_), &why).ok());
   EXPECT_NE(why.find("not a valid product"), std::string::npos) << why;
   Rewrite([](proto::GemmPlan* p) { p->mutable_shapes(0)->set_ldc(3); });  // ldc < m
-  EXPECT_FALSE(ReadGemmPlan(path_, &why).has_value());
+  EXPECT_FALSE(Keep(ReadGemmPlan(path_), &why).ok());
 }
 
 TEST_F(GemmPlanFileTest, DamagedMissingOrHugeFilesAreRefused) {
   std::string why;
-  EXPECT_FALSE(ReadGemmPlan(path_, &why).has_value());  // none yet
+  EXPECT_FALSE(Keep(ReadGemmPlan(path_), &why).ok());  // none yet
   EXPECT_FALSE(why.empty());
   {
     std::ofstream f(path_, std::ios::binary);
     f << "\xff\xff\xff garbage that is no protobuf";
   }
-  EXPECT_FALSE(ReadGemmPlan(path_, &why).has_value());
+  EXPECT_FALSE(Keep(ReadGemmPlan(path_), &why).ok());
   EXPECT_NE(why.find("does not parse"), std::string::npos) << why;
   {
     std::ofstream f(path_, std::ios::binary);
     f << std::string(kMaxGemmPlanBytes + 1, '\0');
   }
-  EXPECT_FALSE(ReadGemmPlan(path_, &why).has_value());
+  EXPECT_FALSE(Keep(ReadGemmPlan(path_), &why).ok());
   std::string error;
-  EXPECT_FALSE(SaveGemmPlan((dir_ / "no_such_dir" / "gemm_plan.pb").string(), Plan(), &error));
+  EXPECT_FALSE(
+      Keep(SaveGemmPlan((dir_ / "no_such_dir" / "gemm_plan.pb").string(), Plan()), &error));
   EXPECT_FALSE(error.empty());
 }
 
