@@ -544,9 +544,9 @@ std::string CsvPathFor(const std::string& svg_path) {
   return std::filesystem::path(svg_path).replace_extension(".csv").string();
 }
 
-bool WriteSvg(const std::string& path, const Figure& figure, std::string* error) {
-  return util::WriteFileAtomically(path, RenderSvg(figure), error) &&
-         util::WriteFileAtomically(CsvPathFor(path), RenderCsv(figure), error);
+util::Status WriteSvg(const std::string& path, const Figure& figure) {
+  SOFTARM_RETURN_IF_ERROR(util::WriteFileAtomically(path, RenderSvg(figure)));
+  return util::WriteFileAtomically(CsvPathFor(path), RenderCsv(figure));
 }
 
 }  // namespace softarm::plot

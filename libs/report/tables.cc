@@ -125,8 +125,8 @@ std::string SummaryRow(const std::string& name, const HeldOutSummary& s) {
          " | " + (s.meets_precision_goal ? "met" : "not met") + " |\n";
 }
 
-bool WriteText(const std::filesystem::path& path, const std::string& text, std::string* error) {
-  return util::WriteFileAtomically(path.string(), text, error);
+util::Status WriteText(const std::filesystem::path& path, const std::string& text) {
+  return util::WriteFileAtomically(path.string(), text);
 }
 
 }  // namespace softarm::report

@@ -20,10 +20,9 @@ struct ExportOptions {
 };
 
 int Run(const ExportOptions& o) {
-  std::string error;
-  const std::optional<policy::LoadedPolicy> policy = policy::LoadPolicyFile(o.policy, &error);
-  if (!policy) {
-    std::cerr << "softarm export: --policy: " << error << "\n";
+  const util::Result<policy::LoadedPolicy> policy = policy::LoadPolicyFile(o.policy);
+  if (!policy.ok()) {
+    std::cerr << "softarm export: --policy: " << policy.error().message() << "\n";
     return kExitFailure;
   }
   std::string bytes;
@@ -39,9 +38,9 @@ int Run(const ExportOptions& o) {
     std::cerr << "softarm export: " << e.what() << "\n";
     return kExitFailure;
   }
-  if (!util::WriteFileAtomically(o.out, bytes, &error)) {
-    std::cerr << "softarm export: --out: " << error << "\n";
-    return kExitFailure;
+  if (util::Status written = util::WriteFileAtomically(o.out, bytes); !written.ok()) {
+    return services::ExitWith(std::cerr, "softarm export",
+                              std::move(written).error().WithContext("--out"));
   }
   std::cout << "wrote " << o.out << " (" << o.format << ", " << bytes.size() << " bytes)\n";
   return kExitOk;

@@ -76,15 +76,12 @@ struct PlayOptions {
 // Reads a user's CSV of timed target points (services/cli/trajectory_file.h); throws
 // UsageError naming the file and line.
 env::Trajectory ReadTrajectoryFile(const std::string& path, int settle_steps) {
-  std::string error;
-  const std::optional<std::string> text =
-      util::ReadFile(path, &error, wire::kMaxTrajectoryFileBytes);
-  if (!text) throw UsageError("--trajectory-file: " + error);
-  try {
-    return ParseTrajectoryCsv(*text, std::filesystem::path(path).stem().string(), settle_steps);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError("--trajectory-file " + path + ":" + e.what());
-  }
+  const util::Result<std::string> text = util::ReadFile(path, wire::kMaxTrajectoryFileBytes);
+  if (!text.ok()) throw UsageError("--trajectory-file: " + text.error().message());
+  util::Result<env::Trajectory> parsed =
+      ParseTrajectoryCsv(*text, std::filesystem::path(path).stem().string(), settle_steps);
+  if (!parsed.ok()) throw UsageError("--trajectory-file " + path + ":" + parsed.error().message());
+  return std::move(parsed).value();
 }
 
 std::string CsvRows(const eval::TaskResult& result) {
@@ -204,12 +201,12 @@ int RunPlay(const PlayOptions& o) {
   if (config) env_settings = config->trainer.env;
   std::optional<policy::LoadedPolicy> loaded;
   if (!o.policy.empty()) {
-    std::string error;
-    loaded = policy::LoadPolicyFile(o.policy, &error);
-    if (!loaded) {
-      std::cerr << "softarm play: --policy: " << error << "\n";
+    util::Result<policy::LoadedPolicy> read = policy::LoadPolicyFile(o.policy);
+    if (!read.ok()) {
+      std::cerr << "softarm play: --policy: " << read.error().message() << "\n";
       return kExitFailure;
     }
+    loaded = std::move(read).value();
     if (config) {
       if (const std::optional<std::string> conflict =
               o.arm->PolicyArmConflict(*config, loaded->env.arm)) {
@@ -262,9 +259,8 @@ int RunPlay(const PlayOptions& o) {
 
   const std::string csv = CsvRows(result);
   if (!o.out.empty()) {
-    std::string error;
-    if (!util::WriteFileAtomically(o.out, csv, &error)) {
-      std::cerr << "softarm play: --out: " << error << "\n";
+    if (const util::Status written = util::WriteFileAtomically(o.out, csv); !written.ok()) {
+      std::cerr << "softarm play: --out: " << written.error().message() << "\n";
       return kExitFailure;
     }
   } else {
@@ -275,9 +271,10 @@ int RunPlay(const PlayOptions& o) {
     fs.title = task_title + " (" + controller_name + ")";
     fs.threshold_mm = env_settings.reward.success_threshold_mm;
     fs.settle_steps = trajectory ? trajectory->settle_steps() : 0;
-    std::string error;
-    if (!plot::WriteSvg(o.plot, plot::TraceFigure({{controller_name, &result}}, fs), &error)) {
-      std::cerr << "softarm play: --plot: " << error << "\n";
+    if (const util::Status written =
+            plot::WriteSvg(o.plot, plot::TraceFigure({{controller_name, &result}}, fs));
+        !written.ok()) {
+      std::cerr << "softarm play: --plot: " << written.error().message() << "\n";
       return kExitFailure;
     }
   }

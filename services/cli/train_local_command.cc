@@ -72,10 +72,8 @@ int RunTrainLocal(const TrainLocalOptions& options) {
   if (!options.out.empty()) {
     const proto::PolicyFile file = policy::MakePolicyFile(
         nn::MlpToProto(trainer.best_actor()), policy::ToProto(s.env), {.run_id = "train-local"});
-    std::string error;
-    if (!policy::SavePolicyFile(options.out, file, &error)) {
-      std::cerr << "softarm train-local: " << error << "\n";
-      return kExitFailure;
+    if (const util::Status saved = policy::SavePolicyFile(options.out, file); !saved.ok()) {
+      return services::ExitWith(std::cerr, "softarm train-local", saved.error());
     }
     std::cout << "best_actor=" << options.out << " best_score=" << trainer.best_report().score
               << "\n";

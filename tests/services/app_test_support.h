@@ -171,15 +171,15 @@ inline void ForgeCheckpoint(const RunConfig& config, std::int64_t file_updates,
   const std::filesystem::path dir = std::filesystem::path(config.RunDir()) / "checkpoints";
   std::filesystem::create_directories(dir);
   const std::string real = (dir / "real.tmp").string();
-  std::string error;
-  if (!learner.SaveCheckpoint(real, &error)) return ADD_FAILURE() << error, void();
-  auto bytes = util::ReadFile(real, &error);
-  std::filesystem::remove(real);
-  if (!bytes) return ADD_FAILURE() << error, void();
-  std::string_view message, raw;
-  if (!rl::UnframeCheckpoint(*bytes, &message, &raw, &error)) {
-    return ADD_FAILURE() << error, void();
+  if (const util::Status saved = learner.SaveCheckpoint(real); !saved.ok()) {
+    return ADD_FAILURE() << saved.error().message(), void();
   }
+  auto bytes = util::ReadFile(real);
+  std::filesystem::remove(real);
+  if (!bytes.ok()) return ADD_FAILURE() << bytes.error().message(), void();
+  const util::Result<util::Unframed> unframed = rl::UnframeCheckpoint(*bytes);
+  if (!unframed.ok()) return ADD_FAILURE() << unframed.error().message(), void();
+  const std::string_view message = unframed->message, raw = unframed->trailer;
   proto::Checkpoint ckpt;
   if (!ckpt.ParseFromArray(message.data(), static_cast<int>(message.size()))) {
     return ADD_FAILURE() << "checkpoint does not parse", void();
@@ -187,9 +187,10 @@ inline void ForgeCheckpoint(const RunConfig& config, std::int64_t file_updates,
   mutate(ckpt);
   const std::string forged = rl::FrameCheckpoint(ckpt.SerializeAsString(), raw.size(),
                                                  [&](std::string* out) { out->append(raw); });
-  if (!util::WriteFileAtomically((dir / rl::CheckpointRotation::FileName(file_updates)).string(),
-                                 forged, &error)) {
-    ADD_FAILURE() << error;
+  if (const util::Status written = util::WriteFileAtomically(
+          (dir / rl::CheckpointRotation::FileName(file_updates)).string(), forged);
+      !written.ok()) {
+    ADD_FAILURE() << written.error().message();
   }
 }
 
