@@ -7,3 +7,7 @@ softarm_test(NAME services_test
              DEPS softarm::learner_app softarm::worker_app softarm::evaluator_app softarm::wire_testing
                   nlohmann_json::nlohmann_json
              TIMEOUT 60 LABELS services)
+# RigClient (services/common/rig_client.h) against a fake rig (fake_rig.h) in process.
+softarm_test(NAME rig_client_test SOURCES rig_client_test.cc
+             DEPS softarm::service_common softarm::arm TIMEOUT 60 LABELS services)
+target_include_directories(rig_client_test PRIVATE ${PROJECT_SOURCE_DIR})
