@@ -304,6 +304,13 @@ void BatchedReachEnv::SetTarget(int env, const Eigen::Vector3d& target) {
   RefreshObservation(env);
 }
 
+void BatchedReachEnv::SetMeasuredTip(int env, const Eigen::Vector3d& tip) {
+  const size_t n = num_envs_;
+  for (int k = 0; k < 3; ++k) tip_[k * n + env] = tip[k];
+  distance_[env] = (target(env) - tip).norm();
+  RefreshObservation(env);
+}
+
 void BatchedReachEnv::WriteObservation(int env, float* row) const {
   const size_t n = num_envs_;
   double error[3], velocity[3], lengths[arm::kNumChambers];

@@ -95,6 +95,10 @@ class BatchedReachEnv {
   // Moves the target without resetting (tracking tasks, sequences); the observation's
   // target velocity becomes the move. Refreshes that observation.
   void SetTarget(int env, const Eigen::Vector3d& target);
+  // Replaces this env's tip by a measured one (the tracker of a closed-loop controller,
+  // `softarm drive --closed-loop`): distances() and the observation use it until the
+  // next Step() computes the model's tip again. Lengths, commands, actuation untouched.
+  void SetMeasuredTip(int env, const Eigen::Vector3d& tip);
   // True while this env's training target moves.
   bool target_moving(int env) const { return motion_[env].kind != MotionKind::kFixed; }
 

@@ -22,6 +22,11 @@ softarm_library(NAME cli_app
     watch_command.cc
     pull_command.cc
     play_command.cc
+    task_flags.cc
+    drive_command.cc
+    rig_command.cc
+    rig_session.cc
+    calibrate_rig.cc
     plot_eval_command.cc
     command_text.cc
     report_command.cc

@@ -4,11 +4,26 @@
 
 namespace softarm::cli {
 
-ArmOptions::ArmOptions(CLI::App& app)
-    : options_(app, std::vector<std::string>{"arm.", "actuation."}) {}
+namespace {
+
+std::vector<std::string> Prefixes(const std::vector<std::string>& extra) {
+  std::vector<std::string> prefixes = {"arm.", "actuation."};
+  prefixes.insert(prefixes.end(), extra.begin(), extra.end());
+  return prefixes;
+}
+
+}  // namespace
+
+ArmOptions::ArmOptions(CLI::App& app, const std::vector<std::string>& extra_prefixes)
+    : options_(app, Prefixes(extra_prefixes)) {}
 
 bool ArmOptions::Given() const {
-  return !options_.config_file().empty() || !options_.Given().empty();
+  if (!options_.config_file().empty()) return true;
+  // Only the arm's own flags name an arm (not --run.id of calibrate --rig).
+  for (const config::Assignment& a : options_.Given()) {
+    if (a.key.starts_with("arm.") || a.key.starts_with("actuation.")) return true;
+  }
+  return false;
 }
 
 std::optional<services::RunConfig> ArmOptions::Load(std::string_view command) const {

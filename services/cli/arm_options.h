@@ -17,6 +17,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "libs/arm/arm_params.h"
 #include "services/common/command_line.h"
@@ -26,8 +27,9 @@ namespace softarm::cli {
 
 class ArmOptions {
  public:
-  // Adds --config FILE and one flag per arm.* key to `app`.
-  explicit ArmOptions(CLI::App& app);
+  // Adds --config FILE and one flag per arm.* key to `app`, and per key under
+  // `extra_prefixes` (calibrate --rig: "run.", "transport.").
+  explicit ArmOptions(CLI::App& app, const std::vector<std::string>& extra_prefixes = {});
   ArmOptions(const ArmOptions&) = delete;
   ArmOptions& operator=(const ArmOptions&) = delete;
 
@@ -41,6 +43,7 @@ class ArmOptions {
   // after "softarm <command>: " and exit 2).
   std::optional<std::string> PolicyArmConflict(const services::RunConfig& config,
                                                const arm::ArmParams& policy_arm) const;
+  const services::ConfigOptions& options() const { return options_; }
 
  private:
   services::ConfigOptions options_;

@@ -22,7 +22,9 @@
 #include "libs/policy/policy_file.h"
 #include "libs/util/atomic_file.h"
 #include "services/cli/arm_options.h"
+#include "services/cli/calibrate_rig.h"
 #include "services/cli/commands.h"
+#include "services/cli/rig_session.h"
 
 namespace softarm::cli {
 namespace {
@@ -36,6 +38,9 @@ struct CalibrateOptions {
   bool simulate = false;
   bool dynamic = false;
   bool with_lengths = false;
+  bool rig = false;
+  RigCalibrationSettings rig_settings;
+  double rig_timeout_s = 2.0;
   std::string poses;
   int random = 0;
   std::string plant;
@@ -412,7 +417,38 @@ int RunSimulate(const CalibrateOptions& o, const arm::ArmParams& config_arm) {
   return kExitOk;
 }
 
-int Run(const CalibrateOptions& o) {
+// --rig: the plan's measurements taken through the run's rig (calibrate_rig.h), then
+// the fit of `--measurements LOG` on them.
+int RunWithRig(CalibrateOptions& o, const services::RunConfig& config) {
+  if (util::Status run = CheckRunIdGiven(o.arm->options()); !run.ok()) {
+    throw calib::InputError(run.error().message());
+  }
+  if (o.plan == 0) throw calib::InputError("--rig needs --plan N (poses; with --dynamic: SECONDS)");
+  if (o.out.empty()) throw calib::InputError("--rig needs --out FILE (the fitted arm.conf)");
+  if (o.check || o.evaluate || o.simulate || !o.measurements.empty()) {
+    throw calib::InputError(
+        "--rig takes its measurements from the rig: not with --measurements, --check, "
+        "--evaluate or --simulate");
+  }
+  RigCalibrationSettings settings = o.rig_settings;
+  settings.dynamic = o.dynamic;
+  settings.plan = o.plan;
+  settings.seed = o.seed;
+  settings.candidates = o.candidates;
+  settings.noise_mm = o.noise_mm;
+  settings.timeout = TimeoutOf(o.rig_timeout_s);
+  settings.out = o.out;
+  const util::Result<std::string> log = RecordThroughRig(config, config.trainer.env.arm, settings);
+  if (!log.ok()) {
+    std::cerr << "softarm calibrate --rig: " << log.error().message() << "\n";
+    return log.error().exit_code();
+  }
+  std::cout << "wrote " << *log << "\n";
+  o.measurements = *log;
+  return RunFit(o, config);
+}
+
+int Run(CalibrateOptions& o) {
   const std::optional<services::RunConfig> config = o.arm->Load("calibrate");
   if (!config) return kExitUsage;
   const arm::ArmParams& arm = config->trainer.env.arm;
@@ -426,6 +462,7 @@ int Run(const CalibrateOptions& o) {
           "--dynamic goes with --plan SECONDS (a log with a step column is "
           "recognised by its header everywhere else)");
     }
+    if (o.rig) return RunWithRig(o, *config);
     if (o.simulate) return RunSimulate(o, arm);
     if (o.plan > 0) return RunPlan(o, arm);
     if (o.check) return RunCheck(o, *config);
@@ -458,7 +495,12 @@ constexpr const char* kDescription =
     "                                        synthetic measurements (or --random N poses)\n"
     "  softarm calibrate --dynamic --plan 1200 --out plan.csv    an excitation plan (seconds)\n"
     "  softarm calibrate --simulate --plant hidden.conf --poses plan.csv --out log.csv\n"
-    "  softarm calibrate --measurements log.csv --out arm.conf   fit actuation and geometry\n\n"
+    "  softarm calibrate --measurements log.csv --out arm.conf   fit actuation and geometry\n"
+    "  softarm calibrate --rig --run.id RUN --plan 30 --out arm.conf\n"
+    "  softarm calibrate --rig --run.id RUN --dynamic --plan 600 --out arm.conf\n"
+    "                                        the plan through the run's rig, then the fit\n"
+    "                                        (the log beside arm.conf: arm.rig_static.csv,\n"
+    "                                        arm.rig_dynamic.csv)\n\n"
     "Dynamic logs: CSV step,c1..c6,x,y,z[,l1..l6], one row per 10 ms control step (the\n"
     "commands sent, the tip after the step); the fit adds the actuation.* keys.\n"
     "Measurements: CSV with header l1,l2,l3,l4,l5,l6,x,y,z (commanded chamber lengths and\n"
@@ -514,7 +556,20 @@ void AddCalibrateCommand(CLI::App& root, CommandTable& table) {
   app->add_option("--max-iterations", o->max_iterations, "fit: Levenberg-Marquardt iterations")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
-  o->arm = std::make_unique<ArmOptions>(*app);
+  app->add_flag("--rig", o->rig,
+                "take the --plan's measurements through the run's rig (--run.id RUN), then fit");
+  app->add_option("--hold-steps", o->rig_settings.hold_steps,
+                  "--rig static: control steps each pose is held once applied")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app->add_option("--average-steps", o->rig_settings.average_steps,
+                  "--rig static: last steps of the hold whose tips are averaged")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app->add_option("--timeout", o->rig_timeout_s, "--rig: seconds to wait for the rig's answer")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 600.0));
+  o->arm = std::make_unique<ArmOptions>(*app, std::vector<std::string>{"run.", "transport."});
   table.Bind(app, [o] { return Run(*o); });
 }
 

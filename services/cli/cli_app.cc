@@ -40,6 +40,8 @@ CliApp::CliApp()
   AddArmCommands(app_, table_);
   AddTrainLocalCommand(app_, table_);
   AddPlayCommand(app_, table_);
+  AddDriveCommand(app_, table_);
+  AddRigCommands(app_, table_);
   AddPlotEvalCommand(app_, table_);
   AddReportCommand(app_, table_);
   AddCalibrateCommand(app_, table_);

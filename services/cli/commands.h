@@ -65,6 +65,8 @@ void AddTrainLocalCommand(CLI::App& root, CommandTable& table);
 void AddWatchCommand(CLI::App& root, CommandTable& table);
 void AddPullCommand(CLI::App& root, CommandTable& table);
 void AddPlayCommand(CLI::App& root, CommandTable& table);
+void AddDriveCommand(CLI::App& root, CommandTable& table);  // drive (a policy on the rig)
+void AddRigCommands(CLI::App& root, CommandTable& table);   // rig jog|estop|release|status
 void AddPlotEvalCommand(CLI::App& root, CommandTable& table);
 void AddReportCommand(CLI::App& root, CommandTable& table);
 void AddCalibrateCommand(CLI::App& root, CommandTable& table);  // calibrate (libs/calib)

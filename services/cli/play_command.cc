@@ -29,7 +29,7 @@
 #include "libs/wire/limits.h"
 #include "services/cli/arm_options.h"
 #include "services/cli/commands.h"
-#include "services/cli/trajectory_file.h"
+#include "services/cli/task_flags.h"
 
 namespace softarm::cli {
 namespace {
@@ -38,54 +38,20 @@ constexpr const char* kCsvHeader =
     "step,l1,l2,l3,l4,l5,l6,x,y,z,target_x,target_y,target_z,error,c1,c2,c3,c4,c5,c6";
 // Steady-state window of a position run (the evaluation suite's), shortened for short runs.
 constexpr int kSteadyStateWindow = 50;
-// Upper bound on any run's length: a typo like --steps 2000000000 should not allocate
-// gigabytes of trace. A million steps is hours of a real arm at the paper's rate.
-constexpr long long kMaxSteps = 1000000;
 
-// Thrown for usage errors found while reading the command line or the trajectory file;
-// the message is printed after "softarm play: " and the exit code is kExitUsage.
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+// Usage errors found while reading the command line or the trajectory file; the message
+// is printed after "softarm play: " and the exit code is kExitUsage.
+using UsageError = TaskUsageError;
 
 struct PlayOptions {
   std::string policy;
-  std::vector<double> target;
-  long long steps = 200;
-  std::string trajectory;
-  std::string trajectory_file;
-  double speed = env::kDefaultTrackingSpeed;
-  int settle = env::kDefaultSettleSteps;
+  TaskFlags task;
   bool baseline = false;
   bool compensator = false;
   std::string plot;
   std::string out;
-  std::vector<double> start;
   std::unique_ptr<ArmOptions> arm;
-  // To tell a flag given from its default.
-  CLI::Option* target_option = nullptr;
-  CLI::Option* steps_option = nullptr;
-  CLI::Option* trajectory_option = nullptr;
-  CLI::Option* file_option = nullptr;
-  CLI::Option* speed_option = nullptr;
-  CLI::Option* settle_option = nullptr;
-  CLI::Option* start_option = nullptr;
 };
-
-// Reads a user's CSV of timed target points (services/cli/trajectory_file.h); throws
-// UsageError naming the file and line.
-env::Trajectory ReadTrajectoryFile(const std::string& path, int settle_steps) {
-  std::string error;
-  const std::optional<std::string> text =
-      util::ReadFile(path, &error, wire::kMaxTrajectoryFileBytes);
-  if (!text) throw UsageError("--trajectory-file: " + error);
-  try {
-    return ParseTrajectoryCsv(*text, std::filesystem::path(path).stem().string(), settle_steps);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError("--trajectory-file " + path + ":" + e.what());
-  }
-}
 
 std::string CsvRows(const eval::TaskResult& result) {
   std::string out = std::string(kCsvHeader) + "\n";
@@ -145,16 +111,9 @@ constexpr const char* kDescription =
 int RunPlay(const PlayOptions& o) {
   std::optional<Eigen::Vector3d> target;
   std::optional<env::Trajectory> trajectory;
-  const long long steps = o.steps;
-  auto given = [](const CLI::Option* option) { return option->count() > 0; };
+  const long long steps = o.task.steps;
   try {
-    if (given(o.target_option)) target = Eigen::Vector3d(o.target[0], o.target[1], o.target[2]);
-    const int tasks = target.has_value() + given(o.trajectory_option) + given(o.file_option);
-    if (tasks != 1) {
-      throw UsageError(
-          "give exactly one of --target X Y Z, --trajectory NAME, "
-          "--trajectory-file FILE (see --help)");
-    }
+    if (GivenTasks(o.task) != 1) throw UsageError(kOneTaskMessage);
     if (o.baseline && o.compensator) {
       throw UsageError("--baseline and --compensator exclude each other");
     }
@@ -163,27 +122,9 @@ int RunPlay(const PlayOptions& o) {
           "--policy FILE is required (or --baseline for the IK baseline, --compensator for "
           "the model-based compensator)");
     }
-    if (target) {
-      if (given(o.speed_option) || given(o.settle_option)) {
-        throw UsageError("--speed and --settle apply to trajectories, not to --target");
-      }
-    } else {
-      if (given(o.steps_option)) {
-        throw UsageError("--steps applies to --target; a trajectory sets its own length");
-      }
-      if (!o.trajectory.empty()) {
-        try {
-          trajectory = env::TrajectoryByName(o.trajectory, o.speed, o.settle);
-        } catch (const std::invalid_argument& e) {
-          throw UsageError(std::string("--trajectory: ") + e.what());
-        }
-      } else {
-        if (given(o.speed_option)) {
-          throw UsageError("--speed applies to --trajectory; a trajectory file sets its timing");
-        }
-        trajectory = ReadTrajectoryFile(o.trajectory_file, o.settle);
-      }
-    }
+    Task task = ResolveTask(o.task);
+    target = task.target;
+    trajectory = std::move(task.trajectory);
   } catch (const UsageError& e) {
     std::cerr << "softarm play: " << e.what() << "\n";
     return kExitUsage;
@@ -220,19 +161,12 @@ int RunPlay(const PlayOptions& o) {
     env_settings = loaded->env;
   }
   const arm::PccModel model(env_settings.arm);
-  arm::Lengths start = model.InitialLengths();
-  if (given(o.start_option)) {
-    for (int k = 0; k < arm::kNumChambers; ++k) {
-      start[k] = o.start[k];
-      if (!(start[k] >= env_settings.arm.min_length_mm &&
-            start[k] <= env_settings.arm.max_length_mm)) {
-        std::cerr << "softarm play: --start: length " << k + 1 << " (" << start[k]
-                  << " mm) is outside the arm's bounds [" << env_settings.arm.min_length_mm << ", "
-                  << env_settings.arm.max_length_mm << "] mm\n";
-        return kExitUsage;
-      }
-    }
+  const util::Result<arm::Lengths> start_lengths = StartLengths(o.task, env_settings);
+  if (!start_lengths.ok()) {
+    std::cerr << "softarm play: " << start_lengths.error().message() << "\n";
+    return kExitUsage;
   }
+  const arm::Lengths& start = *start_lengths;
   const eval::Controller controller =
       o.compensator ? eval::CompensatorController()
       : o.baseline  ? eval::IkBaselineController(model, env_settings.max_increment_mm)
@@ -309,29 +243,7 @@ void AddPlayCommand(CLI::App& root, CommandTable& table) {
       root, "play", "run a policy on the arm model: chamber-length schedule as CSV", kDescription);
   app->add_option("--policy", o->policy, "policy file (softarm.proto.PolicyFile) to run")
       ->type_name("FILE");
-  o->target_option = app->add_option("--target", o->target, "hold this target (mm) for --steps")
-                         ->expected(3)
-                         ->type_name("X Y Z");
-  o->steps_option = app->add_option("--steps", o->steps, "steps of a --target run")
-                        ->capture_default_str()
-                        ->check(CLI::Range(1LL, kMaxSteps));
-  o->trajectory_option =
-      app->add_option("--trajectory", o->trajectory, "track a standard trajectory")
-          ->type_name("NAME");
-  o->file_option = app->add_option("--trajectory-file", o->trajectory_file,
-                                   "track a CSV of timed points (step,x,y,z)")
-                       ->type_name("FILE");
-  o->speed_option = app->add_option("--speed", o->speed, "speed along --trajectory, mm per step")
-                        ->capture_default_str()
-                        ->check(CLI::PositiveNumber);
-  o->settle_option = app->add_option("--settle", o->settle,
-                                     "steps at the trajectory's first point before it moves")
-                         ->capture_default_str()
-                         ->check(CLI::Range(0, static_cast<int>(kMaxSteps)));
-  o->start_option =
-      app->add_option("--start", o->start, "start from these chamber lengths (mm), not straight")
-          ->expected(6)
-          ->type_name("L1 L2 L3 L4 L5 L6");
+  AddTaskFlags(*app, o->task);
   app->add_flag("--baseline", o->baseline, "run the IK baseline instead of the policy");
   app->add_flag("--compensator", o->compensator,
                 "run the model-based actuation compensator instead of the policy");

@@ -13,3 +13,8 @@ target_compile_definitions(train_pty_test PRIVATE SOFTARM_BIN="$<TARGET_FILE:sof
 add_dependencies(train_pty_test softarm softarm-learner softarm-worker softarm-evaluator)
 softarm_test(NAME prometheus_exporter_test SOURCES prometheus_exporter_test.cc
              DEPS softarm::cli_monitor)
+# `softarm drive`, `softarm rig` and `calibrate --rig` in process against a fake rig
+# (tests/services/fake_rig.h) on the in-process transport.
+softarm_test(NAME drive_rig_test SOURCES drive_rig_test.cc
+             DEPS softarm::cli_app softarm::agent softarm::policy softarm::nn_codec TIMEOUT 120)
+target_include_directories(drive_rig_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -237,5 +237,37 @@ TEST(ReachEnvTest, InvalidSettingsNameTheKey) {
   EXPECT_NE(s.Validate()->find("env.max_steps"), std::string::npos);
 }
 
+TEST(ReachEnvTest, AMeasuredTipFeedsTheObservationUntilTheNextStep) {
+  BatchedReachEnv env(EnvSettings(), 2, 3);
+  const Eigen::Vector3d target(40, 60, 330);
+  env.Reset(0, target);
+  env.Reset(1, target);
+  const std::vector<float> before(env.observations().begin(), env.observations().end());
+  const Eigen::Vector3d measured = env.tip(0) + Eigen::Vector3d(2.0, -1.0, 0.5);
+  env.SetMeasuredTip(0, measured);
+  EXPECT_EQ(env.tip(0), measured);
+  EXPECT_DOUBLE_EQ(env.distances()[0], (target - measured).norm());
+  const int dim = env.obs_dim();
+  const double scale = env.settings().observation.error_scale;
+  // The error block is (target - measured tip) * error_scale.
+  const int error = BlockOffset(env.settings().observation, ObsBlock::kError);
+  ASSERT_GE(error, 0);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(env.observations()[error + k], (target[k] - measured[k]) * scale, 1e-5);
+  }
+  // The other env is untouched, and so is the previous action of this one.
+  for (int i = 0; i < dim; ++i) EXPECT_EQ(env.observations()[dim + i], before[dim + i]);
+  const int action = BlockOffset(env.settings().observation, ObsBlock::kPreviousAction);
+  if (action >= 0) {
+    for (int i = 0; i < kActionDim; ++i) {
+      EXPECT_EQ(env.observations()[action + i], before[action + i]);
+    }
+  }
+  // The next step computes the model's tip again.
+  const std::vector<float> zero(2 * kActionDim, 0.0f);
+  env.Step(zero);
+  EXPECT_LT((env.tip(0) - env.model().Tip(env.lengths(0))).norm(), 1e-6);
+}
+
 }  // namespace
 }  // namespace softarm::env

@@ -12,7 +12,9 @@
 // its control_seq; commands refused until RELEASE, acknowledged with a HOLDING state).
 // Faults on demand: after `fault_after` steps every command is answered FAULT; after
 // `silent_after` steps nothing is answered; after `estop_after` steps the rig e-stops
-// itself as an operator would.
+// itself as an operator would. With `realtime` it steps every `period` instead, with the
+// newest command of its client (holding the last one when none came), and publishes a
+// state every step whether or not a client is active, as `--rig.realtime true` does.
 #ifndef SOFTARM_TESTS_SERVICES_FAKE_RIG_H_
 #define SOFTARM_TESTS_SERVICES_FAKE_RIG_H_
 
@@ -24,6 +26,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -44,6 +47,8 @@ struct FakeRigSettings {
   std::uint64_t fault_after = std::numeric_limits<std::uint64_t>::max();
   std::uint64_t silent_after = std::numeric_limits<std::uint64_t>::max();
   std::uint64_t estop_after = std::numeric_limits<std::uint64_t>::max();
+  bool realtime = false;
+  std::chrono::milliseconds period{10};
 };
 
 class FakeRig {
@@ -111,17 +116,51 @@ class FakeRig {
     ++step_seq_;
   }
 
-  void Handle(const proto::RigCommand& c) {
-    std::lock_guard<std::mutex> lock(mu_);
+  // Whether `c` is the active client's (taking the rig when none is active).
+  bool Admit(const proto::RigCommand& c) {
     if (estopped_) {
       ++refused_;
-      return;
+      return false;
     }
     if (active_.empty()) active_ = c.sender().incarnation();
     if (c.sender().incarnation() != active_) {
       ++refused_;
+      return false;
+    }
+    return true;
+  }
+
+  // One realtime tick: the newest admitted command (or the hold), published either way.
+  void Tick(const std::optional<proto::RigCommand>& newest) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (newest) {
+      Apply(*newest);
       return;
     }
+    proto::RigState s = State(estopped_         ? proto::RigState::ESTOPPED
+                              : active_.empty() ? proto::RigState::HOLDING
+                                                : proto::RigState::ACTIVE,
+                              "");
+    if (!active_.empty()) {
+      s.set_client_incarnation(active_);
+      s.set_client_seq(last_seq_);
+    }
+    AddTip(&s);
+    Publish(s);
+  }
+
+  void AddTip(proto::RigState* s) const {
+    const Eigen::Vector3d tip =
+        model_.Tip(Eigen::Map<const arm::Lengths>(hold_.data())) + settings_.tip_offset;
+    for (int k = 0; k < 3; ++k) s->add_tip_mm(tip[k]);
+  }
+
+  void Handle(const proto::RigCommand& c) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (Admit(c)) Apply(c);
+  }
+
+  void Apply(const proto::RigCommand& c) {
     if (steps_ >= settings_.silent_after) return;
     if (steps_ >= settings_.fault_after) {
       ++faults_;
@@ -145,9 +184,8 @@ class FakeRig {
                               c.last() ? "client done" : "");
     s.set_client_incarnation(c.sender().incarnation());
     s.set_client_seq(c.client_seq());
-    const Eigen::Vector3d tip =
-        model_.Tip(Eigen::Map<const arm::Lengths>(hold_.data())) + settings_.tip_offset;
-    for (int k = 0; k < 3; ++k) s.add_tip_mm(tip[k]);
+    last_seq_ = c.client_seq();
+    AddTip(&s);
     s.set_driver_latency_s(0.0001);
     if (c.last()) active_.clear();
     Publish(s);
@@ -168,6 +206,21 @@ class FakeRig {
   }
 
   void Loop() {
+    if (settings_.realtime) {
+      auto next = std::chrono::steady_clock::now();
+      while (!stop_) {
+        next += settings_.period;
+        std::this_thread::sleep_until(next);
+        for (const proto::RigControl& c : controls_.Take()) Handle(c);
+        std::optional<proto::RigCommand> newest;
+        for (proto::RigCommand& c : commands_.Take()) {
+          std::lock_guard<std::mutex> lock(mu_);
+          if (Admit(c)) newest = std::move(c);
+        }
+        Tick(newest);
+      }
+      return;
+    }
     while (!stop_) {
       for (const proto::RigControl& c : controls_.Take()) Handle(c);
       std::vector<proto::RigCommand> got = commands_.Take();
@@ -192,6 +245,7 @@ class FakeRig {
   std::vector<std::vector<double>> applied_;
   std::uint64_t step_seq_ = 0;
   std::uint64_t control_seq_ = 0;
+  std::uint64_t last_seq_ = 0;
   std::atomic<std::uint64_t> steps_{0};
   std::atomic<std::uint64_t> refused_{0};
   std::atomic<std::uint64_t> estops_{0};
