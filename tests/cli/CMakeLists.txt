@@ -18,3 +18,19 @@ softarm_test(NAME prometheus_exporter_test SOURCES prometheus_exporter_test.cc
 softarm_test(NAME drive_rig_test SOURCES drive_rig_test.cc
              DEPS softarm::cli_app softarm::agent softarm::policy softarm::nn_codec TIMEOUT 120)
 target_include_directories(drive_rig_test PRIVATE ${PROJECT_SOURCE_DIR})
+# deploy/rig/sample_driver.py speaks the driver protocol (pytest, with the softarm package).
+if(TARGET softarm_python)
+  add_test(NAME cli.rig_sample_driver
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/python/run_pytest.sh ${Python_EXECUTABLE}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/rig_sample_driver_test.py)
+  set_tests_properties(cli.rig_sample_driver PROPERTIES
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1"
+                       TIMEOUT 120 LABELS python SKIP_RETURN_CODE 77)
+endif()
+# drive, calibrate --rig, estop/release and SIGINT against the real softarm-rig over
+# loopback DDS (about a minute); skipped until softarm-rig is built.
+add_test(NAME net.drive_rig_e2e
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/drive_rig_e2e.sh ${PROJECT_BINARY_DIR}/bin
+                 ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/python)
+set_tests_properties(net.drive_rig_e2e PROPERTIES RUN_SERIAL TRUE TIMEOUT 600 LABELS net
+                     SKIP_RETURN_CODE 77)
