@@ -168,6 +168,11 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
       if (s.client_incarnation() == identity_.incarnation() && s.client_seq() == seq) {
         proto::RigState answer = s;
         pending_.clear();
+        // Any other status answers it too, and means it was not carried out (docs/rig.md).
+        if (answer.status() != proto::RigState::ACTIVE) {
+          return util::Unavailable("the rig did not carry out client_seq " + std::to_string(seq) +
+                                   ": " + StatusLine(answer));
+        }
         return answer;
       }
       if (s.status() == proto::RigState::ACTIVE && !s.client_incarnation().empty() &&
@@ -194,7 +199,8 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
       }
       std::string last = latest_ ? " (its last state: step " + std::to_string(latest_->step()) +
                                        ", " + StatusLine(*latest_) + ")"
-                                 : " (no state heard from a rig)";
+                                 : " (no state heard from a rig; a lock-step rig serving "
+                                   "another client says nothing)";
       return util::Unavailable("the rig did not answer client_seq " + std::to_string(seq) +
                                " within " + Ms(timeout) + last);
     }

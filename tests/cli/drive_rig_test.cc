@@ -270,11 +270,10 @@ TEST_F(DriveRigTest, JogEStopReleaseAndStatusAsAnOperatorUsesThem) {
   r = Run("rig estop --reason test" + Net());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("status=ESTOPPED"), std::string::npos) << r.out;
-  // A lock-step rig refuses an e-stopped command without a word: the jog times out.
   r = Run("rig jog --command 150 150 150 150 150 150 --timeout 0.3" + Net());
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("result=failed"), std::string::npos);
-  EXPECT_NE(r.err.find("did not answer"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ESTOPPED"), std::string::npos) << r.err;
   r = Run("rig release" + Net());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("status=HOLDING"), std::string::npos) << r.out;

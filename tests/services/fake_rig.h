@@ -9,7 +9,8 @@
 // with its incarnation and client_seq, applied = the command clamped to the arm's
 // bounds, tip = the arm model's tip of the applied lengths (plus `tip_offset`). `last`
 // releases the client (a HOLDING state). ESTOP latches (an ESTOPPED state acknowledging
-// its control_seq; commands refused until RELEASE, acknowledged with a HOLDING state).
+// its control_seq; commands refused, each with an ESTOPPED state, until RELEASE,
+// acknowledged with a HOLDING state), as docs/rig.md's lock-step rig does.
 // Faults on demand: after `fault_after` steps every command is answered FAULT; after
 // `silent_after` steps nothing is answered; after `estop_after` steps the rig e-stops
 // itself as an operator would. With `realtime` it steps every `period` instead, with the
@@ -157,7 +158,12 @@ class FakeRig {
 
   void Handle(const proto::RigCommand& c) {
     std::lock_guard<std::mutex> lock(mu_);
-    if (Admit(c)) Apply(c);
+    if (Admit(c)) {
+      Apply(c);
+    } else if (estopped_) {
+      // Lock-step, a command refused under the e-stop is a step the client must see.
+      Publish(State(proto::RigState::ESTOPPED, "e-stop latched"));
+    }
   }
 
   void Apply(const proto::RigCommand& c) {
