@@ -216,7 +216,8 @@ int RunDrive(const DriveOptions& o) {
   // run and no time limit intervenes.
   env::EnvSettings settings = loaded->env;
   settings.terminate_on_success = false;
-  settings.max_steps = steps + 1;
+  // No time limit within the run (drive never resets the model; env.max_steps' bound).
+  settings.max_steps = static_cast<int>(std::min<long long>(steps + 1LL, kMaxTaskSteps));
   settings.start = env::StartMode::kStraight;
   settings.motion.moving_fraction = 0;
   env::BatchedReachEnv model(settings, 1, 1);

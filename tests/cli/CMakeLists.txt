@@ -31,6 +31,6 @@ endif()
 # loopback DDS (about a minute); skipped until softarm-rig is built.
 add_test(NAME net.drive_rig_e2e
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/drive_rig_e2e.sh ${PROJECT_BINARY_DIR}/bin
-                 ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/python)
+                 ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/python ${Python_EXECUTABLE})
 set_tests_properties(net.drive_rig_e2e PROPERTIES RUN_SERIAL TRUE TIMEOUT 600 LABELS net
                      SKIP_RETURN_CODE 77)
