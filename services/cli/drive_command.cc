@@ -178,6 +178,10 @@ std::string TimingLine(const std::vector<std::int64_t>& sent_ns, double control_
 std::string ResultOf(const util::Error& error, const std::optional<proto::RigState>& latest) {
   if (latest && latest->status() == proto::RigState::ESTOPPED) return "estopped";
   if (latest && latest->status() == proto::RigState::FAULT) return "fault";
+  if (latest && latest->status() == proto::RigState::HOLDING &&
+      latest->status_text().starts_with("watchdog")) {
+    return "watchdog";
+  }
   if (error.code() == util::ErrorCode::kBusy) return "busy";
   if (error.code() == util::ErrorCode::kUnavailable) return "lost";
   return "failed";
@@ -355,8 +359,9 @@ constexpr const char* kDescription =
     "rig did not answer). Prints the steady-state error of the held targets, the\n"
     "tracking error after the settle period, the loop's timing (interval and jitter\n"
     "p50/p99/max against the rig's control step when the rig paces the loop) and\n"
-    "result=ok|stopped|estopped|fault|lost|busy|failed.\n\n"
-    "Exit codes: 0 done, 1 the rig faulted, was e-stopped, vanished (no answer within\n"
+    "result=ok|stopped|estopped|fault|watchdog|lost|busy|failed.\n\n"
+    "Exit codes: 0 done, 1 the rig faulted, was e-stopped, let drive go (its watchdog,\n"
+    "after a stall), vanished (no answer within\n"
     "--timeout) or no rig answered (the CSV holds the steps done), 2 usage or\n"
     "configuration error, 3 the rig serves another client, 130 SIGINT/SIGTERM (the rig is\n"
     "released with a last command first).";

@@ -175,6 +175,14 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
         }
         return answer;
       }
+      // Let go while this command was on its way (the watchdog, after a stall of either
+      // side): it will not be carried out, and waiting for it would only time out.
+      if (s.status() == proto::RigState::HOLDING && ReleasesMe(s)) {
+        util::Error error = util::Unavailable("the rig let this client go at step " +
+                                              std::to_string(s.step()) + ": " + StatusLine(s));
+        pending_.clear();
+        return error;
+      }
       if (s.status() == proto::RigState::ACTIVE && !s.client_incarnation().empty() &&
           s.client_incarnation() != identity_.incarnation()) {
         other = s.client_incarnation();
@@ -206,6 +214,17 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
     }
     WaitForState(deadline);
   }
+}
+
+bool RigClient::ReleasesMe(const proto::RigState& s) const {
+  if (s.client_incarnation() == identity_.incarnation()) return true;
+  // The rig names the client it let go in the status text ("watchdog: no command from
+  // drive-123 (1a2b3c4d) for 143 ms"). Built piecewise: GCC 12 warns (-Wrestrict, falsely)
+  // on "(" + std::string.
+  std::string tag = "(";
+  tag.append(identity_.incarnation(), 0, 8);
+  tag += ')';
+  return s.status_text().find(tag) != std::string::npos;
 }
 
 util::Result<std::uint64_t> RigClient::Send(std::span<const double> commands_mm) {

@@ -19,8 +19,9 @@
 //   and Finish() at most the topic's max_blocking (20 ms).
 // - What fails, as values (util::Result): no rig in time -> kUnavailable; a Step's answer
 //   not in time -> kUnavailable naming the client_seq (or kBusy when the rig was heard
-//   serving another client); a state with status FAULT or ESTOPPED while stepping ->
-//   kUnavailable naming the rig's status and status_text; commands that are not six
+//   serving another client); a state with status FAULT or ESTOPPED while stepping, or
+//   HOLDING that lets this client go (its watchdog) -> kUnavailable naming the rig's
+//   status and status_text; commands that are not six
 //   finite values -> kBadInput; a command the transport could not send -> kUnavailable.
 // - Threading: one thread at a time (the state subscriber is polled by the caller).
 #ifndef SOFTARM_SERVICES_COMMON_RIG_CLIENT_H_
@@ -86,6 +87,8 @@ class RigClient {
   void Accept(proto::RigState&& state);
   // Takes the pending states (Accept each).
   void Drain();
+  // Whether a HOLDING state is the rig letting this client go (watchdog, last).
+  bool ReleasesMe(const proto::RigState& state) const;
   // Waits for one state, at most until `deadline` (and kPoll), and Accepts it.
   void WaitForState(Clock::time_point deadline);
   util::Result<proto::RigState> Control(proto::RigControl::Action action, const std::string& reason,

@@ -48,6 +48,9 @@ struct FakeRigSettings {
   std::uint64_t fault_after = std::numeric_limits<std::uint64_t>::max();
   std::uint64_t silent_after = std::numeric_limits<std::uint64_t>::max();
   std::uint64_t estop_after = std::numeric_limits<std::uint64_t>::max();
+  // After this many steps the next command finds the client let go by the watchdog (as
+  // after a stall of the rig): a HOLDING state naming it, the command not carried out.
+  std::uint64_t watchdog_after = std::numeric_limits<std::uint64_t>::max();
   bool realtime = false;
   std::chrono::milliseconds period{10};
 };
@@ -173,6 +176,14 @@ class FakeRig {
       Publish(State(proto::RigState::FAULT, "driver exited with status 1"));
       return;
     }
+    if (steps_ >= settings_.watchdog_after && !tripped_) {
+      tripped_ = true;
+      active_.clear();
+      Publish(State(proto::RigState::HOLDING, "watchdog: no command from " + c.sender().name() +
+                                                  " (" + c.sender().incarnation().substr(0, 8) +
+                                                  ") for 143 ms"));
+      return;
+    }
     if (steps_ >= settings_.estop_after) {
       estopped_ = true;
       ++estops_;
@@ -247,6 +258,7 @@ class FakeRig {
   mutable std::mutex mu_;
   std::string active_;
   bool estopped_ = false;
+  bool tripped_ = false;
   std::array<double, 6> hold_;
   std::vector<std::vector<double>> applied_;
   std::uint64_t step_seq_ = 0;

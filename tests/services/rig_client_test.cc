@@ -115,6 +115,28 @@ TEST(RigClientTest, AFaultIsAnErrorNamingTheRigsStatusText) {
       << fault.error().message();
 }
 
+TEST(RigClientTest, AWatchdogReleaseIsAnErrorAtOnceNotATimeout) {
+  const auto t = InProcess();
+  FakeRigSettings s = Rig(t);
+  s.watchdog_after = 2;
+  FakeRig rig(s);
+  auto participant = transport::CreateParticipant(t);
+  RigClient client(*participant, "test");
+  ASSERT_TRUE(client.WaitForRig(milliseconds(2000)).ok());
+  ASSERT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
+  ASSERT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
+  const auto t0 = std::chrono::steady_clock::now();
+  auto released = client.Step(kStraight, milliseconds(5000));
+  ASSERT_FALSE(released.ok());
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, milliseconds(4000)) << "not a timeout";
+  EXPECT_EQ(released.error().code(), util::ErrorCode::kUnavailable);
+  EXPECT_NE(released.error().message().find("let this client go"), std::string::npos)
+      << released.error().message();
+  EXPECT_NE(released.error().message().find("watchdog"), std::string::npos);
+  // The next command takes the rig again.
+  EXPECT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
+}
+
 TEST(RigClientTest, ASilentRigTimesOutWithTheSeqAndTheLastStatus) {
   const auto t = InProcess();
   FakeRigSettings s = Rig(t);
