@@ -330,7 +330,8 @@ int RunDrive(const DriveOptions& o) {
   if (failure) {
     std::cerr << "softarm drive: stopped after " << rows.size() << " of " << steps
               << " steps: " << failure->message() << "\n";
-    std::cout << "result=" << ResultOf(*failure, rig.Latest()) << "\n";
+    std::cout << "result=" << ResultOf(*failure, rig.stopped_by() ? rig.stopped_by() : rig.Latest())
+              << "\n";
     return kExitFailure;
   }
   if (stopped) {

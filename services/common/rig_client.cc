@@ -142,10 +142,12 @@ util::Status RigClient::Publish(std::span<const double> commands_mm, bool last) 
 util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_mm,
                                               std::chrono::milliseconds timeout) {
   Drain();
+  stopped_by_.reset();
   // What came since the last answer answers nothing of this command, but a rig that has
   // stopped since will not serve it.
   if (!pending_.empty() && Halted(pending_.back())) {
     const proto::RigState halted = pending_.back();
+    stopped_by_ = halted;
     pending_.clear();
     return util::Unavailable("the rig stopped at step " + std::to_string(halted.step()) + ": " +
                              StatusLine(halted));
@@ -160,6 +162,7 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
     Drain();
     for (const proto::RigState& s : pending_) {
       if (Halted(s)) {
+        stopped_by_ = s;
         util::Error error = util::Unavailable("the rig stopped at step " +
                                               std::to_string(s.step()) + ": " + StatusLine(s));
         pending_.clear();
@@ -170,6 +173,7 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
         pending_.clear();
         // Any other status answers it too, and means it was not carried out (docs/rig.md).
         if (answer.status() != proto::RigState::ACTIVE) {
+          stopped_by_ = answer;
           return util::Unavailable("the rig did not carry out client_seq " + std::to_string(seq) +
                                    ": " + StatusLine(answer));
         }
@@ -178,6 +182,7 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
       // Let go while this command was on its way (the watchdog, after a stall of either
       // side): it will not be carried out, and waiting for it would only time out.
       if (s.status() == proto::RigState::HOLDING && ReleasesMe(s)) {
+        stopped_by_ = s;
         util::Error error = util::Unavailable("the rig let this client go at step " +
                                               std::to_string(s.step()) + ": " + StatusLine(s));
         pending_.clear();

@@ -76,6 +76,9 @@ class RigClient {
 
   // The next client_seq (the number of commands sent).
   std::uint64_t next_seq() const { return next_seq_; }
+  // The rig's state that ended the last failed Step() (FAULT, ESTOPPED, HOLDING), if a
+  // state did; cleared by every Step().
+  const std::optional<proto::RigState>& stopped_by() const { return stopped_by_; }
   // States of a rig incarnation other than the followed one (a second rig in the run).
   std::uint64_t foreign_states() const { return foreign_states_; }
 
@@ -100,6 +103,7 @@ class RigClient {
   transport::Subscriber<proto::RigState> states_;
   std::string rig_incarnation_;  // the followed rig; empty until one is heard
   std::optional<proto::RigState> latest_;
+  std::optional<proto::RigState> stopped_by_;
   std::vector<proto::RigState> pending_;
   std::vector<double> last_commands_;
   std::uint64_t next_seq_ = 0;

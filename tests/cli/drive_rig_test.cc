@@ -209,6 +209,19 @@ TEST_F(DriveRigTest, AnEStopMidRunExitsOneWithResultEstopped) {
   EXPECT_EQ(Csv(out).size(), 9u);
 }
 
+TEST_F(DriveRigTest, TheRigsWatchdogLettingDriveGoEndsTheRunAtOnce) {
+  FakeRigSettings s = RigSettings();
+  s.watchdog_after = 4;
+  FakeRig rig(s);
+  const fs::path out = dir_ / "drive.csv";
+  const Outcome r = Run("drive --policy " + policy_ + " --target 162 72 307 --steps 30 --out " +
+                        out.string() + " --timeout 5" + Net());
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.out.find("result=watchdog"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("let this client go"), std::string::npos) << r.err;
+  EXPECT_EQ(Csv(out).size(), 5u);
+}
+
 TEST_F(DriveRigTest, ARigThatFallsSilentIsLostAfterTheTimeout) {
   FakeRigSettings s = RigSettings();
   s.silent_after = 3;

@@ -133,6 +133,8 @@ TEST(RigClientTest, AWatchdogReleaseIsAnErrorAtOnceNotATimeout) {
   EXPECT_NE(released.error().message().find("let this client go"), std::string::npos)
       << released.error().message();
   EXPECT_NE(released.error().message().find("watchdog"), std::string::npos);
+  ASSERT_TRUE(client.stopped_by().has_value());
+  EXPECT_EQ(client.stopped_by()->status(), proto::RigState::HOLDING);
   // The next command takes the rig again.
   EXPECT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
 }
