@@ -144,7 +144,8 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
   Drain();
   stopped_by_.reset();
   // What came since the last answer answers nothing of this command, but a rig that has
-  // stopped since will not serve it.
+  // stopped since will not serve it, and one that let this client go in between (its
+  // watchdog) has stepped the arm without it: a lock-step log would miss that step.
   if (!pending_.empty() && Halted(pending_.back())) {
     const proto::RigState halted = pending_.back();
     stopped_by_ = halted;
@@ -152,6 +153,17 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
     return util::Unavailable("the rig stopped at step " + std::to_string(halted.step()) + ": " +
                              StatusLine(halted));
   }
+  if (!finished_) {
+    for (const proto::RigState& s : pending_) {
+      if (s.status() != proto::RigState::HOLDING || !ReleasesMe(s)) continue;
+      stopped_by_ = s;
+      util::Error error = util::Unavailable("the rig let this client go at step " +
+                                            std::to_string(s.step()) + ": " + StatusLine(s));
+      pending_.clear();
+      return error;
+    }
+  }
+  finished_ = false;
   pending_.clear();
   const std::uint64_t seq = next_seq_;
   SOFTARM_RETURN_IF_ERROR(Publish(commands_mm, false));
@@ -253,7 +265,9 @@ std::vector<proto::RigState> RigClient::TakeStates() {
 util::Status RigClient::Finish() {
   if (last_commands_.empty()) return util::OkStatus();
   const std::vector<double> commands = last_commands_;
-  return Publish(commands, true);
+  SOFTARM_RETURN_IF_ERROR(Publish(commands, true));
+  finished_ = true;  // the rig's "done" that follows is no news to a next Step()
+  return util::OkStatus();
 }
 
 util::Result<proto::RigState> RigClient::Control(proto::RigControl::Action action,

@@ -109,6 +109,7 @@ class RigClient {
   std::uint64_t next_seq_ = 0;
   std::uint64_t next_control_seq_ = 1;
   std::uint64_t foreign_states_ = 0;
+  bool finished_ = false;  // Finish() sent since the last Step()
 };
 
 // "ACTIVE", "HOLDING", "ESTOPPED", "FAULT" (or "UNSPECIFIED").

@@ -81,6 +81,11 @@ class FakeRig {
     std::lock_guard<std::mutex> lock(mu_);
     return !active_.empty();
   }
+  // Publishes a state of its own now (what a rig says between two commands).
+  void Announce(proto::RigState::Status status, const std::string& text) {
+    std::lock_guard<std::mutex> lock(mu_);
+    Publish(State(status, text));
+  }
   // Every command the rig applied, in order.
   std::vector<std::vector<double>> applied() const {
     std::lock_guard<std::mutex> lock(mu_);

@@ -139,6 +139,32 @@ TEST(RigClientTest, AWatchdogReleaseIsAnErrorAtOnceNotATimeout) {
   EXPECT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
 }
 
+TEST(RigClientTest, AWatchdogReleaseBetweenTwoStepsFailsTheNextOne) {
+  const auto t = InProcess();
+  FakeRig rig(Rig(t));
+  auto participant = transport::CreateParticipant(t);
+  RigClient client(*participant, "test");
+  ASSERT_TRUE(client.WaitForRig(milliseconds(2000)).ok());
+  ASSERT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
+  // Another client's release is none of this one's business.
+  rig.Announce(proto::RigState::HOLDING, "watchdog: no command from x-1 (0badf00d) for 120 ms");
+  ASSERT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
+  rig.Announce(proto::RigState::HOLDING, "watchdog: no command from test (" +
+                                             client.identity().incarnation().substr(0, 8) +
+                                             ") for 120 ms");
+  auto released = client.Step(kStraight, milliseconds(2000));
+  ASSERT_FALSE(released.ok());
+  EXPECT_NE(released.error().message().find("let this client go"), std::string::npos)
+      << released.error().message();
+  EXPECT_EQ(rig.steps(), 2u) << "the command after the release was not sent";
+  // After Finish() the rig's "done" is expected, and a new session may step again.
+  ASSERT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
+  ASSERT_TRUE(client.Finish().ok());
+  rig.Announce(proto::RigState::HOLDING,
+               "client test (" + client.identity().incarnation().substr(0, 8) + ") done");
+  EXPECT_TRUE(client.Step(kStraight, milliseconds(2000)).ok());
+}
+
 TEST(RigClientTest, ASilentRigTimesOutWithTheSeqAndTheLastStatus) {
   const auto t = InProcess();
   FakeRigSettings s = Rig(t);
