@@ -82,8 +82,8 @@ class DriveRigTest : public ::testing::Test {
     *file.mutable_actor() = nn::MlpToProto(actor);
     *file.mutable_environment() = policy::ToProto(env::EnvSettings{});
     file.set_run_id("drive-test");
-    std::string error;
-    ASSERT_TRUE(policy::SavePolicyFile(policy_, file, &error)) << error;
+    const util::Status saved = policy::SavePolicyFile(policy_, file);
+    ASSERT_TRUE(saved.ok()) << saved.error().message();
   }
   void TearDown() override { fs::remove_all(dir_); }
 
