@@ -153,17 +153,16 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
     return util::Unavailable("the rig stopped at step " + std::to_string(halted.step()) + ": " +
                              StatusLine(halted));
   }
-  if (!finished_) {
-    for (const proto::RigState& s : pending_) {
-      if (s.status() != proto::RigState::HOLDING || !ReleasesMe(s)) continue;
-      stopped_by_ = s;
-      util::Error error = util::Unavailable("the rig let this client go at step " +
-                                            std::to_string(s.step()) + ": " + StatusLine(s));
-      pending_.clear();
-      return error;
-    }
+  for (const proto::RigState& s : pending_) {
+    if (s.status() != proto::RigState::HOLDING || !ReleasesMe(s)) continue;
+    // After Finish() the rig's "done" (and any release of the ended session) is expected.
+    if (finished_) continue;
+    stopped_by_ = s;
+    util::Error error = util::Unavailable("the rig let this client go at step " +
+                                          std::to_string(s.step()) + ": " + StatusLine(s));
+    pending_.clear();
+    return error;
   }
-  finished_ = false;
   pending_.clear();
   const std::uint64_t seq = next_seq_;
   SOFTARM_RETURN_IF_ERROR(Publish(commands_mm, false));
@@ -183,6 +182,7 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
       if (s.client_incarnation() == identity_.incarnation() && s.client_seq() == seq) {
         proto::RigState answer = s;
         pending_.clear();
+        finished_ = false;  // a "done" still on its way is for the finished session
         // Any other status answers it too, and means it was not carried out (docs/rig.md).
         if (answer.status() != proto::RigState::ACTIVE) {
           stopped_by_ = answer;
@@ -194,6 +194,9 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
       // Let go while this command was on its way (the watchdog, after a stall of either
       // side): it will not be carried out, and waiting for it would only time out.
       if (s.status() == proto::RigState::HOLDING && ReleasesMe(s)) {
+        // Finish()'s "done" arriving after this command went out: the ended session's (this
+        // one is not active before its first command is answered).
+        if (finished_) continue;
         stopped_by_ = s;
         util::Error error = util::Unavailable("the rig let this client go at step " +
                                               std::to_string(s.step()) + ": " + StatusLine(s));
@@ -298,6 +301,7 @@ util::Result<proto::RigState> RigClient::Control(proto::RigControl::Action actio
       if (s.control_seq() == seq && (action == proto::RigControl::ESTOP) == estopped) {
         proto::RigState answer = s;
         pending_.clear();
+        finished_ = false;  // a "done" still on its way is for the finished session
         return answer;
       }
     }

@@ -109,7 +109,9 @@ class RigClient {
   std::uint64_t next_seq_ = 0;
   std::uint64_t next_control_seq_ = 1;
   std::uint64_t foreign_states_ = 0;
-  bool finished_ = false;  // Finish() sent since the last Step()
+  // Finish() sent and no command answered since: the rig's "done" (a release of the ended
+  // session) is expected whenever it arrives, and not an error of the next Step().
+  bool finished_ = false;
 };
 
 // "ACTIVE", "HOLDING", "ESTOPPED", "FAULT" (or "UNSPECIFIED").
