@@ -6,6 +6,7 @@
 #                                                 the binaries never need these files)
 #   lib/systemd/system/softarm-*@.service         template units (deploy/systemd)
 #   share/doc/softarm/                            README, docs, example configurations
+#   share/softarm/rig/                            the sample rig driver and its hidden arm
 #   lib/python3/dist-packages/softarm/            the Python package (libs/python), for
 #                                                 Debian's python3 of the build's version
 include(GNUInstallDirs)
@@ -24,6 +25,13 @@ install(FILES ${PROJECT_SOURCE_DIR}/deploy/examples/myrun.conf
               ${PROJECT_SOURCE_DIR}/deploy/examples/worker.env
               ${PROJECT_SOURCE_DIR}/deploy/grafana/softarm-dashboard.json
         DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
+
+# A lab starts its own rig driver from the sample (docs/operations.md "Running on a real
+# arm").
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/deploy/rig/sample_driver.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/softarm/rig)
+install(FILES ${PROJECT_SOURCE_DIR}/deploy/rig/hidden_arm.conf
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/softarm/rig)
 
 # Every key with its value, per preset, exactly as this build's `softarm config` prints
 # them: generated, so the examples can never drift from the code.

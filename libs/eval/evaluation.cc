@@ -13,12 +13,17 @@
 namespace softarm::eval {
 namespace {
 
+// env.max_steps' range (libs/env/env_settings.cc).
+constexpr int kMaxEvalEpisodeSteps = 1'000'000;
+
 // The evaluation runs with the training settings except that reaching does not end
 // the episode and no time limit intervenes.
 env::EnvSettings EvalEnvSettings(const env::EnvSettings& base, int steps) {
   env::EnvSettings s = base;
   s.terminate_on_success = false;
-  s.max_steps = std::max(steps + 1, 1);
+  // One step more than the task, so that truncation never ends it, within the key's
+  // range (env.max_steps <= 1 000 000): a task of a million steps ends at its last step.
+  s.max_steps = std::clamp(steps + 1, 1, kMaxEvalEpisodeSteps);
   // The suite sets every start and target itself.
   s.start = env::StartMode::kStraight;
   s.motion.moving_fraction = 0;

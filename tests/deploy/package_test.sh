@@ -53,7 +53,8 @@ for f in usr/bin/softarm usr/bin/softarm-learner usr/bin/softarm-worker usr/bin/
   usr/lib/systemd/system/softarm-evaluator@.service usr/share/doc/softarm/README.md \
   usr/share/doc/softarm/operations.md usr/share/doc/softarm/examples/default.conf \
   usr/share/doc/softarm/examples/paper.conf usr/share/doc/softarm/examples/myrun.conf \
-  usr/share/doc/softarm/examples/softarm-dashboard.json; do
+  usr/share/doc/softarm/examples/softarm-dashboard.json \
+  usr/share/softarm/rig/sample_driver.py usr/share/softarm/rig/hidden_arm.conf; do
   [[ -e "$root/$f" ]] || fail "the package lacks /$f"
 done
 for b in "$root"/usr/bin/*; do
