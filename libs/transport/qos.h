@@ -41,9 +41,9 @@ enum class Topic {
 };
 inline constexpr std::size_t kTopicCount = 9;
 inline constexpr std::array<Topic, kTopicCount> kAllTopics = {
-    Topic::kTransitions,   Topic::kWeights,     Topic::kMetrics,
-    Topic::kEvalReports,   Topic::kPolicyRequest, Topic::kPolicyReply,
-    Topic::kRigCommand,    Topic::kRigState,    Topic::kRigControl};
+    Topic::kTransitions, Topic::kWeights,       Topic::kMetrics,
+    Topic::kEvalReports, Topic::kPolicyRequest, Topic::kPolicyReply,
+    Topic::kRigCommand,  Topic::kRigState,      Topic::kRigControl};
 
 // "transitions", "weights", "metrics", "eval_reports", "policy_request", "policy_reply",
 // "rig_command", "rig_state", "rig_control".

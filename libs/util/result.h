@@ -103,7 +103,7 @@ class [[nodiscard]] Result {
   using value_type = T;
   // Implicit both ways, so that `return value;` and `return BadInput(...);` both read
   // naturally in a function returning Result<T>.
-  Result(T value) : data_(std::in_place_index<0>, std::move(value)) {}  // NOLINT
+  Result(T value) : data_(std::in_place_index<0>, std::move(value)) {}      // NOLINT
   Result(Error error) : data_(std::in_place_index<1>, std::move(error)) {}  // NOLINT
 
   bool ok() const { return data_.index() == 0; }
@@ -186,11 +186,11 @@ inline Status OkStatus() { return {}; }
 #define SOFTARM_RESULT_CONCAT_(a, b) SOFTARM_RESULT_CONCAT_INNER_(a, b)
 // `SOFTARM_ASSIGN_OR_RETURN(auto x, Parse(text));` declares x from the value, or returns
 // the error from the enclosing function.
-#define SOFTARM_ASSIGN_OR_RETURN(lhs, expr)                                         \
-  auto SOFTARM_RESULT_CONCAT_(softarm_result_, __LINE__) = (expr);                  \
-  if (!SOFTARM_RESULT_CONCAT_(softarm_result_, __LINE__).ok()) {                    \
-    return std::move(SOFTARM_RESULT_CONCAT_(softarm_result_, __LINE__)).error();    \
-  }                                                                                 \
+#define SOFTARM_ASSIGN_OR_RETURN(lhs, expr)                                      \
+  auto SOFTARM_RESULT_CONCAT_(softarm_result_, __LINE__) = (expr);               \
+  if (!SOFTARM_RESULT_CONCAT_(softarm_result_, __LINE__).ok()) {                 \
+    return std::move(SOFTARM_RESULT_CONCAT_(softarm_result_, __LINE__)).error(); \
+  }                                                                              \
   lhs = std::move(SOFTARM_RESULT_CONCAT_(softarm_result_, __LINE__)).value()
 
 #endif  // SOFTARM_LIBS_UTIL_RESULT_H_

@@ -47,7 +47,9 @@ inline Verdict Validate(const proto::RigCommand& m, const Limits& l) {
 inline Verdict Validate(const proto::RigControl& m, const Limits& l) {
   return ValidateRigControl(m, l);
 }
-inline Verdict Validate(const proto::RigState& m, const Limits& l) { return ValidateRigState(m, l); }
+inline Verdict Validate(const proto::RigState& m, const Limits& l) {
+  return ValidateRigState(m, l);
+}
 
 template <class Msg>
 Verdict Decode(std::span<const std::uint8_t> bytes, const Limits& limits, Msg* msg) {

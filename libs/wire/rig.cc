@@ -28,9 +28,9 @@ Verdict CheckMillimetres(const char* field, const Values& values, std::size_t wa
   }
   for (double v : values) {
     if (std::abs(v) > kMaxGeometryMm) {
-      return Verdict::Reject(RejectReason::kOutOfBounds,
-                             std::string(field) + " value " + std::to_string(v) +
-                                 " mm beyond +-" + std::to_string(kMaxGeometryMm));
+      return Verdict::Reject(RejectReason::kOutOfBounds, std::string(field) + " value " +
+                                                             std::to_string(v) + " mm beyond +-" +
+                                                             std::to_string(kMaxGeometryMm));
     }
   }
   return Verdict::Ok();

@@ -1,9 +1,9 @@
 #include "libs/util/result.h"
 
+#include <gtest/gtest.h>
+
 #include <memory>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace softarm::util {
 namespace {
