@@ -52,6 +52,12 @@ std::string StatusLine(const proto::RigState& s) {
   return line;
 }
 
+// The error of a step the rig ended: "the rig <what> at step N: <status line>".
+util::Error Stopped(const proto::RigState& s, const char* what) {
+  return util::Unavailable("the rig " + std::string(what) + " at step " + std::to_string(s.step()) +
+                           ": " + StatusLine(s));
+}
+
 }  // namespace
 
 std::string RigStatusName(proto::RigState::Status status) {
@@ -147,21 +153,17 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
   // stopped since will not serve it, and one that let this client go in between (its
   // watchdog) has stepped the arm without it: a lock-step log would miss that step.
   if (!pending_.empty() && Halted(pending_.back())) {
-    const proto::RigState halted = pending_.back();
-    stopped_by_ = halted;
+    stopped_by_ = pending_.back();
     pending_.clear();
-    return util::Unavailable("the rig stopped at step " + std::to_string(halted.step()) + ": " +
-                             StatusLine(halted));
+    return Stopped(*stopped_by_, "stopped");
   }
   for (const proto::RigState& s : pending_) {
     if (s.status() != proto::RigState::HOLDING || !ReleasesMe(s)) continue;
     // After Finish() the rig's "done" (and any release of the ended session) is expected.
     if (finished_) continue;
     stopped_by_ = s;
-    util::Error error = util::Unavailable("the rig let this client go at step " +
-                                          std::to_string(s.step()) + ": " + StatusLine(s));
     pending_.clear();
-    return error;
+    return Stopped(*stopped_by_, "let this client go");
   }
   pending_.clear();
   const std::uint64_t seq = next_seq_;
@@ -174,10 +176,8 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
     for (const proto::RigState& s : pending_) {
       if (Halted(s)) {
         stopped_by_ = s;
-        util::Error error = util::Unavailable("the rig stopped at step " +
-                                              std::to_string(s.step()) + ": " + StatusLine(s));
         pending_.clear();
-        return error;
+        return Stopped(*stopped_by_, "stopped");
       }
       if (s.client_incarnation() == identity_.incarnation() && s.client_seq() == seq) {
         proto::RigState answer = s;
@@ -198,10 +198,8 @@ util::Result<proto::RigState> RigClient::Step(std::span<const double> commands_m
         // one is not active before its first command is answered).
         if (finished_) continue;
         stopped_by_ = s;
-        util::Error error = util::Unavailable("the rig let this client go at step " +
-                                              std::to_string(s.step()) + ": " + StatusLine(s));
         pending_.clear();
-        return error;
+        return Stopped(*stopped_by_, "let this client go");
       }
       if (s.status() == proto::RigState::ACTIVE && !s.client_incarnation().empty() &&
           s.client_incarnation() != identity_.incarnation()) {

@@ -61,10 +61,8 @@ std::vector<LineField> LearnerFields(const ProcessView& p) {
   f.push_back({1,
                {"updates " + updates + " (" + FormatCount(updates_per_s) + "/s)", "upd " + updates},
                " "});
-  f.push_back({2,
-               {"inserts " + FormatCount(p.SmoothedRate(m::kInserted, m::kInsertsPerS)) + "/s",
-                "ins " + FormatCount(p.SmoothedRate(m::kInserted, m::kInsertsPerS)) + "/s"},
-               " "});
+  const std::string inserts = FormatCount(p.SmoothedRate(m::kInserted, m::kInsertsPerS));
+  f.push_back({2, {"inserts " + inserts + "/s", "ins " + inserts + "/s"}, " "});
   f.push_back({3, {"replay " + FormatCount(p.Gauge(m::kReplaySize))}, " "});
   f.push_back({4,
                {Printf("workers %.0f", p.Gauge(m::kLiveWorkers)),
